@@ -1,0 +1,170 @@
+//! The partitioned generalized plant of eq. (14) and its static-feedback closed loop (eq. 16).
+
+use crate::check;
+use crate::error::Result;
+use crate::statespace::StateSpace;
+use nalgebra::DMatrix;
+
+/// A generalized plant
+///
+/// ```text
+/// ẋ = A x  + B1 w  + B2 u
+/// z = C1 x + D11 w + D12 u
+/// y = C2 x + D21 w + D22 u
+/// ```
+///
+/// with disturbance `w` (size `nw`), control `u` (size `nu`), cost output `z` (size `nz`) and
+/// measurement `y` (size `ny`). Fields are public for reading; build with
+/// [`GeneralizedPlant::new`], which checks every dimension and finiteness.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneralizedPlant {
+    /// `n x n`.
+    pub a: DMatrix<f64>,
+    /// `n x nw`.
+    pub b1: DMatrix<f64>,
+    /// `n x nu`.
+    pub b2: DMatrix<f64>,
+    /// `nz x n`.
+    pub c1: DMatrix<f64>,
+    /// `nz x nw`.
+    pub d11: DMatrix<f64>,
+    /// `nz x nu`.
+    pub d12: DMatrix<f64>,
+    /// `ny x n`.
+    pub c2: DMatrix<f64>,
+    /// `ny x nw`.
+    pub d21: DMatrix<f64>,
+    /// `ny x nu`.
+    pub d22: DMatrix<f64>,
+}
+
+impl GeneralizedPlant {
+    /// Builds and validates a plant with all nine blocks.
+    pub fn new(
+        a: DMatrix<f64>,
+        b1: DMatrix<f64>,
+        b2: DMatrix<f64>,
+        c1: DMatrix<f64>,
+        d11: DMatrix<f64>,
+        d12: DMatrix<f64>,
+        c2: DMatrix<f64>,
+        d21: DMatrix<f64>,
+        d22: DMatrix<f64>,
+    ) -> Result<Self> {
+        let n = check::square("A", &a)?;
+        let (nw, nu, nz, ny) = (b1.ncols(), b2.ncols(), c1.nrows(), c2.nrows());
+        check::shape("B1", &b1, n, nw)?;
+        check::shape("B2", &b2, n, nu)?;
+        check::shape("C1", &c1, nz, n)?;
+        check::shape("D11", &d11, nz, nw)?;
+        check::shape("D12", &d12, nz, nu)?;
+        check::shape("C2", &c2, ny, n)?;
+        check::shape("D21", &d21, ny, nw)?;
+        check::shape("D22", &d22, ny, nu)?;
+        for (name, m) in [
+            ("A", &a),
+            ("B1", &b1),
+            ("B2", &b2),
+            ("C1", &c1),
+            ("D11", &d11),
+            ("D12", &d12),
+            ("C2", &c2),
+            ("D21", &d21),
+            ("D22", &d22),
+        ] {
+            check::finite(name, m)?;
+        }
+        Ok(Self {
+            a,
+            b1,
+            b2,
+            c1,
+            d11,
+            d12,
+            c2,
+            d21,
+            d22,
+        })
+    }
+
+    /// The plant of eq. (14): `D11 = 0`, `D21 = 0`, `D22 = 0`.
+    pub fn from_eq14(
+        a: DMatrix<f64>,
+        b1: DMatrix<f64>,
+        b2: DMatrix<f64>,
+        c1: DMatrix<f64>,
+        d12: DMatrix<f64>,
+        c2: DMatrix<f64>,
+    ) -> Result<Self> {
+        let (nw, nu, nz, ny) = (b1.ncols(), b2.ncols(), c1.nrows(), c2.nrows());
+        Self::new(
+            a,
+            b1,
+            b2,
+            c1,
+            DMatrix::zeros(nz, nw),
+            d12,
+            c2,
+            DMatrix::zeros(ny, nw),
+            DMatrix::zeros(ny, nu),
+        )
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.a.nrows()
+    }
+    /// Number of disturbance inputs `w`.
+    pub fn n_disturbances(&self) -> usize {
+        self.b1.ncols()
+    }
+    /// Number of control inputs `u`.
+    pub fn n_controls(&self) -> usize {
+        self.b2.ncols()
+    }
+    /// Number of cost outputs `z`.
+    pub fn n_costs(&self) -> usize {
+        self.c1.nrows()
+    }
+    /// Number of measurements `y`.
+    pub fn n_measurements(&self) -> usize {
+        self.c2.nrows()
+    }
+
+    /// `true` when `D22` is zero (the loop `u = F y` needs no algebraic solve).
+    pub fn d22_is_zero(&self) -> bool {
+        self.d22.iter().all(|&v| v == 0.0)
+    }
+
+    /// Closes the loop `u = F y` (eq. 16):
+    /// `(A + B2 F C2, B1 + B2 F D21, C1 + D12 F C2, D11 + D12 F D21)`.
+    ///
+    /// With `D22 ≠ 0` the loop is well posed when `I − F D22` is invertible; `F` is then replaced
+    /// by `(I − F D22)⁻¹ F`, and an error is returned when it is singular.
+    pub fn close_static(&self, f: &DMatrix<f64>) -> Result<StateSpace> {
+        check::shape("F", f, self.n_controls(), self.n_measurements())?;
+        check::finite("F", f)?;
+        let fe = if self.d22_is_zero() {
+            f.clone()
+        } else {
+            let nu = self.n_controls();
+            let m = DMatrix::<f64>::identity(nu, nu) - f * &self.d22;
+            m.lu()
+                .solve(f)
+                .ok_or_else(|| crate::LtiError::InvalidArgument {
+                    what: "F",
+                    reason:
+                        "the loop u = F (C2 x + D21 w + D22 u) is ill posed: I - F D22 is singular"
+                            .into(),
+                })?
+        };
+        let b2f = &self.b2 * &fe;
+        let d12f = &self.d12 * &fe;
+        StateSpace::new(
+            &self.a + &b2f * &self.c2,
+            &self.b1 + &b2f * &self.d21,
+            &self.c1 + &d12f * &self.c2,
+            &self.d11 + &d12f * &self.d21,
+        )
+    }
+}

@@ -1,0 +1,236 @@
+//! Gain structures: how a parameter vector `θ` maps to a feedback gain `F(θ)` (`m x p`) and how
+//! `∂J/∂F` pulls back to `∂J/∂θ` (chain rule, eqs. 28-31 and 36).
+
+use crate::{H2Error, Result};
+use nalgebra::DMatrix;
+
+/// A gain structure `θ ↦ F(θ)`. Implement it to plug any structure into the optimizer.
+pub trait GainStructure {
+    /// Number of free parameters `θ`.
+    fn n_params(&self) -> usize;
+    /// Shape `(m, p)` of `F`: `m` controls, `p` measurements.
+    fn shape(&self) -> (usize, usize);
+    /// Name of parameter `i` (for reports).
+    fn param_name(&self, i: usize) -> String;
+    /// Writes `F(θ)` into `f` (already `m x p`). `theta.len() == n_params()` is checked by callers.
+    fn gain_into(&self, theta: &[f64], f: &mut DMatrix<f64>);
+    /// Writes `∂J/∂θ` into `grad` given `∂J/∂F` (`m x p`).
+    fn pullback(&self, theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]);
+
+    /// `F(θ)` as a new matrix, checking the length and finiteness of `θ`.
+    fn gain(&self, theta: &[f64]) -> Result<DMatrix<f64>> {
+        if theta.len() != self.n_params() {
+            return Err(H2Error::InvalidParameters(format!(
+                "expected {} parameters, got {}",
+                self.n_params(),
+                theta.len()
+            )));
+        }
+        if let Some(i) = theta.iter().position(|v| !v.is_finite()) {
+            return Err(H2Error::InvalidParameters(format!(
+                "parameter {} (`{}`) is {}",
+                i,
+                self.param_name(i),
+                theta[i]
+            )));
+        }
+        let (m, p) = self.shape();
+        let mut f = DMatrix::zeros(m, p);
+        self.gain_into(theta, &mut f);
+        Ok(f)
+    }
+}
+
+/// How an optimization variable `θ_i` maps to the physical parameter value `g_i(θ_i)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Transform {
+    /// `g(θ) = θ`.
+    Free,
+    /// `g(θ) = θ²` (nonnegative parameters, section 3.2).
+    Square,
+    /// `g(θ) = ½(lo+hi) + ½(hi−lo) sin(α θ)` (eq. 36).
+    Interval {
+        /// Lower bound `r1`.
+        lo: f64,
+        /// Upper bound `r2`.
+        hi: f64,
+        /// Scaling coefficient `α`.
+        alpha: f64,
+    },
+    /// `g(θ) = θ`, but held fixed: zero derivative.
+    Fixed,
+}
+
+impl Transform {
+    /// `g(θ)`.
+    pub fn apply(&self, theta: f64) -> f64 {
+        match *self {
+            Transform::Free | Transform::Fixed => theta,
+            Transform::Square => theta * theta,
+            Transform::Interval { lo, hi, alpha } => {
+                0.5 * (lo + hi) + 0.5 * (hi - lo) * (alpha * theta).sin()
+            }
+        }
+    }
+    /// `g'(θ)`.
+    pub fn derivative(&self, theta: f64) -> f64 {
+        match *self {
+            Transform::Free => 1.0,
+            Transform::Fixed => 0.0,
+            Transform::Square => 2.0 * theta,
+            Transform::Interval { lo, hi, alpha } => {
+                0.5 * (hi - lo) * alpha * (alpha * theta).cos()
+            }
+        }
+    }
+    /// A `θ` with `g(θ) = value` (the principal branch), or an error if `value` is out of range.
+    pub fn inverse(&self, value: f64) -> Result<f64> {
+        match *self {
+            Transform::Free | Transform::Fixed => Ok(value),
+            Transform::Square if value >= 0.0 => Ok(value.sqrt()),
+            Transform::Square => Err(H2Error::InvalidParameters(format!(
+                "value {value} is negative but the parameter is constrained nonnegative"
+            ))),
+            Transform::Interval { lo, hi, alpha } if value >= lo && value <= hi && hi > lo => {
+                let s = (2.0 * value - (lo + hi)) / (hi - lo);
+                Ok(s.clamp(-1.0, 1.0).asin() / alpha)
+            }
+            Transform::Interval { lo, hi, .. } => Err(H2Error::InvalidParameters(format!(
+                "value {value} is outside the interval [{lo}, {hi}]"
+            ))),
+        }
+    }
+}
+
+/// One named parameter of a [`LinearStructure`]: its transform and the entries of `F` it drives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameter {
+    /// Name (e.g. `"kf"`).
+    pub name: String,
+    /// Map from `θ_i` to the physical value.
+    pub transform: Transform,
+    /// `(row, col, coefficient)`: `F[row, col] += coefficient · g(θ_i)`.
+    pub entries: Vec<(usize, usize, f64)>,
+}
+
+/// `F(θ) = F0 + Σ_i g_i(θ_i) E_i` with sparse patterns `E_i`: decentralized, block-diagonal,
+/// tied (left = right, eq. 8) and sign-coupled gains.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearStructure {
+    m: usize,
+    p: usize,
+    offset: DMatrix<f64>,
+    params: Vec<Parameter>,
+}
+
+impl LinearStructure {
+    /// An empty structure for `m x p` gains.
+    pub fn new(m: usize, p: usize) -> Self {
+        Self {
+            m,
+            p,
+            offset: DMatrix::zeros(m, p),
+            params: Vec::new(),
+        }
+    }
+
+    /// Sets the constant part `F0`.
+    pub fn with_offset(mut self, f0: DMatrix<f64>) -> Result<Self> {
+        if f0.shape() != (self.m, self.p) {
+            return Err(H2Error::InvalidStructure(format!(
+                "offset F0 is {}x{}, expected {}x{}",
+                f0.nrows(),
+                f0.ncols(),
+                self.m,
+                self.p
+            )));
+        }
+        self.offset = f0;
+        Ok(self)
+    }
+
+    /// Adds a parameter; returns its index. Entries must lie inside `m x p`.
+    pub fn add(
+        &mut self,
+        name: impl Into<String>,
+        transform: Transform,
+        entries: Vec<(usize, usize, f64)>,
+    ) -> Result<usize> {
+        let name = name.into();
+        for &(r, c, coef) in &entries {
+            if r >= self.m || c >= self.p || !coef.is_finite() {
+                return Err(H2Error::InvalidStructure(format!(
+                    "parameter `{name}`: entry ({r}, {c}, {coef}) is outside the {}x{} gain or not finite",
+                    self.m, self.p
+                )));
+            }
+        }
+        self.params.push(Parameter {
+            name,
+            transform,
+            entries,
+        });
+        Ok(self.params.len() - 1)
+    }
+
+    /// The parameters, in order.
+    pub fn parameters(&self) -> &[Parameter] {
+        &self.params
+    }
+
+    /// Physical values `g_i(θ_i)`.
+    pub fn values(&self, theta: &[f64]) -> Vec<f64> {
+        self.params
+            .iter()
+            .zip(theta)
+            .map(|(p, &t)| p.transform.apply(t))
+            .collect()
+    }
+
+    /// `θ` from physical values (inverse transforms).
+    pub fn theta_from_values(&self, values: &[f64]) -> Result<Vec<f64>> {
+        if values.len() != self.params.len() {
+            return Err(H2Error::InvalidParameters(format!(
+                "expected {} values, got {}",
+                self.params.len(),
+                values.len()
+            )));
+        }
+        self.params
+            .iter()
+            .zip(values)
+            .map(|(p, &v)| p.transform.inverse(v))
+            .collect()
+    }
+}
+
+impl GainStructure for LinearStructure {
+    fn n_params(&self) -> usize {
+        self.params.len()
+    }
+    fn shape(&self) -> (usize, usize) {
+        (self.m, self.p)
+    }
+    fn param_name(&self, i: usize) -> String {
+        self.params[i].name.clone()
+    }
+    fn gain_into(&self, theta: &[f64], f: &mut DMatrix<f64>) {
+        f.copy_from(&self.offset);
+        for (p, &t) in self.params.iter().zip(theta) {
+            let g = p.transform.apply(t);
+            for &(r, c, coef) in &p.entries {
+                f[(r, c)] += coef * g;
+            }
+        }
+    }
+    fn pullback(&self, theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]) {
+        for ((p, &t), gi) in self.params.iter().zip(theta).zip(grad.iter_mut()) {
+            let s: f64 = p
+                .entries
+                .iter()
+                .map(|&(r, c, coef)| coef * dj_df[(r, c)])
+                .sum();
+            *gi = s * p.transform.derivative(t);
+        }
+    }
+}
