@@ -1,0 +1,571 @@
+//! [`VehicleDescription`]: a plain-data (TOML/JSON) description of a rigid-body vehicle on
+//! sprung corners, and the general builder of its matrices (eq. 1).
+
+use crate::error::{invalid, Result, VehicleError};
+use crate::model::{
+    ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,
+};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// A rigid sprung body on suspension corners, with optional seats.
+///
+/// Coordinates: body frame at the sprung mass's centre of mass, `x` forward, `y` left, `z` up.
+/// A body point at `(x, y)` moves vertically by `zb + y φ − x θ`.
+///
+/// Which body DOFs exist follows from the inertias given: heave always, roll when
+/// `body.roll_inertia` is given, pitch when `body.pitch_inertia` is given. Roll is required
+/// when the corners do not all share one `y`, pitch when they do not all share one `x`; an
+/// inertia given for a motion the corners cannot restrain is an error. Without a roll DOF the
+/// `y` coordinates enter nothing (likewise `x` without pitch).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleDescription {
+    /// Model name.
+    pub name: String,
+    /// Free text describing the model and the provenance of its parameters.
+    #[serde(default)]
+    pub notes: String,
+    /// The sprung body.
+    pub body: Body,
+    /// Suspension corners (one wheel each), in the order of `u`, `y` and the contact outputs.
+    pub corners: Vec<Corner>,
+    /// Seats (a mass on a spring and damper to a body point).
+    #[serde(default)]
+    pub seats: Vec<Seat>,
+}
+
+/// The sprung body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Body {
+    /// Sprung mass `mb`, kg.
+    pub mass: f64,
+    /// Roll inertia `Ix` about the x axis through the centre of mass, kg m² (roll DOF).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roll_inertia: Option<f64>,
+    /// Pitch inertia `Iy` about the y axis through the centre of mass, kg m² (pitch DOF).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pitch_inertia: Option<f64>,
+}
+
+/// A suspension corner: an unsprung mass on a tyre, linked to the body by the designed
+/// element. The designed spring `k` and damper `c` are replaced by the control force
+/// `u = k d + c ḋ` (pushing the body up and the wheel down), `d = z_wheel − z_body_corner`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Corner {
+    /// Name, e.g. `"fl"` (used in output and parameter names).
+    pub name: String,
+    /// Longitudinal position in the body frame, m (forward positive).
+    pub x: f64,
+    /// Lateral position in the body frame, m (left positive).
+    pub y: f64,
+    /// Unsprung (wheel) mass, kg.
+    pub unsprung_mass: f64,
+    /// Tyre vertical stiffness `kt`, N/m (> 0: every corner needs a tyre).
+    pub tyre_stiffness: f64,
+    /// Tyre damping `ct`, N s/m (default 0).
+    #[serde(default)]
+    pub tyre_damping: f64,
+    /// Nominal passive suspension stiffness `k`, N/m (≥ 0).
+    pub spring: f64,
+    /// Nominal passive suspension damping `c`, N s/m (≥ 0).
+    pub damper: f64,
+    /// Road track; default from the sign of `y` (`y ≥ 0` left, `y < 0` right).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track: Option<Track>,
+    /// Axle index, 0 = front. Either given for every corner or for none; when absent, axles
+    /// are the distinct `x` values, front (largest `x`) first. Corners of one axle share `x`,
+    /// and `x` decreases strictly with the axle index.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axle: Option<usize>,
+}
+
+/// A seat: a mass on a spring and damper attached to the body point `(x, y)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Seat {
+    /// Name, e.g. `"driver"`.
+    pub name: String,
+    /// Seat (plus occupant) mass `mp`, kg.
+    pub mass: f64,
+    /// Seat stiffness `kp`, N/m.
+    pub stiffness: f64,
+    /// Seat damping `cp`, N s/m (≥ 0).
+    pub damping: f64,
+    /// Longitudinal position, m (forward positive).
+    pub x: f64,
+    /// Lateral position, m (left positive).
+    pub y: f64,
+}
+
+fn finite(field: String, v: f64) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be finite, got {v}")))
+    }
+}
+
+fn positive(field: String, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be finite and > 0, got {v}")))
+    }
+}
+
+fn nonnegative(field: String, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, format!("must be finite and >= 0, got {v}")))
+    }
+}
+
+fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for v in values {
+        if !out.iter().any(|&u| (u - v).abs() <= 1e-9 * (1.0 + v.abs())) {
+            out.push(v);
+        }
+    }
+    out
+}
+
+impl VehicleDescription {
+    /// Parses a TOML description (unknown fields are rejected).
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| VehicleError::Parse {
+            format: "TOML",
+            message: e.to_string(),
+        })
+    }
+    /// Parses a JSON description (unknown fields are rejected).
+    pub fn from_json_str(text: &str) -> Result<Self> {
+        serde_json::from_str(text).map_err(|e| VehicleError::Parse {
+            format: "JSON",
+            message: e.to_string(),
+        })
+    }
+    /// Serializes to TOML.
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string_pretty(self).map_err(|e| VehicleError::Parse {
+            format: "TOML",
+            message: e.to_string(),
+        })
+    }
+    /// Serializes to pretty JSON.
+    pub fn to_json_string(&self) -> Result<String> {
+        serde_json::to_string_pretty(self).map_err(|e| VehicleError::Parse {
+            format: "JSON",
+            message: e.to_string(),
+        })
+    }
+
+    fn corner_field(&self, i: usize, field: &str) -> String {
+        format!("corners[{i}] ({}).{field}", self.corners[i].name)
+    }
+
+    /// The track of corner `i` (given, or from the sign of `y`).
+    pub fn corner_track(&self, i: usize) -> Track {
+        let c = &self.corners[i];
+        c.track.unwrap_or(if c.y >= 0.0 {
+            Track::Left
+        } else {
+            Track::Right
+        })
+    }
+
+    /// Axle index of every corner (given, or from the distinct `x`, front first), validated.
+    pub fn corner_axles(&self) -> Result<Vec<usize>> {
+        let n = self.corners.len();
+        let given = self.corners.iter().filter(|c| c.axle.is_some()).count();
+        let axles: Vec<usize> = if given == 0 {
+            let mut xs = distinct(self.corners.iter().map(|c| c.x));
+            xs.sort_by(|a, b| b.total_cmp(a));
+            self.corners
+                .iter()
+                .map(|c| {
+                    xs.iter()
+                        .position(|&x| (x - c.x).abs() <= 1e-9 * (1.0 + x.abs()))
+                        .unwrap_or(0)
+                })
+                .collect()
+        } else if given == n {
+            self.corners.iter().map(|c| c.axle.unwrap_or(0)).collect()
+        } else {
+            let i = self
+                .corners
+                .iter()
+                .position(|c| c.axle.is_none())
+                .unwrap_or(0);
+            return Err(invalid(
+                self.corner_field(i, "axle"),
+                "give `axle` for every corner or for none",
+            ));
+        };
+        let na = axles.iter().max().map_or(0, |m| m + 1);
+        let mut axle_x: Vec<Option<f64>> = vec![None; na];
+        for (i, &a) in axles.iter().enumerate() {
+            let x = self.corners[i].x;
+            match axle_x[a] {
+                None => axle_x[a] = Some(x),
+                Some(x0) if (x0 - x).abs() > 1e-9 * (1.0 + x0.abs()) => {
+                    return Err(invalid(
+                        self.corner_field(i, "x"),
+                        format!("corners of axle {a} must share one x: {x} vs {x0}"),
+                    ))
+                }
+                _ => {}
+            }
+        }
+        for a in 0..na {
+            let Some(x) = axle_x[a] else {
+                return Err(invalid(
+                    "corners[].axle",
+                    format!("axle indices must be contiguous from 0; axle {a} has no corner"),
+                ));
+            };
+            if a > 0 {
+                let prev = axle_x[a - 1].unwrap_or(f64::INFINITY);
+                if x >= prev {
+                    let i = axles.iter().position(|&b| b == a).unwrap_or(0);
+                    return Err(invalid(
+                        self.corner_field(i, "x"),
+                        format!(
+                            "axle {a} (x = {x}) must lie behind axle {} (x = {prev}): x decreases with the axle index",
+                            a - 1
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(axles)
+    }
+
+    /// Validates every field; errors name the field (e.g. `corners[1] (fr).tyre_stiffness`).
+    pub fn validate(&self) -> Result<()> {
+        if self.name.trim().is_empty() {
+            return Err(invalid("name", "must not be empty"));
+        }
+        positive("body.mass".into(), self.body.mass)?;
+        if let Some(i) = self.body.roll_inertia {
+            positive("body.roll_inertia".into(), i)?;
+        }
+        if let Some(i) = self.body.pitch_inertia {
+            positive("body.pitch_inertia".into(), i)?;
+        }
+        if self.corners.is_empty() {
+            return Err(invalid("corners", "at least one corner is required"));
+        }
+        for (i, c) in self.corners.iter().enumerate() {
+            if c.name.trim().is_empty() {
+                return Err(invalid(format!("corners[{i}].name"), "must not be empty"));
+            }
+            if self.corners[..i].iter().any(|d| d.name == c.name) {
+                return Err(invalid(
+                    self.corner_field(i, "name"),
+                    format!("duplicate corner name `{}`", c.name),
+                ));
+            }
+            finite(self.corner_field(i, "x"), c.x)?;
+            finite(self.corner_field(i, "y"), c.y)?;
+            positive(self.corner_field(i, "unsprung_mass"), c.unsprung_mass)?;
+            if !(c.tyre_stiffness.is_finite() && c.tyre_stiffness > 0.0) {
+                return Err(invalid(
+                    self.corner_field(i, "tyre_stiffness"),
+                    format!(
+                        "every corner needs a tyre: must be finite and > 0, got {}",
+                        c.tyre_stiffness
+                    ),
+                ));
+            }
+            nonnegative(self.corner_field(i, "tyre_damping"), c.tyre_damping)?;
+            nonnegative(self.corner_field(i, "spring"), c.spring)?;
+            nonnegative(self.corner_field(i, "damper"), c.damper)?;
+        }
+        for (i, s) in self.seats.iter().enumerate() {
+            let f = |name: &str| format!("seats[{i}] ({}).{name}", s.name);
+            if s.name.trim().is_empty() {
+                return Err(invalid(format!("seats[{i}].name"), "must not be empty"));
+            }
+            positive(f("mass"), s.mass)?;
+            positive(f("stiffness"), s.stiffness)?;
+            nonnegative(f("damping"), s.damping)?;
+            finite(f("x"), s.x)?;
+            finite(f("y"), s.y)?;
+        }
+        let ys = distinct(self.corners.iter().map(|c| c.y));
+        let xs = distinct(self.corners.iter().map(|c| c.x));
+        match (self.body.roll_inertia.is_some(), ys.len() > 1) {
+            (false, true) => {
+                return Err(invalid(
+                    "body.roll_inertia",
+                    "missing: the corners lie at different y, so the body needs a roll DOF",
+                ))
+            }
+            (true, false) => {
+                return Err(invalid(
+                    "body.roll_inertia",
+                    "given, but all corners share one y: roll would be unrestrained (remove it)",
+                ))
+            }
+            _ => {}
+        }
+        match (self.body.pitch_inertia.is_some(), xs.len() > 1) {
+            (false, true) => {
+                return Err(invalid(
+                    "body.pitch_inertia",
+                    "missing: the corners lie at different x, so the body needs a pitch DOF",
+                ))
+            }
+            (true, false) => {
+                return Err(invalid(
+                    "body.pitch_inertia",
+                    "given, but all corners share one x: pitch would be unrestrained (remove it)",
+                ))
+            }
+            _ => {}
+        }
+        self.corner_axles()?;
+        Ok(())
+    }
+
+    /// Builds the second-order model (eq. 1). Generalized coordinates
+    /// `q = [heave, roll?, pitch?, wheel per corner…, seat per seat…]`; designed springs and
+    /// dampers are absent from `C`, `K` (their forces are `u`); tyre damping enters `C` and `Bv`.
+    pub fn build(&self) -> Result<LinearVehicle> {
+        self.validate()?;
+        let axles = self.corner_axles()?;
+        let has_roll = self.body.roll_inertia.is_some();
+        let has_pitch = self.body.pitch_inertia.is_some();
+        let mut dof_names = vec!["heave".to_string()];
+        let roll_dof = has_roll.then(|| {
+            dof_names.push("roll".into());
+            dof_names.len() - 1
+        });
+        let pitch_dof = has_pitch.then(|| {
+            dof_names.push("pitch".into());
+            dof_names.len() - 1
+        });
+        let nb = dof_names.len();
+        let nc = self.corners.len();
+        let ns = self.seats.len();
+        for c in &self.corners {
+            dof_names.push(format!("wheel {}", c.name));
+        }
+        for s in &self.seats {
+            dof_names.push(format!("seat {}", s.name));
+        }
+        let nq = nb + nc + ns;
+        // Row over q of the vertical displacement of body point (x, y): zb + y φ − x θ.
+        let body_point = |x: f64, y: f64| {
+            let mut t = DVector::zeros(nq);
+            t[0] = 1.0;
+            if let Some(r) = roll_dof {
+                t[r] = y;
+            }
+            if let Some(p) = pitch_dof {
+                t[p] = -x;
+            }
+            t
+        };
+        let mut m = DMatrix::zeros(nq, nq);
+        let mut c = DMatrix::zeros(nq, nq);
+        let mut k = DMatrix::zeros(nq, nq);
+        let mut bu = DMatrix::zeros(nq, nc);
+        let mut bp = DMatrix::zeros(nq, nc);
+        let mut bv = DMatrix::zeros(nq, nc);
+        let mut cd = DMatrix::zeros(nc, nq);
+        m[(0, 0)] = self.body.mass;
+        if let (Some(r), Some(i)) = (roll_dof, self.body.roll_inertia) {
+            m[(r, r)] = i;
+        }
+        if let (Some(p), Some(i)) = (pitch_dof, self.body.pitch_inertia) {
+            m[(p, p)] = i;
+        }
+        for (i, cor) in self.corners.iter().enumerate() {
+            let w = nb + i;
+            m[(w, w)] = cor.unsprung_mass;
+            // Tyre: force on the wheel kt (q0 − zw) + ct (q̇0 − żw).
+            k[(w, w)] += cor.tyre_stiffness;
+            c[(w, w)] += cor.tyre_damping;
+            bp[(w, i)] = cor.tyre_stiffness;
+            bv[(w, i)] = cor.tyre_damping;
+            // Deflection d = zw − (body point); u pushes the body up and the wheel down.
+            let mut row = -body_point(cor.x, cor.y);
+            row[w] += 1.0;
+            for j in 0..nq {
+                cd[(i, j)] = row[j];
+                bu[(j, i)] = -row[j];
+            }
+        }
+        let mut comfort_points = Vec::new();
+        for (i, s) in self.seats.iter().enumerate() {
+            let p = nb + nc + i;
+            m[(p, p)] = s.mass;
+            // Relative seat displacement r = zp − body point; K += kp v vᵀ, C += cp v vᵀ.
+            let mut v = -body_point(s.x, s.y);
+            v[p] += 1.0;
+            k += s.stiffness * &v * v.transpose();
+            c += s.damping * &v * v.transpose();
+            let mut row = DVector::zeros(nq);
+            row[p] = 1.0;
+            comfort_points.push(ComfortPoint {
+                name: s.name.clone(),
+                row,
+            });
+        }
+        if comfort_points.is_empty() {
+            let mut row = DVector::zeros(nq);
+            row[0] = 1.0;
+            comfort_points.push(ComfortPoint {
+                name: "body".into(),
+                row,
+            });
+        }
+        let loads = self.static_loads_with(&axles)?;
+        let contacts: Vec<RoadContact> = self
+            .corners
+            .iter()
+            .enumerate()
+            .map(|(i, cor)| RoadContact {
+                name: cor.name.clone(),
+                track: self.corner_track(i),
+                axle: axles[i],
+                x: cor.x,
+                wheel_dof: nb + i,
+                tyre_stiffness: cor.tyre_stiffness,
+                static_load: loads[i],
+            })
+            .collect();
+        let channels = self
+            .corners
+            .iter()
+            .enumerate()
+            .map(|(i, cor)| SuspensionChannel {
+                name: cor.name.clone(),
+                contact: i,
+                track: self.corner_track(i),
+                axle: axles[i],
+                nominal_stiffness: cor.spring,
+                nominal_damping: cor.damper,
+            })
+            .collect();
+        let model = LinearVehicle {
+            name: self.name.clone(),
+            dof_names,
+            m,
+            c,
+            k,
+            bu,
+            bp,
+            bv,
+            deflection: cd,
+            channels,
+            contacts,
+            heave_dof: Some(0),
+            roll_dof,
+            pitch_dof,
+            comfort_points,
+        };
+        model.validate()?;
+        // The nominal suspension must restrain every DOF (K + Cdᵀ diag(k) Cd positive definite).
+        let (kn, _) = model.with_nominal_suspension();
+        if kn.cholesky().is_none() {
+            return Err(invalid(
+                "corners[].spring",
+                "with the nominal springs the stiffness matrix is singular: the corners do not restrain every body DOF (a spring of 0 at too many corners?)",
+            ));
+        }
+        Ok(model)
+    }
+
+    /// Static wheel loads (N) per corner, `g = 9.8`: the weights of the body (at `x = 0`) and of
+    /// each seat (at its `x`) are shared among the axles by the lever rule (two axles); with
+    /// three or more axles (statically indeterminate) by the equilibrium of a rigid beam on the
+    /// axles' nominal spring-in-series-with-tyre stiffnesses; with one axle entirely. Each axle's
+    /// share is split equally among its corners; the unsprung weight is added.
+    /// Table 2: 4451.9 N front, 3368.0 N rear per wheel.
+    pub fn static_loads(&self) -> Result<Vec<f64>> {
+        self.validate()?;
+        let axles = self.corner_axles()?;
+        self.static_loads_with(&axles)
+    }
+
+    fn static_loads_with(&self, axles: &[usize]) -> Result<Vec<f64>> {
+        let na = axles.iter().max().map_or(0, |m| m + 1);
+        let mut ax = vec![0.0; na];
+        let mut kax = vec![0.0; na];
+        let mut ncor = vec![0usize; na];
+        for (i, &a) in axles.iter().enumerate() {
+            let c = &self.corners[i];
+            ax[a] = c.x;
+            ncor[a] += 1;
+            kax[a] += if c.spring > 0.0 {
+                c.spring * c.tyre_stiffness / (c.spring + c.tyre_stiffness)
+            } else {
+                0.0
+            };
+        }
+        if kax.iter().any(|&k| k <= 0.0) {
+            kax.iter_mut().for_each(|k| *k = 1.0);
+        }
+        // Axle shares of a unit weight at longitudinal position xw.
+        let shares = |xw: f64| -> Vec<f64> {
+            match na {
+                1 => vec![1.0],
+                2 => {
+                    let l = ax[0] - ax[1];
+                    vec![(xw - ax[1]) / l, (ax[0] - xw) / l]
+                }
+                _ => {
+                    // F_a = k_a (h − x_a t); Σ F_a = 1, Σ F_a x_a = xw.
+                    let s0: f64 = kax.iter().sum();
+                    let s1: f64 = kax.iter().zip(&ax).map(|(k, x)| k * x).sum();
+                    let s2: f64 = kax.iter().zip(&ax).map(|(k, x)| k * x * x).sum();
+                    let det = s0 * s2 - s1 * s1;
+                    // [s0 −s1; s1 −s2] [h; t] = [1; xw]
+                    let h = (-s2 + s1 * xw) / (-det);
+                    let t = (s0 * xw - s1) / (-det);
+                    kax.iter().zip(&ax).map(|(k, x)| k * (h - x * t)).collect()
+                }
+            }
+        };
+        let mut axle_load = vec![0.0; na];
+        let mut add = |w: f64, xw: f64| {
+            for (l, s) in axle_load.iter_mut().zip(shares(xw)) {
+                *l += w * s;
+            }
+        };
+        add(self.body.mass * GRAVITY, 0.0);
+        for s in &self.seats {
+            add(s.mass * GRAVITY, if na > 1 { s.x } else { 0.0 });
+        }
+        let loads: Vec<f64> = axles
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| axle_load[a] / ncor[a] as f64 + self.corners[i].unsprung_mass * GRAVITY)
+            .collect();
+        for (i, &l) in loads.iter().enumerate() {
+            if !(l.is_finite() && l > 0.0) {
+                return Err(invalid(
+                    self.corner_field(i, "x"),
+                    format!("static wheel load {l} N is not positive: the sprung weight lies outside the axles"),
+                ));
+            }
+        }
+        Ok(loads)
+    }
+}
+
+impl VehicleModel for VehicleDescription {
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+    fn linear_model(&self) -> Result<LinearVehicle> {
+        self.build()
+    }
+}

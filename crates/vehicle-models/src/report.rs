@@ -1,0 +1,209 @@
+//! RMS report of a closed loop in physical units (the rows of Table 3).
+
+use crate::error::{Result, VehicleError};
+use crate::plant::{OutputKind, VehiclePlant};
+use crate::structure::axle_label;
+use lti_core::{RealSchur, StateSpace};
+use nalgebra::DMatrix;
+
+/// RMS of one physical output (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputRms {
+    /// Physical output name (see [`crate::PhysicalOutput::name`]).
+    pub name: String,
+    /// SI unit.
+    pub unit: &'static str,
+    /// RMS value (unit white-noise road inputs), SI.
+    pub rms: f64,
+}
+
+/// One row of a Table-3-style report, in display units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportRow {
+    /// Stable key: `h2_norm`, `seat_acceleration` (or `seat_acceleration[<seat>]` with several
+    /// comfort points), `travel_<axle>`, `contact_force_<axle>`, `heave`, `pitch`, `roll`,
+    /// with axle names `front`, `rear` (two axles), `front`, `middle`, `rear` (three),
+    /// `axle1…` (more); with one axle just `travel` / `contact_force`.
+    pub key: String,
+    /// Human-readable label.
+    pub label: String,
+    /// Display unit (`"-"`, `"m/s^2"`, `"mm"`, `"%"`, `"cm/s"`, `"1e-2 rad/s"`).
+    pub unit: &'static str,
+    /// Value in the display unit.
+    pub value: f64,
+}
+
+/// H2 norm, RMS of every physical output, and the Table 3 rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// Closed-loop H2 norm `√J` (eq. 19).
+    pub h2_norm: f64,
+    /// RMS of every physical output, SI.
+    pub outputs: Vec<OutputRms>,
+    /// Table-3 rows: travel averaged over an axle's corners, contact force as the mean over the
+    /// axle's corners of RMS force / static load in %, heave in cm/s, rates in 1e-2 rad/s.
+    pub rows: Vec<ReportRow>,
+}
+
+impl Report {
+    /// The row with key `key`.
+    pub fn row(&self, key: &str) -> Option<f64> {
+        self.rows.iter().find(|r| r.key == key).map(|r| r.value)
+    }
+    /// RMS (SI) of the physical output `name`.
+    pub fn rms(&self, name: &str) -> Option<f64> {
+        self.outputs.iter().find(|o| o.name == name).map(|o| o.rms)
+    }
+}
+
+fn axle_name(a: usize, n: usize) -> String {
+    match axle_label(a, n).as_str() {
+        "" => String::new(),
+        "f" => "_front".into(),
+        "m" => "_middle".into(),
+        "r" => "_rear".into(),
+        s => format!("_axle{s}"),
+    }
+}
+
+/// The closed loop `u = F y` of `plant` (eq. 16) as `(A_c, B_c, C_c)` and its controllability
+/// Gramian; errors with [`VehicleError::Unstable`] when the loop is not stable.
+fn closed_loop(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<(StateSpace, DMatrix<f64>)> {
+    let cl = plant.plant.close_static(f)?;
+    let schur = RealSchur::new(cl.a())?;
+    if !schur.is_stable() {
+        return Err(VehicleError::Unstable {
+            abscissa: schur.spectral_abscissa(),
+        });
+    }
+    let p = schur.solve_lyapunov(&(cl.b() * cl.b().transpose()))?;
+    Ok((cl, p))
+}
+
+/// Evaluates the gain `f` (`nu x 2nu`) on `plant`: H2 norm (infinite when the closed loop has a
+/// direct feedthrough), RMS of every physical output and the Table 3 rows. An unstable loop is
+/// [`VehicleError::Unstable`].
+pub fn report(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<Report> {
+    let (cl, p) = closed_loop(plant, f)?;
+    let h2 = if cl.d().iter().any(|&v| v != 0.0) {
+        f64::INFINITY
+    } else {
+        (cl.c() * &p * cl.c().transpose()).trace().max(0.0).sqrt()
+    };
+    let cpc = &plant.cp + &plant.dp * f * &plant.plant.c2;
+    let cov = &cpc * &p * cpc.transpose();
+    let outputs: Vec<OutputRms> = plant
+        .physical
+        .iter()
+        .enumerate()
+        .map(|(i, o)| OutputRms {
+            name: o.name.clone(),
+            unit: o.unit,
+            rms: cov[(i, i)].max(0.0).sqrt(),
+        })
+        .collect();
+    let v = &plant.vehicle;
+    let mut rows = vec![ReportRow {
+        key: "h2_norm".into(),
+        label: "Total H2 norm".into(),
+        unit: "-",
+        value: h2,
+    }];
+    let ncp = v.comfort_points.len();
+    for (i, o) in plant.physical.iter().enumerate() {
+        if let OutputKind::ComfortAcceleration(pi) = o.kind {
+            let name = &v.comfort_points[pi].name;
+            rows.push(ReportRow {
+                key: if ncp == 1 {
+                    "seat_acceleration".into()
+                } else {
+                    format!("seat_acceleration[{name}]")
+                },
+                label: format!("RMS ISO-weighted acceleration ({name})"),
+                unit: "m/s^2",
+                value: outputs[i].rms,
+            });
+        }
+    }
+    let na = v.n_axles();
+    for a in 0..na {
+        let mut sum = 0.0;
+        let mut cnt = 0.0;
+        for (i, o) in plant.physical.iter().enumerate() {
+            if let OutputKind::Deflection(ch) = o.kind {
+                if v.channels[ch].axle == a {
+                    sum += outputs[i].rms;
+                    cnt += 1.0;
+                }
+            }
+        }
+        if cnt > 0.0 {
+            rows.push(ReportRow {
+                key: format!("travel{}", axle_name(a, na)),
+                label: format!(
+                    "RMS suspension travel{}",
+                    axle_name(a, na).replace('_', " ")
+                ),
+                unit: "mm",
+                value: 1e3 * sum / cnt,
+            });
+        }
+    }
+    for a in 0..na {
+        let mut sum = 0.0;
+        let mut cnt = 0.0;
+        for (i, o) in plant.physical.iter().enumerate() {
+            if let OutputKind::TyreForce(c) = o.kind {
+                if v.contacts[c].axle == a {
+                    sum += outputs[i].rms / v.contacts[c].static_load;
+                    cnt += 1.0;
+                }
+            }
+        }
+        if cnt > 0.0 {
+            rows.push(ReportRow {
+                key: format!("contact_force{}", axle_name(a, na)),
+                label: format!(
+                    "RMS normalized dynamic contact force{}",
+                    axle_name(a, na).replace('_', " ")
+                ),
+                unit: "%",
+                value: 100.0 * sum / cnt,
+            });
+        }
+    }
+    for (i, o) in plant.physical.iter().enumerate() {
+        let (key, label, unit, scale) = match o.kind {
+            OutputKind::HeaveVelocity => ("heave", "RMS heave velocity", "cm/s", 100.0),
+            OutputKind::PitchRate => ("pitch", "RMS pitch rate", "1e-2 rad/s", 100.0),
+            OutputKind::RollRate => ("roll", "RMS roll rate", "1e-2 rad/s", 100.0),
+            _ => continue,
+        };
+        rows.push(ReportRow {
+            key: key.into(),
+            label: label.into(),
+            unit,
+            value: scale * outputs[i].rms,
+        });
+    }
+    // Table 3 order: heave, pitch, roll.
+    let order = |k: &str| match k {
+        "heave" => 0,
+        "pitch" => 1,
+        "roll" => 2,
+        _ => -1,
+    };
+    rows.sort_by_key(|r| order(&r.key));
+    Ok(Report {
+        h2_norm: h2,
+        outputs,
+        rows,
+    })
+}
+
+/// Closed-loop H2 norm `√J` of `plant` with gain `f`; `+∞` when the loop is unstable or has a
+/// direct feedthrough.
+pub fn closed_loop_h2(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<f64> {
+    let cl = plant.plant.close_static(f)?;
+    Ok(lti_core::h2_norm(&cl)?)
+}

@@ -1,0 +1,102 @@
+//! The paper's acceptance test: Table 3 (nominal and optimal passive columns) and the H2 norm
+//! of the Table 2 car at 30 m/s on a class B road, against the values printed in Zuo & Nayfeh
+//! (2003) (external reference), with the conventions of `shared/spec/model.md`.
+
+use nalgebra::DMatrix;
+use vehicle_models::{
+    build_plant, passive_structure_default, preset, report, PlantSpec, Report, RoadSpec, Symmetry,
+    VehiclePlant,
+};
+
+fn plant(pade: usize) -> VehiclePlant {
+    let car = preset("full-car-8dof").unwrap();
+    let spec = PlantSpec {
+        road: RoadSpec {
+            pade_order: pade,
+            ..RoadSpec::paper()
+        },
+        ..PlantSpec::default()
+    };
+    build_plant(&car, &spec).unwrap()
+}
+
+fn gain(p: &VehiclePlant, kf: f64, cf: f64, kr: f64, cr: f64) -> DMatrix<f64> {
+    let s = passive_structure_default(&p.vehicle, Symmetry::LeftRight).unwrap();
+    assert_eq!(s.names(), ["kf", "cf", "kr", "cr"]);
+    let theta = s.structure.theta_from_values(&[kf, cf, kr, cr]).unwrap();
+    use structured_h2::GainStructure;
+    s.structure.gain(&theta).unwrap()
+}
+
+/// `(key, paper value, printed decimals)`.
+fn check(r: &Report, expected: &[(&str, f64)]) {
+    for &(key, want) in expected {
+        let got = r.row(key).unwrap_or_else(|| panic!("missing row {key}"));
+        let rel = (got - want).abs() / want;
+        println!("{key:>22}: {got:.5} paper {want} rel {rel:.2e}");
+        assert!(
+            rel <= 1e-3,
+            "{key}: got {got}, paper {want} (rel {rel:.2e})"
+        );
+    }
+}
+
+#[test]
+fn table3_nominal_and_eq39() {
+    let p = plant(4);
+    assert_eq!(p.plant.n_states(), 28);
+    // (a) nominal design, Table 2.
+    let f_nom = p.vehicle.nominal_gain();
+    assert!((&f_nom - gain(&p, 20984.8, 1306.0, 19121.7, 1470.0)).amax() < 1e-9);
+    let r = report(&p, &f_nom).unwrap();
+    check(
+        &r,
+        &[
+            ("h2_norm", 7.142),
+            ("seat_acceleration", 0.2296),
+            ("travel_front", 6.542),
+            ("travel_rear", 5.186),
+            ("contact_force_front", 9.565),
+            ("contact_force_rear", 12.075),
+            ("heave", 3.693),
+            ("pitch", 0.789),
+            ("roll", 5.195),
+        ],
+    );
+    // (b) eq. (39).
+    let r = report(&p, &gain(&p, 17358.0, 2380.0, 19181.0, 2429.0)).unwrap();
+    check(
+        &r,
+        &[
+            ("h2_norm", 6.652),
+            ("seat_acceleration", 0.2275),
+            ("travel_front", 5.083),
+            ("travel_rear", 3.837),
+            ("contact_force_front", 8.827),
+            ("contact_force_rear", 11.342),
+            ("heave", 3.078),
+            ("pitch", 1.002),
+            ("roll", 4.468),
+        ],
+    );
+}
+
+#[test]
+fn static_loads_table2() {
+    let p = plant(4);
+    let loads: Vec<f64> = p.vehicle.contacts.iter().map(|c| c.static_load).collect();
+    for (l, want) in loads.iter().zip([4451.9, 4451.9, 3368.0, 3368.0]) {
+        assert!((l - want).abs() < 0.05, "{l} vs {want}");
+    }
+}
+
+/// The spec's sensitivity check: nominal H2 norm for Padé orders 2/4/6/8.
+#[test]
+fn pade_order_sensitivity() {
+    for (n, want) in [(2, 7.1237), (4, 7.1420), (6, 7.1451), (8, 7.1451)] {
+        let p = plant(n);
+        assert_eq!(p.plant.n_states(), 20 + 2 * n);
+        let h2 = vehicle_models::closed_loop_h2(&p, &p.vehicle.nominal_gain()).unwrap();
+        assert!((h2 - want).abs() < 1.5e-4, "Padé {n}: {h2} vs {want}");
+    }
+}
