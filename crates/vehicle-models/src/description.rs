@@ -24,14 +24,14 @@ pub struct VehicleDescription {
     /// Model name.
     pub name: String,
     /// Free text describing the model and the provenance of its parameters.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub notes: String,
     /// The sprung body.
     pub body: Body,
     /// Suspension corners (one wheel each), in the order of `u`, `y` and the contact outputs.
     pub corners: Vec<Corner>,
     /// Seats (a mass on a spring and damper to a body point).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub seats: Vec<Seat>,
 }
 

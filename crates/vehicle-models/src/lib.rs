@@ -14,7 +14,7 @@
 //! - [`VehicleModel`]: the trait plant assembly and the passive structure take; implement it to
 //!   add a model the description cannot express.
 //! - [`build_plant`]: the generalized plant ([`VehiclePlant`]); [`passive_structure`]: the
-//!   decentralized gain with left/right ties per axle (eqs. 7-8); [`report`]: H2 norm and the
+//!   decentralized gain with left/right ties per axle (eqs. 7-8); [`report()`]: H2 norm and the
 //!   Table 3 rows of a gain.
 //!
 //! ## Conventions (`../shared/spec/model.md`)

@@ -2,7 +2,7 @@
 //! so `suspension example-config` can print it) and is reachable by name through [`preset`].
 //!
 //! Parameters of the car presets derive from Table 2 of the paper (the 8-DOF full car,
-//! reference [17] there); the three-axle presets use typical values of a 12 t three-axle bus
+//! reference 17 there); the three-axle presets use typical values of a 12 t three-axle bus
 //! or rigid truck, documented in each constructor.
 
 use crate::description::{Body, Corner, Seat, VehicleDescription};

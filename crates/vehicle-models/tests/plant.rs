@@ -293,3 +293,16 @@ fn pade_cascade_matches_closed_form() {
         }
     }
 }
+
+#[test]
+fn unstable_loop_is_an_error_or_infinite_never_nan() {
+    let p = build_plant(&presets::quarter_car(), &PlantSpec::default()).unwrap();
+    let f = dmatrix![-30000.0, 1000.0];
+    assert!(matches!(
+        report(&p, &f),
+        Err(vehicle_models::VehicleError::Unstable { .. })
+    ));
+    assert_eq!(closed_loop_h2(&p, &f).unwrap(), f64::INFINITY);
+    // Wrong gain shape: a dimension error, not a panic.
+    assert!(report(&p, &dmatrix![1.0, 2.0, 3.0]).is_err());
+}
