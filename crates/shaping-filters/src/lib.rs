@@ -1,106 +1,64 @@
 //! # shaping-filters
 //!
 //! Disturbance and weighting models of section 2 of Zuo & Nayfeh (2003), each realized as an
-//! [`lti_core::StateSpace`]: the ISO 8608 road-roughness shaping filter (eqs. 9-12), the Padé
-//! approximation of the wheelbase delay, and the ISO 2631 vertical-comfort weighting (eq. 13).
+//! [`lti_core::StateSpace`] so that a vehicle model can assemble the generalized plant by
+//! interconnection:
 //!
-//! SKELETON: minimal working versions; the issue "shaping-filters" completes them.
+//! - [`road`]: ISO road classes ([`RoadClass`], Table 1), the roughness PSD with a spatial cutoff
+//!   ([`Roughness`], eqs. 9-11) and its shaping filter [`road_filter`] (eq. 12); multi-axle track
+//!   excitation with shared road state ([`track_excitation`]) and the two-track seam
+//!   ([`TwoTrackRoad`]).
+//! - [`delay`]: the `[N/N]` Padé approximation of the wheelbase delay, [`pade_delay`], in a
+//!   balanced realization that stays well scaled up to N = 20.
+//! - [`iso2631`]: comfort weighting of the seat acceleration: the paper's eq. 13
+//!   ([`iso2631_paper`]) and the standard's `Wk`/`Wd` ([`ComfortFilter`]).
+//!
+//! # Conventions
+//!
+//! SI units; speed `V` in m/s, spatial frequency `Ω` in cycle/m, temporal frequency `ω` in
+//! rad/s. Disturbances are unit-intensity white noise, `E[w(t) w(t−τ)] = δ(τ)`. PSDs are the
+//! two-sided, `1/2π`-normalized densities, `σ² = (1/2π)∫_{−∞}^{∞} S(ω) dω`, so that a filter's
+//! squared H2 norm is the variance of its output (details and the caveat for one-sided ISO 8608
+//! data in [`road`]). The road displacement variance is `Gr/(2 Ω0)` at every speed.
+//!
+//! Every filter is strictly proper except the Padé delay (`D = (−1)^N`), which is always
+//! used behind the strictly proper road filter ([`track_excitation`] has `D = 0`).
+//!
+//! # Example
+//!
+//! Class B road at 30 m/s: RMS displacement 12.6 mm under the front and the rear wheel.
+//!
+//! ```
+//! use shaping_filters::{track_excitation, RoadClass, Roughness};
+//! use lti_core::{h2_norm, StateSpace};
+//!
+//! let road = Roughness::from_class(RoadClass::B); // Gr = 16e-7, Ω0 = 0.005 cycle/m
+//! let front = road.filter(30.0)?;
+//! let rms = h2_norm(&front)?; // ‖G‖₂ = √(Gr / (2 Ω0))
+//! assert!((rms - 0.01265).abs() < 1e-5);
+//!
+//! // Front and rear (wheelbase 2.636 m, [4/4] Padé delay): one input, two outputs, 5 states.
+//! let track = track_excitation(&road, 30.0, &[2.636], 4)?;
+//! assert_eq!((track.n_states(), track.n_outputs()), (5, 2));
+//! let rear = StateSpace::strictly_proper(
+//!     track.a().clone(),
+//!     track.b().clone(),
+//!     track.c().rows(1, 1).into_owned(),
+//! )?;
+//! assert!((h2_norm(&rear)? - rms).abs() < 1e-8); // the delay is all-pass
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![deny(missing_docs)]
 
-use lti_core::StateSpace;
-use nalgebra::{dmatrix, DMatrix};
+pub mod delay;
+pub mod error;
+mod interconnect;
+pub mod iso2631;
+pub mod road;
+#[cfg(test)]
+mod testutil;
 
-/// Errors of this crate.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum FilterError {
-    /// A scalar argument is out of range or not finite.
-    #[error("invalid `{what}` = {value}: {reason}")]
-    InvalidParameter {
-        /// Which parameter.
-        what: &'static str,
-        /// The value given.
-        value: f64,
-        /// Why it was rejected.
-        reason: &'static str,
-    },
-    /// Building the state space failed.
-    #[error(transparent)]
-    Lti(#[from] lti_core::LtiError),
-}
-
-/// `Result` with [`FilterError`].
-pub type Result<T, E = FilterError> = std::result::Result<T, E>;
-
-fn positive(what: &'static str, value: f64) -> Result<()> {
-    if !(value.is_finite() && value > 0.0) {
-        return Err(FilterError::InvalidParameter {
-            what,
-            value,
-            reason: "must be finite and > 0",
-        });
-    }
-    Ok(())
-}
-
-/// Road shaping filter `G(s) = √(2π Gr V)/(s + ω0)`, `ω0 = 2π V Ω0` (eq. 12), driven by unit
-/// white noise. `gr` in m²/(cycle/m), `cutoff` Ω0 in cycle/m, `speed` V in m/s.
-pub fn road_filter(gr: f64, cutoff: f64, speed: f64) -> Result<StateSpace> {
-    positive("Gr", gr)?;
-    positive("cutoff", cutoff)?;
-    positive("speed", speed)?;
-    let w0 = 2.0 * std::f64::consts::PI * speed * cutoff;
-    let g = (2.0 * std::f64::consts::PI * gr * speed).sqrt();
-    Ok(StateSpace::strictly_proper(
-        dmatrix![-w0],
-        dmatrix![g],
-        dmatrix![1.0],
-    )?)
-}
-
-/// `[N/N]` Padé approximation of `e^{-sT}` as a state space (companion form; SKELETON).
-pub fn pade_delay(order: usize, delay: f64) -> Result<StateSpace> {
-    if order == 0 {
-        return Err(FilterError::InvalidParameter {
-            what: "order",
-            value: 0.0,
-            reason: "Padé order must be >= 1",
-        });
-    }
-    positive("delay", delay)?;
-    let n = order;
-    // c_k = (2N-k)! N! / ((2N)! k! (N-k)!), den(s) = Σ c_k (sT)^k, num(s) = Σ c_k (-sT)^k.
-    let mut c = vec![1.0f64; n + 1];
-    for k in 1..=n {
-        c[k] = c[k - 1] * ((n - k + 1) as f64) / (((2 * n - k + 1) * k) as f64);
-    }
-    // Monic denominator in s: s^n + a_{n-1} s^{n-1} + ... ; a_k = c_k T^k / (c_n T^n).
-    let lead = c[n] * delay.powi(n as i32);
-    let den: Vec<f64> = (0..n).map(|k| c[k] * delay.powi(k as i32) / lead).collect();
-    let num: Vec<f64> = (0..=n)
-        .map(|k| c[k] * (-delay).powi(k as i32) / lead)
-        .collect();
-    // H = d + (num_low - d den)/den with d = num[n] (= (-1)^n).
-    let d = num[n];
-    let mut a = DMatrix::zeros(n, n);
-    for i in 0..n - 1 {
-        a[(i, i + 1)] = 1.0;
-    }
-    for k in 0..n {
-        a[(n - 1, k)] = -den[k];
-    }
-    let mut b = DMatrix::zeros(n, 1);
-    b[(n - 1, 0)] = 1.0;
-    let cm = DMatrix::from_fn(1, n, |_, k| num[k] - d * den[k]);
-    Ok(StateSpace::new(a, b, cm, dmatrix![d])?)
-}
-
-/// The paper's ISO 2631 approximation `H(s) = (50 s + 500)/(s² + 50 s + 1200)` (eq. 13).
-pub fn iso2631_paper() -> StateSpace {
-    StateSpace::strictly_proper(
-        dmatrix![0.0, 1.0; -1200.0, -50.0],
-        dmatrix![0.0; 1.0],
-        dmatrix![500.0, 50.0],
-    )
-    .expect("constant, valid matrices")
-}
+pub use delay::{pade_coefficients, pade_delay, MAX_PADE_ORDER};
+pub use error::{FilterError, Result};
+pub use iso2631::{iso2631_paper, iso2631_wd, iso2631_wk, ComfortFilter};
+pub use road::{axle_delays, road_filter, track_excitation, RoadClass, Roughness, TwoTrackRoad};
