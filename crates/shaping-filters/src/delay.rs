@@ -135,6 +135,10 @@ fn unit_delay_realization(n: usize) -> Result<StateSpace> {
 /// `[N/N]` Padé approximation of the delay `e^{−s T}` (`order` = N in `1..=MAX_PADE_ORDER`,
 /// `delay` T in s, finite and `> 0`) as a balanced state space with N states, 1 input and
 /// 1 output, `D = (−1)^N`; see the module docs for the realization and its scaling.
+///
+/// Because `D ≠ 0`, the Padé filter must not be driven by white noise directly (its H2 norm is
+/// infinite); in the road model it sits behind the strictly proper road filter (see
+/// [`crate::track_excitation`], whose `D = 0`).
 pub fn pade_delay(order: usize, delay: f64) -> Result<StateSpace> {
     check_order(order)?;
     positive("delay", delay)?;
@@ -377,6 +381,36 @@ mod tests {
             let w = 10f64.powf(-1.0 + 4.0 * i as f64 / 60.0);
             let h = eval(&good, Complex64::new(0.0, w))[(0, 0)];
             assert!((h - rational(n, t, w)).norm() < 1e-12, "ω={w}");
+        }
+    }
+
+    mod props {
+        use super::*;
+        use proptest::prelude::*;
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(48))]
+
+            #[test]
+            fn all_pass_and_exact_feedthrough(n in 1usize..=20, lt in -3.0f64..1.0, f in 0.0f64..3.0) {
+                let t = 10f64.powf(lt);
+                let sys = pade_delay(n, t).unwrap();
+                let wt = f * n as f64;
+                let h = eval(&sys, Complex64::new(0.0, wt / t))[(0, 0)];
+                prop_assert!((h.norm() - 1.0).abs() < 1e-11);
+                prop_assert_eq!(sys.d()[(0, 0)], if n % 2 == 0 { 1.0 } else { -1.0 });
+            }
+
+            #[test]
+            fn gramians_are_identity(n in 1usize..=8, lt in -2.0f64..0.5) {
+                let t = 10f64.powf(lt);
+                let sys = pade_delay(n, t).unwrap();
+                let eye = DMatrix::<f64>::identity(n, n);
+                let p = controllability_gramian(&sys).unwrap();
+                let q = observability_gramian(&sys).unwrap();
+                prop_assert!((p - &eye).amax() < 1e-9);
+                prop_assert!((q - &eye).amax() < 1e-9);
+            }
         }
     }
 }

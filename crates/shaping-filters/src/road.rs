@@ -568,4 +568,22 @@ mod tests {
         let back: Roughness = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(back, r);
     }
+
+    mod props {
+        use super::*;
+        use proptest::prelude::*;
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(48))]
+
+            #[test]
+            fn h2_squared_is_gr_over_two_cutoff(
+                lg in -8.0f64..-3.0, lc in -3.0f64..-1.3, v in 0.5f64..60.0
+            ) {
+                let r = Roughness::new(10f64.powf(lg), 10f64.powf(lc)).unwrap();
+                let h2 = h2_norm(&r.filter(v).unwrap()).unwrap();
+                prop_assert!((h2 * h2 / (r.gr() / (2.0 * r.cutoff())) - 1.0).abs() < 1e-10);
+            }
+        }
+    }
 }
