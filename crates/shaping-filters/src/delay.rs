@@ -18,8 +18,8 @@
 //!    tridiagonal, `S[k, k+1] = 1/(2√((2k+1)(2k+3)))` (Sherman–Morrison on
 //!    `e₁ᵀ(pI − S)⁻¹e₁ = 1/(p + s₁²/(p + s₂²/…))`).
 //! 2. The reciprocal transformation `A = Ã⁻¹`, `B = Ã⁻¹B̃`, `C = −C̃Ã⁻¹`, `D = (−1)^N` returns
-//!    to `x` (`Ã` is a skew matrix plus a rank-one damping, nearly normal, eigenvalues `1/x_i`:
-//!    inverting it is well conditioned).
+//!    to `x` (`Ã`, a skew matrix plus a rank-one damping with eigenvalues `1/x_i`, is well
+//!    conditioned: condition number ≈ 89 at N = 10).
 //! 3. Time scaling `A ← A/T`, `B ← B/√T`, `C ← C/√T`.
 //!
 //! `Ã` satisfies the lossless equations `Ã + Ãᵀ + B̃B̃ᵀ = 0`, `B̃ᵀ + D̃ᵀC̃ = 0`, which the
@@ -34,14 +34,13 @@ use nalgebra::DMatrix;
 
 use crate::error::{positive, FilterError, Result};
 
-/// Largest Padé order accepted.
+/// Largest Padé order accepted (a sanity bound).
 ///
-/// At `N = 20` the coefficients `(2N−k)!/(k!(N−k)!)` of the monic polynomial already span 1
-/// to `40!/20! ≈ 3e29`, so [`pade_coefficients`] (and any use of them, e.g. a transfer-function
-/// evaluation) loses most digits near `ωT ≈ N`; the realization itself would survive higher
-/// orders, but the approximation is already exact to rounding for `ωT` up to about 10 at
-/// `N = 20` (far beyond the suspension bandwidth times any wheelbase delay) and each order adds
-/// a state per delayed axle.
+/// At `N = 20` the approximation is already exact to rounding for `ωT` up to about 10 (phase
+/// error below 1e-14), far beyond the suspension bandwidth times any wheelbase delay, while the
+/// coefficients of [`pade_coefficients`] span 1 to `40!/20! ≈ 3e29` (any use of them in
+/// polynomial form is badly scaled), the condition number of the continued-fraction matrix
+/// grows (≈ 16, 89, 340 at N = 4, 10, 20) and each order adds one state per delayed axle.
 pub const MAX_PADE_ORDER: usize = 20;
 
 fn check_order(order: usize) -> Result<()> {
@@ -56,8 +55,8 @@ fn check_order(order: usize) -> Result<()> {
         return Err(FilterError::InvalidParameter {
             what: "order",
             value: order as f64,
-            reason: "Padé order must be <= 20 (MAX_PADE_ORDER): beyond it the coefficients span \
-                     more than 1e29 and the order buys no accuracy in double precision",
+            reason: "Padé order must be <= 20 (MAX_PADE_ORDER): N = 20 is already exact to \
+                     rounding for ωT up to ~10, and its coefficients span 3e29",
         });
     }
     Ok(())
@@ -118,8 +117,8 @@ fn unit_delay_realization(n: usize) -> Result<StateSpace> {
         at[(k, k + 1)] = s;
         at[(k + 1, k)] = -s;
     }
-    // Ã is a skew matrix plus a rank-one damping: nearly normal with eigenvalues 1/x_i, so
-    // it is well conditioned (‖Ã‖‖Ã⁻¹‖ of order max|x_i|/min|x_i| ≈ 6 for N = 20).
+    // Ã is a skew matrix plus a rank-one damping, well conditioned: ‖Ã‖‖Ã⁻¹‖ ≈ 16, 89, 340
+    // at N = 4, 10, 20 (measured).
     let inv = at.try_inverse().ok_or(FilterError::InvalidParameter {
         what: "order",
         value: n as f64,

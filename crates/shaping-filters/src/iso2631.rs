@@ -7,12 +7,14 @@
 //! Acceleration is a derivative of the mechanical state, but it is not formed by
 //! differentiating: the vehicle model computes it algebraically from its equations of motion,
 //! `q̈ = M⁻¹(−K q − C q̇ + …)`, i.e. as an output row `a = C_a x + D_a u (+ D_aw w)` of the
-//! plant, which may have feedthrough from the suspension forces `u`. That signal is the input of
-//! the comfort filter `ẋ_f = A_f x_f + B_f a`, `z = C_f x_f`. Because every filter here is
-//! **strictly proper** (`D_f = 0`), the weighted output `z` depends on the states only: the
-//! feedthrough `D_a` enters the filter's state equation, never the cost output, so the closed
-//! loop from `w` to `z` keeps `D = 0` and its H2 norm is finite. (A biproper filter, `D_f ≠ 0`,
-//! would put `D_f D_a` into `D12`, and with any `D_aw ≠ 0` make the H2 cost infinite.)
+//! plant, which may have feedthrough from the suspension forces `u` (and, in models where the
+//! road acts on the masses directly, from `w`). That signal is the input of the comfort filter
+//! `ẋ_f = A_f x_f + B_f a`, `z = C_f x_f`. Because every filter here is **strictly proper**
+//! (`D_f = 0`, tested), the weighted output `z` depends on the states only: the feedthroughs
+//! `D_a`, `D_aw` enter the filter's state equation, never the cost output. The generalized
+//! plant thus keeps `D11 = 0` (finite H2 cost for every stabilizing gain) and gets no
+//! contribution to `D12` from the comfort row. A biproper filter (`D_f ≠ 0`) would add
+//! `D_f D_a` to `D12` and `D_f D_aw` to `D11`; the latter makes the H2 cost infinite.
 //!
 //! - [`iso2631_paper`]: `(50 s + 500)/(s² + 50 s + 1200)`, relative degree 1.
 //! - [`iso2631_wk`]: `H_h H_l H_t H_s`, 8 states, numerator degree 5: relative degree 3.

@@ -467,6 +467,23 @@ mod tests {
     }
 
     #[test]
+    fn one_sided_spatial_reading_differs_by_pi() {
+        // Filter output as a one-sided PSD in Hz, S₁(f) = 2|G(j2πf)|², then in cycle/m,
+        // S₁(Ω) = V S₁(VΩ): equals Gr/(π(Ω0² + Ω²)) — the module's "Gr = π Gd" caveat.
+        let r = Roughness::from_class(RoadClass::C)
+            .with_cutoff(0.01)
+            .unwrap();
+        let v = 12.0;
+        let g = r.filter(v).unwrap();
+        for n in [0.0, 0.003, 0.05, 1.0] {
+            let h = eval(&g, Complex64::new(0.0, 2.0 * PI * v * n))[(0, 0)];
+            let one_sided = v * 2.0 * h.norm_sqr();
+            let expect = r.gr() / (PI * (r.cutoff().powi(2) + n * n));
+            assert!((one_sided / expect - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
     fn invalid_parameters_are_rejected() {
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             assert!(matches!(
