@@ -26,8 +26,8 @@
 //! reciprocal transformation and the time scaling preserve: the realization is **balanced**
 //! with both Gramians equal to the identity (an all-pass system's Hankel singular values are
 //! all 1). At `N = 10`, `T = 0.1 s`: entries at most `38/T`, `‖A‖/ρ(A) ≈ 8`, eigenvector
-//! condition number `≈ 1e5` (tested), frequency response equal to the rational form to about
-//! `1e-13`.
+//! condition number `≈ 1e5` (tested), frequency response equal to the rational form within
+//! `1e-12` (both tested).
 
 use lti_core::StateSpace;
 use nalgebra::DMatrix;
