@@ -20,24 +20,28 @@ pub trait GainStructure {
     /// `F(θ)` as a new matrix, checking the length and finiteness of `θ`.
     fn gain(&self, theta: &[f64]) -> Result<DMatrix<f64>> {
         if theta.len() != self.n_params() {
-            return Err(H2Error::InvalidParameters(format!(
-                "expected {} parameters, got {}",
-                self.n_params(),
-                theta.len()
-            )));
+            return Err(H2Error::ParameterCount {
+                expected: self.n_params(),
+                got: theta.len(),
+            });
         }
         if let Some(i) = theta.iter().position(|v| !v.is_finite()) {
-            return Err(H2Error::InvalidParameters(format!(
-                "parameter {} (`{}`) is {}",
-                i,
-                self.param_name(i),
-                theta[i]
-            )));
+            return Err(H2Error::NonFiniteParameter {
+                index: i,
+                name: self.param_name(i),
+                value: theta[i],
+            });
         }
         let (m, p) = self.shape();
         let mut f = DMatrix::zeros(m, p);
         self.gain_into(theta, &mut f);
         Ok(f)
+    }
+
+    /// Physical parameter values `g_i(θ_i)` (for reports). The default is `θ` itself; structures
+    /// with transforms override it.
+    fn physical_values(&self, theta: &[f64]) -> Vec<f64> {
+        theta.to_vec()
     }
 }
 
@@ -157,6 +161,19 @@ impl LinearStructure {
         entries: Vec<(usize, usize, f64)>,
     ) -> Result<usize> {
         let name = name.into();
+        if let Transform::Interval { lo, hi, alpha } = transform {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi && alpha.is_finite() && alpha != 0.0) {
+                return Err(H2Error::InvalidStructure(format!(
+                    "parameter `{name}`: interval transform needs finite lo < hi and a finite \
+                     nonzero alpha, got lo = {lo}, hi = {hi}, alpha = {alpha}"
+                )));
+            }
+        }
+        if entries.is_empty() {
+            return Err(H2Error::InvalidStructure(format!(
+                "parameter `{name}` drives no entry of F"
+            )));
+        }
         for &(r, c, coef) in &entries {
             if r >= self.m || c >= self.p || !coef.is_finite() {
                 return Err(H2Error::InvalidStructure(format!(
@@ -173,6 +190,26 @@ impl LinearStructure {
         Ok(self.params.len() - 1)
     }
 
+    /// A decentralized structure: one free parameter per listed entry `(row, col)` of the
+    /// `m x p` gain, named `"F[row,col]"`, all with `transform`.
+    pub fn decentralized(
+        m: usize,
+        p: usize,
+        entries: &[(usize, usize)],
+        transform: Transform,
+    ) -> Result<Self> {
+        let mut s = Self::new(m, p);
+        for &(r, c) in entries {
+            s.add(format!("F[{r},{c}]"), transform, vec![(r, c, 1.0)])?;
+        }
+        Ok(s)
+    }
+
+    /// The constant part `F0`.
+    pub fn offset(&self) -> &DMatrix<f64> {
+        &self.offset
+    }
+
     /// The parameters, in order.
     pub fn parameters(&self) -> &[Parameter] {
         &self.params
@@ -187,7 +224,8 @@ impl LinearStructure {
             .collect()
     }
 
-    /// `θ` from physical values (inverse transforms).
+    /// `θ` from physical values (inverse transforms). For [`Transform::Square`] the nonnegative
+    /// root is taken, for [`Transform::Interval`] the branch with `|α θ| ≤ π/2`.
     pub fn theta_from_values(&self, values: &[f64]) -> Result<Vec<f64>> {
         if values.len() != self.params.len() {
             return Err(H2Error::InvalidParameters(format!(
@@ -223,6 +261,9 @@ impl GainStructure for LinearStructure {
             }
         }
     }
+    fn physical_values(&self, theta: &[f64]) -> Vec<f64> {
+        self.values(theta)
+    }
     fn pullback(&self, theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]) {
         for ((p, &t), gi) in self.params.iter().zip(theta).zip(grad.iter_mut()) {
             let s: f64 = p
@@ -231,6 +272,82 @@ impl GainStructure for LinearStructure {
                 .map(|&(r, c, coef)| coef * dj_df[(r, c)])
                 .sum();
             *gi = s * p.transform.derivative(t);
+        }
+    }
+}
+
+/// Every entry of the `m x p` gain free (static output feedback, the paper's active design of
+/// section 4.2). Parameter `i·p + j` is `F[i,j]` (row-major), named `"F[i,j]"`.
+///
+/// State feedback `u = F x` is the special case of a plant with `C2 = I` (`p = n`):
+/// use [`FullStaticOutputFeedback::state_feedback`] with such a plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FullStaticOutputFeedback {
+    m: usize,
+    p: usize,
+}
+
+impl FullStaticOutputFeedback {
+    /// All `m·p` entries of an `m x p` gain free.
+    pub fn new(m: usize, p: usize) -> Self {
+        Self { m, p }
+    }
+
+    /// State feedback `u = F x` for `n` states and `m` controls: an `m x n` full gain. The plant
+    /// must measure the whole state, `C2 = I` (and `D21 = 0`).
+    pub fn state_feedback(n_states: usize, m: usize) -> Self {
+        Self::new(m, n_states)
+    }
+
+    /// `θ` of a given gain (row-major). Errors on a shape mismatch or non-finite entries.
+    pub fn theta_from_gain(&self, f: &DMatrix<f64>) -> Result<Vec<f64>> {
+        if f.shape() != (self.m, self.p) {
+            return Err(H2Error::DimensionMismatch {
+                what: "F (full static output feedback)",
+                expected: format!("{}x{}", self.m, self.p),
+                got: format!("{}x{}", f.nrows(), f.ncols()),
+            });
+        }
+        let mut theta = Vec::with_capacity(self.m * self.p);
+        for i in 0..self.m {
+            for j in 0..self.p {
+                let v = f[(i, j)];
+                if !v.is_finite() {
+                    return Err(H2Error::NonFiniteParameter {
+                        index: i * self.p + j,
+                        name: format!("F[{i},{j}]"),
+                        value: v,
+                    });
+                }
+                theta.push(v);
+            }
+        }
+        Ok(theta)
+    }
+}
+
+impl GainStructure for FullStaticOutputFeedback {
+    fn n_params(&self) -> usize {
+        self.m * self.p
+    }
+    fn shape(&self) -> (usize, usize) {
+        (self.m, self.p)
+    }
+    fn param_name(&self, i: usize) -> String {
+        format!("F[{},{}]", i / self.p.max(1), i % self.p.max(1))
+    }
+    fn gain_into(&self, theta: &[f64], f: &mut DMatrix<f64>) {
+        for i in 0..self.m {
+            for j in 0..self.p {
+                f[(i, j)] = theta[i * self.p + j];
+            }
+        }
+    }
+    fn pullback(&self, _theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]) {
+        for i in 0..self.m {
+            for j in 0..self.p {
+                grad[i * self.p + j] = dj_df[(i, j)];
+            }
         }
     }
 }

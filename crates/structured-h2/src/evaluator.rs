@@ -1,0 +1,491 @@
+//! Cost and gradient of the structured H2 problem (eqs. 22-27) with workspaces owned by an
+//! [`Evaluator`], so that repeated evaluations allocate nothing.
+//!
+//! For the plant of eq. (14), extended by `D11`/`D21` (`D22 = 0` is required), and `u = F(θ) y`:
+//!
+//! ```text
+//! Ac = A + B2 F C2,  Bc = B1 + B2 F D21,  Cc = C1 + D12 F C2,  Dc = D11 + D12 F D21
+//! Ac L + L Acᵀ + Bc Bcᵀ = 0                  (eq. 27, L = controllability Gramian, eq. 20)
+//! Acᵀ K + K Ac + Ccᵀ Cc = 0                  (eq. 22/26, K = observability Gramian, eq. 21)
+//! J = trace(Cc L Ccᵀ) = trace(Bcᵀ K Bc)      (eqs. 19, 23)
+//! ∂J/∂F = 2 (B2ᵀ K + D12ᵀ Cc) L C2ᵀ + 2 B2ᵀ K Bc D21ᵀ      (eq. 25, plus the D21 term)
+//! ```
+//!
+//! `J = +∞` when `Ac` is not Hurwitz or `Dc ≠ 0` (Theorem 1). The factor 2 of eq. (25) is
+//! confirmed by the finite-difference property tests. With `D21 = 0` the last term vanishes and
+//! `2 (B2ᵀ K + D12ᵀ Cc) L C2ᵀ = 2 (D12ᵀ D12 F C2 + D12ᵀ C1 + B2ᵀ K) L C2ᵀ` is eq. (25) verbatim.
+
+use crate::structure::GainStructure;
+use crate::{H2Error, Result};
+use lti_core::{GeneralizedPlant, LyapunovWorkspace, RealSchur};
+use nalgebra::DMatrix;
+
+/// A differentiable objective over the parameters of a gain structure: what the optimizer
+/// ([`crate::optimize`]) and the start search ([`crate::find_stabilizing_start`]) need.
+///
+/// Implemented by [`Evaluator`] (one plant) and [`crate::MultiModel`] (a weighted sum).
+pub trait Objective {
+    /// The gain structure the parameters belong to.
+    fn structure(&self) -> &dyn GainStructure;
+    /// Cost only (`+∞` when the closed loop is not stable).
+    fn cost(&mut self, theta: &[f64]) -> Result<f64>;
+    /// Cost and `∂J/∂θ` (written into `grad`, length `n_params`). When the cost is `+∞` the
+    /// gradient is set to zero (it is undefined there).
+    fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64>;
+    /// Largest real part of the closed-loop eigenvalues (the maximum over all models).
+    fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64>;
+    /// Number of parameters.
+    fn n_params(&self) -> usize {
+        self.structure().n_params()
+    }
+}
+
+/// What the last evaluation left in the workspaces (lets a gradient request at the point of the
+/// last cost-only evaluation reuse its Schur factorization and `L`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Cached {
+    Nothing,
+    /// `Ac`, `Bc`, `Cc`, its Schur form and `L` are valid for `last_theta`, and the loop is stable.
+    CostStable,
+}
+
+/// Evaluates `J(θ)` and `∂J/∂θ` for one plant and one gain structure, reusing its workspaces.
+///
+/// One real Schur factorization of `Ac` per new `θ`; a cost-only evaluation solves one Lyapunov
+/// equation (for `L`), a gradient evaluation solves the second one (for `K`) on the same
+/// factorization. Calling [`Evaluator::cost_and_gradient`] at the `θ` of the preceding
+/// [`Evaluator::cost`] call reuses that work (this is how line-search trial points stay cheap).
+///
+/// ```
+/// use lti_core::{nalgebra::dmatrix, GeneralizedPlant};
+/// use structured_h2::{Evaluator, LinearStructure, Transform};
+/// // ẋ = −x + w + u, z = [x; u], y = x, u = f x:  J(f) = (1 + f²) / (−2(−1 + f))
+/// let plant = GeneralizedPlant::from_eq14(
+///     dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0],
+///     dmatrix![1.0; 0.0], dmatrix![0.0; 1.0], dmatrix![1.0],
+/// )?;
+/// let mut s = LinearStructure::new(1, 1);
+/// s.add("f", Transform::Free, vec![(0, 0, 1.0)])?;
+/// let mut ev = Evaluator::new(&plant, &s)?;
+/// let j = ev.cost(&[-0.5])?;
+/// assert!((j - 1.25 / 3.0).abs() < 1e-12);
+/// assert_eq!(ev.cost(&[2.0])?, f64::INFINITY); // destabilizing gain
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub struct Evaluator<'a> {
+    plant: &'a GeneralizedPlant,
+    structure: &'a dyn GainStructure,
+    has_d21: bool,
+    /// `D11 ≠ 0` or (`D12 ≠ 0` and `D21 ≠ 0`): `Dc` must be checked at every `θ`.
+    check_dc: bool,
+    f: DMatrix<f64>,
+    /// `B2 F` (n x p).
+    b2f: DMatrix<f64>,
+    /// `D12 F` (nz x p).
+    d12f: DMatrix<f64>,
+    ac: DMatrix<f64>,
+    bc: DMatrix<f64>,
+    /// `Bcᵀ` (nw x n).
+    bct: DMatrix<f64>,
+    cc: DMatrix<f64>,
+    dc: DMatrix<f64>,
+    /// `C2ᵀ` (n x p).
+    c2t: DMatrix<f64>,
+    /// `D21ᵀ` (nw x p).
+    d21t: DMatrix<f64>,
+    schur: Option<RealSchur>,
+    lyap_ws: LyapunovWorkspace,
+    q: DMatrix<f64>,
+    l: DMatrix<f64>,
+    k: DMatrix<f64>,
+    /// `Cc L` (nz x n).
+    ccl: DMatrix<f64>,
+    /// m x n temporaries.
+    mn1: DMatrix<f64>,
+    mn2: DMatrix<f64>,
+    /// m x nw temporary.
+    mw: DMatrix<f64>,
+    /// `∂J/∂F` (m x p).
+    djdf: DMatrix<f64>,
+    last_theta: Vec<f64>,
+    cached: Cached,
+    last_cost: f64,
+    evaluations: usize,
+}
+
+impl std::fmt::Debug for Evaluator<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Evaluator")
+            .field("n_states", &self.plant.n_states())
+            .field("n_params", &self.structure.n_params())
+            .field("evaluations", &self.evaluations)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The closed-loop quantities at one `θ` (see [`Evaluator::report`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct H2Report {
+    /// `J = ‖H_zw‖₂²` (eq. 23).
+    pub cost: f64,
+    /// `‖H_zw‖₂ = √J`.
+    pub h2_norm: f64,
+    /// RMS of each cost output `z_i` under unit white noise: `√(Cc L Ccᵀ)_ii`.
+    pub output_rms: Vec<f64>,
+    /// Spectral abscissa of `Ac`.
+    pub abscissa: f64,
+    /// The gain `F(θ)`.
+    pub gain: DMatrix<f64>,
+    /// Physical parameter values ([`GainStructure::physical_values`]).
+    pub values: Vec<f64>,
+}
+
+fn is_zero(m: &DMatrix<f64>) -> bool {
+    m.iter().all(|&v| v == 0.0)
+}
+
+impl<'a> Evaluator<'a> {
+    /// Builds an evaluator. Errors: empty structure ([`H2Error::EmptyStructure`]), structure
+    /// shape ≠ `(n_controls, n_measurements)` ([`H2Error::DimensionMismatch`]), `D22 ≠ 0`
+    /// ([`H2Error::UnsupportedPlant`]), a plant with no states.
+    pub fn new(plant: &'a GeneralizedPlant, structure: &'a dyn GainStructure) -> Result<Self> {
+        if structure.n_params() == 0 {
+            return Err(H2Error::EmptyStructure);
+        }
+        let (m, p) = structure.shape();
+        let (nu, ny) = (plant.n_controls(), plant.n_measurements());
+        if (m, p) != (nu, ny) {
+            return Err(H2Error::DimensionMismatch {
+                what: "gain structure F vs plant (n_controls x n_measurements)",
+                expected: format!("{nu}x{ny}"),
+                got: format!("{m}x{p}"),
+            });
+        }
+        if !plant.d22_is_zero() {
+            return Err(H2Error::UnsupportedPlant(
+                "D22 ≠ 0 (the loop u = F y would need (I − F D22)⁻¹); absorb D22 into the plant"
+                    .into(),
+            ));
+        }
+        let n = plant.n_states();
+        if n == 0 {
+            return Err(H2Error::UnsupportedPlant("the plant has no states".into()));
+        }
+        let (nw, nz) = (plant.n_disturbances(), plant.n_costs());
+        let has_d21 = !is_zero(&plant.d21);
+        let check_dc = !is_zero(&plant.d11) || (has_d21 && !is_zero(&plant.d12));
+        Ok(Self {
+            plant,
+            structure,
+            has_d21,
+            check_dc,
+            f: DMatrix::zeros(m, p),
+            b2f: DMatrix::zeros(n, p),
+            d12f: DMatrix::zeros(nz, p),
+            ac: DMatrix::zeros(n, n),
+            bc: plant.b1.clone(),
+            bct: plant.b1.transpose(),
+            cc: DMatrix::zeros(nz, n),
+            dc: DMatrix::zeros(nz, nw),
+            c2t: plant.c2.transpose(),
+            d21t: plant.d21.transpose(),
+            schur: None,
+            lyap_ws: LyapunovWorkspace::new(n),
+            q: DMatrix::zeros(n, n),
+            l: DMatrix::zeros(n, n),
+            k: DMatrix::zeros(n, n),
+            ccl: DMatrix::zeros(nz, n),
+            mn1: DMatrix::zeros(m, n),
+            mn2: DMatrix::zeros(m, n),
+            mw: DMatrix::zeros(m, nw),
+            djdf: DMatrix::zeros(m, p),
+            last_theta: vec![f64::NAN; structure.n_params()],
+            cached: Cached::Nothing,
+            last_cost: f64::NAN,
+            evaluations: 0,
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &'a GeneralizedPlant {
+        self.plant
+    }
+
+    /// The gain structure.
+    pub fn gain_structure(&self) -> &'a dyn GainStructure {
+        self.structure
+    }
+
+    /// Number of closed-loop factorizations performed so far (one per new `θ`).
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
+    }
+
+    fn check_theta(&self, theta: &[f64]) -> Result<()> {
+        let np = self.structure.n_params();
+        if theta.len() != np {
+            return Err(H2Error::ParameterCount {
+                expected: np,
+                got: theta.len(),
+            });
+        }
+        if let Some(i) = theta.iter().position(|v| !v.is_finite()) {
+            return Err(H2Error::NonFiniteParameter {
+                index: i,
+                name: self.structure.param_name(i),
+                value: theta[i],
+            });
+        }
+        Ok(())
+    }
+
+    /// Forms `F`, `Ac`, `Bc`, `Cc`, `Dc`. Returns `false` when `Dc ≠ 0` (infinite cost).
+    fn form_closed_loop(&mut self, theta: &[f64]) -> bool {
+        let pl = self.plant;
+        self.structure.gain_into(theta, &mut self.f);
+        self.b2f.gemm(1.0, &pl.b2, &self.f, 0.0);
+        self.d12f.gemm(1.0, &pl.d12, &self.f, 0.0);
+        self.ac.copy_from(&pl.a);
+        self.ac.gemm(1.0, &self.b2f, &pl.c2, 1.0);
+        self.cc.copy_from(&pl.c1);
+        self.cc.gemm(1.0, &self.d12f, &pl.c2, 1.0);
+        if self.has_d21 {
+            self.bc.copy_from(&pl.b1);
+            self.bc.gemm(1.0, &self.b2f, &pl.d21, 1.0);
+            self.bct.tr_copy_from(&self.bc);
+        }
+        if self.check_dc {
+            self.dc.copy_from(&pl.d11);
+            self.dc.gemm(1.0, &self.d12f, &pl.d21, 1.0);
+            if !is_zero(&self.dc) {
+                return false;
+            }
+        }
+        true
+    }
+
+    fn factor(&mut self) -> Result<()> {
+        match &mut self.schur {
+            Some(s) => s.refactor(&self.ac)?,
+            None => self.schur = Some(RealSchur::new(&self.ac)?),
+        }
+        self.evaluations += 1;
+        Ok(())
+    }
+
+    fn schur(&self) -> &RealSchur {
+        self.schur.as_ref().expect("factored before use")
+    }
+
+    /// Cost-only core: after it, `cached == CostStable` iff the cost is finite.
+    fn cost_inner(&mut self, theta: &[f64]) -> Result<f64> {
+        self.check_theta(theta)?;
+        if self.cached == Cached::CostStable && self.last_theta.as_slice() == theta {
+            return Ok(self.last_cost);
+        }
+        self.cached = Cached::Nothing;
+        self.last_theta.copy_from_slice(theta);
+        if !self.form_closed_loop(theta) {
+            self.last_cost = f64::INFINITY;
+            return Ok(f64::INFINITY);
+        }
+        self.factor()?;
+        if !self.schur().is_stable() {
+            self.last_cost = f64::INFINITY;
+            return Ok(f64::INFINITY);
+        }
+        // Q = Bc Bcᵀ = (Bcᵀ)ᵀ Bcᵀ;  Ac L + L Acᵀ + Q = 0 (eq. 27).
+        self.q.gemm_tr(1.0, &self.bct, &self.bct, 0.0);
+        let schur = self.schur.as_ref().expect("factored");
+        match schur.solve_lyapunov_into(&self.q, &mut self.l, &mut self.lyap_ws) {
+            Ok(()) => {}
+            // A (numerically) singular Lyapunov operator on a stable Ac means eigenvalues at
+            // the stability boundary: the cost is infinite, not an error.
+            Err(lti_core::LtiError::SingularLyapunov { .. }) => {
+                self.last_cost = f64::INFINITY;
+                return Ok(f64::INFINITY);
+            }
+            Err(e) => return Err(e.into()),
+        }
+        // J = trace(Cc L Ccᵀ) (eq. 19).
+        self.ccl.gemm(1.0, &self.cc, &self.l, 0.0);
+        let j = self.ccl.dot(&self.cc);
+        // A nearly marginal Ac gives a badly conditioned L; a negative or non-finite trace is a
+        // symptom of that, reported as an infinite cost rather than a wrong number.
+        let j = if j.is_finite() && j >= 0.0 {
+            j
+        } else {
+            f64::INFINITY
+        };
+        if j.is_finite() {
+            self.cached = Cached::CostStable;
+        }
+        self.last_cost = j;
+        Ok(j)
+    }
+
+    /// `J(θ)` only (one Schur factorization, one Lyapunov solve). `+∞` when `F(θ)` does not
+    /// stabilize the plant or `D11 + D12 F D21 ≠ 0`. Errors: wrong length, non-finite `θ`,
+    /// numerical breakdown in `lti-core`.
+    pub fn cost(&mut self, theta: &[f64]) -> Result<f64> {
+        self.cost_inner(theta)
+    }
+
+    /// `J(θ)` and `∂J/∂θ` (eqs. 25-31 through [`GainStructure::pullback`]). `grad` must have
+    /// length `n_params`; it is zeroed when the cost is infinite.
+    pub fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        if grad.len() != self.structure.n_params() {
+            return Err(H2Error::ParameterCount {
+                expected: self.structure.n_params(),
+                got: grad.len(),
+            });
+        }
+        let j = self.cost_inner(theta)?;
+        if !j.is_finite() {
+            grad.iter_mut().for_each(|g| *g = 0.0);
+            return Ok(j);
+        }
+        self.gradient_f()?;
+        self.structure.pullback(theta, &self.djdf, grad);
+        Ok(j)
+    }
+
+    /// `∂J/∂F` at the cached stable point, into `self.djdf`.
+    fn gradient_f(&mut self) -> Result<()> {
+        let pl = self.plant;
+        // Q = Ccᵀ Cc;  Acᵀ K + K Ac + Q = 0 (eq. 22).
+        self.q.gemm_tr(1.0, &self.cc, &self.cc, 0.0);
+        let schur = self.schur.as_ref().expect("factored");
+        schur.solve_lyapunov_adjoint_into(&self.q, &mut self.k, &mut self.lyap_ws)?;
+        // mn1 = B2ᵀ K
+        self.mn1.gemm_tr(1.0, &pl.b2, &self.k, 0.0);
+        if self.has_d21 {
+            // ∂J/∂F (D21 part) = 2 B2ᵀ K Bc D21ᵀ
+            self.mw.gemm(1.0, &self.mn1, &self.bc, 0.0);
+            self.djdf.gemm(2.0, &self.mw, &self.d21t, 0.0);
+        } else {
+            self.djdf.fill(0.0);
+        }
+        // mn1 += D12ᵀ Cc; mn2 = mn1 L; ∂J/∂F += 2 mn2 C2ᵀ (eq. 25)
+        self.mn1.gemm_tr(1.0, &pl.d12, &self.cc, 1.0);
+        self.mn2.gemm(1.0, &self.mn1, &self.l, 0.0);
+        self.djdf.gemm(2.0, &self.mn2, &self.c2t, 1.0);
+        Ok(())
+    }
+
+    /// `∂J/∂F` (`m x p`, eq. 25) at `θ`, or `None` when the cost is infinite there.
+    pub fn gain_gradient(&mut self, theta: &[f64]) -> Result<Option<DMatrix<f64>>> {
+        let j = self.cost_inner(theta)?;
+        if !j.is_finite() {
+            return Ok(None);
+        }
+        self.gradient_f()?;
+        Ok(Some(self.djdf.clone()))
+    }
+
+    /// Spectral abscissa of `Ac = A + B2 F(θ) C2` (the maximal real part of its eigenvalues).
+    pub fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64> {
+        self.check_theta(theta)?;
+        self.cached = Cached::Nothing;
+        self.form_closed_loop(theta);
+        self.factor()?;
+        Ok(self.schur().spectral_abscissa())
+    }
+
+    /// The controllability Gramian `L` of the closed loop at `θ` (eq. 27), or `None` when the
+    /// cost is infinite.
+    pub fn controllability_gramian(&mut self, theta: &[f64]) -> Result<Option<DMatrix<f64>>> {
+        let j = self.cost_inner(theta)?;
+        Ok(j.is_finite().then(|| self.l.clone()))
+    }
+
+    /// J, ‖H‖₂ and the RMS of every cost output at `θ` (Table 3 reports these). With an
+    /// infinite cost the RMS values are `+∞` too.
+    pub fn report(&mut self, theta: &[f64]) -> Result<H2Report> {
+        let j = self.cost_inner(theta)?;
+        let abscissa = match &self.schur {
+            Some(s) if j.is_finite() => s.spectral_abscissa(),
+            _ => self.spectral_abscissa(theta)?,
+        };
+        let nz = self.plant.n_costs();
+        let output_rms = if j.is_finite() {
+            (0..nz)
+                .map(|i| self.ccl.row(i).dot(&self.cc.row(i)).max(0.0).sqrt())
+                .collect()
+        } else {
+            vec![f64::INFINITY; nz]
+        };
+        let gain = self.structure.gain(theta)?;
+        Ok(H2Report {
+            cost: j,
+            h2_norm: j.sqrt(),
+            output_rms,
+            abscissa,
+            gain,
+            values: self.structure.physical_values(theta),
+        })
+    }
+
+    /// RMS values of extra (unweighted, physical) outputs `z_p = Cp x + Dp u` under the closed
+    /// loop at `θ`: `z_p = (Cp + Dp F C2) x + Dp F D21 w`, RMS_i = `√((Cp + Dp F C2) L (·)ᵀ)_ii`
+    /// (`+∞` for rows with white-noise feedthrough `Dp F D21 ≠ 0`, and all `+∞` when the loop is
+    /// unstable). `Cp` is `q x n`, `Dp` is `q x n_controls`.
+    pub fn output_rms(
+        &mut self,
+        theta: &[f64],
+        cp: &DMatrix<f64>,
+        dp: &DMatrix<f64>,
+    ) -> Result<Vec<f64>> {
+        let n = self.plant.n_states();
+        let nu = self.plant.n_controls();
+        if cp.ncols() != n {
+            return Err(H2Error::DimensionMismatch {
+                what: "Cp (extra outputs, q x n_states)",
+                expected: format!("{}x{n}", cp.nrows()),
+                got: format!("{}x{}", cp.nrows(), cp.ncols()),
+            });
+        }
+        if dp.shape() != (cp.nrows(), nu) {
+            return Err(H2Error::DimensionMismatch {
+                what: "Dp (extra outputs, q x n_controls)",
+                expected: format!("{}x{nu}", cp.nrows()),
+                got: format!("{}x{}", dp.nrows(), dp.ncols()),
+            });
+        }
+        for (what, m) in [("Cp", cp), ("Dp", dp)] {
+            lti_core::check::finite(what, m)?;
+        }
+        let j = self.cost_inner(theta)?;
+        if !j.is_finite() {
+            return Ok(vec![f64::INFINITY; cp.nrows()]);
+        }
+        let dpf = dp * &self.f;
+        let cpc = cp + &dpf * &self.plant.c2;
+        let feed = &dpf * &self.plant.d21;
+        let cpl = &cpc * &self.l;
+        Ok((0..cp.nrows())
+            .map(|i| {
+                if feed.row(i).iter().any(|&v| v != 0.0) {
+                    f64::INFINITY
+                } else {
+                    cpl.row(i).dot(&cpc.row(i)).max(0.0).sqrt()
+                }
+            })
+            .collect())
+    }
+}
+
+impl Objective for Evaluator<'_> {
+    fn structure(&self) -> &dyn GainStructure {
+        self.structure
+    }
+    fn cost(&mut self, theta: &[f64]) -> Result<f64> {
+        Evaluator::cost(self, theta)
+    }
+    fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        Evaluator::cost_and_gradient(self, theta, grad)
+    }
+    fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64> {
+        Evaluator::spectral_abscissa(self, theta)
+    }
+}

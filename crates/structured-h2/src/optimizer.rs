@@ -1,0 +1,766 @@
+//! Dense BFGS with a Wolfe line search that treats a destabilizing step (`J = +∞`) as too long.
+//!
+//! ## Why not `argmin`
+//! `argmin` 0.11 supports neither nalgebra 0.35 nor faer 0.24 (its math back ends pin older
+//! versions), and its line searches do not treat an infinite cost as "step too long": they need
+//! finite function values at every trial point. The problems here have 4-100 parameters, so a
+//! dense BFGS of ~200 lines is simpler than an adapter layer.
+//!
+//! ## Scaling
+//! The optimizer works in scaled variables `ξ_i = θ_i / s_i` with, by default
+//! ([`Scaling::Start`]), `s_i = |θ0_i|` (or 1 when `θ0_i = 0`). Suspension stiffnesses of
+//! `2e4 N/m` and dampings of `1.5e3 N s/m` then all start at `|ξ_i| = 1`, and `∂J/∂ξ_i =
+//! s_i ∂J/∂θ_i` measures the change of `J` per *relative* change of the parameter, so the
+//! identity is a sensible first inverse-Hessian and one gradient tolerance fits every parameter.
+//!
+//! ## Stopping rules (checked in this order at every accepted point)
+//! 1. [`Termination::GradientTolerance`]: `max_i |∂J/∂ξ_i| ≤ gradient_tolerance · max(1, |J|)`
+//!    (scale-aware, default `1e-8`: converges to the true stationary point).
+//! 2. [`Termination::PaperGradientTolerance`]: every `|∂J/∂θ_i| < tol` with `θ` in the
+//!    structure's units (the paper's rule with `tol = 1e-4`; off by default because it is loose
+//!    in N/m and N s/m).
+//! 3. [`Termination::RelativeDecrease`]: `J_prev − J ≤ relative_decrease_tolerance · max(1, |J|)`.
+//! 4. [`Termination::StepTolerance`]: `‖Δξ‖∞ ≤ step_tolerance · max(1, ‖ξ‖∞)`.
+//! 5. Limits: iterations, evaluations, wall-clock time.
+//!
+//! The line search finds a step satisfying the strong Wolfe conditions (bracketing and zoom,
+//! Nocedal & Wright, Algorithms 3.5-3.6). Trial points are evaluated cost-only; the gradient is
+//! computed only at points that already satisfy sufficient decrease (where the curvature
+//! condition must be checked), reusing that point's Schur factorization. An infinite cost puts
+//! an upper bound on the bracket and the step is bisected. If the evaluation cap of a line search
+//! is reached with a sufficient-decrease point in hand, that point is accepted (weak step);
+//! BFGS updates are skipped when `yᵀs ≤ 1e-10 ‖s‖ ‖y‖` (curvature safeguard), and a failed line
+//! search along a quasi-Newton direction is retried once along steepest descent.
+
+use crate::evaluator::Objective;
+use crate::{H2Error, Result};
+use nalgebra::DMatrix;
+use std::time::{Duration, Instant};
+
+/// How the optimization variables are scaled: `θ_i = s_i ξ_i`.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum Scaling {
+    /// `s_i = |θ0_i|`, or 1 when `θ0_i = 0` (the default).
+    Start,
+    /// No scaling: `s_i = 1`.
+    Unit,
+    /// Given positive finite scales, one per parameter.
+    Custom(Vec<f64>),
+}
+
+/// Optimizer settings. Build with [`Settings::default`] and change fields; validated when the
+/// optimizer starts ([`Settings::validate`]).
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct Settings {
+    /// Scale-aware gradient tolerance: stop when `max_i |∂J/∂ξ_i| ≤ tol · max(1, |J|)` in the
+    /// scaled variables. Default `1e-8`. `0` disables it.
+    pub gradient_tolerance: f64,
+    /// The paper's rule: stop when every `|∂J/∂θ_i| < tol` (`θ` unscaled). Default `None`;
+    /// the paper uses `Some(1e-4)`.
+    pub paper_gradient_tolerance: Option<f64>,
+    /// Stop when `J_prev − J ≤ tol · max(1, |J|)`. Default `1e-15`. `0` disables it except for
+    /// no decrease at all.
+    pub relative_decrease_tolerance: f64,
+    /// Stop when `‖Δξ‖∞ ≤ tol · max(1, ‖ξ‖∞)`. Default `1e-12`.
+    pub step_tolerance: f64,
+    /// Maximum number of BFGS iterations. Default 500.
+    pub max_iterations: usize,
+    /// Maximum number of cost evaluations (closed-loop factorizations). Default 10 000.
+    pub max_evaluations: usize,
+    /// Maximum cost evaluations in one line search. Default 40.
+    pub max_line_search_evaluations: usize,
+    /// Optional wall-clock limit, checked once per iteration. Default `None`.
+    pub time_limit: Option<Duration>,
+    /// Variable scaling. Default [`Scaling::Start`].
+    pub scaling: Scaling,
+    /// Length (in scaled variables, `‖Δξ‖∞`) of the first trial step along steepest descent.
+    /// Default `0.1` (10 % of the starting values).
+    pub initial_step: f64,
+    /// Sufficient-decrease constant `c1` of the Wolfe conditions. Default `1e-4`.
+    pub wolfe_c1: f64,
+    /// Curvature constant `c2` of the strong Wolfe conditions. Default `0.9`.
+    pub wolfe_c2: f64,
+    /// Keep the per-iteration history in the [`Outcome`]. Default `true`.
+    pub record_history: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            gradient_tolerance: 1e-8,
+            paper_gradient_tolerance: None,
+            relative_decrease_tolerance: 1e-15,
+            step_tolerance: 1e-12,
+            max_iterations: 500,
+            max_evaluations: 10_000,
+            max_line_search_evaluations: 40,
+            time_limit: None,
+            scaling: Scaling::Start,
+            initial_step: 0.1,
+            wolfe_c1: 1e-4,
+            wolfe_c2: 0.9,
+            record_history: true,
+        }
+    }
+}
+
+fn bad(field: &'static str, reason: impl Into<String>) -> H2Error {
+    H2Error::InvalidSettings {
+        field,
+        reason: reason.into(),
+    }
+}
+
+impl Settings {
+    /// The paper's stopping rule (every `|∂J/∂θ_i| < 1e-4`) in addition to the defaults.
+    pub fn paper() -> Self {
+        Self {
+            paper_gradient_tolerance: Some(1e-4),
+            ..Self::default()
+        }
+    }
+
+    /// Checks every field (and the scales' length against `n_params`).
+    pub fn validate(&self, n_params: usize) -> Result<()> {
+        let nonneg = |field, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(bad(field, format!("must be finite and >= 0, got {v}")))
+            }
+        };
+        nonneg("gradient_tolerance", self.gradient_tolerance)?;
+        nonneg(
+            "relative_decrease_tolerance",
+            self.relative_decrease_tolerance,
+        )?;
+        nonneg("step_tolerance", self.step_tolerance)?;
+        if let Some(t) = self.paper_gradient_tolerance {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(bad(
+                    "paper_gradient_tolerance",
+                    format!("must be finite and > 0, got {t}"),
+                ));
+            }
+        }
+        if self.max_iterations == 0 {
+            return Err(bad("max_iterations", "must be at least 1"));
+        }
+        if self.max_evaluations < 2 {
+            return Err(bad("max_evaluations", "must be at least 2"));
+        }
+        if self.max_line_search_evaluations < 2 {
+            return Err(bad("max_line_search_evaluations", "must be at least 2"));
+        }
+        if !(self.initial_step.is_finite() && self.initial_step > 0.0) {
+            return Err(bad(
+                "initial_step",
+                format!("must be finite and > 0, got {}", self.initial_step),
+            ));
+        }
+        if !(self.wolfe_c1 > 0.0 && self.wolfe_c1 < self.wolfe_c2 && self.wolfe_c2 < 1.0) {
+            return Err(bad(
+                "wolfe_c1/wolfe_c2",
+                format!(
+                    "need 0 < c1 < c2 < 1, got c1 = {}, c2 = {}",
+                    self.wolfe_c1, self.wolfe_c2
+                ),
+            ));
+        }
+        if let Scaling::Custom(s) = &self.scaling {
+            if s.len() != n_params {
+                return Err(bad(
+                    "scaling",
+                    format!("{} scales for {n_params} parameters", s.len()),
+                ));
+            }
+            if let Some(i) = s.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(bad(
+                    "scaling",
+                    format!("scale {i} is {}, must be finite and > 0", s[i]),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why the optimizer stopped. Not an error: every outcome carries the best point found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Termination {
+    /// The scale-aware gradient criterion held.
+    GradientTolerance,
+    /// The paper's criterion (every `|∂J/∂θ_i| < tol`) held.
+    PaperGradientTolerance,
+    /// The cost no longer decreased by more than the relative tolerance.
+    RelativeDecrease,
+    /// The step became smaller than the step tolerance.
+    StepTolerance,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// The evaluation limit was reached.
+    MaxEvaluations,
+    /// The wall-clock limit was reached.
+    TimeLimit,
+    /// No acceptable step was found, even along steepest descent.
+    LineSearchFailed,
+}
+
+impl Termination {
+    /// `true` for the gradient criteria (a stationary point to the tolerance).
+    pub fn is_converged(&self) -> bool {
+        matches!(
+            self,
+            Termination::GradientTolerance | Termination::PaperGradientTolerance
+        )
+    }
+}
+
+/// One accepted iterate (iteration 0 is the start).
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterationInfo {
+    /// Iteration number.
+    pub iteration: usize,
+    /// Cost `J`.
+    pub cost: f64,
+    /// `max_i |∂J/∂θ_i|` (unscaled, the paper's measure).
+    pub gradient_inf: f64,
+    /// `max_i |∂J/∂ξ_i|` (scaled variables).
+    pub scaled_gradient_inf: f64,
+    /// `‖Δξ‖∞` of the step that led here (0 at iteration 0).
+    pub step_inf: f64,
+    /// Line-search step length `α` (0 at iteration 0).
+    pub step_length: f64,
+    /// Cost evaluations so far.
+    pub evaluations: usize,
+    /// Time since the start.
+    pub elapsed: Duration,
+}
+
+/// Result of [`optimize`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Final parameters `θ` (the best point found).
+    pub theta: Vec<f64>,
+    /// Physical values at `θ` ([`crate::GainStructure::physical_values`]).
+    pub values: Vec<f64>,
+    /// The gain `F(θ)`.
+    pub gain: DMatrix<f64>,
+    /// Objective `J(θ)`.
+    pub cost: f64,
+    /// `√J` (the H2 norm for a single plant).
+    pub h2_norm: f64,
+    /// `∂J/∂θ` at `θ`.
+    pub gradient: Vec<f64>,
+    /// The scales `s_i` used (`θ_i = s_i ξ_i`).
+    pub scales: Vec<f64>,
+    /// BFGS iterations performed.
+    pub iterations: usize,
+    /// Cost evaluations (closed-loop factorizations).
+    pub evaluations: usize,
+    /// Gradient evaluations (each one extra Lyapunov solve).
+    pub gradient_evaluations: usize,
+    /// BFGS updates skipped by the curvature safeguard.
+    pub skipped_updates: usize,
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Accepted iterates (empty when `record_history` is off).
+    pub history: Vec<IterationInfo>,
+}
+
+/// Minimizes `objective` from the stabilizing start `theta0`. See [`optimize_with_observer`].
+pub fn optimize(
+    objective: &mut dyn Objective,
+    theta0: &[f64],
+    settings: &Settings,
+) -> Result<Outcome> {
+    optimize_with_observer(objective, theta0, settings, &mut |_| {})
+}
+
+/// State shared by the line search.
+struct Ctx<'o, 's> {
+    obj: &'o mut dyn Objective,
+    settings: &'s Settings,
+    scales: Vec<f64>,
+    evaluations: usize,
+    gradient_evaluations: usize,
+    /// θ buffer for trial points.
+    theta: Vec<f64>,
+}
+
+impl Ctx<'_, '_> {
+    fn set_theta(&mut self, xi: &[f64], p: &[f64], alpha: f64) {
+        for i in 0..xi.len() {
+            self.theta[i] = self.scales[i] * (xi[i] + alpha * p[i]);
+        }
+    }
+    /// φ(α), cost only.
+    fn phi(&mut self, xi: &[f64], p: &[f64], alpha: f64) -> Result<f64> {
+        self.set_theta(xi, p, alpha);
+        self.evaluations += 1;
+        let f = self.obj.cost(&self.theta)?;
+        Ok(if f.is_nan() { f64::INFINITY } else { f })
+    }
+    /// Scaled gradient at the θ of the last `phi` call (reuses its factorization).
+    fn grad_at_last(&mut self, g_theta: &mut [f64], g_xi: &mut [f64]) -> Result<f64> {
+        self.gradient_evaluations += 1;
+        let theta = std::mem::take(&mut self.theta);
+        let r = self.obj.cost_and_gradient(&theta, g_theta);
+        self.theta = theta;
+        let f = r?;
+        for i in 0..g_xi.len() {
+            g_xi[i] = self.scales[i] * g_theta[i];
+        }
+        Ok(f)
+    }
+}
+
+enum LineSearch {
+    /// A step was accepted; `f`, gradients written to the buffers.
+    Step { alpha: f64, f: f64 },
+    /// No acceptable step; `eval_limit` when the global evaluation cap stopped it.
+    Failed { eval_limit: bool },
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+fn inf_norm(a: &[f64]) -> f64 {
+    a.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// Strong-Wolfe line search along `p` from `xi` (Nocedal & Wright Alg. 3.5/3.6) with `+∞`
+/// treated as an upper bracket. On success the gradient at the accepted point is in
+/// `g_theta`/`g_xi`.
+#[allow(clippy::too_many_arguments)] // Line-search state is passed explicitly on purpose.
+fn line_search(
+    ctx: &mut Ctx<'_, '_>,
+    xi: &[f64],
+    p: &[f64],
+    f0: f64,
+    dphi0: f64,
+    alpha0: f64,
+    g_theta: &mut [f64],
+    g_xi: &mut [f64],
+) -> Result<LineSearch> {
+    let (c1, c2) = (ctx.settings.wolfe_c1, ctx.settings.wolfe_c2);
+    let cap = ctx.settings.max_line_search_evaluations;
+    let max_evals = ctx.settings.max_evaluations;
+    let alpha_max = 1e10 * alpha0.max(1.0);
+    let n = xi.len();
+    // Best sufficient-decrease point with its gradient (the "lo" end of the bracket).
+    let mut lo_alpha = 0.0;
+    let mut lo_f = f0;
+    let mut lo_dphi = dphi0;
+    let mut lo_g_theta = vec![0.0; n];
+    let mut lo_g_xi = vec![0.0; n];
+    let mut hi_alpha;
+    let mut hi_f;
+    let mut used = 0usize;
+    let armijo = |alpha: f64, f: f64| f <= f0 + c1 * alpha * dphi0;
+
+    // Bracketing phase.
+    let mut alpha = alpha0;
+    let mut prev_f = f0;
+    loop {
+        if ctx.evaluations >= max_evals {
+            return Ok(finish_weak(
+                lo_alpha,
+                lo_f,
+                &lo_g_theta,
+                &lo_g_xi,
+                g_theta,
+                g_xi,
+                true,
+            ));
+        }
+        if used >= cap {
+            return Ok(finish_weak(
+                lo_alpha,
+                lo_f,
+                &lo_g_theta,
+                &lo_g_xi,
+                g_theta,
+                g_xi,
+                false,
+            ));
+        }
+        used += 1;
+        let f = ctx.phi(xi, p, alpha)?;
+        if !f.is_finite() || !armijo(alpha, f) || (lo_alpha > 0.0 && f >= prev_f) {
+            hi_alpha = alpha;
+            hi_f = f;
+            break;
+        }
+        ctx.grad_at_last(g_theta, g_xi)?;
+        let dphi = dot(g_xi, p);
+        if dphi.abs() <= -c2 * dphi0 {
+            return Ok(LineSearch::Step { alpha, f });
+        }
+        if dphi >= 0.0 {
+            // Minimum between the previous lo and alpha: alpha becomes lo, old lo becomes hi.
+            hi_alpha = lo_alpha;
+            hi_f = lo_f;
+            lo_alpha = alpha;
+            lo_f = f;
+            lo_dphi = dphi;
+            lo_g_theta.copy_from_slice(g_theta);
+            lo_g_xi.copy_from_slice(g_xi);
+            break;
+        }
+        lo_alpha = alpha;
+        lo_f = f;
+        lo_dphi = dphi;
+        lo_g_theta.copy_from_slice(g_theta);
+        lo_g_xi.copy_from_slice(g_xi);
+        prev_f = f;
+        if alpha >= alpha_max {
+            return Ok(LineSearch::Step { alpha, f });
+        }
+        alpha = (4.0 * alpha).min(alpha_max);
+    }
+
+    // Zoom phase: lo satisfies sufficient decrease (or is 0), hi bounds the step.
+    loop {
+        let width = (hi_alpha - lo_alpha).abs();
+        if width <= 1e-16 * lo_alpha.abs().max(hi_alpha.abs()) || width == 0.0 {
+            return Ok(finish_weak(
+                lo_alpha,
+                lo_f,
+                &lo_g_theta,
+                &lo_g_xi,
+                g_theta,
+                g_xi,
+                false,
+            ));
+        }
+        if ctx.evaluations >= max_evals {
+            return Ok(finish_weak(
+                lo_alpha,
+                lo_f,
+                &lo_g_theta,
+                &lo_g_xi,
+                g_theta,
+                g_xi,
+                true,
+            ));
+        }
+        if used >= cap {
+            return Ok(finish_weak(
+                lo_alpha,
+                lo_f,
+                &lo_g_theta,
+                &lo_g_xi,
+                g_theta,
+                g_xi,
+                false,
+            ));
+        }
+        used += 1;
+        let (a, b) = (lo_alpha.min(hi_alpha), lo_alpha.max(hi_alpha));
+        let trial = if hi_f.is_finite() {
+            // Minimizer of the quadratic through (lo, f_lo, φ'_lo) and (hi, f_hi), safeguarded.
+            let d = hi_alpha - lo_alpha;
+            let denom = 2.0 * (hi_f - lo_f - lo_dphi * d);
+            let q = if denom > 0.0 {
+                lo_alpha - lo_dphi * d * d / denom
+            } else {
+                0.5 * (a + b)
+            };
+            q.clamp(a + 0.1 * (b - a), b - 0.1 * (b - a))
+        } else {
+            // Destabilizing (or otherwise infinite) at hi: bisect towards lo.
+            0.5 * (lo_alpha + hi_alpha)
+        };
+        let f = ctx.phi(xi, p, trial)?;
+        if !f.is_finite() || !armijo(trial, f) || f >= lo_f {
+            hi_alpha = trial;
+            hi_f = f;
+            continue;
+        }
+        ctx.grad_at_last(g_theta, g_xi)?;
+        let dphi = dot(g_xi, p);
+        if dphi.abs() <= -c2 * dphi0 {
+            return Ok(LineSearch::Step { alpha: trial, f });
+        }
+        if dphi * (hi_alpha - lo_alpha) >= 0.0 {
+            hi_alpha = lo_alpha;
+            hi_f = lo_f;
+        }
+        lo_alpha = trial;
+        lo_f = f;
+        lo_dphi = dphi;
+        lo_g_theta.copy_from_slice(g_theta);
+        lo_g_xi.copy_from_slice(g_xi);
+    }
+}
+
+/// Accepts the best sufficient-decrease point found, if any.
+fn finish_weak(
+    lo_alpha: f64,
+    lo_f: f64,
+    lo_g_theta: &[f64],
+    lo_g_xi: &[f64],
+    g_theta: &mut [f64],
+    g_xi: &mut [f64],
+    eval_limit: bool,
+) -> LineSearch {
+    if lo_alpha > 0.0 {
+        g_theta.copy_from_slice(lo_g_theta);
+        g_xi.copy_from_slice(lo_g_xi);
+        LineSearch::Step {
+            alpha: lo_alpha,
+            f: lo_f,
+        }
+    } else {
+        LineSearch::Failed { eval_limit }
+    }
+}
+
+/// Minimizes `objective` by BFGS in scaled variables from the stabilizing start `theta0`,
+/// calling `observer` at the start and after every accepted iteration.
+///
+/// Errors (bad input only): wrong length or non-finite `theta0`, invalid settings, a start that
+/// does not stabilize the loop ([`H2Error::NotStabilizing`]), numerical breakdown. Running out
+/// of iterations, evaluations or time is an [`Outcome`] with the matching [`Termination`].
+pub fn optimize_with_observer(
+    objective: &mut dyn Objective,
+    theta0: &[f64],
+    settings: &Settings,
+    observer: &mut dyn FnMut(&IterationInfo),
+) -> Result<Outcome> {
+    let start = Instant::now();
+    let n = objective.n_params();
+    if n == 0 {
+        return Err(H2Error::EmptyStructure);
+    }
+    settings.validate(n)?;
+    // Length and finiteness of θ0 (names the parameter).
+    objective.structure().gain(theta0)?;
+    let scales: Vec<f64> = match &settings.scaling {
+        Scaling::Start => theta0
+            .iter()
+            .map(|t| if *t == 0.0 { 1.0 } else { t.abs() })
+            .collect(),
+        Scaling::Unit => vec![1.0; n],
+        Scaling::Custom(s) => s.clone(),
+    };
+    let mut xi: Vec<f64> = theta0.iter().zip(&scales).map(|(t, s)| t / s).collect();
+    let mut g_theta = vec![0.0; n];
+    let mut f = objective.cost_and_gradient(theta0, &mut g_theta)?;
+    if !f.is_finite() {
+        let abscissa = objective.spectral_abscissa(theta0)?;
+        if abscissa >= 0.0 {
+            return Err(H2Error::NotStabilizing { abscissa });
+        }
+        return Err(H2Error::UnsupportedPlant(format!(
+            "the cost is infinite at the start although the closed loop is stable (spectral \
+             abscissa {abscissa:e}): D11 + D12 F D21 ≠ 0 or the loop is numerically marginal"
+        )));
+    }
+    let mut ctx = Ctx {
+        obj: objective,
+        settings,
+        scales,
+        evaluations: 1,
+        gradient_evaluations: 1,
+        theta: theta0.to_vec(),
+    };
+    let mut g_xi: Vec<f64> = g_theta
+        .iter()
+        .zip(&ctx.scales)
+        .map(|(g, s)| g * s)
+        .collect();
+    let mut h = DMatrix::<f64>::identity(n, n);
+    let mut h_is_identity = true;
+    let mut first_update = true;
+    let mut history = Vec::new();
+    let mut skipped = 0usize;
+    let mut iterations = 0usize;
+
+    let mut info = IterationInfo {
+        iteration: 0,
+        cost: f,
+        gradient_inf: inf_norm(&g_theta),
+        scaled_gradient_inf: inf_norm(&g_xi),
+        step_inf: 0.0,
+        step_length: 0.0,
+        evaluations: ctx.evaluations,
+        elapsed: start.elapsed(),
+    };
+    observer(&info);
+    if settings.record_history {
+        history.push(info.clone());
+    }
+
+    let grad_converged = |f: f64, g_theta: &[f64], g_xi: &[f64]| -> Option<Termination> {
+        if inf_norm(g_xi) <= settings.gradient_tolerance * f.abs().max(1.0) {
+            return Some(Termination::GradientTolerance);
+        }
+        if let Some(t) = settings.paper_gradient_tolerance {
+            if g_theta.iter().all(|g| g.abs() < t) {
+                return Some(Termination::PaperGradientTolerance);
+            }
+        }
+        None
+    };
+
+    let mut p = vec![0.0; n];
+    let mut new_g_theta = vec![0.0; n];
+    let mut new_g_xi = vec![0.0; n];
+    let mut s = vec![0.0; n];
+    let mut y = vec![0.0; n];
+    let mut hy = vec![0.0; n];
+
+    let termination = 'outer: {
+        if let Some(t) = grad_converged(f, &g_theta, &g_xi) {
+            break 'outer t;
+        }
+        loop {
+            if iterations >= settings.max_iterations {
+                break 'outer Termination::MaxIterations;
+            }
+            if let Some(limit) = settings.time_limit {
+                if start.elapsed() >= limit {
+                    break 'outer Termination::TimeLimit;
+                }
+            }
+            if ctx.evaluations >= settings.max_evaluations {
+                break 'outer Termination::MaxEvaluations;
+            }
+            // Search direction p = −H g, reset to steepest descent if it is not a descent one.
+            let mut result = None;
+            for attempt in 0..2 {
+                if attempt == 1 {
+                    if h_is_identity {
+                        break;
+                    }
+                    h.fill_with_identity();
+                    h_is_identity = true;
+                    first_update = true;
+                }
+                for i in 0..n {
+                    p[i] = -(0..n).map(|j| h[(i, j)] * g_xi[j]).sum::<f64>();
+                }
+                let mut dphi0 = dot(&g_xi, &p);
+                if !(dphi0 < 0.0 && dphi0.is_finite()) {
+                    h.fill_with_identity();
+                    h_is_identity = true;
+                    first_update = true;
+                    for i in 0..n {
+                        p[i] = -g_xi[i];
+                    }
+                    dphi0 = -dot(&g_xi, &g_xi);
+                }
+                let alpha0 = if h_is_identity {
+                    settings.initial_step / inf_norm(&p).max(f64::MIN_POSITIVE)
+                } else {
+                    1.0
+                };
+                match line_search(
+                    &mut ctx,
+                    &xi,
+                    &p,
+                    f,
+                    dphi0,
+                    alpha0,
+                    &mut new_g_theta,
+                    &mut new_g_xi,
+                )? {
+                    LineSearch::Step { alpha, f: fnew } => {
+                        result = Some((alpha, fnew));
+                        break;
+                    }
+                    LineSearch::Failed { eval_limit: true } => {
+                        break 'outer Termination::MaxEvaluations;
+                    }
+                    LineSearch::Failed { eval_limit: false } => {}
+                }
+            }
+            let Some((alpha, fnew)) = result else {
+                break 'outer Termination::LineSearchFailed;
+            };
+            iterations += 1;
+            for i in 0..n {
+                s[i] = alpha * p[i];
+                y[i] = new_g_xi[i] - g_xi[i];
+                xi[i] += s[i];
+            }
+            // BFGS inverse-Hessian update with curvature safeguard.
+            let ys = dot(&y, &s);
+            let (sn, yn) = (dot(&s, &s).sqrt(), dot(&y, &y).sqrt());
+            if ys > 1e-10 * sn * yn && ys.is_finite() {
+                if first_update {
+                    // Nocedal & Wright (6.20): scale H0 = I by yᵀs / yᵀy before the first update.
+                    let gamma = ys / dot(&y, &y);
+                    h.fill_with_identity();
+                    h *= gamma;
+                    first_update = false;
+                }
+                let rho = 1.0 / ys;
+                for i in 0..n {
+                    hy[i] = (0..n).map(|j| h[(i, j)] * y[j]).sum();
+                }
+                let yhy = dot(&y, &hy);
+                let c = rho * rho * yhy + rho;
+                for i in 0..n {
+                    for j in 0..n {
+                        h[(i, j)] += c * s[i] * s[j] - rho * (hy[i] * s[j] + s[i] * hy[j]);
+                    }
+                }
+                h_is_identity = false;
+            } else {
+                skipped += 1;
+            }
+            let fold = f;
+            f = fnew;
+            g_theta.copy_from_slice(&new_g_theta);
+            g_xi.copy_from_slice(&new_g_xi);
+            let step_inf = inf_norm(&s);
+            info = IterationInfo {
+                iteration: iterations,
+                cost: f,
+                gradient_inf: inf_norm(&g_theta),
+                scaled_gradient_inf: inf_norm(&g_xi),
+                step_inf,
+                step_length: alpha,
+                evaluations: ctx.evaluations,
+                elapsed: start.elapsed(),
+            };
+            observer(&info);
+            if settings.record_history {
+                history.push(info.clone());
+            }
+            if let Some(t) = grad_converged(f, &g_theta, &g_xi) {
+                break 'outer t;
+            }
+            if fold - f <= settings.relative_decrease_tolerance * f.abs().max(1.0) {
+                break 'outer Termination::RelativeDecrease;
+            }
+            if step_inf <= settings.step_tolerance * inf_norm(&xi).max(1.0) {
+                break 'outer Termination::StepTolerance;
+            }
+        }
+    };
+
+    let theta: Vec<f64> = xi.iter().zip(&ctx.scales).map(|(x, s)| x * s).collect();
+    let structure = ctx.obj.structure();
+    Ok(Outcome {
+        values: structure.physical_values(&theta),
+        gain: structure.gain(&theta)?,
+        cost: f,
+        h2_norm: f.sqrt(),
+        gradient: g_theta,
+        scales: ctx.scales,
+        iterations,
+        evaluations: ctx.evaluations,
+        gradient_evaluations: ctx.gradient_evaluations,
+        skipped_updates: skipped,
+        termination,
+        history,
+        theta,
+    })
+}
