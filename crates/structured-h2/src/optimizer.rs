@@ -319,8 +319,9 @@ impl Ctx<'_, '_> {
 }
 
 enum LineSearch {
-    /// A step was accepted; `f`, gradients written to the buffers.
-    Step { alpha: f64, f: f64 },
+    /// A step was accepted; `f`, gradients written to the buffers. `approx` marks a step accepted
+    /// by the approximate Wolfe conditions (cost change within round-off).
+    Step { alpha: f64, f: f64, approx: bool },
     /// No acceptable step; `eval_limit` when the global evaluation cap stopped it.
     Failed { eval_limit: bool },
 }
@@ -361,6 +362,11 @@ fn line_search(
     let mut hi_f;
     let mut used = 0usize;
     let armijo = |alpha: f64, f: f64| f <= f0 + c1 * alpha * dphi0;
+    // Approximate Wolfe (Hager & Zhang 2005): near a minimizer the cost change drops below its
+    // round-off, while the directional derivative stays accurate. A trial point whose cost is
+    // within `eps_f` of `f0` is accepted when `σ φ'(0) ≤ φ'(α) ≤ (1 − 2 c1) |φ'(0)|`.
+    let eps_f = 1e-12 * f0.abs().max(f64::MIN_POSITIVE);
+    let near = |f: f64| f.is_finite() && f <= f0 + eps_f;
 
     // Bracketing phase.
     let mut alpha = alpha0;
@@ -390,6 +396,17 @@ fn line_search(
         }
         used += 1;
         let f = ctx.phi(xi, p, alpha)?;
+        if !armijo(alpha, f) && near(f) {
+            ctx.grad_at_last(g_theta, g_xi)?;
+            let dphi = dot(g_xi, p);
+            if dphi >= c2 * dphi0 && dphi <= -(1.0 - 2.0 * c1) * dphi0 {
+                return Ok(LineSearch::Step {
+                    alpha,
+                    f,
+                    approx: true,
+                });
+            }
+        }
         if !f.is_finite() || !armijo(alpha, f) || (lo_alpha > 0.0 && f >= prev_f) {
             hi_alpha = alpha;
             hi_f = f;
@@ -398,7 +415,11 @@ fn line_search(
         ctx.grad_at_last(g_theta, g_xi)?;
         let dphi = dot(g_xi, p);
         if dphi.abs() <= -c2 * dphi0 {
-            return Ok(LineSearch::Step { alpha, f });
+            return Ok(LineSearch::Step {
+                alpha,
+                f,
+                approx: false,
+            });
         }
         if dphi >= 0.0 {
             // Minimum between the previous lo and alpha: alpha becomes lo, old lo becomes hi.
@@ -418,7 +439,11 @@ fn line_search(
         lo_g_xi.copy_from_slice(g_xi);
         prev_f = f;
         if alpha >= alpha_max {
-            return Ok(LineSearch::Step { alpha, f });
+            return Ok(LineSearch::Step {
+                alpha,
+                f,
+                approx: false,
+            });
         }
         alpha = (4.0 * alpha).min(alpha_max);
     }
@@ -476,6 +501,17 @@ fn line_search(
             0.5 * (lo_alpha + hi_alpha)
         };
         let f = ctx.phi(xi, p, trial)?;
+        if !armijo(trial, f) && near(f) {
+            ctx.grad_at_last(g_theta, g_xi)?;
+            let dphi = dot(g_xi, p);
+            if dphi >= c2 * dphi0 && dphi <= -(1.0 - 2.0 * c1) * dphi0 {
+                return Ok(LineSearch::Step {
+                    alpha: trial,
+                    f,
+                    approx: true,
+                });
+            }
+        }
         if !f.is_finite() || !armijo(trial, f) || f >= lo_f {
             hi_alpha = trial;
             hi_f = f;
@@ -484,7 +520,11 @@ fn line_search(
         ctx.grad_at_last(g_theta, g_xi)?;
         let dphi = dot(g_xi, p);
         if dphi.abs() <= -c2 * dphi0 {
-            return Ok(LineSearch::Step { alpha: trial, f });
+            return Ok(LineSearch::Step {
+                alpha: trial,
+                f,
+                approx: false,
+            });
         }
         if dphi * (hi_alpha - lo_alpha) >= 0.0 {
             hi_alpha = lo_alpha;
@@ -514,6 +554,7 @@ fn finish_weak(
         LineSearch::Step {
             alpha: lo_alpha,
             f: lo_f,
+            approx: false,
         }
     } else {
         LineSearch::Failed { eval_limit }
@@ -580,6 +621,7 @@ pub fn optimize_with_observer(
     let mut history = Vec::new();
     let mut skipped = 0usize;
     let mut iterations = 0usize;
+    let mut approx_run = 0usize;
 
     let mut info = IterationInfo {
         iteration: 0,
@@ -670,8 +712,12 @@ pub fn optimize_with_observer(
                     &mut new_g_theta,
                     &mut new_g_xi,
                 )? {
-                    LineSearch::Step { alpha, f: fnew } => {
-                        result = Some((alpha, fnew));
+                    LineSearch::Step {
+                        alpha,
+                        f: fnew,
+                        approx,
+                    } => {
+                        result = Some((alpha, fnew, approx));
                         break;
                     }
                     LineSearch::Failed { eval_limit: true } => {
@@ -680,7 +726,7 @@ pub fn optimize_with_observer(
                     LineSearch::Failed { eval_limit: false } => {}
                 }
             }
-            let Some((alpha, fnew)) = result else {
+            let Some((alpha, fnew, approx)) = result else {
                 break 'outer Termination::LineSearchFailed;
             };
             iterations += 1;
@@ -737,7 +783,13 @@ pub fn optimize_with_observer(
             if let Some(t) = grad_converged(f, &g_theta, &g_xi) {
                 break 'outer t;
             }
-            if fold - f <= settings.relative_decrease_tolerance * f.abs().max(1.0) {
+            // Approximate-Wolfe steps (cost change within round-off) do not count as "no
+            // decrease" unless three come in a row: the gradient is still informative there.
+            approx_run = if approx { approx_run + 1 } else { 0 };
+            let decrease = fold - f;
+            if (!approx && decrease <= settings.relative_decrease_tolerance * f.abs().max(1.0))
+                || approx_run >= 3
+            {
                 break 'outer Termination::RelativeDecrease;
             }
             if step_inf <= settings.step_tolerance * inf_norm(&xi).max(1.0) {

@@ -13,7 +13,7 @@ pub struct StartSearch {
     pub target: f64,
     /// Cap on abscissa evaluations (one Schur factorization each). Default 2000.
     pub max_evaluations: usize,
-    /// Initial simplex size relative to `max(|θ0_i|, 1)`. Default `0.5`.
+    /// Initial simplex size relative to `max(|θ0_i|, 1)`. Default `1.0` (grows 4x at each restart).
     pub initial_size: f64,
 }
 
@@ -22,7 +22,7 @@ impl Default for StartSearch {
         Self {
             target: -1e-3,
             max_evaluations: 2000,
-            initial_size: 0.5,
+            initial_size: 1.0,
         }
     }
 }
@@ -127,8 +127,9 @@ pub fn find_stabilizing_start(
                 })
                 .fold(0.0, f64::max);
             if diam < 1e-10 || (spread.is_finite() && spread <= 1e-14 * best.1.abs().max(1e-300)) {
-                size *= 0.5;
-                if size < 1e-8 {
+                // Collapsed at a (local) minimum of the abscissa: restart with a larger simplex.
+                size *= 4.0;
+                if size > 1e4 {
                     size = options.initial_size;
                 }
                 continue 'restart;

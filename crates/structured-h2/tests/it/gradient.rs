@@ -1,0 +1,90 @@
+//! Analytic gradient (eq. 25 + chain rule, eqs. 28-31, 36) vs central finite differences on
+//! random stable plants and random structures.
+
+use crate::common::*;
+use proptest::prelude::*;
+use structured_h2::{Evaluator, FullStaticOutputFeedback, GainStructure, Transform};
+
+/// Maximum plant order in the property tests (the placeholder Lyapunov kernel is O(n⁶)).
+const NMAX: usize = 12;
+
+fn check_structure_case(seed: u64, transforms: &[u8], d21: bool) {
+    let mut r = rng(seed);
+    let dims = random_dims(&mut r, NMAX);
+    let mut plant = random_plant(&mut r, dims, d21);
+    let (s, theta) = random_structure(&mut r, dims.nu, dims.ny, transforms);
+    make_stabilizing(&mut plant, &gain(&s, &theta));
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let mut g = vec![0.0; theta.len()];
+    let j = ev.cost_and_gradient(&theta, &mut g).unwrap();
+    assert!(j.is_finite() && j > 0.0, "J = {j}");
+    let (fd, hs) = fd_gradient(|t| ev.cost(t).unwrap(), &theta);
+    assert_gradient_close(&g, &fd, &hs, j, &format!("seed {seed}, dims {dims:?}"));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Free parameters: eq. (25) with the factor 2 and the tied-entry chain rule (eqs. 28-31).
+    #[test]
+    fn gradient_matches_fd_free(seed in any::<u64>()) {
+        check_structure_case(seed, &[0], false);
+    }
+
+    /// Square and interval (eq. 36) transforms, mixed with free ones.
+    #[test]
+    fn gradient_matches_fd_transforms(seed in any::<u64>()) {
+        check_structure_case(seed, &[0, 1, 2], false);
+    }
+
+    /// Plants with measurement noise `D21 ≠ 0` (extra term `2 B2ᵀ K Bc D21ᵀ`).
+    #[test]
+    fn gradient_matches_fd_with_d21(seed in any::<u64>()) {
+        check_structure_case(seed, &[0, 1, 2], true);
+    }
+
+    /// Full static output feedback: ∂J/∂F entry by entry.
+    #[test]
+    fn gradient_matches_fd_full_sof(seed in any::<u64>()) {
+        let mut r = rng(seed);
+        let dims = random_dims(&mut r, NMAX);
+        let mut plant = random_plant(&mut r, dims, false);
+        let s = FullStaticOutputFeedback::new(dims.nu, dims.ny);
+        let f = randn(&mut r, dims.nu, dims.ny);
+        make_stabilizing(&mut plant, &f);
+        let theta = s.theta_from_gain(&f).unwrap();
+        prop_assert_eq!(s.gain(&theta).unwrap(), f);
+        let mut ev = Evaluator::new(&plant, &s).unwrap();
+        let mut g = vec![0.0; theta.len()];
+        let j = ev.cost_and_gradient(&theta, &mut g).unwrap();
+        let (fd, hs) = fd_gradient(|t| ev.cost(t).unwrap(), &theta);
+        assert_gradient_close(&g, &fd, &hs, j, &format!("seed {seed}"));
+        // gain_gradient gives the same numbers as a matrix.
+        let gf = ev.gain_gradient(&theta).unwrap().unwrap();
+        for i in 0..dims.nu {
+            for k in 0..dims.ny {
+                prop_assert_eq!(gf[(i, k)], g[i * dims.ny + k]);
+            }
+        }
+    }
+
+    /// Transform chain rule: g'(θ) against a central difference of g.
+    #[test]
+    fn transform_derivatives(seed in any::<u64>(), theta in -3.0f64..3.0) {
+        let mut r = rng(seed);
+        for t in [0u8, 1, 2, 3] {
+            let tr = random_transform(&mut r, &[t]);
+            let h = 1e-6;
+            let fd = (tr.apply(theta + h) - tr.apply(theta - h)) / (2.0 * h);
+            let expect = if matches!(tr, Transform::Fixed) { 0.0 } else { fd };
+            prop_assert!((tr.derivative(theta) - expect).abs() <= 1e-7 * (1.0 + expect.abs()),
+                "{:?}: {} vs {}", tr, tr.derivative(theta), expect);
+            // The inverse lands on the principal branch and reproduces the value.
+            if !matches!(tr, Transform::Fixed) {
+                let v = tr.apply(theta);
+                let back = tr.inverse(v).unwrap();
+                prop_assert!((tr.apply(back) - v).abs() <= 1e-12 * (1.0 + v.abs()));
+            }
+        }
+    }
+}

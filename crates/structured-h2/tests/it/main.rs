@@ -1,0 +1,15 @@
+//! Integration tests of `structured-h2`, one binary (modules below).
+//!
+//! - `common`: seeded generators of random stable plants and structures.
+//! - `gradient`: analytic gradient vs central finite differences (proptest), transforms.
+//! - `closed_forms`: scalar optimal gain, double-integrator LQR, cost vs `lti_core::h2_norm`.
+//! - `bad_input`: every rejected input and its error.
+//! - `optimizer`: convergence, termination reasons, the `+∞` line-search path, start search.
+//! - `multimodel`: weighted multi-plant objective.
+
+mod bad_input;
+mod closed_forms;
+mod common;
+mod gradient;
+mod multimodel;
+mod optimizer;

@@ -1,0 +1,308 @@
+//! The BFGS optimizer: convergence on known problems, termination reasons, the `+∞`
+//! line-search path, observer and history, and the stabilizing-start search.
+
+use crate::closed_forms::{scalar_optimum, scalar_plant, scalar_structure};
+use crate::common::*;
+use lti_core::nalgebra::{dmatrix, DMatrix};
+use lti_core::GeneralizedPlant;
+use std::time::Duration;
+use structured_h2::{
+    find_stabilizing_start, optimize, optimize_with_observer, Evaluator, FullStaticOutputFeedback,
+    GainStructure, LinearStructure, Objective, Settings, StartSearch, Termination, Transform,
+};
+
+/// Wraps an objective and counts the trial points where the cost was infinite.
+struct CountInfinite<'a, 'b> {
+    inner: &'b mut Evaluator<'a>,
+    infinite: usize,
+    costs: usize,
+    gradients: usize,
+}
+
+impl Objective for CountInfinite<'_, '_> {
+    fn structure(&self) -> &dyn GainStructure {
+        self.inner.gain_structure()
+    }
+    fn cost(&mut self, theta: &[f64]) -> structured_h2::Result<f64> {
+        self.costs += 1;
+        let j = self.inner.cost(theta)?;
+        if j.is_infinite() {
+            self.infinite += 1;
+        }
+        Ok(j)
+    }
+    fn cost_and_gradient(&mut self, theta: &[f64], g: &mut [f64]) -> structured_h2::Result<f64> {
+        self.gradients += 1;
+        self.inner.cost_and_gradient(theta, g)
+    }
+    fn spectral_abscissa(&mut self, theta: &[f64]) -> structured_h2::Result<f64> {
+        self.inner.spectral_abscissa(theta)
+    }
+}
+
+/// A passive-like problem: quarter car with spring k and damper c as feedback on the deflection,
+/// parameters of size 1e3-1e4 (exercises the scaling).
+///
+/// States `x = [zs − zu, vs, zu − zr, vu]`, road velocity `żr = w` (white noise),
+/// `d = zu − zs = −x1`, `u = k d + c ḋ` pushes the body up and the wheel down.
+/// `z = [body acceleration u/ms; 30 (zs − zu); 1e-3 kt (zu − zr)]`.
+fn quarter_car() -> (GeneralizedPlant, LinearStructure, Vec<f64>) {
+    let (ms, mu, kt) = (250.0, 40.0, 1.6e5);
+    let a = dmatrix![
+        0.0, 1.0, 0.0, -1.0;
+        0.0, 0.0, 0.0, 0.0;
+        0.0, 0.0, 0.0, 1.0;
+        0.0, 0.0, -kt / mu, 0.0
+    ];
+    let b1 = dmatrix![0.0; 0.0; -1.0; 0.0];
+    let b2 = dmatrix![0.0; 1.0 / ms; 0.0; -1.0 / mu];
+    let c1 = dmatrix![
+        0.0, 0.0, 0.0, 0.0;
+        30.0, 0.0, 0.0, 0.0;
+        0.0, 0.0, 1e-3 * kt, 0.0
+    ];
+    let d12 = dmatrix![1.0 / ms; 0.0; 0.0];
+    // y = [d; ḋ] = [−x1; −(x2 − x4)].
+    let c2 = dmatrix![-1.0, 0.0, 0.0, 0.0; 0.0, -1.0, 0.0, 1.0];
+    let plant = GeneralizedPlant::from_eq14(a, b1, b2, c1, d12, c2).unwrap();
+    let mut s = LinearStructure::new(1, 2);
+    s.add("k", Transform::Free, vec![(0, 0, 1.0)]).unwrap();
+    s.add("c", Transform::Free, vec![(0, 1, 1.0)]).unwrap();
+    (plant, s, vec![2.0e4, 1.5e3])
+}
+
+#[test]
+fn quarter_car_converges_with_large_parameters() {
+    let (plant, s, theta0) = quarter_car();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let j0 = ev.cost(&theta0).unwrap();
+    assert!(j0.is_finite());
+    let mut calls = 0usize;
+    let out = optimize_with_observer(&mut ev, &theta0, &Settings::default(), &mut |_| calls += 1)
+        .unwrap();
+    assert_eq!(out.termination, Termination::GradientTolerance, "{out:#?}");
+    assert!(out.cost < j0);
+    assert!(out.values.iter().all(|&v| v > 10.0), "{:?}", out.values);
+    assert_eq!(calls, out.history.len());
+    assert_eq!(out.history.len(), out.iterations + 1);
+    for w in out.history.windows(2) {
+        assert!(w[1].cost <= w[0].cost, "history not monotone");
+        assert_eq!(w[1].iteration, w[0].iteration + 1);
+    }
+    // Stationary: scaled gradient tiny; nearby points are not better.
+    let g_scaled: f64 = out
+        .gradient
+        .iter()
+        .zip(&out.scales)
+        .fold(0.0, |m, (g, s)| m.max((g * s).abs()));
+    assert!(g_scaled <= 1e-8 * out.cost.max(1.0));
+    for d in [[1.001, 1.0], [0.999, 1.0], [1.0, 1.001], [1.0, 0.999]] {
+        let t = [out.theta[0] * d[0], out.theta[1] * d[1]];
+        assert!(ev.cost(&t).unwrap() >= out.cost);
+    }
+    // The paper's rule (|∂J/∂θ_i| < tol in N/m, N s/m) fires earlier with a loose tolerance.
+    let mut st = Settings::paper();
+    st.gradient_tolerance = 0.0;
+    st.paper_gradient_tolerance = Some(1e-2 * out.history[0].gradient_inf);
+    let out2 = optimize(&mut ev, &theta0, &st).unwrap();
+    assert_eq!(out2.termination, Termination::PaperGradientTolerance);
+    assert!(out2
+        .gradient
+        .iter()
+        .all(|g| g.abs() < st.paper_gradient_tolerance.unwrap()));
+    assert!(out2.iterations <= out.iterations);
+}
+
+#[test]
+fn limits_are_reported_as_termination_reasons() {
+    let (plant, s, theta0) = quarter_car();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let mut st = Settings::default();
+    st.max_iterations = 1;
+    let out = optimize(&mut ev, &theta0, &st).unwrap();
+    assert_eq!(out.termination, Termination::MaxIterations);
+    assert_eq!(out.iterations, 1);
+    let j0 = ev.cost(&theta0).unwrap();
+    assert!(out.cost < j0);
+
+    let mut st = Settings::default();
+    st.max_evaluations = 3;
+    let out = optimize(&mut ev, &theta0, &st).unwrap();
+    assert_eq!(out.termination, Termination::MaxEvaluations);
+    assert!(out.evaluations <= 3);
+    assert!(out.cost <= j0);
+
+    let mut st = Settings::default();
+    st.time_limit = Some(Duration::ZERO);
+    let out = optimize(&mut ev, &theta0, &st).unwrap();
+    assert_eq!(out.termination, Termination::TimeLimit);
+    assert_eq!(out.theta, theta0);
+
+    let mut st = Settings::default();
+    st.gradient_tolerance = 0.0;
+    st.relative_decrease_tolerance = 1e-6;
+    let out = optimize(&mut ev, &theta0, &st).unwrap();
+    assert_eq!(out.termination, Termination::RelativeDecrease);
+
+    let mut st = Settings::default();
+    st.gradient_tolerance = 0.0;
+    st.relative_decrease_tolerance = 0.0;
+    st.step_tolerance = 1e-3;
+    let out = optimize(&mut ev, &theta0, &st).unwrap();
+    assert_eq!(out.termination, Termination::StepTolerance);
+}
+
+/// Start left of the scalar optimum with a huge first step: the first trial point crosses the
+/// stability boundary `f = −a`, the cost there is `+∞`, the line search backtracks, and the
+/// optimizer still converges.
+#[test]
+fn infinite_cost_trial_points_are_backtracked() {
+    let (a, rho) = (-1.0, 1.0);
+    let plant = scalar_plant(a, rho);
+    let s = scalar_structure();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let (fstar, _) = scalar_optimum(a, rho);
+    let mut counter = CountInfinite {
+        inner: &mut ev,
+        infinite: 0,
+        costs: 0,
+        gradients: 0,
+    };
+    let mut st = Settings::default();
+    st.initial_step = 50.0;
+    let f0 = fstar - 2.0;
+    let out = optimize(&mut counter, &[f0], &st).unwrap();
+    assert!(counter.infinite >= 1, "no infinite trial point was hit");
+    assert_eq!(out.termination, Termination::GradientTolerance);
+    assert!((out.theta[0] - fstar).abs() < 1e-7 * fstar.abs());
+    assert!(out.history.iter().all(|h| h.cost.is_finite()));
+    // Cost-only trial points: fewer gradients than cost evaluations.
+    assert!(
+        counter.gradients < counter.costs,
+        "{} vs {}",
+        counter.gradients,
+        counter.costs
+    );
+}
+
+/// A start close to the stability boundary (abscissa −1e-3) of a random 2-parameter problem.
+#[test]
+fn start_near_stability_boundary_converges() {
+    // ẋ = A x + B1 w + B2 u with A having eigenvalues ±i: u = F y must add damping.
+    let plant = GeneralizedPlant::from_eq14(
+        dmatrix![0.0, 1.0; -1.0, 0.0],
+        dmatrix![0.0; 1.0],
+        dmatrix![0.0; 1.0],
+        dmatrix![1.0, 0.0; 0.0, 0.0],
+        dmatrix![0.0; 0.5],
+        DMatrix::identity(2, 2),
+    )
+    .unwrap();
+    let s = FullStaticOutputFeedback::new(1, 2);
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let theta0 = [0.0, -2e-3]; // Ac = [0 1; −1 −0.002]: abscissa −1e-3
+    assert!((ev.spectral_abscissa(&theta0).unwrap() + 1e-3).abs() < 1e-9);
+    let out = optimize(&mut ev, &theta0, &Settings::default()).unwrap();
+    assert!(out.termination.is_converged(), "{:?}", out.termination);
+    assert!(out.cost < 0.01 * ev.cost(&theta0).unwrap());
+}
+
+#[test]
+fn stabilizing_start_search() {
+    // Scalar a = 1: f = 0 is unstable; any f < −1 stabilizes.
+    let plant = scalar_plant(1.0, 1.0);
+    let s = scalar_structure();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let st = find_stabilizing_start(&mut ev, &[0.0], &StartSearch::default()).unwrap();
+    assert!(st.abscissa <= -1e-3 && st.theta[0] < -1.0, "{st:?}");
+    assert!((st.abscissa - (1.0 + st.theta[0])).abs() < 1e-12);
+    let out = optimize(&mut ev, &st.theta, &Settings::default()).unwrap();
+    assert!((out.theta[0] - scalar_optimum(1.0, 1.0).0).abs() < 1e-6);
+
+    // Random unstable plants with full state feedback (C2 = I): stabilizable, 4-9 gains.
+    for seed in 0..4u64 {
+        let mut r = rng(seed);
+        let n = 3;
+        let m = 1 + (seed as usize % 3);
+        let a = randn(&mut r, n, n) + DMatrix::identity(n, n) * 0.5;
+        let plant = GeneralizedPlant::from_eq14(
+            a,
+            randn(&mut r, n, 1),
+            randn(&mut r, n, m),
+            DMatrix::identity(n, n),
+            DMatrix::zeros(n, m),
+            DMatrix::identity(n, n),
+        )
+        .unwrap();
+        let s = FullStaticOutputFeedback::state_feedback(n, m);
+        let mut ev = Evaluator::new(&plant, &s).unwrap();
+        let theta0 = vec![0.0; n * m];
+        assert!(ev.spectral_abscissa(&theta0).unwrap() > 0.0);
+        let st = find_stabilizing_start(&mut ev, &theta0, &StartSearch::default()).unwrap();
+        assert!(
+            ev.spectral_abscissa(&st.theta).unwrap() <= -1e-3,
+            "seed {seed}"
+        );
+    }
+
+    // An unstabilizable plant: B2 = 0 and A unstable. The search gives up with its best value.
+    let plant = GeneralizedPlant::from_eq14(
+        dmatrix![1.0],
+        dmatrix![1.0],
+        dmatrix![0.0],
+        dmatrix![1.0],
+        dmatrix![0.0],
+        dmatrix![1.0],
+    )
+    .unwrap();
+    let s1 = s_scalar();
+    let mut ev = Evaluator::new(&plant, &s1).unwrap();
+    let mut opts = StartSearch::default();
+    opts.max_evaluations = 50;
+    match find_stabilizing_start(&mut ev, &[0.0], &opts) {
+        Err(structured_h2::H2Error::NoStabilizingStart {
+            best_abscissa,
+            evaluations,
+        }) => {
+            assert!((best_abscissa - 1.0).abs() < 1e-12);
+            assert!(evaluations <= 51);
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+}
+
+fn s_scalar() -> LinearStructure {
+    scalar_structure()
+}
+
+/// Random problems with `D12ᵀ D12 > 0` converge to a stationary point from small gains.
+#[test]
+fn random_problems_converge() {
+    for seed in 0..6u64 {
+        let mut r = rng(100 + seed);
+        let dims = Dims {
+            n: 6,
+            nw: 2,
+            nu: 2,
+            nz: 5,
+            ny: 3,
+        };
+        let mut plant = random_plant(&mut r, dims, false);
+        let (s, theta) = random_structure(&mut r, dims.nu, dims.ny, &[0, 1, 2]);
+        make_stabilizing(&mut plant, &gain(&s, &theta));
+        let mut ev = Evaluator::new(&plant, &s).unwrap();
+        let j0 = ev.cost(&theta).unwrap();
+        let out = optimize(&mut ev, &theta, &Settings::default()).unwrap();
+        assert!(out.cost <= j0, "seed {seed}");
+        assert!(
+            out.termination.is_converged()
+                || (matches!(
+                    out.termination,
+                    Termination::RelativeDecrease | Termination::StepTolerance
+                ) && out.history.last().unwrap().scaled_gradient_inf <= 1e-6 * out.cost),
+            "seed {seed}: {:?} with |g| {}",
+            out.termination,
+            out.history.last().unwrap().scaled_gradient_inf
+        );
+    }
+}
