@@ -44,3 +44,38 @@ pub fn shape(what: &'static str, m: &DMatrix<f64>, rows: usize, cols: usize) -> 
     }
     Ok(())
 }
+
+/// Fails with [`LtiError::NotSymmetric`] unless the square matrix `m` is symmetric within
+/// `rel_tol · max(1, max|mᵢⱼ|)`; reports the worst pair. `m` must already be square.
+pub fn symmetric(what: &'static str, m: &DMatrix<f64>, rel_tol: f64) -> Result<()> {
+    let n = square(what, m)?;
+    let scale = m.iter().fold(1.0_f64, |acc, v| acc.max(v.abs()));
+    let tol = rel_tol * scale;
+    let mut worst = (0, 0, 0.0_f64);
+    for j in 0..n {
+        for i in (j + 1)..n {
+            let diff = (m[(i, j)] - m[(j, i)]).abs();
+            if diff > worst.2 {
+                worst = (i, j, diff);
+            }
+        }
+    }
+    if worst.2 > tol {
+        return Err(LtiError::NotSymmetric {
+            what,
+            row: worst.0,
+            col: worst.1,
+            diff: worst.2,
+            tol,
+        });
+    }
+    Ok(())
+}
+
+/// Fails with [`LtiError::Empty`] when `m` has no rows or no columns.
+pub fn nonempty(what: &'static str, m: &DMatrix<f64>) -> Result<()> {
+    if m.nrows() == 0 || m.ncols() == 0 {
+        return Err(LtiError::Empty { what });
+    }
+    Ok(())
+}

@@ -88,6 +88,38 @@ pub enum LtiError {
         /// Last relative residual or step.
         residual: f64,
     },
+    /// A matrix that must be symmetric is not (beyond a small relative tolerance).
+    #[error("matrix `{what}` must be symmetric: |{what}[({row}, {col})] - {what}[({col}, {row})]| = {diff:e} exceeds {tol:e}")]
+    NotSymmetric {
+        /// Which matrix.
+        what: &'static str,
+        /// Row of the worst offending pair.
+        row: usize,
+        /// Column of the worst offending pair.
+        col: usize,
+        /// Absolute asymmetry found there.
+        diff: f64,
+        /// The tolerance it was compared with.
+        tol: f64,
+    },
+    /// The algebraic Riccati equation has no stabilizing solution (e.g. `(A, B)` is not
+    /// stabilizable, or the Hamiltonian has eigenvalues on the imaginary axis).
+    #[error("Riccati equation has no stabilizing solution: {reason}")]
+    NoStabilizingSolution {
+        /// What was detected.
+        reason: String,
+    },
+    /// A transfer function was evaluated at a point `s` (for a frequency response, `s = jω`)
+    /// that is (numerically) an eigenvalue of `A`, so `(s I − A)` is singular.
+    #[error("transfer function is singular at s = {s} (omega = {} rad/s): s is within {distance:e} of the eigenvalue {eigenvalue} of A", .s.im)]
+    SingularFrequency {
+        /// The evaluation point; `s.im` is the frequency ω in rad/s for a frequency response.
+        s: num_complex::Complex64,
+        /// The nearest eigenvalue of `A`.
+        eigenvalue: num_complex::Complex64,
+        /// Distance from `s` to that eigenvalue.
+        distance: f64,
+    },
     /// An argument outside its allowed range.
     #[error("invalid argument `{what}`: {reason}")]
     InvalidArgument {

@@ -17,11 +17,29 @@ pub fn observability_gramian(sys: &StateSpace) -> Result<DMatrix<f64>> {
     schur.solve_lyapunov_adjoint(&(sys.c().transpose() * sys.c()))
 }
 
-/// The H2 norm `‖H‖₂ = √trace(C P Cᵀ)` (eq. 19).
+/// The H2 norm `‖H‖₂ = √trace(C P Cᵀ)` (eq. 19, with `P` from eq. 20).
 ///
-/// Returns `Ok(f64::INFINITY)` when `A` is not stable or `D ≠ 0` (Theorem 1: the norm is
-/// infinite); errors are reserved for numerical breakdown.
+/// Returns `Ok(f64::INFINITY)` when `A` is not stable (spectral abscissa ≥ 0) or `D ≠ 0`
+/// (Theorem 1: the norm is infinite); errors are reserved for numerical breakdown (Schur
+/// iteration cap, singular Lyapunov equation). A static gain with `D = 0` has norm `0`.
+///
+/// ```
+/// use lti_core::{h2_norm, StateSpace};
+/// use nalgebra::dmatrix;
+/// let unstable = StateSpace::strictly_proper(dmatrix![1.0], dmatrix![1.0], dmatrix![1.0])?;
+/// assert_eq!(h2_norm(&unstable)?, f64::INFINITY);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn h2_norm(sys: &StateSpace) -> Result<f64> {
+    Ok(h2_norm_squared(sys)?.sqrt())
+}
+
+/// The squared H2 norm `‖H‖₂² = trace(C P Cᵀ)` (eq. 19), the quantity the paper minimizes
+/// (the sum of the output variances under unit-intensity white noise).
+///
+/// Same conventions as [`h2_norm`]: `Ok(f64::INFINITY)` when `A` is unstable or `D ≠ 0`.
+/// Tiny negative values from rounding are clipped to `0`.
+pub fn h2_norm_squared(sys: &StateSpace) -> Result<f64> {
     if sys.d().iter().any(|&v| v != 0.0) {
         return Ok(f64::INFINITY);
     }
@@ -34,7 +52,32 @@ pub fn h2_norm(sys: &StateSpace) -> Result<f64> {
     }
     let p = schur.solve_lyapunov(&(sys.b() * sys.b().transpose()))?;
     let j = (sys.c() * p * sys.c().transpose()).trace();
-    Ok(j.max(0.0).sqrt())
+    Ok(j.max(0.0))
+}
+
+/// The steady-state output covariance `E[y yᵀ] = C P Cᵀ` under unit-intensity white noise at
+/// the input (`P` the controllability Gramian, eq. 20). Its diagonal holds the per-output
+/// variances (mean squares); its trace is [`h2_norm_squared`]. Symmetrized exactly.
+///
+/// Errors: [`crate::LtiError::NotStable`] when `A` is not stable;
+/// [`crate::LtiError::InvalidArgument`] when `D ≠ 0` (white noise through `D` has infinite
+/// variance). A static gain with `D = 0` gives the zero matrix.
+pub fn output_covariance(sys: &StateSpace) -> Result<DMatrix<f64>> {
+    if let Some(v) = sys.d().iter().find(|&&v| v != 0.0) {
+        return Err(crate::LtiError::InvalidArgument {
+            what: "D",
+            reason: format!(
+                "output covariance is infinite with a nonzero feedthrough (found D entry {v})"
+            ),
+        });
+    }
+    let p_out = sys.n_outputs();
+    if sys.n_states() == 0 {
+        return Ok(DMatrix::zeros(p_out, p_out));
+    }
+    let p = controllability_gramian(sys)?;
+    let y = sys.c() * p * sys.c().transpose();
+    Ok((&y + y.transpose()) * 0.5)
 }
 
 fn stable_schur(sys: &StateSpace) -> Result<RealSchur> {

@@ -18,16 +18,24 @@
 
 pub mod check;
 pub mod error;
+pub mod freq;
 pub mod h2;
+pub mod interconnect;
 pub mod lyapunov;
 pub mod plant;
+pub mod riccati;
 pub mod schur;
 pub mod statespace;
 
 pub use error::{LtiError, Result};
-pub use h2::{controllability_gramian, h2_norm, observability_gramian};
+pub use freq::{freqresp, logspace, magnitude, max_singular_value, sigma, singular_values};
+pub use h2::{
+    controllability_gramian, h2_norm, h2_norm_squared, observability_gramian, output_covariance,
+};
+pub use interconnect::{append, feedback, parallel, series, FeedbackSign};
 pub use lyapunov::{solve_lyapunov, LyapunovWorkspace};
 pub use plant::GeneralizedPlant;
+pub use riccati::{care, care_with_cross, lqr, CareSolution};
 pub use schur::RealSchur;
 pub use statespace::StateSpace;
 

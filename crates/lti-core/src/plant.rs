@@ -110,6 +110,71 @@ impl GeneralizedPlant {
         )
     }
 
+    /// Splits a state-space system with inputs `[w; u]` (`nw + nu`) and outputs `[z; y]`
+    /// (`nz + ny`) into the nine blocks of a generalized plant.
+    ///
+    /// Errors with [`crate::LtiError::DimensionMismatch`] when `nw + nu` is not the number of
+    /// inputs of `sys` or `nz + ny` not its number of outputs.
+    pub fn from_state_space_partition(
+        sys: &StateSpace,
+        nw: usize,
+        nu: usize,
+        nz: usize,
+        ny: usize,
+    ) -> Result<Self> {
+        let (m, p) = (sys.n_inputs(), sys.n_outputs());
+        if nw + nu != m {
+            return Err(crate::LtiError::DimensionMismatch {
+                what: "GeneralizedPlant partition: inputs nw + nu of sys",
+                expected: format!("{nw} + {nu} = {}", nw + nu),
+                got: m.to_string(),
+            });
+        }
+        if nz + ny != p {
+            return Err(crate::LtiError::DimensionMismatch {
+                what: "GeneralizedPlant partition: outputs nz + ny of sys",
+                expected: format!("{nz} + {ny} = {}", nz + ny),
+                got: p.to_string(),
+            });
+        }
+        let (b, c, d) = (sys.b(), sys.c(), sys.d());
+        Ok(Self {
+            a: sys.a().clone(),
+            b1: b.columns(0, nw).into_owned(),
+            b2: b.columns(nw, nu).into_owned(),
+            c1: c.rows(0, nz).into_owned(),
+            d11: d.view((0, 0), (nz, nw)).into_owned(),
+            d12: d.view((0, nw), (nz, nu)).into_owned(),
+            c2: c.rows(nz, ny).into_owned(),
+            d21: d.view((nz, 0), (ny, nw)).into_owned(),
+            d22: d.view((nz, nw), (ny, nu)).into_owned(),
+        })
+    }
+
+    /// The whole plant as one state-space system with inputs `[w; u]` and outputs `[z; y]`
+    /// (the inverse of [`GeneralizedPlant::from_state_space_partition`]).
+    pub fn to_state_space(&self) -> Result<StateSpace> {
+        let (n, nw, nu, nz, ny) = (
+            self.n_states(),
+            self.n_disturbances(),
+            self.n_controls(),
+            self.n_costs(),
+            self.n_measurements(),
+        );
+        let mut b = DMatrix::zeros(n, nw + nu);
+        b.columns_mut(0, nw).copy_from(&self.b1);
+        b.columns_mut(nw, nu).copy_from(&self.b2);
+        let mut c = DMatrix::zeros(nz + ny, n);
+        c.rows_mut(0, nz).copy_from(&self.c1);
+        c.rows_mut(nz, ny).copy_from(&self.c2);
+        let mut d = DMatrix::zeros(nz + ny, nw + nu);
+        d.view_mut((0, 0), (nz, nw)).copy_from(&self.d11);
+        d.view_mut((0, nw), (nz, nu)).copy_from(&self.d12);
+        d.view_mut((nz, 0), (ny, nw)).copy_from(&self.d21);
+        d.view_mut((nz, nw), (ny, nu)).copy_from(&self.d22);
+        StateSpace::new(self.a.clone(), b, c, d)
+    }
+
     /// Number of states.
     pub fn n_states(&self) -> usize {
         self.a.nrows()

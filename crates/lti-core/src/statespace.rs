@@ -1,8 +1,11 @@
 //! Continuous-time state-space systems `ẋ = A x + B u, y = C x + D u`.
 
 use crate::check;
-use crate::error::Result;
+use crate::error::{LtiError, Result};
+use crate::freq::TransferEvaluator;
+use crate::schur::RealSchur;
 use nalgebra::DMatrix;
+use num_complex::Complex64;
 
 /// A continuous-time LTI system `ẋ = A x + B u`, `y = C x + D u`.
 ///
@@ -81,5 +84,50 @@ impl StateSpace {
     /// The four matrices `(A, B, C, D)`.
     pub fn into_parts(self) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         (self.a, self.b, self.c, self.d)
+    }
+    /// Eigenvalues of `A` (the poles of the system), via [`RealSchur`]. Empty for a static gain.
+    pub fn eigenvalues(&self) -> Result<Vec<Complex64>> {
+        if self.n_states() == 0 {
+            return Ok(Vec::new());
+        }
+        Ok(RealSchur::new(&self.a)?.eigenvalues())
+    }
+
+    /// Largest real part of the eigenvalues of `A` (`-inf` for a static gain).
+    pub fn spectral_abscissa(&self) -> Result<f64> {
+        Ok(self
+            .eigenvalues()?
+            .iter()
+            .map(|l| l.re)
+            .fold(f64::NEG_INFINITY, f64::max))
+    }
+
+    /// `true` when `A` is Hurwitz (every eigenvalue has a negative real part). A static gain
+    /// is stable. Errors only when the eigenvalue computation fails.
+    pub fn is_stable(&self) -> Result<bool> {
+        Ok(self.spectral_abscissa()? < 0.0)
+    }
+
+    /// The transfer matrix `H(s) = C (s I − A)⁻¹ B + D` at one complex point `s` (`p x m`).
+    ///
+    /// Errors: non-finite `s` ([`LtiError::InvalidArgument`]); `s` numerically an eigenvalue
+    /// of `A` ([`LtiError::SingularFrequency`]). For many frequencies use
+    /// [`crate::freqresp`], which computes the eigenvalues once.
+    pub fn transfer_at(&self, s: Complex64) -> Result<DMatrix<Complex64>> {
+        if !(s.re.is_finite() && s.im.is_finite()) {
+            return Err(LtiError::InvalidArgument {
+                what: "s",
+                reason: format!("evaluation point {s} is not finite"),
+            });
+        }
+        TransferEvaluator::new(self)?.eval(s)
+    }
+
+    /// The static (DC) gain `H(0) = D − C A⁻¹ B` (`p x m`).
+    ///
+    /// Errors with [`LtiError::SingularFrequency`] when `A` is (numerically) singular, i.e.
+    /// the system has a pole at `s = 0`.
+    pub fn dc_gain(&self) -> Result<DMatrix<f64>> {
+        Ok(self.transfer_at(Complex64::new(0.0, 0.0))?.map(|z| z.re))
     }
 }
