@@ -1,0 +1,217 @@
+//! CARE / LQR: closed forms, residuals, closed-loop stability and optimality.
+
+use lti_core::nalgebra::{dmatrix, DMatrix};
+use lti_core::{care, care_with_cross, lqr, solve_lyapunov, LtiError, StateSpace};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// ‖Aᵀ P + P A − (P B + N) R⁻¹ (Bᵀ P + Nᵀ) + Q‖_F relative to the terms' sizes.
+fn residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    n: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> f64 {
+    let pbn = p * b + n;
+    let rinv = r.clone().try_inverse().unwrap();
+    let res = a.transpose() * p + p * a - &pbn * &rinv * pbn.transpose() + q;
+    res.norm() / (2.0 * a.norm() * p.norm() + (&pbn * &rinv * pbn.transpose()).norm() + q.norm())
+}
+
+fn abscissa(m: &DMatrix<f64>) -> f64 {
+    StateSpace::strictly_proper(
+        m.clone(),
+        DMatrix::zeros(m.nrows(), 0),
+        DMatrix::zeros(0, m.nrows()),
+    )
+    .unwrap()
+    .spectral_abscissa()
+    .unwrap()
+}
+
+#[test]
+fn scalar_care_matches_closed_form() {
+    // ẋ = a x + b u: p = (a r + √(a² r² + b² q r)) / b², k = b p / r.
+    for (a, b, q, r) in [
+        (-1.0, 1.0, 1.0, 1.0),
+        (2.0, 1.0, 1.0, 1.0),
+        (0.0, 3.0, 2.0, 0.5),
+        (5.0, 0.2, 10.0, 3.0),
+        (-4.0, 2.0, 0.0, 1.0),
+        (1.0, 1.0, 0.0, 1.0),
+        (1e-3, 1e2, 1e-2, 1e-4),
+    ] {
+        let sol = care(&dmatrix![a], &dmatrix![b], &dmatrix![q], &dmatrix![r]).unwrap();
+        let p = (a * r + (a * a * r * r + b * b * q * r).sqrt()) / (b * b);
+        let k = b * p / r;
+        let tol = 1e-10 * p.abs().max(1.0);
+        assert!(
+            (sol.p[(0, 0)] - p).abs() < tol,
+            "a={a}: p {} vs {p}",
+            sol.p[(0, 0)]
+        );
+        assert!(
+            (sol.k[(0, 0)] - k).abs() < 1e-10 * k.abs().max(1.0),
+            "a={a}: k"
+        );
+        let acl = a - b * k;
+        assert!((sol.closed_loop_abscissa - acl).abs() < 1e-9 * acl.abs().max(1.0));
+        assert!(sol.closed_loop_abscissa < 0.0);
+        assert!(sol.residual < 1e-12, "residual {}", sol.residual);
+    }
+}
+
+#[test]
+fn double_integrator_lqr_closed_form() {
+    let a = dmatrix![0.0, 1.0; 0.0, 0.0];
+    let b = dmatrix![0.0; 1.0];
+    let (k, p) = lqr(&a, &b, &DMatrix::identity(2, 2), &dmatrix![1.0]).unwrap();
+    let s3 = 3f64.sqrt();
+    let pe = dmatrix![s3, 1.0; 1.0, s3];
+    assert!((&p - &pe).norm() < 1e-11, "P = {p}");
+    assert!((&k - dmatrix![1.0, s3]).norm() < 1e-11, "K = {k}");
+    // Closed loop s² + √3 s + 1: abscissa −√3/2.
+    assert!((abscissa(&(&a - &b * &k)) + s3 / 2.0).abs() < 1e-10);
+}
+
+/// Random stabilizable problems (B full, so any A is stabilizable), some unstable A.
+fn random_problem(
+    rng: &mut ChaCha8Rng,
+    n: usize,
+    m: usize,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let a = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+    let b = DMatrix::from_fn(n, m, |_, _| rng.random_range(-1.0..1.0));
+    let cq = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+    let q = cq.transpose() * &cq + DMatrix::identity(n, n) * 0.1;
+    let cr = DMatrix::from_fn(m, m, |_, _| rng.random_range(-1.0..1.0));
+    let r = cr.transpose() * &cr + DMatrix::identity(m, m);
+    (a, b, q, r)
+}
+
+#[test]
+fn random_care_residual_stability_and_optimality() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for case in 0..12 {
+        let n = 2 + case % 7;
+        let m = 1 + case % 3;
+        let (a, b, q, r) = random_problem(&mut rng, n, m);
+        let sol = care(&a, &b, &q, &r).unwrap();
+        let zero = DMatrix::zeros(n, m);
+        let res = residual(&a, &b, &q, &r, &zero, &sol.p);
+        assert!(res < 1e-12, "case {case}: residual {res}");
+        assert!((&sol.p - sol.p.transpose()).norm() == 0.0, "P symmetric");
+        let acl = &a - &b * &sol.k;
+        let ab = abscissa(&acl);
+        assert!(ab < 0.0 && (ab - sol.closed_loop_abscissa).abs() < 1e-9);
+        // P ≥ 0 for Q ≥ 0: every eigenvalue nonnegative.
+        let pe = sol.p.clone().symmetric_eigenvalues();
+        assert!(pe.min() > -1e-10, "P not PSD: {pe}");
+        // Optimality: the cost trace(X(K)) with (A−BK)ᵀX + X(A−BK) + Q + KᵀRK = 0 is minimal
+        // at the LQR gain; perturbed stabilizing gains cost more.
+        let cost = |k: &DMatrix<f64>| {
+            let acl = &a - &b * k;
+            let x = solve_lyapunov(&acl.transpose(), &(&q + k.transpose() * &r * k)).unwrap();
+            x.trace()
+        };
+        let j0 = cost(&sol.k);
+        assert!((j0 - sol.p.trace()).abs() < 1e-9 * j0.max(1.0));
+        for _ in 0..3 {
+            let dk = DMatrix::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0)) * 1e-3;
+            let k1 = &sol.k + dk;
+            if abscissa(&(&a - &b * &k1)) < 0.0 {
+                assert!(cost(&k1) >= j0 * (1.0 - 1e-12), "case {case}: not optimal");
+            }
+        }
+    }
+}
+
+#[test]
+fn cross_term_matches_scalar_closed_form() {
+    // Cost q x² + 2 s x u + r u² with ẋ = a x + b u: complete the square,
+    // ã = a − b s / r, q̃ = q − s²/r, then the scalar formula.
+    for (a, b, q, r, s) in [(1.0, 1.0, 2.0, 1.0, 0.5), (-2.0, 0.5, 1.0, 2.0, -0.3)] {
+        let sol = care_with_cross(
+            &dmatrix![a],
+            &dmatrix![b],
+            &dmatrix![q],
+            &dmatrix![r],
+            &dmatrix![s],
+        )
+        .unwrap();
+        let at = a - b * s / r;
+        let qt = q - s * s / r;
+        let p = (at * r + (at * at * r * r + b * b * qt * r).sqrt()) / (b * b);
+        assert!((sol.p[(0, 0)] - p).abs() < 1e-12 * p.max(1.0));
+        assert!((sol.k[(0, 0)] - (b * p + s) / r).abs() < 1e-12 * p.max(1.0));
+        let res = residual(
+            &dmatrix![a],
+            &dmatrix![b],
+            &dmatrix![q],
+            &dmatrix![r],
+            &dmatrix![s],
+            &sol.p,
+        );
+        assert!(res < 1e-13);
+    }
+    // Matrix case: residual of the full equation with N and a stable closed loop.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (a, b, q, r) = random_problem(&mut rng, 5, 2);
+    let nn = DMatrix::from_fn(5, 2, |_, _| rng.random_range(-0.2..0.2));
+    let sol = care_with_cross(&a, &b, &q, &r, &nn).unwrap();
+    assert!(residual(&a, &b, &q, &r, &nn, &sol.p) < 1e-12);
+    assert!(abscissa(&(&a - &b * &sol.k)) < 0.0);
+}
+
+#[test]
+fn unstable_plant_is_stabilized_and_mirror_poles_appear() {
+    // Q = 0 with unstable A: the optimal closed loop mirrors the unstable poles.
+    let a = dmatrix![1.0, 0.0; 0.0, 2.0];
+    let b = dmatrix![1.0; 1.0];
+    let sol = care(&a, &b, &DMatrix::zeros(2, 2), &dmatrix![1.0]).unwrap();
+    let acl = &a - &b * &sol.k;
+    let mut eig: Vec<f64> = acl.complex_eigenvalues().iter().map(|z| z.re).collect();
+    eig.sort_by(f64::total_cmp);
+    assert!(
+        (eig[0] + 2.0).abs() < 1e-9 && (eig[1] + 1.0).abs() < 1e-9,
+        "{eig:?}"
+    );
+}
+
+#[test]
+fn unstabilizable_pair_has_no_stabilizing_solution() {
+    // Second state unstable and not reached by B.
+    let a = dmatrix![-1.0, 0.0; 0.0, 1.0];
+    let b = dmatrix![1.0; 0.0];
+    let err = care(&a, &b, &DMatrix::identity(2, 2), &dmatrix![1.0]).unwrap_err();
+    assert!(
+        matches!(err, LtiError::NoStabilizingSolution { .. }),
+        "{err}"
+    );
+}
+
+#[test]
+fn imaginary_axis_hamiltonian_eigenvalues_are_reported() {
+    // Undamped oscillator not reached by B and not seen by Q: eigenvalues ±j of H.
+    let a = dmatrix![0.0, 1.0; -1.0, 0.0];
+    let b = dmatrix![0.0; 0.0];
+    let err = care(&a, &b, &DMatrix::zeros(2, 2), &dmatrix![1.0]).unwrap_err();
+    assert!(
+        matches!(err, LtiError::NoStabilizingSolution { .. }),
+        "{err}"
+    );
+    // Integrator with Q = 0: H has a double eigenvalue at 0.
+    let err = care(
+        &dmatrix![0.0],
+        &dmatrix![1.0],
+        &dmatrix![0.0],
+        &dmatrix![1.0],
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, LtiError::NoStabilizingSolution { .. }),
+        "{err}"
+    );
+}
