@@ -52,8 +52,8 @@ pub struct CareSolution {
     pub k: DMatrix<f64>,
     /// Spectral abscissa of the closed loop `A − B K` (negative).
     pub closed_loop_abscissa: f64,
-    /// Relative residual `‖Aᵀ P + P A − (P B + N) R⁻¹ (Bᵀ P + Nᵀ) + Q‖_F /
-    /// (2 ‖A‖_F ‖P‖_F + ‖G‖_F ‖P‖_F² + ‖Q̃‖_F)` of the returned `P`.
+    /// Relative residual of the returned `P` in the reduced form of the module doc,
+    /// `‖Ãᵀ P + P Ã − P G P + Q̃‖_F / (2 ‖P Ã‖_F + ‖P G P‖_F + ‖Q̃‖_F)`.
     pub residual: f64,
     /// Newton iterations spent on the sign function.
     pub sign_iterations: usize,
@@ -183,13 +183,13 @@ fn care_impl(
     let (p0, sign_iterations) = sign_function_solution(&at, &g, &qt)?;
 
     // ---- Newton–Kleinman refinement ----
-    let scale =
-        |p: &DMatrix<f64>| 2.0 * at.norm() * p.norm() + g.norm() * p.norm_squared() + qt.norm();
     let rel_res = |p: &DMatrix<f64>| {
-        let s = scale(p);
-        let r = reduced_residual(&at, &g, &qt, p).norm();
-        if s > 0.0 {
-            r / s
+        let pa = p * &at;
+        let pgp = p * &g * p;
+        let scale = 2.0 * pa.norm() + pgp.norm() + qt.norm();
+        let r = (&pa + pa.transpose() - &pgp + &qt).norm();
+        if scale > 0.0 {
+            r / scale
         } else {
             r
         }
@@ -230,7 +230,7 @@ fn care_impl(
             break;
         }
     }
-    if !(res <= ACCEPT_RESIDUAL) {
+    if res.is_nan() || res > ACCEPT_RESIDUAL {
         return Err(LtiError::NoConvergence {
             what: "CARE (sign function + Newton-Kleinman)",
             iterations: sign_iterations + newton_steps,
@@ -246,7 +246,7 @@ fn care_impl(
     let k = chol.solve(&bt_p);
     let acl = a - b * &k;
     let abscissa = RealSchur::new(&acl)?.spectral_abscissa();
-    if !(abscissa < 0.0) {
+    if abscissa.is_nan() || abscissa >= 0.0 {
         return Err(LtiError::NoStabilizingSolution {
             reason: format!(
                 "closed loop A - B K has spectral abscissa {abscissa:e} >= 0; (A, B) may not be \
@@ -267,17 +267,6 @@ fn care_impl(
 /// `(M + Mᵀ)/2`.
 fn sym(m: &DMatrix<f64>) -> DMatrix<f64> {
     (m + m.transpose()) * 0.5
-}
-
-/// `Ãᵀ P + P Ã − P G P + Q̃`.
-fn reduced_residual(
-    a: &DMatrix<f64>,
-    g: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    p: &DMatrix<f64>,
-) -> DMatrix<f64> {
-    let pa = p * a;
-    &pa + pa.transpose() - p * g * p + q
 }
 
 /// Stable-subspace solution of the reduced CARE via the matrix sign function of the
@@ -375,7 +364,7 @@ fn sign_function_solution(
     let svd = lhs.svd(true, true);
     let smax = svd.singular_values.max();
     let smin = svd.singular_values.min();
-    if !(smin > 1e-12 * smax) {
+    if smin.is_nan() || smin <= 1e-12 * smax {
         return Err(LtiError::NoStabilizingSolution {
             reason: format!(
                 "the stable invariant subspace of the Hamiltonian is not of the form [I; P] \

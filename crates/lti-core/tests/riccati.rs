@@ -215,3 +215,38 @@ fn imaginary_axis_hamiltonian_eigenvalues_are_reported() {
         "{err}"
     );
 }
+
+#[test]
+fn rank_deficient_q_and_badly_scaled_weights() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    // Q = cᵀc of rank one, A with unstable modes; (A, c) generic so detectable.
+    for n in [3, 6, 10] {
+        let (mut a, b, _, r) = random_problem(&mut rng, n, 1);
+        a += DMatrix::identity(n, n) * 0.5;
+        let c = DMatrix::from_fn(1, n, |_, _| rng.random_range(-1.0..1.0));
+        let q = c.transpose() * &c;
+        let sol = care(&a, &b, &q, &r).unwrap();
+        let res = residual(&a, &b, &q, &r, &DMatrix::zeros(n, 1), &sol.p);
+        assert!(res < 1e-11, "n {n}: residual {res}");
+        assert!(abscissa(&(&a - &b * &sol.k)) < 0.0);
+    }
+    // Oscillator at 10 Hz with cheap control and a heavy position weight.
+    let w = 2.0 * std::f64::consts::PI * 10.0;
+    let a = dmatrix![0.0, 1.0; -w * w, -0.1 * w];
+    let b = dmatrix![0.0; 1.0];
+    for (qw, r) in [(1e6, 1e-6), (1e-6, 1e6), (1.0, 1e-10)] {
+        let q = dmatrix![qw, 0.0; 0.0, 0.0];
+        let rr = dmatrix![r];
+        let sol = care(&a, &b, &q, &rr).unwrap();
+        let res = residual(&a, &b, &q, &rr, &DMatrix::zeros(2, 1), &sol.p);
+        assert!(res < 1e-11, "q {qw} r {r}: residual {res}");
+        // Scalar-input closed form for the position gain of an oscillator with Q = diag(q, 0):
+        // k₁ = √(ω⁴ + q/r) − ω².
+        let k1 = (w.powi(4) + qw / r).sqrt() - w * w;
+        assert!(
+            (sol.k[(0, 0)] - k1).abs() < 1e-8 * k1.abs().max(1.0),
+            "k1 {} vs {k1}",
+            sol.k[(0, 0)]
+        );
+    }
+}
