@@ -7,12 +7,18 @@ use nalgebra::DMatrix;
 
 /// Controllability Gramian `P`: `A P + P Aᵀ + B Bᵀ = 0` (eq. 20). `A` must be stable.
 pub fn controllability_gramian(sys: &StateSpace) -> Result<DMatrix<f64>> {
+    if sys.n_states() == 0 {
+        return Ok(DMatrix::zeros(0, 0));
+    }
     let schur = stable_schur(sys)?;
     schur.solve_lyapunov(&(sys.b() * sys.b().transpose()))
 }
 
 /// Observability Gramian `K`: `Aᵀ K + K A + Cᵀ C = 0` (eq. 21). `A` must be stable.
 pub fn observability_gramian(sys: &StateSpace) -> Result<DMatrix<f64>> {
+    if sys.n_states() == 0 {
+        return Ok(DMatrix::zeros(0, 0));
+    }
     let schur = stable_schur(sys)?;
     schur.solve_lyapunov_adjoint(&(sys.c().transpose() * sys.c()))
 }

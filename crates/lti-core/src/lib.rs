@@ -91,7 +91,7 @@ pub use h2::{
 };
 pub use interconnect::{append, feedback, parallel, series, FeedbackSign};
 pub use lyapunov::{solve_lyapunov, LyapunovWorkspace};
-pub use plant::GeneralizedPlant;
+pub use plant::{ClosedLoop, GeneralizedPlant};
 pub use riccati::{care, care_with_cross, lqr, CareSolution};
 pub use schur::RealSchur;
 pub use statespace::StateSpace;

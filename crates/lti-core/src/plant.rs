@@ -232,4 +232,83 @@ impl GeneralizedPlant {
             &self.d11 + &d12f * &self.d21,
         )
     }
+    /// Allocation-light form of [`GeneralizedPlant::close_static`] for optimizer loops: writes
+    /// the closed-loop matrices of eq. (16) into `out` (resized on first use, then reused).
+    ///
+    /// With `D22 = 0` no allocation happens once `out` has the right sizes; with `D22 ≠ 0`
+    /// the effective gain `(I − F D22)⁻¹ F` needs one small LU per call. Same errors as
+    /// [`GeneralizedPlant::close_static`]. The result is not re-validated for finiteness.
+    pub fn close_static_into(&self, f: &DMatrix<f64>, out: &mut ClosedLoop) -> Result<()> {
+        check::shape("F", f, self.n_controls(), self.n_measurements())?;
+        check::finite("F", f)?;
+        let (n, nw, nu, nz, ny) = (
+            self.n_states(),
+            self.n_disturbances(),
+            self.n_controls(),
+            self.n_costs(),
+            self.n_measurements(),
+        );
+        out.a.resize_mut(n, n, 0.0);
+        out.b.resize_mut(n, nw, 0.0);
+        out.c.resize_mut(nz, n, 0.0);
+        out.d.resize_mut(nz, nw, 0.0);
+        out.fe.resize_mut(nu, ny, 0.0);
+        out.b2f.resize_mut(n, ny, 0.0);
+        out.d12f.resize_mut(nz, ny, 0.0);
+        if self.d22_is_zero() {
+            out.fe.copy_from(f);
+        } else {
+            let m = DMatrix::<f64>::identity(nu, nu) - f * &self.d22;
+            let fe = m
+                .lu()
+                .solve(f)
+                .ok_or_else(|| crate::LtiError::InvalidArgument {
+                    what: "F",
+                    reason:
+                        "the loop u = F (C2 x + D21 w + D22 u) is ill posed: I - F D22 is singular"
+                            .into(),
+                })?;
+            out.fe.copy_from(&fe);
+        }
+        out.b2f.gemm(1.0, &self.b2, &out.fe, 0.0);
+        out.d12f.gemm(1.0, &self.d12, &out.fe, 0.0);
+        out.a.copy_from(&self.a);
+        out.a.gemm(1.0, &out.b2f, &self.c2, 1.0);
+        out.b.copy_from(&self.b1);
+        out.b.gemm(1.0, &out.b2f, &self.d21, 1.0);
+        out.c.copy_from(&self.c1);
+        out.c.gemm(1.0, &out.d12f, &self.c2, 1.0);
+        out.d.copy_from(&self.d11);
+        out.d.gemm(1.0, &out.d12f, &self.d21, 1.0);
+        Ok(())
+    }
+}
+
+/// Closed-loop matrices written by [`GeneralizedPlant::close_static_into`], with the scratch
+/// it needs. Create once with [`ClosedLoop::default`] and reuse across calls.
+#[derive(Debug, Clone, Default)]
+pub struct ClosedLoop {
+    /// `A + B2 Fe C2` (`n x n`).
+    pub a: DMatrix<f64>,
+    /// `B1 + B2 Fe D21` (`n x nw`).
+    pub b: DMatrix<f64>,
+    /// `C1 + D12 Fe C2` (`nz x n`).
+    pub c: DMatrix<f64>,
+    /// `D11 + D12 Fe D21` (`nz x nw`).
+    pub d: DMatrix<f64>,
+    fe: DMatrix<f64>,
+    b2f: DMatrix<f64>,
+    d12f: DMatrix<f64>,
+}
+
+impl ClosedLoop {
+    /// The closed loop as a validated [`StateSpace`] (copies the matrices).
+    pub fn to_state_space(&self) -> Result<StateSpace> {
+        StateSpace::new(
+            self.a.clone(),
+            self.b.clone(),
+            self.c.clone(),
+            self.d.clone(),
+        )
+    }
 }

@@ -79,6 +79,8 @@ fn empty_systems_do_not_panic() {
     assert_eq!(freqresp(&g, &[1.0]).unwrap()[0].shape(), (0, 0));
     assert!(g.eigenvalues().unwrap().is_empty());
     assert_eq!(g.dc_gain().unwrap().shape(), (0, 0));
+    assert_eq!(controllability_gramian(&g).unwrap().shape(), (0, 0));
+    assert_eq!(observability_gramian(&g).unwrap().shape(), (0, 0));
     let s = series(&g, &g).unwrap();
     assert_eq!(s.n_states(), 0);
     // No inputs, one state: H2 norm 0 (no excitation).
