@@ -145,3 +145,43 @@ fn state_space_helpers_poles_dc_gain_transfer() {
         .is_stable()
         .unwrap());
 }
+
+mod prop {
+    use super::*;
+    use lti_core::append;
+    use proptest::prelude::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_stable(seed: u64, n: usize, m: usize, p: usize) -> StateSpace {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut a = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+        for i in 0..n {
+            a[(i, i)] -= n as f64 + 0.2;
+        }
+        let b = DMatrix::from_fn(n, m, |_, _| rng.random_range(-1.0..1.0));
+        let c = DMatrix::from_fn(p, n, |_, _| rng.random_range(-1.0..1.0));
+        StateSpace::strictly_proper(a, b, c).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// trace(C P Cᵀ) = trace(Bᵀ K B) (the two forms of eq. 19), and
+        /// ‖diag(G₁, G₂)‖₂² = ‖G₁‖₂² + ‖G₂‖₂².
+        #[test]
+        fn h2_two_gramians_agree_and_append_adds(
+            seed in any::<u64>(), n1 in 1usize..=5, n2 in 1usize..=5,
+            m in 1usize..=2, p in 1usize..=2,
+        ) {
+            let g1 = random_stable(seed, n1, m, p);
+            let g2 = random_stable(seed.wrapping_add(1), n2, p, m);
+            let j1 = h2_norm_squared(&g1).unwrap();
+            let k = observability_gramian(&g1).unwrap();
+            let j1_obs = (g1.b().transpose() * k * g1.b()).trace();
+            prop_assert!((j1 - j1_obs).abs() < 1e-12 * j1.max(1e-300));
+            let j2 = h2_norm_squared(&g2).unwrap();
+            let ja = h2_norm_squared(&append(&g1, &g2).unwrap()).unwrap();
+            prop_assert!((ja - j1 - j2).abs() < 1e-12 * ja);
+        }
+    }
+}

@@ -250,3 +250,29 @@ fn rank_deficient_q_and_badly_scaled_weights() {
         );
     }
 }
+
+mod prop {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// Random problems with full-rank B (always stabilizable) and Q > 0: small residual,
+        /// stable closed loop, P symmetric positive definite, and the LQR cost identity
+        /// trace(X(K)) = trace(P) from an independent Lyapunov solve.
+        #[test]
+        fn care_random_problems(seed in any::<u64>(), n in 1usize..=6, m in 1usize..=3) {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let (a, b, q, r) = random_problem(&mut rng, n, m);
+            let sol = care(&a, &b, &q, &r).unwrap();
+            let res = residual(&a, &b, &q, &r, &DMatrix::zeros(n, m), &sol.p);
+            prop_assert!(res < 1e-11, "residual {res}");
+            let acl = &a - &b * &sol.k;
+            prop_assert!(abscissa(&acl) < 0.0);
+            prop_assert!(sol.p.clone().symmetric_eigenvalues().min() > 0.0);
+            let x = solve_lyapunov(&acl.transpose(), &(&q + sol.k.transpose() * &r * &sol.k))
+                .unwrap();
+            prop_assert!((&x - &sol.p).norm() < 1e-8 * sol.p.norm().max(1.0));
+        }
+    }
+}
