@@ -65,7 +65,9 @@ pub struct CareSolution {
 /// the method).
 ///
 /// `A` is `n x n` (`n ≥ 1`), `B` is `n x m` (`m ≥ 1`), `Q` is `n x n` symmetric, `R` is
-/// `m x m` symmetric positive definite.
+/// `m x m` symmetric positive definite. "Symmetric" means within `1e-10 · max(1, max|entry|)`;
+/// the symmetric parts `(Q + Qᵀ)/2`, `(R + Rᵀ)/2` are used. `R` is also rejected when its
+/// Cholesky factor has a diagonal ratio below `1e-8` (condition number above about `1e16`).
 ///
 /// Errors: shapes ([`LtiError::NotSquare`], [`LtiError::DimensionMismatch`],
 /// [`LtiError::Empty`]), non-finite entries, `Q` or `R` not symmetric
