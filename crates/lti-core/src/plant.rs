@@ -110,6 +110,71 @@ impl GeneralizedPlant {
         )
     }
 
+    /// Splits a state-space system with inputs `[w; u]` (`nw + nu`) and outputs `[z; y]`
+    /// (`nz + ny`) into the nine blocks of a generalized plant.
+    ///
+    /// Errors with [`crate::LtiError::DimensionMismatch`] when `nw + nu` is not the number of
+    /// inputs of `sys` or `nz + ny` not its number of outputs.
+    pub fn from_state_space_partition(
+        sys: &StateSpace,
+        nw: usize,
+        nu: usize,
+        nz: usize,
+        ny: usize,
+    ) -> Result<Self> {
+        let (m, p) = (sys.n_inputs(), sys.n_outputs());
+        if nw + nu != m {
+            return Err(crate::LtiError::DimensionMismatch {
+                what: "GeneralizedPlant partition: inputs nw + nu of sys",
+                expected: format!("{nw} + {nu} = {}", nw + nu),
+                got: m.to_string(),
+            });
+        }
+        if nz + ny != p {
+            return Err(crate::LtiError::DimensionMismatch {
+                what: "GeneralizedPlant partition: outputs nz + ny of sys",
+                expected: format!("{nz} + {ny} = {}", nz + ny),
+                got: p.to_string(),
+            });
+        }
+        let (b, c, d) = (sys.b(), sys.c(), sys.d());
+        Ok(Self {
+            a: sys.a().clone(),
+            b1: b.columns(0, nw).into_owned(),
+            b2: b.columns(nw, nu).into_owned(),
+            c1: c.rows(0, nz).into_owned(),
+            d11: d.view((0, 0), (nz, nw)).into_owned(),
+            d12: d.view((0, nw), (nz, nu)).into_owned(),
+            c2: c.rows(nz, ny).into_owned(),
+            d21: d.view((nz, 0), (ny, nw)).into_owned(),
+            d22: d.view((nz, nw), (ny, nu)).into_owned(),
+        })
+    }
+
+    /// The whole plant as one state-space system with inputs `[w; u]` and outputs `[z; y]`
+    /// (the inverse of [`GeneralizedPlant::from_state_space_partition`]).
+    pub fn to_state_space(&self) -> Result<StateSpace> {
+        let (n, nw, nu, nz, ny) = (
+            self.n_states(),
+            self.n_disturbances(),
+            self.n_controls(),
+            self.n_costs(),
+            self.n_measurements(),
+        );
+        let mut b = DMatrix::zeros(n, nw + nu);
+        b.columns_mut(0, nw).copy_from(&self.b1);
+        b.columns_mut(nw, nu).copy_from(&self.b2);
+        let mut c = DMatrix::zeros(nz + ny, n);
+        c.rows_mut(0, nz).copy_from(&self.c1);
+        c.rows_mut(nz, ny).copy_from(&self.c2);
+        let mut d = DMatrix::zeros(nz + ny, nw + nu);
+        d.view_mut((0, 0), (nz, nw)).copy_from(&self.d11);
+        d.view_mut((0, nw), (nz, nu)).copy_from(&self.d12);
+        d.view_mut((nz, 0), (ny, nw)).copy_from(&self.d21);
+        d.view_mut((nz, nw), (ny, nu)).copy_from(&self.d22);
+        StateSpace::new(self.a.clone(), b, c, d)
+    }
+
     /// Number of states.
     pub fn n_states(&self) -> usize {
         self.a.nrows()
@@ -165,6 +230,85 @@ impl GeneralizedPlant {
             &self.b1 + &b2f * &self.d21,
             &self.c1 + &d12f * &self.c2,
             &self.d11 + &d12f * &self.d21,
+        )
+    }
+    /// Allocation-light form of [`GeneralizedPlant::close_static`] for optimizer loops: writes
+    /// the closed-loop matrices of eq. (16) into `out` (resized on first use, then reused).
+    ///
+    /// With `D22 = 0` no allocation happens once `out` has the right sizes; with `D22 ≠ 0`
+    /// the effective gain `(I − F D22)⁻¹ F` needs one small LU per call. Same errors as
+    /// [`GeneralizedPlant::close_static`]. The result is not re-validated for finiteness.
+    pub fn close_static_into(&self, f: &DMatrix<f64>, out: &mut ClosedLoop) -> Result<()> {
+        check::shape("F", f, self.n_controls(), self.n_measurements())?;
+        check::finite("F", f)?;
+        let (n, nw, nu, nz, ny) = (
+            self.n_states(),
+            self.n_disturbances(),
+            self.n_controls(),
+            self.n_costs(),
+            self.n_measurements(),
+        );
+        out.a.resize_mut(n, n, 0.0);
+        out.b.resize_mut(n, nw, 0.0);
+        out.c.resize_mut(nz, n, 0.0);
+        out.d.resize_mut(nz, nw, 0.0);
+        out.fe.resize_mut(nu, ny, 0.0);
+        out.b2f.resize_mut(n, ny, 0.0);
+        out.d12f.resize_mut(nz, ny, 0.0);
+        if self.d22_is_zero() {
+            out.fe.copy_from(f);
+        } else {
+            let m = DMatrix::<f64>::identity(nu, nu) - f * &self.d22;
+            let fe = m
+                .lu()
+                .solve(f)
+                .ok_or_else(|| crate::LtiError::InvalidArgument {
+                    what: "F",
+                    reason:
+                        "the loop u = F (C2 x + D21 w + D22 u) is ill posed: I - F D22 is singular"
+                            .into(),
+                })?;
+            out.fe.copy_from(&fe);
+        }
+        out.b2f.gemm(1.0, &self.b2, &out.fe, 0.0);
+        out.d12f.gemm(1.0, &self.d12, &out.fe, 0.0);
+        out.a.copy_from(&self.a);
+        out.a.gemm(1.0, &out.b2f, &self.c2, 1.0);
+        out.b.copy_from(&self.b1);
+        out.b.gemm(1.0, &out.b2f, &self.d21, 1.0);
+        out.c.copy_from(&self.c1);
+        out.c.gemm(1.0, &out.d12f, &self.c2, 1.0);
+        out.d.copy_from(&self.d11);
+        out.d.gemm(1.0, &out.d12f, &self.d21, 1.0);
+        Ok(())
+    }
+}
+
+/// Closed-loop matrices written by [`GeneralizedPlant::close_static_into`], with the scratch
+/// it needs. Create once with [`ClosedLoop::default`] and reuse across calls.
+#[derive(Debug, Clone, Default)]
+pub struct ClosedLoop {
+    /// `A + B2 Fe C2` (`n x n`).
+    pub a: DMatrix<f64>,
+    /// `B1 + B2 Fe D21` (`n x nw`).
+    pub b: DMatrix<f64>,
+    /// `C1 + D12 Fe C2` (`nz x n`).
+    pub c: DMatrix<f64>,
+    /// `D11 + D12 Fe D21` (`nz x nw`).
+    pub d: DMatrix<f64>,
+    fe: DMatrix<f64>,
+    b2f: DMatrix<f64>,
+    d12f: DMatrix<f64>,
+}
+
+impl ClosedLoop {
+    /// The closed loop as a validated [`StateSpace`] (copies the matrices).
+    pub fn to_state_space(&self) -> Result<StateSpace> {
+        StateSpace::new(
+            self.a.clone(),
+            self.b.clone(),
+            self.c.clone(),
+            self.d.clone(),
         )
     }
 }
