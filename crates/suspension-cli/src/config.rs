@@ -1,0 +1,441 @@
+//! The configuration file (TOML): vehicle, road, cost, gain structure, start, optimizer.
+//!
+//! Parsing is strict: unknown fields are rejected, every number is validated, and errors name
+//! the file, the field and (where the TOML parser knows it) the line.
+
+use anyhow::{anyhow, bail, Context, Result};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use vehicle_models::{ComfortFilter, CostWeights, VehicleDescription};
+
+/// The whole configuration file.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The vehicle: `preset = "name"` with overrides, `file = "car.toml"`, or a full
+    /// description (`name`, `[vehicle.body]`, `[[vehicle.corners]]`, `[[vehicle.seats]]`).
+    #[serde(default)]
+    pub vehicle: Option<toml::Table>,
+    /// Road and speed(s).
+    #[serde(default)]
+    pub road: RoadSection,
+    /// Cost outputs and weights.
+    #[serde(default)]
+    pub cost: CostSection,
+    /// Gain structure.
+    #[serde(default)]
+    pub structure: StructureSection,
+    /// Start point.
+    #[serde(default)]
+    pub start: StartSection,
+    /// Optimizer settings and stopping rule.
+    #[serde(default)]
+    pub optimizer: OptimizerSection,
+    /// Named designs (parameter values) for `evaluate`, `freqresp`, `simulate`.
+    #[serde(default)]
+    pub designs: Vec<DesignSection>,
+    /// Sweep options.
+    #[serde(default)]
+    pub sweep: SweepSection,
+    /// Simulation options.
+    #[serde(default)]
+    pub simulate: SimulateSection,
+}
+
+/// `[road]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RoadSection {
+    /// ISO 8608 class `"A"`..`"H"` (default `"B"`), unless `gr` is given.
+    pub class: Option<String>,
+    /// Roughness coefficient `Gr`, m²/(cycle/m); overrides `class`.
+    pub gr: Option<f64>,
+    /// Spatial cutoff `Ω0`, cycle/m (default 0.005).
+    #[serde(default = "default_cutoff")]
+    pub cutoff: f64,
+    /// Speed `V`, m/s (default 30).
+    #[serde(default = "default_speed")]
+    pub speed: f64,
+    /// Padé order of the wheelbase delay (default 4).
+    #[serde(default = "default_pade")]
+    pub pade_order: usize,
+    /// Several operating points optimized together (multi-model objective); when present, they
+    /// replace `speed`/`class`/`gr`.
+    #[serde(default)]
+    pub points: Vec<OperatingPoint>,
+}
+
+fn default_cutoff() -> f64 {
+    0.005
+}
+fn default_speed() -> f64 {
+    30.0
+}
+fn default_pade() -> usize {
+    4
+}
+fn one() -> f64 {
+    1.0
+}
+
+impl Default for RoadSection {
+    fn default() -> Self {
+        Self {
+            class: None,
+            gr: None,
+            cutoff: default_cutoff(),
+            speed: default_speed(),
+            pade_order: default_pade(),
+            points: Vec::new(),
+        }
+    }
+}
+
+/// `[[road.points]]`: one operating point of a multi-model design.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OperatingPoint {
+    /// Speed, m/s.
+    pub speed: f64,
+    /// Road class (default: the section's).
+    pub class: Option<String>,
+    /// Roughness coefficient (default: the section's).
+    pub gr: Option<f64>,
+    /// Weight `w_k` of this point in `Σ w_k J_k` (default 1).
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+/// `[cost]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct CostSection {
+    /// `"paper"` (eq. 13, default), `"wk"` (ISO 2631-1 Wk) or `"wd"`.
+    #[serde(default)]
+    pub comfort_filter: ComfortFilter,
+    /// Weights `e1..e12` (eq. 38); default the paper's.
+    #[serde(default)]
+    pub weights: CostWeights,
+}
+
+/// Gain structure kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum StructureKind {
+    /// Passive, left/right tied per axle (eqs. 7-8): `kf, cf, kr, cr` for a car.
+    #[default]
+    Passive,
+    /// Passive, one spring and damper per wheel (eq. 7).
+    PassivePerWheel,
+    /// Active, full static output feedback (section 4.2).
+    ActiveSof,
+    /// An explicit linear pattern (`[[structure.parameters]]`).
+    Linear,
+}
+
+/// Parameter transforms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransformKind {
+    /// `g(θ) = θ`.
+    Free,
+    /// `g(θ) = θ²` (nonnegative).
+    Square,
+    /// Held at its start value.
+    Fixed,
+}
+
+/// `[structure]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSection {
+    /// Kind (default `passive`).
+    #[serde(default)]
+    pub kind: StructureKind,
+    /// Transform of every parameter (default: `square` for passive kinds, `free` otherwise).
+    pub transform: Option<TransformKind>,
+    /// Interval bounds `[lo, hi]` per parameter name (eq. 36); such parameters use the sine map.
+    #[serde(default)]
+    pub bounds: BTreeMap<String, [f64; 2]>,
+    /// Names of parameters held fixed at their start values.
+    #[serde(default)]
+    pub fixed: Vec<String>,
+    /// For `kind = "linear"`: the parameters and the gain entries they drive.
+    #[serde(default)]
+    pub parameters: Vec<LinearParameter>,
+}
+
+/// `[[structure.parameters]]` of a linear structure.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearParameter {
+    /// Name.
+    pub name: String,
+    /// `[row, col, coefficient]` entries of `F` (0-based; `F` is `n_controls x n_measurements`).
+    pub entries: Vec<(usize, usize, f64)>,
+    /// Start value (physical).
+    pub start: f64,
+    /// Transform (default: the section's, else `free`).
+    pub transform: Option<TransformKind>,
+}
+
+/// `[start]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct StartSection {
+    /// Start values by parameter name (the rest start at the vehicle's nominal values).
+    #[serde(default)]
+    pub values: BTreeMap<String, f64>,
+    /// Start gain for `active-sof` (rows of `F`); default: the nominal passive gain.
+    pub gain: Option<Vec<Vec<f64>>>,
+    /// If the start does not stabilize the loop, search for one that does (minimizing the
+    /// spectral abscissa) instead of failing.
+    #[serde(default)]
+    pub find_stabilizing: bool,
+}
+
+/// `[optimizer]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimizerSection {
+    /// `"tight"` (default: scale-aware, converges to the stationary point) or `"paper"`
+    /// (every |∂J/∂θ_i| < 1e-4, θ in N/m and N s/m).
+    #[serde(default = "default_stop")]
+    pub stop: String,
+    /// Scale-aware gradient tolerance (default 1e-8).
+    pub gradient_tolerance: Option<f64>,
+    /// The paper's absolute gradient tolerance (used with `stop = "paper"`, default 1e-4).
+    pub paper_gradient_tolerance: Option<f64>,
+    /// Maximum BFGS iterations (default 500).
+    pub max_iterations: Option<usize>,
+    /// Maximum cost evaluations (default 10000).
+    pub max_evaluations: Option<usize>,
+    /// Wall-clock limit in seconds.
+    pub time_limit: Option<f64>,
+}
+
+fn default_stop() -> String {
+    "tight".into()
+}
+
+impl Default for OptimizerSection {
+    fn default() -> Self {
+        Self {
+            stop: default_stop(),
+            gradient_tolerance: None,
+            paper_gradient_tolerance: None,
+            max_iterations: None,
+            max_evaluations: None,
+            time_limit: None,
+        }
+    }
+}
+
+/// `[[designs]]`: a named set of parameter values to evaluate.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignSection {
+    /// Name shown in tables and legends.
+    pub name: String,
+    /// Parameter values by name (missing: nominal).
+    #[serde(default)]
+    pub values: BTreeMap<String, f64>,
+    /// A full gain (rows of `F`) instead of parameter values.
+    pub gain: Option<Vec<Vec<f64>>>,
+}
+
+/// `[sweep]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSection {
+    /// Speeds `"start:stop:step"` (m/s), overridden by `--speeds`. Default `"5:40:1"`.
+    #[serde(default = "default_speeds")]
+    pub speeds: String,
+    /// Speed whose optimum is the fixed design compared across speeds (default 30).
+    #[serde(default = "default_speed")]
+    pub fixed_at: f64,
+}
+
+fn default_speeds() -> String {
+    "5:40:1".into()
+}
+
+impl Default for SweepSection {
+    fn default() -> Self {
+        Self {
+            speeds: default_speeds(),
+            fixed_at: default_speed(),
+        }
+    }
+}
+
+/// `[simulate]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateSection {
+    /// Duration, s (default 60; `--duration` overrides).
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// Sample time, s (default 1e-3).
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// Random seed (default 1).
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+}
+
+fn default_duration() -> f64 {
+    60.0
+}
+fn default_dt() -> f64 {
+    1e-3
+}
+fn default_seed() -> u64 {
+    1
+}
+
+impl Default for SimulateSection {
+    fn default() -> Self {
+        Self {
+            duration: default_duration(),
+            dt: default_dt(),
+            seed: default_seed(),
+        }
+    }
+}
+
+/// A loaded configuration with the folder it came from (for relative `vehicle.file` paths).
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The parsed configuration.
+    pub config: Config,
+    /// Where it came from (`<built-in>` for the paper's problem).
+    pub source: String,
+    /// Folder for relative paths.
+    pub dir: PathBuf,
+}
+
+/// Reads and parses a configuration file.
+pub fn load(path: &Path) -> Result<Loaded> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read config file {}", path.display()))?;
+    let config: Config = toml::from_str(&text)
+        .map_err(|e| anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+    Ok(Loaded {
+        config,
+        source: path.display().to_string(),
+        dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+    })
+}
+
+/// Parses a configuration from text (`source` names it in errors).
+pub fn parse(text: &str, source: &str) -> Result<Loaded> {
+    let config: Config =
+        toml::from_str(text).map_err(|e| anyhow!("{source}: {}", e.to_string().trim_end()))?;
+    Ok(Loaded {
+        config,
+        source: source.into(),
+        dir: PathBuf::from("."),
+    })
+}
+
+fn merge(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(bv) if bv.is_table() && v.is_table() => merge(bv, v),
+                    _ => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+impl Loaded {
+    /// The vehicle description: a preset with overrides merged in, a description file, or an
+    /// inline description. Default: the paper's Table 2 car.
+    pub fn vehicle(&self) -> Result<VehicleDescription> {
+        let src = &self.source;
+        let Some(table) = &self.config.vehicle else {
+            return Ok(vehicle_models::preset("full-car-8dof")?);
+        };
+        let mut table = table.clone();
+        let preset = table.remove("preset");
+        let file = table.remove("file");
+        let mut base: toml::Value = match (preset, file) {
+            (Some(_), Some(_)) => bail!("{src}: `vehicle.preset` and `vehicle.file` are exclusive"),
+            (Some(p), None) => {
+                let name = p
+                    .as_str()
+                    .ok_or_else(|| anyhow!("{src}: `vehicle.preset` must be a string"))?;
+                let d = vehicle_models::preset(name).map_err(|e| anyhow!("{src}: vehicle.preset: {e}"))?;
+                toml::Value::try_from(&d).context("serializing preset")?
+            }
+            (None, Some(f)) => {
+                let rel = f
+                    .as_str()
+                    .ok_or_else(|| anyhow!("{src}: `vehicle.file` must be a string"))?;
+                let path = self.dir.join(rel);
+                let text = std::fs::read_to_string(&path)
+                    .with_context(|| format!("{src}: vehicle.file: cannot read {}", path.display()))?;
+                let d = if path.extension().is_some_and(|e| e == "json") {
+                    VehicleDescription::from_json_str(&text)
+                } else {
+                    VehicleDescription::from_toml_str(&text)
+                }
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+                toml::Value::try_from(&d).context("serializing vehicle")?
+            }
+            (None, None) => toml::Value::Table(toml::Table::new()),
+        };
+        merge(&mut base, toml::Value::Table(table));
+        let d: VehicleDescription = base
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow!("{src}: in [vehicle]: {}", e.to_string().trim_end()))?;
+        d.validate().map_err(|e| anyhow!("{src}: vehicle.{e}"))?;
+        Ok(d)
+    }
+}
+
+/// Parses `"start:stop:step"` (inclusive of `stop` up to rounding) or a comma list.
+pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
+    let bad = |why: &str| anyhow!("--speeds `{s}`: {why} (use start:stop:step, e.g. 5:40:1, or a list 10,20,30)");
+    let speeds: Vec<f64> = if s.contains(':') {
+        let parts: Vec<f64> = s
+            .split(':')
+            .map(|p| p.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| bad("not a number"))?;
+        let [a, b, h] = parts[..] else {
+            return Err(bad("need three numbers"));
+        };
+        if !(h.is_finite() && h > 0.0) {
+            return Err(bad("step must be > 0"));
+        }
+        if !(a.is_finite() && b.is_finite() && b >= a) {
+            return Err(bad("need start <= stop"));
+        }
+        let n = ((b - a) / h + 1e-9).floor() as usize + 1;
+        if n > 100_000 {
+            return Err(bad("more than 100000 speeds"));
+        }
+        (0..n).map(|i| a + i as f64 * h).collect()
+    } else {
+        s.split(',')
+            .map(|p| p.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| bad("not a number"))?
+    };
+    if speeds.is_empty() {
+        return Err(bad("empty sweep"));
+    }
+    if let Some(v) = speeds.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+        return Err(bad(&format!("speed {v} must be > 0")));
+    }
+    Ok(speeds)
+}

@@ -1,0 +1,254 @@
+//! `suspension`: structured H2 design of vehicle suspensions (Zuo & Nayfeh 2003).
+//!
+//! With no arguments it runs the paper's example and prints Table 3 and eq. (39) beside the
+//! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
+
+mod config;
+mod output;
+mod paper;
+mod plot;
+mod problem;
+mod report;
+
+use anyhow::{anyhow, Context, Result};
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "suspension",
+    version,
+    about = "Structured H2 optimization of vehicle suspensions (Zuo & Nayfeh 2003)",
+    long_about = "Structured H2 optimization of vehicle suspensions (Zuo & Nayfeh 2003).\n\n\
+                  With no subcommand, runs the paper's example (same as `suspension paper`).",
+    after_help = "Examples:\n  suspension                                  # the paper's Table 3 and eq. (39)\n  \
+                  suspension optimize examples/quarter_car.toml --json -\n  \
+                  suspension sweep examples/paper_full_car.toml --speeds 5:40:1 --out sweep/\n  \
+                  suspension example-config full-car-8dof > my_car.toml"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// The paper's example: optimal passive and active designs, Table 3 and eq. (39).
+    #[command(after_help = "Example:\n  suspension paper --json paper.json")]
+    Paper {
+        /// Also write the numbers as JSON (`-` for standard output, then no table is printed).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+    },
+    /// Optimize the design described by a config file.
+    #[command(after_help = "Example:\n  suspension optimize examples/paper_full_car.toml --json result.json")]
+    Optimize {
+        /// TOML configuration (see `suspension example-config`).
+        config: PathBuf,
+        /// Write the result as JSON (`-` for standard output, then no table is printed).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+    },
+    /// H2 norm and RMS breakdown of the start point (or of each `[[designs]]`), no optimization.
+    #[command(after_help = "Example:\n  suspension evaluate examples/paper_full_car.toml --json -")]
+    Evaluate {
+        /// TOML configuration.
+        config: PathBuf,
+        /// Write the result as JSON (`-` for standard output).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+    },
+    /// List the built-in vehicle presets.
+    Presets,
+    /// Print a complete, commented configuration for a preset.
+    #[command(after_help = "Example:\n  suspension example-config quarter-car > quarter.toml")]
+    ExampleConfig {
+        /// Preset name (see `suspension presets`).
+        preset: String,
+    },
+}
+
+/// Errors that are the user's (bad input): exit status 2.
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
+    let mut text = serde_json::to_string_pretty(value).context("serializing JSON")?;
+    text.push('\n');
+    output::write_atomic(path, text.as_bytes())
+}
+
+fn is_stdout(p: &Option<PathBuf>) -> bool {
+    p.as_ref().is_some_and(|p| p.as_os_str() == "-")
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command.unwrap_or(Command::Paper { json: None }) {
+        Command::Paper { json } => {
+            let run = paper::run()?;
+            if !is_stdout(&json) {
+                print!("{}", paper::render(&run));
+            }
+            if let Some(p) = json {
+                write_json(&p, &paper::to_json(&run))?;
+            }
+        }
+        Command::Optimize { config, json } => {
+            let loaded = config::load(&config)?;
+            let problem = problem::Problem::from_config(&loaded)?;
+            let d = problem.optimize("optimized", &problem.theta0, &mut |_| {})?;
+            if let Some(o) = &d.outcome {
+                if !o.termination.is_converged() {
+                    eprintln!(
+                        "warning: the optimizer stopped without meeting the gradient tolerance ({:?}); the best point found is reported",
+                        o.termination
+                    );
+                }
+            }
+            if !is_stdout(&json) {
+                print!("{}", report::design_table(&problem, &d, Some(&problem.structure.as_dyn().physical_values(&problem.theta0))));
+            }
+            if let Some(p) = json {
+                write_json(&p, &report::design_json(&problem, &d))?;
+            }
+        }
+        Command::Evaluate { config, json } => {
+            let loaded = config::load(&config)?;
+            let problem = problem::Problem::from_config(&loaded)?;
+            let mut designs = Vec::new();
+            if loaded.config.designs.is_empty() {
+                designs.push(problem.evaluate("start", &problem.theta0)?);
+            }
+            for (i, ds) in loaded.config.designs.iter().enumerate() {
+                let theta = match &ds.gain {
+                    Some(rows) => problem.theta_from_gain_rows(rows),
+                    None => problem.theta_from_named(&problem.theta0, &ds.values),
+                }
+                .map_err(|e| anyhow!("{}: designs[{i}] ({}): {e:#}", loaded.source, ds.name))?;
+                designs.push(problem.evaluate(&ds.name, &theta)?);
+            }
+            if !is_stdout(&json) {
+                for (i, d) in designs.iter().enumerate() {
+                    if i > 0 {
+                        println!();
+                    }
+                    print!("{}", report::design_table(&problem, d, None));
+                }
+            }
+            if let Some(p) = json {
+                let v = if designs.len() == 1 {
+                    report::design_json(&problem, &designs[0])
+                } else {
+                    serde_json::Value::Array(designs.iter().map(|d| report::design_json(&problem, d)).collect())
+                };
+                write_json(&p, &v)?;
+            }
+        }
+        Command::Presets => {
+            for (name, summary) in vehicle_models::preset_list() {
+                println!("{name:<18} {summary}");
+            }
+        }
+        Command::ExampleConfig { preset } => {
+            print!("{}", example_config(&preset)?);
+        }
+    }
+    Ok(())
+}
+
+fn example_config(preset: &str) -> Result<String> {
+    let d = vehicle_models::preset(preset)?;
+    let vehicle = toml::to_string(&d).context("serializing the preset")?;
+    let mut vt = String::new();
+    for line in vehicle.lines() {
+        // Nest the description under [vehicle]: top-level keys stay, tables get a prefix.
+        if let Some(rest) = line.strip_prefix("[[") {
+            vt.push_str(&format!("[[vehicle.{rest}\n"));
+        } else if let Some(rest) = line.strip_prefix('[') {
+            vt.push_str(&format!("[vehicle.{rest}\n"));
+        } else {
+            vt.push_str(line);
+            vt.push('\n');
+        }
+    }
+    Ok(format!(
+        r#"# Configuration for `suspension optimize|evaluate|sweep|freqresp|simulate`.
+# Generated by `suspension example-config {preset}`. Units are SI throughout.
+# Every field is shown; the defaults reproduce the paper's problem (Zuo & Nayfeh 2003, sec. 4).
+
+[road]
+class = "B"          # ISO 8608 class A..H (Gr = 4, 16, 64, ... x 1e-7 m^2/(cycle/m)); or gr = 16e-7
+cutoff = 0.005       # spatial cutoff frequency, cycle/m (paper: 0.005; usual range 0.001-0.02)
+speed = 30.0         # vehicle speed, m/s
+pade_order = 4       # order of the Pade approximation of the wheelbase delay
+# Several operating points optimize one design for all of them (sum of w_k J_k):
+# [[road.points]]
+# speed = 20.0
+# class = "B"
+# weight = 1.0
+
+[cost]
+comfort_filter = "paper"   # "paper" (eq. 13), "wk" (ISO 2631-1 Wk), "wd"
+
+[cost.weights]             # e1..e12 of eq. (38); 0 removes an output from the cost
+seat_acceleration = 1.0    # ISO-weighted seat acceleration, m/s^2
+heave_velocity = 8.3       # m/s
+roll_rate = 8.3            # rad/s
+pitch_rate = 120.0         # rad/s
+deflection = 120.0         # each suspension deflection, m
+tyre_force = 0.0083        # each dynamic tyre force, N
+
+[structure]
+kind = "passive"           # "passive" (left = right per axle), "passive-per-wheel", "active-sof", "linear"
+# transform = "square"     # "square" (nonnegative, default for passive), "free", "fixed"
+# fixed = ["cr"]           # parameters held at their start values
+# [structure.bounds]       # interval bounds (eq. 36) by parameter name
+# kf = [5000.0, 60000.0]
+
+[start]
+find_stabilizing = false   # search a stabilizing start if the given one is not
+# [start.values]           # start values by parameter name (default: the vehicle's nominal values)
+# kf = 20000.0
+
+[optimizer]
+stop = "tight"             # "tight" (scale-aware, converges to the stationary point) or "paper" (|dJ/dθ| < 1e-4)
+# gradient_tolerance = 1e-8
+# max_iterations = 500
+# time_limit = 10.0        # seconds
+
+[sweep]
+speeds = "5:40:1"          # start:stop:step in m/s (or `--speeds`)
+fixed_at = 30.0            # the fixed design compared across speeds is the optimum at this speed
+
+[simulate]
+duration = 60.0            # s
+dt = 0.001                 # s
+seed = 1
+
+# Designs to evaluate/compare (evaluate, freqresp, simulate); values by parameter name:
+# [[designs]]
+# name = "eq39"
+# values = {{ kf = 17358.0, cf = 2380.0, kr = 19181.0, cr = 2429.0 }}
+
+# The vehicle: the preset `{preset}` written out in full. Instead, `preset = "{preset}"` with
+# any field overridden, or `file = "car.toml"`, also works.
+[vehicle]
+{vt}"#
+    ))
+}

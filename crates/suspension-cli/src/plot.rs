@@ -1,0 +1,207 @@
+//! Line plots (SVG and PNG) of sweeps, frequency responses and time histories.
+//!
+//! Built on `plotters` with the SVG and bitmap backends only. PNG text is rendered with a
+//! bundled DejaVu Sans font through `ab_glyph`, so no system fontconfig is needed.
+
+use anyhow::{Context, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+/// How a series is drawn (the paper's figures use solid, dotted, dashed and dash-dot lines).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineKind {
+    /// Continuous line.
+    Solid,
+    /// Short dashes.
+    Dotted,
+    /// Long dashes.
+    Dashed,
+    /// Long dashes with wider gaps (dash-dot stand-in).
+    DashDot,
+}
+
+/// One curve.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// `(x, y)` points.
+    pub points: Vec<(f64, f64)>,
+    /// Line kind.
+    pub kind: LineKind,
+}
+
+/// One panel: axes, labels and curves.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Panel title.
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// Logarithmic x axis.
+    pub log_x: bool,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+    /// The curves.
+    pub series: Vec<Series>,
+}
+
+/// A figure: panels laid out on a grid of `cols` columns.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// Panels, row by row.
+    pub panels: Vec<Panel>,
+    /// Columns of the grid.
+    pub cols: usize,
+}
+
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT_ONCE: Once = Once::new();
+
+fn register_font() {
+    FONT_ONCE.call_once(|| {
+        // The bundled font is a valid TTF; if registration failed, text would be missing from
+        // PNGs only (SVG text needs no font), so the error is not fatal.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(0, 90, 181),
+    RGBColor(220, 50, 32),
+    RGBColor(0, 140, 70),
+    RGBColor(120, 60, 160),
+    RGBColor(230, 140, 0),
+    RGBColor(60, 60, 60),
+];
+
+impl Figure {
+    fn size(&self) -> (u32, u32) {
+        let cols = self.cols.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
+        (520 * cols as u32, 380 * rows as u32)
+    }
+
+    /// Writes the figure as SVG.
+    pub fn write_svg(&self, path: &Path) -> Result<()> {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, self.size()).into_drawing_area();
+            self.draw(&root)?;
+            root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+        }
+        crate::output::write_atomic(path, svg.as_bytes())
+    }
+
+    /// Writes the figure as PNG (to a temporary file, then renamed into place).
+    pub fn write_png(&self, path: &Path) -> Result<()> {
+        let tmp = crate::output::temp_path(path)?;
+        {
+            let root = BitMapBackend::new(&tmp, self.size()).into_drawing_area();
+            self.draw(&root)?;
+            root.present()
+                .map_err(|e| anyhow::anyhow!("writing {}: {e}", tmp.display()))?;
+        }
+        std::fs::rename(&tmp, path)
+            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        // Text layout needs font metrics in both backends.
+        register_font();
+        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let cols = self.cols.max(1);
+        let rows = self.panels.len().div_ceil(cols).max(1);
+        let areas = root.split_evenly((rows, cols));
+        for (panel, area) in self.panels.iter().zip(areas.iter()) {
+            draw_panel(panel, area).map_err(|e| anyhow::anyhow!("panel `{}`: {e}", panel.title))?;
+        }
+        Ok(())
+    }
+}
+
+fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite() && (!log || *v > 0.0)) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return if log { (1e-3, 1.0) } else { (0.0, 1.0) };
+    }
+    if log {
+        (lo / 1.2, hi * 1.2)
+    } else {
+        let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1e-12) };
+        (lo - pad, hi + pad)
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    panel: &Panel,
+    area: &DrawingArea<DB, Shift>,
+) -> std::result::Result<(), Box<dyn std::error::Error + 'static>>
+where
+    DB::ErrorType: 'static,
+{
+    let xs = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+    let ys = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
+    let (x0, x1) = range(xs, panel.log_x);
+    let (y0, y1) = range(ys, panel.log_y);
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(panel.x_label.as_str())
+                .y_desc(panel.y_label.as_str())
+                .label_style(("sans-serif", 14))
+                .draw()?;
+            for (i, s) in panel.series.iter().enumerate() {
+                let color = COLORS[i % COLORS.len()];
+                let style = ShapeStyle::from(&color).stroke_width(2);
+                let pts: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .copied()
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .collect();
+                let anno = match s.kind {
+                    LineKind::Solid => chart.draw_series(LineSeries::new(pts, style))?,
+                    LineKind::Dotted => chart.draw_series(DashedLineSeries::new(pts, 3, 4, style))?,
+                    LineKind::Dashed => chart.draw_series(DashedLineSeries::new(pts, 10, 5, style))?,
+                    LineKind::DashDot => chart.draw_series(DashedLineSeries::new(pts, 14, 9, style))?,
+                };
+                anno.label(s.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], ShapeStyle::from(&color).stroke_width(2))
+                });
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()?;
+        }};
+    }
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .caption(panel.title.as_str(), ("sans-serif", 17))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(65);
+    match (panel.log_x, panel.log_y) {
+        (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
+        (true, false) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?),
+        (false, true) => body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?),
+        (true, true) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?),
+    }
+    Ok(())
+}

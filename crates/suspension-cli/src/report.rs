@@ -1,0 +1,119 @@
+//! Tables for the terminal and JSON documents for scripts.
+
+use crate::problem::{Design, Problem};
+use serde_json::{json, Map, Value};
+use std::fmt::Write;
+
+fn fmt_num(v: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e6).contains(&a) {
+        format!("{v:.4e}")
+    } else {
+        let digits = if a >= 1000.0 { 1 } else if a >= 1.0 { 4 } else { 5 };
+        format!("{v:.digits$}")
+    }
+}
+
+/// The readable table of one design: parameters, H2 norm, Table-3 rows and per-output RMS.
+pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "Design: {}", d.name);
+    if let Some(o) = &d.outcome {
+        let _ = writeln!(
+            s,
+            "Optimizer: {:?} after {} iterations, {} evaluations ({} gradients), max |dJ/dθ| = {:.3e}",
+            o.termination,
+            o.iterations,
+            o.evaluations,
+            o.gradient_evaluations,
+            o.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()))
+        );
+    }
+    let _ = writeln!(s);
+    if d.names.len() <= 24 {
+        let _ = writeln!(s, "{:<12} {:>14} {:>14}  unit", "parameter", "start", "value");
+        for (i, n) in d.names.iter().enumerate() {
+            let st = start.map_or("-".to_string(), |t| fmt_num(t[i]));
+            let _ = writeln!(s, "{:<12} {:>14} {:>14}  {}", n, st, fmt_num(d.values[i]), d.units[i]);
+        }
+    } else {
+        let _ = writeln!(s, "Gain F ({}x{}):", d.gain.nrows(), d.gain.ncols());
+        for i in 0..d.gain.nrows() {
+            let row: Vec<String> = (0..d.gain.ncols()).map(|j| format!("{:>10.1}", d.gain[(i, j)])).collect();
+            let _ = writeln!(s, "  {}", row.join(" "));
+        }
+    }
+    for (p, r) in problem.points.iter().zip(&d.reports) {
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "At V = {} m/s, Gr = {:.3e} m^2/(cycle/m){}:",
+            fmt_num(p.speed),
+            p.gr,
+            if problem.points.len() > 1 { format!(", weight {}", p.weight) } else { String::new() }
+        );
+        let _ = writeln!(s, "{:<34} {:>12}  unit", "row", "value");
+        for row in &r.rows {
+            let _ = writeln!(s, "{:<34} {:>12}  {}", row.label, fmt_num(row.value), row.unit);
+        }
+        let _ = writeln!(s, "{:<34} {:>12}  unit (SI)", "output RMS", "value");
+        for o in &r.outputs {
+            let _ = writeln!(s, "{:<34} {:>12}  {}", o.name, fmt_num(o.rms), o.unit);
+        }
+    }
+    if problem.points.len() > 1 {
+        let _ = writeln!(s, "\nWeighted objective sum w_k J_k = {}", fmt_num(d.cost));
+    }
+    s
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        json!(v.to_string())
+    }
+}
+
+/// The JSON document of one design (stable keys: `h2_norm`, `parameters`, `rms`,
+/// `iterations`, `termination`, plus `outputs`, `gradient`, `points`).
+pub fn design_json(problem: &Problem, d: &Design) -> Value {
+    let params: Map<String, Value> = d.names.iter().zip(&d.values).map(|(n, v)| (n.clone(), num(*v))).collect();
+    let point_json = |i: usize| {
+        let r = &d.reports[i];
+        let rms: Map<String, Value> = r.rows.iter().filter(|x| x.key != "h2_norm").map(|x| (x.key.clone(), num(x.value))).collect();
+        let outputs: Map<String, Value> = r.outputs.iter().map(|o| (o.name.clone(), num(o.rms))).collect();
+        json!({
+            "speed": problem.points[i].speed,
+            "gr": problem.points[i].gr,
+            "weight": problem.points[i].weight,
+            "h2_norm": num(r.h2_norm),
+            "rms": rms,
+            "outputs": outputs,
+        })
+    };
+    let first = point_json(0);
+    let mut doc = json!({
+        "name": d.name,
+        "h2_norm": if problem.points.len() == 1 { num(d.reports[0].h2_norm) } else { num(d.cost.sqrt()) },
+        "objective": num(d.cost),
+        "parameters": params,
+        "rms": first["rms"].clone(),
+        "outputs": first["outputs"].clone(),
+    });
+    if problem.points.len() > 1 {
+        doc["points"] = Value::Array((0..d.reports.len()).map(point_json).collect());
+    }
+    if let Some(o) = &d.outcome {
+        doc["iterations"] = json!(o.iterations);
+        doc["evaluations"] = json!(o.evaluations);
+        doc["termination"] = json!(format!("{:?}", o.termination));
+        doc["converged"] = json!(o.termination.is_converged());
+        let g: Map<String, Value> = d.names.iter().zip(&o.gradient).map(|(n, v)| (n.clone(), num(*v))).collect();
+        doc["gradient"] = Value::Object(g);
+    }
+    doc
+}
