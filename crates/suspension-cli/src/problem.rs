@@ -168,7 +168,7 @@ impl Problem {
             build_structure(loaded, &vehicle, &points[0].plant).map_err(|e| anyhow!("{src}: {e:#}"))?;
         let mut settings = settings(loaded).map_err(|e| anyhow!("{src}: {e:#}"))?;
         if let Some(sc) = scales {
-            settings.scaling = structured_h2::Scaling::Custom(sc);
+            settings.scaling = structured_h2::optimizer::Scaling::Custom(sc);
         }
         Ok(Problem {
             source: src,
