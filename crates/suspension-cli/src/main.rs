@@ -6,6 +6,7 @@
 mod config;
 mod output;
 mod paper;
+mod plantcmd;
 mod plot;
 mod problem;
 mod report;
@@ -55,6 +56,28 @@ enum Command {
     Evaluate {
         /// TOML configuration.
         config: PathBuf,
+        /// Write the result as JSON (`-` for standard output).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+    },
+    /// Optimize (or evaluate) a structured static gain on your own generalized plant.
+    #[command(after_help = "Plant JSON: {\"A\": [[..]], \"B1\", \"B2\", \"C1\", \"D12\", \"C2\", optional \"D11\", \"D21\", \"D22\",\n\
+                            \"start_gain\" (for --structure full), \"cost_names\"}: matrices as arrays of rows.\n\
+                            Structure JSON: {\"parameters\": [{\"name\", \"entries\": [[row, col, coef], ..], \"start\",\n\
+                            \"transform\": \"free\"|\"square\"|\"fixed\", \"bounds\": [lo, hi]}], \"offset\": [[..]]}\n\n\
+                            Example:\n  suspension plant examples/plant.json --structure examples/structure.json --json -")]
+    Plant {
+        /// Plant JSON file.
+        plant: PathBuf,
+        /// Structure JSON file, or `full` (every entry free, start from the plant's `start_gain`).
+        #[arg(long, value_name = "FILE|full")]
+        structure: String,
+        /// Only evaluate the H2 norm at the start point.
+        #[arg(long)]
+        evaluate: bool,
+        /// Use the paper's stopping rule (every |dJ/dθ| < 1e-4) instead of the tight default.
+        #[arg(long)]
+        paper_stop: bool,
         /// Write the result as JSON (`-` for standard output).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
@@ -158,6 +181,20 @@ fn run(cli: Cli) -> Result<()> {
                     serde_json::Value::Array(designs.iter().map(|d| report::design_json(&problem, d)).collect())
                 };
                 write_json(&p, &v)?;
+            }
+        }
+        Command::Plant { plant, structure, evaluate, paper_stop, json } => {
+            let settings = if paper_stop {
+                structured_h2::Settings::paper()
+            } else {
+                structured_h2::Settings::default()
+            };
+            let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings)?;
+            if !is_stdout(&json) {
+                print!("{table}");
+            }
+            if let Some(p) = json {
+                write_json(&p, &doc)?;
             }
         }
         Command::Presets => {

@@ -1,0 +1,250 @@
+//! `suspension plant PLANT.json --structure STRUCTURE.json|full`: the generic structured H2
+//! optimizer on a user's own generalized plant (e.g. exported from MATLAB or Python).
+
+use crate::problem::matrix_from_rows;
+use anyhow::{anyhow, bail, Context, Result};
+use nalgebra::DMatrix;
+use serde::Deserialize;
+use serde_json::{json, Map, Value};
+use std::fmt::Write;
+use std::path::Path;
+use structured_h2::{Evaluator, FullStaticOutputFeedback, GainStructure, LinearStructure, Settings, Transform};
+
+/// A generalized plant as JSON: matrices as arrays of rows; `D11`, `D21`, `D22` zero when absent.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantFile {
+    /// `n x n`.
+    #[serde(rename = "A")]
+    pub a: Vec<Vec<f64>>,
+    /// `n x nw`.
+    #[serde(rename = "B1")]
+    pub b1: Vec<Vec<f64>>,
+    /// `n x nu`.
+    #[serde(rename = "B2")]
+    pub b2: Vec<Vec<f64>>,
+    /// `nz x n`.
+    #[serde(rename = "C1")]
+    pub c1: Vec<Vec<f64>>,
+    /// `nz x nu`.
+    #[serde(rename = "D12")]
+    pub d12: Vec<Vec<f64>>,
+    /// `ny x n`.
+    #[serde(rename = "C2")]
+    pub c2: Vec<Vec<f64>>,
+    /// `nz x nw` (optional).
+    #[serde(rename = "D11", default)]
+    pub d11: Option<Vec<Vec<f64>>>,
+    /// `ny x nw` (optional).
+    #[serde(rename = "D21", default)]
+    pub d21: Option<Vec<Vec<f64>>>,
+    /// `ny x nu` (optional).
+    #[serde(rename = "D22", default)]
+    pub d22: Option<Vec<Vec<f64>>>,
+    /// Start gain `F0` (`nu x ny`), needed with `--structure full`.
+    #[serde(default)]
+    pub start_gain: Option<Vec<Vec<f64>>>,
+    /// Optional names of the cost outputs `z`.
+    #[serde(default)]
+    pub cost_names: Option<Vec<String>>,
+}
+
+/// A linear gain structure as JSON.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureFile {
+    /// Constant part `F0` (default zero).
+    #[serde(default)]
+    pub offset: Option<Vec<Vec<f64>>>,
+    /// The parameters.
+    pub parameters: Vec<StructureParameter>,
+}
+
+/// One parameter of a [`StructureFile`].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureParameter {
+    /// Name.
+    pub name: String,
+    /// `[row, col, coefficient]` entries of `F`.
+    pub entries: Vec<(usize, usize, f64)>,
+    /// Start value (physical).
+    pub start: f64,
+    /// `"free"` (default), `"square"` (nonnegative) or `"fixed"`.
+    #[serde(default)]
+    pub transform: Option<String>,
+    /// Interval `[lo, hi]` (eq. 36); overrides `transform`.
+    #[serde(default)]
+    pub bounds: Option<[f64; 2]>,
+}
+
+fn mat(file: &str, what: &str, rows: &[Vec<f64>], nr: usize, nc: usize) -> Result<DMatrix<f64>> {
+    if rows.is_empty() && (nr == 0 || nc == 0) {
+        return Ok(DMatrix::zeros(nr, nc));
+    }
+    let m = matrix_from_rows(what, rows).map_err(|e| anyhow!("{file}: {e:#}"))?;
+    if m.shape() != (nr, nc) {
+        bail!("{file}: `{what}` is {}x{}, expected {nr}x{nc}", m.nrows(), m.ncols());
+    }
+    Ok(m)
+}
+
+fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read plant file {file}"))?;
+    let pf: PlantFile = serde_json::from_str(&text).map_err(|e| anyhow!("{file}: {e}"))?;
+    let n = pf.a.len();
+    let nw = pf.b1.first().map_or(0, Vec::len);
+    let nu = pf.b2.first().map_or(0, Vec::len);
+    let nz = pf.c1.len();
+    let ny = pf.c2.len();
+    if n == 0 {
+        bail!("{file}: `A` is empty: the plant needs at least one state");
+    }
+    let a = mat(&file, "A", &pf.a, n, n)?;
+    let b1 = mat(&file, "B1", &pf.b1, n, nw)?;
+    let b2 = mat(&file, "B2", &pf.b2, n, nu)?;
+    let c1 = mat(&file, "C1", &pf.c1, nz, n)?;
+    let d12 = mat(&file, "D12", &pf.d12, nz, nu)?;
+    let c2 = mat(&file, "C2", &pf.c2, ny, n)?;
+    let zero = |r, c| DMatrix::zeros(r, c);
+    let d11 = match &pf.d11 {
+        Some(m) => mat(&file, "D11", m, nz, nw)?,
+        None => zero(nz, nw),
+    };
+    let d21 = match &pf.d21 {
+        Some(m) => mat(&file, "D21", m, ny, nw)?,
+        None => zero(ny, nw),
+    };
+    let d22 = match &pf.d22 {
+        Some(m) => mat(&file, "D22", m, ny, nu)?,
+        None => zero(ny, nu),
+    };
+    let plant = lti_core::GeneralizedPlant::new(a, b1, b2, c1, d11, d12, c2, d21, d22)
+        .map_err(|e| anyhow!("{file}: {e}"))?;
+    Ok((plant, pf))
+}
+
+enum Built {
+    Linear(LinearStructure),
+    Full(FullStaticOutputFeedback),
+}
+
+impl Built {
+    fn as_dyn(&self) -> &dyn GainStructure {
+        match self {
+            Built::Linear(s) => s,
+            Built::Full(s) => s,
+        }
+    }
+}
+
+fn load_structure(spec: &str, plant: &lti_core::GeneralizedPlant, pf: &PlantFile, plant_file: &str) -> Result<(Built, Vec<f64>)> {
+    let (nu, ny) = (plant.n_controls(), plant.n_measurements());
+    if spec == "full" {
+        let s = FullStaticOutputFeedback::new(nu, ny);
+        let rows = pf
+            .start_gain
+            .as_ref()
+            .ok_or_else(|| anyhow!("{plant_file}: `--structure full` needs a `start_gain` ({nu}x{ny}) in the plant file"))?;
+        let f0 = mat(plant_file, "start_gain", rows, nu, ny)?;
+        let theta = s.theta_from_gain(&f0).map_err(|e| anyhow!("{plant_file}: {e}"))?;
+        return Ok((Built::Full(s), theta));
+    }
+    let path = Path::new(spec);
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read structure file {file}"))?;
+    let sf: StructureFile = serde_json::from_str(&text).map_err(|e| anyhow!("{file}: {e}"))?;
+    if sf.parameters.is_empty() {
+        bail!("{file}: `parameters` is empty: the structure needs at least one parameter");
+    }
+    let mut s = LinearStructure::new(nu, ny);
+    if let Some(rows) = &sf.offset {
+        s = s.with_offset(mat(&file, "offset", rows, nu, ny)?).map_err(|e| anyhow!("{file}: {e}"))?;
+    }
+    let mut values = Vec::new();
+    for (i, p) in sf.parameters.iter().enumerate() {
+        let field = format!("parameters[{i}] ({})", p.name);
+        let mut t = match p.transform.as_deref() {
+            None | Some("free") => Transform::Free,
+            Some("square") => Transform::Square,
+            Some("fixed") => Transform::Fixed,
+            Some(o) => bail!("{file}: {field}.transform = `{o}`: use \"free\", \"square\" or \"fixed\""),
+        };
+        if let Some([lo, hi]) = p.bounds {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                bail!("{file}: {field}.bounds = [{lo}, {hi}]: need finite lo < hi");
+            }
+            t = Transform::Interval { lo, hi, alpha: 1.0 };
+        }
+        if !p.start.is_finite() {
+            bail!("{file}: {field}.start is not finite");
+        }
+        for &(r, c, _) in &p.entries {
+            if r >= nu || c >= ny {
+                bail!("{file}: {field}.entries: ({r}, {c}) is outside the {nu}x{ny} gain (rows = controls, columns = measurements)");
+            }
+        }
+        s.add(p.name.clone(), t, p.entries.clone()).map_err(|e| anyhow!("{file}: {field}: {e}"))?;
+        values.push(p.start);
+    }
+    let theta = s.theta_from_values(&values).map_err(|e| anyhow!("{file}: start values: {e}"))?;
+    Ok((Built::Linear(s), theta))
+}
+
+/// Runs the subcommand; returns the text table and the JSON document.
+pub fn run(plant_path: &Path, structure: &str, evaluate_only: bool, settings: &Settings) -> Result<(String, Value)> {
+    let plant_file = plant_path.display().to_string();
+    let (plant, pf) = load_plant(plant_path)?;
+    let (built, theta0) = load_structure(structure, &plant, &pf, &plant_file)?;
+    let s = built.as_dyn();
+    let f0 = s.gain(&theta0).map_err(|e| anyhow!("{e}"))?;
+    let dc = &plant.d11 + &plant.d12 * &f0 * &plant.d21;
+    if dc.iter().any(|&v| v != 0.0) {
+        bail!(
+            "the closed loop has a direct feedthrough D11 + D12 F D21 != 0 from w to z: its H2 norm is infinite \
+             (make the plant strictly proper from w to z, e.g. D11 = 0 and D12 F D21 = 0)"
+        );
+    }
+    let mut ev = Evaluator::new(&plant, s).map_err(|e| anyhow!("{plant_file}: {e}"))?;
+    let outcome = if evaluate_only {
+        None
+    } else {
+        Some(structured_h2::optimize(&mut ev, &theta0, settings).map_err(|e| anyhow!("{e}"))?)
+    };
+    let theta = outcome.as_ref().map_or(theta0.clone(), |o| o.theta.clone());
+    let rep = ev.report(&theta).map_err(|e| anyhow!("{e}"))?;
+    let names: Vec<String> = (0..s.n_params()).map(|i| s.param_name(i)).collect();
+    let znames: Vec<String> = match &pf.cost_names {
+        Some(n) if n.len() == plant.n_costs() => n.clone(),
+        Some(n) => bail!("{plant_file}: `cost_names` has {} names for {} cost outputs", n.len(), plant.n_costs()),
+        None => (0..plant.n_costs()).map(|i| format!("z[{i}]")).collect(),
+    };
+    let mut t = String::new();
+    let _ = writeln!(t, "Plant {plant_file}: {} states, {} disturbances, {} controls, {} costs, {} measurements",
+        plant.n_states(), plant.n_disturbances(), plant.n_controls(), plant.n_costs(), plant.n_measurements());
+    if let Some(o) = &outcome {
+        let _ = writeln!(t, "Optimizer: {:?} after {} iterations, {} evaluations", o.termination, o.iterations, o.evaluations);
+    }
+    let start_vals = s.physical_values(&theta0);
+    let _ = writeln!(t, "\n{:<14} {:>14} {:>14}", "parameter", "start", "value");
+    for (i, n) in names.iter().enumerate() {
+        let _ = writeln!(t, "{:<14} {:>14.6} {:>14.6}", n, start_vals[i], rep.values[i]);
+    }
+    let _ = writeln!(t, "\nH2 norm: {:.6}   (J = {:.6e}, spectral abscissa {:.4e})", rep.h2_norm, rep.cost, rep.abscissa);
+    let _ = writeln!(t, "{:<14} {:>14}", "output", "RMS");
+    for (n, r) in znames.iter().zip(&rep.output_rms) {
+        let _ = writeln!(t, "{:<14} {:>14.6e}", n, r);
+    }
+    let num = |v: f64| if v.is_finite() { json!(v) } else { json!(v.to_string()) };
+    let params: Map<String, Value> = names.iter().zip(&rep.values).map(|(n, v)| (n.clone(), num(*v))).collect();
+    let rms: Map<String, Value> = znames.iter().zip(&rep.output_rms).map(|(n, v)| (n.clone(), num(*v))).collect();
+    let mut doc = json!({ "h2_norm": num(rep.h2_norm), "parameters": params, "rms": rms, "abscissa": num(rep.abscissa) });
+    if let Some(o) = &outcome {
+        doc["iterations"] = json!(o.iterations);
+        doc["evaluations"] = json!(o.evaluations);
+        doc["termination"] = json!(format!("{:?}", o.termination));
+        doc["converged"] = json!(o.termination.is_converged());
+    }
+    Ok((t, doc))
+}
