@@ -26,9 +26,9 @@ pub mod statespace;
 
 pub use error::{LtiError, Result};
 pub use h2::{controllability_gramian, h2_norm, observability_gramian};
-pub use lyapunov::{solve_lyapunov, LyapunovWorkspace};
+pub use lyapunov::{solve_lyapunov, solve_lyapunov_adjoint, LyapunovWorkspace};
 pub use plant::GeneralizedPlant;
-pub use schur::RealSchur;
+pub use schur::{RealSchur, SchurOptions};
 pub use statespace::StateSpace;
 
 pub use nalgebra;

@@ -1,8 +1,39 @@
 //! Real Schur factorization `A = U T Uᵀ` (U orthogonal, T upper quasi-triangular with 1x1 and
 //! 2x2 diagonal blocks), reusable across several Lyapunov solves.
 //!
-//! PLACEHOLDER (skeleton): built on nalgebra's `try_schur` with an iteration cap. To be replaced
-//! by a hand-written Hessenberg reduction + Francis double-shift QR (see issue "lti-core").
+//! # Algorithm
+//!
+//! 1. Optional balancing (off by default, [`SchurOptions::balance`]): a diagonal similarity
+//!    `B = D⁻¹ A D` with `D` a power-of-two scaling chosen so that the off-diagonal row and
+//!    column norms of every index are comparable (EISPACK `balanc` / LAPACK `dgebal` with
+//!    `JOB = 'S'`; no permutations). Powers of two make the scaling exact in floating point.
+//! 2. Householder reduction to upper Hessenberg form `H = Q₀ᵀ B Q₀` (Golub & Van Loan, *Matrix
+//!    Computations*, 4th ed., Alg. 7.4.2), with `Q₀` accumulated explicitly.
+//! 3. Francis implicit double-shift QR on `H` with deflation (Golub & Van Loan Alg. 7.5.1/7.5.2),
+//!    written after LAPACK `dlahqr`: the "small subdiagonal" test compares `|h(k,k-1)|` with its
+//!    neighbours (Ahues & Tisseur criterion), two consecutive small subdiagonals start the sweep
+//!    early, exceptional shifts are used after 10 and 20 iterations without deflation, and a
+//!    converged 2x2 block is standardized by `dlanv2`: a block with real eigenvalues is split
+//!    into two 1x1 blocks, a block with complex eigenvalues `α ± iβ` gets equal diagonal entries
+//!    and off-diagonal entries of opposite sign (`b·c < 0`). All orthogonal transformations are
+//!    accumulated into `U`. The iteration count is capped
+//!    ([`SchurOptions::max_iterations_per_eigenvalue`] × n in total, 30 × n by default, the
+//!    EISPACK `hqr` budget); hitting the cap gives [`LtiError::SchurNoConvergence`] instead of a
+//!    hang.
+//!
+//! Every entry below the first subdiagonal of `T` is an exact zero, and a nonzero subdiagonal
+//! entry `T[(i+1, i)]` marks exactly the 2x2 blocks (complex conjugate pairs).
+//!
+//! # Why hand-written
+//!
+//! faer (0.24) keeps its real Schur decomposition internal, and nalgebra's `Schur::new` is known
+//! to loop forever on some inputs (nalgebra issues 611, 764, 1528). The kernel here works on the
+//! contiguous column-major buffers of `DMatrix` with allocation-free inner loops; [`RealSchur::refactor`]
+//! reuses all allocations when the order is unchanged, which is what an optimizer evaluating a
+//! closed loop thousands of times needs. faer's public `hessenberg_in_place` was not used: the
+//! Hessenberg step is about 1/6 of the flops of the factorization at n = 28 (the QR sweeps
+//! dominate), so it cannot decide the benchmark, and it would pull faer and its build time into
+//! the crate only for that step.
 
 use crate::check;
 use crate::error::{LtiError, Result};
@@ -12,34 +43,163 @@ use num_complex::Complex64;
 /// Default cap on QR iterations per eigenvalue (LAPACK uses 30 per eigenvalue as well).
 pub const DEFAULT_ITERATIONS_PER_EIGENVALUE: usize = 30;
 
-/// A real Schur factorization `A = U T Uᵀ`.
+/// Options of the real Schur factorization.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct SchurOptions {
+    /// Balance `A` by an exact power-of-two diagonal scaling before the factorization
+    /// (default `false`). Then `A = D U T Uᵀ D⁻¹` with `D` = [`RealSchur::scaling`]; the
+    /// Lyapunov solvers account for `D`. Improves accuracy for badly scaled matrices.
+    pub balance: bool,
+    /// Cap on the total number of QR iterations, per eigenvalue (default
+    /// [`DEFAULT_ITERATIONS_PER_EIGENVALUE`]); the total budget is this times `n`.
+    pub max_iterations_per_eigenvalue: usize,
+}
+
+impl Default for SchurOptions {
+    fn default() -> Self {
+        Self {
+            balance: false,
+            max_iterations_per_eigenvalue: DEFAULT_ITERATIONS_PER_EIGENVALUE,
+        }
+    }
+}
+
+impl SchurOptions {
+    /// The defaults with balancing switched on or off.
+    pub fn balanced(balance: bool) -> Self {
+        Self {
+            balance,
+            ..Self::default()
+        }
+    }
+
+    /// The defaults with a different iteration cap per eigenvalue.
+    pub fn with_max_iterations(max_iterations_per_eigenvalue: usize) -> Self {
+        Self {
+            max_iterations_per_eigenvalue,
+            ..Self::default()
+        }
+    }
+}
+
+/// A real Schur factorization `A = U T Uᵀ` (or `A = D U T Uᵀ D⁻¹` when balanced).
+///
+/// ```
+/// use lti_core::RealSchur;
+/// use nalgebra::dmatrix;
+/// let a = dmatrix![0.0, 1.0; -2.0, -3.0]; // eigenvalues -1, -2
+/// let s = RealSchur::new(&a)?;
+/// assert!(s.is_stable());
+/// assert!((s.spectral_abscissa() + 1.0).abs() < 1e-14);
+/// let r = s.u() * s.t() * s.u().transpose() - &a;
+/// assert!(r.norm() < 1e-14);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct RealSchur {
     pub(crate) t: DMatrix<f64>,
     pub(crate) u: DMatrix<f64>,
+    /// `Uᵀ`, kept so that the Lyapunov transforms are plain products.
+    pub(crate) ut: DMatrix<f64>,
+    /// Real and imaginary parts of the eigenvalues, in the order of the diagonal of `T`.
+    pub(crate) wr: Vec<f64>,
+    pub(crate) wi: Vec<f64>,
+    /// Balancing scaling `D` (all ones when not balanced).
+    pub(crate) d: Vec<f64>,
+    pub(crate) balanced: bool,
+    /// Frobenius norm of `T` (used for the singularity tolerance of the Lyapunov solvers).
+    pub(crate) t_norm: f64,
+    opts: SchurOptions,
+    work: Vec<f64>,
+}
+
+impl Default for RealSchur {
+    /// The (valid) factorization of the empty 0x0 matrix, to be [`refactor`](RealSchur::refactor)ed.
+    fn default() -> Self {
+        Self::empty(SchurOptions::default())
+    }
 }
 
 impl RealSchur {
-    /// Factors `a`. Errors: not square, non-finite entries, QR iteration cap reached.
-    pub fn new(a: &DMatrix<f64>) -> Result<Self> {
-        let n = check::square("A", a)?;
-        check::finite("A", a)?;
-        let cap = DEFAULT_ITERATIONS_PER_EIGENVALUE * n.max(1);
-        let s = a
-            .clone()
-            .try_schur(f64::EPSILON, cap)
-            .ok_or(LtiError::SchurNoConvergence {
-                n,
-                iterations: cap,
-                row: 0,
-            })?;
-        let (u, t) = s.unpack();
-        Ok(Self { t, u })
+    fn empty(opts: SchurOptions) -> Self {
+        Self {
+            t: DMatrix::zeros(0, 0),
+            u: DMatrix::zeros(0, 0),
+            ut: DMatrix::zeros(0, 0),
+            wr: Vec::new(),
+            wi: Vec::new(),
+            d: Vec::new(),
+            balanced: false,
+            t_norm: 0.0,
+            opts,
+            work: Vec::new(),
+        }
     }
 
-    /// Refactors a new matrix of any size, reusing allocations where possible.
+    /// Factors `a` with the default options (no balancing, 30 iterations per eigenvalue).
+    ///
+    /// Errors: [`LtiError::NotSquare`], [`LtiError::NonFinite`] (naming matrix `A`),
+    /// [`LtiError::SchurNoConvergence`] when the iteration cap is hit.
+    pub fn new(a: &DMatrix<f64>) -> Result<Self> {
+        Self::with_options(a, SchurOptions::default())
+    }
+
+    /// Factors `a` after balancing it (see [`SchurOptions::balance`]).
+    pub fn new_balanced(a: &DMatrix<f64>) -> Result<Self> {
+        Self::with_options(a, SchurOptions::balanced(true))
+    }
+
+    /// Factors `a` with a different cap on QR iterations per eigenvalue (mainly for tests).
+    pub fn with_max_iterations(a: &DMatrix<f64>, per_eigenvalue: usize) -> Result<Self> {
+        Self::with_options(a, SchurOptions::with_max_iterations(per_eigenvalue))
+    }
+
+    /// Factors `a` with the given options. Later [`refactor`](Self::refactor) calls keep them.
+    pub fn with_options(a: &DMatrix<f64>, opts: SchurOptions) -> Result<Self> {
+        let mut s = Self::empty(opts);
+        s.refactor(a)?;
+        Ok(s)
+    }
+
+    /// The options this factorization uses.
+    pub fn options(&self) -> SchurOptions {
+        self.opts
+    }
+
+    /// Refactors a new matrix of any size with the stored options. Allocates nothing when the
+    /// order is unchanged. On error the factorization is left in an unspecified but valid
+    /// state (refactor again before solving).
     pub fn refactor(&mut self, a: &DMatrix<f64>) -> Result<()> {
-        *self = Self::new(a)?;
+        let n = check::square("A", a)?;
+        check::finite("A", a)?;
+        if self.t.nrows() != n {
+            self.t = DMatrix::zeros(n, n);
+            self.u = DMatrix::zeros(n, n);
+            self.ut = DMatrix::zeros(n, n);
+        }
+        self.wr.resize(n, 0.0);
+        self.wi.resize(n, 0.0);
+        self.d.resize(n, 1.0);
+        self.work.resize(2 * n, 0.0);
+        self.t.copy_from(a);
+        let h = self.t.as_mut_slice();
+        self.d.iter_mut().for_each(|v| *v = 1.0);
+        self.balanced = self.opts.balance;
+        if self.balanced {
+            balance(h, n, &mut self.d);
+        }
+        let (w1, w2) = self.work.split_at_mut(n);
+        hessenberg(h, self.u.as_mut_slice(), n, w1, w2);
+        let cap = self.opts.max_iterations_per_eigenvalue.saturating_mul(n);
+        let res = francis(h, self.u.as_mut_slice(), n, &mut self.wr, &mut self.wi, cap);
+        if let Err((iterations, row)) = res {
+            // Leave a consistent (if meaningless) state: no eigenvalues claim stability.
+            self.wr.iter_mut().for_each(|v| *v = f64::NAN);
+            return Err(LtiError::SchurNoConvergence { n, iterations, row });
+        }
+        self.u.transpose_to(&mut self.ut);
+        self.t_norm = self.t.norm();
         Ok(())
     }
 
@@ -48,55 +208,706 @@ impl RealSchur {
         self.t.nrows()
     }
 
-    /// The quasi-triangular factor `T`.
+    /// The quasi-triangular factor `T` (exact zeros below the subdiagonal; a nonzero
+    /// `T[(i+1, i)]` marks a standardized 2x2 block of a complex conjugate pair).
     pub fn t(&self) -> &DMatrix<f64> {
         &self.t
     }
 
-    /// The orthogonal factor `U`.
+    /// The orthogonal factor `U` (of the balanced matrix `D⁻¹ A D` when balanced).
     pub fn u(&self) -> &DMatrix<f64> {
         &self.u
     }
 
-    /// Eigenvalues read off the diagonal blocks of `T`, in the order of the blocks.
+    /// `true` when this factorization was computed with balancing.
+    pub fn is_balanced(&self) -> bool {
+        self.balanced
+    }
+
+    /// The diagonal of the balancing scaling `D` (`A = D U T Uᵀ D⁻¹`); all ones when not
+    /// balanced. Entries are powers of two.
+    pub fn scaling(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Eigenvalues read off the diagonal blocks of `T`, in the order of the blocks; a complex
+    /// pair appears as `α + iβ, α − iβ` with `β > 0`.
     pub fn eigenvalues(&self) -> Vec<Complex64> {
-        let n = self.n();
-        let t = &self.t;
-        let mut out = Vec::with_capacity(n);
-        let mut i = 0;
-        while i < n {
-            if i + 1 < n && t[(i + 1, i)] != 0.0 {
-                let (a, b, c, d) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
-                let tr = 0.5 * (a + d);
-                let disc = 0.25 * (a - d) * (a - d) + b * c;
-                if disc >= 0.0 {
-                    let s = disc.sqrt();
-                    out.push(Complex64::new(tr + s, 0.0));
-                    out.push(Complex64::new(tr - s, 0.0));
-                } else {
-                    let s = (-disc).sqrt();
-                    out.push(Complex64::new(tr, s));
-                    out.push(Complex64::new(tr, -s));
+        self.wr
+            .iter()
+            .zip(&self.wi)
+            .map(|(&re, &im)| Complex64::new(re, im))
+            .collect()
+    }
+
+    /// Real parts of the eigenvalues, in the order of the diagonal of `T` (no allocation).
+    pub fn eigenvalues_re(&self) -> &[f64] {
+        &self.wr
+    }
+
+    /// Imaginary parts of the eigenvalues, in the order of the diagonal of `T` (no allocation).
+    pub fn eigenvalues_im(&self) -> &[f64] {
+        &self.wi
+    }
+
+    /// Largest real part of the eigenvalues (`-inf` for an empty matrix). O(n), no allocation.
+    pub fn spectral_abscissa(&self) -> f64 {
+        self.wr.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// `true` when every eigenvalue has a strictly negative real part. O(n), no allocation.
+    pub fn is_stable(&self) -> bool {
+        self.wr.iter().all(|&v| v < 0.0)
+    }
+
+    /// `true` when every eigenvalue has real part `< -margin` (e.g. a stability margin for
+    /// an optimizer that treats nearly unstable loops as infeasible).
+    pub fn is_stable_with_margin(&self, margin: f64) -> bool {
+        self.wr.iter().all(|&v| v < -margin)
+    }
+}
+
+/// Diagonal balancing by powers of two (EISPACK `balanc`, scaling only). On return
+/// `h ← D⁻¹ h D` and `d` holds the diagonal of `D`.
+fn balance(h: &mut [f64], n: usize, d: &mut [f64]) {
+    const RADIX: f64 = 2.0;
+    const RADIX2: f64 = RADIX * RADIX;
+    // Keep the scaled entries far from overflow and underflow.
+    const SFMIN: f64 = 1e-250;
+    const SFMAX: f64 = 1e250;
+    // Each sweep either improves the balance by 5 % or stops; the cap only guards termination.
+    for _sweep in 0..200 {
+        let mut noconv = false;
+        for i in 0..n {
+            let mut c = 0.0;
+            let mut r = 0.0;
+            for j in 0..n {
+                if j != i {
+                    c += h[i * n + j].abs();
+                    r += h[j * n + i].abs();
                 }
-                i += 2;
-            } else {
-                out.push(Complex64::new(t[(i, i)], 0.0));
-                i += 1;
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            let mut g = r / RADIX;
+            while c < g && f < SFMAX && c * RADIX2 < SFMAX {
+                f *= RADIX;
+                c *= RADIX2;
+            }
+            g = r * RADIX;
+            while c >= g && f > SFMIN {
+                f /= RADIX;
+                c /= RADIX2;
+            }
+            if (c + r) / f < 0.95 * s {
+                let new_d = d[i] * f;
+                if !(SFMIN..=SFMAX).contains(&new_d) {
+                    continue;
+                }
+                noconv = true;
+                d[i] = new_d;
+                let g = 1.0 / f;
+                // row i times 1/f, column i times f
+                for j in 0..n {
+                    h[j * n + i] *= g;
+                }
+                for v in &mut h[i * n..(i + 1) * n] {
+                    *v *= f;
+                }
             }
         }
-        out
+        if !noconv {
+            break;
+        }
     }
+}
 
-    /// Largest real part of the eigenvalues (`-inf` for an empty matrix).
-    pub fn spectral_abscissa(&self) -> f64 {
-        self.eigenvalues()
-            .iter()
-            .map(|l| l.re)
-            .fold(f64::NEG_INFINITY, f64::max)
+/// Householder reduction of the column-major `n x n` matrix `h` to upper Hessenberg form,
+/// `h ← Qᵀ h Q`, with `u ← Q`. `w` and `v` are scratch vectors of length `n`.
+fn hessenberg(h: &mut [f64], u: &mut [f64], n: usize, w: &mut [f64], v: &mut [f64]) {
+    u.iter_mut().for_each(|x| *x = 0.0);
+    for i in 0..n {
+        u[i * n + i] = 1.0;
     }
+    if n < 3 {
+        return;
+    }
+    for k in 0..n - 2 {
+        let m = n - k - 1; // length of the Householder vector (rows k+1..n)
+        let colk = &mut h[k * n + k + 1..(k + 1) * n];
+        let alpha = colk[0];
+        let xnorm = norm2(&colk[1..]);
+        if xnorm == 0.0 {
+            continue;
+        }
+        let beta = -alpha.hypot(xnorm).copysign(alpha);
+        let tau = (beta - alpha) / beta;
+        let scal = 1.0 / (alpha - beta);
+        let v = &mut v[..m];
+        v[0] = 1.0;
+        for (vi, &xi) in v[1..].iter_mut().zip(&colk[1..]) {
+            *vi = xi * scal;
+        }
+        colk[0] = beta;
+        colk[1..].iter_mut().for_each(|x| *x = 0.0);
+        // Left: H[k+1.., j] -= tau v (vᵀ H[k+1.., j]) for j > k.
+        for col in h[(k + 1) * n..].chunks_exact_mut(n) {
+            let seg = &mut col[k + 1..];
+            let s: f64 = seg.iter().zip(v.iter()).map(|(a, b)| a * b).sum();
+            let s = tau * s;
+            for (x, &vi) in seg.iter_mut().zip(v.iter()) {
+                *x -= s * vi;
+            }
+        }
+        // Right: M[:, k+1..] -= tau (M[:, k+1..] v) vᵀ, for M = H and M = U.
+        apply_right(h, n, k + 1, v, tau, w);
+        apply_right(u, n, k + 1, v, tau, w);
+    }
+}
 
-    /// `true` when every eigenvalue has a strictly negative real part.
-    pub fn is_stable(&self) -> bool {
-        self.spectral_abscissa() < 0.0
+/// `M[:, c0..c0+len(v)] -= tau (M[:, c0..] v) vᵀ` on a column-major `n x n` matrix.
+fn apply_right(m: &mut [f64], n: usize, c0: usize, v: &[f64], tau: f64, w: &mut [f64]) {
+    let w = &mut w[..n];
+    w.iter_mut().for_each(|x| *x = 0.0);
+    let cols = &mut m[c0 * n..(c0 + v.len()) * n];
+    for (col, &vl) in cols.chunks_exact(n).zip(v) {
+        for (wi, &x) in w.iter_mut().zip(col) {
+            *wi += vl * x;
+        }
+    }
+    for (col, &vl) in cols.chunks_exact_mut(n).zip(v) {
+        let s = tau * vl;
+        for (x, &wi) in col.iter_mut().zip(w.iter()) {
+            *x -= s * wi;
+        }
+    }
+}
+
+fn norm2(x: &[f64]) -> f64 {
+    let s: f64 = x.iter().map(|v| v * v).sum();
+    if s.is_finite() && s > 1e-280 {
+        return s.sqrt();
+    }
+    // Scaled fallback against overflow/underflow of the squares.
+    let m = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if m == 0.0 {
+        return 0.0;
+    }
+    let s: f64 = x.iter().map(|v| (v / m) * (v / m)).sum();
+    m * s.sqrt()
+}
+
+/// Householder reflector of order 2 or 3 (LAPACK `dlarfg`): returns `tau` and overwrites
+/// `v = [α, x...]` with `[β, v₂, v₃]` such that `(I − τ [1 v₂ v₃]ᵀ[1 v₂ v₃]) [α x]ᵀ = [β 0 0]ᵀ`.
+#[inline(always)]
+fn larfg(v: &mut [f64; 3], nr: usize) -> f64 {
+    let alpha = v[0];
+    let xnorm = if nr == 3 {
+        v[1].hypot(v[2])
+    } else {
+        v[1].abs()
+    };
+    if xnorm == 0.0 {
+        return 0.0;
+    }
+    let beta = -alpha.hypot(xnorm).copysign(alpha);
+    let tau = (beta - alpha) / beta;
+    let scal = 1.0 / (alpha - beta);
+    v[1] *= scal;
+    if nr == 3 {
+        v[2] *= scal;
+    }
+    v[0] = beta;
+    tau
+}
+
+/// Francis double-shift QR (LAPACK `dlahqr` with `WANTT = WANTZ = true`) on the column-major
+/// upper Hessenberg `h`, accumulating into `z`. Fills the eigenvalues `wr + i wi`.
+/// Errors with `(iterations, active row)` when the total iteration budget `cap` is exhausted.
+fn francis(
+    h: &mut [f64],
+    z: &mut [f64],
+    n: usize,
+    wr: &mut [f64],
+    wi: &mut [f64],
+    cap: usize,
+) -> std::result::Result<(), (usize, usize)> {
+    if n == 0 {
+        return Ok(());
+    }
+    // Exact zeros below the subdiagonal.
+    for j in 0..n {
+        for i in j + 2..n {
+            h[j * n + i] = 0.0;
+        }
+    }
+    if n == 1 {
+        wr[0] = h[0];
+        wi[0] = 0.0;
+        return Ok(());
+    }
+    const DAT1: f64 = 0.75;
+    const DAT2: f64 = -0.4375;
+    const KEXSH: usize = 10;
+    let ulp = f64::EPSILON;
+    let safmin = f64::MIN_POSITIVE;
+    let smlnum = safmin * (n as f64 / ulp);
+    let idx = |r: usize, c: usize| c * n + r;
+
+    let mut total = 0usize;
+    let mut kdefl = 0usize;
+    let mut i = n - 1;
+    loop {
+        let mut l = 0usize;
+        // Iterate until a 1x1 or 2x2 block splits off at the bottom of the active window.
+        loop {
+            // Look for a single small subdiagonal element.
+            let mut k = i;
+            while k > l {
+                let hkk1 = h[idx(k, k - 1)].abs();
+                if hkk1 <= smlnum {
+                    break;
+                }
+                let mut tst = h[idx(k - 1, k - 1)].abs() + h[idx(k, k)].abs();
+                if tst == 0.0 {
+                    if k >= 2 {
+                        tst += h[idx(k - 1, k - 2)].abs();
+                    }
+                    if k + 1 < n {
+                        tst += h[idx(k + 1, k)].abs();
+                    }
+                }
+                if hkk1 <= ulp * tst {
+                    let hk1k = h[idx(k - 1, k)].abs();
+                    let ab = hkk1.max(hk1k);
+                    let ba = hkk1.min(hk1k);
+                    let hkk = h[idx(k, k)].abs();
+                    let dif = (h[idx(k - 1, k - 1)] - h[idx(k, k)]).abs();
+                    let aa = hkk.max(dif);
+                    let bb = hkk.min(dif);
+                    let s = aa + ab;
+                    if ba * (ab / s) <= smlnum.max(ulp * (bb * (aa / s))) {
+                        break;
+                    }
+                }
+                k -= 1;
+            }
+            l = k;
+            if l > 0 {
+                h[idx(l, l - 1)] = 0.0;
+            }
+            if l + 1 >= i {
+                break; // converged: 1x1 (l == i) or 2x2 (l == i - 1)
+            }
+            if total >= cap {
+                return Err((total, i));
+            }
+            total += 1;
+            kdefl += 1;
+
+            // Shifts.
+            let (mut h11, mut h12, mut h21, mut h22);
+            if kdefl % (2 * KEXSH) == 0 {
+                // Exceptional shift at the bottom.
+                let s = h[idx(i, i - 1)].abs() + h[idx(i - 1, i - 2)].abs();
+                h11 = DAT1 * s + h[idx(i, i)];
+                h12 = DAT2 * s;
+                h21 = s;
+                h22 = h11;
+            } else if kdefl % KEXSH == 0 {
+                // Exceptional shift at the top.
+                let s = h[idx(l + 1, l)].abs() + h[idx(l + 2, l + 1)].abs();
+                h11 = DAT1 * s + h[idx(l, l)];
+                h12 = DAT2 * s;
+                h21 = s;
+                h22 = h11;
+            } else {
+                h11 = h[idx(i - 1, i - 1)];
+                h21 = h[idx(i, i - 1)];
+                h12 = h[idx(i - 1, i)];
+                h22 = h[idx(i, i)];
+            }
+            let s = h11.abs() + h12.abs() + h21.abs() + h22.abs();
+            let (rt1r, rt1i, rt2r, rt2i);
+            if s == 0.0 {
+                rt1r = 0.0;
+                rt1i = 0.0;
+                rt2r = 0.0;
+                rt2i = 0.0;
+            } else {
+                h11 /= s;
+                h21 /= s;
+                h12 /= s;
+                h22 /= s;
+                let tr = (h11 + h22) / 2.0;
+                let det = (h11 - tr) * (h22 - tr) - h12 * h21;
+                let rtdisc = det.abs().sqrt();
+                if det >= 0.0 {
+                    // Complex conjugate shifts.
+                    rt1r = tr * s;
+                    rt2r = rt1r;
+                    rt1i = rtdisc * s;
+                    rt2i = -rt1i;
+                } else {
+                    // Real shifts: use the one closer to h22 twice.
+                    let a = tr + rtdisc;
+                    let b = tr - rtdisc;
+                    let r = if (a - h22).abs() <= (b - h22).abs() {
+                        a * s
+                    } else {
+                        b * s
+                    };
+                    rt1r = r;
+                    rt2r = r;
+                    rt1i = 0.0;
+                    rt2i = 0.0;
+                }
+            }
+
+            // Look for two consecutive small subdiagonal elements.
+            let mut v = [0.0f64; 3];
+            let mut m = i - 2;
+            loop {
+                let h21s = h[idx(m + 1, m)];
+                let hmm = h[idx(m, m)];
+                let s = (hmm - rt2r).abs() + rt2i.abs() + h21s.abs();
+                let h21s = h21s / s;
+                v[0] =
+                    h21s * h[idx(m, m + 1)] + (hmm - rt1r) * ((hmm - rt2r) / s) - rt1i * (rt2i / s);
+                v[1] = h21s * (hmm + h[idx(m + 1, m + 1)] - rt1r - rt2r);
+                v[2] = h21s * h[idx(m + 2, m + 1)];
+                let s = v[0].abs() + v[1].abs() + v[2].abs();
+                v[0] /= s;
+                v[1] /= s;
+                v[2] /= s;
+                if m == l {
+                    break;
+                }
+                let h00 = h[idx(m, m - 1)].abs() * (v[1].abs() + v[2].abs());
+                let h01 = v[0].abs()
+                    * (h[idx(m - 1, m - 1)].abs() + hmm.abs() + h[idx(m + 1, m + 1)].abs());
+                if h00 <= ulp * h01 {
+                    break;
+                }
+                m -= 1;
+            }
+
+            // Double-shift QR sweep: chase the bulge from m to i.
+            for k in m..i {
+                let nr = 3.min(i - k + 1);
+                if k > m {
+                    v[0] = h[idx(k, k - 1)];
+                    v[1] = h[idx(k + 1, k - 1)];
+                    if nr == 3 {
+                        v[2] = h[idx(k + 2, k - 1)];
+                    }
+                }
+                let t1 = larfg(&mut v, nr);
+                if k > m {
+                    h[idx(k, k - 1)] = v[0];
+                    h[idx(k + 1, k - 1)] = 0.0;
+                    if k + 1 < i {
+                        h[idx(k + 2, k - 1)] = 0.0;
+                    }
+                } else if m > l {
+                    // dlahqr: avoids a bug when v(2) and v(3) underflow.
+                    h[idx(k, k - 1)] *= 1.0 - t1;
+                }
+                let v2 = v[1];
+                let t2 = t1 * v2;
+                if nr == 3 {
+                    let v3 = v[2];
+                    let t3 = t1 * v3;
+                    // Rows k..k+2, columns k..n (each column's 3 entries are contiguous).
+                    for col in h[k * n..].chunks_exact_mut(n) {
+                        let seg = &mut col[k..k + 3];
+                        let sum = seg[0] + v2 * seg[1] + v3 * seg[2];
+                        seg[0] -= sum * t1;
+                        seg[1] -= sum * t2;
+                        seg[2] -= sum * t3;
+                    }
+                    // Columns k..k+2, rows 0..=min(k+3, i).
+                    let rmax = (k + 3).min(i) + 1;
+                    cols3(&mut h[k * n..(k + 3) * n], n, rmax, t1, t2, t3, v2, v3);
+                    // Accumulate into Z: columns k..k+2, all rows.
+                    cols3(&mut z[k * n..(k + 3) * n], n, n, t1, t2, t3, v2, v3);
+                } else if nr == 2 {
+                    for col in h[k * n..].chunks_exact_mut(n) {
+                        let seg = &mut col[k..k + 2];
+                        let sum = seg[0] + v2 * seg[1];
+                        seg[0] -= sum * t1;
+                        seg[1] -= sum * t2;
+                    }
+                    cols2(&mut h[k * n..(k + 2) * n], n, i + 1, t1, t2, v2);
+                    cols2(&mut z[k * n..(k + 2) * n], n, n, t1, t2, v2);
+                }
+            }
+        }
+
+        if l == i {
+            wr[i] = h[idx(i, i)];
+            wi[i] = 0.0;
+        } else {
+            // 2x2 block at (i-1, i): standardize.
+            let p = i - 1;
+            let (a, b, c, d) = (h[idx(p, p)], h[idx(p, i)], h[idx(i, p)], h[idx(i, i)]);
+            let r = lanv2(a, b, c, d);
+            h[idx(p, p)] = r.a;
+            h[idx(p, i)] = r.b;
+            h[idx(i, p)] = r.c;
+            h[idx(i, i)] = r.d;
+            wr[p] = r.rt1r;
+            wi[p] = r.rt1i;
+            wr[i] = r.rt2r;
+            wi[i] = r.rt2i;
+            let (cs, sn) = (r.cs, r.sn);
+            // Rows p, i of columns i+1..n.
+            for col in h[(i + 1) * n..].chunks_exact_mut(n) {
+                let x = col[p];
+                let y = col[i];
+                col[p] = cs * x + sn * y;
+                col[i] = cs * y - sn * x;
+            }
+            // Columns p, i of rows 0..p, and of Z.
+            rot_cols(&mut h[p * n..(i + 1) * n], n, p, cs, sn);
+            rot_cols(&mut z[p * n..(i + 1) * n], n, n, cs, sn);
+        }
+        kdefl = 0;
+        if l == 0 {
+            break;
+        }
+        i = l - 1;
+        if i == 0 {
+            wr[0] = h[0];
+            wi[0] = 0.0;
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// Applies `I − t1 [1 v2 v3]ᵀ[1 v2 v3]` from the right to three consecutive columns
+/// (`block` = the three columns, `n` rows each), rows `0..rows`.
+#[inline(always)]
+fn cols3(block: &mut [f64], n: usize, rows: usize, t1: f64, t2: f64, t3: f64, v2: f64, v3: f64) {
+    let (c0, rest) = block.split_at_mut(n);
+    let (c1, c2) = rest.split_at_mut(n);
+    for ((x, y), w) in c0[..rows]
+        .iter_mut()
+        .zip(c1[..rows].iter_mut())
+        .zip(c2[..rows].iter_mut())
+    {
+        let sum = *x + v2 * *y + v3 * *w;
+        *x -= sum * t1;
+        *y -= sum * t2;
+        *w -= sum * t3;
+    }
+}
+
+/// Two-column version of [`cols3`].
+#[inline(always)]
+fn cols2(block: &mut [f64], n: usize, rows: usize, t1: f64, t2: f64, v2: f64) {
+    let (c0, c1) = block.split_at_mut(n);
+    for (x, y) in c0[..rows].iter_mut().zip(c1[..rows].iter_mut()) {
+        let sum = *x + v2 * *y;
+        *x -= sum * t1;
+        *y -= sum * t2;
+    }
+}
+
+/// Plane rotation of two consecutive columns, rows `0..rows`: `[x y] ← [x y] [cs −sn; sn cs]`.
+#[inline(always)]
+fn rot_cols(block: &mut [f64], n: usize, rows: usize, cs: f64, sn: f64) {
+    let (c0, c1) = block.split_at_mut(n);
+    for (x, y) in c0[..rows].iter_mut().zip(c1[..rows].iter_mut()) {
+        let (a, b) = (*x, *y);
+        *x = cs * a + sn * b;
+        *y = cs * b - sn * a;
+    }
+}
+
+/// Result of [`lanv2`].
+struct Lanv2 {
+    a: f64,
+    b: f64,
+    c: f64,
+    d: f64,
+    rt1r: f64,
+    rt1i: f64,
+    rt2r: f64,
+    rt2i: f64,
+    cs: f64,
+    sn: f64,
+}
+
+fn sign(a: f64, b: f64) -> f64 {
+    // Fortran SIGN(a, b): |a| with the sign of b (b = +0 or -0 counts as positive).
+    if b >= 0.0 {
+        a.abs()
+    } else {
+        -a.abs()
+    }
+}
+
+/// Schur factorization of a real 2x2 nonsymmetric matrix in standardized form (LAPACK
+/// `dlanv2`): `[a b; c d] = [cs −sn; sn cs] [aa bb; cc dd] [cs sn; −sn cs]` where either
+/// `cc = 0` (real eigenvalues) or `aa = dd` and `bb·cc < 0` (complex pair).
+fn lanv2(mut a: f64, mut b: f64, mut c: f64, mut d: f64) -> Lanv2 {
+    const MULTPL: f64 = 4.0;
+    let eps = f64::EPSILON;
+    // SAFMN2 = 2^(int(log2(safmin/eps)/2))
+    let safmn2 = 2f64.powi(-485);
+    let safmx2 = 1.0 / safmn2;
+    let (mut cs, mut sn);
+    if c == 0.0 {
+        cs = 1.0;
+        sn = 0.0;
+    } else if b == 0.0 {
+        // Swap rows and columns.
+        cs = 0.0;
+        sn = 1.0;
+        std::mem::swap(&mut a, &mut d);
+        b = -c;
+        c = 0.0;
+    } else if (a - d) == 0.0 && sign(1.0, b) != sign(1.0, c) {
+        cs = 1.0;
+        sn = 0.0;
+    } else {
+        let mut temp = a - d;
+        let mut p = 0.5 * temp;
+        let bcmax = b.abs().max(c.abs());
+        let bcmis = b.abs().min(c.abs()) * sign(1.0, b) * sign(1.0, c);
+        let mut scale = p.abs().max(bcmax);
+        let mut z = (p / scale) * p + (bcmax / scale) * bcmis;
+        if z >= MULTPL * eps {
+            // Real eigenvalues.
+            z = p + sign(scale.sqrt() * z.sqrt(), p);
+            a = d + z;
+            d -= (bcmax / z) * bcmis;
+            let tau = c.hypot(z);
+            cs = z / tau;
+            sn = c / tau;
+            b -= c;
+            c = 0.0;
+        } else {
+            // Complex or nearly equal real eigenvalues: make the diagonal equal.
+            let mut count = 0;
+            let mut sigma = b + c;
+            loop {
+                count += 1;
+                scale = temp.abs().max(sigma.abs());
+                if scale >= safmx2 {
+                    sigma *= safmn2;
+                    temp *= safmn2;
+                    if count <= 20 {
+                        continue;
+                    }
+                }
+                if scale <= safmn2 {
+                    sigma *= safmx2;
+                    temp *= safmx2;
+                    if count <= 20 {
+                        continue;
+                    }
+                }
+                break;
+            }
+            p = 0.5 * temp;
+            let mut tau = sigma.hypot(temp);
+            cs = (0.5 * (1.0 + sigma.abs() / tau)).sqrt();
+            sn = -(p / (tau * cs)) * sign(1.0, sigma);
+            let aa = a * cs + b * sn;
+            let bb = -a * sn + b * cs;
+            let cc = c * cs + d * sn;
+            let dd = -c * sn + d * cs;
+            a = aa * cs + cc * sn;
+            b = bb * cs + dd * sn;
+            c = -aa * sn + cc * cs;
+            d = -bb * sn + dd * cs;
+            temp = 0.5 * (a + d);
+            a = temp;
+            d = temp;
+            if c != 0.0 {
+                if b != 0.0 {
+                    if sign(1.0, b) == sign(1.0, c) {
+                        // Real eigenvalues: reduce to upper triangular form.
+                        let sab = b.abs().sqrt();
+                        let sac = c.abs().sqrt();
+                        p = sign(sab * sac, c);
+                        tau = 1.0 / (b + c).abs().sqrt();
+                        a = temp + p;
+                        d = temp - p;
+                        b -= c;
+                        c = 0.0;
+                        let cs1 = sab * tau;
+                        let sn1 = sac * tau;
+                        let t = cs * cs1 - sn * sn1;
+                        sn = cs * sn1 + sn * cs1;
+                        cs = t;
+                    }
+                } else {
+                    b = -c;
+                    c = 0.0;
+                    let t = cs;
+                    cs = -sn;
+                    sn = t;
+                }
+            }
+        }
+    }
+    let (rt1i, rt2i) = if c == 0.0 {
+        (0.0, 0.0)
+    } else {
+        let im = b.abs().sqrt() * c.abs().sqrt();
+        (im, -im)
+    };
+    Lanv2 {
+        a,
+        b,
+        c,
+        d,
+        rt1r: a,
+        rt1i,
+        rt2r: d,
+        rt2i,
+        cs,
+        sn,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lanv2_standardizes_complex_and_splits_real() {
+        // Complex pair: eigenvalues 1 ± 2i of [1 -4; 1 1].
+        for &(a, b, c, d) in &[
+            (1.0, -4.0, 1.0, 1.0),
+            (3.0, -5.0, 2.0, -1.0),
+            (0.0, 1.0, -1.0, 0.0),
+        ] {
+            let r = lanv2(a, b, c, d);
+            let q = nalgebra::Matrix2::new(r.cs, -r.sn, r.sn, r.cs);
+            let s = nalgebra::Matrix2::new(r.a, r.b, r.c, r.d);
+            let back = q * s * q.transpose();
+            let orig = nalgebra::Matrix2::new(a, b, c, d);
+            assert!((back - orig).norm() < 1e-14 * orig.norm());
+            assert_eq!(r.a, r.d);
+            assert!(r.b * r.c < 0.0);
+            // trace and determinant preserved
+            assert!((2.0 * r.rt1r - (a + d)).abs() < 1e-14);
+            let det = a * d - b * c;
+            assert!((r.rt1r * r.rt1r + r.rt1i * r.rt1i - det).abs() < 1e-13 * det.abs());
+        }
+        // Real eigenvalues 2 and 3 of [2 1; 0 3] permuted: [3 0; 1 2].
+        let r = lanv2(3.0, 0.0, 1.0, 2.0);
+        assert_eq!(r.c, 0.0);
+        let mut e = [r.rt1r, r.rt2r];
+        e.sort_by(f64::total_cmp);
+        assert!((e[0] - 2.0).abs() < 1e-15 && (e[1] - 3.0).abs() < 1e-15);
     }
 }
