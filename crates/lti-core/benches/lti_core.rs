@@ -1,14 +1,94 @@
-//! Benchmarks of lti-core (placeholder; see issue "lti-core").
-use criterion::{criterion_group, criterion_main, Criterion};
+//! Benchmarks of the lti-core kernels: real Schur alone, one Lyapunov solve (factor + solve),
+//! and the factor-once pair (refactor + direct + adjoint solve, allocation-free) used by the
+//! optimizer, on seeded random stable matrices of orders 8, 16, 28, 64.
+//!
+//! The matrices are `M − (g + 0.1) I`-style shifted random matrices with a symmetric PSD `Q`,
+//! generated from the same recipe as `benches/scipy_lyapunov.py` at the workspace root.
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use lti_core::nalgebra::DMatrix;
+use lti_core::{LyapunovWorkspace, RealSchur};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::hint::black_box;
 
-fn bench_placeholder(c: &mut Criterion) {
-    let a =
-        nalgebra::DMatrix::<f64>::from_fn(8, 8, |i, j| if i == j { -1.0 - i as f64 } else { 0.1 });
-    let q = nalgebra::DMatrix::<f64>::identity(8, 8);
-    c.bench_function("lyapunov_n8", |b| {
-        b.iter(|| lti_core::solve_lyapunov(&a, &q).unwrap())
-    });
+const SIZES: [usize; 4] = [8, 16, 28, 64];
+
+/// A stable matrix with complex pairs: random `M` (entries in [-1, 1]) shifted so its
+/// eigenvalues have real part ≤ −0.1 (`M − (ρ_G + 0.1) I` with ρ_G the Gershgorin radius of the
+/// symmetric part, keeping the skew part), and `Q = B Bᵀ` with `B` n x 3.
+fn inputs(n: usize, seed: u64) -> (DMatrix<f64>, DMatrix<f64>) {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    let m = DMatrix::from_fn(n, n, |_, _| r.random_range(-1.0..1.0));
+    let sym = (&m + m.transpose()) * 0.5;
+    let g = (0..n)
+        .map(|i| sym.row(i).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let a = m - DMatrix::identity(n, n) * (g + 0.1);
+    let b = DMatrix::from_fn(n, 3, |_, _| r.random_range(-1.0..1.0));
+    let q = &b * b.transpose();
+    (a, q)
 }
 
-criterion_group!(benches, bench_placeholder);
+fn bench_schur(c: &mut Criterion) {
+    let mut g = c.benchmark_group("schur");
+    for n in SIZES {
+        let (a, _) = inputs(n, 42 + n as u64);
+        let mut s = RealSchur::new(&a).unwrap();
+        g.bench_with_input(BenchmarkId::from_parameter(n), &a, |bch, a| {
+            bch.iter(|| s.refactor(black_box(a)).unwrap())
+        });
+    }
+    g.finish();
+}
+
+fn bench_lyapunov(c: &mut Criterion) {
+    let mut g = c.benchmark_group("lyapunov_solve");
+    for n in SIZES {
+        let (a, q) = inputs(n, 42 + n as u64);
+        g.bench_with_input(BenchmarkId::from_parameter(n), &(a, q), |bch, (a, q)| {
+            bch.iter(|| lti_core::solve_lyapunov(black_box(a), black_box(q)).unwrap())
+        });
+    }
+    g.finish();
+    // Solve only (factorization reused), allocation-free.
+    let mut g = c.benchmark_group("lyapunov_solve_only");
+    for n in SIZES {
+        let (a, q) = inputs(n, 42 + n as u64);
+        let s = RealSchur::new(&a).unwrap();
+        let mut ws = LyapunovWorkspace::new(n);
+        let mut x = DMatrix::zeros(n, n);
+        g.bench_with_input(BenchmarkId::from_parameter(n), &q, |bch, q| {
+            bch.iter(|| {
+                s.solve_lyapunov_into(black_box(q), &mut x, &mut ws)
+                    .unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+fn bench_pair(c: &mut Criterion) {
+    let mut g = c.benchmark_group("factor_once_pair");
+    for n in [28usize] {
+        let (a, q) = inputs(n, 42 + n as u64);
+        let (_, r) = inputs(n, 7 + n as u64);
+        let mut s = RealSchur::new(&a).unwrap();
+        let mut ws = LyapunovWorkspace::new(n);
+        let mut p = DMatrix::zeros(n, n);
+        let mut k = DMatrix::zeros(n, n);
+        g.bench_function(BenchmarkId::from_parameter(n), |bch| {
+            bch.iter(|| {
+                s.refactor(black_box(&a)).unwrap();
+                assert!(s.is_stable());
+                s.solve_lyapunov_into(black_box(&q), &mut p, &mut ws)
+                    .unwrap();
+                s.solve_lyapunov_adjoint_into(black_box(&r), &mut k, &mut ws)
+                    .unwrap();
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_schur, bench_lyapunov, bench_pair);
 criterion_main!(benches);
