@@ -111,6 +111,7 @@ pub struct RealSchur {
     /// Frobenius norm of `T` (used for the singularity tolerance of the Lyapunov solvers).
     pub(crate) t_norm: f64,
     opts: SchurOptions,
+    iterations: usize,
     work: Vec<f64>,
 }
 
@@ -133,6 +134,7 @@ impl RealSchur {
             balanced: false,
             t_norm: 0.0,
             opts,
+            iterations: 0,
             work: Vec::new(),
         }
     }
@@ -193,6 +195,9 @@ impl RealSchur {
         hessenberg(h, self.u.as_mut_slice(), n, w1, w2);
         let cap = self.opts.max_iterations_per_eigenvalue.saturating_mul(n);
         let res = francis(h, self.u.as_mut_slice(), n, &mut self.wr, &mut self.wi, cap);
+        if let Ok(its) = res {
+            self.iterations = its;
+        }
         if let Err((iterations, row)) = res {
             // Leave a consistent (if meaningless) state: no eigenvalues claim stability.
             self.wr.iter_mut().for_each(|v| *v = f64::NAN);
@@ -217,6 +222,11 @@ impl RealSchur {
     /// The orthogonal factor `U` (of the balanced matrix `D⁻¹ A D` when balanced).
     pub fn u(&self) -> &DMatrix<f64> {
         &self.u
+    }
+
+    /// Number of Francis double-shift QR sweeps the last factorization took (a diagnostic).
+    pub fn iterations(&self) -> usize {
+        self.iterations
     }
 
     /// `true` when this factorization was computed with balancing.
@@ -405,15 +415,22 @@ fn norm2(x: &[f64]) -> f64 {
 #[inline(always)]
 fn larfg(v: &mut [f64; 3], nr: usize) -> f64 {
     let alpha = v[0];
-    let xnorm = if nr == 3 {
-        v[1].hypot(v[2])
+    let x2 = if nr == 3 {
+        v[1] * v[1] + v[2] * v[2]
     } else {
-        v[1].abs()
+        v[1] * v[1]
     };
-    if xnorm == 0.0 {
+    if x2 == 0.0 && v[1] == 0.0 && (nr < 3 || v[2] == 0.0) {
         return 0.0;
     }
-    let beta = -alpha.hypot(xnorm).copysign(alpha);
+    // sqrt of the sum of squares is much cheaper than `hypot`; fall back to `hypot` only when
+    // the squares over- or underflow.
+    let mut r = (alpha * alpha + x2).sqrt();
+    if !(r.is_finite() && r > 1e-150) {
+        let xnorm = if nr == 3 { v[1].hypot(v[2]) } else { v[1].abs() };
+        r = alpha.hypot(xnorm);
+    }
+    let beta = -r.copysign(alpha);
     let tau = (beta - alpha) / beta;
     let scal = 1.0 / (alpha - beta);
     v[1] *= scal;
@@ -434,9 +451,9 @@ fn francis(
     wr: &mut [f64],
     wi: &mut [f64],
     cap: usize,
-) -> std::result::Result<(), (usize, usize)> {
+) -> std::result::Result<usize, (usize, usize)> {
     if n == 0 {
-        return Ok(());
+        return Ok(0);
     }
     // Exact zeros below the subdiagonal.
     for j in 0..n {
@@ -447,7 +464,7 @@ fn francis(
     if n == 1 {
         wr[0] = h[0];
         wi[0] = 0.0;
-        return Ok(());
+        return Ok(0);
     }
     const DAT1: f64 = 0.75;
     const DAT2: f64 = -0.4375;
@@ -686,7 +703,7 @@ fn francis(
             break;
         }
     }
-    Ok(())
+    Ok(total)
 }
 
 /// Applies `I − t1 [1 v2 v3]ᵀ[1 v2 v3]` from the right to three consecutive columns

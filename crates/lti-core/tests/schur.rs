@@ -415,3 +415,16 @@ fn errors() {
     assert!(!capped.is_stable());
     s.refactor(&b).unwrap();
 }
+
+#[test]
+fn iteration_counts_are_modest() {
+    // Francis QR typically needs about 2-4 sweeps per eigenvalue pair; guard against regressions
+    // (e.g. broken shifts) that would still converge but slowly.
+    let mut r = common::rng(42);
+    for n in [8usize, 16, 28, 40] {
+        let a = common::stable(&mut r, n, 0);
+        let s = RealSchur::new(&a).unwrap();
+        println!("n = {n}: {} sweeps", s.iterations());
+        assert!(s.iterations() <= 4 * n, "{} sweeps for n = {n}", s.iterations());
+    }
+}
