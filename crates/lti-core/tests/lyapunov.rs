@@ -252,3 +252,32 @@ fn errors() {
     let e = s.solve_lyapunov(&DMatrix::identity(2, 2)).unwrap_err();
     assert!(e.to_string().contains("0e0"), "{e}");
 }
+
+/// Prints the largest relative residuals over sizes 1..=40 and all matrix kinds (run with
+/// `cargo test -p lti-core --test lyapunov -- --ignored --nocapture residual_report`); the
+/// figures are recorded in docs/performance.md.
+#[test]
+#[ignore]
+fn residual_report() {
+    let mut worst = [0.0f64; 4];
+    let mut worst_adj = [0.0f64; 4];
+    for kind in 0u32..4 {
+        for n in 1usize..=40 {
+            for rep in 0..3u64 {
+                let mut r = common::rng(1000 * n as u64 + 10 * rep + kind as u64);
+                let a = common::stable(&mut r, n, kind);
+                let q = common::psd(&mut r, n, 2);
+                let s = RealSchur::new(&a).unwrap();
+                let x = s.solve_lyapunov(&q).unwrap();
+                worst[kind as usize] = worst[kind as usize].max(common::lyap_residual(&a, &x, &q));
+                let k = s.solve_lyapunov_adjoint(&q).unwrap();
+                let at = a.transpose();
+                worst_adj[kind as usize] =
+                    worst_adj[kind as usize].max(common::lyap_residual(&at, &k, &q));
+            }
+        }
+    }
+    println!("max relative residual by kind (direct): {worst:.2e?}");
+    println!("max relative residual by kind (adjoint): {worst_adj:.2e?}");
+    assert!(worst.iter().chain(&worst_adj).all(|&v| v < 1e-12));
+}
