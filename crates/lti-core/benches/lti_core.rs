@@ -69,7 +69,8 @@ fn bench_lyapunov(c: &mut Criterion) {
 
 fn bench_pair(c: &mut Criterion) {
     let mut g = c.benchmark_group("factor_once_pair");
-    for n in [28usize] {
+    {
+        let n = 28usize;
         let (a, q) = inputs(n, 42 + n as u64);
         let (_, r) = inputs(n, 7 + n as u64);
         let mut s = RealSchur::new(&a).unwrap();

@@ -427,7 +427,11 @@ fn larfg(v: &mut [f64; 3], nr: usize) -> f64 {
     // the squares over- or underflow.
     let mut r = (alpha * alpha + x2).sqrt();
     if !(r.is_finite() && r > 1e-150) {
-        let xnorm = if nr == 3 { v[1].hypot(v[2]) } else { v[1].abs() };
+        let xnorm = if nr == 3 {
+            v[1].hypot(v[2])
+        } else {
+            v[1].abs()
+        };
         r = alpha.hypot(xnorm);
     }
     let beta = -r.copysign(alpha);

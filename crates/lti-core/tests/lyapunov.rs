@@ -277,7 +277,7 @@ fn residual_report() {
             }
         }
     }
-    println!("max relative residual by kind (direct): {worst:.2e?}");
-    println!("max relative residual by kind (adjoint): {worst_adj:.2e?}");
+    println!("max relative residual by kind (direct): {worst:?}");
+    println!("max relative residual by kind (adjoint): {worst_adj:?}");
     assert!(worst.iter().chain(&worst_adj).all(|&v| v < 1e-12));
 }

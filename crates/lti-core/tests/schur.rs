@@ -425,6 +425,10 @@ fn iteration_counts_are_modest() {
         let a = common::stable(&mut r, n, 0);
         let s = RealSchur::new(&a).unwrap();
         println!("n = {n}: {} sweeps", s.iterations());
-        assert!(s.iterations() <= 4 * n, "{} sweeps for n = {n}", s.iterations());
+        assert!(
+            s.iterations() <= 4 * n,
+            "{} sweeps for n = {n}",
+            s.iterations()
+        );
     }
 }
