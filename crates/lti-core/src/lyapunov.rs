@@ -24,7 +24,7 @@
 //! (adjoint: `X = D⁻¹ Y D⁻¹` with `Bᵀ Y + Y B + D Q D = 0`), `B = U T Uᵀ`.
 //!
 //! The equation is singular when two eigenvalues of `A` sum to zero. Every block equation is
-//! checked: `|λ_i + λ_j| ≤ tol` with `tol = n · ε · ‖T‖_F` gives
+//! checked: `max(|Re(λ_i + λ_j)|, |Im(λ_i + λ_j)|) ≤ tol` with `tol = n · ε · ‖T‖_F` gives
 //! [`LtiError::SingularLyapunov`] naming both eigenvalues.
 //!
 //! `Q` is assumed symmetric; a nonsymmetric `Q` is replaced by its symmetric part `(Q + Qᵀ)/2`
@@ -81,7 +81,8 @@ enum Kind {
 impl RealSchur {
     /// Solves `A X + X Aᵀ + Q = 0` for `X` (controllability-Gramian form). `Q` must be `n x n`
     /// and symmetric (see the module docs). Errors: [`LtiError::DimensionMismatch`] /
-    /// [`LtiError::NonFinite`] naming `Q`, [`LtiError::SingularLyapunov`].
+    /// [`LtiError::NonFinite`] naming `Q`, [`LtiError::SingularLyapunov`], and
+    /// [`LtiError::NonFinite`] naming `X` if the solution overflows.
     pub fn solve_lyapunov(&self, q: &DMatrix<f64>) -> Result<DMatrix<f64>> {
         let n = self.n();
         let mut x = DMatrix::zeros(n, n);
@@ -198,6 +199,9 @@ impl RealSchur {
                 xs[i * n + j] = v;
             }
         }
+        // A nearly singular equation (above the tolerance) can still overflow: never return
+        // a non-finite X as a success.
+        check::finite("X (Lyapunov solution overflowed)", x)?;
         Ok(())
     }
 }
@@ -241,7 +245,6 @@ fn sylv_sym_upper(
     eig: &dyn Fn(usize) -> (f64, f64),
     tol: f64,
 ) -> Result<()> {
-    let tol2 = tol * tol;
     let mut jend = n;
     while jend > 0 {
         let bj = block_ending_at(t, n, jend);
@@ -271,8 +274,9 @@ fn sylv_sym_upper(
                 for b in c0..c1 {
                     let (ar, ai) = eig(a);
                     let (br, bim) = eig(b);
+                    // max(|Re|, |Im|) of the sum: no squares, so no underflow for tiny A.
                     let (sr, si) = (ar + br, ai + bim);
-                    if sr * sr + si * si <= tol2 {
+                    if sr.abs().max(si.abs()) <= tol {
                         return Err(singular(eig(a), eig(b), tol));
                     }
                 }

@@ -141,8 +141,9 @@ impl RealSchur {
 
     /// Factors `a` with the default options (no balancing, 30 iterations per eigenvalue).
     ///
-    /// Errors: [`LtiError::NotSquare`], [`LtiError::NonFinite`] (naming matrix `A`),
-    /// [`LtiError::SchurNoConvergence`] when the iteration cap is hit.
+    /// Errors: [`LtiError::NotSquare`], [`LtiError::NonFinite`] (naming matrix `A`, or `T` when
+    /// the iteration overflowed on entries near `f64::MAX`), [`LtiError::SchurNoConvergence`]
+    /// when the iteration cap is hit.
     pub fn new(a: &DMatrix<f64>) -> Result<Self> {
         Self::with_options(a, SchurOptions::default())
     }
@@ -202,6 +203,11 @@ impl RealSchur {
             // Leave a consistent (if meaningless) state: no eigenvalues claim stability.
             self.wr.iter_mut().for_each(|v| *v = f64::NAN);
             return Err(LtiError::SchurNoConvergence { n, iterations, row });
+        }
+        // Overflow inside the iteration (entries near f64::MAX) must not leak out as NaN.
+        if let Err(e) = check::finite("T (Schur factor; input too large?)", &self.t) {
+            self.wr.iter_mut().for_each(|v| *v = f64::NAN);
+            return Err(e);
         }
         self.u.transpose_to(&mut self.ut);
         self.t_norm = self.t.norm();

@@ -281,3 +281,15 @@ fn residual_report() {
     println!("max relative residual by kind (adjoint): {worst_adj:?}");
     assert!(worst.iter().chain(&worst_adj).all(|&v| v < 1e-12));
 }
+
+#[test]
+fn overflowing_solution_is_an_error() {
+    // Relative to ‖T‖ = 1e-300 the equation is well posed (tol = n ε ‖T‖ ≈ 2e-316), but
+    // X = Q / (2·1e-300) = 5e599 overflows: an error naming X, not an infinite "solution".
+    let a = dmatrix![-1e-300];
+    let q = dmatrix![1e300];
+    match solve_lyapunov(&a, &q) {
+        Err(LtiError::NonFinite { what, .. }) => assert!(what.starts_with('X'), "{what}"),
+        other => panic!("expected NonFinite X, got {other:?}"),
+    }
+}

@@ -432,3 +432,29 @@ fn iteration_counts_are_modest() {
         );
     }
 }
+
+#[test]
+fn huge_entries_error_or_finite_never_nan() {
+    // Entries near f64::MAX: the factorization either succeeds with finite factors or
+    // reports an error; it never returns NaN as a success and never hangs.
+    let mut r = common::rng(77);
+    for scale in [1e150, 1e300, 1.7e308] {
+        let a = common::random(&mut r, 6, 6) * scale;
+        match RealSchur::new(&a) {
+            Ok(s) => {
+                assert!(s.t().iter().all(|v| v.is_finite()));
+                assert!(s
+                    .eigenvalues()
+                    .iter()
+                    .all(|e| e.re.is_finite() && e.im.is_finite()));
+            }
+            Err(e) => assert!(
+                matches!(
+                    e,
+                    LtiError::NonFinite { .. } | LtiError::SchurNoConvergence { .. }
+                ),
+                "{e}"
+            ),
+        }
+    }
+}
