@@ -125,7 +125,7 @@ pub fn render(run: &PaperRun) -> String {
     let h2a = run.active.reports[0].h2_norm;
     let _ = writeln!(
         s,
-        "The active static output feedback lowers the H2 norm by {:.1} % against the optimal passive design (paper: about 10 %).",
+        "The active static output feedback lowers the H2 norm by {:.1} % against the optimal passive design (paper: 12.0 % by its Table 3, \"approximately 10 %\" in its text).",
         100.0 * (h2p - h2a) / h2p
     );
     s

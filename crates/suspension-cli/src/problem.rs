@@ -267,8 +267,9 @@ impl Problem {
         if abscissa >= 0.0 {
             if !self.find_stabilizing {
                 bail!(
-                    "the start point does not stabilize the closed loop (spectral abscissa {abscissa:.3e} >= 0); \
-                     change [start] or set `start.find_stabilizing = true`"
+                    "{}: the start point does not stabilize the closed loop (spectral abscissa {abscissa:.3e} >= 0); \
+                     change [start] or set `start.find_stabilizing = true`",
+                    self.source
                 );
             }
             let found = structured_h2::find_stabilizing_start(obj, &start, &structured_h2::StartSearch::default())

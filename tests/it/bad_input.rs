@@ -1,0 +1,79 @@
+//! Bad input: exit status 2 and a message naming the file and the field.
+
+use crate::support::{run, stderr, tempdir, write};
+
+fn fails_naming(cfg_text: &str, name: &str, needles: &[&str]) {
+    let dir = tempdir(name);
+    let path = write(&dir, "bad.toml", cfg_text);
+    let o = run(&["optimize", &path]);
+    assert_eq!(o.status.code(), Some(2), "{name}: expected exit 2, stderr: {}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("bad.toml"), "{name}: message does not name the file: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{name}: message does not mention `{n}`: {err}");
+    }
+    assert!(o.stdout.is_empty(), "{name}: nothing on stdout on error");
+}
+
+#[test]
+fn unknown_field_is_rejected() {
+    fails_naming("[road]\nspeeed = 30.0\n", "unknown-field", &["speeed"]);
+    fails_naming("[vehicle]\npreset = \"quarter-car\"\n[vehicle.body]\nmas = 3.0\n", "unknown-vehicle-field", &["mas"]);
+}
+
+#[test]
+fn negative_mass_is_rejected() {
+    fails_naming("[vehicle]\npreset = \"quarter-car\"\n[vehicle.body]\nmass = -300.0\n", "negative-mass", &["mass"]);
+}
+
+#[test]
+fn missing_tyre_is_rejected() {
+    let cfg = r#"
+[vehicle]
+name = "no tyre"
+[vehicle.body]
+mass = 300.0
+[[vehicle.corners]]
+name = "w"
+x = 0.0
+y = 0.0
+unsprung_mass = 40.0
+tyre_stiffness = 0.0
+spring = 20000.0
+damper = 1500.0
+"#;
+    fails_naming(cfg, "missing-tyre", &["tyre_stiffness"]);
+}
+
+#[test]
+fn zero_speed_is_rejected() {
+    fails_naming("[road]\nspeed = 0.0\n", "zero-speed", &["speed"]);
+}
+
+#[test]
+fn unknown_preset_lists_valid_ones() {
+    fails_naming("[vehicle]\npreset = \"bicycle\"\n", "unknown-preset", &["bicycle", "full-car-8dof"]);
+}
+
+#[test]
+fn unstable_start_is_reported() {
+    fails_naming("[start.values]\nkf = 0.0\nkr = 0.0\ncf = 0.0\ncr = 0.0\n", "unstable-start", &["stabiliz"]);
+}
+
+#[test]
+fn bad_pade_order_and_class() {
+    fails_naming("[road]\npade_order = 0\n", "pade-zero", &["pade_order"]);
+    fails_naming("[road]\nclass = \"Z\"\n", "bad-class", &["class"]);
+}
+
+#[test]
+fn missing_config_file_and_bad_plant() {
+    let o = run(&["optimize", "does-not-exist.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("does-not-exist.toml"));
+    let dir = tempdir("bad-plant");
+    let p = write(&dir, "plant.json", r#"{"A": [[-1, 0]], "B1": [[1]], "B2": [[1]], "C1": [[1]], "D12": [[0]], "C2": [[1]]}"#);
+    let o = run(&["plant", &p, "--structure", "full"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`A`"), "{}", stderr(&o));
+}

@@ -1,0 +1,81 @@
+//! The libraries used as a user's program would: the paper's plant built from a preset, a
+//! passive structure optimized with `structured-h2`, and a user-defined gain structure plugged
+//! into the same optimizer.
+
+use lti_core::nalgebra::DMatrix;
+use structured_h2::{Evaluator, GainStructure, Settings};
+use vehicle_models::{build_plant, passive_structure_default, preset, report, PlantSpec, Symmetry};
+
+#[test]
+fn library_path_reproduces_eq39() {
+    let car = preset("full-car-8dof").unwrap();
+    let plant = build_plant(&car, &PlantSpec::default()).unwrap();
+    let ps = passive_structure_default(&plant.vehicle, Symmetry::LeftRight).unwrap();
+    let mut ev = Evaluator::new(&plant.plant, &ps.structure).unwrap();
+    let theta0 = ps.nominal_theta().unwrap();
+    let out = structured_h2::optimize(&mut ev, &theta0, &Settings::default()).unwrap();
+    assert!(out.termination.is_converged());
+    let eq39 = [17358.0, 2380.0, 19181.0, 2429.0];
+    for (v, p) in out.values.iter().zip(eq39) {
+        assert!(((v - p) / p).abs() < 2e-3, "{v} vs {p}");
+    }
+    let r = report(&plant, &out.gain).unwrap();
+    assert!((r.h2_norm - 6.652).abs() / 6.652 < 1e-3);
+}
+
+/// A user's own structure: front and rear share one damping ratio-like coupling, `c = a·k`
+/// for each axle (2 parameters: k_f, k_r, and one shared `a`) — not expressible as a sum of
+/// fixed patterns, so it implements the trait directly.
+struct ProportionalDamping;
+
+impl GainStructure for ProportionalDamping {
+    fn n_params(&self) -> usize {
+        3
+    }
+    fn shape(&self) -> (usize, usize) {
+        (4, 8)
+    }
+    fn param_name(&self, i: usize) -> String {
+        ["kf", "kr", "a"][i].into()
+    }
+    fn gain_into(&self, t: &[f64], f: &mut DMatrix<f64>) {
+        f.fill(0.0);
+        for (i, k) in [t[0], t[0], t[1], t[1]].into_iter().enumerate() {
+            f[(i, 2 * i)] = k;
+            f[(i, 2 * i + 1)] = t[2] * k;
+        }
+    }
+    fn pullback(&self, t: &[f64], g: &DMatrix<f64>, grad: &mut [f64]) {
+        grad.fill(0.0);
+        for i in 0..4 {
+            let k = if i < 2 { 0 } else { 1 };
+            grad[k] += g[(i, 2 * i)] + t[2] * g[(i, 2 * i + 1)];
+            grad[2] += t[k] * g[(i, 2 * i + 1)];
+        }
+    }
+}
+
+#[test]
+fn user_defined_structure_plugs_into_the_optimizer() {
+    let car = preset("full-car-8dof").unwrap();
+    let plant = build_plant(&car, &PlantSpec::default()).unwrap();
+    let s = ProportionalDamping;
+    let mut ev = Evaluator::new(&plant.plant, &s).unwrap();
+    let theta0 = [20984.8, 19121.7, 0.07];
+    // Gradient against central differences.
+    let mut g = [0.0; 3];
+    ev.cost_and_gradient(&theta0, &mut g).unwrap();
+    for i in 0..3 {
+        let h = 1e-6 * theta0[i].abs();
+        let (mut tp, mut tm) = (theta0, theta0);
+        tp[i] += h;
+        tm[i] -= h;
+        let fd = (ev.cost(&tp).unwrap() - ev.cost(&tm).unwrap()) / (2.0 * h);
+        assert!((fd - g[i]).abs() <= 1e-5 * g[i].abs().max(1e-3 * g.iter().fold(0.0f64, |m, v| m.max(v.abs()))), "{i}: {fd} vs {}", g[i]);
+    }
+    let out = structured_h2::optimize(&mut ev, &theta0, &Settings::default()).unwrap();
+    // A restricted family: better than its start, not better than the free passive optimum.
+    let j0 = ev.cost(&theta0).unwrap();
+    assert!(out.cost < j0);
+    assert!(out.h2_norm >= 6.652 * (1.0 - 1e-3));
+}
