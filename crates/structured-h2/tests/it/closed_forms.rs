@@ -164,3 +164,52 @@ proptest! {
         prop_assert_eq!(ev.cost_and_gradient(&theta, &mut g).unwrap(), j);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// Full-state feedback (`C2 = I`) with `z = [C1q x; R½ u]` (so `D12ᵀ C1 = 0`,
+    /// `D12ᵀ D12 = R > 0`): BFGS from `F = 0` converges to the LQR gain `−R⁻¹ B2ᵀ P` from
+    /// `lti_core::riccati::lqr`, and `J` to `trace(B1ᵀ P B1)`.
+    #[test]
+    fn state_feedback_converges_to_lqr_random(seed in any::<u64>()) {
+        use rand::Rng;
+        let mut r = rng(seed);
+        let n = r.random_range(2..=6);
+        let m = r.random_range(1..=2);
+        // B1 of full rank: L is then well conditioned and J determines F (with a rank-deficient
+        // B1 the cost is nearly flat in some directions of F and only J is a sharp oracle).
+        let a = stable_a(&mut r, n);
+        let b1 = randn(&mut r, n, n) * 0.5 + DMatrix::identity(n, n);
+        let b2 = randn(&mut r, n, m);
+        let c1q = randn(&mut r, n, n) + DMatrix::identity(n, n);
+        let rh = randn(&mut r, m, m) * 0.5 + DMatrix::identity(m, m);
+        let mut c1 = DMatrix::zeros(n + m, n);
+        c1.view_mut((0, 0), (n, n)).copy_from(&c1q);
+        let mut d12 = DMatrix::zeros(n + m, m);
+        d12.view_mut((n, 0), (m, m)).copy_from(&rh);
+        let q = c1q.transpose() * &c1q;
+        let rr = rh.transpose() * &rh;
+        let (k, p) = lti_core::riccati::lqr(&a, &b2, &q, &rr).unwrap();
+        let jstar = (b1.transpose() * &p * &b1).trace();
+        let plant = GeneralizedPlant::from_eq14(a, b1, b2, c1, d12, DMatrix::identity(n, n))
+            .unwrap();
+        let s = FullStaticOutputFeedback::state_feedback(n, m);
+        let mut ev = Evaluator::new(&plant, &s).unwrap();
+        let out = optimize(&mut ev, &vec![0.0; n * m], &Settings::default()).unwrap();
+        prop_assert!(
+            out.termination.is_converged() || out.termination == Termination::RelativeDecrease,
+            "{:?}", out.termination
+        );
+        prop_assert!((out.cost - jstar).abs() <= 1e-10 * jstar, "J {} vs {} ({:?}, {} it)", out.cost, jstar, out.termination, out.iterations);
+        let kmax = k.amax();
+        for i in 0..m {
+            for j in 0..n {
+                prop_assert!(
+                    (out.gain[(i, j)] + k[(i, j)]).abs() <= 1e-5 * kmax,
+                    "F {} vs −K {}", out.gain, -&k
+                );
+            }
+        }
+    }
+}
