@@ -301,7 +301,13 @@ impl Ctx<'_, '_> {
     fn phi(&mut self, xi: &[f64], p: &[f64], alpha: f64) -> Result<f64> {
         self.set_theta(xi, p, alpha);
         self.evaluations += 1;
-        let f = self.obj.cost(&self.theta)?;
+        let f = match self.obj.cost(&self.theta) {
+            Ok(f) => f,
+            // A trial point whose closed loop defeats the Schur iteration is rejected like a
+            // destabilizing one (the start point was factored successfully).
+            Err(H2Error::Lti(lti_core::LtiError::SchurNoConvergence { .. })) => f64::INFINITY,
+            Err(e) => return Err(e),
+        };
         Ok(if f.is_nan() { f64::INFINITY } else { f })
     }
     /// Scaled gradient at the θ of the last `phi` call (reuses its factorization).
