@@ -33,8 +33,8 @@
 //!   Lyapunov equations; a cost-only evaluation solves only the one for `L`.
 //!
 //! ## Scaling and stopping rules
-//! BFGS runs in `ξ_i = θ_i / s_i` with `s_i = |θ0_i|` (1 if zero), so parameters of 1e3-1e5
-//! start at `|ξ| = 1`. Default stop: `max_i |∂J/∂ξ_i| ≤ 1e-8 · max(1, |J|)` (scale-aware; the
+//! BFGS runs in `ξ_i = θ_i / s_i` with `s_i = |θ0_i|` (zeros get the median of the nonzero
+//! `|θ0_j|`), so parameters of 1e3-1e5 start at `|ξ| = 1`. Default stop: `max_i |∂J/∂ξ_i| ≤ 1e-8 · max(1, |J|)` (scale-aware; the
 //! true stationary point). The paper's rule — every `|∂J/∂θ_i| < 1e-4` in physical units — is
 //! available as [`Settings::paper`] ([`Termination::PaperGradientTolerance`]); it is loose for
 //! stiffnesses in N/m. Relative-decrease, step, iteration, evaluation and time limits end the

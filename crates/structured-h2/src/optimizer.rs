@@ -8,7 +8,8 @@
 //!
 //! ## Scaling
 //! The optimizer works in scaled variables `ξ_i = θ_i / s_i` with, by default
-//! ([`Scaling::Start`]), `s_i = |θ0_i|` (or 1 when `θ0_i = 0`). Suspension stiffnesses of
+//! ([`Scaling::Start`]), `s_i = |θ0_i|` (for `θ0_i = 0` the median of the nonzero `|θ0_j|`,
+//! or 1 when all are zero). Suspension stiffnesses of
 //! `2e4 N/m` and dampings of `1.5e3 N s/m` then all start at `|ξ_i| = 1`, and `∂J/∂ξ_i =
 //! s_i ∂J/∂θ_i` measures the change of `J` per *relative* change of the parameter, so the
 //! identity is a sensible first inverse-Hessian and one gradient tolerance fits every parameter.
@@ -41,7 +42,10 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum Scaling {
-    /// `s_i = |θ0_i|`, or 1 when `θ0_i = 0` (the default).
+    /// `s_i = |θ0_i|`; for `θ0_i = 0` the median of the nonzero `|θ0_j|` (1 when all are zero).
+    /// The default. (Filling zeros with 1 would leave, e.g., the off-diagonal entries of a full
+    /// suspension gain started from a passive one 1e4 times too small: measured on the 28-state
+    /// full car, 500+ iterations instead of ~250.)
     Start,
     /// No scaling: `s_i = 1`.
     Unit,
@@ -269,6 +273,22 @@ pub struct Outcome {
     pub termination: Termination,
     /// Accepted iterates (empty when `record_history` is off).
     pub history: Vec<IterationInfo>,
+}
+
+/// The default scales of [`Scaling::Start`]: `|θ0_i|`, and for zero entries the median of the
+/// nonzero `|θ0_j|` (1 when all are zero).
+pub fn start_scales(theta0: &[f64]) -> Vec<f64> {
+    let mut nz: Vec<f64> = theta0
+        .iter()
+        .filter(|v| **v != 0.0)
+        .map(|v| v.abs())
+        .collect();
+    nz.sort_by(f64::total_cmp);
+    let fill = if nz.is_empty() { 1.0 } else { nz[nz.len() / 2] };
+    theta0
+        .iter()
+        .map(|t| if *t == 0.0 { fill } else { t.abs() })
+        .collect()
 }
 
 /// Minimizes `objective` from the stabilizing start `theta0`. See [`optimize_with_observer`].
@@ -588,10 +608,7 @@ pub fn optimize_with_observer(
     // Length and finiteness of θ0 (names the parameter).
     objective.structure().gain(theta0)?;
     let scales: Vec<f64> = match &settings.scaling {
-        Scaling::Start => theta0
-            .iter()
-            .map(|t| if *t == 0.0 { 1.0 } else { t.abs() })
-            .collect(),
+        Scaling::Start => start_scales(theta0),
         Scaling::Unit => vec![1.0; n],
         Scaling::Custom(s) => s.clone(),
     };

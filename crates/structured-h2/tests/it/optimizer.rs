@@ -306,3 +306,13 @@ fn random_problems_converge() {
         );
     }
 }
+
+#[test]
+fn start_scales_fill_zeros_with_the_median() {
+    use structured_h2::optimizer::start_scales;
+    assert_eq!(
+        start_scales(&[2e4, 0.0, -1.5e3, 0.0, 3e4]),
+        vec![2e4, 2e4, 1.5e3, 2e4, 3e4]
+    );
+    assert_eq!(start_scales(&[0.0, 0.0]), vec![1.0, 1.0]);
+}
