@@ -88,6 +88,10 @@ pub struct Settings {
     pub wolfe_c2: f64,
     /// Keep the per-iteration history in the [`Outcome`]. Default `true`.
     pub record_history: bool,
+    /// Warm start of the inverse Hessian, in the units of `θ` (`n x n`), e.g.
+    /// [`Outcome::inverse_hessian`] of a neighbouring problem in a sweep. Default `None`
+    /// (identity in the scaled variables, rescaled after the first step).
+    pub initial_inverse_hessian: Option<DMatrix<f64>>,
 }
 
 impl Default for Settings {
@@ -106,6 +110,7 @@ impl Default for Settings {
             wolfe_c1: 1e-4,
             wolfe_c2: 0.9,
             record_history: true,
+            initial_inverse_hessian: None,
         }
     }
 }
@@ -172,6 +177,21 @@ impl Settings {
                     self.wolfe_c1, self.wolfe_c2
                 ),
             ));
+        }
+        if let Some(h) = &self.initial_inverse_hessian {
+            if h.shape() != (n_params, n_params) {
+                return Err(bad(
+                    "initial_inverse_hessian",
+                    format!(
+                        "is {}x{}, expected {n_params}x{n_params}",
+                        h.nrows(),
+                        h.ncols()
+                    ),
+                ));
+            }
+            if h.iter().any(|v| !v.is_finite()) {
+                return Err(bad("initial_inverse_hessian", "has a non-finite entry"));
+            }
         }
         if let Scaling::Custom(s) = &self.scaling {
             if s.len() != n_params {
@@ -273,6 +293,10 @@ pub struct Outcome {
     pub termination: Termination,
     /// Accepted iterates (empty when `record_history` is off).
     pub history: Vec<IterationInfo>,
+    /// The final BFGS inverse-Hessian approximation in the units of `θ` (`S H_ξ S` with
+    /// `S = diag(scales)`); pass it as [`Settings::initial_inverse_hessian`] to warm-start a
+    /// neighbouring problem.
+    pub inverse_hessian: DMatrix<f64>,
 }
 
 /// The default scales of [`Scaling::Start`]: `|θ0_i|`, and for zero entries the median of the
@@ -641,6 +665,16 @@ pub fn optimize_with_observer(
     let mut h = DMatrix::<f64>::identity(n, n);
     let mut h_is_identity = true;
     let mut first_update = true;
+    if let Some(h0) = &settings.initial_inverse_hessian {
+        // H_ξ = S⁻¹ H_θ S⁻¹.
+        for i in 0..n {
+            for j in 0..n {
+                h[(i, j)] = h0[(i, j)] / (ctx.scales[i] * ctx.scales[j]);
+            }
+        }
+        h_is_identity = false;
+        first_update = false;
+    }
     let mut history = Vec::new();
     let mut skipped = 0usize;
     let mut iterations = 0usize;
@@ -822,6 +856,11 @@ pub fn optimize_with_observer(
     };
 
     let theta: Vec<f64> = xi.iter().zip(&ctx.scales).map(|(x, s)| x * s).collect();
+    for i in 0..n {
+        for j in 0..n {
+            h[(i, j)] *= ctx.scales[i] * ctx.scales[j];
+        }
+    }
     let structure = ctx.obj.structure();
     Ok(Outcome {
         values: structure.physical_values(&theta),
@@ -836,6 +875,7 @@ pub fn optimize_with_observer(
         skipped_updates: skipped,
         termination,
         history,
+        inverse_hessian: h,
         theta,
     })
 }
