@@ -5,7 +5,10 @@ use crate::{H2Error, Result};
 use nalgebra::DMatrix;
 
 /// A gain structure `θ ↦ F(θ)`. Implement it to plug any structure into the optimizer.
-pub trait GainStructure {
+///
+/// `Send + Sync` so that evaluators and objectives built on `&dyn GainStructure` can be moved to
+/// worker threads (parallel sweeps).
+pub trait GainStructure: Send + Sync {
     /// Number of free parameters `θ`.
     fn n_params(&self) -> usize;
     /// Shape `(m, p)` of `F`: `m` controls, `p` measurements.

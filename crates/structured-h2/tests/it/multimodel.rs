@@ -59,3 +59,25 @@ fn multimodel_optimum_of_two_scalar_plants() {
     assert!((out.cost - jt(f)).abs() < 1e-12 * jt(f));
     assert_eq!(mm.costs(&out.theta).unwrap().len(), 2);
 }
+
+/// Evaluators and multi-model objectives can move to worker threads (parallel sweeps).
+#[test]
+fn evaluators_are_send() {
+    fn assert_send<T: Send>() {}
+    assert_send::<Evaluator<'static>>();
+    assert_send::<MultiModel<'static>>();
+    let (p1, p2) = (scalar_plant(-1.0, 1.0), scalar_plant(-2.0, 1.0));
+    let s = scalar_structure();
+    let costs: Vec<f64> = std::thread::scope(|sc| {
+        let hs: Vec<_> = [&p1, &p2]
+            .into_iter()
+            .map(|p| {
+                let s = &s;
+                sc.spawn(move || Evaluator::new(p, s).unwrap().cost(&[-0.5]).unwrap())
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert!((costs[0] - scalar_cost(-1.0, 1.0, -0.5)).abs() < 1e-12);
+    assert!((costs[1] - scalar_cost(-2.0, 1.0, -0.5)).abs() < 1e-12);
+}
