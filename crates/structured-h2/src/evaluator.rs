@@ -96,6 +96,8 @@ pub struct Evaluator<'a> {
     schur: Option<RealSchur>,
     lyap_ws: LyapunovWorkspace,
     q: DMatrix<f64>,
+    /// `Bc Bcᵀ` (constant `B1 B1ᵀ` when `D21 = 0`).
+    ql: DMatrix<f64>,
     l: DMatrix<f64>,
     k: DMatrix<f64>,
     /// `Cc L` (nz x n).
@@ -192,6 +194,7 @@ impl<'a> Evaluator<'a> {
             schur: None,
             lyap_ws: LyapunovWorkspace::new(n),
             q: DMatrix::zeros(n, n),
+            ql: &plant.b1 * plant.b1.transpose(),
             l: DMatrix::zeros(n, n),
             k: DMatrix::zeros(n, n),
             ccl: DMatrix::zeros(nz, n),
@@ -294,10 +297,12 @@ impl<'a> Evaluator<'a> {
             self.last_cost = f64::INFINITY;
             return Ok(f64::INFINITY);
         }
-        // Q = Bc Bcᵀ = (Bcᵀ)ᵀ Bcᵀ;  Ac L + L Acᵀ + Q = 0 (eq. 27).
-        self.q.gemm_tr(1.0, &self.bct, &self.bct, 0.0);
+        // Q = Bc Bcᵀ = (Bcᵀ)ᵀ Bcᵀ (constant without D21);  Ac L + L Acᵀ + Q = 0 (eq. 27).
+        if self.has_d21 {
+            self.ql.gemm_tr(1.0, &self.bct, &self.bct, 0.0);
+        }
         let schur = self.schur.as_ref().expect("factored");
-        match schur.solve_lyapunov_into(&self.q, &mut self.l, &mut self.lyap_ws) {
+        match schur.solve_lyapunov_into(&self.ql, &mut self.l, &mut self.lyap_ws) {
             Ok(()) => {}
             // A (numerically) singular Lyapunov operator on a stable Ac means eigenvalues at
             // the stability boundary: the cost is infinite, not an error.

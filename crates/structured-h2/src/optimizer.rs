@@ -31,7 +31,21 @@
 //! an upper bound on the bracket and the step is bisected. If the evaluation cap of a line search
 //! is reached with a sufficient-decrease point in hand, that point is accepted (weak step);
 //! BFGS updates are skipped when `yᵀs ≤ 1e-10 ‖s‖ ‖y‖` (curvature safeguard), and a failed line
-//! search along a quasi-Newton direction is retried once along steepest descent.
+//! search along a quasi-Newton direction is retried once along steepest descent. Close to the
+//! minimizer, where the change of `J` drops below its round-off, a trial point is also accepted
+//! under the approximate Wolfe conditions of Hager & Zhang (cost within `1e-12 |J|`, slope
+//! condition on `φ'`), so the tight gradient tolerance stays reachable; three such steps in a
+//! row end the run as [`Termination::RelativeDecrease`].
+//!
+//! ## Warm starts
+//! Sweeps (speeds, weights) converge fastest when each run starts from the previous optimum
+//! *and* its inverse Hessian: pass [`Outcome::inverse_hessian`] as
+//! [`Settings::initial_inverse_hessian`] (both in the units of `θ`). On the full car's 36-speed
+//! sweep this needs 227 evaluations instead of 494 (θ only) or 698 (cold starts).
+//!
+//! ## Iteration 0
+//! The start is evaluated with its gradient; a non-stabilizing start is
+//! [`H2Error::NotStabilizing`] (use [`crate::find_stabilizing_start`] first).
 
 use crate::evaluator::Objective;
 use crate::{H2Error, Result};
@@ -267,7 +281,8 @@ pub struct IterationInfo {
 /// Result of [`optimize`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
-    /// Final parameters `θ` (the best point found).
+    /// Final parameters `θ`: the best point found (up to round-off: an approximate-Wolfe step
+    /// may raise `J` by at most `1e-12 |J|`).
     pub theta: Vec<f64>,
     /// Physical values at `θ` ([`crate::GainStructure::physical_values`]).
     pub values: Vec<f64>,
