@@ -267,6 +267,12 @@ impl<'a> Evaluator<'a> {
         true
     }
 
+    /// `false` when a gain so large that `Ac`, `Bc` or `Cc` overflowed: the cost is then `+∞`.
+    fn closed_loop_finite(&self) -> bool {
+        let fin = |m: &DMatrix<f64>| m.iter().all(|v| v.is_finite());
+        fin(&self.ac) && fin(&self.cc) && (!self.has_d21 || fin(&self.bc))
+    }
+
     fn factor(&mut self) -> Result<()> {
         match &mut self.schur {
             Some(s) => s.refactor(&self.ac)?,
@@ -288,7 +294,7 @@ impl<'a> Evaluator<'a> {
         }
         self.cached = Cached::Nothing;
         self.last_theta.copy_from_slice(theta);
-        if !self.form_closed_loop(theta) {
+        if !self.form_closed_loop(theta) || !self.closed_loop_finite() {
             self.last_cost = f64::INFINITY;
             return Ok(f64::INFINITY);
         }
@@ -393,6 +399,9 @@ impl<'a> Evaluator<'a> {
         self.check_theta(theta)?;
         self.cached = Cached::Nothing;
         self.form_closed_loop(theta);
+        if !self.closed_loop_finite() {
+            return Ok(f64::INFINITY);
+        }
         self.factor()?;
         Ok(self.schur().spectral_abscissa())
     }

@@ -215,3 +215,56 @@ fn multimodel_rejects_incompatible_models_and_weights() {
     assert!(MultiModel::new(&[(&p1, 0.0)], &s).is_err());
     assert!(MultiModel::new(&[], &s).is_err());
 }
+
+mod fuzz {
+    use crate::common::*;
+    use proptest::prelude::*;
+    use structured_h2::{Evaluator, H2Error};
+
+    fn wild() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            -1e3f64..1e3,
+            -1e300f64..1e300,
+            Just(0.0),
+            Just(f64::NAN),
+            Just(f64::INFINITY),
+            Just(f64::MAX),
+            Just(-f64::MIN_POSITIVE),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+        /// Arbitrary θ (huge, tiny, non-finite): never a panic, never NaN or a negative cost;
+        /// every rejection an error value naming the parameter.
+        #[test]
+        fn evaluator_never_panics_or_returns_nan(seed in any::<u64>(),
+                                                  theta in proptest::collection::vec(wild(), 1..6)) {
+            let mut r = rng(seed);
+            let dims = random_dims(&mut r, 6);
+            let plant = random_plant(&mut r, dims, seed % 2 == 0);
+            let (s, t0) = random_structure(&mut r, dims.nu, dims.ny, &[0, 1, 2]);
+            let theta: Vec<f64> = (0..t0.len()).map(|i| theta[i % theta.len()]).collect();
+            let mut ev = Evaluator::new(&plant, &s).unwrap();
+            let mut g = vec![0.0; theta.len()];
+            match ev.cost_and_gradient(&theta, &mut g) {
+                Ok(j) => {
+                    prop_assert!(j >= 0.0 && !j.is_nan(), "J = {}", j);
+                    prop_assert!(theta.iter().all(|v| v.is_finite()));
+                    prop_assert!(g.iter().all(|v| !v.is_nan()));
+                }
+                Err(H2Error::NonFiniteParameter { index, .. }) => {
+                    prop_assert!(!theta[index].is_finite());
+                }
+                Err(e) => prop_assert!(false, "unexpected error {e}"),
+            }
+            if theta.iter().all(|v| v.is_finite()) {
+                let a = ev.spectral_abscissa(&theta).unwrap();
+                prop_assert!(!a.is_nan());
+                let rep = ev.report(&theta).unwrap();
+                prop_assert!(rep.output_rms.iter().all(|v| *v >= 0.0));
+            }
+        }
+    }
+}
