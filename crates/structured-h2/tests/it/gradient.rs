@@ -88,3 +88,21 @@ proptest! {
         }
     }
 }
+
+/// `LinearStructure::decentralized`: one free parameter per listed entry, named `F[r,c]`, and
+/// `physical_values` applies the transforms.
+#[test]
+fn decentralized_constructor_and_values() {
+    use structured_h2::LinearStructure;
+    let s = LinearStructure::decentralized(2, 3, &[(0, 0), (1, 2)], Transform::Square).unwrap();
+    assert_eq!(s.n_params(), 2);
+    assert_eq!(s.param_name(1), "F[1,2]");
+    let f = s.gain(&[2.0, -3.0]).unwrap();
+    assert_eq!(f[(0, 0)], 4.0);
+    assert_eq!(f[(1, 2)], 9.0);
+    assert_eq!(f.iter().filter(|v| **v != 0.0).count(), 2);
+    assert_eq!(s.physical_values(&[2.0, -3.0]), vec![4.0, 9.0]);
+    assert!(LinearStructure::decentralized(2, 3, &[(2, 0)], Transform::Free).is_err());
+    let full = FullStaticOutputFeedback::new(2, 3);
+    assert_eq!(full.param_name(5), "F[1,2]");
+}
