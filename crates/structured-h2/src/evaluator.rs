@@ -306,6 +306,10 @@ impl<'a> Evaluator<'a> {
         // Q = Bc Bcᵀ = (Bcᵀ)ᵀ Bcᵀ (constant without D21);  Ac L + L Acᵀ + Q = 0 (eq. 27).
         if self.has_d21 {
             self.ql.gemm_tr(1.0, &self.bct, &self.bct, 0.0);
+            if self.ql.iter().any(|v| !v.is_finite()) {
+                self.last_cost = f64::INFINITY;
+                return Ok(f64::INFINITY);
+            }
         }
         let schur = self.schur.as_ref().expect("factored");
         match schur.solve_lyapunov_into(&self.ql, &mut self.l, &mut self.lyap_ws) {
@@ -356,16 +360,24 @@ impl<'a> Evaluator<'a> {
             grad.iter_mut().for_each(|g| *g = 0.0);
             return Ok(j);
         }
-        self.gradient_f()?;
+        if !self.gradient_f()? {
+            // Ccᵀ Cc overflowed: the gain is far outside any meaningful range.
+            grad.iter_mut().for_each(|g| *g = 0.0);
+            self.cached = Cached::Nothing;
+            return Ok(f64::INFINITY);
+        }
         self.structure.pullback(theta, &self.djdf, grad);
         Ok(j)
     }
 
-    /// `∂J/∂F` at the cached stable point, into `self.djdf`.
-    fn gradient_f(&mut self) -> Result<()> {
+    /// `∂J/∂F` at the cached stable point, into `self.djdf`; `false` when `Ccᵀ Cc` overflows.
+    fn gradient_f(&mut self) -> Result<bool> {
         let pl = self.plant;
         // Q = Ccᵀ Cc;  Acᵀ K + K Ac + Q = 0 (eq. 22).
         self.q.gemm_tr(1.0, &self.cc, &self.cc, 0.0);
+        if self.q.iter().any(|v| !v.is_finite()) {
+            return Ok(false);
+        }
         let schur = self.schur.as_ref().expect("factored");
         schur.solve_lyapunov_adjoint_into(&self.q, &mut self.k, &mut self.lyap_ws)?;
         // mn1 = B2ᵀ K
@@ -381,7 +393,7 @@ impl<'a> Evaluator<'a> {
         self.mn1.gemm_tr(1.0, &pl.d12, &self.cc, 1.0);
         self.mn2.gemm(1.0, &self.mn1, &self.l, 0.0);
         self.djdf.gemm(2.0, &self.mn2, &self.c2t, 1.0);
-        Ok(())
+        Ok(true)
     }
 
     /// `∂J/∂F` (`m x p`, eq. 25) at `θ`, or `None` when the cost is infinite there.
@@ -390,8 +402,7 @@ impl<'a> Evaluator<'a> {
         if !j.is_finite() {
             return Ok(None);
         }
-        self.gradient_f()?;
-        Ok(Some(self.djdf.clone()))
+        Ok(self.gradient_f()?.then(|| self.djdf.clone()))
     }
 
     /// Spectral abscissa of `Ac = A + B2 F(θ) C2` (the maximal real part of its eigenvalues).
