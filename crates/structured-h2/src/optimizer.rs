@@ -364,7 +364,11 @@ impl Ctx<'_, '_> {
             Ok(f) => f,
             // A trial point whose closed loop defeats the Schur iteration is rejected like a
             // destabilizing one (the start point was factored successfully).
-            Err(H2Error::Lti(lti_core::LtiError::SchurNoConvergence { .. })) => f64::INFINITY,
+            // Likewise a step so long that the factorization overflows.
+            Err(H2Error::Lti(
+                lti_core::LtiError::SchurNoConvergence { .. }
+                | lti_core::LtiError::NonFinite { .. },
+            )) => f64::INFINITY,
             Err(e) => return Err(e),
         };
         Ok(if f.is_nan() { f64::INFINITY } else { f })

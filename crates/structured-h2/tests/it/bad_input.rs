@@ -257,6 +257,12 @@ mod fuzz {
                 Err(H2Error::NonFiniteParameter { index, .. }) => {
                     prop_assert!(!theta[index].is_finite());
                 }
+                // Gains near f64::MAX can defeat the QR iteration or overflow inside it: a
+                // clear error value from lti-core, not a panic.
+                Err(H2Error::Lti(
+                    lti_core::LtiError::SchurNoConvergence { .. }
+                    | lti_core::LtiError::NonFinite { .. },
+                )) if theta.iter().any(|v| v.abs() > 1e100) => return Ok(()),
                 Err(e) => prop_assert!(false, "unexpected error {e}"),
             }
             if theta.iter().all(|v| v.is_finite()) {

@@ -147,7 +147,7 @@ proptest! {
     #[test]
     fn cost_matches_lti_core_h2_norm(seed in any::<u64>(), d21 in any::<bool>()) {
         let mut r = rng(seed);
-        let dims = random_dims(&mut r, 12);
+        let dims = random_dims(&mut r, 20);
         let mut plant = random_plant(&mut r, dims, d21);
         let (s, theta) = random_structure(&mut r, dims.nu, dims.ny, &[0, 1, 2]);
         let f = s.gain(&theta).unwrap();

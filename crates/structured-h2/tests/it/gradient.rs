@@ -5,8 +5,9 @@ use crate::common::*;
 use proptest::prelude::*;
 use structured_h2::{Evaluator, FullStaticOutputFeedback, GainStructure, Transform};
 
-/// Maximum plant order in the property tests (the placeholder Lyapunov kernel is O(n⁶)).
-const NMAX: usize = 12;
+/// Maximum plant order in the property tests (12 while lti-core had its O(n⁶) placeholder
+/// Lyapunov solver; 20 with the Bartels–Stewart kernel).
+const NMAX: usize = 20;
 
 fn check_structure_case(seed: u64, transforms: &[u8], d21: bool) {
     let mut r = rng(seed);

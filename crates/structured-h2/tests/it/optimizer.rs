@@ -86,7 +86,11 @@ fn quarter_car_converges_with_large_parameters() {
     assert_eq!(calls, out.history.len());
     assert_eq!(out.history.len(), out.iterations + 1);
     for w in out.history.windows(2) {
-        assert!(w[1].cost <= w[0].cost, "history not monotone");
+        // Monotone up to the round-off allowance of approximate-Wolfe steps (1e-12 |J|).
+        assert!(
+            w[1].cost <= w[0].cost * (1.0 + 1e-12),
+            "history not monotone"
+        );
         assert_eq!(w[1].iteration, w[0].iteration + 1);
     }
     // Stationary: scaled gradient tiny; nearby points are not better.
