@@ -82,7 +82,7 @@ pub mod structure;
 pub use evaluator::{Evaluator, H2Report, Objective};
 pub use multi::MultiModel;
 pub use optimizer::{
-    optimize, optimize_with_observer, IterationInfo, Outcome, Settings, Termination,
+    optimize, optimize_with_observer, IterationInfo, Outcome, Scaling, Settings, Termination,
 };
 pub use start::{find_stabilizing_start, StabilizingStart, StartSearch};
 pub use structure::{
