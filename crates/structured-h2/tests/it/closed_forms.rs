@@ -166,7 +166,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
     /// Full-state feedback (`C2 = I`) with `z = [C1q x; R½ u]` (so `D12ᵀ C1 = 0`,
     /// `D12ᵀ D12 = R > 0`): BFGS from `F = 0` converges to the LQR gain `−R⁻¹ B2ᵀ P` from
