@@ -6,11 +6,22 @@ fn fails_naming(cfg_text: &str, name: &str, needles: &[&str]) {
     let dir = tempdir(name);
     let path = write(&dir, "bad.toml", cfg_text);
     let o = run(&["optimize", &path]);
-    assert_eq!(o.status.code(), Some(2), "{name}: expected exit 2, stderr: {}", stderr(&o));
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{name}: expected exit 2, stderr: {}",
+        stderr(&o)
+    );
     let err = stderr(&o);
-    assert!(err.contains("bad.toml"), "{name}: message does not name the file: {err}");
+    assert!(
+        err.contains("bad.toml"),
+        "{name}: message does not name the file: {err}"
+    );
     for n in needles {
-        assert!(err.contains(n), "{name}: message does not mention `{n}`: {err}");
+        assert!(
+            err.contains(n),
+            "{name}: message does not mention `{n}`: {err}"
+        );
     }
     assert!(o.stdout.is_empty(), "{name}: nothing on stdout on error");
 }
@@ -18,12 +29,20 @@ fn fails_naming(cfg_text: &str, name: &str, needles: &[&str]) {
 #[test]
 fn unknown_field_is_rejected() {
     fails_naming("[road]\nspeeed = 30.0\n", "unknown-field", &["speeed"]);
-    fails_naming("[vehicle]\npreset = \"quarter-car\"\n[vehicle.body]\nmas = 3.0\n", "unknown-vehicle-field", &["mas"]);
+    fails_naming(
+        "[vehicle]\npreset = \"quarter-car\"\n[vehicle.body]\nmas = 3.0\n",
+        "unknown-vehicle-field",
+        &["mas"],
+    );
 }
 
 #[test]
 fn negative_mass_is_rejected() {
-    fails_naming("[vehicle]\npreset = \"quarter-car\"\n[vehicle.body]\nmass = -300.0\n", "negative-mass", &["mass"]);
+    fails_naming(
+        "[vehicle]\npreset = \"quarter-car\"\n[vehicle.body]\nmass = -300.0\n",
+        "negative-mass",
+        &["mass"],
+    );
 }
 
 #[test]
@@ -52,12 +71,20 @@ fn zero_speed_is_rejected() {
 
 #[test]
 fn unknown_preset_lists_valid_ones() {
-    fails_naming("[vehicle]\npreset = \"bicycle\"\n", "unknown-preset", &["bicycle", "full-car-8dof"]);
+    fails_naming(
+        "[vehicle]\npreset = \"bicycle\"\n",
+        "unknown-preset",
+        &["bicycle", "full-car-8dof"],
+    );
 }
 
 #[test]
 fn unstable_start_is_reported() {
-    fails_naming("[start.values]\nkf = 0.0\nkr = 0.0\ncf = 0.0\ncr = 0.0\n", "unstable-start", &["stabiliz"]);
+    fails_naming(
+        "[start.values]\nkf = 0.0\nkr = 0.0\ncf = 0.0\ncr = 0.0\n",
+        "unstable-start",
+        &["stabiliz"],
+    );
 }
 
 #[test]
@@ -72,7 +99,11 @@ fn missing_config_file_and_bad_plant() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("does-not-exist.toml"));
     let dir = tempdir("bad-plant");
-    let p = write(&dir, "plant.json", r#"{"A": [[-1, 0]], "B1": [[1]], "B2": [[1]], "C1": [[1]], "D12": [[0]], "C2": [[1]]}"#);
+    let p = write(
+        &dir,
+        "plant.json",
+        r#"{"A": [[-1, 0]], "B1": [[1]], "B2": [[1]], "C1": [[1]], "D12": [[0]], "C2": [[1]]}"#,
+    );
     let o = run(&["plant", &p, "--structure", "full"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("`A`"), "{}", stderr(&o));

@@ -7,7 +7,8 @@ use serde_json::Value;
 fn json_of(args: &[&str]) -> Value {
     let o = run(args);
     assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {}", stdout(&o)))
+    serde_json::from_str(&stdout(&o))
+        .unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {}", stdout(&o)))
 }
 
 fn check_design_json(j: &Value) {
@@ -33,7 +34,10 @@ fn optimize_every_example_config() {
             Value::Array(v) => v[0]["h2_norm"].as_f64().unwrap(),
             v => v["h2_norm"].as_f64().unwrap(),
         };
-        assert!(j["h2_norm"].as_f64().unwrap() <= start_h2 * (1.0 + 1e-12), "{cfg}");
+        assert!(
+            j["h2_norm"].as_f64().unwrap() <= start_h2 * (1.0 + 1e-12),
+            "{cfg}"
+        );
     }
 }
 
@@ -41,7 +45,12 @@ fn optimize_every_example_config() {
 fn optimize_paper_config_reaches_eq39() {
     let j = json_of(&["optimize", "examples/paper_full_car.toml", "--json", "-"]);
     assert_eq!(j["termination"], "GradientTolerance");
-    for (name, paper) in [("kf", 17358.0), ("cf", 2380.0), ("kr", 19181.0), ("cr", 2429.0)] {
+    for (name, paper) in [
+        ("kf", 17358.0),
+        ("cf", 2380.0),
+        ("kr", 19181.0),
+        ("cr", 2429.0),
+    ] {
         let v = j["parameters"][name].as_f64().unwrap();
         assert!(rel(v, paper) <= 2e-3, "{name} = {v}");
     }
@@ -58,31 +67,75 @@ fn evaluate_designs_of_the_paper_config() {
 
 #[test]
 fn active_config_beats_passive() {
-    let a = json_of(&["optimize", "examples/paper_full_car_active.toml", "--json", "-"]);
+    let a = json_of(&[
+        "optimize",
+        "examples/paper_full_car_active.toml",
+        "--json",
+        "-",
+    ]);
     assert_eq!(a["parameters"].as_object().unwrap().len(), 32);
-    assert!(rel(a["h2_norm"].as_f64().unwrap(), 5.853) <= 1e-3, "{}", a["h2_norm"]);
+    assert!(
+        rel(a["h2_norm"].as_f64().unwrap(), 5.853) <= 1e-3,
+        "{}",
+        a["h2_norm"]
+    );
 }
 
 #[test]
 fn json_file_output_is_written() {
     let dir = tempdir("jsonfile");
     let out = dir.join("r.json");
-    let o = run(&["optimize", "examples/quarter_car.toml", "--json", out.to_str().unwrap()]);
+    let o = run(&[
+        "optimize",
+        "examples/quarter_car.toml",
+        "--json",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("Design: optimized"), "the table is still printed");
+    assert!(
+        stdout(&o).contains("Design: optimized"),
+        "the table is still printed"
+    );
     let j: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     check_design_json(&j);
 }
 
 #[test]
 fn plant_subcommand_with_structure_file_and_full() {
-    let s = json_of(&["plant", "examples/plant.json", "--structure", "examples/structure.json", "--json", "-"]);
+    let s = json_of(&[
+        "plant",
+        "examples/plant.json",
+        "--structure",
+        "examples/structure.json",
+        "--json",
+        "-",
+    ]);
     check_design_json(&s);
-    let f = json_of(&["plant", "examples/plant.json", "--structure", "full", "--json", "-"]);
+    let f = json_of(&[
+        "plant",
+        "examples/plant.json",
+        "--structure",
+        "full",
+        "--json",
+        "-",
+    ]);
     check_design_json(&f);
     // Both structures here are the same single [k c] gain: same optimum.
-    assert!(rel(s["h2_norm"].as_f64().unwrap(), f["h2_norm"].as_f64().unwrap()) < 1e-6);
-    let e = json_of(&["plant", "examples/plant.json", "--structure", "examples/structure.json", "--evaluate", "--json", "-"]);
+    assert!(
+        rel(
+            s["h2_norm"].as_f64().unwrap(),
+            f["h2_norm"].as_f64().unwrap()
+        ) < 1e-6
+    );
+    let e = json_of(&[
+        "plant",
+        "examples/plant.json",
+        "--structure",
+        "examples/structure.json",
+        "--evaluate",
+        "--json",
+        "-",
+    ]);
     assert!(e.get("iterations").is_none());
     assert!(e["h2_norm"].as_f64().unwrap() >= s["h2_norm"].as_f64().unwrap());
 }
@@ -91,7 +144,10 @@ fn plant_subcommand_with_structure_file_and_full() {
 fn presets_and_example_configs_round_trip() {
     let o = run(&["presets"]);
     assert!(o.status.success());
-    let names: Vec<String> = stdout(&o).lines().map(|l| l.split_whitespace().next().unwrap().to_string()).collect();
+    let names: Vec<String> = stdout(&o)
+        .lines()
+        .map(|l| l.split_whitespace().next().unwrap().to_string())
+        .collect();
     assert!(names.contains(&"full-car-8dof".to_string()));
     let dir = tempdir("example-config");
     for name in &names {
@@ -100,10 +156,17 @@ fn presets_and_example_configs_round_trip() {
         let path = write(&dir, &format!("{name}.toml"), &stdout(&o));
         // The generated config evaluates to the same H2 norm as the preset itself.
         let by_cfg = json_of(&["evaluate", &path, "--json", "-"]);
-        let preset = write(&dir, &format!("{name}-preset.toml"), &format!("[vehicle]\npreset = \"{name}\"\n"));
+        let preset = write(
+            &dir,
+            &format!("{name}-preset.toml"),
+            &format!("[vehicle]\npreset = \"{name}\"\n"),
+        );
         let by_preset = json_of(&["evaluate", &preset, "--json", "-"]);
         assert!(
-            rel(by_cfg["h2_norm"].as_f64().unwrap(), by_preset["h2_norm"].as_f64().unwrap()) < 1e-12,
+            rel(
+                by_cfg["h2_norm"].as_f64().unwrap(),
+                by_preset["h2_norm"].as_f64().unwrap()
+            ) < 1e-12,
             "{name}"
         );
     }
@@ -141,6 +204,10 @@ fn paper_table_layout_snapshot() {
     if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
         std::fs::write(&snap_path, &table).unwrap();
     }
-    let expected = std::fs::read_to_string(&snap_path).expect("snapshot exists (UPDATE_SNAPSHOTS=1 writes it)");
-    assert_eq!(table, expected, "table layout changed; rerun with UPDATE_SNAPSHOTS=1 if intended");
+    let expected = std::fs::read_to_string(&snap_path)
+        .expect("snapshot exists (UPDATE_SNAPSHOTS=1 writes it)");
+    assert_eq!(
+        table, expected,
+        "table layout changed; rerun with UPDATE_SNAPSHOTS=1 if intended"
+    );
 }

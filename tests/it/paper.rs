@@ -27,7 +27,9 @@ fn value(d: &Value, key: &str) -> f64 {
     if key == "h2_norm" {
         d["h2_norm"].as_f64().unwrap()
     } else {
-        d["rms"][key].as_f64().unwrap_or_else(|| panic!("row {key} missing"))
+        d["rms"][key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("row {key} missing"))
     }
 }
 
@@ -39,7 +41,10 @@ fn table3_nominal_and_passive_columns_match_the_paper_to_its_digits() {
     for (key, _, p, n) in TABLE3 {
         let (vn, vp) = (value(nominal, key), value(passive, key));
         assert!(rel(vn, n) <= 1e-3, "nominal {key}: {vn} vs paper {n}");
-        assert!(rel(vp, p) <= 1e-3, "optimal passive {key}: {vp} vs paper {p}");
+        assert!(
+            rel(vp, p) <= 1e-3,
+            "optimal passive {key}: {vp} vs paper {p}"
+        );
     }
 }
 
@@ -47,7 +52,12 @@ fn table3_nominal_and_passive_columns_match_the_paper_to_its_digits() {
 fn eq39_and_active_h2_norm_match_the_paper() {
     let j = paper_json();
     let params = &j["designs"]["optimal_passive"]["parameters"];
-    for (name, paper) in [("kf", 17358.0), ("cf", 2380.0), ("kr", 19181.0), ("cr", 2429.0)] {
+    for (name, paper) in [
+        ("kf", 17358.0),
+        ("cf", 2380.0),
+        ("kr", 19181.0),
+        ("cr", 2429.0),
+    ] {
         let v = params[name].as_f64().unwrap();
         assert!(rel(v, paper) <= 2e-3, "{name} = {v}, eq. (39) {paper}");
     }

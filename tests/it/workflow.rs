@@ -71,7 +71,15 @@ fn user_defined_structure_plugs_into_the_optimizer() {
         tp[i] += h;
         tm[i] -= h;
         let fd = (ev.cost(&tp).unwrap() - ev.cost(&tm).unwrap()) / (2.0 * h);
-        assert!((fd - g[i]).abs() <= 1e-5 * g[i].abs().max(1e-3 * g.iter().fold(0.0f64, |m, v| m.max(v.abs()))), "{i}: {fd} vs {}", g[i]);
+        assert!(
+            (fd - g[i]).abs()
+                <= 1e-5
+                    * g[i]
+                        .abs()
+                        .max(1e-3 * g.iter().fold(0.0f64, |m, v| m.max(v.abs()))),
+            "{i}: {fd} vs {}",
+            g[i]
+        );
     }
     let out = structured_h2::optimize(&mut ev, &theta0, &Settings::default()).unwrap();
     // A restricted family: better than its start, not better than the free passive optimum.

@@ -373,7 +373,8 @@ impl Loaded {
                 let name = p
                     .as_str()
                     .ok_or_else(|| anyhow!("{src}: `vehicle.preset` must be a string"))?;
-                let d = vehicle_models::preset(name).map_err(|e| anyhow!("{src}: vehicle.preset: {e}"))?;
+                let d = vehicle_models::preset(name)
+                    .map_err(|e| anyhow!("{src}: vehicle.preset: {e}"))?;
                 toml::Value::try_from(&d).context("serializing preset")?
             }
             (None, Some(f)) => {
@@ -381,8 +382,9 @@ impl Loaded {
                     .as_str()
                     .ok_or_else(|| anyhow!("{src}: `vehicle.file` must be a string"))?;
                 let path = self.dir.join(rel);
-                let text = std::fs::read_to_string(&path)
-                    .with_context(|| format!("{src}: vehicle.file: cannot read {}", path.display()))?;
+                let text = std::fs::read_to_string(&path).with_context(|| {
+                    format!("{src}: vehicle.file: cannot read {}", path.display())
+                })?;
                 let d = if path.extension().is_some_and(|e| e == "json") {
                     VehicleDescription::from_json_str(&text)
                 } else {
@@ -394,9 +396,9 @@ impl Loaded {
             (None, None) => toml::Value::Table(toml::Table::new()),
         };
         merge(&mut base, toml::Value::Table(table));
-        let d: VehicleDescription = base
-            .try_into()
-            .map_err(|e: toml::de::Error| anyhow!("{src}: in [vehicle]: {}", e.to_string().trim_end()))?;
+        let d: VehicleDescription = base.try_into().map_err(|e: toml::de::Error| {
+            anyhow!("{src}: in [vehicle]: {}", e.to_string().trim_end())
+        })?;
         d.validate().map_err(|e| anyhow!("{src}: vehicle.{e}"))?;
         Ok(d)
     }
@@ -404,7 +406,9 @@ impl Loaded {
 
 /// Parses `"start:stop:step"` (inclusive of `stop` up to rounding) or a comma list.
 pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
-    let bad = |why: &str| anyhow!("--speeds `{s}`: {why} (use start:stop:step, e.g. 5:40:1, or a list 10,20,30)");
+    let bad = |why: &str| {
+        anyhow!("--speeds `{s}`: {why} (use start:stop:step, e.g. 5:40:1, or a list 10,20,30)")
+    };
     let speeds: Vec<f64> = if s.contains(':') {
         let parts: Vec<f64> = s
             .split(':')

@@ -3,13 +3,7 @@
 //! With no arguments it runs the paper's example and prints Table 3 and eq. (39) beside the
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
-mod config;
-mod output;
-mod paper;
-mod plantcmd;
-mod plot;
-mod problem;
-mod report;
+use suspension_cli::{config, output, paper, plantcmd, problem, report};
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
@@ -43,7 +37,9 @@ enum Command {
         json: Option<PathBuf>,
     },
     /// Optimize the design described by a config file.
-    #[command(after_help = "Example:\n  suspension optimize examples/paper_full_car.toml --json result.json")]
+    #[command(
+        after_help = "Example:\n  suspension optimize examples/paper_full_car.toml --json result.json"
+    )]
     Optimize {
         /// TOML configuration (see `suspension example-config`).
         config: PathBuf,
@@ -52,7 +48,9 @@ enum Command {
         json: Option<PathBuf>,
     },
     /// H2 norm and RMS breakdown of the start point (or of each `[[designs]]`), no optimization.
-    #[command(after_help = "Example:\n  suspension evaluate examples/paper_full_car.toml --json -")]
+    #[command(
+        after_help = "Example:\n  suspension evaluate examples/paper_full_car.toml --json -"
+    )]
     Evaluate {
         /// TOML configuration.
         config: PathBuf,
@@ -61,11 +59,13 @@ enum Command {
         json: Option<PathBuf>,
     },
     /// Optimize (or evaluate) a structured static gain on your own generalized plant.
-    #[command(after_help = "Plant JSON: {\"A\": [[..]], \"B1\", \"B2\", \"C1\", \"D12\", \"C2\", optional \"D11\", \"D21\", \"D22\",\n\
+    #[command(
+        after_help = "Plant JSON: {\"A\": [[..]], \"B1\", \"B2\", \"C1\", \"D12\", \"C2\", optional \"D11\", \"D21\", \"D22\",\n\
                             \"start_gain\" (for --structure full), \"cost_names\"}: matrices as arrays of rows.\n\
                             Structure JSON: {\"parameters\": [{\"name\", \"entries\": [[row, col, coef], ..], \"start\",\n\
                             \"transform\": \"free\"|\"square\"|\"fixed\", \"bounds\": [lo, hi]}], \"offset\": [[..]]}\n\n\
-                            Example:\n  suspension plant examples/plant.json --structure examples/structure.json --json -")]
+                            Example:\n  suspension plant examples/plant.json --structure examples/structure.json --json -"
+    )]
     Plant {
         /// Plant JSON file.
         plant: PathBuf,
@@ -145,7 +145,14 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             if !is_stdout(&json) {
-                print!("{}", report::design_table(&problem, &d, Some(&problem.structure.as_dyn().physical_values(&problem.theta0))));
+                print!(
+                    "{}",
+                    report::design_table(
+                        &problem,
+                        &d,
+                        Some(&problem.structure.as_dyn().physical_values(&problem.theta0))
+                    )
+                );
             }
             if let Some(p) = json {
                 write_json(&p, &report::design_json(&problem, &d))?;
@@ -178,12 +185,23 @@ fn run(cli: Cli) -> Result<()> {
                 let v = if designs.len() == 1 {
                     report::design_json(&problem, &designs[0])
                 } else {
-                    serde_json::Value::Array(designs.iter().map(|d| report::design_json(&problem, d)).collect())
+                    serde_json::Value::Array(
+                        designs
+                            .iter()
+                            .map(|d| report::design_json(&problem, d))
+                            .collect(),
+                    )
                 };
                 write_json(&p, &v)?;
             }
         }
-        Command::Plant { plant, structure, evaluate, paper_stop, json } => {
+        Command::Plant {
+            plant,
+            structure,
+            evaluate,
+            paper_stop,
+            json,
+        } => {
             let settings = if paper_stop {
                 structured_h2::Settings::paper()
             } else {

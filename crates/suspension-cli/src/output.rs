@@ -14,11 +14,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     }
     let tmp = temp_path(path)?;
     {
-        let mut f = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        f.write_all(bytes).with_context(|| format!("writing {}", tmp.display()))?;
+        let mut f =
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        f.write_all(bytes)
+            .with_context(|| format!("writing {}", tmp.display()))?;
         f.sync_all().ok();
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
 /// Writes a CSV table (header + rows) atomically.
@@ -44,7 +47,14 @@ pub fn temp_path(path: &Path) -> Result<std::path::PathBuf> {
     let name = path
         .file_name()
         .with_context(|| format!("{} is not a file path", path.display()))?;
-    let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().into_owned())
+        .unwrap_or_default();
     // Keep the extension last: the bitmap backend picks the encoder from it.
-    Ok(dir.join(format!(".{}.{}.tmp.{ext}", name.to_string_lossy(), std::process::id())))
+    Ok(dir.join(format!(
+        ".{}.{}.tmp.{ext}",
+        name.to_string_lossy(),
+        std::process::id()
+    )))
 }

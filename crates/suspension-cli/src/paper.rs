@@ -11,11 +11,46 @@ use std::fmt::Write;
 /// Table 3 of the paper: `(key, label, unit, active, passive, nominal)`.
 pub const TABLE3: [(&str, &str, &str, f64, f64, f64); 9] = [
     ("h2_norm", "Total H2 norm", "-", 5.853, 6.652, 7.142),
-    ("seat_acceleration", "RMS acceleration (ISO-weighted)", "m/s^2", 0.1976, 0.2275, 0.2296),
-    ("travel_front", "RMS suspension travel, front ave.", "mm", 4.781, 5.083, 6.542),
-    ("travel_rear", "RMS suspension travel, rear ave.", "mm", 3.308, 3.837, 5.186),
-    ("contact_force_front", "RMS norm. contact force, front ave.", "%", 8.764, 8.827, 9.565),
-    ("contact_force_rear", "RMS norm. contact force, rear ave.", "%", 8.708, 11.342, 12.075),
+    (
+        "seat_acceleration",
+        "RMS acceleration (ISO-weighted)",
+        "m/s^2",
+        0.1976,
+        0.2275,
+        0.2296,
+    ),
+    (
+        "travel_front",
+        "RMS suspension travel, front ave.",
+        "mm",
+        4.781,
+        5.083,
+        6.542,
+    ),
+    (
+        "travel_rear",
+        "RMS suspension travel, rear ave.",
+        "mm",
+        3.308,
+        3.837,
+        5.186,
+    ),
+    (
+        "contact_force_front",
+        "RMS norm. contact force, front ave.",
+        "%",
+        8.764,
+        8.827,
+        9.565,
+    ),
+    (
+        "contact_force_rear",
+        "RMS norm. contact force, rear ave.",
+        "%",
+        8.708,
+        11.342,
+        12.075,
+    ),
     ("heave", "RMS heave velocity", "cm/s", 2.282, 3.078, 3.693),
     ("pitch", "RMS pitch rate", "1e-2 rad/s", 0.450, 1.002, 0.789),
     ("roll", "RMS roll rate", "1e-2 rad/s", 3.683, 4.468, 5.195),
@@ -48,7 +83,8 @@ pub fn run() -> Result<PaperRun> {
     let loaded = config::parse("", "<built-in paper problem>")?;
     let passive_problem = Problem::from_config(&loaded)?;
     let nominal = passive_problem.evaluate("nominal passive", &passive_problem.theta0)?;
-    let passive = passive_problem.optimize("optimal passive", &passive_problem.theta0, &mut |_| {})?;
+    let passive =
+        passive_problem.optimize("optimal passive", &passive_problem.theta0, &mut |_| {})?;
     let mut active_cfg = loaded.clone();
     active_cfg.config.structure.kind = StructureKind::ActiveSof;
     let rows: Vec<Vec<f64>> = (0..passive.gain.nrows())
@@ -73,9 +109,15 @@ fn rel(ours: f64, paper: f64) -> f64 {
 /// The report printed by `suspension` / `suspension paper`.
 pub fn render(run: &PaperRun) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "Zuo & Nayfeh (2003), section 4: 8-DOF full car of Table 2 at V = 30 m/s on a class B road");
+    let _ = writeln!(
+        s,
+        "Zuo & Nayfeh (2003), section 4: 8-DOF full car of Table 2 at V = 30 m/s on a class B road"
+    );
     let _ = writeln!(s, "(Gr = 16e-7 m^2/(cycle/m), cutoff 0.005 cycle/m, [4/4] Pade wheelbase delay, ISO filter of eq. 13,");
-    let _ = writeln!(s, " paper weights; 28 states, y = 8 deflections and rates, z = 12 weighted outputs)");
+    let _ = writeln!(
+        s,
+        " paper weights; 28 states, y = 8 deflections and rates, z = 12 weighted outputs)"
+    );
     let _ = writeln!(s);
     let _ = writeln!(s, "Table 3. Performance: this implementation (ours) beside the paper, relative difference in %");
     let _ = writeln!(
@@ -100,12 +142,27 @@ pub fn render(run: &PaperRun) -> String {
         );
     }
     let _ = writeln!(s);
-    let _ = writeln!(s, "Eq. (39). Optimal passive parameters at 30 m/s (per wheel, left = right)");
-    let _ = writeln!(s, "{:<6} {:>12} {:>12} {:>8}  unit", "", "ours", "paper", "diff%");
+    let _ = writeln!(
+        s,
+        "Eq. (39). Optimal passive parameters at 30 m/s (per wheel, left = right)"
+    );
+    let _ = writeln!(
+        s,
+        "{:<6} {:>12} {:>12} {:>8}  unit",
+        "", "ours", "paper", "diff%"
+    );
     for (name, paper, unit) in EQ39 {
         let i = run.passive.names.iter().position(|n| n == name);
         let ours = i.map_or(f64::NAN, |i| run.passive.values[i]);
-        let _ = writeln!(s, "{:<6} {:>12.1} {:>12.1} {:>+8.3}  {}", name, ours, paper, rel(ours, paper), unit);
+        let _ = writeln!(
+            s,
+            "{:<6} {:>12.1} {:>12.1} {:>+8.3}  {}",
+            name,
+            ours,
+            paper,
+            rel(ours, paper),
+            unit
+        );
     }
     let _ = writeln!(s);
     for d in [&run.passive, &run.active] {
@@ -142,14 +199,21 @@ pub fn to_json(run: &PaperRun) -> Value {
         designs.insert(key.into(), crate::report::design_json(p, d));
     }
     let mut paper_rows = Map::new();
-    for (col, idx) in [("optimal_active", 0), ("optimal_passive", 1), ("nominal_passive", 2)] {
+    for (col, idx) in [
+        ("optimal_active", 0),
+        ("optimal_passive", 1),
+        ("nominal_passive", 2),
+    ] {
         let m: Map<String, Value> = TABLE3
             .iter()
             .map(|r| (r.0.to_string(), json!([r.3, r.4, r.5][idx])))
             .collect();
         paper_rows.insert(col.into(), Value::Object(m));
     }
-    let eq39: Map<String, Value> = EQ39.iter().map(|(n, v, _)| (n.to_string(), json!(v))).collect();
+    let eq39: Map<String, Value> = EQ39
+        .iter()
+        .map(|(n, v, _)| (n.to_string(), json!(v)))
+        .collect();
     json!({
         "problem": "Zuo & Nayfeh (2003) section 4: Table 2 full car, 30 m/s, class B",
         "designs": designs,

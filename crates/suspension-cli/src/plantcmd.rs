@@ -8,7 +8,9 @@ use serde::Deserialize;
 use serde_json::{json, Map, Value};
 use std::fmt::Write;
 use std::path::Path;
-use structured_h2::{Evaluator, FullStaticOutputFeedback, GainStructure, LinearStructure, Settings, Transform};
+use structured_h2::{
+    Evaluator, FullStaticOutputFeedback, GainStructure, LinearStructure, Settings, Transform,
+};
 
 /// A generalized plant as JSON: matrices as arrays of rows; `D11`, `D21`, `D22` zero when absent.
 #[derive(Debug, Deserialize)]
@@ -84,14 +86,19 @@ fn mat(file: &str, what: &str, rows: &[Vec<f64>], nr: usize, nc: usize) -> Resul
     }
     let m = matrix_from_rows(what, rows).map_err(|e| anyhow!("{file}: {e:#}"))?;
     if m.shape() != (nr, nc) {
-        bail!("{file}: `{what}` is {}x{}, expected {nr}x{nc}", m.nrows(), m.ncols());
+        bail!(
+            "{file}: `{what}` is {}x{}, expected {nr}x{nc}",
+            m.nrows(),
+            m.ncols()
+        );
     }
     Ok(m)
 }
 
 fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read plant file {file}"))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read plant file {file}"))?;
     let pf: PlantFile = serde_json::from_str(&text).map_err(|e| anyhow!("{file}: {e}"))?;
     let n = pf.a.len();
     let nw = pf.b1.first().map_or(0, Vec::len);
@@ -139,7 +146,12 @@ impl Built {
     }
 }
 
-fn load_structure(spec: &str, plant: &lti_core::GeneralizedPlant, pf: &PlantFile, plant_file: &str) -> Result<(Built, Vec<f64>)> {
+fn load_structure(
+    spec: &str,
+    plant: &lti_core::GeneralizedPlant,
+    pf: &PlantFile,
+    plant_file: &str,
+) -> Result<(Built, Vec<f64>)> {
     let (nu, ny) = (plant.n_controls(), plant.n_measurements());
     if spec == "full" {
         let s = FullStaticOutputFeedback::new(nu, ny);
@@ -148,19 +160,24 @@ fn load_structure(spec: &str, plant: &lti_core::GeneralizedPlant, pf: &PlantFile
             .as_ref()
             .ok_or_else(|| anyhow!("{plant_file}: `--structure full` needs a `start_gain` ({nu}x{ny}) in the plant file"))?;
         let f0 = mat(plant_file, "start_gain", rows, nu, ny)?;
-        let theta = s.theta_from_gain(&f0).map_err(|e| anyhow!("{plant_file}: {e}"))?;
+        let theta = s
+            .theta_from_gain(&f0)
+            .map_err(|e| anyhow!("{plant_file}: {e}"))?;
         return Ok((Built::Full(s), theta));
     }
     let path = Path::new(spec);
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read structure file {file}"))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read structure file {file}"))?;
     let sf: StructureFile = serde_json::from_str(&text).map_err(|e| anyhow!("{file}: {e}"))?;
     if sf.parameters.is_empty() {
         bail!("{file}: `parameters` is empty: the structure needs at least one parameter");
     }
     let mut s = LinearStructure::new(nu, ny);
     if let Some(rows) = &sf.offset {
-        s = s.with_offset(mat(&file, "offset", rows, nu, ny)?).map_err(|e| anyhow!("{file}: {e}"))?;
+        s = s
+            .with_offset(mat(&file, "offset", rows, nu, ny)?)
+            .map_err(|e| anyhow!("{file}: {e}"))?;
     }
     let mut values = Vec::new();
     for (i, p) in sf.parameters.iter().enumerate() {
@@ -169,7 +186,9 @@ fn load_structure(spec: &str, plant: &lti_core::GeneralizedPlant, pf: &PlantFile
             None | Some("free") => Transform::Free,
             Some("square") => Transform::Square,
             Some("fixed") => Transform::Fixed,
-            Some(o) => bail!("{file}: {field}.transform = `{o}`: use \"free\", \"square\" or \"fixed\""),
+            Some(o) => {
+                bail!("{file}: {field}.transform = `{o}`: use \"free\", \"square\" or \"fixed\"")
+            }
         };
         if let Some([lo, hi]) = p.bounds {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
@@ -185,15 +204,23 @@ fn load_structure(spec: &str, plant: &lti_core::GeneralizedPlant, pf: &PlantFile
                 bail!("{file}: {field}.entries: ({r}, {c}) is outside the {nu}x{ny} gain (rows = controls, columns = measurements)");
             }
         }
-        s.add(p.name.clone(), t, p.entries.clone()).map_err(|e| anyhow!("{file}: {field}: {e}"))?;
+        s.add(p.name.clone(), t, p.entries.clone())
+            .map_err(|e| anyhow!("{file}: {field}: {e}"))?;
         values.push(p.start);
     }
-    let theta = s.theta_from_values(&values).map_err(|e| anyhow!("{file}: start values: {e}"))?;
+    let theta = s
+        .theta_from_values(&values)
+        .map_err(|e| anyhow!("{file}: start values: {e}"))?;
     Ok((Built::Linear(s), theta))
 }
 
 /// Runs the subcommand; returns the text table and the JSON document.
-pub fn run(plant_path: &Path, structure: &str, evaluate_only: bool, settings: &Settings) -> Result<(String, Value)> {
+pub fn run(
+    plant_path: &Path,
+    structure: &str,
+    evaluate_only: bool,
+    settings: &Settings,
+) -> Result<(String, Value)> {
     let plant_file = plant_path.display().to_string();
     let (plant, pf) = load_plant(plant_path)?;
     let (built, theta0) = load_structure(structure, &plant, &pf, &plant_file)?;
@@ -217,28 +244,65 @@ pub fn run(plant_path: &Path, structure: &str, evaluate_only: bool, settings: &S
     let names: Vec<String> = (0..s.n_params()).map(|i| s.param_name(i)).collect();
     let znames: Vec<String> = match &pf.cost_names {
         Some(n) if n.len() == plant.n_costs() => n.clone(),
-        Some(n) => bail!("{plant_file}: `cost_names` has {} names for {} cost outputs", n.len(), plant.n_costs()),
+        Some(n) => bail!(
+            "{plant_file}: `cost_names` has {} names for {} cost outputs",
+            n.len(),
+            plant.n_costs()
+        ),
         None => (0..plant.n_costs()).map(|i| format!("z[{i}]")).collect(),
     };
     let mut t = String::new();
-    let _ = writeln!(t, "Plant {plant_file}: {} states, {} disturbances, {} controls, {} costs, {} measurements",
-        plant.n_states(), plant.n_disturbances(), plant.n_controls(), plant.n_costs(), plant.n_measurements());
+    let _ = writeln!(
+        t,
+        "Plant {plant_file}: {} states, {} disturbances, {} controls, {} costs, {} measurements",
+        plant.n_states(),
+        plant.n_disturbances(),
+        plant.n_controls(),
+        plant.n_costs(),
+        plant.n_measurements()
+    );
     if let Some(o) = &outcome {
-        let _ = writeln!(t, "Optimizer: {:?} after {} iterations, {} evaluations", o.termination, o.iterations, o.evaluations);
+        let _ = writeln!(
+            t,
+            "Optimizer: {:?} after {} iterations, {} evaluations",
+            o.termination, o.iterations, o.evaluations
+        );
     }
     let start_vals = s.physical_values(&theta0);
     let _ = writeln!(t, "\n{:<14} {:>14} {:>14}", "parameter", "start", "value");
     for (i, n) in names.iter().enumerate() {
-        let _ = writeln!(t, "{:<14} {:>14.6} {:>14.6}", n, start_vals[i], rep.values[i]);
+        let _ = writeln!(
+            t,
+            "{:<14} {:>14.6} {:>14.6}",
+            n, start_vals[i], rep.values[i]
+        );
     }
-    let _ = writeln!(t, "\nH2 norm: {:.6}   (J = {:.6e}, spectral abscissa {:.4e})", rep.h2_norm, rep.cost, rep.abscissa);
+    let _ = writeln!(
+        t,
+        "\nH2 norm: {:.6}   (J = {:.6e}, spectral abscissa {:.4e})",
+        rep.h2_norm, rep.cost, rep.abscissa
+    );
     let _ = writeln!(t, "{:<14} {:>14}", "output", "RMS");
     for (n, r) in znames.iter().zip(&rep.output_rms) {
         let _ = writeln!(t, "{:<14} {:>14.6e}", n, r);
     }
-    let num = |v: f64| if v.is_finite() { json!(v) } else { json!(v.to_string()) };
-    let params: Map<String, Value> = names.iter().zip(&rep.values).map(|(n, v)| (n.clone(), num(*v))).collect();
-    let rms: Map<String, Value> = znames.iter().zip(&rep.output_rms).map(|(n, v)| (n.clone(), num(*v))).collect();
+    let num = |v: f64| {
+        if v.is_finite() {
+            json!(v)
+        } else {
+            json!(v.to_string())
+        }
+    };
+    let params: Map<String, Value> = names
+        .iter()
+        .zip(&rep.values)
+        .map(|(n, v)| (n.clone(), num(*v)))
+        .collect();
+    let rms: Map<String, Value> = znames
+        .iter()
+        .zip(&rep.output_rms)
+        .map(|(n, v)| (n.clone(), num(*v)))
+        .collect();
     let mut doc = json!({ "h2_norm": num(rep.h2_norm), "parameters": params, "rms": rms, "abscissa": num(rep.abscissa) });
     if let Some(o) = &outcome {
         doc["iterations"] = json!(o.iterations);

@@ -139,7 +139,11 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     if log {
         (lo / 1.2, hi * 1.2)
     } else {
-        let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * lo.abs().max(1e-12) };
+        let pad = if hi > lo {
+            0.05 * (hi - lo)
+        } else {
+            0.5 * lo.abs().max(1e-12)
+        };
         (lo - pad, hi + pad)
     }
 }
@@ -151,8 +155,14 @@ fn draw_panel<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let xs = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
-    let ys = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
+    let xs = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0));
+    let ys = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1));
     let (x0, x1) = range(xs, panel.log_x);
     let (y0, y1) = range(ys, panel.log_y);
     macro_rules! body {
@@ -175,12 +185,21 @@ where
                     .collect();
                 let anno = match s.kind {
                     LineKind::Solid => chart.draw_series(LineSeries::new(pts, style))?,
-                    LineKind::Dotted => chart.draw_series(DashedLineSeries::new(pts, 3, 4, style))?,
-                    LineKind::Dashed => chart.draw_series(DashedLineSeries::new(pts, 10, 5, style))?,
-                    LineKind::DashDot => chart.draw_series(DashedLineSeries::new(pts, 14, 9, style))?,
+                    LineKind::Dotted => {
+                        chart.draw_series(DashedLineSeries::new(pts, 3, 4, style))?
+                    }
+                    LineKind::Dashed => {
+                        chart.draw_series(DashedLineSeries::new(pts, 10, 5, style))?
+                    }
+                    LineKind::DashDot => {
+                        chart.draw_series(DashedLineSeries::new(pts, 14, 9, style))?
+                    }
                 };
                 anno.label(s.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], ShapeStyle::from(&color).stroke_width(2))
+                    PathElement::new(
+                        vec![(x, y), (x + 20, y)],
+                        ShapeStyle::from(&color).stroke_width(2),
+                    )
                 });
             }
             chart
@@ -201,7 +220,9 @@ where
         (false, false) => body!(builder.build_cartesian_2d(x0..x1, y0..y1)?),
         (true, false) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?),
         (false, true) => body!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?),
-        (true, true) => body!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?),
+        (true, true) => {
+            body!(builder.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?)
+        }
     }
     Ok(())
 }

@@ -104,7 +104,9 @@ pub fn road_class(s: &str) -> Result<RoadClass> {
 fn gr_of(class: &Option<String>, gr: Option<f64>, default: f64, field: &str) -> Result<f64> {
     let v = match (gr, class) {
         (Some(g), _) => g,
-        (None, Some(c)) => road_class(c).with_context(|| format!("`{field}.class`"))?.gr(),
+        (None, Some(c)) => road_class(c)
+            .with_context(|| format!("`{field}.class`"))?
+            .gr(),
         (None, None) => default,
     };
     if !(v.is_finite() && v > 0.0) {
@@ -146,9 +148,13 @@ impl Problem {
         } else {
             for (i, p) in road.points.iter().enumerate() {
                 let field = format!("road.points[{i}]");
-                let gr = gr_of(&p.class, p.gr, base_gr, &field).map_err(|e| anyhow!("{src}: {e:#}"))?;
+                let gr =
+                    gr_of(&p.class, p.gr, base_gr, &field).map_err(|e| anyhow!("{src}: {e:#}"))?;
                 if !(p.weight.is_finite() && p.weight >= 0.0) {
-                    bail!("{src}: `{field}.weight` must be finite and >= 0, got {}", p.weight);
+                    bail!(
+                        "{src}: `{field}.weight` must be finite and >= 0, got {}",
+                        p.weight
+                    );
                 }
                 pts.push((p.speed, gr, p.weight));
             }
@@ -162,10 +168,16 @@ impl Problem {
                     anyhow!("{src}: road.points[{i}]: {e:#}")
                 }
             })?;
-            points.push(Point { speed, gr, weight, plant });
+            points.push(Point {
+                speed,
+                gr,
+                weight,
+                plant,
+            });
         }
         let (structure, names, units, theta0, scales) =
-            build_structure(loaded, &vehicle, &points[0].plant).map_err(|e| anyhow!("{src}: {e:#}"))?;
+            build_structure(loaded, &vehicle, &points[0].plant)
+                .map_err(|e| anyhow!("{src}: {e:#}"))?;
         let mut settings = settings(loaded).map_err(|e| anyhow!("{src}: {e:#}"))?;
         if let Some(sc) = scales {
             settings.scaling = structured_h2::optimizer::Scaling::Custom(sc);
@@ -190,7 +202,11 @@ impl Problem {
     }
 
     /// `θ` for physical values by name (missing names keep `base`).
-    pub fn theta_from_named(&self, base: &[f64], values: &std::collections::BTreeMap<String, f64>) -> Result<Vec<f64>> {
+    pub fn theta_from_named(
+        &self,
+        base: &[f64],
+        values: &std::collections::BTreeMap<String, f64>,
+    ) -> Result<Vec<f64>> {
         let Structure::Linear(s) = &self.structure else {
             if values.is_empty() {
                 return Ok(base.to_vec());
@@ -199,11 +215,12 @@ impl Problem {
         };
         let mut phys = s.values(base);
         for (k, v) in values {
-            let i = self
-                .names
-                .iter()
-                .position(|n| n == k)
-                .ok_or_else(|| anyhow!("unknown parameter `{k}` (parameters: {})", self.names.join(", ")))?;
+            let i = self.names.iter().position(|n| n == k).ok_or_else(|| {
+                anyhow!(
+                    "unknown parameter `{k}` (parameters: {})",
+                    self.names.join(", ")
+                )
+            })?;
             if !v.is_finite() {
                 bail!("parameter `{k}` = {v} is not finite");
             }
@@ -223,12 +240,17 @@ impl Problem {
 
     /// Evaluates `θ` on every point.
     pub fn evaluate(&self, name: &str, theta: &[f64]) -> Result<Design> {
-        let gain = self.structure.as_dyn().gain(theta).map_err(|e| anyhow!("{e}"))?;
+        let gain = self
+            .structure
+            .as_dyn()
+            .gain(theta)
+            .map_err(|e| anyhow!("{e}"))?;
         let values = self.structure.as_dyn().physical_values(theta);
         let mut reports = Vec::new();
         let mut cost = 0.0;
         for p in &self.points {
-            let r = report(&p.plant, &gain).map_err(|e| anyhow!("design `{name}` at {} m/s: {e}", p.speed))?;
+            let r = report(&p.plant, &gain)
+                .map_err(|e| anyhow!("design `{name}` at {} m/s: {e}", p.speed))?;
             cost += p.weight * r.h2_norm * r.h2_norm;
             reports.push(r);
         }
@@ -245,10 +267,18 @@ impl Problem {
     }
 
     /// Optimizes from `theta0` (checked for stability; optionally searched).
-    pub fn optimize(&self, name: &str, theta0: &[f64], observer: &mut dyn FnMut(&structured_h2::IterationInfo)) -> Result<Design> {
+    pub fn optimize(
+        &self,
+        name: &str,
+        theta0: &[f64],
+        observer: &mut dyn FnMut(&structured_h2::IterationInfo),
+    ) -> Result<Design> {
         let s = self.structure.as_dyn();
-        let models: Vec<(&lti_core::GeneralizedPlant, f64)> =
-            self.points.iter().map(|p| (&p.plant.plant, p.weight)).collect();
+        let models: Vec<(&lti_core::GeneralizedPlant, f64)> = self
+            .points
+            .iter()
+            .map(|p| (&p.plant.plant, p.weight))
+            .collect();
         let outcome = if models.len() == 1 {
             let mut ev = Evaluator::new(models[0].0, s).map_err(|e| anyhow!("{e}"))?;
             self.run(&mut ev, theta0, observer)?
@@ -261,7 +291,12 @@ impl Problem {
         Ok(d)
     }
 
-    fn run(&self, obj: &mut dyn Objective, theta0: &[f64], observer: &mut dyn FnMut(&structured_h2::IterationInfo)) -> Result<Outcome> {
+    fn run(
+        &self,
+        obj: &mut dyn Objective,
+        theta0: &[f64],
+        observer: &mut dyn FnMut(&structured_h2::IterationInfo),
+    ) -> Result<Outcome> {
         let mut start = theta0.to_vec();
         let abscissa = obj.spectral_abscissa(&start).map_err(|e| anyhow!("{e}"))?;
         if abscissa >= 0.0 {
@@ -272,15 +307,25 @@ impl Problem {
                     self.source
                 );
             }
-            let found = structured_h2::find_stabilizing_start(obj, &start, &structured_h2::StartSearch::default())
-                .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
+            let found = structured_h2::find_stabilizing_start(
+                obj,
+                &start,
+                &structured_h2::StartSearch::default(),
+            )
+            .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
             start = found.theta;
         }
-        structured_h2::optimize_with_observer(obj, &start, &self.settings, observer).map_err(|e| anyhow!("{e}"))
+        structured_h2::optimize_with_observer(obj, &start, &self.settings, observer)
+            .map_err(|e| anyhow!("{e}"))
     }
 }
 
-fn plant_at(vehicle: &VehicleDescription, spec: &PlantSpec, speed: f64, gr: f64) -> Result<VehiclePlant> {
+fn plant_at(
+    vehicle: &VehicleDescription,
+    spec: &PlantSpec,
+    speed: f64,
+    gr: f64,
+) -> Result<VehiclePlant> {
     let mut s = spec.clone();
     s.road.speed = speed;
     s.road.gr = gr;
@@ -292,7 +337,10 @@ pub fn matrix_from_rows(what: &str, rows: &[Vec<f64>]) -> Result<DMatrix<f64>> {
     let nr = rows.len();
     let nc = rows.first().map_or(0, Vec::len);
     if let Some(i) = rows.iter().position(|r| r.len() != nc) {
-        bail!("`{what}`: row {i} has {} entries, row 0 has {nc}", rows[i].len());
+        bail!(
+            "`{what}`: row {i} has {} entries, row 0 has {nc}",
+            rows[i].len()
+        );
     }
     for (i, r) in rows.iter().enumerate() {
         if let Some(j) = r.iter().position(|v| !v.is_finite()) {
@@ -310,52 +358,76 @@ fn unit_of_measurement(name: &str) -> &'static str {
     }
 }
 
-type Built = (Structure, Vec<String>, Vec<String>, Vec<f64>, Option<Vec<f64>>);
+type Built = (
+    Structure,
+    Vec<String>,
+    Vec<String>,
+    Vec<f64>,
+    Option<Vec<f64>>,
+);
 
-fn build_structure(loaded: &Loaded, vehicle: &VehicleDescription, plant: &VehiclePlant) -> Result<Built> {
+fn build_structure(
+    loaded: &Loaded,
+    vehicle: &VehicleDescription,
+    plant: &VehiclePlant,
+) -> Result<Built> {
     let cfg = &loaded.config;
     let sec = &cfg.structure;
     let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
-    let linear_from = |base: LinearStructure, starts: Vec<f64>, units: Vec<String>| -> Result<Built> {
-        // Re-apply transforms: bounds (eq. 36) and fixed parameters by name.
-        let names: Vec<String> = base.parameters().iter().map(|p| p.name.clone()).collect();
-        for k in sec.bounds.keys().chain(sec.fixed.iter()).chain(cfg.start.values.keys()) {
-            if !names.contains(k) {
-                bail!("unknown parameter `{k}` (parameters: {})", names.join(", "));
-            }
-        }
-        let mut values = starts;
-        for (k, v) in &cfg.start.values {
-            let i = names.iter().position(|n| n == k).unwrap_or_default();
-            if !v.is_finite() {
-                bail!("`start.values.{k}` = {v} is not finite");
-            }
-            values[i] = *v;
-        }
-        let mut s = LinearStructure::new(base.shape().0, base.shape().1)
-            .with_offset(base.offset().clone())
-            .map_err(|e| anyhow!("{e}"))?;
-        for (i, p) in base.parameters().iter().enumerate() {
-            let mut t = p.transform;
-            if let Some(&[lo, hi]) = sec.bounds.get(&p.name) {
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                    bail!("`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi", p.name);
+    let linear_from =
+        |base: LinearStructure, starts: Vec<f64>, units: Vec<String>| -> Result<Built> {
+            // Re-apply transforms: bounds (eq. 36) and fixed parameters by name.
+            let names: Vec<String> = base.parameters().iter().map(|p| p.name.clone()).collect();
+            for k in sec
+                .bounds
+                .keys()
+                .chain(sec.fixed.iter())
+                .chain(cfg.start.values.keys())
+            {
+                if !names.contains(k) {
+                    bail!("unknown parameter `{k}` (parameters: {})", names.join(", "));
                 }
-                if !(values[i] >= lo && values[i] <= hi) {
-                    bail!("start value {} of `{}` is outside `structure.bounds` [{lo}, {hi}]", values[i], p.name);
+            }
+            let mut values = starts;
+            for (k, v) in &cfg.start.values {
+                let i = names.iter().position(|n| n == k).unwrap_or_default();
+                if !v.is_finite() {
+                    bail!("`start.values.{k}` = {v} is not finite");
                 }
-                t = Transform::Interval { lo, hi, alpha: 1.0 };
+                values[i] = *v;
             }
-            if sec.fixed.contains(&p.name) {
-                t = Transform::Fixed;
+            let mut s = LinearStructure::new(base.shape().0, base.shape().1)
+                .with_offset(base.offset().clone())
+                .map_err(|e| anyhow!("{e}"))?;
+            for (i, p) in base.parameters().iter().enumerate() {
+                let mut t = p.transform;
+                if let Some(&[lo, hi]) = sec.bounds.get(&p.name) {
+                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                        bail!(
+                            "`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi",
+                            p.name
+                        );
+                    }
+                    if !(values[i] >= lo && values[i] <= hi) {
+                        bail!(
+                            "start value {} of `{}` is outside `structure.bounds` [{lo}, {hi}]",
+                            values[i],
+                            p.name
+                        );
+                    }
+                    t = Transform::Interval { lo, hi, alpha: 1.0 };
+                }
+                if sec.fixed.contains(&p.name) {
+                    t = Transform::Fixed;
+                }
+                s.add(p.name.clone(), t, p.entries.clone())
+                    .map_err(|e| anyhow!("{e}"))?;
             }
-            s.add(p.name.clone(), t, p.entries.clone()).map_err(|e| anyhow!("{e}"))?;
-        }
-        let theta0 = s
-            .theta_from_values(&values)
-            .map_err(|e| anyhow!("start values: {e}"))?;
-        Ok((Structure::Linear(s), names, units, theta0, None))
-    };
+            let theta0 = s
+                .theta_from_values(&values)
+                .map_err(|e| anyhow!("start values: {e}"))?;
+            Ok((Structure::Linear(s), names, units, theta0, None))
+        };
     match sec.kind {
         StructureKind::Passive | StructureKind::PassivePerWheel => {
             let sym = if sec.kind == StructureKind::Passive {
@@ -368,7 +440,13 @@ fn build_structure(loaded: &Loaded, vehicle: &VehicleDescription, plant: &Vehicl
             let units = ps
                 .names()
                 .iter()
-                .map(|n| if n.starts_with('k') { "N/m".to_string() } else { "N s/m".to_string() })
+                .map(|n| {
+                    if n.starts_with('k') {
+                        "N/m".to_string()
+                    } else {
+                        "N s/m".to_string()
+                    }
+                })
                 .collect();
             if cfg.start.gain.is_some() {
                 bail!("`start.gain` is only for structure kind `active-sof`");
@@ -378,7 +456,9 @@ fn build_structure(loaded: &Loaded, vehicle: &VehicleDescription, plant: &Vehicl
         }
         StructureKind::Linear => {
             if sec.parameters.is_empty() {
-                bail!("`structure.kind = \"linear\"` needs at least one `[[structure.parameters]]`");
+                bail!(
+                    "`structure.kind = \"linear\"` needs at least one `[[structure.parameters]]`"
+                );
             }
             let mut s = LinearStructure::new(nu, ny);
             let mut starts = Vec::new();
@@ -400,20 +480,31 @@ fn build_structure(loaded: &Loaded, vehicle: &VehicleDescription, plant: &Vehicl
                 Some(rows) => matrix_from_rows("start.gain", rows)?,
                 None => plant.vehicle.nominal_gain(),
             };
-            let theta0 = s.theta_from_gain(&f0).map_err(|e| anyhow!("`start.gain`: {e}"))?;
+            let theta0 = s
+                .theta_from_gain(&f0)
+                .map_err(|e| anyhow!("`start.gain`: {e}"))?;
             // Scale each entry by the largest start entry of its column (stiffness-like columns
             // are ~1e4, damping-like ~1e3), so that off-diagonal entries that start at zero are
             // not scaled by 1 (BFGS would then crawl).
             let col_scale: Vec<f64> = (0..ny)
                 .map(|j| {
                     let m = f0.column(j).amax();
-                    if m > 0.0 { m } else { 1.0 }
+                    if m > 0.0 {
+                        m
+                    } else {
+                        1.0
+                    }
                 })
                 .collect();
             let scales: Vec<f64> = (0..nu).flat_map(|_| col_scale.iter().copied()).collect();
             let names = (0..s.n_params()).map(|i| s.param_name(i)).collect();
             let units = (0..nu)
-                .flat_map(|_| plant.measurement_names.iter().map(|m| unit_of_measurement(m).to_string()))
+                .flat_map(|_| {
+                    plant
+                        .measurement_names
+                        .iter()
+                        .map(|m| unit_of_measurement(m).to_string())
+                })
                 .collect();
             Ok((Structure::Full(s), names, units, theta0, Some(scales)))
         }

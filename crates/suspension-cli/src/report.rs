@@ -12,7 +12,13 @@ fn fmt_num(v: f64) -> String {
     if a != 0.0 && !(1e-3..1e6).contains(&a) {
         format!("{v:.4e}")
     } else {
-        let digits = if a >= 1000.0 { 1 } else if a >= 1.0 { 4 } else { 5 };
+        let digits = if a >= 1000.0 {
+            1
+        } else if a >= 1.0 {
+            4
+        } else {
+            5
+        };
         format!("{v:.digits$}")
     }
 }
@@ -34,15 +40,28 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
     }
     let _ = writeln!(s);
     if d.names.len() <= 24 {
-        let _ = writeln!(s, "{:<12} {:>14} {:>14}  unit", "parameter", "start", "value");
+        let _ = writeln!(
+            s,
+            "{:<12} {:>14} {:>14}  unit",
+            "parameter", "start", "value"
+        );
         for (i, n) in d.names.iter().enumerate() {
             let st = start.map_or("-".to_string(), |t| fmt_num(t[i]));
-            let _ = writeln!(s, "{:<12} {:>14} {:>14}  {}", n, st, fmt_num(d.values[i]), d.units[i]);
+            let _ = writeln!(
+                s,
+                "{:<12} {:>14} {:>14}  {}",
+                n,
+                st,
+                fmt_num(d.values[i]),
+                d.units[i]
+            );
         }
     } else {
         let _ = writeln!(s, "Gain F ({}x{}):", d.gain.nrows(), d.gain.ncols());
         for i in 0..d.gain.nrows() {
-            let row: Vec<String> = (0..d.gain.ncols()).map(|j| format!("{:>10.1}", d.gain[(i, j)])).collect();
+            let row: Vec<String> = (0..d.gain.ncols())
+                .map(|j| format!("{:>10.1}", d.gain[(i, j)]))
+                .collect();
             let _ = writeln!(s, "  {}", row.join(" "));
         }
     }
@@ -53,11 +72,21 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
             "At V = {} m/s, Gr = {:.3e} m^2/(cycle/m){}:",
             fmt_num(p.speed),
             p.gr,
-            if problem.points.len() > 1 { format!(", weight {}", p.weight) } else { String::new() }
+            if problem.points.len() > 1 {
+                format!(", weight {}", p.weight)
+            } else {
+                String::new()
+            }
         );
         let _ = writeln!(s, "{:<34} {:>12}  unit", "row", "value");
         for row in &r.rows {
-            let _ = writeln!(s, "{:<34} {:>12}  {}", row.label, fmt_num(row.value), row.unit);
+            let _ = writeln!(
+                s,
+                "{:<34} {:>12}  {}",
+                row.label,
+                fmt_num(row.value),
+                row.unit
+            );
         }
         let _ = writeln!(s, "{:<34} {:>12}  unit (SI)", "output RMS", "value");
         for o in &r.outputs {
@@ -81,11 +110,25 @@ fn num(v: f64) -> Value {
 /// The JSON document of one design (stable keys: `h2_norm`, `parameters`, `rms`,
 /// `iterations`, `termination`, plus `outputs`, `gradient`, `points`).
 pub fn design_json(problem: &Problem, d: &Design) -> Value {
-    let params: Map<String, Value> = d.names.iter().zip(&d.values).map(|(n, v)| (n.clone(), num(*v))).collect();
+    let params: Map<String, Value> = d
+        .names
+        .iter()
+        .zip(&d.values)
+        .map(|(n, v)| (n.clone(), num(*v)))
+        .collect();
     let point_json = |i: usize| {
         let r = &d.reports[i];
-        let rms: Map<String, Value> = r.rows.iter().filter(|x| x.key != "h2_norm").map(|x| (x.key.clone(), num(x.value))).collect();
-        let outputs: Map<String, Value> = r.outputs.iter().map(|o| (o.name.clone(), num(o.rms))).collect();
+        let rms: Map<String, Value> = r
+            .rows
+            .iter()
+            .filter(|x| x.key != "h2_norm")
+            .map(|x| (x.key.clone(), num(x.value)))
+            .collect();
+        let outputs: Map<String, Value> = r
+            .outputs
+            .iter()
+            .map(|o| (o.name.clone(), num(o.rms)))
+            .collect();
         json!({
             "speed": problem.points[i].speed,
             "gr": problem.points[i].gr,
@@ -112,7 +155,12 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
         doc["evaluations"] = json!(o.evaluations);
         doc["termination"] = json!(format!("{:?}", o.termination));
         doc["converged"] = json!(o.termination.is_converged());
-        let g: Map<String, Value> = d.names.iter().zip(&o.gradient).map(|(n, v)| (n.clone(), num(*v))).collect();
+        let g: Map<String, Value> = d
+            .names
+            .iter()
+            .zip(&o.gradient)
+            .map(|(n, v)| (n.clone(), num(*v)))
+            .collect();
         doc["gradient"] = Value::Object(g);
     }
     doc

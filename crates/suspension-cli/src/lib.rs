@@ -1,0 +1,24 @@
+//! # suspension-cli
+//!
+//! The library behind the `suspension` command: configuration parsing and validation
+//! ([`config`]), problem assembly from a configuration ([`problem`]), the paper's main job
+//! ([`paper`]), user plants from JSON ([`plantcmd`]), tables and JSON documents ([`report`]),
+//! atomic output files ([`output`]) and plots ([`plot`]). The binary (`src/main.rs`) only parses
+//! flags and dispatches; everything it does can be called (and fuzzed) from here.
+//!
+//! ```
+//! // The paper's problem is the default configuration.
+//! let loaded = suspension_cli::config::parse("", "<inline>")?;
+//! let problem = suspension_cli::problem::Problem::from_config(&loaded)?;
+//! let nominal = problem.evaluate("nominal", &problem.theta0)?;
+//! assert!((nominal.reports[0].h2_norm - 7.142).abs() < 1e-3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod config;
+pub mod output;
+pub mod paper;
+pub mod plantcmd;
+pub mod plot;
+pub mod problem;
+pub mod report;
