@@ -458,3 +458,126 @@ fn huge_entries_error_or_finite_never_nan() {
         }
     }
 }
+
+/// A random block upper triangular matrix (blocks of the given sizes, each diagonal block dense
+/// and irreducible, off-diagonal blocks above dense) hidden by a random symmetric permutation:
+/// returns `Pᵀ B P`-style `A` with `A[p[i], p[j]] = B[i, j]`.
+fn hidden_block_triangular(r: &mut rand_chacha::ChaCha8Rng, sizes: &[usize]) -> DMatrix<f64> {
+    use rand::seq::SliceRandom;
+    let n: usize = sizes.iter().sum();
+    let mut b = DMatrix::zeros(n, n);
+    let mut o = 0;
+    for &s in sizes {
+        // Distinct spectra per block (a common eigenvalue of two blocks would be defective
+        // through the coupling and make the unsplit reference inaccurate, not the split one).
+        let shift = rand::Rng::random_range(r, 0.0..3.0);
+        let blk = common::stable(r, s, 0) - DMatrix::identity(s, s) * shift;
+        b.view_mut((o, o), (s, s)).copy_from(&blk);
+        if o + s < n {
+            let right = common::random(r, s, n - o - s);
+            b.view_mut((o, o + s), (s, n - o - s)).copy_from(&right);
+        }
+        o += s;
+    }
+    let mut p: Vec<usize> = (0..n).collect();
+    p.shuffle(r);
+    DMatrix::from_fn(n, n, |i, j| {
+        let (bi, bj) = (
+            p.iter().position(|&x| x == i).unwrap(),
+            p.iter().position(|&x| x == j).unwrap(),
+        );
+        b[(bi, bj)]
+    })
+}
+
+#[test]
+fn block_triangular_splitting_matches_the_full_factorization() {
+    // The full car's pattern (16 + 1 + 1 + 4 + 4 + 2) and a few others, each under a random
+    // permutation: backward error, orthogonality, standardized form (check_schur), the same
+    // eigenvalues as the unsplit factorization, the detected block sizes, and a Lyapunov solve
+    // on the split factorization against the Kronecker reference.
+    let mut r = common::rng(2026);
+    let patterns: [&[usize]; 5] = [
+        &[16, 1, 1, 4, 4, 2],
+        &[1, 1, 1, 1, 1],
+        &[3, 5],
+        &[2, 1, 7, 2],
+        &[9],
+    ];
+    for sizes in patterns {
+        for _rep in 0..3 {
+            let a = hidden_block_triangular(&mut r, sizes);
+            let n = a.nrows();
+            let split = RealSchur::new(&a).unwrap();
+            let whole =
+                RealSchur::with_options(&a, SchurOptions::default().with_block_triangular(false))
+                    .unwrap();
+            assert_backward(&a, &split, 50.0);
+            assert_backward(&a, &whole, 50.0);
+            assert_eq!(whole.block_starts(), &[0, n]);
+            // Detected blocks: the same multiset of sizes (the order is one topological order).
+            let mut got: Vec<usize> = split
+                .block_starts()
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .collect();
+            let mut want = sizes.to_vec();
+            got.sort_unstable();
+            want.sort_unstable();
+            assert_eq!(got, want, "block sizes of {sizes:?}");
+            let mut we = sorted_eigs(&whole);
+            assert_eigs_close(&sorted_eigs(&split), &mut we, 1e-9 * a.norm());
+            let q = common::psd(&mut r, n, 2);
+            let x = split.solve_lyapunov(&q).unwrap();
+            let xr = common::kron_lyapunov(&a, &q);
+            assert!((&x - &xr).norm() <= 1e-10 * xr.norm(), "{sizes:?}");
+            assert!(common::lyap_residual(&a, &x, &q) <= 1e-14);
+            let xa = split.solve_lyapunov_adjoint(&q).unwrap();
+            let xar = common::kron_lyapunov(&a.transpose(), &q);
+            assert!((&xa - &xar).norm() <= 1e-10 * xar.norm(), "{sizes:?}");
+        }
+    }
+}
+
+#[test]
+fn block_triangular_splitting_with_balancing_and_iteration_cap() {
+    let mut r = common::rng(7);
+    let a = hidden_block_triangular(&mut r, &[6, 1, 3]);
+    let d = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(10, |i, _| {
+        10f64.powi(i as i32 - 5)
+    }));
+    let di = DMatrix::from_diagonal(&d.diagonal().map(|v| 1.0 / v));
+    let bad = &d * &a * &di;
+    let s = RealSchur::new_balanced(&bad).unwrap();
+    assert_eq!(s.block_starts().len(), 4);
+    assert_backward(&bad, &s, 50.0);
+    // The iteration budget is shared by the blocks: a zero budget fails on the first block
+    // that needs an iteration, naming a row inside the matrix.
+    match RealSchur::with_max_iterations(&a, 0) {
+        Err(LtiError::SchurNoConvergence {
+            n: 10,
+            iterations: 0,
+            row,
+        }) => assert!(row < 10),
+        other => panic!("expected SchurNoConvergence, got {other:?}"),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    #[test]
+    fn prop_block_triangular_random_patterns(
+        seed in 0u64..1000,
+        sizes in proptest::collection::vec(1usize..6, 1..6),
+    ) {
+        let mut r = common::rng(seed);
+        let a = hidden_block_triangular(&mut r, &sizes);
+        let s = RealSchur::new(&a).unwrap();
+        let whole = RealSchur::with_options(&a, SchurOptions::default().with_block_triangular(false)).unwrap();
+        assert_backward(&a, &s, 50.0);
+        let mut we = sorted_eigs(&whole);
+        assert_eigs_close(&sorted_eigs(&s), &mut we, 1e-9 * a.norm().max(1.0));
+        // Never more blocks than the construction has (a random dense block is irreducible).
+        prop_assert!(s.block_starts().len() - 1 <= sizes.len());
+    }
+}
