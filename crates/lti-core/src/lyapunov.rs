@@ -138,27 +138,11 @@ impl RealSchur {
             return Ok(());
         }
         ws.ensure(n);
-        // Q_s = sym(Q), scaled for balancing.
-        {
-            let qs = ws.qs.as_mut_slice();
-            let qv = q.as_slice();
-            let d = &self.d;
-            for j in 0..n {
-                for i in 0..n {
-                    let v = 0.5 * (qv[j * n + i] + qv[i * n + j]);
-                    qs[j * n + i] = if !self.balanced {
-                        v
-                    } else if kind == Kind::Direct {
-                        v / (d[i] * d[j])
-                    } else {
-                        v * (d[i] * d[j])
-                    };
-                }
-            }
+        if self.split {
+            self.transform_in_split(q, ws, kind);
+        } else {
+            self.transform_in(q, ws, kind);
         }
-        // Q̃ = Uᵀ Q_s U
-        ws.w.gemm(1.0, &ws.qs, &self.u, 0.0);
-        ws.y.gemm(1.0, &self.ut, &ws.w, 0.0);
         let tol = n as f64 * f64::EPSILON * self.t_norm;
         match kind {
             Kind::Direct => {
@@ -180,7 +164,46 @@ impl RealSchur {
                 y.reverse();
             }
         }
-        // X = U Y Uᵀ
+        if self.split {
+            self.transform_out_split(x, ws, kind);
+        } else {
+            self.transform_out(x, ws, kind);
+        }
+        // A nearly singular equation (above the tolerance) can still overflow: never return
+        // a non-finite X as a success.
+        check::finite("X (Lyapunov solution overflowed)", x)?;
+        Ok(())
+    }
+}
+
+impl RealSchur {
+    /// `ws.y ← Q̃ = Uᵀ sym(Q) U` (balancing scale applied), dense `U`.
+    fn transform_in(&self, q: &DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
+        let n = self.n();
+        {
+            let qs = ws.qs.as_mut_slice();
+            let qv = q.as_slice();
+            let d = &self.d;
+            for j in 0..n {
+                for i in 0..n {
+                    let v = 0.5 * (qv[j * n + i] + qv[i * n + j]);
+                    qs[j * n + i] = if !self.balanced {
+                        v
+                    } else if kind == Kind::Direct {
+                        v / (d[i] * d[j])
+                    } else {
+                        v * (d[i] * d[j])
+                    };
+                }
+            }
+        }
+        ws.w.gemm(1.0, &ws.qs, &self.u, 0.0);
+        ws.y.gemm(1.0, &self.ut, &ws.w, 0.0);
+    }
+
+    /// `x ← U Y Uᵀ` symmetrized (balancing scale applied), dense `U`.
+    fn transform_out(&self, x: &mut DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
+        let n = self.n();
         ws.w.gemm(1.0, &ws.y, &self.ut, 0.0);
         x.gemm(1.0, &self.u, &ws.w, 0.0);
         let xs = x.as_mut_slice();
@@ -199,10 +222,120 @@ impl RealSchur {
                 xs[i * n + j] = v;
             }
         }
-        // A nearly singular equation (above the tolerance) can still overflow: never return
-        // a non-finite X as a success.
-        check::finite("X (Lyapunov solution overflowed)", x)?;
-        Ok(())
+    }
+
+    /// [`Self::transform_in`] for `U = P Ub` (block-diagonal `Ub`): gathers `Pᵀ sym(Q) P`, then
+    /// multiplies by the diagonal blocks only (`Σ_i s_i² n` instead of `n³` per product).
+    fn transform_in_split(&self, q: &DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
+        let n = self.n();
+        let perm = self.perm();
+        {
+            let qs = ws.qs.as_mut_slice();
+            let qv = q.as_slice();
+            let d = &self.d;
+            for c in 0..n {
+                let j = perm[c];
+                for r in 0..n {
+                    let i = perm[r];
+                    let v = 0.5 * (qv[j * n + i] + qv[i * n + j]);
+                    qs[c * n + r] = if !self.balanced {
+                        v
+                    } else if kind == Kind::Direct {
+                        v / (d[i] * d[j])
+                    } else {
+                        v * (d[i] * d[j])
+                    };
+                }
+            }
+        }
+        // W = Qp Ub (column blocks), Y = Ubᵀ W (row blocks).
+        mul_right_blocks(&self.block_starts, &ws.qs, &self.ub, &mut ws.w);
+        mul_left_blocks(&self.block_starts, &self.ubt, &ws.w, &mut ws.y);
+    }
+
+    /// [`Self::transform_out`] for `U = P Ub`: `Xp = Ub Y Ubᵀ` blockwise, then scattered to
+    /// `x[perm r, perm c]`.
+    fn transform_out_split(&self, x: &mut DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
+        let n = self.n();
+        mul_right_blocks(&self.block_starts, &ws.y, &self.ubt, &mut ws.w);
+        mul_left_blocks(&self.block_starts, &self.ub, &ws.w, &mut ws.qs);
+        let perm = self.perm();
+        let xp = ws.qs.as_slice();
+        let xs = x.as_mut_slice();
+        let d = &self.d;
+        for c in 0..n {
+            for r in 0..=c {
+                let (i, j) = (perm[r], perm[c]);
+                let mut v = 0.5 * (xp[c * n + r] + xp[r * n + c]);
+                if self.balanced {
+                    if kind == Kind::Direct {
+                        v *= d[i] * d[j];
+                    } else {
+                        v /= d[i] * d[j];
+                    }
+                }
+                xs[j * n + i] = v;
+                xs[i * n + j] = v;
+            }
+        }
+    }
+}
+
+/// Blocks up to this order are multiplied by hand-written loops; larger ones by `gemm`.
+const SMALL_BLOCK: usize = 4;
+
+/// `out = m · blockdiag(B_k)` where the diagonal blocks of `b` (an `n x n` block-diagonal
+/// matrix, blocks at `starts`) are the only nonzeros: column block `k` of `out` is
+/// `m[:, k] · B_k`.
+fn mul_right_blocks(starts: &[usize], m: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let n = m.nrows();
+    for w in starts.windows(2) {
+        let (o, s) = (w[0], w[1] - w[0]);
+        if s > SMALL_BLOCK {
+            out.columns_mut(o, s)
+                .gemm(1.0, &m.columns(o, s), &b.view((o, o), (s, s)), 0.0);
+            continue;
+        }
+        let (mv, bv) = (m.as_slice(), b.as_slice());
+        let ov = out.as_mut_slice();
+        for c in 0..s {
+            let oc = &mut ov[(o + c) * n..(o + c + 1) * n];
+            let b0 = bv[(o + c) * n + o];
+            for (y, &x) in oc.iter_mut().zip(&mv[o * n..(o + 1) * n]) {
+                *y = b0 * x;
+            }
+            for k in 1..s {
+                let bk = bv[(o + c) * n + o + k];
+                for (y, &x) in oc.iter_mut().zip(&mv[(o + k) * n..(o + k + 1) * n]) {
+                    *y += bk * x;
+                }
+            }
+        }
+    }
+}
+
+/// `out = blockdiag(B_k) · m`: row block `k` of `out` is `B_k · m[k, :]`.
+fn mul_left_blocks(starts: &[usize], b: &DMatrix<f64>, m: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let n = m.nrows();
+    for w in starts.windows(2) {
+        let (o, s) = (w[0], w[1] - w[0]);
+        if s > SMALL_BLOCK {
+            out.rows_mut(o, s)
+                .gemm(1.0, &b.view((o, o), (s, s)), &m.rows(o, s), 0.0);
+            continue;
+        }
+        let (mv, bv) = (m.as_slice(), b.as_slice());
+        let ov = out.as_mut_slice();
+        for (oc, mc) in ov.chunks_exact_mut(n).zip(mv.chunks_exact(n)) {
+            let mut acc = [0.0f64; SMALL_BLOCK];
+            for (k, &x) in mc[o..o + s].iter().enumerate() {
+                let bcol = &bv[(o + k) * n + o..(o + k) * n + o + s];
+                for (a, &bb) in acc[..s].iter_mut().zip(bcol) {
+                    *a += bb * x;
+                }
+            }
+            oc[o..o + s].copy_from_slice(&acc[..s]);
+        }
     }
 }
 

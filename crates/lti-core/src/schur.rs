@@ -130,8 +130,15 @@ pub struct RealSchur {
     work: Vec<f64>,
     /// Start offsets of the diagonal blocks of `Pᵀ A P` (plus `n` at the end); `[0, n]` when
     /// `A` is irreducible or the splitting is off.
-    block_starts: Vec<usize>,
+    pub(crate) block_starts: Vec<usize>,
     scc: Scc,
+    /// `true` when the last factorization split `A` into several diagonal blocks; then
+    /// `U = P Ub` with `Ub` = [`RealSchur::ub`] block diagonal and `P` from `perm`.
+    pub(crate) split: bool,
+    /// `Ub = blockdiag(U_i)` (valid when `split`).
+    pub(crate) ub: DMatrix<f64>,
+    /// `Ubᵀ` (valid when `split`).
+    pub(crate) ubt: DMatrix<f64>,
 }
 
 impl Default for RealSchur {
@@ -157,6 +164,9 @@ impl RealSchur {
             work: Vec::new(),
             block_starts: Vec::new(),
             scc: Scc::default(),
+            split: false,
+            ub: DMatrix::zeros(0, 0),
+            ubt: DMatrix::zeros(0, 0),
         }
     }
 
@@ -219,7 +229,12 @@ impl RealSchur {
         } else {
             1
         };
-        let res = if nblocks > 1 {
+        self.split = nblocks > 1;
+        let res = if self.split {
+            if self.ub.nrows() != n {
+                self.ub = DMatrix::zeros(n, n);
+                self.ubt = DMatrix::zeros(n, n);
+            }
             self.factor_blocks(n, cap)
         } else {
             self.block_starts.clear();
@@ -243,6 +258,9 @@ impl RealSchur {
             return Err(e);
         }
         self.u.transpose_to(&mut self.ut);
+        if self.split {
+            self.ub.transpose_to(&mut self.ubt);
+        }
         self.t_norm = self.t.norm();
         Ok(())
     }
@@ -270,6 +288,8 @@ impl RealSchur {
         t.copy_from_slice(b);
         let u = self.u.as_mut_slice();
         u.iter_mut().for_each(|x| *x = 0.0);
+        let ub = self.ub.as_mut_slice();
+        ub.iter_mut().for_each(|x| *x = 0.0);
         let (hb, rest) = rest.split_at_mut(n * n);
         let (zb, rest) = rest.split_at_mut(n * n);
         let (w1, w2) = rest.split_at_mut(n);
@@ -281,6 +301,7 @@ impl RealSchur {
                 self.wr[o] = t[o * n + o];
                 self.wi[o] = 0.0;
                 u[o * n + perm[o]] = 1.0;
+                ub[o * n + o] = 1.0;
                 continue;
             }
             // Factor the diagonal block B_ii = U_i T_i U_iᵀ in a contiguous s x s buffer.
@@ -333,6 +354,7 @@ impl RealSchur {
                 for r in 0..s {
                     ucol[perm[o + r]] = zb[c * s + r];
                 }
+                ub[(o + c) * n + o..(o + c) * n + e].copy_from_slice(&zb[c * s..(c + 1) * s]);
             }
         }
         Ok(total)
@@ -343,6 +365,12 @@ impl RealSchur {
     /// Block `k` covers the diagonal positions `starts[k]..starts[k + 1]` of `T`.
     pub fn block_starts(&self) -> &[usize] {
         &self.block_starts
+    }
+
+    /// The permutation of the last split factorization: position `r` of `Pᵀ A P` is index
+    /// `perm[r]` of `A` (meaningful only when `split`).
+    pub(crate) fn perm(&self) -> &[usize] {
+        &self.scc.perm
     }
 
     /// Order `n` of the factored matrix.

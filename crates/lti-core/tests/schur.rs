@@ -551,6 +551,24 @@ fn block_triangular_splitting_with_balancing_and_iteration_cap() {
     let s = RealSchur::new_balanced(&bad).unwrap();
     assert_eq!(s.block_starts().len(), 4);
     assert_backward(&bad, &s, 50.0);
+    // Lyapunov solves on the split, balanced factorization (both kinds) against Kronecker.
+    let q = common::psd(&mut r, 10, 3);
+    for (x, xr) in [
+        (
+            s.solve_lyapunov(&q).unwrap(),
+            common::kron_lyapunov(&bad, &q),
+        ),
+        (
+            s.solve_lyapunov_adjoint(&q).unwrap(),
+            common::kron_lyapunov(&bad.transpose(), &q),
+        ),
+    ] {
+        assert!(
+            (&x - &xr).norm() <= 1e-9 * xr.norm(),
+            "{:e}",
+            (&x - &xr).norm() / xr.norm()
+        );
+    }
     // The iteration budget is shared by the blocks: a zero budget fails on the first block
     // that needs an iteration, naming a row inside the matrix.
     match RealSchur::with_max_iterations(&a, 0) {
