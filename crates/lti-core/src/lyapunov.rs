@@ -326,15 +326,34 @@ fn mul_left_blocks(starts: &[usize], b: &DMatrix<f64>, m: &DMatrix<f64>, out: &m
         }
         let (mv, bv) = (m.as_slice(), b.as_slice());
         let ov = out.as_mut_slice();
-        for (oc, mc) in ov.chunks_exact_mut(n).zip(mv.chunks_exact(n)) {
-            let mut acc = [0.0f64; SMALL_BLOCK];
-            for (k, &x) in mc[o..o + s].iter().enumerate() {
-                let bcol = &bv[(o + k) * n + o..(o + k) * n + o + s];
-                for (a, &bb) in acc[..s].iter_mut().zip(bcol) {
-                    *a += bb * x;
+        match s {
+            // A 1x1 block of `Ub` is exactly 1 (see `RealSchur::factor_blocks`).
+            1 => {
+                for (oc, mc) in ov.chunks_exact_mut(n).zip(mv.chunks_exact(n)) {
+                    oc[o] = bv[o * n + o] * mc[o];
                 }
             }
-            oc[o..o + s].copy_from_slice(&acc[..s]);
+            2 => {
+                let (b00, b10) = (bv[o * n + o], bv[o * n + o + 1]);
+                let (b01, b11) = (bv[(o + 1) * n + o], bv[(o + 1) * n + o + 1]);
+                for (oc, mc) in ov.chunks_exact_mut(n).zip(mv.chunks_exact(n)) {
+                    let (x0, x1) = (mc[o], mc[o + 1]);
+                    oc[o] = b00 * x0 + b01 * x1;
+                    oc[o + 1] = b10 * x0 + b11 * x1;
+                }
+            }
+            _ => {
+                for (oc, mc) in ov.chunks_exact_mut(n).zip(mv.chunks_exact(n)) {
+                    let mut acc = [0.0f64; SMALL_BLOCK];
+                    for (k, &x) in mc[o..o + s].iter().enumerate() {
+                        let bcol = &bv[(o + k) * n + o..(o + k) * n + o + s];
+                        for (a, &bb) in acc[..s].iter_mut().zip(bcol) {
+                            *a += bb * x;
+                        }
+                    }
+                    oc[o..o + s].copy_from_slice(&acc[..s]);
+                }
+            }
         }
     }
 }
@@ -375,7 +394,7 @@ fn sylv_sym_upper(
     t: &[f64],
     n: usize,
     y: &mut [f64],
-    eig: &dyn Fn(usize) -> (f64, f64),
+    eig: &impl Fn(usize) -> (f64, f64),
     tol: f64,
 ) -> Result<()> {
     let mut jend = n;

@@ -146,6 +146,39 @@ fn is_zero(m: &DMatrix<f64>) -> bool {
     m.iter().all(|&v| v == 0.0)
 }
 
+/// `out = aᵀ b + beta out` by contiguous column dot products (`a` is `k x m`, `b` is `k x p`,
+/// `out` is `m x p`). Faster than nalgebra's generic `gemm_tr` at these sizes; no allocation.
+fn at_b(a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64, out: &mut DMatrix<f64>) {
+    let k = a.nrows();
+    let m = out.nrows();
+    let (av, bv) = (a.as_slice(), b.as_slice());
+    for (j, oc) in out.as_mut_slice().chunks_exact_mut(m).enumerate() {
+        let bc = &bv[j * k..(j + 1) * k];
+        for (i, o) in oc.iter_mut().enumerate() {
+            let ac = &av[i * k..(i + 1) * k];
+            let d: f64 = ac.iter().zip(bc).map(|(x, y)| x * y).sum();
+            *o = if beta == 0.0 { d } else { beta * *o + d };
+        }
+    }
+}
+
+/// `out = aᵀ a` (symmetric; the upper half is computed and mirrored).
+fn at_a(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let k = a.nrows();
+    let m = out.nrows();
+    let av = a.as_slice();
+    let ov = out.as_mut_slice();
+    for j in 0..m {
+        let bc = &av[j * k..(j + 1) * k];
+        for i in 0..=j {
+            let ac = &av[i * k..(i + 1) * k];
+            let d: f64 = ac.iter().zip(bc).map(|(x, y)| x * y).sum();
+            ov[j * m + i] = d;
+            ov[i * m + j] = d;
+        }
+    }
+}
+
 impl<'a> Evaluator<'a> {
     /// Builds an evaluator. Errors: empty structure ([`H2Error::EmptyStructure`]), structure
     /// shape ≠ `(n_controls, n_measurements)` ([`H2Error::DimensionMismatch`]), `D22 ≠ 0`
@@ -305,7 +338,7 @@ impl<'a> Evaluator<'a> {
         }
         // Q = Bc Bcᵀ = (Bcᵀ)ᵀ Bcᵀ (constant without D21);  Ac L + L Acᵀ + Q = 0 (eq. 27).
         if self.has_d21 {
-            self.ql.gemm_tr(1.0, &self.bct, &self.bct, 0.0);
+            at_a(&self.bct, &mut self.ql);
             if self.ql.iter().any(|v| !v.is_finite()) {
                 self.last_cost = f64::INFINITY;
                 return Ok(f64::INFINITY);
@@ -374,14 +407,14 @@ impl<'a> Evaluator<'a> {
     fn gradient_f(&mut self) -> Result<bool> {
         let pl = self.plant;
         // Q = Ccᵀ Cc;  Acᵀ K + K Ac + Q = 0 (eq. 22).
-        self.q.gemm_tr(1.0, &self.cc, &self.cc, 0.0);
+        at_a(&self.cc, &mut self.q);
         if self.q.iter().any(|v| !v.is_finite()) {
             return Ok(false);
         }
         let schur = self.schur.as_ref().expect("factored");
         schur.solve_lyapunov_adjoint_into(&self.q, &mut self.k, &mut self.lyap_ws)?;
         // mn1 = B2ᵀ K
-        self.mn1.gemm_tr(1.0, &pl.b2, &self.k, 0.0);
+        at_b(&pl.b2, &self.k, 0.0, &mut self.mn1);
         if self.has_d21 {
             // ∂J/∂F (D21 part) = 2 B2ᵀ K Bc D21ᵀ
             self.mw.gemm(1.0, &self.mn1, &self.bc, 0.0);
@@ -390,7 +423,7 @@ impl<'a> Evaluator<'a> {
             self.djdf.fill(0.0);
         }
         // mn1 += D12ᵀ Cc; mn2 = mn1 L; ∂J/∂F += 2 mn2 C2ᵀ (eq. 25)
-        self.mn1.gemm_tr(1.0, &pl.d12, &self.cc, 1.0);
+        at_b(&pl.d12, &self.cc, 1.0, &mut self.mn1);
         self.mn2.gemm(1.0, &self.mn1, &self.l, 0.0);
         self.djdf.gemm(2.0, &self.mn2, &self.c2t, 1.0);
         Ok(true)
