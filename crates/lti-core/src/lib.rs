@@ -15,6 +15,8 @@
 //!   Hamiltonian, refined by Newton–Kleinman on the Lyapunov solver).
 //! - [`freq`]: [`freqresp`], [`sigma`], [`singular_values`], [`magnitude`], [`logspace`].
 //! - [`interconnect`]: [`series`], [`parallel`], [`append`], [`feedback`].
+//! - [`discrete`]: [`expm`] (scaling and squaring, Higham 2005) and [`discretize`] (exact
+//!   sampling of a white-noise-driven system by Van Loan's method) for time-domain simulation.
 //! - [`plant`]: [`GeneralizedPlant`] (eq. 14) and
 //!   [`close_static`](GeneralizedPlant::close_static) (eq. 16).
 //!
@@ -74,6 +76,7 @@
 #![deny(missing_docs)]
 
 pub mod check;
+pub mod discrete;
 pub mod error;
 pub mod freq;
 pub mod h2;
@@ -84,6 +87,7 @@ pub mod riccati;
 pub mod schur;
 pub mod statespace;
 
+pub use discrete::{discretize, discretize_system, expm, psd_factor, Discretized};
 pub use error::{LtiError, Result};
 pub use freq::{freqresp, logspace, magnitude, max_singular_value, sigma, singular_values};
 pub use h2::{
