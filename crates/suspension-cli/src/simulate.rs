@@ -1,0 +1,291 @@
+//! `suspension simulate`: a time-domain run of the closed loop over a random road generated
+//! from the same spectrum (eq. 12: each track's unit white noise through the road filter), and
+//! the sample RMS of every physical output beside the H2 (Lyapunov) prediction.
+//!
+//! Method: the closed loop `ẋ = A_c x + B_c w` (eq. 16) is discretized exactly for white noise
+//! (`lti_core::discrete`, Van Loan): `x_{k+1} = A_d x_k + L_q ξ_k`, `ξ_k ~ N(0, I)` from a
+//! seeded ChaCha8 generator with the Box-Muller transform. The samples are then exactly those
+//! of the continuous process for any step. The initial state is drawn from the stationary
+//! distribution `N(0, P)` (`P` the controllability Gramian, eq. 20), so there is no warm-up
+//! and every sample counts.
+//!
+//! Statistical error: the mean square of each output is split into `B = 20` batches; the
+//! standard error of the overall mean square is `sd(batch means)/√B` and the relative error of
+//! the RMS is half its relative error. Written as `√(τ_eff / T)`, this defines the effective
+//! correlation time `τ_eff` printed beside it.
+
+use crate::config;
+use crate::output::write_atomic;
+use crate::plot::{Figure, LineKind, Panel, Series};
+use crate::problem::Problem;
+use anyhow::{anyhow, bail, Context, Result};
+use lti_core::discrete::{discretize, psd_factor};
+use lti_core::controllability_gramian;
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use vehicle_models::{report, OutputKind};
+
+/// Command-line options of `suspension simulate`.
+#[derive(Debug, Clone)]
+pub struct Args {
+    /// Config file.
+    pub config: PathBuf,
+    /// Duration, s.
+    pub duration: Option<f64>,
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Step, s.
+    pub dt: Option<f64>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Design name.
+    pub design: Option<String>,
+}
+
+/// Most rows written to `simulate.csv` (samples are decimated beyond it).
+const MAX_ROWS: usize = 20_000;
+/// Batches for the batch-means standard error.
+const BATCHES: usize = 20;
+/// Seconds of history plotted.
+const PLOT_SECONDS: f64 = 20.0;
+
+/// Standard normal samples by the Box-Muller transform (pairs).
+pub struct Normal {
+    rng: ChaCha8Rng,
+    spare: Option<f64>,
+}
+
+impl Normal {
+    /// A generator seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self { rng: ChaCha8Rng::seed_from_u64(seed), spare: None }
+    }
+    /// One `N(0, 1)` sample.
+    pub fn sample(&mut self) -> f64 {
+        if let Some(s) = self.spare.take() {
+            return s;
+        }
+        let u1: f64 = 1.0 - self.rng.random::<f64>(); // (0, 1]
+        let u2: f64 = self.rng.random::<f64>();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let t = 2.0 * std::f64::consts::PI * u2;
+        self.spare = Some(r * t.sin());
+        r * t.cos()
+    }
+}
+
+/// Runs `suspension simulate`.
+pub fn run(args: &Args) -> Result<()> {
+    let loaded = config::load(&args.config)?;
+    let src = loaded.source.clone();
+    let sec = &loaded.config.simulate;
+    let duration = args.duration.unwrap_or(sec.duration);
+    let dt = args.dt.unwrap_or(sec.dt);
+    let seed = args.seed.unwrap_or(sec.seed);
+    if !(duration.is_finite() && duration > 0.0) {
+        bail!("{src}: duration must be > 0 s, got {duration}");
+    }
+    if !(dt.is_finite() && dt > 0.0 && dt <= duration) {
+        bail!("{src}: `simulate.dt` must be > 0 and <= the duration, got {dt}");
+    }
+    let steps = (duration / dt).round() as usize;
+    if steps > 200_000_000 {
+        bail!("{src}: {steps} steps (duration/dt) is too many; use a larger dt");
+    }
+    let problem = Problem::from_config(&loaded)?;
+    let name = args.design.clone().unwrap_or_else(|| "nominal".into());
+    let theta = match name.as_str() {
+        "nominal" | "start" => problem.theta0.clone(),
+        "optimal" => {
+            let d = problem.optimize("optimal", &problem.theta0, &mut |_| {})?;
+            d.outcome.map(|o| o.theta).unwrap_or_else(|| problem.theta0.clone())
+        }
+        other => {
+            let (i, ds) = loaded
+                .config
+                .designs
+                .iter()
+                .enumerate()
+                .find(|(_, d)| d.name == other)
+                .ok_or_else(|| anyhow!("{src}: --design `{other}`: not `nominal`, `optimal` or a [[designs]] name"))?;
+            match &ds.gain {
+                Some(rows) => problem.theta_from_gain_rows(rows),
+                None => problem.theta_from_named(&problem.theta0, &ds.values),
+            }
+            .map_err(|e| anyhow!("{src}: designs[{i}] ({other}): {e:#}"))?
+        }
+    };
+    let f = problem.structure.as_dyn().gain(&theta).map_err(|e| anyhow!("{e}"))?;
+    let point = &problem.points[0];
+    let plant = &point.plant;
+    let prediction = report(plant, &f).map_err(|e| anyhow!("design `{name}` at {} m/s: {e}", point.speed))?;
+    let cl = plant.plant.close_static(&f).map_err(|e| anyhow!("{e}"))?;
+    let cpc = &plant.cp + &plant.dp * &f * &plant.plant.c2;
+    if (&plant.dp * &f * &plant.plant.d21).iter().any(|&v| v != 0.0) {
+        bail!("a physical output has a direct feedthrough from the road noise (infinite variance); cannot simulate");
+    }
+    let n = cl.n_states();
+    let disc = discretize(cl.a(), cl.b(), dt).map_err(|e| anyhow!("discretizing the closed loop: {e}"))?;
+    let p = controllability_gramian(&cl).map_err(|e| anyhow!("stationary covariance: {e}"))?;
+    let lp = psd_factor(&((&p + p.transpose()) * 0.5)).map_err(|e| anyhow!("stationary covariance: {e}"))?;
+    let road_idx: Vec<(usize, String)> = plant
+        .state_names
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.starts_with("road "))
+        .map(|(i, s)| (i, s.replace(' ', "_")))
+        .collect();
+    let np = plant.physical.len();
+    let mut rng = Normal::new(seed);
+    let mut xi = vec![0.0; n];
+    xi.iter_mut().for_each(|v| *v = rng.sample());
+    let mut x: Vec<f64> = (&lp * DMatrix::from_column_slice(n, 1, &xi)).iter().copied().collect();
+    let mut xn = vec![0.0; n];
+    let mut y = vec![0.0; np];
+    let stride = (steps + 1).div_ceil(MAX_ROWS).max(1);
+    let batch_len = (steps + 1).div_ceil(BATCHES);
+    let mut sumsq = vec![0.0; np];
+    let mut batch = vec![vec![0.0; np]; BATCHES];
+    let mut batch_n = [0usize; BATCHES];
+    let mut csv = String::new();
+    csv.push_str("time [s]");
+    for (_, r) in &road_idx {
+        let _ = write!(csv, ",{r} [m]");
+    }
+    for o in &plant.physical {
+        let _ = write!(csv, ",{} [{}]", o.name, o.unit);
+    }
+    csv.push('\n');
+    let plot_idx: Vec<usize> = plant
+        .physical
+        .iter()
+        .enumerate()
+        .filter(|(_, o)| matches!(o.kind, OutputKind::ComfortAcceleration(_) | OutputKind::Deflection(_)))
+        .map(|(i, _)| i)
+        .collect();
+    let mut hist_t = Vec::new();
+    let mut hist_road: Vec<Vec<f64>> = vec![Vec::new(); road_idx.len()];
+    let mut hist_y: Vec<Vec<f64>> = vec![Vec::new(); plot_idx.len()];
+    let mut rows = 0usize;
+    for k in 0..=steps {
+        for (i, yi) in y.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for j in 0..n {
+                s += cpc[(i, j)] * x[j];
+            }
+            *yi = s;
+            sumsq[i] += s * s;
+        }
+        let b = (k / batch_len).min(BATCHES - 1);
+        for i in 0..np {
+            batch[b][i] += y[i] * y[i];
+        }
+        batch_n[b] += 1;
+        if k % stride == 0 {
+            let t = k as f64 * dt;
+            let _ = write!(csv, "{t:.6}");
+            for (ri, _) in &road_idx {
+                let _ = write!(csv, ",{:.6e}", x[*ri]);
+            }
+            for v in &y {
+                let _ = write!(csv, ",{v:.6e}");
+            }
+            csv.push('\n');
+            rows += 1;
+            if t <= PLOT_SECONDS {
+                hist_t.push(t);
+                for (h, (ri, _)) in hist_road.iter_mut().zip(&road_idx) {
+                    h.push(x[*ri]);
+                }
+                for (h, &i) in hist_y.iter_mut().zip(&plot_idx) {
+                    h.push(y[i]);
+                }
+            }
+        }
+        if k == steps {
+            break;
+        }
+        xi.iter_mut().for_each(|v| *v = rng.sample());
+        disc.step(&x, &xi, &mut xn);
+        std::mem::swap(&mut x, &mut xn);
+    }
+    let samples = steps + 1;
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    write_atomic(&args.out.join("simulate.csv"), csv.as_bytes())?;
+    // Figure: road profiles, seat acceleration(s), deflections.
+    let series_of = |label: &str, v: &[f64], kind| Series {
+        label: label.to_string(),
+        points: hist_t.iter().copied().zip(v.iter().copied()).collect(),
+        kind,
+    };
+    let kinds = [LineKind::Solid, LineKind::Dashed, LineKind::Dotted, LineKind::DashDot];
+    let mut panels = vec![Panel {
+        title: format!("Road profiles ({} m/s)", point.speed),
+        x_label: "time [s]".into(),
+        y_label: "road displacement [m]".into(),
+        log_x: false,
+        log_y: false,
+        series: road_idx.iter().zip(&hist_road).enumerate().map(|(i, ((_, n), h))| series_of(n, h, kinds[i % 4])).collect(),
+    }];
+    let acc: Vec<usize> = (0..plot_idx.len()).filter(|&k| matches!(plant.physical[plot_idx[k]].kind, OutputKind::ComfortAcceleration(_))).collect();
+    let defl: Vec<usize> = (0..plot_idx.len()).filter(|&k| matches!(plant.physical[plot_idx[k]].kind, OutputKind::Deflection(_))).collect();
+    for (title, ylab, sel) in [
+        ("Comfort-weighted seat acceleration", "acceleration [m/s^2]", &acc),
+        ("Suspension travel", "deflection [m]", &defl),
+    ] {
+        if !sel.is_empty() {
+            panels.push(Panel {
+                title: format!("{title} (design {name})"),
+                x_label: "time [s]".into(),
+                y_label: ylab.into(),
+                log_x: false,
+                log_y: false,
+                series: sel
+                    .iter()
+                    .enumerate()
+                    .map(|(c, &k)| series_of(&plant.physical[plot_idx[k]].name, &hist_y[k], kinds[c % 4]))
+                    .collect(),
+            });
+        }
+    }
+    let fig = Figure { cols: 1, panels };
+    fig.write_svg(&args.out.join("simulate.svg"))?;
+    fig.write_png(&args.out.join("simulate.png"))?;
+    // The table.
+    println!(
+        "Simulation of design `{name}` at V = {} m/s: T = {duration} s, dt = {dt} s, {samples} samples, seed {seed}; x0 ~ stationary N(0, P)",
+        point.speed
+    );
+    println!(
+        "{:<28} {:>6} {:>13} {:>13} {:>8} {:>10} {:>9}",
+        "output", "unit", "sample RMS", "H2 RMS", "ratio", "rel. s.e.", "tau_eff s"
+    );
+    for i in 0..np {
+        let ms = sumsq[i] / samples as f64;
+        let means: Vec<f64> = (0..BATCHES).filter(|&b| batch_n[b] > 0).map(|b| batch[b][i] / batch_n[b] as f64).collect();
+        let nb = means.len() as f64;
+        let mbar = means.iter().sum::<f64>() / nb;
+        let var = means.iter().map(|m| (m - mbar).powi(2)).sum::<f64>() / (nb - 1.0).max(1.0);
+        let se_ms = (var / nb).sqrt();
+        let rel_rms = if ms > 0.0 { 0.5 * se_ms / ms } else { 0.0 };
+        let tau = rel_rms * rel_rms * duration;
+        let rms = ms.sqrt();
+        let pred = prediction.outputs[i].rms;
+        let o = &plant.physical[i];
+        println!(
+            "{:<28} {:>6} {:>13.5e} {:>13.5e} {:>8.4} {:>9.2}% {:>9.3}",
+            o.name,
+            o.unit,
+            rms,
+            pred,
+            rms / pred,
+            100.0 * rel_rms,
+            tau
+        );
+    }
+    eprintln!("simulate: {rows} rows (every {stride}. sample) written to {}", args.out.display());
+    Ok(())
+}

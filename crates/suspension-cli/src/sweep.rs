@@ -1,0 +1,457 @@
+//! `suspension sweep`: Figures 4-7 of the paper (section 4.1), the optimal design, the nominal
+//! design and a design fixed at one speed's optimum, across vehicle speeds.
+//!
+//! For each speed `V` the plant is rebuilt at `V` (road filter eq. 12 and wheelbase delay
+//! change with `V`; the roughness stays the config's), the structure is optimized warm-started
+//! from the previous speed's optimum, and the nominal design (the config's start point) and the
+//! fixed design (optimum at `sweep.fixed_at`, computed first) are evaluated there.
+//!
+//! Parallelism: the speed list is split into as many contiguous chunks as threads; each chunk
+//! runs sequentially with warm starts inside it, its first speed starting from the fixed
+//! design. Plants are built per speed and dropped once the speed's row is computed.
+
+use crate::config;
+use crate::output::{write_atomic, write_csv};
+use crate::plot::{Figure, LineKind, Panel, Series};
+use crate::problem::{Point, Problem};
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde_json::{json, Map, Value};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// Command-line options of `suspension sweep`.
+#[derive(Debug, Clone)]
+pub struct Args {
+    /// Config file.
+    pub config: PathBuf,
+    /// Speeds (`start:stop:step` or a list), overriding `sweep.speeds`.
+    pub speeds: Option<String>,
+    /// Speed of the fixed design, overriding `sweep.fixed_at`.
+    pub fixed_at: Option<f64>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// No progress bar.
+    pub quiet: bool,
+    /// Also write the JSON here (`-`: standard output, then no table is printed).
+    pub json: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+}
+
+/// One design's numbers at one speed.
+#[derive(Debug, Clone)]
+struct Perf {
+    /// Report row values (same order as `Meta::keys`; `h2_norm` first).
+    rows: Vec<f64>,
+}
+
+/// One speed's results.
+#[derive(Debug, Clone)]
+struct Row {
+    speed: f64,
+    optimal_values: Vec<f64>,
+    iterations: usize,
+    termination: String,
+    optimal: Perf,
+    nominal: Perf,
+    fixed: Perf,
+}
+
+/// Names and units shared by all rows.
+struct Meta {
+    names: Vec<String>,
+    units: Vec<String>,
+    keys: Vec<String>,
+    labels: Vec<String>,
+    row_units: Vec<String>,
+}
+
+const DESIGNS: [&str; 3] = ["optimal", "nominal", "fixed"];
+
+fn perf(problem: &Problem, name: &str, theta: &[f64], keys: &[String]) -> Result<Perf> {
+    let d = problem.evaluate(name, theta)?;
+    let r = &d.reports[0];
+    let rows = keys
+        .iter()
+        .map(|k| r.row(k).unwrap_or(f64::NAN))
+        .collect();
+    Ok(Perf { rows })
+}
+
+/// Runs the sweep and writes the files; `interrupted` is set by the Ctrl-C handler.
+pub fn run(args: &Args) -> Result<()> {
+    let loaded = config::load(&args.config)?;
+    let src = loaded.source.clone();
+    let speeds = config::parse_speeds(args.speeds.as_deref().unwrap_or(&loaded.config.sweep.speeds))
+        .map_err(|e| anyhow!("{src}: {e:#}"))?;
+    let fixed_at = args.fixed_at.unwrap_or(loaded.config.sweep.fixed_at);
+    if !(fixed_at.is_finite() && fixed_at > 0.0) {
+        bail!("{src}: `sweep.fixed_at` must be a speed > 0 m/s, got {fixed_at}");
+    }
+    let base = Problem::from_config(&loaded)?;
+    if base.points.len() > 1 {
+        eprintln!(
+            "note: the sweep uses the roughness of the first of the {} operating points in [road.points]; each speed is optimized alone",
+            base.points.len()
+        );
+    }
+    let gr = base.points[0].gr;
+    let mut template = base.clone();
+    template.points.clear();
+    drop(base);
+    let at = |speed: f64| -> Result<Problem> {
+        let plant = template
+            .plant_at(speed, gr)
+            .map_err(|e| anyhow!("{src}: at {speed} m/s: {e:#}"))?;
+        let mut p = template.clone();
+        p.points = vec![Point { speed, gr, weight: 1.0, plant }];
+        Ok(p)
+    };
+
+    let t0 = Instant::now();
+    // The fixed design: the optimum at `fixed_at`, from the config's start point.
+    let pf = at(fixed_at)?;
+    let fixed = pf
+        .optimize("fixed", &template.theta0, &mut |_| {})
+        .with_context(|| format!("optimizing at the fixed-design speed {fixed_at} m/s"))?;
+    let theta_fixed = fixed
+        .outcome
+        .as_ref()
+        .map(|o| o.theta.clone())
+        .unwrap_or_else(|| template.theta0.clone());
+    let meta = {
+        let r = &fixed.reports[0];
+        Meta {
+            names: template.names.clone(),
+            units: template.units.clone(),
+            keys: r.rows.iter().map(|r| r.key.clone()).collect(),
+            labels: r.rows.iter().map(|r| r.label.clone()).collect(),
+            row_units: r.rows.iter().map(|r| r.unit.to_string()).collect(),
+        }
+    };
+    drop(pf);
+
+    let threads = args
+        .threads
+        .unwrap_or_else(rayon::current_num_threads)
+        .clamp(1, speeds.len());
+    let chunk_len = speeds.len().div_ceil(threads);
+    let chunks: Vec<&[f64]> = speeds.chunks(chunk_len).collect();
+
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // A second handler cannot be installed (e.g. in tests running twice); ignore then.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
+    let show = !args.quiet && std::io::stderr().is_terminal();
+    let bar = if show {
+        let b = ProgressBar::new(speeds.len() as u64);
+        b.set_style(
+            ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} speeds {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+
+    let rows: Mutex<Vec<Row>> = Mutex::new(Vec::with_capacity(speeds.len()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("starting the worker threads")?;
+    let result: Result<()> = pool.install(|| {
+        chunks.par_iter().try_for_each(|chunk| -> Result<()> {
+            let mut warm = theta_fixed.clone();
+            for &speed in chunk.iter() {
+                if interrupted.load(Ordering::SeqCst) {
+                    return Ok(());
+                }
+                let p = at(speed)?;
+                // Warm start; fall back to the config's start point if it is not stabilizing.
+                let d = match p.optimize("optimal", &warm, &mut |_| {}) {
+                    Ok(d) => d,
+                    Err(_) => p
+                        .optimize("optimal", &template.theta0, &mut |_| {})
+                        .with_context(|| format!("optimizing at {speed} m/s"))?,
+                };
+                let o = d.outcome.as_ref().ok_or_else(|| anyhow!("no optimizer outcome"))?;
+                warm = o.theta.clone();
+                let optimal = Perf {
+                    rows: meta.keys.iter().map(|k| d.reports[0].row(k).unwrap_or(f64::NAN)).collect(),
+                };
+                let row = Row {
+                    speed,
+                    optimal_values: d.values.clone(),
+                    iterations: o.iterations,
+                    termination: format!("{:?}", o.termination),
+                    optimal,
+                    nominal: perf(&p, "nominal", &template.theta0, &meta.keys)
+                        .with_context(|| format!("nominal design at {speed} m/s"))?,
+                    fixed: perf(&p, "fixed", &theta_fixed, &meta.keys)
+                        .with_context(|| format!("fixed design at {speed} m/s"))?,
+                };
+                rows.lock().map_err(|_| anyhow!("worker panicked"))?.push(row);
+                bar.inc(1);
+            }
+            Ok(())
+        })
+    });
+    bar.finish_and_clear();
+    let elapsed = t0.elapsed().as_secs_f64();
+    let mut rows = rows.into_inner().map_err(|_| anyhow!("worker panicked"))?;
+    rows.sort_by(|a, b| a.speed.total_cmp(&b.speed));
+    let was_interrupted = interrupted.load(Ordering::SeqCst);
+    if let Err(e) = result {
+        if !rows.is_empty() {
+            write_all(args, &meta, &rows, fixed_at, &fixed.values, &template, threads, elapsed, false)?;
+            eprintln!("error during the sweep; {} finished speeds written to {}", rows.len(), args.out.display());
+        }
+        return Err(e);
+    }
+    let complete = !was_interrupted && rows.len() == speeds.len();
+    write_all(args, &meta, &rows, fixed_at, &fixed.values, &template, threads, elapsed, complete)?;
+    if !args.json.as_ref().is_some_and(|p| p.as_os_str() == "-") {
+        print!("{}", summary(&meta, &rows));
+    }
+    eprintln!(
+        "sweep: {} of {} speeds in {elapsed:.2} s on {threads} thread(s); files in {}",
+        rows.len(),
+        speeds.len(),
+        args.out.display()
+    );
+    if was_interrupted {
+        eprintln!("interrupted: the {} speeds finished so far were written", rows.len());
+        std::process::exit(130);
+    }
+    Ok(())
+}
+
+fn summary(meta: &Meta, rows: &[Row]) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = write!(s, "{:>8}", "V [m/s]");
+    for (n, u) in meta.names.iter().zip(&meta.units).take(8) {
+        let _ = write!(s, " {:>14}", format!("{n} [{u}]"));
+    }
+    let _ = writeln!(s, " {:>10} {:>10} {:>10}", "H2 opt", "H2 nom", "H2 fixed");
+    for r in rows {
+        let _ = write!(s, "{:>8.2}", r.speed);
+        for v in r.optimal_values.iter().take(8) {
+            let _ = write!(s, " {v:>14.1}");
+        }
+        let _ = writeln!(s, " {:>10.4} {:>10.4} {:>10.4}", r.optimal.rows[0], r.nominal.rows[0], r.fixed.rows[0]);
+    }
+    s
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_all(
+    args: &Args,
+    meta: &Meta,
+    rows: &[Row],
+    fixed_at: f64,
+    fixed_values: &[f64],
+    template: &Problem,
+    threads: usize,
+    elapsed: f64,
+    complete: bool,
+) -> Result<()> {
+    let out = &args.out;
+    std::fs::create_dir_all(out).with_context(|| format!("creating output folder {}", out.display()))?;
+    // CSV.
+    let mut header = vec!["speed [m/s]".to_string()];
+    for (n, u) in meta.names.iter().zip(&meta.units) {
+        header.push(format!("optimal_{n} [{u}]"));
+    }
+    for d in DESIGNS {
+        for (k, u) in meta.keys.iter().zip(&meta.row_units) {
+            header.push(format!("{d}_{k} [{u}]"));
+        }
+    }
+    header.push("optimal_iterations [-]".into());
+    let table: Vec<Vec<f64>> = rows
+        .iter()
+        .map(|r| {
+            let mut v = vec![r.speed];
+            v.extend(&r.optimal_values);
+            v.extend(&r.optimal.rows);
+            v.extend(&r.nominal.rows);
+            v.extend(&r.fixed.rows);
+            v.push(r.iterations as f64);
+            v
+        })
+        .collect();
+    write_csv(&out.join("sweep.csv"), &header, &table)?;
+    // JSON.
+    let named = |vals: &[f64]| -> Value {
+        let mut m = Map::new();
+        for (n, v) in meta.names.iter().zip(vals) {
+            m.insert(n.clone(), json!(v));
+        }
+        Value::Object(m)
+    };
+    let keyed = |vals: &[f64]| -> Value {
+        let mut m = Map::new();
+        for (k, v) in meta.keys.iter().zip(vals) {
+            m.insert(k.clone(), num(*v));
+        }
+        Value::Object(m)
+    };
+    let points: Vec<Value> = rows
+        .iter()
+        .map(|r| {
+            json!({
+                "speed": r.speed,
+                "optimal": {
+                    "parameters": named(&r.optimal_values),
+                    "h2_norm": num(r.optimal.rows[0]),
+                    "rows": keyed(&r.optimal.rows),
+                    "iterations": r.iterations,
+                    "termination": r.termination,
+                },
+                "nominal": { "h2_norm": num(r.nominal.rows[0]), "rows": keyed(&r.nominal.rows) },
+                "fixed": { "h2_norm": num(r.fixed.rows[0]), "rows": keyed(&r.fixed.rows) },
+            })
+        })
+        .collect();
+    let units: Map<String, Value> = meta
+        .names
+        .iter()
+        .zip(&meta.units)
+        .map(|(n, u)| (n.clone(), json!(u)))
+        .collect();
+    let row_meta: Vec<Value> = meta
+        .keys
+        .iter()
+        .zip(&meta.labels)
+        .zip(&meta.row_units)
+        .map(|((k, l), u)| json!({"key": k, "label": l, "unit": u}))
+        .collect();
+    let doc = json!({
+        "complete": complete,
+        "speeds": rows.iter().map(|r| r.speed).collect::<Vec<_>>(),
+        "gr": template.spec.road.gr,
+        "parameter_units": units,
+        "rows": row_meta,
+        "nominal": { "parameters": named(&template.structure.as_dyn().physical_values(&template.theta0)) },
+        "fixed": { "speed": fixed_at, "parameters": named(fixed_values) },
+        "points": points,
+        "threads": threads,
+        "elapsed_s": elapsed,
+    });
+    let mut text = serde_json::to_string_pretty(&doc).context("serializing JSON")?;
+    text.push('\n');
+    write_atomic(&out.join("sweep.json"), text.as_bytes())?;
+    if let Some(p) = &args.json {
+        write_atomic(p, text.as_bytes())?;
+    }
+    // Figures.
+    if rows.len() >= 2 {
+        for (name, fig) in figures(meta, rows, fixed_at) {
+            fig.write_svg(&out.join(format!("{name}.svg")))?;
+            fig.write_png(&out.join(format!("{name}.png")))?;
+        }
+    }
+    Ok(())
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+fn line_kind(i: usize) -> LineKind {
+    [LineKind::Solid, LineKind::Dashed, LineKind::Dotted, LineKind::DashDot][i % 4]
+}
+
+fn design_series(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Vec<Series> {
+    let _ = meta;
+    let get = |f: &dyn Fn(&Row) -> f64| rows.iter().map(|r| (r.speed, f(r))).collect::<Vec<_>>();
+    vec![
+        Series { label: "optimal".into(), points: get(&|r| r.optimal.rows[col]), kind: LineKind::Solid },
+        Series { label: "nominal".into(), points: get(&|r| r.nominal.rows[col]), kind: LineKind::Dotted },
+        Series {
+            label: format!("optimized for {fixed_at} m/s"),
+            points: get(&|r| r.fixed.rows[col]),
+            kind: LineKind::DashDot,
+        },
+    ]
+}
+
+fn row_panel(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Panel {
+    Panel {
+        title: meta.labels[col].clone(),
+        x_label: "vehicle speed [m/s]".into(),
+        y_label: format!("{} [{}]", meta.keys[col], meta.row_units[col]),
+        log_x: false,
+        log_y: false,
+        series: design_series(meta, rows, col, fixed_at),
+    }
+}
+
+fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figure)> {
+    // Figure 4: optimal parameters, one panel per unit (stiffness, damping, other).
+    let mut units: Vec<&str> = Vec::new();
+    for u in &meta.units {
+        if !units.contains(&u.as_str()) {
+            units.push(u);
+        }
+    }
+    let fig4 = Figure {
+        cols: units.len().min(2),
+        panels: units
+            .iter()
+            .map(|u| {
+                let idx: Vec<usize> = (0..meta.names.len()).filter(|&i| meta.units[i] == *u).collect();
+                let what = match *u {
+                    "N/m" => "stiffness",
+                    "N s/m" => "damping",
+                    _ => "parameter",
+                };
+                Panel {
+                    title: format!("Optimal {what} vs speed"),
+                    x_label: "vehicle speed [m/s]".into(),
+                    y_label: format!("{what} [{u}]"),
+                    log_x: false,
+                    log_y: false,
+                    series: idx
+                        .iter()
+                        .enumerate()
+                        .map(|(k, &i)| Series {
+                            label: meta.names[i].clone(),
+                            points: rows.iter().map(|r| (r.speed, r.optimal_values[i])).collect(),
+                            kind: line_kind(k),
+                        })
+                        .collect(),
+                }
+            })
+            .collect(),
+    };
+    let fig5 = Figure { cols: 1, panels: vec![row_panel(meta, rows, 0, fixed_at)] };
+    let pick = |pred: &dyn Fn(&str) -> bool| -> Vec<Panel> {
+        (0..meta.keys.len())
+            .filter(|&c| pred(&meta.keys[c]))
+            .map(|c| row_panel(meta, rows, c, fixed_at))
+            .collect()
+    };
+    let fig6 = Figure {
+        cols: 2,
+        panels: pick(&|k| k.starts_with("seat_acceleration") || k == "heave" || k == "pitch" || k == "roll"),
+    };
+    let fig7 = Figure {
+        cols: 2,
+        panels: pick(&|k| k.starts_with("travel") || k.starts_with("contact_force")),
+    };
+    vec![("fig4", fig4), ("fig5", fig5), ("fig6", fig6), ("fig7", fig7)]
+}
