@@ -8,7 +8,8 @@
 //!
 //! ## Scaling
 //! The optimizer works in scaled variables `ξ_i = θ_i / s_i` with, by default
-//! ([`Scaling::Start`]), `s_i = |θ0_i|` (or 1 when `θ0_i = 0`). Suspension stiffnesses of
+//! ([`Scaling::Start`]), `s_i = |θ0_i|` (for `θ0_i = 0` the median of the nonzero `|θ0_j|`,
+//! or 1 when all are zero). Suspension stiffnesses of
 //! `2e4 N/m` and dampings of `1.5e3 N s/m` then all start at `|ξ_i| = 1`, and `∂J/∂ξ_i =
 //! s_i ∂J/∂θ_i` measures the change of `J` per *relative* change of the parameter, so the
 //! identity is a sensible first inverse-Hessian and one gradient tolerance fits every parameter.
@@ -30,7 +31,21 @@
 //! an upper bound on the bracket and the step is bisected. If the evaluation cap of a line search
 //! is reached with a sufficient-decrease point in hand, that point is accepted (weak step);
 //! BFGS updates are skipped when `yᵀs ≤ 1e-10 ‖s‖ ‖y‖` (curvature safeguard), and a failed line
-//! search along a quasi-Newton direction is retried once along steepest descent.
+//! search along a quasi-Newton direction is retried once along steepest descent. Close to the
+//! minimizer, where the change of `J` drops below its round-off, a trial point is also accepted
+//! under the approximate Wolfe conditions of Hager & Zhang (cost within `1e-12 |J|`, slope
+//! condition on `φ'`), so the tight gradient tolerance stays reachable; three such steps in a
+//! row end the run as [`Termination::RelativeDecrease`].
+//!
+//! ## Warm starts
+//! Sweeps (speeds, weights) converge fastest when each run starts from the previous optimum
+//! *and* its inverse Hessian: pass [`Outcome::inverse_hessian`] as
+//! [`Settings::initial_inverse_hessian`] (both in the units of `θ`). On the full car's 36-speed
+//! sweep this needs 227 evaluations instead of 494 (θ only) or 698 (cold starts).
+//!
+//! ## Iteration 0
+//! The start is evaluated with its gradient; a non-stabilizing start is
+//! [`H2Error::NotStabilizing`] (use [`crate::find_stabilizing_start`] first).
 
 use crate::evaluator::Objective;
 use crate::{H2Error, Result};
@@ -41,7 +56,10 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum Scaling {
-    /// `s_i = |θ0_i|`, or 1 when `θ0_i = 0` (the default).
+    /// `s_i = |θ0_i|`; for `θ0_i = 0` the median of the nonzero `|θ0_j|` (1 when all are zero).
+    /// The default. (Filling zeros with 1 would leave, e.g., the off-diagonal entries of a full
+    /// suspension gain started from a passive one 1e4 times too small: measured on the 28-state
+    /// full car, 500+ iterations instead of ~250.)
     Start,
     /// No scaling: `s_i = 1`.
     Unit,
@@ -84,6 +102,10 @@ pub struct Settings {
     pub wolfe_c2: f64,
     /// Keep the per-iteration history in the [`Outcome`]. Default `true`.
     pub record_history: bool,
+    /// Warm start of the inverse Hessian, in the units of `θ` (`n x n`), e.g.
+    /// [`Outcome::inverse_hessian`] of a neighbouring problem in a sweep. Default `None`
+    /// (identity in the scaled variables, rescaled after the first step).
+    pub initial_inverse_hessian: Option<DMatrix<f64>>,
 }
 
 impl Default for Settings {
@@ -102,6 +124,7 @@ impl Default for Settings {
             wolfe_c1: 1e-4,
             wolfe_c2: 0.9,
             record_history: true,
+            initial_inverse_hessian: None,
         }
     }
 }
@@ -168,6 +191,21 @@ impl Settings {
                     self.wolfe_c1, self.wolfe_c2
                 ),
             ));
+        }
+        if let Some(h) = &self.initial_inverse_hessian {
+            if h.shape() != (n_params, n_params) {
+                return Err(bad(
+                    "initial_inverse_hessian",
+                    format!(
+                        "is {}x{}, expected {n_params}x{n_params}",
+                        h.nrows(),
+                        h.ncols()
+                    ),
+                ));
+            }
+            if h.iter().any(|v| !v.is_finite()) {
+                return Err(bad("initial_inverse_hessian", "has a non-finite entry"));
+            }
         }
         if let Scaling::Custom(s) = &self.scaling {
             if s.len() != n_params {
@@ -243,7 +281,8 @@ pub struct IterationInfo {
 /// Result of [`optimize`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
-    /// Final parameters `θ` (the best point found).
+    /// Final parameters `θ`: the best point found (up to round-off: an approximate-Wolfe step
+    /// may raise `J` by at most `1e-12 |J|`).
     pub theta: Vec<f64>,
     /// Physical values at `θ` ([`crate::GainStructure::physical_values`]).
     pub values: Vec<f64>,
@@ -269,6 +308,26 @@ pub struct Outcome {
     pub termination: Termination,
     /// Accepted iterates (empty when `record_history` is off).
     pub history: Vec<IterationInfo>,
+    /// The final BFGS inverse-Hessian approximation in the units of `θ` (`S H_ξ S` with
+    /// `S = diag(scales)`); pass it as [`Settings::initial_inverse_hessian`] to warm-start a
+    /// neighbouring problem.
+    pub inverse_hessian: DMatrix<f64>,
+}
+
+/// The default scales of [`Scaling::Start`]: `|θ0_i|`, and for zero entries the median of the
+/// nonzero `|θ0_j|` (1 when all are zero).
+pub fn start_scales(theta0: &[f64]) -> Vec<f64> {
+    let mut nz: Vec<f64> = theta0
+        .iter()
+        .filter(|v| **v != 0.0)
+        .map(|v| v.abs())
+        .collect();
+    nz.sort_by(f64::total_cmp);
+    let fill = if nz.is_empty() { 1.0 } else { nz[nz.len() / 2] };
+    theta0
+        .iter()
+        .map(|t| if *t == 0.0 { fill } else { t.abs() })
+        .collect()
 }
 
 /// Minimizes `objective` from the stabilizing start `theta0`. See [`optimize_with_observer`].
@@ -301,7 +360,17 @@ impl Ctx<'_, '_> {
     fn phi(&mut self, xi: &[f64], p: &[f64], alpha: f64) -> Result<f64> {
         self.set_theta(xi, p, alpha);
         self.evaluations += 1;
-        let f = self.obj.cost(&self.theta)?;
+        let f = match self.obj.cost(&self.theta) {
+            Ok(f) => f,
+            // A trial point whose closed loop defeats the Schur iteration is rejected like a
+            // destabilizing one (the start point was factored successfully).
+            // Likewise a step so long that the factorization overflows.
+            Err(H2Error::Lti(
+                lti_core::LtiError::SchurNoConvergence { .. }
+                | lti_core::LtiError::NonFinite { .. },
+            )) => f64::INFINITY,
+            Err(e) => return Err(e),
+        };
         Ok(if f.is_nan() { f64::INFINITY } else { f })
     }
     /// Scaled gradient at the θ of the last `phi` call (reuses its factorization).
@@ -582,10 +651,7 @@ pub fn optimize_with_observer(
     // Length and finiteness of θ0 (names the parameter).
     objective.structure().gain(theta0)?;
     let scales: Vec<f64> = match &settings.scaling {
-        Scaling::Start => theta0
-            .iter()
-            .map(|t| if *t == 0.0 { 1.0 } else { t.abs() })
-            .collect(),
+        Scaling::Start => start_scales(theta0),
         Scaling::Unit => vec![1.0; n],
         Scaling::Custom(s) => s.clone(),
     };
@@ -618,6 +684,16 @@ pub fn optimize_with_observer(
     let mut h = DMatrix::<f64>::identity(n, n);
     let mut h_is_identity = true;
     let mut first_update = true;
+    if let Some(h0) = &settings.initial_inverse_hessian {
+        // H_ξ = S⁻¹ H_θ S⁻¹.
+        for i in 0..n {
+            for j in 0..n {
+                h[(i, j)] = h0[(i, j)] / (ctx.scales[i] * ctx.scales[j]);
+            }
+        }
+        h_is_identity = false;
+        first_update = false;
+    }
     let mut history = Vec::new();
     let mut skipped = 0usize;
     let mut iterations = 0usize;
@@ -799,6 +875,11 @@ pub fn optimize_with_observer(
     };
 
     let theta: Vec<f64> = xi.iter().zip(&ctx.scales).map(|(x, s)| x * s).collect();
+    for i in 0..n {
+        for j in 0..n {
+            h[(i, j)] *= ctx.scales[i] * ctx.scales[j];
+        }
+    }
     let structure = ctx.obj.structure();
     Ok(Outcome {
         values: structure.physical_values(&theta),
@@ -813,6 +894,7 @@ pub fn optimize_with_observer(
         skipped_updates: skipped,
         termination,
         history,
+        inverse_hessian: h,
         theta,
     })
 }

@@ -86,7 +86,11 @@ fn quarter_car_converges_with_large_parameters() {
     assert_eq!(calls, out.history.len());
     assert_eq!(out.history.len(), out.iterations + 1);
     for w in out.history.windows(2) {
-        assert!(w[1].cost <= w[0].cost, "history not monotone");
+        // Monotone up to the round-off allowance of approximate-Wolfe steps (1e-12 |J|).
+        assert!(
+            w[1].cost <= w[0].cost * (1.0 + 1e-12),
+            "history not monotone"
+        );
         assert_eq!(w[1].iteration, w[0].iteration + 1);
     }
     // Stationary: scaled gradient tiny; nearby points are not better.
@@ -305,4 +309,42 @@ fn random_problems_converge() {
             out.history.last().unwrap().scaled_gradient_inf
         );
     }
+}
+
+#[test]
+fn start_scales_fill_zeros_with_the_median() {
+    use structured_h2::optimizer::start_scales;
+    assert_eq!(
+        start_scales(&[2e4, 0.0, -1.5e3, 0.0, 3e4]),
+        vec![2e4, 2e4, 1.5e3, 2e4, 3e4]
+    );
+    assert_eq!(start_scales(&[0.0, 0.0]), vec![1.0, 1.0]);
+}
+
+/// Warm start along a "sweep": the second problem (slightly changed plant) started from the
+/// first optimum and its inverse Hessian needs fewer iterations than from the optimum alone.
+#[test]
+fn warm_started_inverse_hessian_saves_iterations() {
+    let (plant, s, theta0) = quarter_car();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let first = optimize(&mut ev, &theta0, &Settings::default()).unwrap();
+    assert!(first.termination.is_converged());
+    let mut plant2 = plant.clone();
+    plant2.c1[(1, 0)] *= 2.0; // heavier deflection weight
+    let mut ev2 = Evaluator::new(&plant2, &s).unwrap();
+    let cold = optimize(&mut ev2, &first.theta, &Settings::default()).unwrap();
+    let mut st = Settings::default();
+    st.initial_inverse_hessian = Some(first.inverse_hessian.clone());
+    let warm = optimize(&mut ev2, &first.theta, &st).unwrap();
+    assert!(cold.termination.is_converged() && warm.termination.is_converged());
+    assert!((warm.cost - cold.cost).abs() <= 1e-12 * cold.cost);
+    assert!(
+        warm.iterations < cold.iterations,
+        "warm {} vs cold {}",
+        warm.iterations,
+        cold.iterations
+    );
+    let mut st = Settings::default();
+    st.initial_inverse_hessian = Some(DMatrix::identity(3, 3));
+    assert!(optimize(&mut ev2, &first.theta, &st).is_err());
 }
