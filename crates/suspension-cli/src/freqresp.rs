@@ -18,19 +18,31 @@ use std::path::PathBuf;
 use vehicle_models::{OutputKind, VehiclePlant};
 
 /// Command-line options of `suspension freqresp`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, clap::Args)]
+#[command(
+    after_help = "Writes freqresp.csv and fig8 (.svg, .png) into --out; peak magnitudes go to stdout.\n\
+                  Designs: the config's [[designs]], or by default nominal (the start point), the optimum of\n\
+                  the config's structure and, for a passive structure with >= 2 channels, the optimal\n\
+                  active static output feedback started from the passive optimum.\n\
+                  Example:\n  suspension freqresp examples/paper_full_car.toml --wmin 0.1 --wmax 100"
+)]
 pub struct Args {
-    /// Config file.
+    /// TOML configuration.
     pub config: PathBuf,
     /// Output folder.
+    #[arg(long, default_value = "freqresp")]
     pub out: PathBuf,
     /// Lowest frequency, Hz.
+    #[arg(long = "wmin", default_value_t = 0.1, value_name = "HZ")]
     pub fmin: f64,
     /// Highest frequency, Hz.
+    #[arg(long = "wmax", default_value_t = 100.0, value_name = "HZ")]
     pub fmax: f64,
-    /// Number of frequencies.
+    /// Number of logarithmically spaced frequencies.
+    #[arg(long, default_value_t = 400)]
     pub points: usize,
-    /// Leave out the optimal active design of the default set.
+    /// Leave the optimal active design out of the default set.
+    #[arg(long)]
     pub no_active: bool,
 }
 
@@ -52,37 +64,78 @@ pub fn designs(loaded: &Loaded, problem: &Problem, with_active: bool) -> Result<
     let src = &loaded.source;
     let mut out = Vec::new();
     if !loaded.config.designs.is_empty() {
-        let kinds = [LineKind::Solid, LineKind::Dotted, LineKind::Dashed, LineKind::DashDot];
+        let kinds = [
+            LineKind::Solid,
+            LineKind::Dotted,
+            LineKind::Dashed,
+            LineKind::DashDot,
+        ];
         for (i, ds) in loaded.config.designs.iter().enumerate() {
             let theta = match &ds.gain {
                 Some(rows) => problem.theta_from_gain_rows(rows),
                 None => problem.theta_from_named(&problem.theta0, &ds.values),
             }
             .map_err(|e| anyhow!("{src}: designs[{i}] ({}): {e:#}", ds.name))?;
-            let gain = problem.structure.as_dyn().gain(&theta).map_err(|e| anyhow!("{e}"))?;
-            out.push(NamedGain { name: ds.name.clone(), gain, kind: kinds[i % 4] });
+            let gain = problem
+                .structure
+                .as_dyn()
+                .gain(&theta)
+                .map_err(|e| anyhow!("{e}"))?;
+            out.push(NamedGain {
+                name: ds.name.clone(),
+                gain,
+                kind: kinds[i % 4],
+            });
         }
         return Ok(out);
     }
-    let nominal = problem.structure.as_dyn().gain(&problem.theta0).map_err(|e| anyhow!("{e}"))?;
-    out.push(NamedGain { name: "nominal".into(), gain: nominal, kind: LineKind::Dotted });
+    let nominal = problem
+        .structure
+        .as_dyn()
+        .gain(&problem.theta0)
+        .map_err(|e| anyhow!("{e}"))?;
+    out.push(NamedGain {
+        name: "nominal".into(),
+        gain: nominal,
+        kind: LineKind::Dotted,
+    });
     let opt = problem.optimize("optimal", &problem.theta0, &mut |_| {})?;
     let passive = matches!(problem.structure, Structure::Linear(_));
-    let label = if passive { "optimal passive" } else { "optimal" };
+    let label = if passive {
+        "optimal passive"
+    } else {
+        "optimal"
+    };
     let opt_gain = opt.gain.clone();
-    out.push(NamedGain { name: label.into(), gain: opt.gain, kind: LineKind::Solid });
+    out.push(NamedGain {
+        name: label.into(),
+        gain: opt.gain,
+        kind: LineKind::Solid,
+    });
     if with_active && passive && problem.points[0].plant.plant.n_controls() >= 2 {
         let mut l2 = loaded.clone();
-        l2.config.structure = StructureSection { kind: StructureKind::ActiveSof, ..Default::default() };
+        l2.config.structure = StructureSection {
+            kind: StructureKind::ActiveSof,
+            ..Default::default()
+        };
         l2.config.start = StartSection {
-            gain: Some(opt_gain.row_iter().map(|r| r.iter().copied().collect()).collect()),
+            gain: Some(
+                opt_gain
+                    .row_iter()
+                    .map(|r| r.iter().copied().collect())
+                    .collect(),
+            ),
             ..Default::default()
         };
         let p2 = Problem::from_config(&l2)?;
         let act = p2
             .optimize("optimal active", &p2.theta0, &mut |_| {})
             .context("optimizing the active static output feedback")?;
-        out.push(NamedGain { name: "optimal active".into(), gain: act.gain, kind: LineKind::Dashed });
+        out.push(NamedGain {
+            name: "optimal active".into(),
+            gain: act.gain,
+            kind: LineKind::Dashed,
+        });
     }
     Ok(out)
 }
@@ -100,8 +153,13 @@ pub fn physical_loop(plant: &VehiclePlant, f: &DMatrix<f64>, idx: &[usize]) -> R
 
 /// Runs `suspension freqresp`.
 pub fn run(args: &Args) -> Result<()> {
-    if !(args.fmin.is_finite() && args.fmin > 0.0 && args.fmax.is_finite() && args.fmax > args.fmin) {
-        bail!("--wmin/--wmax: need 0 < wmin < wmax (Hz), got {} and {}", args.fmin, args.fmax);
+    if !(args.fmin.is_finite() && args.fmin > 0.0 && args.fmax.is_finite() && args.fmax > args.fmin)
+    {
+        bail!(
+            "--wmin/--wmax: need 0 < wmin < wmax (Hz), got {} and {}",
+            args.fmin,
+            args.fmax
+        );
     }
     if !(2..=100_000).contains(&args.points) {
         bail!("--points: need 2..=100000, got {}", args.points);
@@ -116,26 +174,45 @@ pub fn run(args: &Args) -> Result<()> {
         .physical
         .iter()
         .enumerate()
-        .filter(|(_, o)| matches!(o.kind, OutputKind::ComfortAcceleration(_) | OutputKind::RollRate))
+        .filter(|(_, o)| {
+            matches!(
+                o.kind,
+                OutputKind::ComfortAcceleration(_) | OutputKind::RollRate
+            )
+        })
         .map(|(i, _)| i)
         .collect();
     if idx.is_empty() {
-        bail!("{}: the vehicle has no comfort point and no roll rate to plot", loaded.source);
+        bail!(
+            "{}: the vehicle has no comfort point and no roll rate to plot",
+            loaded.source
+        );
     }
     let freqs = lti_core::logspace(args.fmin.log10(), args.fmax.log10(), args.points);
-    let omegas: Vec<f64> = freqs.iter().map(|f| 2.0 * std::f64::consts::PI * f).collect();
+    let omegas: Vec<f64> = freqs
+        .iter()
+        .map(|f| 2.0 * std::f64::consts::PI * f)
+        .collect();
     let nin = plant.disturbance_names.len();
     // mags[design][output][input][freq]
     let mut mags: Vec<Vec<Vec<Vec<f64>>>> = Vec::new();
     for d in &designs {
         let sys = physical_loop(plant, &d.gain, &idx)?;
         if !sys.is_stable().map_err(|e| anyhow!("{e}"))? {
-            bail!("design `{}` does not stabilize the closed loop at {} m/s", d.name, point.speed);
+            bail!(
+                "design `{}` does not stabilize the closed loop at {} m/s",
+                d.name,
+                point.speed
+            );
         }
         let h = freqresp(&sys, &omegas).map_err(|e| anyhow!("design `{}`: {e}", d.name))?;
         mags.push(
             (0..idx.len())
-                .map(|o| (0..nin).map(|i| h.iter().map(|hk| hk[(o, i)].norm()).collect()).collect())
+                .map(|o| {
+                    (0..nin)
+                        .map(|i| h.iter().map(|hk| hk[(o, i)].norm()).collect())
+                        .collect()
+                })
                 .collect(),
         );
     }
@@ -152,7 +229,10 @@ pub fn run(args: &Args) -> Result<()> {
         for k in 0..idx.len() {
             let (n, u) = out_label(k);
             for inp in &plant.disturbance_names {
-                header.push(format!("{}: |{n} / {inp}| [{u} per unit white noise]", d.name));
+                header.push(format!(
+                    "{}: |{n} / {inp}| [{u} per unit white noise]",
+                    d.name
+                ));
             }
         }
     }
@@ -169,7 +249,8 @@ pub fn run(args: &Args) -> Result<()> {
             r
         })
         .collect();
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     write_csv(&args.out.join("freqresp.csv"), &header, &rows)?;
     let mut panels = Vec::new();
     for k in 0..idx.len() {
@@ -193,12 +274,24 @@ pub fn run(args: &Args) -> Result<()> {
             });
         }
     }
-    let fig = Figure { cols: nin.clamp(1, 3), panels };
+    let fig = Figure {
+        cols: nin.clamp(1, 3),
+        panels,
+    };
     fig.write_svg(&args.out.join("fig8.svg"))?;
     fig.write_png(&args.out.join("fig8.png"))?;
     // Summary: peak magnitude per design and channel.
-    println!("Frequency responses at V = {} m/s, {} frequencies {}..{} Hz", point.speed, freqs.len(), args.fmin, args.fmax);
-    println!("{:<20} {:<44} {:>12} {:>10}", "design", "channel", "peak |H|", "at Hz");
+    println!(
+        "Frequency responses at V = {} m/s, {} frequencies {}..{} Hz",
+        point.speed,
+        freqs.len(),
+        args.fmin,
+        args.fmax
+    );
+    println!(
+        "{:<20} {:<44} {:>12} {:>10}",
+        "design", "channel", "peak |H|", "at Hz"
+    );
     for (d, m) in designs.iter().zip(&mags) {
         for k in 0..idx.len() {
             let (n, _) = out_label(k);
@@ -208,10 +301,20 @@ pub fn run(args: &Args) -> Result<()> {
                     .copied()
                     .enumerate()
                     .fold((0, 0.0), |a, (j, v)| if v > a.1 { (j, v) } else { a });
-                println!("{:<20} {:<44} {:>12.5e} {:>10.3}", d.name, format!("{n} / {inp}"), peak, freqs[j]);
+                println!(
+                    "{:<20} {:<44} {:>12.5e} {:>10.3}",
+                    d.name,
+                    format!("{n} / {inp}"),
+                    peak,
+                    freqs[j]
+                );
             }
         }
     }
-    eprintln!("freqresp: {} designs; files in {}", designs.len(), args.out.display());
+    eprintln!(
+        "freqresp: {} designs; files in {}",
+        designs.len(),
+        args.out.display()
+    );
     Ok(())
 }

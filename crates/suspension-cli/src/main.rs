@@ -4,12 +4,12 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 mod config;
+mod freqresp;
 mod output;
 mod paper;
 mod plot;
 mod problem;
 mod report;
-mod freqresp;
 mod simulate;
 mod sweep;
 
@@ -63,76 +63,11 @@ enum Command {
         json: Option<PathBuf>,
     },
     /// Figures 4-7: optimal, nominal and fixed designs across vehicle speeds (CSV, JSON, SVG/PNG).
-    #[command(after_help = "Writes sweep.csv, sweep.json and fig4..fig7 (.svg, .png) into --out.\n\
-                            Example:\n  suspension sweep examples/paper_full_car.toml --speeds 5:40:1 --out sweep/")]
-    Sweep {
-        /// TOML configuration.
-        config: PathBuf,
-        /// Speeds in m/s: `start:stop:step` or a list `10,20,30` (default: `sweep.speeds`).
-        #[arg(long)]
-        speeds: Option<String>,
-        /// Speed whose optimum is the fixed design (default: `sweep.fixed_at`, 30 m/s).
-        #[arg(long, value_name = "M_PER_S")]
-        fixed_at: Option<f64>,
-        /// Output folder.
-        #[arg(long, default_value = "sweep")]
-        out: PathBuf,
-        /// No progress bar (it is also off when stderr is not a terminal).
-        #[arg(long)]
-        quiet: bool,
-        /// Also write the JSON to FILE (`-` for standard output, then no table is printed).
-        #[arg(long, value_name = "FILE")]
-        json: Option<PathBuf>,
-        /// Worker threads (default: all cores); speeds are split in contiguous chunks.
-        #[arg(long)]
-        threads: Option<usize>,
-    },
+    Sweep(sweep::Args),
     /// Figure 8: frequency responses from each road track to the weighted seat acceleration and roll rate.
-    #[command(after_help = "Writes freqresp.csv and fig8 (.svg, .png) into --out.\n\
-                            Designs: the config's [[designs]], or nominal, optimal (the config's structure)\n\
-                            and, for a passive structure with >= 2 channels, the optimal active SOF.\n\
-                            Example:\n  suspension freqresp examples/paper_full_car.toml --wmin 0.1 --wmax 100")]
-    Freqresp {
-        /// TOML configuration.
-        config: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "freqresp")]
-        out: PathBuf,
-        /// Lowest frequency, Hz.
-        #[arg(long, default_value_t = 0.1)]
-        wmin: f64,
-        /// Highest frequency, Hz.
-        #[arg(long, default_value_t = 100.0)]
-        wmax: f64,
-        /// Number of logarithmically spaced frequencies.
-        #[arg(long, default_value_t = 400)]
-        points: usize,
-        /// Leave the optimal active design out of the default set.
-        #[arg(long)]
-        no_active: bool,
-    },
+    Freqresp(freqresp::Args),
     /// Time-domain run over a random road from the same spectrum; sample RMS vs the H2 prediction.
-    #[command(after_help = "Writes simulate.csv and simulate (.svg, .png) into --out; prints the RMS table.\n\
-                            Example:\n  suspension simulate examples/paper_full_car.toml --duration 60 --seed 7")]
-    Simulate {
-        /// TOML configuration.
-        config: PathBuf,
-        /// Duration, s (default: `simulate.duration`, 60 s).
-        #[arg(long)]
-        duration: Option<f64>,
-        /// Random seed (default: `simulate.seed`).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Sample time, s (default: `simulate.dt`, 1 ms); the discretization is exact for any step.
-        #[arg(long)]
-        dt: Option<f64>,
-        /// Output folder.
-        #[arg(long, default_value = "simulate")]
-        out: PathBuf,
-        /// Design: `nominal` (the start point, default), `optimal` (optimized first) or a `[[designs]]` name.
-        #[arg(long)]
-        design: Option<String>,
-    },
+    Simulate(simulate::Args),
     /// List the built-in vehicle presets.
     Presets,
     /// Print a complete, commented configuration for a preset.
@@ -234,15 +169,9 @@ fn run(cli: Cli) -> Result<()> {
                 write_json(&p, &v)?;
             }
         }
-        Command::Sweep { config, speeds, fixed_at, out, quiet, json, threads } => {
-            sweep::run(&sweep::Args { config, speeds, fixed_at, out, quiet, json, threads })?
-        }
-        Command::Freqresp { config, out, wmin, wmax, points, no_active } => {
-            freqresp::run(&freqresp::Args { config, out, fmin: wmin, fmax: wmax, points, no_active })?
-        }
-        Command::Simulate { config, duration, seed, dt, out, design } => {
-            simulate::run(&simulate::Args { config, duration, seed, dt, out, design })?
-        }
+        Command::Sweep(args) => sweep::run(&args)?,
+        Command::Freqresp(args) => freqresp::run(&args)?,
+        Command::Simulate(args) => simulate::run(&args)?,
         Command::Presets => {
             for (name, summary) in vehicle_models::preset_list() {
                 println!("{name:<18} {summary}");

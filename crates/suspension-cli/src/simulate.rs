@@ -19,8 +19,8 @@ use crate::output::write_atomic;
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::Problem;
 use anyhow::{anyhow, bail, Context, Result};
-use lti_core::discrete::{discretize, psd_factor};
 use lti_core::controllability_gramian;
+use lti_core::discrete::{discretize, psd_factor};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -29,19 +29,31 @@ use std::path::PathBuf;
 use vehicle_models::{report, OutputKind};
 
 /// Command-line options of `suspension simulate`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, clap::Args)]
+#[command(
+    after_help = "Writes simulate.csv (time, road displacements, every physical output; at most 20000 rows,\n\
+                  decimated beyond) and simulate (.svg, .png: the first 10 s) into --out, and prints the\n\
+                  sample RMS of every physical output beside the H2 (Lyapunov) prediction.\n\
+                  Example:\n  suspension simulate examples/paper_full_car.toml --duration 60 --seed 7"
+)]
 pub struct Args {
-    /// Config file.
+    /// TOML configuration.
     pub config: PathBuf,
-    /// Duration, s.
+    /// Duration, s (default: `simulate.duration`, 60).
+    #[arg(long)]
     pub duration: Option<f64>,
-    /// Seed.
+    /// Random seed (default: `simulate.seed`, 1).
+    #[arg(long)]
     pub seed: Option<u64>,
-    /// Step, s.
+    /// Sample time, s (default: `simulate.dt`, 0.001); the discretization is exact for any step.
+    #[arg(long)]
     pub dt: Option<f64>,
     /// Output folder.
+    #[arg(long, default_value = "simulate")]
     pub out: PathBuf,
-    /// Design name.
+    /// Design: `nominal` (the start point, default), `optimal` (optimized first) or a
+    /// `[[designs]]` name.
+    #[arg(long)]
     pub design: Option<String>,
 }
 
@@ -50,7 +62,9 @@ const MAX_ROWS: usize = 20_000;
 /// Batches for the batch-means standard error.
 const BATCHES: usize = 20;
 /// Seconds of history plotted.
-const PLOT_SECONDS: f64 = 20.0;
+const PLOT_SECONDS: f64 = 10.0;
+/// Most points per plotted series.
+const PLOT_POINTS: usize = 2500;
 
 /// Standard normal samples by the Box-Muller transform (pairs).
 pub struct Normal {
@@ -61,7 +75,10 @@ pub struct Normal {
 impl Normal {
     /// A generator seeded with `seed`.
     pub fn new(seed: u64) -> Self {
-        Self { rng: ChaCha8Rng::seed_from_u64(seed), spare: None }
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            spare: None,
+        }
     }
     /// One `N(0, 1)` sample.
     pub fn sample(&mut self) -> f64 {
@@ -101,7 +118,9 @@ pub fn run(args: &Args) -> Result<()> {
         "nominal" | "start" => problem.theta0.clone(),
         "optimal" => {
             let d = problem.optimize("optimal", &problem.theta0, &mut |_| {})?;
-            d.outcome.map(|o| o.theta).unwrap_or_else(|| problem.theta0.clone())
+            d.outcome
+                .map(|o| o.theta)
+                .unwrap_or_else(|| problem.theta0.clone())
         }
         other => {
             let (i, ds) = loaded
@@ -110,7 +129,11 @@ pub fn run(args: &Args) -> Result<()> {
                 .iter()
                 .enumerate()
                 .find(|(_, d)| d.name == other)
-                .ok_or_else(|| anyhow!("{src}: --design `{other}`: not `nominal`, `optimal` or a [[designs]] name"))?;
+                .ok_or_else(|| {
+                    anyhow!(
+                        "{src}: --design `{other}`: not `nominal`, `optimal` or a [[designs]] name"
+                    )
+                })?;
             match &ds.gain {
                 Some(rows) => problem.theta_from_gain_rows(rows),
                 None => problem.theta_from_named(&problem.theta0, &ds.values),
@@ -118,19 +141,29 @@ pub fn run(args: &Args) -> Result<()> {
             .map_err(|e| anyhow!("{src}: designs[{i}] ({other}): {e:#}"))?
         }
     };
-    let f = problem.structure.as_dyn().gain(&theta).map_err(|e| anyhow!("{e}"))?;
+    let f = problem
+        .structure
+        .as_dyn()
+        .gain(&theta)
+        .map_err(|e| anyhow!("{e}"))?;
     let point = &problem.points[0];
     let plant = &point.plant;
-    let prediction = report(plant, &f).map_err(|e| anyhow!("design `{name}` at {} m/s: {e}", point.speed))?;
+    let prediction =
+        report(plant, &f).map_err(|e| anyhow!("design `{name}` at {} m/s: {e}", point.speed))?;
     let cl = plant.plant.close_static(&f).map_err(|e| anyhow!("{e}"))?;
     let cpc = &plant.cp + &plant.dp * &f * &plant.plant.c2;
-    if (&plant.dp * &f * &plant.plant.d21).iter().any(|&v| v != 0.0) {
+    if (&plant.dp * &f * &plant.plant.d21)
+        .iter()
+        .any(|&v| v != 0.0)
+    {
         bail!("a physical output has a direct feedthrough from the road noise (infinite variance); cannot simulate");
     }
     let n = cl.n_states();
-    let disc = discretize(cl.a(), cl.b(), dt).map_err(|e| anyhow!("discretizing the closed loop: {e}"))?;
+    let disc =
+        discretize(cl.a(), cl.b(), dt).map_err(|e| anyhow!("discretizing the closed loop: {e}"))?;
     let p = controllability_gramian(&cl).map_err(|e| anyhow!("stationary covariance: {e}"))?;
-    let lp = psd_factor(&((&p + p.transpose()) * 0.5)).map_err(|e| anyhow!("stationary covariance: {e}"))?;
+    let lp = psd_factor(&((&p + p.transpose()) * 0.5))
+        .map_err(|e| anyhow!("stationary covariance: {e}"))?;
     let road_idx: Vec<(usize, String)> = plant
         .state_names
         .iter()
@@ -142,7 +175,10 @@ pub fn run(args: &Args) -> Result<()> {
     let mut rng = Normal::new(seed);
     let mut xi = vec![0.0; n];
     xi.iter_mut().for_each(|v| *v = rng.sample());
-    let mut x: Vec<f64> = (&lp * DMatrix::from_column_slice(n, 1, &xi)).iter().copied().collect();
+    let mut x: Vec<f64> = (&lp * DMatrix::from_column_slice(n, 1, &xi))
+        .iter()
+        .copied()
+        .collect();
     let mut xn = vec![0.0; n];
     let mut y = vec![0.0; np];
     let stride = (steps + 1).div_ceil(MAX_ROWS).max(1);
@@ -163,13 +199,20 @@ pub fn run(args: &Args) -> Result<()> {
         .physical
         .iter()
         .enumerate()
-        .filter(|(_, o)| matches!(o.kind, OutputKind::ComfortAcceleration(_) | OutputKind::Deflection(_)))
+        .filter(|(_, o)| {
+            matches!(
+                o.kind,
+                OutputKind::ComfortAcceleration(_) | OutputKind::Deflection(_)
+            )
+        })
         .map(|(i, _)| i)
         .collect();
     let mut hist_t = Vec::new();
     let mut hist_road: Vec<Vec<f64>> = vec![Vec::new(); road_idx.len()];
     let mut hist_y: Vec<Vec<f64>> = vec![Vec::new(); plot_idx.len()];
     let mut rows = 0usize;
+    let plot_rows = ((PLOT_SECONDS.min(duration) / dt).round() as usize + 1).div_ceil(stride);
+    let plot_stride = plot_rows.div_ceil(PLOT_POINTS).max(1);
     for k in 0..=steps {
         for (i, yi) in y.iter_mut().enumerate() {
             let mut s = 0.0;
@@ -195,7 +238,7 @@ pub fn run(args: &Args) -> Result<()> {
             }
             csv.push('\n');
             rows += 1;
-            if t <= PLOT_SECONDS {
+            if t <= PLOT_SECONDS && (rows - 1) % plot_stride == 0 {
                 hist_t.push(t);
                 for (h, (ri, _)) in hist_road.iter_mut().zip(&road_idx) {
                     h.push(x[*ri]);
@@ -213,7 +256,8 @@ pub fn run(args: &Args) -> Result<()> {
         std::mem::swap(&mut x, &mut xn);
     }
     let samples = steps + 1;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     write_atomic(&args.out.join("simulate.csv"), csv.as_bytes())?;
     // Figure: road profiles, seat acceleration(s), deflections.
     let series_of = |label: &str, v: &[f64], kind| Series {
@@ -221,19 +265,38 @@ pub fn run(args: &Args) -> Result<()> {
         points: hist_t.iter().copied().zip(v.iter().copied()).collect(),
         kind,
     };
-    let kinds = [LineKind::Solid, LineKind::Dashed, LineKind::Dotted, LineKind::DashDot];
+    // Dense random histories: solid lines, told apart by colour.
+    let kinds = [LineKind::Solid; 4];
     let mut panels = vec![Panel {
         title: format!("Road profiles ({} m/s)", point.speed),
         x_label: "time [s]".into(),
         y_label: "road displacement [m]".into(),
         log_x: false,
         log_y: false,
-        series: road_idx.iter().zip(&hist_road).enumerate().map(|(i, ((_, n), h))| series_of(n, h, kinds[i % 4])).collect(),
+        series: road_idx
+            .iter()
+            .zip(&hist_road)
+            .enumerate()
+            .map(|(i, ((_, n), h))| series_of(n, h, kinds[i % 4]))
+            .collect(),
     }];
-    let acc: Vec<usize> = (0..plot_idx.len()).filter(|&k| matches!(plant.physical[plot_idx[k]].kind, OutputKind::ComfortAcceleration(_))).collect();
-    let defl: Vec<usize> = (0..plot_idx.len()).filter(|&k| matches!(plant.physical[plot_idx[k]].kind, OutputKind::Deflection(_))).collect();
+    let acc: Vec<usize> = (0..plot_idx.len())
+        .filter(|&k| {
+            matches!(
+                plant.physical[plot_idx[k]].kind,
+                OutputKind::ComfortAcceleration(_)
+            )
+        })
+        .collect();
+    let defl: Vec<usize> = (0..plot_idx.len())
+        .filter(|&k| matches!(plant.physical[plot_idx[k]].kind, OutputKind::Deflection(_)))
+        .collect();
     for (title, ylab, sel) in [
-        ("Comfort-weighted seat acceleration", "acceleration [m/s^2]", &acc),
+        (
+            "Comfort-weighted seat acceleration",
+            "acceleration [m/s^2]",
+            &acc,
+        ),
         ("Suspension travel", "deflection [m]", &defl),
     ] {
         if !sel.is_empty() {
@@ -246,7 +309,9 @@ pub fn run(args: &Args) -> Result<()> {
                 series: sel
                     .iter()
                     .enumerate()
-                    .map(|(c, &k)| series_of(&plant.physical[plot_idx[k]].name, &hist_y[k], kinds[c % 4]))
+                    .map(|(c, &k)| {
+                        series_of(&plant.physical[plot_idx[k]].name, &hist_y[k], kinds[c % 4])
+                    })
                     .collect(),
             });
         }
@@ -265,7 +330,10 @@ pub fn run(args: &Args) -> Result<()> {
     );
     for i in 0..np {
         let ms = sumsq[i] / samples as f64;
-        let means: Vec<f64> = (0..BATCHES).filter(|&b| batch_n[b] > 0).map(|b| batch[b][i] / batch_n[b] as f64).collect();
+        let means: Vec<f64> = (0..BATCHES)
+            .filter(|&b| batch_n[b] > 0)
+            .map(|b| batch[b][i] / batch_n[b] as f64)
+            .collect();
         let nb = means.len() as f64;
         let mbar = means.iter().sum::<f64>() / nb;
         let var = means.iter().map(|m| (m - mbar).powi(2)).sum::<f64>() / (nb - 1.0).max(1.0);
@@ -286,6 +354,9 @@ pub fn run(args: &Args) -> Result<()> {
             tau
         );
     }
-    eprintln!("simulate: {rows} rows (every {stride}. sample) written to {}", args.out.display());
+    eprintln!(
+        "simulate: {rows} rows (every {stride}. sample) written to {}",
+        args.out.display()
+    );
     Ok(())
 }

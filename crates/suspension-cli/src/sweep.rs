@@ -25,21 +25,32 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// Command-line options of `suspension sweep`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, clap::Args)]
+#[command(
+    after_help = "Writes sweep.csv, sweep.json and fig4..fig7 (.svg, .png) into --out.\n\
+                  A summary table (speed, optimal parameters, H2 of the three designs) goes to stdout.\n\
+                  Example:\n  suspension sweep examples/paper_full_car.toml --speeds 5:40:1 --out sweep/"
+)]
 pub struct Args {
-    /// Config file.
+    /// TOML configuration.
     pub config: PathBuf,
-    /// Speeds (`start:stop:step` or a list), overriding `sweep.speeds`.
+    /// Speeds in m/s: `start:stop:step` or a list `10,20,30` (default: `sweep.speeds`).
+    #[arg(long)]
     pub speeds: Option<String>,
-    /// Speed of the fixed design, overriding `sweep.fixed_at`.
+    /// Speed whose optimum is the fixed design, m/s (default: `sweep.fixed_at`, 30).
+    #[arg(long, value_name = "SPEED")]
     pub fixed_at: Option<f64>,
     /// Output folder.
+    #[arg(long, default_value = "sweep")]
     pub out: PathBuf,
-    /// No progress bar.
+    /// No progress bar (it is also off when stderr is not a terminal).
+    #[arg(long)]
     pub quiet: bool,
-    /// Also write the JSON here (`-`: standard output, then no table is printed).
+    /// Also write the JSON to FILE (`-` for standard output, then no table is printed).
+    #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores); the speeds are split in contiguous chunks.
+    #[arg(long)]
     pub threads: Option<usize>,
 }
 
@@ -76,10 +87,7 @@ const DESIGNS: [&str; 3] = ["optimal", "nominal", "fixed"];
 fn perf(problem: &Problem, name: &str, theta: &[f64], keys: &[String]) -> Result<Perf> {
     let d = problem.evaluate(name, theta)?;
     let r = &d.reports[0];
-    let rows = keys
-        .iter()
-        .map(|k| r.row(k).unwrap_or(f64::NAN))
-        .collect();
+    let rows = keys.iter().map(|k| r.row(k).unwrap_or(f64::NAN)).collect();
     Ok(Perf { rows })
 }
 
@@ -87,8 +95,12 @@ fn perf(problem: &Problem, name: &str, theta: &[f64], keys: &[String]) -> Result
 pub fn run(args: &Args) -> Result<()> {
     let loaded = config::load(&args.config)?;
     let src = loaded.source.clone();
-    let speeds = config::parse_speeds(args.speeds.as_deref().unwrap_or(&loaded.config.sweep.speeds))
-        .map_err(|e| anyhow!("{src}: {e:#}"))?;
+    let speeds = config::parse_speeds(
+        args.speeds
+            .as_deref()
+            .unwrap_or(&loaded.config.sweep.speeds),
+    )
+    .map_err(|e| anyhow!("{src}: {e:#}"))?;
     let fixed_at = args.fixed_at.unwrap_or(loaded.config.sweep.fixed_at);
     if !(fixed_at.is_finite() && fixed_at > 0.0) {
         bail!("{src}: `sweep.fixed_at` must be a speed > 0 m/s, got {fixed_at}");
@@ -109,7 +121,12 @@ pub fn run(args: &Args) -> Result<()> {
             .plant_at(speed, gr)
             .map_err(|e| anyhow!("{src}: at {speed} m/s: {e:#}"))?;
         let mut p = template.clone();
-        p.points = vec![Point { speed, gr, weight: 1.0, plant }];
+        p.points = vec![Point {
+            speed,
+            gr,
+            weight: 1.0,
+            plant,
+        }];
         Ok(p)
     };
 
@@ -182,10 +199,17 @@ pub fn run(args: &Args) -> Result<()> {
                         .optimize("optimal", &template.theta0, &mut |_| {})
                         .with_context(|| format!("optimizing at {speed} m/s"))?,
                 };
-                let o = d.outcome.as_ref().ok_or_else(|| anyhow!("no optimizer outcome"))?;
+                let o = d
+                    .outcome
+                    .as_ref()
+                    .ok_or_else(|| anyhow!("no optimizer outcome"))?;
                 warm = o.theta.clone();
                 let optimal = Perf {
-                    rows: meta.keys.iter().map(|k| d.reports[0].row(k).unwrap_or(f64::NAN)).collect(),
+                    rows: meta
+                        .keys
+                        .iter()
+                        .map(|k| d.reports[0].row(k).unwrap_or(f64::NAN))
+                        .collect(),
                 };
                 let row = Row {
                     speed,
@@ -198,7 +222,9 @@ pub fn run(args: &Args) -> Result<()> {
                     fixed: perf(&p, "fixed", &theta_fixed, &meta.keys)
                         .with_context(|| format!("fixed design at {speed} m/s"))?,
                 };
-                rows.lock().map_err(|_| anyhow!("worker panicked"))?.push(row);
+                rows.lock()
+                    .map_err(|_| anyhow!("worker panicked"))?
+                    .push(row);
                 bar.inc(1);
             }
             Ok(())
@@ -211,13 +237,37 @@ pub fn run(args: &Args) -> Result<()> {
     let was_interrupted = interrupted.load(Ordering::SeqCst);
     if let Err(e) = result {
         if !rows.is_empty() {
-            write_all(args, &meta, &rows, fixed_at, &fixed.values, &template, threads, elapsed, false)?;
-            eprintln!("error during the sweep; {} finished speeds written to {}", rows.len(), args.out.display());
+            write_all(
+                args,
+                &meta,
+                &rows,
+                fixed_at,
+                &fixed.values,
+                &template,
+                threads,
+                elapsed,
+                false,
+            )?;
+            eprintln!(
+                "error during the sweep; {} finished speeds written to {}",
+                rows.len(),
+                args.out.display()
+            );
         }
         return Err(e);
     }
     let complete = !was_interrupted && rows.len() == speeds.len();
-    write_all(args, &meta, &rows, fixed_at, &fixed.values, &template, threads, elapsed, complete)?;
+    write_all(
+        args,
+        &meta,
+        &rows,
+        fixed_at,
+        &fixed.values,
+        &template,
+        threads,
+        elapsed,
+        complete,
+    )?;
     if !args.json.as_ref().is_some_and(|p| p.as_os_str() == "-") {
         print!("{}", summary(&meta, &rows));
     }
@@ -228,7 +278,10 @@ pub fn run(args: &Args) -> Result<()> {
         args.out.display()
     );
     if was_interrupted {
-        eprintln!("interrupted: the {} speeds finished so far were written", rows.len());
+        eprintln!(
+            "interrupted: the {} speeds finished so far were written",
+            rows.len()
+        );
         std::process::exit(130);
     }
     Ok(())
@@ -247,7 +300,11 @@ fn summary(meta: &Meta, rows: &[Row]) -> String {
         for v in r.optimal_values.iter().take(8) {
             let _ = write!(s, " {v:>14.1}");
         }
-        let _ = writeln!(s, " {:>10.4} {:>10.4} {:>10.4}", r.optimal.rows[0], r.nominal.rows[0], r.fixed.rows[0]);
+        let _ = writeln!(
+            s,
+            " {:>10.4} {:>10.4} {:>10.4}",
+            r.optimal.rows[0], r.nominal.rows[0], r.fixed.rows[0]
+        );
     }
     s
 }
@@ -265,7 +322,8 @@ fn write_all(
     complete: bool,
 ) -> Result<()> {
     let out = &args.out;
-    std::fs::create_dir_all(out).with_context(|| format!("creating output folder {}", out.display()))?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("creating output folder {}", out.display()))?;
     // CSV.
     let mut header = vec!["speed [m/s]".to_string()];
     for (n, u) in meta.names.iter().zip(&meta.units) {
@@ -372,15 +430,28 @@ fn num(v: f64) -> Value {
 }
 
 fn line_kind(i: usize) -> LineKind {
-    [LineKind::Solid, LineKind::Dashed, LineKind::Dotted, LineKind::DashDot][i % 4]
+    [
+        LineKind::Solid,
+        LineKind::Dashed,
+        LineKind::Dotted,
+        LineKind::DashDot,
+    ][i % 4]
 }
 
 fn design_series(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Vec<Series> {
     let _ = meta;
     let get = |f: &dyn Fn(&Row) -> f64| rows.iter().map(|r| (r.speed, f(r))).collect::<Vec<_>>();
     vec![
-        Series { label: "optimal".into(), points: get(&|r| r.optimal.rows[col]), kind: LineKind::Solid },
-        Series { label: "nominal".into(), points: get(&|r| r.nominal.rows[col]), kind: LineKind::Dotted },
+        Series {
+            label: "optimal".into(),
+            points: get(&|r| r.optimal.rows[col]),
+            kind: LineKind::Solid,
+        },
+        Series {
+            label: "nominal".into(),
+            points: get(&|r| r.nominal.rows[col]),
+            kind: LineKind::Dotted,
+        },
         Series {
             label: format!("optimized for {fixed_at} m/s"),
             points: get(&|r| r.fixed.rows[col]),
@@ -413,7 +484,9 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figur
         panels: units
             .iter()
             .map(|u| {
-                let idx: Vec<usize> = (0..meta.names.len()).filter(|&i| meta.units[i] == *u).collect();
+                let idx: Vec<usize> = (0..meta.names.len())
+                    .filter(|&i| meta.units[i] == *u)
+                    .collect();
                 let what = match *u {
                     "N/m" => "stiffness",
                     "N s/m" => "damping",
@@ -430,7 +503,10 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figur
                         .enumerate()
                         .map(|(k, &i)| Series {
                             label: meta.names[i].clone(),
-                            points: rows.iter().map(|r| (r.speed, r.optimal_values[i])).collect(),
+                            points: rows
+                                .iter()
+                                .map(|r| (r.speed, r.optimal_values[i]))
+                                .collect(),
                             kind: line_kind(k),
                         })
                         .collect(),
@@ -438,7 +514,10 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figur
             })
             .collect(),
     };
-    let fig5 = Figure { cols: 1, panels: vec![row_panel(meta, rows, 0, fixed_at)] };
+    let fig5 = Figure {
+        cols: 1,
+        panels: vec![row_panel(meta, rows, 0, fixed_at)],
+    };
     let pick = |pred: &dyn Fn(&str) -> bool| -> Vec<Panel> {
         (0..meta.keys.len())
             .filter(|&c| pred(&meta.keys[c]))
@@ -447,11 +526,18 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figur
     };
     let fig6 = Figure {
         cols: 2,
-        panels: pick(&|k| k.starts_with("seat_acceleration") || k == "heave" || k == "pitch" || k == "roll"),
+        panels: pick(&|k| {
+            k.starts_with("seat_acceleration") || k == "heave" || k == "pitch" || k == "roll"
+        }),
     };
     let fig7 = Figure {
         cols: 2,
         panels: pick(&|k| k.starts_with("travel") || k.starts_with("contact_force")),
     };
-    vec![("fig4", fig4), ("fig5", fig5), ("fig6", fig6), ("fig7", fig7)]
+    vec![
+        ("fig4", fig4),
+        ("fig5", fig5),
+        ("fig6", fig6),
+        ("fig7", fig7),
+    ]
 }

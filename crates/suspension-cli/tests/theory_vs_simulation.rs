@@ -62,9 +62,15 @@ fn full_car_sample_rms_matches_lyapunov_prediction() {
 
     let disc = discretize(cl.a(), cl.b(), DT).unwrap();
     let lp = psd_factor(&((&p + p.transpose()) * 0.5)).unwrap();
-    let mut rng = Normal { rng: ChaCha8Rng::seed_from_u64(20030), spare: None };
+    let mut rng = Normal {
+        rng: ChaCha8Rng::seed_from_u64(20030),
+        spare: None,
+    };
     let mut xi: Vec<f64> = (0..n).map(|_| rng.sample()).collect();
-    let mut x: Vec<f64> = (&lp * DMatrix::from_column_slice(n, 1, &xi)).iter().copied().collect();
+    let mut x: Vec<f64> = (&lp * DMatrix::from_column_slice(n, 1, &xi))
+        .iter()
+        .copied()
+        .collect();
     let mut xn = vec![0.0; n];
     let steps = (T / DT).round() as usize;
     let samples = steps + 1;
@@ -90,7 +96,9 @@ fn full_car_sample_rms_matches_lyapunov_prediction() {
     };
     let mut report = String::new();
     for i in 0..nz {
-        let means: Vec<f64> = (0..BATCHES).map(|b| batch[b][i] / batch_n[b] as f64).collect();
+        let means: Vec<f64> = (0..BATCHES)
+            .map(|b| batch[b][i] / batch_n[b] as f64)
+            .collect();
         let nb = BATCHES as f64;
         let total: f64 = (0..BATCHES).map(|b| batch[b][i]).sum::<f64>() / samples as f64;
         let mbar = means.iter().sum::<f64>() / nb;
@@ -105,12 +113,25 @@ fn full_car_sample_rms_matches_lyapunov_prediction() {
             50.0 * se / total
         ));
         // The bound is meaningful: the standard error is small but not zero.
-        assert!(se > 0.0 && se / pred < 0.03, "output {i}: s.e. {se:e} vs {pred:e}\n{report}");
-        assert!(within(total, se, pred), "output {}: outside {K_SIGMA} sigma\n{report}", plant.cost_names[i]);
+        assert!(
+            se > 0.0 && se / pred < 0.03,
+            "output {i}: s.e. {se:e} vs {pred:e}\n{report}"
+        );
+        assert!(
+            within(total, se, pred),
+            "output {}: outside {K_SIGMA} sigma\n{report}",
+            plant.cost_names[i]
+        );
         // Sensitivity: a noise intensity off by a factor 2 scales this (linear, stationary)
         // process by √2 exactly, mean squares by 2; the same check must reject it.
-        assert!(!within(2.0 * total, 2.0 * se, pred), "check cannot detect a factor-2 error in Qd");
-        assert!(!within(0.5 * total, 0.5 * se, pred), "check cannot detect a factor-1/2 error in Qd");
+        assert!(
+            !within(2.0 * total, 2.0 * se, pred),
+            "check cannot detect a factor-2 error in Qd"
+        );
+        assert!(
+            !within(0.5 * total, 0.5 * se, pred),
+            "check cannot detect a factor-1/2 error in Qd"
+        );
     }
     eprintln!("{report}");
 }
