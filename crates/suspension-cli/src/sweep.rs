@@ -268,7 +268,7 @@ pub fn run(args: &Args) -> Result<()> {
         elapsed,
         complete,
     )?;
-    if !args.json.as_ref().is_some_and(|p| p.as_os_str() == "-") {
+    if args.json.as_ref().is_none_or(|p| p.as_os_str() != "-") {
         print!("{}", summary(&meta, &rows));
     }
     eprintln!(
