@@ -61,7 +61,6 @@
 //! ```
 #![deny(missing_docs)]
 
-pub mod delay;
 pub mod description;
 pub mod error;
 pub mod model;
@@ -76,8 +75,8 @@ pub use model::{
     ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,
 };
 pub use plant::{
-    build_plant, ComfortFilter, CostWeights, OutputKind, PhysicalOutput, PlantSpec, RoadSpec,
-    VehiclePlant,
+    build_plant, ComfortFilter, CostWeights, OutputKind, PhysicalOutput, PlantSpec, RoadClass,
+    RoadSpec, VehiclePlant,
 };
 pub use presets::{preset, preset_list, PRESET_NAMES};
 pub use report::{closed_loop_h2, report, OutputRms, Report, ReportRow};

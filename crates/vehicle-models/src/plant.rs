@@ -18,28 +18,80 @@
 //! Each track present is driven by its own unit white noise `w` (left first), through
 //! `G(s) = √(2π Gr V)/(s + 2π V Ω0)`; this is the road under the track's frontmost axle. Each
 //! further axle on the track sees it delayed by `(x_front − x_axle)/V` through its own `[N/N]`
-//! Padé approximant (one per track per rear axle).
+//! Padé approximant (one per track per rear axle), realized by [`shaping_filters::pade_delay`]
+//! (balanced; a companion-form realization is too ill-conditioned at `T ≈ 0.09 s`: the H2 norm
+//! of the paper's plant moved in the 4th digit at `N = 4`).
 
 use crate::error::{invalid, Result, VehicleError};
 use crate::model::{LinearVehicle, Track, VehicleModel};
 use lti_core::{GeneralizedPlant, StateSpace};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
+pub use shaping_filters::{ComfortFilter, RoadClass};
 
 /// Road and speed (section 2.2).
+///
+/// Deserializes from `{ gr = 16e-7, speed = 30.0 }` or `{ class = "b", speed = 30.0 }`
+/// (exactly one of `gr` and `class`, Table 1 classes `"a"` … `"h"`), with optional `cutoff`
+/// (default 0.005) and `pade_order` (default 4); it serializes with `gr`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "RoadSpecRepr", into = "RoadSpecRepr")]
 pub struct RoadSpec {
     /// Road roughness coefficient `Gr`, m²/(cycle/m) (Table 1: class B = 16e-7).
     pub gr: f64,
     /// Cut-off spatial frequency `Ω0`, cycle/m (default 0.005).
-    #[serde(default = "default_cutoff")]
     pub cutoff: f64,
     /// Vehicle speed `V`, m/s (> 0).
     pub speed: f64,
     /// Order `N` of the `[N/N]` Padé approximant of the wheelbase delay (default 4).
-    #[serde(default = "default_pade")]
     pub pade_order: usize,
+}
+
+/// Serialized form of [`RoadSpec`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RoadSpecRepr {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    class: Option<RoadClass>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    gr: Option<f64>,
+    #[serde(default = "default_cutoff")]
+    cutoff: f64,
+    speed: f64,
+    #[serde(default = "default_pade")]
+    pade_order: usize,
+}
+
+impl TryFrom<RoadSpecRepr> for RoadSpec {
+    type Error = String;
+    fn try_from(r: RoadSpecRepr) -> std::result::Result<Self, String> {
+        let gr = match (r.class, r.gr) {
+            (Some(c), None) => c.gr(),
+            (None, Some(g)) => g,
+            (Some(_), Some(_)) => return Err("road: give either `class` or `gr`, not both".into()),
+            (None, None) => return Err("road: missing `class` or `gr`".into()),
+        };
+        let spec = RoadSpec {
+            gr,
+            cutoff: r.cutoff,
+            speed: r.speed,
+            pade_order: r.pade_order,
+        };
+        spec.validate().map_err(|e| e.to_string())?;
+        Ok(spec)
+    }
+}
+
+impl From<RoadSpec> for RoadSpecRepr {
+    fn from(s: RoadSpec) -> Self {
+        RoadSpecRepr {
+            class: None,
+            gr: Some(s.gr),
+            cutoff: s.cutoff,
+            speed: s.speed,
+            pade_order: s.pade_order,
+        }
+    }
 }
 
 fn default_cutoff() -> f64 {
@@ -59,6 +111,14 @@ impl RoadSpec {
             pade_order: 4,
         }
     }
+    /// A road of ISO class `class` (Table 1) at `speed`, `Ω0 = 0.005`, Padé 4.
+    pub fn from_class(class: RoadClass, speed: f64) -> Self {
+        Self {
+            gr: class.gr(),
+            speed,
+            ..Self::paper()
+        }
+    }
     /// Checks that `Gr`, `Ω0` and `V` are finite and positive and `N ≥ 1`.
     pub fn validate(&self) -> Result<()> {
         for (f, v) in [
@@ -70,8 +130,15 @@ impl RoadSpec {
                 return Err(invalid(f, format!("must be finite and > 0, got {v}")));
             }
         }
-        if self.pade_order == 0 {
-            return Err(invalid("road.pade_order", "must be >= 1"));
+        if self.pade_order == 0 || self.pade_order > shaping_filters::MAX_PADE_ORDER {
+            return Err(invalid(
+                "road.pade_order",
+                format!(
+                    "must be between 1 and {}, got {}",
+                    shaping_filters::MAX_PADE_ORDER,
+                    self.pade_order
+                ),
+            ));
         }
         Ok(())
     }
@@ -80,25 +147,6 @@ impl RoadSpec {
 impl Default for RoadSpec {
     fn default() -> Self {
         Self::paper()
-    }
-}
-
-/// Which comfort weighting filter acts on the seat acceleration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-#[non_exhaustive]
-pub enum ComfortFilter {
-    /// The paper's second-order approximation `(50 s + 500)/(s² + 50 s + 1200)` (eq. 13).
-    #[default]
-    Paper,
-}
-
-impl ComfortFilter {
-    /// The filter as a state space (single input, single output).
-    pub fn state_space(&self) -> StateSpace {
-        match self {
-            ComfortFilter::Paper => shaping_filters::iso2631_paper(),
-        }
     }
 }
 
@@ -158,7 +206,8 @@ impl Default for CostWeights {
     }
 }
 
-/// Everything besides the vehicle that defines the plant: road, comfort filter, weights.
+/// Everything besides the vehicle that defines the plant: road, comfort filter
+/// (`"paper"`, eq. 13, the default; `"wk"`, the full ISO 2631-1 Wk; `"wd"`), weights.
 /// Default: the paper's section 4 problem.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -296,7 +345,7 @@ fn road_model(v: &LinearVehicle, road: &RoadSpec) -> Result<RoadModel> {
                     ),
                 });
             }
-            let sys = crate::delay::pade_delay_cascade(road.pade_order, delay)?;
+            let sys = shaping_filters::pade_delay(road.pade_order, delay)?;
             for k in 0..sys.n_states() {
                 names.push(format!("pade {} axle{a} {k}", t.as_str()));
             }

@@ -215,3 +215,17 @@ fn minimal_toml_description_with_defaults() {
     let spec: PlantSpec = toml::from_str("[road]\ngr = 16e-7\nspeed = 30.0").unwrap();
     assert_eq!(spec, PlantSpec::default());
 }
+
+#[test]
+fn road_by_class_or_gr() {
+    let a: PlantSpec = toml::from_str("[road]\nclass = \"b\"\nspeed = 30.0").unwrap();
+    assert_eq!(a, PlantSpec::default());
+    assert_eq!(
+        RoadSpec::from_class(vehicle_models::RoadClass::D, 30.0).gr,
+        256e-7
+    );
+    let both = toml::from_str::<PlantSpec>("[road]\nclass = \"b\"\ngr = 1e-6\nspeed = 30.0");
+    assert!(both.unwrap_err().to_string().contains("not both"));
+    let bad = toml::from_str::<PlantSpec>("[road]\ngr = 1e-6\nspeed = 0.0");
+    assert!(bad.unwrap_err().to_string().contains("road.speed"));
+}

@@ -281,10 +281,10 @@ fn freq(sys: &StateSpace, w: f64) -> Complex64 {
 }
 
 #[test]
-fn pade_cascade_matches_closed_form() {
+fn pade_realization_used_by_the_plant_matches_closed_form() {
     let t = 2.636 / 30.0;
     for n in 1..=10 {
-        let sys = vehicle_models::delay::pade_delay_cascade(n, t).unwrap();
+        let sys = shaping_filters::pade_delay(n, t).unwrap();
         assert_eq!(sys.n_states(), n);
         assert!(RealSchur::new(sys.a()).unwrap().is_stable());
         for w in [0.1, 3.0, 20.0, 80.0, 400.0] {
@@ -305,4 +305,20 @@ fn unstable_loop_is_an_error_or_infinite_never_nan() {
     assert_eq!(closed_loop_h2(&p, &f).unwrap(), f64::INFINITY);
     // Wrong gain shape: a dimension error, not a panic.
     assert!(report(&p, &dmatrix![1.0, 2.0, 3.0]).is_err());
+}
+
+#[test]
+fn wk_comfort_filter_plant() {
+    let spec = PlantSpec {
+        comfort_filter: vehicle_models::ComfortFilter::Wk,
+        ..PlantSpec::default()
+    };
+    let p = build_plant(&preset("full-car-8dof").unwrap(), &spec).unwrap();
+    let nwk = vehicle_models::ComfortFilter::Wk.n_states();
+    assert_eq!(p.plant.n_states(), 26 + nwk);
+    assert!(p.plant.d12.iter().all(|&v| v == 0.0));
+    let cl = p.plant.close_static(&p.vehicle.nominal_gain()).unwrap();
+    assert!(RealSchur::new(cl.a()).unwrap().is_stable());
+    let spec: PlantSpec = toml::from_str("comfort_filter = \"wk\"").unwrap();
+    assert_eq!(spec.comfort_filter, vehicle_models::ComfortFilter::Wk);
 }
