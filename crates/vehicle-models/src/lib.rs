@@ -47,7 +47,32 @@
 //! damper = 1500.0
 //! ```
 //! and load it with [`VehicleDescription::from_toml_str`]; or implement [`VehicleModel`]
-//! returning a [`LinearVehicle`].
+//! returning a [`LinearVehicle`] (its matrices, channels, contacts and comfort points):
+//! ```
+//! use vehicle_models::{build_plant, presets, LinearVehicle, PlantSpec, VehicleModel};
+//! /// The Table 2 car with stiffer tyres: a model a description cannot express, here a
+//! /// modification of a built one (any M, C, K, Bu, Bp, Bv and metadata may be supplied).
+//! struct StiffTyres(f64);
+//! impl VehicleModel for StiffTyres {
+//!     fn name(&self) -> String { "stiff-tyres".into() }
+//!     fn linear_model(&self) -> vehicle_models::Result<LinearVehicle> {
+//!         let mut v = presets::full_car_8dof().build()?;
+//!         for c in v.contacts.clone() {
+//!             let w = c.wheel_dof;
+//!             let extra = (self.0 - 1.0) * c.tyre_stiffness;
+//!             v.k[(w, w)] += extra;
+//!         }
+//!         for (j, c) in v.contacts.iter_mut().enumerate() {
+//!             c.tyre_stiffness *= self.0;
+//!             v.bp[(c.wheel_dof, j)] = c.tyre_stiffness;
+//!         }
+//!         Ok(v)
+//!     }
+//! }
+//! let plant = build_plant(&StiffTyres(1.2), &PlantSpec::default())?;
+//! assert_eq!(plant.plant.n_states(), 28);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 //!
 //! ## Example: the paper's plant
 //! ```

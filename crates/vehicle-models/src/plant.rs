@@ -282,6 +282,11 @@ pub struct VehiclePlant {
 }
 
 impl VehiclePlant {
+    /// The passive gain structure of this plant's vehicle ([`crate::passive_structure`] with
+    /// the nonnegative [`structured_h2::Transform::Square`]).
+    pub fn passive_structure(&self, symmetry: crate::Symmetry) -> Result<crate::PassiveStructure> {
+        crate::passive_structure_default(&self.vehicle, symmetry)
+    }
     /// Index of the physical output named `name`.
     pub fn physical_index(&self, name: &str) -> Option<usize> {
         self.physical.iter().position(|p| p.name == name)
@@ -402,7 +407,8 @@ fn road_model(v: &LinearVehicle, road: &RoadSpec) -> Result<RoadModel> {
 /// deflection per channel (`e5…`), dynamic tyre force per contact in N (`e9…`).
 /// `y` (eq. 37): `[d_i, ḋ_i]` per channel. The physical outputs are the same rows unweighted.
 ///
-/// The seat acceleration is algebraic in `(x, u, w)` (from eq. 1); it drives the comfort
+/// The comfort points are the seats; a model without seats uses the body's centre of mass
+/// (`seat_acceleration[body]`). The seat acceleration is algebraic in `(x, u, w)` (from eq. 1); it drives the comfort
 /// filter, whose output (strictly proper for the paper filter) keeps `D12 = 0`.
 pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<VehiclePlant> {
     spec.road.validate()?;

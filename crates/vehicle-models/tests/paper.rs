@@ -100,3 +100,31 @@ fn pade_order_sensitivity() {
         assert!((h2 - want).abs() < 1.5e-4, "Padé {n}: {h2} vs {want}");
     }
 }
+
+/// Eq. (39) is (to the paper's rounding) a stationary point of our J: the relative sensitivities
+/// `x_i ∂J/∂x_i / J` (central differences) are below 1e-3, while at the nominal design they are
+/// not. This checks the cost conventions (weights, units) against the paper's optimum.
+#[test]
+fn eq39_is_stationary() {
+    let p = plant(4);
+    let j = |x: &[f64; 4]| {
+        let f = gain(&p, x[0], x[1], x[2], x[3]);
+        vehicle_models::closed_loop_h2(&p, &f).unwrap().powi(2)
+    };
+    let rel_grad = |x: [f64; 4]| -> f64 {
+        let j0 = j(&x);
+        (0..4)
+            .map(|i| {
+                let h = 1e-3 * x[i];
+                let (mut a, mut b) = (x, x);
+                a[i] += h;
+                b[i] -= h;
+                ((j(&a) - j(&b)) / (2.0 * h) * x[i] / j0).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let g39 = rel_grad([17358.0, 2380.0, 19181.0, 2429.0]);
+    let gnom = rel_grad([20984.8, 1306.0, 19121.7, 1470.0]);
+    assert!(g39 < 1e-3, "eq. 39 relative gradient {g39}");
+    assert!(gnom > 1e-2, "nominal relative gradient {gnom}");
+}
