@@ -149,6 +149,31 @@ impl VehicleDescription {
             message: e.to_string(),
         })
     }
+    /// Reads a description file: JSON when the extension is `.json`, TOML otherwise. Errors
+    /// name the file.
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let json = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+        let format = if json { "JSON" } else { "TOML" };
+        let text = std::fs::read_to_string(path).map_err(|e| VehicleError::Parse {
+            format,
+            message: format!("cannot read `{}`: {e}", path.display()),
+        })?;
+        let parsed = if json {
+            Self::from_json_str(&text)
+        } else {
+            Self::from_toml_str(&text)
+        };
+        parsed.map_err(|e| match e {
+            VehicleError::Parse { format, message } => VehicleError::Parse {
+                format,
+                message: format!("`{}`: {message}", path.display()),
+            },
+            other => other,
+        })
+    }
     /// Serializes to TOML.
     pub fn to_toml_string(&self) -> Result<String> {
         toml::to_string_pretty(self).map_err(|e| VehicleError::Parse {

@@ -5,9 +5,10 @@ use crate::plant::{OutputKind, VehiclePlant};
 use crate::structure::axle_label;
 use lti_core::{RealSchur, StateSpace};
 use nalgebra::DMatrix;
+use serde::Serialize;
 
 /// RMS of one physical output (SI units).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct OutputRms {
     /// Physical output name (see [`crate::PhysicalOutput::name`]).
     pub name: String,
@@ -18,7 +19,7 @@ pub struct OutputRms {
 }
 
 /// One row of a Table-3-style report, in display units.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReportRow {
     /// Stable key: `h2_norm`, `seat_acceleration` (or `seat_acceleration[<seat>]` with several
     /// comfort points), `travel_<axle>`, `contact_force_<axle>`, `heave`, `pitch`, `roll`,
@@ -34,7 +35,7 @@ pub struct ReportRow {
 }
 
 /// H2 norm, RMS of every physical output, and the Table 3 rows.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
     /// Closed-loop H2 norm `√J` (eq. 19).
     pub h2_norm: f64,

@@ -229,3 +229,24 @@ fn road_by_class_or_gr() {
     let bad = toml::from_str::<PlantSpec>("[road]\ngr = 1e-6\nspeed = 0.0");
     assert!(bad.unwrap_err().to_string().contains("road.speed"));
 }
+
+#[test]
+fn description_files_by_extension() {
+    let dir = std::env::temp_dir().join(format!("vehicle-models-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = presets::half_car_roll();
+    let t = dir.join("car.toml");
+    std::fs::write(&t, d.to_toml_string().unwrap()).unwrap();
+    assert_eq!(VehicleDescription::from_file(&t).unwrap(), d);
+    let j = dir.join("car.json");
+    std::fs::write(&j, d.to_json_string().unwrap()).unwrap();
+    assert_eq!(VehicleDescription::from_file(&j).unwrap(), d);
+    std::fs::write(&t, "name = 3").unwrap();
+    assert!(VehicleDescription::from_file(&t)
+        .unwrap_err()
+        .to_string()
+        .contains("car.toml"));
+    let missing = VehicleDescription::from_file(dir.join("nope.toml")).unwrap_err();
+    assert!(missing.to_string().contains("nope.toml"));
+    std::fs::remove_dir_all(&dir).ok();
+}
