@@ -90,10 +90,10 @@ pub use h2::{
     controllability_gramian, h2_norm, h2_norm_squared, observability_gramian, output_covariance,
 };
 pub use interconnect::{append, feedback, parallel, series, FeedbackSign};
-pub use lyapunov::{solve_lyapunov, LyapunovWorkspace};
+pub use lyapunov::{solve_lyapunov, solve_lyapunov_adjoint, LyapunovWorkspace};
 pub use plant::{ClosedLoop, GeneralizedPlant};
 pub use riccati::{care, care_with_cross, lqr, CareSolution};
-pub use schur::RealSchur;
+pub use schur::{RealSchur, SchurOptions};
 pub use statespace::StateSpace;
 
 pub use nalgebra;
