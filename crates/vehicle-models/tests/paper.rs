@@ -128,3 +128,23 @@ fn eq39_is_stationary() {
     assert!(g39 < 1e-3, "eq. 39 relative gradient {g39}");
     assert!(gnom > 1e-2, "nominal relative gradient {gnom}");
 }
+
+/// The seam with `structured-h2`: optimizing the passive structure of the Table 2 plant from
+/// the nominal design reaches eq. (39) (within 0.2 %) and the optimal-passive H2 norm 6.652.
+#[test]
+fn optimizer_reaches_eq39() {
+    let p = plant(4);
+    let s = p.passive_structure(Symmetry::LeftRight).unwrap();
+    let mut ev = structured_h2::Evaluator::new(&p.plant, &s.structure).unwrap();
+    let out = structured_h2::optimize(
+        &mut ev,
+        &s.nominal_theta().unwrap(),
+        &structured_h2::Settings::default(),
+    )
+    .unwrap();
+    let values = s.structure.values(&out.theta);
+    for (got, want) in values.iter().zip([17358.0, 2380.0, 19181.0, 2429.0]) {
+        assert!((got - want).abs() <= 2e-3 * want, "{values:?}");
+    }
+    assert!((out.cost.sqrt() - 6.652).abs() <= 1e-3 * 6.652);
+}
