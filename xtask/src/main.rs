@@ -39,7 +39,9 @@ fn root() -> PathBuf {
 }
 
 fn run(cmd: &mut Command) -> Result<String> {
-    let out = cmd.output().map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
+    let out = cmd
+        .output()
+        .map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
     if !out.status.success() {
         return Err(format!(
             "{cmd:?} failed ({}):\n{}",
@@ -52,9 +54,15 @@ fn run(cmd: &mut Command) -> Result<String> {
 
 fn suspension_binary() -> Result<PathBuf> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    run(Command::new(cargo)
-        .current_dir(root())
-        .args(["build", "--release", "-q", "-p", "suspension-cli", "--bin", "suspension"]))?;
+    run(Command::new(cargo).current_dir(root()).args([
+        "build",
+        "--release",
+        "-q",
+        "-p",
+        "suspension-cli",
+        "--bin",
+        "suspension",
+    ]))?;
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| root().join("target"));
@@ -64,19 +72,54 @@ fn suspension_binary() -> Result<PathBuf> {
 /// Table 3 rows: key, label, unit, paper values (active, passive, nominal).
 const TABLE3: [(&str, &str, &str, [f64; 3]); 9] = [
     ("h2_norm", "Total H2 norm", "-", [5.853, 6.652, 7.142]),
-    ("seat_acceleration", "RMS ISO-weighted seat acceleration", "m/s²", [0.1976, 0.2275, 0.2296]),
-    ("travel_front", "RMS suspension travel, front ave.", "mm", [4.781, 5.083, 6.542]),
-    ("travel_rear", "RMS suspension travel, rear ave.", "mm", [3.308, 3.837, 5.186]),
-    ("contact_force_front", "RMS normalized contact force, front ave.", "%", [8.764, 8.827, 9.565]),
-    ("contact_force_rear", "RMS normalized contact force, rear ave.", "%", [8.708, 11.342, 12.075]),
+    (
+        "seat_acceleration",
+        "RMS ISO-weighted seat acceleration",
+        "m/s²",
+        [0.1976, 0.2275, 0.2296],
+    ),
+    (
+        "travel_front",
+        "RMS suspension travel, front ave.",
+        "mm",
+        [4.781, 5.083, 6.542],
+    ),
+    (
+        "travel_rear",
+        "RMS suspension travel, rear ave.",
+        "mm",
+        [3.308, 3.837, 5.186],
+    ),
+    (
+        "contact_force_front",
+        "RMS normalized contact force, front ave.",
+        "%",
+        [8.764, 8.827, 9.565],
+    ),
+    (
+        "contact_force_rear",
+        "RMS normalized contact force, rear ave.",
+        "%",
+        [8.708, 11.342, 12.075],
+    ),
     ("heave", "RMS heave velocity", "cm/s", [2.282, 3.078, 3.693]),
-    ("pitch", "RMS pitch rate", "10⁻² rad/s", [0.450, 1.002, 0.789]),
+    (
+        "pitch",
+        "RMS pitch rate",
+        "10⁻² rad/s",
+        [0.450, 1.002, 0.789],
+    ),
     ("roll", "RMS roll rate", "10⁻² rad/s", [3.683, 4.468, 5.195]),
 ];
 
 fn get(d: &Value, key: &str) -> Result<f64> {
-    let v = if key == "h2_norm" { &d["h2_norm"] } else { &d["rms"][key] };
-    v.as_f64().ok_or_else(|| format!("paper JSON lacks `{key}`"))
+    let v = if key == "h2_norm" {
+        &d["h2_norm"]
+    } else {
+        &d["rms"][key]
+    };
+    v.as_f64()
+        .ok_or_else(|| format!("paper JSON lacks `{key}`"))
 }
 
 fn reproduction_md(paper: &Value) -> Result<String> {
@@ -110,12 +153,21 @@ fn reproduction_md(paper: &Value) -> Result<String> {
     let _ = writeln!(s, "\n## Eq. (39): optimal passive parameters at 30 m/s\n");
     let _ = writeln!(s, "| parameter | ours | paper | diff |");
     let _ = writeln!(s, "|---|---:|---:|---:|");
-    for (name, unit) in [("kf", "N/m"), ("cf", "N s/m"), ("kr", "N/m"), ("cr", "N s/m")] {
+    for (name, unit) in [
+        ("kf", "N/m"),
+        ("cf", "N s/m"),
+        ("kr", "N/m"),
+        ("cr", "N s/m"),
+    ] {
         let v = designs["optimal_passive"]["parameters"][name]
             .as_f64()
             .ok_or_else(|| format!("paper JSON lacks parameter `{name}`"))?;
         let p = paper["paper"]["eq39"][name].as_f64().unwrap_or(f64::NAN);
-        let _ = writeln!(s, "| {name} ({unit}) | {v:.1} | {p} | {:+.3} % |", 100.0 * (v - p) / p);
+        let _ = writeln!(
+            s,
+            "| {name} ({unit}) | {v:.1} | {p} | {:+.3} % |",
+            100.0 * (v - p) / p
+        );
     }
     let _ = writeln!(
         s,
@@ -142,9 +194,13 @@ fn generate(out: &Path) -> Result<Vec<PathBuf>> {
     let tmp = out.join(".work");
     std::fs::create_dir_all(tmp.join("figures")).map_err(|e| e.to_string())?;
     let paper_json = tmp.join("paper.json");
-    run(Command::new(&bin).current_dir(root()).args(["paper", "--json"]).arg(&paper_json))?;
-    let paper: Value = serde_json::from_str(&std::fs::read_to_string(&paper_json).map_err(|e| e.to_string())?)
-        .map_err(|e| format!("paper JSON: {e}"))?;
+    run(Command::new(&bin)
+        .current_dir(root())
+        .args(["paper", "--json"])
+        .arg(&paper_json))?;
+    let paper: Value =
+        serde_json::from_str(&std::fs::read_to_string(&paper_json).map_err(|e| e.to_string())?)
+            .map_err(|e| format!("paper JSON: {e}"))?;
     let mut files = Vec::new();
     let md = out.join("reproduction.md");
     std::fs::write(&md, reproduction_md(&paper)?).map_err(|e| e.to_string())?;
@@ -158,7 +214,12 @@ fn generate(out: &Path) -> Result<Vec<PathBuf>> {
         .args(["--speeds", "5:40:1", "--quiet", "--out"])
         .arg(&sweep_dir))?;
     let freq_dir = tmp.join("freq");
-    run(Command::new(&bin).current_dir(root()).arg("freqresp").arg(&cfg).arg("--out").arg(&freq_dir))?;
+    run(Command::new(&bin)
+        .current_dir(root())
+        .arg("freqresp")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&freq_dir))?;
     std::fs::create_dir_all(out.join("figures")).map_err(|e| e.to_string())?;
     for (dir, f) in [
         (&sweep_dir, "fig4.svg"),
@@ -198,9 +259,15 @@ fn reproduce(check: bool) -> Result<()> {
     }
     let _ = std::fs::remove_dir_all(&tmp);
     if stale.is_empty() {
-        println!("docs/reproduction.md and docs/figures are current ({} files)", files.len());
+        println!(
+            "docs/reproduction.md and docs/figures are current ({} files)",
+            files.len()
+        );
         Ok(())
     } else {
-        Err(format!("stale (run `cargo xtask reproduce` and commit): {}", stale.join(", ")))
+        Err(format!(
+            "stale (run `cargo xtask reproduce` and commit): {}",
+            stale.join(", ")
+        ))
     }
 }
