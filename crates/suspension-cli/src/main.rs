@@ -138,8 +138,10 @@ fn run(cli: Cli) -> Result<()> {
             let d = problem.optimize("optimized", &problem.theta0, &mut |_| {})?;
             if let Some(o) = &d.outcome {
                 if !o.termination.is_converged() {
+                    let g = o.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     eprintln!(
-                        "warning: the optimizer stopped without meeting the gradient tolerance ({:?}); the best point found is reported",
+                        "note: the optimizer stopped on {:?} before meeting the gradient tolerance \
+                         (max |dJ/dθ| = {g:.2e}); the best point found is reported",
                         o.termination
                     );
                 }
