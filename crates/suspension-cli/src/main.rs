@@ -3,15 +3,11 @@
 //! With no arguments it runs the paper's example and prints Table 3 and eq. (39) beside the
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
-mod config;
 mod freqresp;
-mod output;
-mod paper;
-mod plot;
-mod problem;
-mod report;
 mod simulate;
 mod sweep;
+
+use suspension_cli::{config, output, paper, plantcmd, plot, problem, report};
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
@@ -45,7 +41,9 @@ enum Command {
         json: Option<PathBuf>,
     },
     /// Optimize the design described by a config file.
-    #[command(after_help = "Example:\n  suspension optimize examples/paper_full_car.toml --json result.json")]
+    #[command(
+        after_help = "Example:\n  suspension optimize examples/paper_full_car.toml --json result.json"
+    )]
     Optimize {
         /// TOML configuration (see `suspension example-config`).
         config: PathBuf,
@@ -54,10 +52,36 @@ enum Command {
         json: Option<PathBuf>,
     },
     /// H2 norm and RMS breakdown of the start point (or of each `[[designs]]`), no optimization.
-    #[command(after_help = "Example:\n  suspension evaluate examples/paper_full_car.toml --json -")]
+    #[command(
+        after_help = "Example:\n  suspension evaluate examples/paper_full_car.toml --json -"
+    )]
     Evaluate {
         /// TOML configuration.
         config: PathBuf,
+        /// Write the result as JSON (`-` for standard output).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+    },
+    /// Optimize (or evaluate) a structured static gain on your own generalized plant.
+    #[command(
+        after_help = "Plant JSON: {\"A\": [[..]], \"B1\", \"B2\", \"C1\", \"D12\", \"C2\", optional \"D11\", \"D21\", \"D22\",\n\
+                            \"start_gain\" (for --structure full), \"cost_names\"}: matrices as arrays of rows.\n\
+                            Structure JSON: {\"parameters\": [{\"name\", \"entries\": [[row, col, coef], ..], \"start\",\n\
+                            \"transform\": \"free\"|\"square\"|\"fixed\", \"bounds\": [lo, hi]}], \"offset\": [[..]]}\n\n\
+                            Example:\n  suspension plant examples/plant.json --structure examples/structure.json --json -"
+    )]
+    Plant {
+        /// Plant JSON file.
+        plant: PathBuf,
+        /// Structure JSON file, or `full` (every entry free, start from the plant's `start_gain`).
+        #[arg(long, value_name = "FILE|full")]
+        structure: String,
+        /// Only evaluate the H2 norm at the start point.
+        #[arg(long)]
+        evaluate: bool,
+        /// Use the paper's stopping rule (every |dJ/dθ| < 1e-4) instead of the tight default.
+        #[arg(long)]
+        paper_stop: bool,
         /// Write the result as JSON (`-` for standard output).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
@@ -124,14 +148,23 @@ fn run(cli: Cli) -> Result<()> {
             let d = problem.optimize("optimized", &problem.theta0, &mut |_| {})?;
             if let Some(o) = &d.outcome {
                 if !o.termination.is_converged() {
+                    let g = o.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     eprintln!(
-                        "warning: the optimizer stopped without meeting the gradient tolerance ({:?}); the best point found is reported",
+                        "note: the optimizer stopped on {:?} before meeting the gradient tolerance \
+                         (max |dJ/dθ| = {g:.2e}); the best point found is reported",
                         o.termination
                     );
                 }
             }
             if !is_stdout(&json) {
-                print!("{}", report::design_table(&problem, &d, Some(&problem.structure.as_dyn().physical_values(&problem.theta0))));
+                print!(
+                    "{}",
+                    report::design_table(
+                        &problem,
+                        &d,
+                        Some(&problem.structure.as_dyn().physical_values(&problem.theta0))
+                    )
+                );
             }
             if let Some(p) = json {
                 write_json(&p, &report::design_json(&problem, &d))?;
@@ -164,9 +197,34 @@ fn run(cli: Cli) -> Result<()> {
                 let v = if designs.len() == 1 {
                     report::design_json(&problem, &designs[0])
                 } else {
-                    serde_json::Value::Array(designs.iter().map(|d| report::design_json(&problem, d)).collect())
+                    serde_json::Value::Array(
+                        designs
+                            .iter()
+                            .map(|d| report::design_json(&problem, d))
+                            .collect(),
+                    )
                 };
                 write_json(&p, &v)?;
+            }
+        }
+        Command::Plant {
+            plant,
+            structure,
+            evaluate,
+            paper_stop,
+            json,
+        } => {
+            let settings = if paper_stop {
+                structured_h2::Settings::paper()
+            } else {
+                structured_h2::Settings::default()
+            };
+            let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings)?;
+            if !is_stdout(&json) {
+                print!("{table}");
+            }
+            if let Some(p) = json {
+                write_json(&p, &doc)?;
             }
         }
         Command::Sweep(args) => sweep::run(&args)?,

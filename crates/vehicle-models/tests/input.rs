@@ -215,3 +215,38 @@ fn minimal_toml_description_with_defaults() {
     let spec: PlantSpec = toml::from_str("[road]\ngr = 16e-7\nspeed = 30.0").unwrap();
     assert_eq!(spec, PlantSpec::default());
 }
+
+#[test]
+fn road_by_class_or_gr() {
+    let a: PlantSpec = toml::from_str("[road]\nclass = \"b\"\nspeed = 30.0").unwrap();
+    assert_eq!(a, PlantSpec::default());
+    assert_eq!(
+        RoadSpec::from_class(vehicle_models::RoadClass::D, 30.0).gr,
+        256e-7
+    );
+    let both = toml::from_str::<PlantSpec>("[road]\nclass = \"b\"\ngr = 1e-6\nspeed = 30.0");
+    assert!(both.unwrap_err().to_string().contains("not both"));
+    let bad = toml::from_str::<PlantSpec>("[road]\ngr = 1e-6\nspeed = 0.0");
+    assert!(bad.unwrap_err().to_string().contains("road.speed"));
+}
+
+#[test]
+fn description_files_by_extension() {
+    let dir = std::env::temp_dir().join(format!("vehicle-models-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = presets::half_car_roll();
+    let t = dir.join("car.toml");
+    std::fs::write(&t, d.to_toml_string().unwrap()).unwrap();
+    assert_eq!(VehicleDescription::from_file(&t).unwrap(), d);
+    let j = dir.join("car.json");
+    std::fs::write(&j, d.to_json_string().unwrap()).unwrap();
+    assert_eq!(VehicleDescription::from_file(&j).unwrap(), d);
+    std::fs::write(&t, "name = 3").unwrap();
+    assert!(VehicleDescription::from_file(&t)
+        .unwrap_err()
+        .to_string()
+        .contains("car.toml"));
+    let missing = VehicleDescription::from_file(dir.join("nope.toml")).unwrap_err();
+    assert!(missing.to_string().contains("nope.toml"));
+    std::fs::remove_dir_all(&dir).ok();
+}
