@@ -145,8 +145,11 @@ fn semidefinite_qd_is_factored() {
 
 fn stable_matrix(n: usize, seed: &[f64]) -> DMatrix<f64> {
     let m = DMatrix::from_fn(n, n, |i, j| seed[(i * n + j) % seed.len()]);
-    // Shift to be stable: A = M - (‖M‖₁ + 0.1) I.
-    let shift = m.iter().map(|v| v.abs()).sum::<f64>() / n as f64 + 0.1;
+    // Shift to be stable (Gershgorin): A = M - (‖M‖∞ + 0.1) I.
+    let shift = (0..n)
+        .map(|i| m.row(i).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+        + 0.1;
     m - DMatrix::identity(n, n) * shift
 }
 
