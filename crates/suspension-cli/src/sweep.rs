@@ -93,6 +93,14 @@ fn perf(problem: &Problem, name: &str, theta: &[f64], keys: &[String]) -> Result
 
 /// Runs the sweep and writes the files; `interrupted` is set by the Ctrl-C handler.
 pub fn run(args: &Args) -> Result<()> {
+    // Ctrl-C: finish the speeds in progress, write what is done, exit 130. Installed first so
+    // that an interrupt during the fixed-design optimization is handled the same way.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    {
+        let flag = interrupted.clone();
+        // A second handler cannot be installed (e.g. in tests running twice); ignore then.
+        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    }
     let loaded = config::load(&args.config)?;
     let src = loaded.source.clone();
     let speeds = config::parse_speeds(
@@ -160,12 +168,6 @@ pub fn run(args: &Args) -> Result<()> {
     let chunk_len = speeds.len().div_ceil(threads);
     let chunks: Vec<&[f64]> = speeds.chunks(chunk_len).collect();
 
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // A second handler cannot be installed (e.g. in tests running twice); ignore then.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
     let show = !args.quiet && std::io::stderr().is_terminal();
     let bar = if show {
         let b = ProgressBar::new(speeds.len() as u64);

@@ -489,3 +489,54 @@ fn simulate_named_design_and_bad_input() {
         assert!(o.stdout.is_empty());
     }
 }
+
+/// Ctrl-C (SIGINT) during a long sweep: exit status 130 and the finished speeds written, the
+/// JSON marked incomplete, CSV and JSON consistent (atomic writes, no truncated file).
+#[cfg(unix)]
+#[test]
+fn sweep_interrupted_keeps_finished_speeds() {
+    let d = tmp("sweep-int");
+    let cfg = write(&d, "car.toml", "");
+    let out = d.join("out");
+    // 35001 speeds: minutes of work, so the interrupt always arrives mid-sweep.
+    let child = Command::new(BIN)
+        .args([
+            "sweep",
+            cfg.to_str().unwrap(),
+            "--speeds",
+            "5:40:0.001",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("interrupted"));
+    let j: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(j["complete"], Value::Bool(false));
+    let n = j["points"].as_array().unwrap().len();
+    assert!(n < 35001);
+    let (_, rows) = csv(&out.join("sweep.csv"));
+    assert_eq!(rows.len(), n);
+    // No temporary files left behind.
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.contains(".tmp."), "left-over {name}");
+    }
+}
