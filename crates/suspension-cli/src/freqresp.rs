@@ -5,7 +5,8 @@
 //! The closed loop `u = F y` is eq. (16); the physical output rows are `Cp + Dp F C2` (with
 //! feedthrough `Dp F D21` from the road noise, zero for the built-in models). The inputs are
 //! the unit-intensity white noises `w` of the tracks (eq. 12), so a magnitude reads "output
-//! units per unit white noise"; the PSD of the output is its square.
+//! units per unit white noise"; the PSD of the output is its square. With several
+//! `[[road.points]]` the first point's plant is used (the optimum is still the multi-model one).
 
 use crate::config::{self, Loaded, StartSection, StructureKind, StructureSection};
 use crate::output::write_csv;

@@ -7,7 +7,7 @@
 //! seeded ChaCha8 generator with the Box-Muller transform. The samples are then exactly those
 //! of the continuous process for any step. The initial state is drawn from the stationary
 //! distribution `N(0, P)` (`P` the controllability Gramian, eq. 20), so there is no warm-up
-//! and every sample counts.
+//! and every sample counts. With several `[[road.points]]` the first point is simulated.
 //!
 //! Statistical error: the mean square of each output is split into `B = 20` batches; the
 //! standard error of the overall mean square is `sd(batch means)/√B` and the relative error of
