@@ -205,13 +205,16 @@ fn generate(out: &Path) -> Result<Vec<PathBuf>> {
     let md = out.join("reproduction.md");
     std::fs::write(&md, reproduction_md(&paper)?).map_err(|e| e.to_string())?;
     files.push(PathBuf::from("reproduction.md"));
-    let cfg = root().join("examples/paper_full_car.toml");
+    // The paper's problem is the default configuration: an empty file. (Without `[[designs]]`,
+    // `freqresp` compares nominal, optimal passive and optimal active, as Figure 8 does.)
+    let cfg = tmp.join("paper.toml");
+    std::fs::write(&cfg, "# the paper's problem: every default\n").map_err(|e| e.to_string())?;
     let sweep_dir = tmp.join("sweep");
     run(Command::new(&bin)
         .current_dir(root())
         .arg("sweep")
         .arg(&cfg)
-        .args(["--speeds", "5:40:1", "--quiet", "--out"])
+        .args(["--speeds", "5:40:1", "--threads", "1", "--quiet", "--out"])
         .arg(&sweep_dir))?;
     let freq_dir = tmp.join("freq");
     run(Command::new(&bin)

@@ -103,7 +103,27 @@ enum Command {
 }
 
 /// Errors that are the user's (bad input): exit status 2.
+/// Exits quietly (status 141, as a shell does for SIGPIPE) when standard output is closed early,
+/// e.g. `suspension sweep … | head`: `print!` panics on a broken pipe, and the workspace forbids
+/// the `unsafe` needed to restore the default SIGPIPE action.
+fn quiet_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
