@@ -3,7 +3,11 @@
 //! With no arguments it runs the paper's example and prints Table 3 and eq. (39) beside the
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
-use suspension_cli::{config, output, paper, plantcmd, problem, report};
+mod freqresp;
+mod simulate;
+mod sweep;
+
+use suspension_cli::{config, output, paper, plantcmd, plot, problem, report};
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
@@ -82,6 +86,12 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Figures 4-7: optimal, nominal and fixed designs across vehicle speeds (CSV, JSON, SVG/PNG).
+    Sweep(sweep::Args),
+    /// Figure 8: frequency responses from each road track to the weighted seat acceleration and roll rate.
+    Freqresp(freqresp::Args),
+    /// Time-domain run over a random road from the same spectrum; sample RMS vs the H2 prediction.
+    Simulate(simulate::Args),
     /// List the built-in vehicle presets.
     Presets,
     /// Print a complete, commented configuration for a preset.
@@ -93,7 +103,27 @@ enum Command {
 }
 
 /// Errors that are the user's (bad input): exit status 2.
+/// Exits quietly (status 141, as a shell does for SIGPIPE) when standard output is closed early,
+/// e.g. `suspension sweep … | head`: `print!` panics on a broken pipe, and the workspace forbids
+/// the `unsafe` needed to restore the default SIGPIPE action.
+fn quiet_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -138,8 +168,10 @@ fn run(cli: Cli) -> Result<()> {
             let d = problem.optimize("optimized", &problem.theta0, &mut |_| {})?;
             if let Some(o) = &d.outcome {
                 if !o.termination.is_converged() {
+                    let g = o.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     eprintln!(
-                        "warning: the optimizer stopped without meeting the gradient tolerance ({:?}); the best point found is reported",
+                        "note: the optimizer stopped on {:?} before meeting the gradient tolerance \
+                         (max |dJ/dθ| = {g:.2e}); the best point found is reported",
                         o.termination
                     );
                 }
@@ -215,6 +247,9 @@ fn run(cli: Cli) -> Result<()> {
                 write_json(&p, &doc)?;
             }
         }
+        Command::Sweep(args) => sweep::run(&args)?,
+        Command::Freqresp(args) => freqresp::run(&args)?,
+        Command::Simulate(args) => simulate::run(&args)?,
         Command::Presets => {
             for (name, summary) in vehicle_models::preset_list() {
                 println!("{name:<18} {summary}");

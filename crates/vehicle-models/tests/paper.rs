@@ -100,3 +100,51 @@ fn pade_order_sensitivity() {
         assert!((h2 - want).abs() < 1.5e-4, "Padé {n}: {h2} vs {want}");
     }
 }
+
+/// Eq. (39) is (to the paper's rounding) a stationary point of our J: the relative sensitivities
+/// `x_i ∂J/∂x_i / J` (central differences) are below 1e-3, while at the nominal design they are
+/// not. This checks the cost conventions (weights, units) against the paper's optimum.
+#[test]
+fn eq39_is_stationary() {
+    let p = plant(4);
+    let j = |x: &[f64; 4]| {
+        let f = gain(&p, x[0], x[1], x[2], x[3]);
+        vehicle_models::closed_loop_h2(&p, &f).unwrap().powi(2)
+    };
+    let rel_grad = |x: [f64; 4]| -> f64 {
+        let j0 = j(&x);
+        (0..4)
+            .map(|i| {
+                let h = 1e-3 * x[i];
+                let (mut a, mut b) = (x, x);
+                a[i] += h;
+                b[i] -= h;
+                ((j(&a) - j(&b)) / (2.0 * h) * x[i] / j0).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let g39 = rel_grad([17358.0, 2380.0, 19181.0, 2429.0]);
+    let gnom = rel_grad([20984.8, 1306.0, 19121.7, 1470.0]);
+    assert!(g39 < 1e-3, "eq. 39 relative gradient {g39}");
+    assert!(gnom > 1e-2, "nominal relative gradient {gnom}");
+}
+
+/// The seam with `structured-h2`: optimizing the passive structure of the Table 2 plant from
+/// the nominal design reaches eq. (39) (within 0.2 %) and the optimal-passive H2 norm 6.652.
+#[test]
+fn optimizer_reaches_eq39() {
+    let p = plant(4);
+    let s = p.passive_structure(Symmetry::LeftRight).unwrap();
+    let mut ev = structured_h2::Evaluator::new(&p.plant, &s.structure).unwrap();
+    let out = structured_h2::optimize(
+        &mut ev,
+        &s.nominal_theta().unwrap(),
+        &structured_h2::Settings::default(),
+    )
+    .unwrap();
+    let values = s.structure.values(&out.theta);
+    for (got, want) in values.iter().zip([17358.0, 2380.0, 19181.0, 2429.0]) {
+        assert!((got - want).abs() <= 2e-3 * want, "{values:?}");
+    }
+    assert!((out.cost.sqrt() - 6.652).abs() <= 1e-3 * 6.652);
+}
