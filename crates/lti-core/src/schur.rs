@@ -21,6 +21,18 @@
 //!    EISPACK `hqr` budget); hitting the cap gives [`LtiError::SchurNoConvergence`] instead of a
 //!    hang.
 //!
+//! Between steps 1 and 2, block triangular splitting (on by default,
+//! [`SchurOptions::block_triangular`]): the strongly connected components of the nonzero pattern of `A` (edge `i → j` for
+//! `a_ij ≠ 0`, Tarjan's algorithm, iterative, O(n²) on the dense pattern), taken in
+//! topological order, give a symmetric permutation `P` with `Pᵀ A P` block upper triangular.
+//! Each diagonal block is factored by steps 2-3, `A_ii = U_i T_i U_iᵀ`; with
+//! `U = P blockdiag(U_i)`, `Uᵀ A U` is quasi-upper-triangular with diagonal blocks `T_i`
+//! and off-diagonal blocks `U_iᵀ A_ij U_j`. Exact zeros are what makes a matrix reducible;
+//! an irreducible matrix pays only the pattern scan. The Lyapunov solvers then apply `U`
+//! block by block ([`RealSchur::block_starts`]). For the paper's closed-loop full car
+//! (28 states) the blocks are the 16 mechanical states, the road filters, the Padé chains
+//! and the ISO filter: a 16 x 16 Francis iteration instead of a 28 x 28 one.
+//!
 //! Every entry below the first subdiagonal of `T` is an exact zero, and a nonzero subdiagonal
 //! entry `T[(i+1, i)]` marks exactly the 2x2 blocks (complex conjugate pairs).
 //!
