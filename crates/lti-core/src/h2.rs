@@ -1,4 +1,11 @@
 //! Gramians and the H2 norm of a [`StateSpace`] (Theorem 1 of Zuo & Nayfeh, eqs. 19-21).
+//!
+//! Every function here factors `A` with balancing ([`RealSchur::new_balanced`]): a state
+//! scaling changes neither the norm nor (up to the scaling) the Gramians, but without balancing
+//! a realization with entries spanning 1e-8..1e8 loses digits — measured in
+//! `tests/robustness.rs`: `‖H‖₂²` relative error 7e-8 (n = 4) and 3e-4 (n = 12) unbalanced
+//! against 5e-16 and 2e-15 balanced. Balancing is an exact power-of-two diagonal similarity
+//! costing O(n²) per sweep.
 
 use crate::error::Result;
 use crate::schur::RealSchur;
@@ -52,7 +59,7 @@ pub fn h2_norm_squared(sys: &StateSpace) -> Result<f64> {
     if sys.n_states() == 0 {
         return Ok(0.0);
     }
-    let schur = RealSchur::new(sys.a())?;
+    let schur = RealSchur::new_balanced(sys.a())?;
     if !schur.is_stable() {
         return Ok(f64::INFINITY);
     }
@@ -87,7 +94,7 @@ pub fn output_covariance(sys: &StateSpace) -> Result<DMatrix<f64>> {
 }
 
 fn stable_schur(sys: &StateSpace) -> Result<RealSchur> {
-    let schur = RealSchur::new(sys.a())?;
+    let schur = RealSchur::new_balanced(sys.a())?;
     if !schur.is_stable() {
         return Err(crate::LtiError::NotStable {
             what: "A",

@@ -399,16 +399,27 @@ impl Loaded {
         let d: VehicleDescription = base.try_into().map_err(|e: toml::de::Error| {
             anyhow!("{src}: in [vehicle]: {}", e.to_string().trim_end())
         })?;
-        d.validate().map_err(|e| anyhow!("{src}: vehicle.{e}"))?;
+        d.validate().map_err(|e| match e {
+            vehicle_models::VehicleError::InvalidField { field, reason } => {
+                anyhow!("{src}: invalid `vehicle.{field}`: {reason}")
+            }
+            e => anyhow!("{src}: [vehicle]: {e}"),
+        })?;
         Ok(d)
     }
 }
+
+/// Largest number of speeds [`parse_speeds`] accepts.
+pub const MAX_SPEEDS: usize = 100_000;
 
 /// Parses `"start:stop:step"` (inclusive of `stop` up to rounding) or a comma list.
 pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
     let bad = |why: &str| {
         anyhow!("--speeds `{s}`: {why} (use start:stop:step, e.g. 5:40:1, or a list 10,20,30)")
     };
+    if s.trim().is_empty() {
+        return Err(bad("empty sweep"));
+    }
     let speeds: Vec<f64> = if s.contains(':') {
         let parts: Vec<f64> = s
             .split(':')
@@ -424,10 +435,12 @@ pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
         if !(a.is_finite() && b.is_finite() && b >= a) {
             return Err(bad("need start <= stop"));
         }
-        let n = ((b - a) / h + 1e-9).floor() as usize + 1;
-        if n > 100_000 {
+        // Count in floating point first: `(b - a) / h` may be huge or infinite.
+        let count = ((b - a) / h + 1e-9).floor() + 1.0;
+        if !(count <= MAX_SPEEDS as f64) {
             return Err(bad("more than 100000 speeds"));
         }
+        let n = count as usize;
         (0..n).map(|i| a + i as f64 * h).collect()
     } else {
         s.split(',')
@@ -437,6 +450,9 @@ pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
     };
     if speeds.is_empty() {
         return Err(bad("empty sweep"));
+    }
+    if speeds.len() > MAX_SPEEDS {
+        return Err(bad("more than 100000 speeds"));
     }
     if let Some(v) = speeds.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
         return Err(bad(&format!("speed {v} must be > 0")));

@@ -99,7 +99,18 @@ fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
     let file = path.display().to_string();
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read plant file {file}"))?;
-    let pf: PlantFile = serde_json::from_str(&text).map_err(|e| anyhow!("{file}: {e}"))?;
+    parse_plant(&text, &file)
+}
+
+/// Parses and validates a plant JSON document (see [`PlantFile`]); `source` names it in errors.
+///
+/// Every matrix is checked for ragged rows and its shape against the dimensions implied by `A`
+/// (`n`), `B1` (`nw`), `B2` (`nu`), `C1` (`nz`) and `C2` (`ny`); JSON has no NaN/∞ literals, and
+/// numbers outside the `f64` range are rejected by the parser. Errors name `source` and the
+/// matrix.
+pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
+    let file = source.to_string();
+    let pf: PlantFile = serde_json::from_str(text).map_err(|e| anyhow!("{file}: {e}"))?;
     let n = pf.a.len();
     let nw = pf.b1.first().map_or(0, Vec::len);
     let nu = pf.b2.first().map_or(0, Vec::len);
@@ -107,6 +118,9 @@ fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
     let ny = pf.c2.len();
     if n == 0 {
         bail!("{file}: `A` is empty: the plant needs at least one state");
+    }
+    if n > MAX_PLANT_STATES {
+        bail!("{file}: `A` has {n} rows: at most {MAX_PLANT_STATES} states are supported");
     }
     let a = mat(&file, "A", &pf.a, n, n)?;
     let b1 = mat(&file, "B1", &pf.b1, n, nw)?;
@@ -131,6 +145,9 @@ fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
         .map_err(|e| anyhow!("{file}: {e}"))?;
     Ok((plant, pf))
 }
+
+/// Largest plant accepted from JSON (dense O(n³) factorizations per evaluation).
+pub const MAX_PLANT_STATES: usize = 2000;
 
 enum Built {
     Linear(LinearStructure),
@@ -169,7 +186,21 @@ fn load_structure(
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read structure file {file}"))?;
-    let sf: StructureFile = serde_json::from_str(&text).map_err(|e| anyhow!("{file}: {e}"))?;
+    let (s, theta) = parse_structure(&text, &file, plant)?;
+    Ok((Built::Linear(s), theta))
+}
+
+/// Parses and validates a structure JSON document (see [`StructureFile`]) for `plant`;
+/// returns the linear structure and the start `θ`. `source` names the document in errors,
+/// which also name the parameter (`parameters[i] (name)`) and the field.
+pub fn parse_structure(
+    text: &str,
+    source: &str,
+    plant: &lti_core::GeneralizedPlant,
+) -> Result<(LinearStructure, Vec<f64>)> {
+    let (nu, ny) = (plant.n_controls(), plant.n_measurements());
+    let file = source.to_string();
+    let sf: StructureFile = serde_json::from_str(text).map_err(|e| anyhow!("{file}: {e}"))?;
     if sf.parameters.is_empty() {
         bail!("{file}: `parameters` is empty: the structure needs at least one parameter");
     }
@@ -199,9 +230,15 @@ fn load_structure(
         if !p.start.is_finite() {
             bail!("{file}: {field}.start is not finite");
         }
-        for &(r, c, _) in &p.entries {
+        if p.entries.is_empty() {
+            bail!("{file}: {field}.entries is empty: the parameter drives no entry of F");
+        }
+        for &(r, c, coef) in &p.entries {
             if r >= nu || c >= ny {
                 bail!("{file}: {field}.entries: ({r}, {c}) is outside the {nu}x{ny} gain (rows = controls, columns = measurements)");
+            }
+            if !coef.is_finite() {
+                bail!("{file}: {field}.entries: coefficient {coef} at ({r}, {c}) is not finite");
             }
         }
         s.add(p.name.clone(), t, p.entries.clone())
@@ -211,7 +248,7 @@ fn load_structure(
     let theta = s
         .theta_from_values(&values)
         .map_err(|e| anyhow!("{file}: start values: {e}"))?;
-    Ok((Built::Linear(s), theta))
+    Ok((s, theta))
 }
 
 /// Runs the subcommand; returns the text table and the JSON document.

@@ -14,6 +14,10 @@ use vehicle_models::{
     VehicleDescription, VehiclePlant,
 };
 
+/// Largest Padé order of the wheelbase delay a configuration may ask for
+/// (`shaping_filters::delay::MAX_PADE_ORDER`).
+pub const MAX_PADE_ORDER: usize = shaping_filters::delay::MAX_PADE_ORDER;
+
 /// The gain structure of a problem.
 #[derive(Debug, Clone)]
 pub enum Structure {
@@ -130,6 +134,13 @@ impl Problem {
         let cfg = &loaded.config;
         let vehicle = loaded.vehicle()?;
         let road = &cfg.road;
+        if road.pade_order == 0 || road.pade_order > MAX_PADE_ORDER {
+            bail!(
+                "{src}: `road.pade_order` = {}: must be between 1 and {MAX_PADE_ORDER} (the paper uses \
+                 4; the nominal H2 norm no longer changes above order 6)",
+                road.pade_order
+            );
+        }
         let base_gr = gr_of(&road.class, road.gr, RoadClass::B.gr(), "road")
             .map_err(|e| anyhow!("{src}: {e:#}"))?;
         let spec = PlantSpec {
@@ -531,10 +542,13 @@ fn settings(loaded: &Loaded) -> Result<Settings> {
         s.max_evaluations = n;
     }
     if let Some(t) = o.time_limit {
-        if !(t.is_finite() && t > 0.0) {
-            bail!("`optimizer.time_limit` must be > 0 seconds, got {t}");
-        }
-        s.time_limit = Some(std::time::Duration::from_secs_f64(t));
+        let d = std::time::Duration::try_from_secs_f64(t)
+            .ok()
+            .filter(|_| t > 0.0)
+            .ok_or_else(|| {
+                anyhow!("`optimizer.time_limit` must be finite and > 0 seconds (at most ~5.8e11 years), got {t}")
+            })?;
+        s.time_limit = Some(d);
     }
     s.validate(1).map_err(|e| anyhow!("[optimizer]: {e}"))?;
     Ok(s)

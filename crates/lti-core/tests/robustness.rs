@@ -1,0 +1,348 @@
+//! Numerical robustness of the Schur/Lyapunov/H2 chain on hard matrices (issue 8).
+//!
+//! Complements `schur.rs` and `lyapunov.rs` (which cover plain Schur on zero, diagonal,
+//! triangular, Jordan, badly scaled and nearly unstable matrices and the plain/balanced
+//! Lyapunov residual on a badly scaled one) with:
+//! - the same structured matrices through the *balanced* factorization and through the
+//!   Lyapunov solvers (closed forms or the Kronecker reference);
+//! - the H2 norm of badly scaled systems (a state similarity must not change it) with and
+//!   without balancing;
+//! - nearly unstable and marginal systems: the H2 norm is the closed form, `+∞`, or a clear
+//!   error (`SingularLyapunov`, `NonFinite` for an overflowing Gramian), never NaN or negative.
+
+mod common;
+
+use lti_core::nalgebra::{dmatrix, DMatrix, DVector};
+use lti_core::{h2_norm_squared, solve_lyapunov, LtiError, RealSchur, SchurOptions, StateSpace};
+
+const EPS: f64 = f64::EPSILON;
+
+/// `‖A − D U T Uᵀ D⁻¹‖ / ‖A‖` and `‖UᵀU − I‖`, the backward error of a (balanced) factorization.
+fn backward(a: &DMatrix<f64>, s: &RealSchur) -> (f64, f64) {
+    let n = a.nrows();
+    let d = DMatrix::from_diagonal(&DVector::from_column_slice(s.scaling()));
+    let dinv = DMatrix::from_diagonal(&DVector::from_iterator(
+        n,
+        s.scaling().iter().map(|v| 1.0 / v),
+    ));
+    let recon = &d * s.u() * s.t() * s.u().transpose() * &dinv;
+    let an = a.norm().max(f64::MIN_POSITIVE);
+    let orth = (s.u().transpose() * s.u() - DMatrix::identity(n, n)).norm();
+    ((a - recon).norm() / an, orth)
+}
+
+fn both(a: &DMatrix<f64>) -> [RealSchur; 2] {
+    [
+        RealSchur::new(a).unwrap(),
+        RealSchur::with_options(a, SchurOptions::balanced(true)).unwrap(),
+    ]
+}
+
+fn diag(v: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_diagonal(&DVector::from_column_slice(v))
+}
+
+fn max_rel(x: &DMatrix<f64>, r: &DMatrix<f64>) -> f64 {
+    (x - r).amax() / r.amax().max(f64::MIN_POSITIVE)
+}
+
+#[test]
+fn balanced_schur_on_structured_matrices() {
+    let mut rng = common::rng(81);
+    let mut cases: Vec<(&str, DMatrix<f64>)> = vec![
+        ("zero", DMatrix::zeros(5, 5)),
+        ("diagonal", diag(&[-1.0, -1e-8, -1e8, 3.0, 0.0])),
+    ];
+    let mut tri = common::random(&mut rng, 7, 7);
+    for j in 0..7 {
+        for i in j + 1..7 {
+            tri[(i, j)] = 0.0;
+        }
+    }
+    cases.push(("triangular", tri));
+    let mut jordan = DMatrix::<f64>::identity(6, 6) * -2.0;
+    for i in 0..5 {
+        jordan[(i, i + 1)] = 1.0;
+    }
+    cases.push(("jordan", jordan));
+    // Graded: entries 1e-8..1e8 (a_ij = m_ij 10^(i-j) scaled), eigenvalues those of m.
+    let m = common::stable(&mut rng, 9, 1);
+    let graded = DMatrix::from_fn(9, 9, |i, j| {
+        m[(i, j)] * 10f64.powi(2 * (i as i32 - j as i32))
+    });
+    cases.push(("graded 1e-16..1e16", graded));
+    for (name, a) in &cases {
+        let n = a.nrows();
+        for s in both(a) {
+            let (e, o) = backward(a, &s);
+            assert!(e <= 100.0 * n as f64 * EPS, "{name}: backward error {e:e}");
+            assert!(o <= 50.0 * n as f64 * EPS, "{name}: ‖UᵀU − I‖ = {o:e}");
+            assert!(s
+                .eigenvalues()
+                .iter()
+                .all(|z| z.re.is_finite() && z.im.is_finite()));
+            let tr: f64 = s.eigenvalues_re().iter().sum();
+            assert!(
+                (tr - a.trace()).abs() <= 1e-12 * a.norm().max(1.0) * n as f64,
+                "{name}: trace {tr} vs {}",
+                a.trace()
+            );
+        }
+    }
+    // The diagonal case is already balanced: scaling stays exactly one.
+    let s = RealSchur::new_balanced(&cases[1].1).unwrap();
+    assert!(s.is_balanced());
+    let mut e: Vec<f64> = s.eigenvalues_re().to_vec();
+    e.sort_by(f64::total_cmp);
+    assert_eq!(e, vec![-1e8, -1.0, -1e-8, 0.0, 3.0]);
+}
+
+#[test]
+fn lyapunov_on_zero_and_marginal_matrices_is_singular() {
+    // λ_i + λ_j = 0 for the zero matrix and for a zero eigenvalue anywhere; both solvers, both
+    // factorizations.
+    for a in [
+        DMatrix::<f64>::zeros(4, 4),
+        diag(&[-1.0, 0.0, -2.0]),
+        dmatrix![0.0, 1.0; 0.0, 0.0], // double integrator (Jordan block at 0)
+        dmatrix![0.0, 5.0; -5.0, 0.0], // undamped oscillator ±5i
+        dmatrix![-1e-300, 0.0; 0.0, -1.0], // λ ~ −1e-300: below n ε ‖T‖
+    ] {
+        let n = a.nrows();
+        for s in both(&a) {
+            for r in [
+                s.solve_lyapunov(&DMatrix::identity(n, n)),
+                s.solve_lyapunov_adjoint(&DMatrix::identity(n, n)),
+            ] {
+                assert!(
+                    matches!(r, Err(LtiError::SingularLyapunov { .. })),
+                    "{a}: {r:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn lyapunov_on_diagonal_matches_closed_form() {
+    // A = diag(a_i): X_ij = −Q_ij / (a_i + a_j), including a spread 1e-6..1e6.
+    let a = [-1e-6, -1e-3, -1.0, -7.0, -1e4, -1e6];
+    let n = a.len();
+    let mut rng = common::rng(5);
+    let q = common::psd(&mut rng, n, n);
+    let exact = DMatrix::from_fn(n, n, |i, j| -q[(i, j)] / (a[i] + a[j]));
+    for s in both(&diag(&a)) {
+        for x in [
+            s.solve_lyapunov(&q).unwrap(),
+            s.solve_lyapunov_adjoint(&q).unwrap(),
+        ] {
+            // componentwise: each entry to ~machine precision
+            for i in 0..n {
+                for j in 0..n {
+                    let e = (x[(i, j)] - exact[(i, j)]).abs() / exact[(i, j)].abs();
+                    assert!(e < 1e-13, "X[{i},{j}] = {} vs {}", x[(i, j)], exact[(i, j)]);
+                }
+            }
+        }
+    }
+}
+
+/// A known limit of the normwise singularity test (`|λi + λj| ≤ n ε ‖T‖_F`): eigenvalues
+/// spanning 1e-8..1e8 make the operator's normwise condition number ~1e16, and the equation is
+/// reported singular even though it is diagonal and exactly solvable componentwise.
+#[test]
+fn stiff_spread_beyond_1e16_is_reported_singular() {
+    let a = diag(&[-1e-8, -1.0, -1e8]);
+    for s in both(&a) {
+        match s.solve_lyapunov(&DMatrix::identity(3, 3)) {
+            Err(LtiError::SingularLyapunov { sum, tol, .. }) => assert!(sum <= tol),
+            other => panic!("expected SingularLyapunov, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn lyapunov_on_triangular_and_jordan_matches_kronecker() {
+    let mut rng = common::rng(17);
+    let mut cases = Vec::new();
+    for n in [3usize, 6] {
+        let mut t = common::random(&mut rng, n, n);
+        for j in 0..n {
+            t[(j, j)] = -0.2 - (j as f64);
+            for i in j + 1..n {
+                t[(i, j)] = 0.0;
+            }
+        }
+        cases.push(t);
+    }
+    for n in [2usize, 4, 7] {
+        // Jordan block at −0.5 (defective: one eigenvector), and its transpose.
+        let mut j = DMatrix::<f64>::identity(n, n) * -0.5;
+        for i in 0..n - 1 {
+            j[(i, i + 1)] = 1.0;
+        }
+        cases.push(j.transpose());
+        cases.push(j);
+    }
+    for a in &cases {
+        let n = a.nrows();
+        let q = common::psd(&mut rng, n, 2) + DMatrix::identity(n, n);
+        let xref = common::kron_lyapunov(a, &q);
+        let kref = common::kron_lyapunov(&a.transpose(), &q);
+        for s in both(a) {
+            let x = s.solve_lyapunov(&q).unwrap();
+            let k = s.solve_lyapunov_adjoint(&q).unwrap();
+            assert!(max_rel(&x, &xref) < 1e-10, "{a}: {:e}", max_rel(&x, &xref));
+            assert!(max_rel(&k, &kref) < 1e-10, "{a}: {:e}", max_rel(&k, &kref));
+        }
+    }
+    // 2x2 Jordan block closed form: A = [−a 1; 0 −a], Q = I:
+    // X = [ (2a² + 1)/(4a³)  1/(4a²) ; 1/(4a²)  1/(2a) ]
+    for a in [1e-3, 0.5, 2.0, 1e3] {
+        let x = solve_lyapunov(&dmatrix![-a, 1.0; 0.0, -a], &DMatrix::identity(2, 2)).unwrap();
+        let want = dmatrix![(2.0 * a * a + 1.0) / (4.0 * a * a * a), 1.0 / (4.0 * a * a);
+                            1.0 / (4.0 * a * a), 1.0 / (2.0 * a)];
+        assert!(max_rel(&x, &want) < 1e-12, "a = {a}: {x} vs {want}");
+    }
+}
+
+/// A badly scaled realization (`T M T⁻¹`, entries 1e-8..1e8) of the same transfer function has
+/// the same H2 norm. Measured: the unbalanced factorization loses digits in the small Gramian
+/// entries and with them the trace `C P Cᵀ` of eq. (19) (relative errors 7e-8, 3e-4, ... for
+/// n = 4, 12, 28); balanced it stays near ε — which is why `h2_norm*` balance.
+#[test]
+fn h2_norm_is_invariant_under_bad_state_scaling() {
+    let mut rng = common::rng(2027);
+    for n in [4usize, 12, 28] {
+        let m = common::stable(&mut rng, n, 1);
+        let b = common::random(&mut rng, n, 2);
+        let c = common::random(&mut rng, 3, n);
+        let reference =
+            h2_norm_squared(&StateSpace::strictly_proper(m.clone(), b.clone(), c.clone()).unwrap())
+                .unwrap();
+        let d: Vec<f64> = (0..n)
+            .map(|k| 10f64.powf(-4.0 + 8.0 * k as f64 / (n - 1) as f64))
+            .collect();
+        let a = DMatrix::from_fn(n, n, |i, j| d[i] * m[(i, j)] / d[j]);
+        let bs = DMatrix::from_fn(n, 2, |i, j| d[i] * b[(i, j)]);
+        let cs = DMatrix::from_fn(3, n, |i, j| c[(i, j)] / d[j]);
+        let library = h2_norm_squared(
+            &StateSpace::strictly_proper(a.clone(), bs.clone(), cs.clone()).unwrap(),
+        )
+        .unwrap();
+        let trace_with = |s: RealSchur| {
+            let p = s.solve_lyapunov(&(&bs * bs.transpose())).unwrap();
+            (&cs * p * cs.transpose()).trace()
+        };
+        let plain = trace_with(RealSchur::new(&a).unwrap());
+        let balanced = trace_with(RealSchur::new_balanced(&a).unwrap());
+        let rel = |x: f64| (x - reference).abs() / reference;
+        println!(
+            "n = {n}: H2² relative error unbalanced {:.2e}, balanced {:.2e}, h2_norm_squared {:.2e}",
+            rel(plain),
+            rel(balanced),
+            rel(library)
+        );
+        assert!(rel(balanced) < 1e-11, "balanced: {:e}", rel(balanced));
+        assert!(rel(library) < 1e-11, "h2_norm_squared: {:e}", rel(library));
+        // The unbalanced path is finite but may be inaccurate (documents why we balance).
+        assert!(plain.is_finite() && plain >= 0.0);
+    }
+}
+
+/// Oscillators ẍ + 2ζω ẋ + ω² x = w with ζ → 0 (eigenvalue pair summing to −2ζω → 0):
+/// `‖H‖₂² = 1/(4ζω³)` while it is resolvable, then `+∞` or a clear error; never NaN, never
+/// negative. Also rotated by a random orthogonal similarity, so the pair is not already in
+/// standard form.
+#[test]
+fn nearly_marginal_oscillators_give_closed_form_infinity_or_error() {
+    let mut rng = common::rng(99);
+    let q = common::random(&mut rng, 2, 2).qr().q();
+    let mut resolved = 0;
+    let mut refused = 0;
+    for k in 1..=20 {
+        let zeta = 10f64.powi(-k);
+        for omega in [1.0, 50.0] {
+            let a0 = dmatrix![0.0, 1.0; -omega * omega, -2.0 * zeta * omega];
+            let exact = 1.0 / (4.0 * zeta * omega.powi(3));
+            for rotate in [false, true] {
+                let (a, b, c) = if rotate {
+                    (
+                        &q * &a0 * q.transpose(),
+                        &q * dmatrix![0.0; 1.0],
+                        dmatrix![1.0, 0.0] * q.transpose(),
+                    )
+                } else {
+                    (a0.clone(), dmatrix![0.0; 1.0], dmatrix![1.0, 0.0])
+                };
+                let sys = StateSpace::strictly_proper(a, b, c).unwrap();
+                match h2_norm_squared(&sys) {
+                    Ok(j) if j.is_finite() => {
+                        assert!(j >= 0.0, "ζ = {zeta:e}: J = {j}");
+                        // Conditioning ~ 1/ζ: relative error bounded by ~ n ε ‖A‖ / (ζ ω).
+                        let tol = 1e3 * EPS * omega.max(1.0) / zeta + 1e-12;
+                        if tol < 0.1 {
+                            let e = (j - exact).abs() / exact;
+                            assert!(
+                                e < tol,
+                                "ζ = {zeta:e}, ω = {omega}: rel. error {e:e} > {tol:e}"
+                            );
+                        }
+                        resolved += 1;
+                    }
+                    Ok(j) => {
+                        assert_eq!(j, f64::INFINITY);
+                        refused += 1;
+                    }
+                    Err(LtiError::SingularLyapunov { .. }) | Err(LtiError::NonFinite { .. }) => {
+                        refused += 1
+                    }
+                    Err(e) => panic!("ζ = {zeta:e}: unexpected error {e}"),
+                }
+            }
+        }
+    }
+    // ζ down to ~1e-12 is resolvable; ζ = 1e-20 is below ε and cannot be.
+    assert!(resolved >= 40, "only {resolved} resolved");
+    assert!(refused >= 4, "only {refused} refused");
+}
+
+/// Eigenvalues summing to (almost) zero inside a larger, rotated matrix: the cost is finite and
+/// accurate, `+∞`, or `SingularLyapunov` — never NaN or negative; both factorizations agree on
+/// which.
+#[test]
+fn nearly_unstable_real_modes() {
+    let mut rng = common::rng(4);
+    let q = common::random(&mut rng, 5, 5).qr().q();
+    for k in [2, 6, 10, 14, 15, 16, 17, 20, 300] {
+        let eps = 10f64.powi(-k);
+        let l = diag(&[-eps, -1.0, -2.0, -3.0, -4.0]);
+        let a = &q * &l * q.transpose();
+        let b = &q * DMatrix::from_element(5, 1, 1.0);
+        let c = DMatrix::from_element(1, 5, 1.0) * q.transpose();
+        // Diagonal in the rotated basis with unit b, c: J = Σ_ij 1/(−λi − λj) exactly.
+        let lam = [-eps, -1.0, -2.0, -3.0, -4.0];
+        let exact: f64 = lam
+            .iter()
+            .flat_map(|li| lam.iter().map(move |lj| -1.0 / (li + lj)))
+            .sum();
+        let sys = StateSpace::strictly_proper(a, b, c).unwrap();
+        match h2_norm_squared(&sys) {
+            Ok(j) if j.is_finite() => {
+                assert!(j >= 0.0);
+                // The slow eigenvalue is computed to ~ 10 ε ‖A‖ absolute.
+                let tol = 100.0 * EPS / eps + 1e-12;
+                if tol < 0.1 {
+                    let e = (j - exact).abs() / exact;
+                    assert!(
+                        e < tol,
+                        "ε = {eps:e}: J = {j:e} vs {exact:e} (rel. {e:e} > {tol:e})"
+                    );
+                }
+            }
+            Ok(j) => assert_eq!(j, f64::INFINITY),
+            Err(LtiError::SingularLyapunov { .. }) | Err(LtiError::NonFinite { .. }) => {}
+            Err(e) => panic!("ε = {eps:e}: {e}"),
+        }
+    }
+}

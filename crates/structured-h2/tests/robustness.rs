@@ -1,0 +1,191 @@
+//! Optimizer and start-search robustness (issue 8): the BFGS curvature safeguard, the
+//! line-search cap, non-stabilizing and marginal starts, the stabilizing-start search on a
+//! quarter car without dampers, and steps so long that the closed loop overflows.
+
+use lti_core::nalgebra::dmatrix;
+use lti_core::GeneralizedPlant;
+use structured_h2::{
+    find_stabilizing_start, optimize, Evaluator, GainStructure, H2Error, LinearStructure,
+    Objective, Scaling, Settings, StartSearch, Termination, Transform,
+};
+
+/// Quarter car (states `[zs − zu, vs, zu − zr, vu]`, road velocity `w`), suspension force
+/// `u = k d + c ḋ` with `d = zu − zs`; `z = [body acceleration; 30 d; 1e-3 kt (zu − zr)]`.
+fn quarter_car() -> GeneralizedPlant {
+    let (ms, mu, kt) = (250.0, 40.0, 1.6e5);
+    GeneralizedPlant::from_eq14(
+        dmatrix![0.0, 1.0, 0.0, -1.0; 0.0, 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 1.0; 0.0, 0.0, -kt / mu, 0.0],
+        dmatrix![0.0; 0.0; -1.0; 0.0],
+        dmatrix![0.0; 1.0 / ms; 0.0; -1.0 / mu],
+        dmatrix![0.0, 0.0, 0.0, 0.0; 30.0, 0.0, 0.0, 0.0; 0.0, 0.0, 1e-3 * kt, 0.0],
+        dmatrix![1.0 / ms; 0.0; 0.0],
+        dmatrix![-1.0, 0.0, 0.0, 0.0; 0.0, -1.0, 0.0, 1.0],
+    )
+    .unwrap()
+}
+
+fn spring_damper(t: Transform) -> LinearStructure {
+    let mut s = LinearStructure::new(1, 2);
+    s.add("k", t, vec![(0, 0, 1.0)]).unwrap();
+    s.add("c", t, vec![(0, 1, 1.0)]).unwrap();
+    s
+}
+
+/// `J(x) = 1 + x⁴/4 − x²/2` (minima at ±1): concave for |x| < 1/√3, where an Armijo-only step
+/// (line search capped at 2 evaluations) has `yᵀs < 0` and the BFGS update must be skipped.
+struct DoubleWell {
+    s: LinearStructure,
+    costs: usize,
+}
+
+impl Objective for DoubleWell {
+    fn structure(&self) -> &dyn GainStructure {
+        &self.s
+    }
+    fn cost(&mut self, t: &[f64]) -> structured_h2::Result<f64> {
+        self.costs += 1;
+        let x = t[0];
+        Ok(1.0 + x.powi(4) / 4.0 - x * x / 2.0)
+    }
+    fn cost_and_gradient(&mut self, t: &[f64], g: &mut [f64]) -> structured_h2::Result<f64> {
+        let x = t[0];
+        g[0] = x.powi(3) - x;
+        self.cost(t)
+    }
+    fn spectral_abscissa(&mut self, _t: &[f64]) -> structured_h2::Result<f64> {
+        Ok(-1.0)
+    }
+}
+
+#[test]
+fn curvature_safeguard_skips_updates_in_concave_regions() {
+    let mut s = LinearStructure::new(1, 1);
+    s.add("x", Transform::Free, vec![(0, 0, 1.0)]).unwrap();
+    let mut obj = DoubleWell { s, costs: 0 };
+    let mut st = Settings::default();
+    st.scaling = Scaling::Unit;
+    st.initial_step = 0.01;
+    st.max_line_search_evaluations = 2;
+    let out = optimize(&mut obj, &[0.02], &st).unwrap();
+    assert!(out.skipped_updates >= 1, "no update skipped: {out:?}");
+    // Still ends at the minimum x = 1 (J = 3/4), monotonically.
+    assert!(
+        (out.theta[0] - 1.0).abs() < 1e-6,
+        "{:?} {:?}",
+        out.theta,
+        out.termination
+    );
+    assert!((out.cost - 0.75).abs() < 1e-12);
+    for w in out.history.windows(2) {
+        assert!(w[1].cost <= w[0].cost * (1.0 + 1e-12));
+    }
+    // The line-search cap: at most two line searches (quasi-Newton, then steepest descent) of
+    // at most `cap` trial points per iteration, plus the start.
+    let cap = st.max_line_search_evaluations;
+    assert!(
+        out.evaluations <= 1 + 2 * cap * (out.iterations + 1),
+        "{}",
+        out.evaluations
+    );
+    assert_eq!(out.evaluations, obj.costs);
+}
+
+/// An undamped quarter car (c = 0) is marginally stable (eigenvalues on the imaginary axis):
+/// the optimizer refuses the start with `NotStabilizing`; zero spring and damper likewise.
+#[test]
+fn marginal_and_unstable_starts_are_not_stabilizing() {
+    let plant = quarter_car();
+    let s = spring_damper(Transform::Square);
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    for values in [[2.0e4, 0.0], [0.0, 0.0], [0.0, 1.5e3]] {
+        let theta = s.theta_from_values(&values).unwrap();
+        let j = ev.cost(&theta).unwrap();
+        assert_eq!(j, f64::INFINITY, "{values:?}");
+        match optimize(&mut ev, &theta, &Settings::default()) {
+            Err(H2Error::NotStabilizing { abscissa }) => {
+                assert!(abscissa.abs() < 1e-6, "{values:?}: abscissa {abscissa:e}")
+            }
+            other => panic!("{values:?}: expected NotStabilizing, got {other:?}"),
+        }
+    }
+    // A destabilizing (negative) damper with the free transform: clearly unstable.
+    let sf = spring_damper(Transform::Free);
+    let mut ev = Evaluator::new(&plant, &sf).unwrap();
+    match optimize(&mut ev, &[2.0e4, -1.5e3], &Settings::default()) {
+        Err(e @ H2Error::NotStabilizing { .. }) => {
+            assert!(e.to_string().contains("find_stabilizing_start"), "{e}");
+        }
+        other => panic!("expected NotStabilizing, got {other:?}"),
+    }
+}
+
+/// All-zero (and negative) dampers: `find_stabilizing_start` finds a damped start, from which the
+/// optimizer converges to the same optimum as from the nominal start.
+#[test]
+fn stabilizing_start_for_a_quarter_car_without_dampers() {
+    let plant = quarter_car();
+    let s = spring_damper(Transform::Free);
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let reference = optimize(&mut ev, &[2.0e4, 1.5e3], &Settings::default()).unwrap();
+    assert_eq!(reference.termination, Termination::GradientTolerance);
+    for start in [[2.0e4, 0.0], [2.0e4, -500.0], [0.0, 0.0]] {
+        assert!(ev.spectral_abscissa(&start).unwrap() >= -1e-9, "{start:?}");
+        let found = find_stabilizing_start(&mut ev, &start, &StartSearch::default()).unwrap();
+        assert!(found.abscissa <= -1e-3, "{found:?}");
+        assert!(found.evaluations <= StartSearch::default().max_evaluations);
+        assert!((ev.spectral_abscissa(&found.theta).unwrap() - found.abscissa).abs() < 1e-12);
+        let out = optimize(&mut ev, &found.theta, &Settings::default()).unwrap();
+        assert!(
+            out.termination.is_converged(),
+            "{start:?}: {:?}",
+            out.termination
+        );
+        let rel = (out.cost - reference.cost).abs() / reference.cost;
+        assert!(
+            rel < 1e-9,
+            "{start:?}: J = {} vs {}",
+            out.cost,
+            reference.cost
+        );
+    }
+    // With the θ² transform the search starts at a point where the damper's derivative is zero;
+    // Nelder–Mead does not need derivatives.
+    let sq = spring_damper(Transform::Square);
+    let mut ev = Evaluator::new(&plant, &sq).unwrap();
+    let theta = sq.theta_from_values(&[2.0e4, 0.0]).unwrap();
+    let found = find_stabilizing_start(&mut ev, &theta, &StartSearch::default()).unwrap();
+    assert!(found.abscissa <= -1e-3);
+    assert!(ev.cost(&found.theta).unwrap().is_finite());
+    // The evaluation cap is honoured when no stabilizing point exists nearby reachable.
+    let mut opts = StartSearch::default();
+    opts.max_evaluations = 3;
+    match find_stabilizing_start(&mut ev, &sq.theta_from_values(&[0.0, 0.0]).unwrap(), &opts) {
+        Ok(f) => assert!(f.evaluations <= 3 && f.abscissa <= -1e-3),
+        Err(H2Error::NoStabilizingStart {
+            evaluations,
+            best_abscissa,
+        }) => {
+            assert!(evaluations <= 3 + 2, "{evaluations}");
+            assert!(best_abscissa.is_finite());
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// First steps so long that the closed loop overflows (`θ ~ 1e200`): the trial points count as
+/// `+∞`, the line search backtracks, and the run ends normally.
+#[test]
+fn overflowing_trial_steps_are_rejected() {
+    let plant = quarter_car();
+    let s = spring_damper(Transform::Square);
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let theta0 = s.theta_from_values(&[2.0e4, 1.5e3]).unwrap();
+    for huge in [1e10, 1e100, 1e200] {
+        let mut st = Settings::default();
+        st.initial_step = huge;
+        let out = optimize(&mut ev, &theta0, &st).unwrap();
+        assert!(out.cost.is_finite() && out.cost >= 0.0, "{huge:e}: {out:?}");
+        assert!(out.history.iter().all(|h| h.cost.is_finite()));
+        assert!(out.cost <= ev.cost(&theta0).unwrap());
+    }
+}
