@@ -134,7 +134,7 @@ pub enum H2Error {
     #[error("unsupported plant: {0}")]
     UnsupportedPlant(String),
     /// The starting point does not stabilize the closed loop (`Ac` not Hurwitz).
-    #[error("the starting parameters do not stabilize the closed loop: spectral abscissa {abscissa:e} >= 0 (try `find_stabilizing_start`)")]
+    #[error("the starting parameters do not stabilize the closed loop: spectral abscissa {abscissa:e} is not safely below 0 (unstable or marginal; try `find_stabilizing_start`)")]
     NotStabilizing {
         /// Largest real part of the closed-loop eigenvalues at the start.
         abscissa: f64,

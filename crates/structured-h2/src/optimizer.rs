@@ -44,13 +44,19 @@
 //! sweep this needs 227 evaluations instead of 494 (θ only) or 698 (cold starts).
 //!
 //! ## Iteration 0
-//! The start is evaluated with its gradient; a non-stabilizing start is
-//! [`H2Error::NotStabilizing`] (use [`crate::find_stabilizing_start`] first).
+//! The start is evaluated with its gradient; a non-stabilizing start (infinite cost and spectral
+//! abscissa `≥ −`[`MARGINAL_ABSCISSA`]) is [`H2Error::NotStabilizing`] (use
+//! [`crate::find_stabilizing_start`] first).
 
 use crate::evaluator::Objective;
 use crate::{H2Error, Result};
 use nalgebra::DMatrix;
 use std::time::{Duration, Instant};
+
+/// A start whose cost is infinite and whose spectral abscissa is above `−√ε ≈ −1.5e-8` (1/s)
+/// is reported as [`H2Error::NotStabilizing`] (marginal: eigenvalues on the imaginary axis up to
+/// rounding) rather than as an unsupported plant.
+pub const MARGINAL_ABSCISSA: f64 = 1.4901161193847656e-8;
 
 /// How the optimization variables are scaled: `θ_i = s_i ξ_i`.
 #[derive(Debug, Clone, PartialEq)]
@@ -660,7 +666,9 @@ pub fn optimize_with_observer(
     let mut f = objective.cost_and_gradient(theta0, &mut g_theta)?;
     if !f.is_finite() {
         let abscissa = objective.spectral_abscissa(theta0)?;
-        if abscissa >= 0.0 {
+        // An abscissa of −1e-17 is a marginal loop that rounding put on the stable side (e.g.
+        // an undamped oscillator): not a usable start either.
+        if abscissa >= -MARGINAL_ABSCISSA {
             return Err(H2Error::NotStabilizing { abscissa });
         }
         return Err(H2Error::UnsupportedPlant(format!(

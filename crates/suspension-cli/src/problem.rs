@@ -318,12 +318,20 @@ impl Problem {
                     self.source
                 );
             }
-            let found = structured_h2::find_stabilizing_start(
-                obj,
-                &start,
-                &structured_h2::StartSearch::default(),
-            )
-            .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
+            // Ask for a well-damped start first (abscissa ≤ −1 1/s): from a barely stable one
+            // (the default target −1e-3) BFGS can slide to the stability boundary k → 0 and
+            // stop there (crates/structured-h2/tests/robustness.rs); fall back to the default.
+            let mut demanding = structured_h2::StartSearch::default();
+            demanding.target = -1.0;
+            let found = structured_h2::find_stabilizing_start(obj, &start, &demanding)
+                .or_else(|_| {
+                    structured_h2::find_stabilizing_start(
+                        obj,
+                        &start,
+                        &structured_h2::StartSearch::default(),
+                    )
+                })
+                .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
             start = found.theta;
         }
         structured_h2::optimize_with_observer(obj, &start, &self.settings, observer)
