@@ -26,6 +26,7 @@ fn cases() -> u32 {
 /// Parses and assembles; on success evaluates the start when `evaluate`. Every error must name
 /// the source.
 fn run_config(text: &str, evaluate: bool) -> Result<(), TestCaseError> {
+    let trace = std::env::var_os("FUZZ_TRACE").is_some();
     let loaded = match parse(text, "fuzz") {
         Ok(l) => l,
         Err(e) => {
@@ -39,6 +40,9 @@ fn run_config(text: &str, evaluate: bool) -> Result<(), TestCaseError> {
     };
     match Problem::from_config(&loaded) {
         Ok(p) => {
+            if trace {
+                eprintln!("TRACE problem ok");
+            }
             prop_assert!(!p.points.is_empty());
             prop_assert!(p
                 .points
@@ -54,6 +58,9 @@ fn run_config(text: &str, evaluate: bool) -> Result<(), TestCaseError> {
         }
         Err(e) => {
             let m = format!("{e:#}");
+            if trace {
+                eprintln!("TRACE problem err: {}", m.lines().next().unwrap_or(""));
+            }
             prop_assert!(m.contains("fuzz"), "error does not name the source: {m}");
         }
     }
@@ -203,7 +210,10 @@ fn mutated_config() -> impl Strategy<Value = String> {
 /// An inline vehicle with random numbers (valid structure, arbitrary values).
 fn random_vehicle() -> impl Strategy<Value = String> {
     (
-        proptest::collection::vec(number(), 10),
+        proptest::collection::vec(
+            prop_oneof![12 => (1.0f64..1e6).prop_map(|v| format!("{v:?}")), 1 => number()],
+            10,
+        ),
         any::<bool>(),
         0usize..=8,
     )
@@ -370,7 +380,8 @@ proptest! {
         let (p, _pf) = match parse_plant(&plant, "fuzz.json") {
             Ok(x) => x,
             Err(e) => {
-                prop_assert!(format!("{e:#}").contains("fuzz.json"));
+                let m = format!("{e:#}");
+                prop_assert!(m.contains("fuzz.json"), "{}", m);
                 return Ok(());
             }
         };
@@ -386,7 +397,10 @@ proptest! {
                     Err(e) => prop_assert!(!e.to_string().is_empty()),
                 }
             }
-            Err(e) => prop_assert!(format!("{e:#}").contains("s.json")),
+            Err(e) => {
+                let m = format!("{e:#}");
+                prop_assert!(m.contains("s.json"), "{}", m);
+            }
         }
     }
 }
