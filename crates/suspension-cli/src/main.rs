@@ -3,7 +3,11 @@
 //! With no arguments it runs the paper's example and prints Table 3 and eq. (39) beside the
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
-use suspension_cli::{config, output, paper, plantcmd, problem, report};
+mod freqresp;
+mod simulate;
+mod sweep;
+
+use suspension_cli::{config, output, paper, plantcmd, plot, problem, report};
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
@@ -82,6 +86,12 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Figures 4-7: optimal, nominal and fixed designs across vehicle speeds (CSV, JSON, SVG/PNG).
+    Sweep(sweep::Args),
+    /// Figure 8: frequency responses from each road track to the weighted seat acceleration and roll rate.
+    Freqresp(freqresp::Args),
+    /// Time-domain run over a random road from the same spectrum; sample RMS vs the H2 prediction.
+    Simulate(simulate::Args),
     /// List the built-in vehicle presets.
     Presets,
     /// Print a complete, commented configuration for a preset.
@@ -138,8 +148,10 @@ fn run(cli: Cli) -> Result<()> {
             let d = problem.optimize("optimized", &problem.theta0, &mut |_| {})?;
             if let Some(o) = &d.outcome {
                 if !o.termination.is_converged() {
+                    let g = o.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     eprintln!(
-                        "warning: the optimizer stopped without meeting the gradient tolerance ({:?}); the best point found is reported",
+                        "note: the optimizer stopped on {:?} before meeting the gradient tolerance \
+                         (max |dJ/dθ| = {g:.2e}); the best point found is reported",
                         o.termination
                     );
                 }
@@ -215,6 +227,9 @@ fn run(cli: Cli) -> Result<()> {
                 write_json(&p, &doc)?;
             }
         }
+        Command::Sweep(args) => sweep::run(&args)?,
+        Command::Freqresp(args) => freqresp::run(&args)?,
+        Command::Simulate(args) => simulate::run(&args)?,
         Command::Presets => {
             for (name, summary) in vehicle_models::preset_list() {
                 println!("{name:<18} {summary}");
