@@ -7,6 +7,7 @@
 //! against 5e-16 and 2e-15 balanced. Balancing is an exact power-of-two diagonal similarity
 //! costing O(n²) per sweep.
 
+use crate::check;
 use crate::error::Result;
 use crate::schur::RealSchur;
 use crate::statespace::StateSpace;
@@ -34,7 +35,8 @@ pub fn observability_gramian(sys: &StateSpace) -> Result<DMatrix<f64>> {
 ///
 /// Returns `Ok(f64::INFINITY)` when `A` is not stable (spectral abscissa ≥ 0) or `D ≠ 0`
 /// (Theorem 1: the norm is infinite); errors are reserved for numerical breakdown (Schur
-/// iteration cap, singular Lyapunov equation). A static gain with `D = 0` has norm `0`.
+/// iteration cap, singular Lyapunov equation, a Gramian or `C P Cᵀ` overflowing f64:
+/// [`crate::LtiError::NonFinite`]). A static gain with `D = 0` has norm `0`.
 ///
 /// ```
 /// use lti_core::{h2_norm, StateSpace};
@@ -64,7 +66,19 @@ pub fn h2_norm_squared(sys: &StateSpace) -> Result<f64> {
         return Ok(f64::INFINITY);
     }
     let p = schur.solve_lyapunov(&(sys.b() * sys.b().transpose()))?;
-    let j = (sys.c() * p * sys.c().transpose()).trace();
+    let y = sys.c() * p * sys.c().transpose();
+    // With entries near f64::MAX the product overflows (∞, or ∞ − ∞ = NaN, which `max(0.0)`
+    // would silently turn into 0): an error, not a number.
+    check::finite("C P Cᵀ (H2 norm overflows f64)", &y)?;
+    let j = y.trace();
+    if !j.is_finite() {
+        return Err(crate::LtiError::NonFinite {
+            what: "trace(C P Cᵀ) (H2 norm overflows f64)",
+            row: 0,
+            col: 0,
+            value: j,
+        });
+    }
     Ok(j.max(0.0))
 }
 
@@ -72,7 +86,8 @@ pub fn h2_norm_squared(sys: &StateSpace) -> Result<f64> {
 /// the input (`P` the controllability Gramian, eq. 20). Its diagonal holds the per-output
 /// variances (mean squares); its trace is [`h2_norm_squared`]. Symmetrized exactly.
 ///
-/// Errors: [`crate::LtiError::NotStable`] when `A` is not stable;
+/// Errors: [`crate::LtiError::NotStable`] when `A` is not stable; [`crate::LtiError::NonFinite`]
+/// when `C P Cᵀ` overflows f64;
 /// [`crate::LtiError::InvalidArgument`] when `D ≠ 0` (white noise through `D` has infinite
 /// variance). A static gain with `D = 0` gives the zero matrix.
 pub fn output_covariance(sys: &StateSpace) -> Result<DMatrix<f64>> {
@@ -90,6 +105,7 @@ pub fn output_covariance(sys: &StateSpace) -> Result<DMatrix<f64>> {
     }
     let p = controllability_gramian(sys)?;
     let y = sys.c() * p * sys.c().transpose();
+    check::finite("C P Cᵀ (output covariance overflows f64)", &y)?;
     Ok((&y + y.transpose()) * 0.5)
 }
 

@@ -346,3 +346,33 @@ fn nearly_unstable_real_modes() {
         }
     }
 }
+
+/// `C P Cᵀ` overflowing: with `C = [1e300, 1e300]` and `P = ½ [1 −0.9; −0.9 0.81]` the product
+/// is `∞ − ∞ = NaN`; the old `j.max(0.0)` turned that into a silent `Ok(0.0)`. Now an error
+/// (found by the 10 000-case fuzz run of `output_covariance`).
+#[test]
+fn overflowing_h2_norm_is_an_error_not_zero() {
+    let sys = StateSpace::strictly_proper(
+        diag(&[-1.0, -1.0]),
+        dmatrix![1.0; -0.9],
+        dmatrix![1e300, 1e300],
+    )
+    .unwrap();
+    for r in [h2_norm_squared(&sys), lti_core::h2_norm(&sys)] {
+        assert!(matches!(r, Err(LtiError::NonFinite { .. })), "{r:?}");
+    }
+    assert!(matches!(
+        lti_core::output_covariance(&sys),
+        Err(LtiError::NonFinite { .. })
+    ));
+    // One step below overflow it is an ordinary number.
+    let sys = StateSpace::strictly_proper(
+        diag(&[-1.0, -1.0]),
+        dmatrix![1.0; -0.9],
+        dmatrix![1e150, 1e150],
+    )
+    .unwrap();
+    let j = h2_norm_squared(&sys).unwrap();
+    let exact = 1e300 * 0.5 * (1.0 - 1.8 + 0.81);
+    assert!((j - exact).abs() <= 1e-12 * exact, "{j:e} vs {exact:e}");
+}

@@ -132,3 +132,38 @@ fn active_sof_gradient_at_30() {
     }
     let _: &DMatrix<f64> = &f0;
 }
+
+/// The evaluator factors `Ac` without balancing; `lti_core::h2_norm_squared` balances. On the
+/// full car (entries spanning ~1e-3..1e5) both must agree to ~1e-10 across the operating range,
+/// i.e. the unbalanced factorization loses nothing measurable on this plant.
+#[test]
+fn evaluator_agrees_with_balanced_h2_across_the_range() {
+    let mut worst = 0.0f64;
+    for (v, n) in [
+        (5.0, 4),
+        (10.0, 4),
+        (20.0, 4),
+        (30.0, 1),
+        (30.0, 4),
+        (30.0, 8),
+        (40.0, 4),
+    ] {
+        let p = plant(v, n);
+        let ps = passive_structure_default(&p.vehicle, Symmetry::LeftRight).unwrap();
+        let theta = ps.structure.theta_from_values(&ps.nominal_values).unwrap();
+        let mut ev = Evaluator::new(&p.plant, &ps.structure).unwrap();
+        let j = ev.cost(&theta).unwrap();
+        let cl = p
+            .plant
+            .close_static(&ps.structure.gain(&theta).unwrap())
+            .unwrap();
+        let jb = lti_core::h2_norm_squared(&cl).unwrap();
+        let rel = (j - jb).abs() / jb;
+        worst = worst.max(rel);
+        assert!(
+            rel < 1e-10,
+            "V = {v}, Padé {n}: evaluator {j} vs balanced {jb} ({rel:e})"
+        );
+    }
+    println!("evaluator (unbalanced) vs balanced H2²: worst relative difference {worst:.2e}");
+}
