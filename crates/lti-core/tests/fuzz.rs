@@ -79,19 +79,15 @@ proptest! {
                 prop_assert!(a.is_square() && a.iter().all(|v| v.is_finite()));
                 prop_assert!(s.eigenvalues().iter().all(|z| z.re.is_finite() && z.im.is_finite()));
                 prop_assert!(s.t().iter().all(|v| v.is_finite()));
-                for r in [s.solve_lyapunov(&q), s.solve_lyapunov_adjoint(&q)] {
-                    if let Ok(x) = r {
-                        prop_assert!(x.iter().all(|v| v.is_finite()), "non-finite X");
-                        prop_assert_eq!(&x, &x.transpose());
-                    }
+                for x in [s.solve_lyapunov(&q), s.solve_lyapunov_adjoint(&q)].into_iter().flatten() {
+                    prop_assert!(x.iter().all(|v| v.is_finite()), "non-finite X");
+                    prop_assert_eq!(&x, &x.transpose());
                 }
             }
             Err(e) => prop_assert!(!e.to_string().is_empty()),
         }
-        for r in [solve_lyapunov(&a, &q), solve_lyapunov_adjoint(&a, &q)] {
-            if let Ok(x) = r {
-                prop_assert!(x.iter().all(|v| v.is_finite()));
-            }
+        for x in [solve_lyapunov(&a, &q), solve_lyapunov_adjoint(&a, &q)].into_iter().flatten() {
+            prop_assert!(x.iter().all(|v| v.is_finite()));
         }
     }
 
@@ -199,12 +195,11 @@ fn freqresp_with_huge_c_returns_nan() {
     let b = dmatrix![0.0, 0.0; 0.0, 2.7468957743475113; 0.0, 0.0];
     let c = dmatrix![0.0, f64::MAX, 0.0];
     let sys = StateSpace::new(a, b, c, DMatrix::zeros(1, 2)).unwrap();
-    match freqresp(&sys, &[-1.269005278159]) {
-        Ok(h) => assert!(
+    if let Ok(h) = freqresp(&sys, &[-1.269005278159]) {
+        assert!(
             h[0].iter().all(|z| !z.re.is_nan() && !z.im.is_nan()),
             "Ok with NaN: {}",
             h[0]
-        ),
-        Err(_) => {}
+        );
     }
 }

@@ -437,7 +437,7 @@ pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
         }
         // Count in floating point first: `(b - a) / h` may be huge or infinite.
         let count = ((b - a) / h + 1e-9).floor() + 1.0;
-        if !(count <= MAX_SPEEDS as f64) {
+        if count.is_nan() || count > MAX_SPEEDS as f64 {
             return Err(bad("more than 100000 speeds"));
         }
         let n = count as usize;
