@@ -1,7 +1,7 @@
 //! Fuzzing the configuration and plant parsers (issue 8) with proptest: no panic, no hang, every
 //! rejection an `Err` whose message names the source (`fuzz`).
 //!
-//! Targets (cases each: `FUZZ_CASES`, default 128; the long run recorded in docs/reliability.md
+//! Targets (cases each: `FUZZ_CASES`, default 256; the long run recorded in docs/reliability.md
 //! is `FUZZ_CASES=10000 cargo test -p suspension-cli --test fuzz`):
 //! - `config::parse` + `Problem::from_config` on (a) arbitrary strings, (b) structured
 //!   mutations of valid configurations (random field names, numbers as TOML literals including
@@ -20,7 +20,7 @@ fn cases() -> u32 {
     std::env::var("FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(128)
+        .unwrap_or(256)
 }
 
 /// Parses and assembles; on success evaluates the start when `evaluate`. Every error must name
