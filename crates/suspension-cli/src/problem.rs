@@ -309,8 +309,29 @@ impl Problem {
         observer: &mut dyn FnMut(&structured_h2::IterationInfo),
     ) -> Result<Outcome> {
         let mut start = theta0.to_vec();
+        let mut settings = self.settings.clone();
+        // θ² parameters starting at exactly 0 sit on a stationary point of the parameterization
+        // (∂J/∂θ = 2θ ∂J/∂k = 0): BFGS could never move them (a full car started with zero
+        // dampers stays undamped). Start them at 1e-3 of the median nonzero |θ| (value 1e-6 of
+        // its square) with the median as their scale.
+        if let Structure::Linear(s) = &self.structure {
+            let zeros: Vec<usize> = (0..start.len())
+                .filter(|&i| start[i] == 0.0 && s.parameters()[i].transform == Transform::Square)
+                .collect();
+            if !zeros.is_empty() {
+                let scales = match &settings.scaling {
+                    structured_h2::optimizer::Scaling::Custom(sc) => sc.clone(),
+                    _ => structured_h2::optimizer::start_scales(&start),
+                };
+                for &i in &zeros {
+                    start[i] = 1e-3 * scales[i];
+                }
+                settings.scaling = structured_h2::optimizer::Scaling::Custom(scales);
+            }
+        }
         let abscissa = obj.spectral_abscissa(&start).map_err(|e| anyhow!("{e}"))?;
-        if abscissa >= 0.0 {
+        // Marginal loops (eigenvalues on the axis up to rounding) count as not stabilizing.
+        if abscissa >= -structured_h2::optimizer::MARGINAL_ABSCISSA {
             if !self.find_stabilizing {
                 bail!(
                     "{}: the start point does not stabilize the closed loop (spectral abscissa {abscissa:.3e} >= 0); \
@@ -334,7 +355,7 @@ impl Problem {
                 .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
             start = found.theta;
         }
-        structured_h2::optimize_with_observer(obj, &start, &self.settings, observer)
+        structured_h2::optimize_with_observer(obj, &start, &settings, observer)
             .map_err(|e| anyhow!("{e}"))
     }
 }
