@@ -73,7 +73,20 @@ impl<'a> TransferEvaluator<'a> {
             }
         };
         let c = sys.c().map(|v| Complex64::new(v, 0.0));
-        Ok(c * x + d)
+        let h = c * x + d;
+        // Entries near f64::MAX can overflow in C x (∞ − ∞ = NaN): an error, never Ok(NaN).
+        if let Some(k) = h
+            .iter()
+            .position(|z| !(z.re.is_finite() && z.im.is_finite()))
+        {
+            return Err(LtiError::NonFinite {
+                what: "H(jω) (overflow in C (jωI − A)⁻¹ B + D)",
+                row: k % h.nrows(),
+                col: k / h.nrows(),
+                value: h[k].re,
+            });
+        }
+        Ok(h)
     }
 }
 

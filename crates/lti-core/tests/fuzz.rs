@@ -111,18 +111,12 @@ proptest! {
         }
         let _ = sys.eigenvalues();
         let _ = sys.dc_gain();
-        // NaN-freedom of H(jω) is only asserted when no product can overflow: with entries near
-        // f64::MAX, `C x` overflows to ∞ − ∞ = NaN (bug in freq.rs, not owned here; see
-        // `freqresp_with_huge_c_returns_nan` below).
-        let moderate = [sys.a(), sys.b(), sys.c(), sys.d()]
-            .iter()
-            .all(|m| m.iter().all(|v| v.abs() < 1e150));
+        // Every Ok result is finite (overflow in C x is an error, see
+        // `freqresp_with_huge_c_is_an_error_not_nan` below).
         if let Ok(hs) = freqresp(&sys, &omegas) {
             prop_assert!(omegas.iter().all(|w| w.is_finite()));
-            if moderate {
-                for h in hs {
-                    prop_assert!(h.iter().all(|z| !z.re.is_nan() && !z.im.is_nan()), "NaN in H(jω)");
-                }
+            for h in hs {
+                prop_assert!(h.iter().all(|z| z.re.is_finite() && z.im.is_finite()), "non-finite H(jω)");
             }
         }
     }
@@ -188,8 +182,7 @@ proptest! {
 /// instead of an error. Fix belongs in `freq.rs` (check the result for finiteness and return
 /// `LtiError::NonFinite`/`InvalidArgument`).
 #[test]
-#[ignore = "bug: freqresp returns Ok(NaN) when C (jωI − A)⁻¹ B overflows (freq.rs, not owned by the reliability helper)"]
-fn freqresp_with_huge_c_returns_nan() {
+fn freqresp_with_huge_c_is_an_error_not_nan() {
     use lti_core::nalgebra::dmatrix;
     let a = dmatrix![0.0, 0.0, 0.0; -0.6150042995742983, 0.0, 0.0; 0.0, 0.0, 0.0];
     let b = dmatrix![0.0, 0.0; 0.0, 2.7468957743475113; 0.0, 0.0];
