@@ -1,5 +1,13 @@
 //! Gramians and the H2 norm of a [`StateSpace`] (Theorem 1 of Zuo & Nayfeh, eqs. 19-21).
+//!
+//! Every function here factors `A` with balancing ([`RealSchur::new_balanced`]): a state
+//! scaling changes neither the norm nor (up to the scaling) the Gramians, but without balancing
+//! a realization with entries spanning 1e-8..1e8 loses digits — measured in
+//! `tests/robustness.rs`: `‖H‖₂²` relative error 7e-8 (n = 4) and 3e-4 (n = 12) unbalanced
+//! against 5e-16 and 2e-15 balanced. Balancing is an exact power-of-two diagonal similarity
+//! costing O(n²) per sweep.
 
+use crate::check;
 use crate::error::Result;
 use crate::schur::RealSchur;
 use crate::statespace::StateSpace;
@@ -27,7 +35,8 @@ pub fn observability_gramian(sys: &StateSpace) -> Result<DMatrix<f64>> {
 ///
 /// Returns `Ok(f64::INFINITY)` when `A` is not stable (spectral abscissa ≥ 0) or `D ≠ 0`
 /// (Theorem 1: the norm is infinite); errors are reserved for numerical breakdown (Schur
-/// iteration cap, singular Lyapunov equation). A static gain with `D = 0` has norm `0`.
+/// iteration cap, singular Lyapunov equation, a Gramian or `C P Cᵀ` overflowing f64:
+/// [`crate::LtiError::NonFinite`]). A static gain with `D = 0` has norm `0`.
 ///
 /// ```
 /// use lti_core::{h2_norm, StateSpace};
@@ -52,12 +61,24 @@ pub fn h2_norm_squared(sys: &StateSpace) -> Result<f64> {
     if sys.n_states() == 0 {
         return Ok(0.0);
     }
-    let schur = RealSchur::new(sys.a())?;
+    let schur = RealSchur::new_balanced(sys.a())?;
     if !schur.is_stable() {
         return Ok(f64::INFINITY);
     }
     let p = schur.solve_lyapunov(&(sys.b() * sys.b().transpose()))?;
-    let j = (sys.c() * p * sys.c().transpose()).trace();
+    let y = sys.c() * p * sys.c().transpose();
+    // With entries near f64::MAX the product overflows (∞, or ∞ − ∞ = NaN, which `max(0.0)`
+    // would silently turn into 0): an error, not a number.
+    check::finite("C P Cᵀ (H2 norm overflows f64)", &y)?;
+    let j = y.trace();
+    if !j.is_finite() {
+        return Err(crate::LtiError::NonFinite {
+            what: "trace(C P Cᵀ) (H2 norm overflows f64)",
+            row: 0,
+            col: 0,
+            value: j,
+        });
+    }
     Ok(j.max(0.0))
 }
 
@@ -65,7 +86,8 @@ pub fn h2_norm_squared(sys: &StateSpace) -> Result<f64> {
 /// the input (`P` the controllability Gramian, eq. 20). Its diagonal holds the per-output
 /// variances (mean squares); its trace is [`h2_norm_squared`]. Symmetrized exactly.
 ///
-/// Errors: [`crate::LtiError::NotStable`] when `A` is not stable;
+/// Errors: [`crate::LtiError::NotStable`] when `A` is not stable; [`crate::LtiError::NonFinite`]
+/// when `C P Cᵀ` overflows f64;
 /// [`crate::LtiError::InvalidArgument`] when `D ≠ 0` (white noise through `D` has infinite
 /// variance). A static gain with `D = 0` gives the zero matrix.
 pub fn output_covariance(sys: &StateSpace) -> Result<DMatrix<f64>> {
@@ -83,11 +105,12 @@ pub fn output_covariance(sys: &StateSpace) -> Result<DMatrix<f64>> {
     }
     let p = controllability_gramian(sys)?;
     let y = sys.c() * p * sys.c().transpose();
+    check::finite("C P Cᵀ (output covariance overflows f64)", &y)?;
     Ok((&y + y.transpose()) * 0.5)
 }
 
 fn stable_schur(sys: &StateSpace) -> Result<RealSchur> {
-    let schur = RealSchur::new(sys.a())?;
+    let schur = RealSchur::new_balanced(sys.a())?;
     if !schur.is_stable() {
         return Err(crate::LtiError::NotStable {
             what: "A",

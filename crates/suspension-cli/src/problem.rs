@@ -14,6 +14,10 @@ use vehicle_models::{
     VehicleDescription, VehiclePlant,
 };
 
+/// Largest Padé order of the wheelbase delay a configuration may ask for
+/// (`shaping_filters::delay::MAX_PADE_ORDER`).
+pub const MAX_PADE_ORDER: usize = shaping_filters::delay::MAX_PADE_ORDER;
+
 /// The gain structure of a problem.
 #[derive(Debug, Clone)]
 pub enum Structure {
@@ -130,6 +134,13 @@ impl Problem {
         let cfg = &loaded.config;
         let vehicle = loaded.vehicle()?;
         let road = &cfg.road;
+        if road.pade_order == 0 || road.pade_order > MAX_PADE_ORDER {
+            bail!(
+                "{src}: `road.pade_order` = {}: must be between 1 and {MAX_PADE_ORDER} (the paper uses \
+                 4; the nominal H2 norm no longer changes above order 6)",
+                road.pade_order
+            );
+        }
         let base_gr = gr_of(&road.class, road.gr, RoadClass::B.gr(), "road")
             .map_err(|e| anyhow!("{src}: {e:#}"))?;
         let spec = PlantSpec {
@@ -298,8 +309,29 @@ impl Problem {
         observer: &mut dyn FnMut(&structured_h2::IterationInfo),
     ) -> Result<Outcome> {
         let mut start = theta0.to_vec();
+        let mut settings = self.settings.clone();
+        // θ² parameters starting at exactly 0 sit on a stationary point of the parameterization
+        // (∂J/∂θ = 2θ ∂J/∂k = 0): BFGS could never move them (a full car started with zero
+        // dampers stays undamped). Start them at 1e-3 of the median nonzero |θ| (value 1e-6 of
+        // its square) with the median as their scale.
+        if let Structure::Linear(s) = &self.structure {
+            let zeros: Vec<usize> = (0..start.len())
+                .filter(|&i| start[i] == 0.0 && s.parameters()[i].transform == Transform::Square)
+                .collect();
+            if !zeros.is_empty() {
+                let scales = match &settings.scaling {
+                    structured_h2::optimizer::Scaling::Custom(sc) => sc.clone(),
+                    _ => structured_h2::optimizer::start_scales(&start),
+                };
+                for &i in &zeros {
+                    start[i] = 1e-3 * scales[i];
+                }
+                settings.scaling = structured_h2::optimizer::Scaling::Custom(scales);
+            }
+        }
         let abscissa = obj.spectral_abscissa(&start).map_err(|e| anyhow!("{e}"))?;
-        if abscissa >= 0.0 {
+        // Marginal loops (eigenvalues on the axis up to rounding) count as not stabilizing.
+        if abscissa >= -structured_h2::optimizer::MARGINAL_ABSCISSA {
             if !self.find_stabilizing {
                 bail!(
                     "{}: the start point does not stabilize the closed loop (spectral abscissa {abscissa:.3e} >= 0); \
@@ -307,15 +339,23 @@ impl Problem {
                     self.source
                 );
             }
-            let found = structured_h2::find_stabilizing_start(
-                obj,
-                &start,
-                &structured_h2::StartSearch::default(),
-            )
-            .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
+            // Ask for a well-damped start first (abscissa ≤ −1 1/s): from a barely stable one
+            // (the default target −1e-3) BFGS can slide to the stability boundary k → 0 and
+            // stop there (crates/structured-h2/tests/robustness.rs); fall back to the default.
+            let mut demanding = structured_h2::StartSearch::default();
+            demanding.target = -1.0;
+            let found = structured_h2::find_stabilizing_start(obj, &start, &demanding)
+                .or_else(|_| {
+                    structured_h2::find_stabilizing_start(
+                        obj,
+                        &start,
+                        &structured_h2::StartSearch::default(),
+                    )
+                })
+                .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
             start = found.theta;
         }
-        structured_h2::optimize_with_observer(obj, &start, &self.settings, observer)
+        structured_h2::optimize_with_observer(obj, &start, &settings, observer)
             .map_err(|e| anyhow!("{e}"))
     }
 }
@@ -531,10 +571,13 @@ fn settings(loaded: &Loaded) -> Result<Settings> {
         s.max_evaluations = n;
     }
     if let Some(t) = o.time_limit {
-        if !(t.is_finite() && t > 0.0) {
-            bail!("`optimizer.time_limit` must be > 0 seconds, got {t}");
-        }
-        s.time_limit = Some(std::time::Duration::from_secs_f64(t));
+        let d = std::time::Duration::try_from_secs_f64(t)
+            .ok()
+            .filter(|_| t > 0.0)
+            .ok_or_else(|| {
+                anyhow!("`optimizer.time_limit` must be finite and > 0 seconds (at most ~5.8e11 years), got {t}")
+            })?;
+        s.time_limit = Some(d);
     }
     s.validate(1).map_err(|e| anyhow!("[optimizer]: {e}"))?;
     Ok(s)
