@@ -442,33 +442,37 @@ fn line_search(
     // within `eps_f` of `f0` is accepted when `σ φ'(0) ≤ φ'(α) ≤ (1 − 2 c1) |φ'(0)|`.
     let eps_f = 1e-12 * f0.abs().max(f64::MIN_POSITIVE);
     let near = |f: f64| f.is_finite() && f <= f0 + eps_f;
+    // Ends the search with the best sufficient-decrease point found so far (`eval_limit`: the
+    // global evaluation cap, rather than the line-search cap, stopped it).
+    macro_rules! give_up {
+        ($eval_limit:expr) => {
+            return Ok(finish_weak(
+                lo_alpha,
+                lo_f,
+                &lo_g_theta,
+                &lo_g_xi,
+                g_theta,
+                g_xi,
+                $eval_limit,
+            ))
+        };
+    }
+    macro_rules! check_budget {
+        () => {
+            if ctx.evaluations >= max_evals {
+                give_up!(true);
+            }
+            if used >= cap {
+                give_up!(false);
+            }
+        };
+    }
 
     // Bracketing phase.
     let mut alpha = alpha0;
     let mut prev_f = f0;
     loop {
-        if ctx.evaluations >= max_evals {
-            return Ok(finish_weak(
-                lo_alpha,
-                lo_f,
-                &lo_g_theta,
-                &lo_g_xi,
-                g_theta,
-                g_xi,
-                true,
-            ));
-        }
-        if used >= cap {
-            return Ok(finish_weak(
-                lo_alpha,
-                lo_f,
-                &lo_g_theta,
-                &lo_g_xi,
-                g_theta,
-                g_xi,
-                false,
-            ));
-        }
+        check_budget!();
         used += 1;
         let f = ctx.phi(xi, p, alpha)?;
         if !armijo(alpha, f) && near(f) {
@@ -527,38 +531,9 @@ fn line_search(
     loop {
         let width = (hi_alpha - lo_alpha).abs();
         if width <= 1e-16 * lo_alpha.abs().max(hi_alpha.abs()) || width == 0.0 {
-            return Ok(finish_weak(
-                lo_alpha,
-                lo_f,
-                &lo_g_theta,
-                &lo_g_xi,
-                g_theta,
-                g_xi,
-                false,
-            ));
+            give_up!(false);
         }
-        if ctx.evaluations >= max_evals {
-            return Ok(finish_weak(
-                lo_alpha,
-                lo_f,
-                &lo_g_theta,
-                &lo_g_xi,
-                g_theta,
-                g_xi,
-                true,
-            ));
-        }
-        if used >= cap {
-            return Ok(finish_weak(
-                lo_alpha,
-                lo_f,
-                &lo_g_theta,
-                &lo_g_xi,
-                g_theta,
-                g_xi,
-                false,
-            ));
-        }
+        check_budget!();
         used += 1;
         let (a, b) = (lo_alpha.min(hi_alpha), lo_alpha.max(hi_alpha));
         let trial = if hi_f.is_finite() {
