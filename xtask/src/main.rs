@@ -4,6 +4,9 @@
 //!   the figures `docs/figures/fig4..fig8.svg` by running the release `suspension` binary.
 //! - `reproduce --check`: regenerates into a temporary folder and fails if the committed files
 //!   differ (stale), listing them.
+//! - `bench [--dry-run]`: runs the criterion benches of `lti-core`, `structured-h2` and the
+//!   end-to-end pipeline, then the scipy reference scripts (which create `benches/.venv`), so
+//!   that the Rust/scipy ratios of docs/performance.md come from one run.
 //!
 //! The numerics are in the `suspension` binary; this program only runs it and writes files.
 
@@ -16,9 +19,11 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
         Some("reproduce") => reproduce(args.iter().any(|a| a == "--check")),
+        Some("bench") => bench(args.iter().any(|a| a == "--dry-run")),
         _ => {
             eprintln!(
-                "usage: cargo xtask <task>\n\ntasks:\n  reproduce [--check]   regenerate docs/reproduction.md and docs/figures (or check they are current)"
+                "usage: cargo xtask <task>\n\ntasks:\n  reproduce [--check]   regenerate docs/reproduction.md and docs/figures (or check they are current)\n  \
+                 bench [--dry-run]     criterion benches, then the scipy reference (same machine, one run)"
             );
             return ExitCode::from(2);
         }
@@ -273,4 +278,83 @@ fn reproduce(check: bool) -> Result<()> {
             stale.join(", ")
         ))
     }
+}
+
+/// Runs every benchmark of docs/performance.md in one go (or prints the commands).
+fn bench(dry_run: bool) -> Result<()> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let crit = ["--", "--warm-up-time", "1", "--measurement-time", "3"];
+    let mut steps: Vec<(String, Vec<String>, Option<PathBuf>)> = Vec::new();
+    for (pkg, bench) in [
+        ("lti-core", "lti_core"),
+        ("structured-h2", "structured_h2"),
+        ("vehicle-models", "pipeline"),
+    ] {
+        let mut a: Vec<String> = ["bench", "-p", pkg, "--bench", bench]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        a.extend(crit.iter().map(|s| s.to_string()));
+        steps.push((cargo.clone(), a, None));
+    }
+    let export = root().join("target").join("pipeline.json");
+    steps.push((
+        cargo.clone(),
+        [
+            "run",
+            "--release",
+            "-q",
+            "-p",
+            "vehicle-models",
+            "--example",
+            "pipeline_export",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        Some(export.clone()),
+    ));
+    steps.push((
+        "python3".into(),
+        vec!["benches/scipy_lyapunov.py".into()],
+        None,
+    ));
+    steps.push((
+        "python3".into(),
+        vec![
+            "benches/scipy_pipeline.py".into(),
+            export.display().to_string(),
+        ],
+        None,
+    ));
+    for (prog, args, stdout_to) in steps {
+        let shown = format!(
+            "{prog} {}{}",
+            args.join(" "),
+            stdout_to
+                .as_ref()
+                .map_or(String::new(), |p| format!(" > {}", p.display()))
+        );
+        println!("$ {shown}");
+        if dry_run {
+            continue;
+        }
+        let mut cmd = Command::new(&prog);
+        cmd.current_dir(root()).args(&args);
+        match stdout_to {
+            Some(path) => {
+                let out = run(&mut cmd)?;
+                std::fs::write(&path, out).map_err(|e| format!("{}: {e}", path.display()))?;
+            }
+            None => {
+                let status = cmd
+                    .status()
+                    .map_err(|e| format!("cannot run {shown}: {e}"))?;
+                if !status.success() {
+                    return Err(format!("`{shown}` failed ({status})"));
+                }
+            }
+        }
+    }
+    Ok(())
 }
