@@ -177,23 +177,42 @@ impl RealSchur {
 }
 
 impl RealSchur {
+    /// Entry `(i, j)` of `Q` moved into balanced coordinates (`A = D Ab D⁻¹`): the direct
+    /// equation needs `D⁻¹ Q D⁻¹`, the adjoint `D Q D`. Identity when not balanced.
+    #[inline]
+    fn balance_in(&self, v: f64, i: usize, j: usize, kind: Kind) -> f64 {
+        if !self.balanced {
+            v
+        } else if kind == Kind::Direct {
+            v / (self.d[i] * self.d[j])
+        } else {
+            v * (self.d[i] * self.d[j])
+        }
+    }
+
+    /// Entry `(i, j)` of the solution moved back out of balanced coordinates (the inverse of
+    /// [`Self::balance_in`]).
+    #[inline]
+    fn balance_out(&self, v: f64, i: usize, j: usize, kind: Kind) -> f64 {
+        if !self.balanced {
+            v
+        } else if kind == Kind::Direct {
+            v * (self.d[i] * self.d[j])
+        } else {
+            v / (self.d[i] * self.d[j])
+        }
+    }
+
     /// `ws.y ← Q̃ = Uᵀ sym(Q) U` (balancing scale applied), dense `U`.
     fn transform_in(&self, q: &DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
         let n = self.n();
         {
             let qs = ws.qs.as_mut_slice();
             let qv = q.as_slice();
-            let d = &self.d;
             for j in 0..n {
                 for i in 0..n {
                     let v = 0.5 * (qv[j * n + i] + qv[i * n + j]);
-                    qs[j * n + i] = if !self.balanced {
-                        v
-                    } else if kind == Kind::Direct {
-                        v / (d[i] * d[j])
-                    } else {
-                        v * (d[i] * d[j])
-                    };
+                    qs[j * n + i] = self.balance_in(v, i, j, kind);
                 }
             }
         }
@@ -207,17 +226,9 @@ impl RealSchur {
         ws.w.gemm(1.0, &ws.y, &self.ut, 0.0);
         x.gemm(1.0, &self.u, &ws.w, 0.0);
         let xs = x.as_mut_slice();
-        let d = &self.d;
         for j in 0..n {
             for i in 0..=j {
-                let mut v = 0.5 * (xs[j * n + i] + xs[i * n + j]);
-                if self.balanced {
-                    if kind == Kind::Direct {
-                        v *= d[i] * d[j];
-                    } else {
-                        v /= d[i] * d[j];
-                    }
-                }
+                let v = self.balance_out(0.5 * (xs[j * n + i] + xs[i * n + j]), i, j, kind);
                 xs[j * n + i] = v;
                 xs[i * n + j] = v;
             }
@@ -232,19 +243,12 @@ impl RealSchur {
         {
             let qs = ws.qs.as_mut_slice();
             let qv = q.as_slice();
-            let d = &self.d;
             for c in 0..n {
                 let j = perm[c];
                 for r in 0..n {
                     let i = perm[r];
                     let v = 0.5 * (qv[j * n + i] + qv[i * n + j]);
-                    qs[c * n + r] = if !self.balanced {
-                        v
-                    } else if kind == Kind::Direct {
-                        v / (d[i] * d[j])
-                    } else {
-                        v * (d[i] * d[j])
-                    };
+                    qs[c * n + r] = self.balance_in(v, i, j, kind);
                 }
             }
         }
@@ -262,18 +266,10 @@ impl RealSchur {
         let perm = self.perm();
         let xp = ws.qs.as_slice();
         let xs = x.as_mut_slice();
-        let d = &self.d;
         for c in 0..n {
             for r in 0..=c {
                 let (i, j) = (perm[r], perm[c]);
-                let mut v = 0.5 * (xp[c * n + r] + xp[r * n + c]);
-                if self.balanced {
-                    if kind == Kind::Direct {
-                        v *= d[i] * d[j];
-                    } else {
-                        v /= d[i] * d[j];
-                    }
-                }
+                let v = self.balance_out(0.5 * (xp[c * n + r] + xp[r * n + c]), i, j, kind);
                 xs[j * n + i] = v;
                 xs[i * n + j] = v;
             }
