@@ -237,19 +237,23 @@ pub fn run(args: &Args) -> Result<()> {
     let mut rows = rows.into_inner().map_err(|_| anyhow!("worker panicked"))?;
     rows.sort_by(|a, b| a.speed.total_cmp(&b.speed));
     let was_interrupted = interrupted.load(Ordering::SeqCst);
+    // Partial or complete, the same files are written (`complete` is recorded in the JSON).
+    let write = |complete: bool| {
+        write_all(
+            args,
+            &meta,
+            &rows,
+            fixed_at,
+            &fixed.values,
+            &template,
+            threads,
+            elapsed,
+            complete,
+        )
+    };
     if let Err(e) = result {
         if !rows.is_empty() {
-            write_all(
-                args,
-                &meta,
-                &rows,
-                fixed_at,
-                &fixed.values,
-                &template,
-                threads,
-                elapsed,
-                false,
-            )?;
+            write(false)?;
             eprintln!(
                 "error during the sweep; {} finished speeds written to {}",
                 rows.len(),
@@ -259,17 +263,7 @@ pub fn run(args: &Args) -> Result<()> {
         return Err(e);
     }
     let complete = !was_interrupted && rows.len() == speeds.len();
-    write_all(
-        args,
-        &meta,
-        &rows,
-        fixed_at,
-        &fixed.values,
-        &template,
-        threads,
-        elapsed,
-        complete,
-    )?;
+    write(complete)?;
     if args.json.as_ref().is_none_or(|p| p.as_os_str() != "-") {
         print!("{}", summary(&meta, &rows));
     }
