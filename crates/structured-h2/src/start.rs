@@ -73,6 +73,16 @@ pub fn find_stabilizing_start(
     }
     objective.structure().gain(theta0)?;
     let mut evals = 0usize;
+    // Stops the search at the first point that meets the target.
+    macro_rules! found {
+        ($theta:expr, $abscissa:expr) => {
+            return Ok(StabilizingStart {
+                theta: $theta,
+                abscissa: $abscissa,
+                evaluations: evals,
+            })
+        };
+    }
     let eval = |obj: &mut dyn Objective, th: &[f64], evals: &mut usize| -> Result<f64> {
         *evals += 1;
         let a = obj.spectral_abscissa(th)?;
@@ -81,11 +91,7 @@ pub fn find_stabilizing_start(
     let a0 = eval(objective, theta0, &mut evals)?;
     let mut best = (theta0.to_vec(), a0);
     if a0 <= options.target {
-        return Ok(StabilizingStart {
-            theta: best.0,
-            abscissa: a0,
-            evaluations: evals,
-        });
+        found!(best.0, a0);
     }
     let mut size = options.initial_size;
     'restart: while evals < options.max_evaluations {
@@ -97,11 +103,7 @@ pub fn find_stabilizing_start(
             v[i] += size * center[i].abs().max(1.0);
             let a = eval(objective, &v, &mut evals)?;
             if a <= options.target {
-                return Ok(StabilizingStart {
-                    theta: v,
-                    abscissa: a,
-                    evaluations: evals,
-                });
+                found!(v, a);
             }
             simplex.push((v, a));
         }
@@ -152,21 +154,13 @@ pub fn find_stabilizing_start(
                 simplex[n] = (v, a);
             };
             if fr <= options.target {
-                return Ok(StabilizingStart {
-                    theta: xr,
-                    abscissa: fr,
-                    evaluations: evals,
-                });
+                found!(xr, fr);
             }
             if fr < simplex[0].1 {
                 let xe = point(-alpha * gamma);
                 let fe = eval(objective, &xe, &mut evals)?;
                 if fe <= options.target {
-                    return Ok(StabilizingStart {
-                        theta: xe,
-                        abscissa: fe,
-                        evaluations: evals,
-                    });
+                    found!(xe, fe);
                 }
                 if fe < fr {
                     accept(xe, fe, &mut simplex);
@@ -180,11 +174,7 @@ pub fn find_stabilizing_start(
                 let xc = point(t);
                 let fc = eval(objective, &xc, &mut evals)?;
                 if fc <= options.target {
-                    return Ok(StabilizingStart {
-                        theta: xc,
-                        abscissa: fc,
-                        evaluations: evals,
-                    });
+                    found!(xc, fc);
                 }
                 if fc < worst.1.min(fr) {
                     accept(xc, fc, &mut simplex);
@@ -197,11 +187,7 @@ pub fn find_stabilizing_start(
                             .collect();
                         let a = eval(objective, &v, &mut evals)?;
                         if a <= options.target {
-                            return Ok(StabilizingStart {
-                                theta: v,
-                                abscissa: a,
-                                evaluations: evals,
-                            });
+                            found!(v, a);
                         }
                         simplex[k] = (v, a);
                     }
