@@ -21,26 +21,16 @@ re-executes itself inside it. It prints, per n, the median and minimum of many t
 BLAS/LAPACK run single-threaded (OPENBLAS_NUM_THREADS=1 etc.), like the Rust benches.
 """
 import os
-import subprocess
 import sys
 import timeit
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-VENV = os.path.join(HERE, ".venv")
 
 
 def ensure_venv():
-    if sys.prefix == VENV or os.environ.get("SCIPY_LYAP_IN_VENV") == "1":
-        return
-    py = os.path.join(VENV, "bin", "python")
-    if not os.path.exists(py):
-        subprocess.check_call([sys.executable, "-m", "venv", VENV])
-        subprocess.check_call([py, "-m", "pip", "install", "--quiet", "numpy", "scipy"])
-    env = dict(os.environ, SCIPY_LYAP_IN_VENV="1")
-    # One thread, like the Rust benches (set before numpy loads OpenBLAS).
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        env.setdefault(var, "1")
-    os.execve(py, [py, os.path.abspath(__file__)] + sys.argv[1:], env)
+    from venv_bootstrap import ensure_venv as bootstrap
+
+    bootstrap(__file__)
 
 
 def inputs(n, seed):
