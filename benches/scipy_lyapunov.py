@@ -24,7 +24,6 @@ import os
 import sys
 import timeit
 
-HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def ensure_venv():
