@@ -20,7 +20,6 @@ re-executes itself inside it. It prints, per n, the median and minimum of many t
   does.
 BLAS/LAPACK run single-threaded (OPENBLAS_NUM_THREADS=1 etc.), like the Rust benches.
 """
-import os
 import sys
 import timeit
 
