@@ -236,7 +236,14 @@ impl RealSchur {
         }
         let cap = self.opts.max_iterations_per_eigenvalue.saturating_mul(n);
         self.block_starts.clear();
-        let nblocks = if self.opts.block_triangular && n > 2 {
+        // A matrix without a single zero entry is irreducible: skip the (branchy) SCC search
+        // after one vectorized pass.
+        let has_zero = self
+            .t
+            .as_slice()
+            .iter()
+            .fold(false, |acc, &x| acc | (x == 0.0));
+        let nblocks = if self.opts.block_triangular && n > 2 && has_zero {
             self.scc.run(self.t.as_slice(), n, &mut self.block_starts)
         } else {
             1
@@ -666,7 +673,8 @@ impl<S: pulp::Simd> pulp::NullaryFnOnce for DenseKernel<'_, S> {
     fn call(self) -> Self::Output {
         let (w1, rest) = self.ws.split_at_mut(self.n);
         let (w2, rest) = rest.split_at_mut(self.n);
-        hessenberg(self.simd, self.h, self.z, self.n, w1, w2);
+        let (w3, rest) = rest.split_at_mut(self.n);
+        hessenberg(self.simd, self.h, self.z, self.n, w1, w2, w3);
         francis(
             self.simd, self.h, self.z, self.n, self.wr, self.wi, self.cap, rest,
         )
@@ -723,7 +731,13 @@ fn factor_dense(
 }
 
 /// Householder reduction of the column-major `n x n` matrix `h` to upper Hessenberg form,
-/// `h ← Qᵀ h Q`, with `u ← Q`. `w` and `v` are scratch vectors of length `n`.
+/// `h ← Qᵀ h Q`, with `u ← Q`. `w`, `v` and `taus` are scratch vectors of length `n`.
+///
+/// `Q = H₀ H₁ ⋯ H_{n−3}` is formed after the reduction by backward accumulation (LAPACK
+/// `dorghr`/`dorg2r`): `H_k` is applied from the left to the trailing block only, where the
+/// partial product is not the identity, which takes 2/3 of the flops of accumulating `Q`
+/// during the reduction. The reflector vectors are kept below the subdiagonal of `h` until
+/// then.
 #[inline(always)]
 fn hessenberg<S: pulp::Simd>(
     simd: S,
@@ -732,6 +746,7 @@ fn hessenberg<S: pulp::Simd>(
     n: usize,
     w: &mut [f64],
     v: &mut [f64],
+    taus: &mut [f64],
 ) {
     u.iter_mut().for_each(|x| *x = 0.0);
     for i in 0..n {
@@ -745,6 +760,7 @@ fn hessenberg<S: pulp::Simd>(
         let colk = &mut h[k * n + k + 1..(k + 1) * n];
         let alpha = colk[0];
         let xnorm = norm2(&colk[1..]);
+        taus[k] = 0.0;
         if xnorm == 0.0 {
             continue;
         }
@@ -753,22 +769,74 @@ fn hessenberg<S: pulp::Simd>(
         let scal = 1.0 / (alpha - beta);
         let v = &mut v[..m];
         v[0] = 1.0;
-        for (vi, &xi) in v[1..].iter_mut().zip(&colk[1..]) {
-            *vi = xi * scal;
+        for (vi, xi) in v[1..].iter_mut().zip(colk[1..].iter_mut()) {
+            *vi = *xi * scal;
+            *xi = *vi; // kept for the accumulation of Q
         }
         colk[0] = beta;
-        colk[1..].iter_mut().for_each(|x| *x = 0.0);
+        taus[k] = tau;
         // Left: H[k+1.., j] -= tau v (vᵀ H[k+1.., j]) for j > k.
-        for col in h[(k + 1) * n..].chunks_exact_mut(n) {
-            let seg = &mut col[k + 1..];
-            let s = -tau * dot::<S>(seg, v);
-            for (x, &vi) in seg.iter_mut().zip(v.iter()) {
-                *x = madd::<S>(s, vi, *x);
-            }
-        }
-        // Right: M[:, k+1..] -= tau (M[:, k+1..] v) vᵀ, for M = H and M = U.
+        reflect_left_cols(simd, &mut h[(k + 1) * n..], n, k + 1, v, tau);
+        // Right: H[:, k+1..] -= tau (H[:, k+1..] v) vᵀ.
         apply_right(simd, h, n, k + 1, v, tau, w);
-        apply_right(simd, u, n, k + 1, v, tau, w);
+    }
+    // Q = H₀ (H₁ (⋯ H_{n−3})): H_k touches rows and columns k+1..n only.
+    for k in (0..n - 2).rev() {
+        let tau = taus[k];
+        if tau == 0.0 {
+            continue;
+        }
+        let m = n - k - 1;
+        let v = &mut v[..m];
+        v[0] = 1.0;
+        v[1..].copy_from_slice(&h[k * n + k + 2..(k + 1) * n]);
+        reflect_left_cols(simd, &mut u[(k + 1) * n..], n, k + 1, v, tau);
+    }
+    for k in 0..n - 2 {
+        h[k * n + k + 2..(k + 1) * n]
+            .iter_mut()
+            .for_each(|x| *x = 0.0);
+    }
+}
+
+/// `(I − τ v vᵀ)` from the left on rows `r0..r0+len(v)` of every column of the column-major
+/// block `cols` (columns of length `n`).
+#[inline(always)]
+fn reflect_left_cols<S: pulp::Simd>(
+    simd: S,
+    cols: &mut [f64],
+    n: usize,
+    r0: usize,
+    v: &[f64],
+    tau: f64,
+) {
+    let (vh, vt) = S::as_simd_f64s(v);
+    for col in cols.chunks_exact_mut(n) {
+        let seg = &mut col[r0..r0 + v.len()];
+        let (sh, st) = S::as_mut_simd_f64s(seg);
+        let mut acc0 = simd.splat_f64s(0.0);
+        let mut acc1 = simd.splat_f64s(0.0);
+        let mut pairs_s = sh.chunks_exact(2);
+        let mut pairs_v = vh.chunks_exact(2);
+        for (x, y) in (&mut pairs_s).zip(&mut pairs_v) {
+            acc0 = simd.mul_add_e_f64s(x[0], y[0], acc0);
+            acc1 = simd.mul_add_e_f64s(x[1], y[1], acc1);
+        }
+        for (x, y) in pairs_s.remainder().iter().zip(pairs_v.remainder()) {
+            acc0 = simd.mul_add_e_f64s(*x, *y, acc0);
+        }
+        let mut d = simd.reduce_sum_f64s(simd.add_f64s(acc0, acc1));
+        for (x, y) in st.iter().zip(vt) {
+            d = madd::<S>(*x, *y, d);
+        }
+        let d = -tau * d;
+        let sd = simd.splat_f64s(d);
+        for (x, y) in sh.iter_mut().zip(vh) {
+            *x = simd.mul_add_e_f64s(sd, *y, *x);
+        }
+        for (x, y) in st.iter_mut().zip(vt) {
+            *x = madd::<S>(d, *y, *x);
+        }
     }
 }
 
@@ -786,7 +854,34 @@ fn apply_right<S: pulp::Simd>(
     let w = &mut w[..n];
     w.iter_mut().for_each(|x| *x = 0.0);
     let cols = &mut m[c0 * n..(c0 + v.len()) * n];
-    for (col, &vl) in cols.chunks_exact(n).zip(v) {
+    // w = M v, four columns per pass over w.
+    let mut quads = cols.chunks_exact(4 * n);
+    let mut vq = v.chunks_exact(4);
+    for (q, vv) in (&mut quads).zip(&mut vq) {
+        let (a, rest) = q.split_at(n);
+        let (b, rest) = rest.split_at(n);
+        let (c, d) = rest.split_at(n);
+        let (wh, wt) = S::as_mut_simd_f64s(w);
+        let (ah, at) = S::as_simd_f64s(a);
+        let (bh, bt) = S::as_simd_f64s(b);
+        let (ch, ct) = S::as_simd_f64s(c);
+        let (dh, dt) = S::as_simd_f64s(d);
+        let (s0, s1) = (simd.splat_f64s(vv[0]), simd.splat_f64s(vv[1]));
+        let (s2, s3) = (simd.splat_f64s(vv[2]), simd.splat_f64s(vv[3]));
+        for ((((y, xa), xb), xc), xd) in wh.iter_mut().zip(ah).zip(bh).zip(ch).zip(dh) {
+            let acc = simd.mul_add_e_f64s(s0, *xa, *y);
+            let acc = simd.mul_add_e_f64s(s1, *xb, acc);
+            let acc = simd.mul_add_e_f64s(s2, *xc, acc);
+            *y = simd.mul_add_e_f64s(s3, *xd, acc);
+        }
+        for ((((y, xa), xb), xc), xd) in wt.iter_mut().zip(at).zip(bt).zip(ct).zip(dt) {
+            let acc = madd::<S>(vv[0], *xa, *y);
+            let acc = madd::<S>(vv[1], *xb, acc);
+            let acc = madd::<S>(vv[2], *xc, acc);
+            *y = madd::<S>(vv[3], *xd, acc);
+        }
+    }
+    for (col, &vl) in quads.remainder().chunks_exact(n).zip(vq.remainder()) {
         axpy(simd, vl, col, w);
     }
     for (col, &vl) in cols.chunks_exact_mut(n).zip(v) {
@@ -806,25 +901,6 @@ fn axpy<S: pulp::Simd>(simd: S, a: f64, x: &[f64], y: &mut [f64]) {
     for (yv, xv) in yt.iter_mut().zip(xt) {
         *yv = madd::<S>(a, *xv, *yv);
     }
-}
-
-/// Dot product with four independent partial sums (so that it vectorizes).
-#[inline(always)]
-fn dot<S: pulp::Simd>(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let ca = a.chunks_exact(4);
-    let cb = b.chunks_exact(4);
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for l in 0..4 {
-            acc[l] = madd::<S>(x[l], y[l], acc[l]);
-        }
-    }
-    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s = madd::<S>(*x, *y, s);
-    }
-    s
 }
 
 fn norm2(x: &[f64]) -> f64 {
