@@ -999,13 +999,17 @@ fn francis<S: pulp::Simd>(
         // Iterate until a 1x1 or 2x2 block splits off at the bottom of the active window.
         loop {
             // Look for a single small subdiagonal element.
+            // (The diagonal entry h(k, k) is carried over from the previous k; h(k-1, k-1)
+            // and h(k, k-1) are adjacent in memory.)
             let mut k = i;
+            let mut dk = h[idx(i, i)];
             while k > l {
-                let hkk1 = h[idx(k, k - 1)].abs();
+                let pair = &h[idx(k - 1, k - 1)..idx(k - 1, k - 1) + 2];
+                let (dk1, hkk1) = (pair[0], pair[1].abs());
                 if hkk1 <= smlnum {
                     break;
                 }
-                let mut tst = h[idx(k - 1, k - 1)].abs() + h[idx(k, k)].abs();
+                let mut tst = dk1.abs() + dk.abs();
                 if tst == 0.0 {
                     if k >= 2 {
                         tst += h[idx(k - 1, k - 2)].abs();
@@ -1027,6 +1031,7 @@ fn francis<S: pulp::Simd>(
                         break;
                     }
                 }
+                dk = dk1;
                 k -= 1;
             }
             l = k;
@@ -1126,15 +1131,17 @@ fn francis<S: pulp::Simd>(
                 v
             };
             let mut m = i - 2;
+            // Rolling window: h(m, m), h(m+1, m+1), h(m+1, m), h(m+2, m+1) are carried over
+            // from the previous m; h(m-1, m-1) and h(m, m-1) are adjacent in memory.
+            let (mut hmm, mut h22) = (h[idx(m, m)], h[idx(m + 1, m + 1)]);
+            let (mut h21, mut h32) = (h[idx(m + 1, m)], h[idx(m + 2, m + 1)]);
             while m > l {
-                let h21 = h[idx(m + 1, m)];
-                let hmm = h[idx(m, m)];
-                let h22 = h[idx(m + 1, m + 1)];
-                let hm1 = h[idx(m - 1, m - 1)].abs() + hmm.abs() + h22.abs();
-                let hsub = h[idx(m, m - 1)].abs();
+                let pair = &h[idx(m - 1, m - 1)..idx(m - 1, m - 1) + 2];
+                let (hm1m1, hmm1) = (pair[0], pair[1]);
+                let hm1 = hm1m1.abs() + hmm.abs() + h22.abs();
+                let hsub = hmm1.abs();
                 let u0 = h21 * h[idx(m, m + 1)] + (hmm - rt1r) * (hmm - rt2r) - rt1i * rt2i;
-                let u12 =
-                    (h21 * (hmm + h22 - rt1r - rt2r)).abs() + (h21 * h[idx(m + 2, m + 1)]).abs();
+                let u12 = (h21 * (hmm + h22 - rt1r - rt2r)).abs() + (h21 * h32).abs();
                 let (h00, h01) = (hsub * u12, u0.abs() * hm1);
                 if !(h00.is_finite() && h01.is_finite() && h01 > SCREEN_MIN && h00 > ulp * h01) {
                     let v = start_vector(h, m);
@@ -1144,6 +1151,7 @@ fn francis<S: pulp::Simd>(
                         break;
                     }
                 }
+                (h22, hmm, h32, h21) = (hmm, hm1m1, h21, hmm1);
                 m -= 1;
             }
             let mut v = start_vector(h, m);
@@ -1183,8 +1191,10 @@ fn francis<S: pulp::Simd>(
                         seg[1] = madd::<S>(sum, t2, seg[1]);
                         seg[2] = madd::<S>(sum, t3, seg[2]);
                     }
-                    // Columns k..k+2, rows 0..=min(k+3, i).
-                    let rmax = (k + 3).min(i) + 1;
+                    // Columns k..k+2, rows 0..=min(k+3, i). The rows below are exact zeros
+                    // (Hessenberg below the bulge, deflated below i) and stay so, so the row
+                    // count is rounded up to whole SIMD vectors to skip the scalar tail.
+                    let rmax = ((k + 3).min(i) + 1).next_multiple_of(4).min(n);
                     cols3(
                         simd,
                         &mut h[k * n..(k + 3) * n],
