@@ -810,32 +810,56 @@ fn reflect_left_cols<S: pulp::Simd>(
     v: &[f64],
     tau: f64,
 ) {
+    let len = v.len();
     let (vh, vt) = S::as_simd_f64s(v);
-    for col in cols.chunks_exact_mut(n) {
-        let seg = &mut col[r0..r0 + v.len()];
-        let (sh, st) = S::as_mut_simd_f64s(seg);
-        let mut acc0 = simd.splat_f64s(0.0);
-        let mut acc1 = simd.splat_f64s(0.0);
-        let mut pairs_s = sh.chunks_exact(2);
-        let mut pairs_v = vh.chunks_exact(2);
-        for (x, y) in (&mut pairs_s).zip(&mut pairs_v) {
-            acc0 = simd.mul_add_e_f64s(x[0], y[0], acc0);
-            acc1 = simd.mul_add_e_f64s(x[1], y[1], acc1);
+    let (nh, nt) = (vh.len(), vt.len());
+    let zero = simd.splat_f64s(0.0);
+    // Two columns per pass (shares the loads of v, halves the loop overhead).
+    let mut pairs = cols.chunks_exact_mut(2 * n);
+    for pair in &mut pairs {
+        let (ca, cb) = pair.split_at_mut(n);
+        let (ah, at) = S::as_mut_simd_f64s(&mut ca[r0..r0 + len]);
+        let (bh, bt) = S::as_mut_simd_f64s(&mut cb[r0..r0 + len]);
+        let (ah, at, bh, bt) = (&mut ah[..nh], &mut at[..nt], &mut bh[..nh], &mut bt[..nt]);
+        let (mut acc_a, mut acc_b) = (zero, zero);
+        for j in 0..nh {
+            acc_a = simd.mul_add_e_f64s(ah[j], vh[j], acc_a);
+            acc_b = simd.mul_add_e_f64s(bh[j], vh[j], acc_b);
         }
-        for (x, y) in pairs_s.remainder().iter().zip(pairs_v.remainder()) {
-            acc0 = simd.mul_add_e_f64s(*x, *y, acc0);
+        let (mut da, mut db) = (simd.reduce_sum_f64s(acc_a), simd.reduce_sum_f64s(acc_b));
+        for j in 0..nt {
+            da = madd::<S>(at[j], vt[j], da);
+            db = madd::<S>(bt[j], vt[j], db);
         }
-        let mut d = simd.reduce_sum_f64s(simd.add_f64s(acc0, acc1));
-        for (x, y) in st.iter().zip(vt) {
-            d = madd::<S>(*x, *y, d);
+        let (da, db) = (-tau * da, -tau * db);
+        let (sa, sb) = (simd.splat_f64s(da), simd.splat_f64s(db));
+        for j in 0..nh {
+            ah[j] = simd.mul_add_e_f64s(sa, vh[j], ah[j]);
+            bh[j] = simd.mul_add_e_f64s(sb, vh[j], bh[j]);
+        }
+        for j in 0..nt {
+            at[j] = madd::<S>(da, vt[j], at[j]);
+            bt[j] = madd::<S>(db, vt[j], bt[j]);
+        }
+    }
+    if let Some(col) = pairs.into_remainder().get_mut(..n) {
+        let (ah, at) = S::as_mut_simd_f64s(&mut col[r0..r0 + len]);
+        let (ah, at) = (&mut ah[..nh], &mut at[..nt]);
+        let mut acc = zero;
+        for j in 0..nh {
+            acc = simd.mul_add_e_f64s(ah[j], vh[j], acc);
+        }
+        let mut d = simd.reduce_sum_f64s(acc);
+        for j in 0..nt {
+            d = madd::<S>(at[j], vt[j], d);
         }
         let d = -tau * d;
         let sd = simd.splat_f64s(d);
-        for (x, y) in sh.iter_mut().zip(vh) {
-            *x = simd.mul_add_e_f64s(sd, *y, *x);
+        for j in 0..nh {
+            ah[j] = simd.mul_add_e_f64s(sd, vh[j], ah[j]);
         }
-        for (x, y) in st.iter_mut().zip(vt) {
-            *x = madd::<S>(d, *y, *x);
+        for j in 0..nt {
+            at[j] = madd::<S>(d, vt[j], at[j]);
         }
     }
 }
@@ -884,7 +908,32 @@ fn apply_right<S: pulp::Simd>(
     for (col, &vl) in quads.remainder().chunks_exact(n).zip(vq.remainder()) {
         axpy(simd, vl, col, w);
     }
-    for (col, &vl) in cols.chunks_exact_mut(n).zip(v) {
+    // M[:, j] -= (tau v_j) w, two columns per pass over w.
+    let (wh, wt) = S::as_simd_f64s(w);
+    let mut pairs = cols.chunks_exact_mut(2 * n);
+    let mut vp = v.chunks_exact(2);
+    for (pair, vv) in (&mut pairs).zip(&mut vp) {
+        let (ca, cb) = pair.split_at_mut(n);
+        let (ah, at) = S::as_mut_simd_f64s(ca);
+        let (bh, bt) = S::as_mut_simd_f64s(cb);
+        let (ah, at) = (&mut ah[..wh.len()], &mut at[..wt.len()]);
+        let (bh, bt) = (&mut bh[..wh.len()], &mut bt[..wt.len()]);
+        let (da, db) = (-tau * vv[0], -tau * vv[1]);
+        let (sa, sb) = (simd.splat_f64s(da), simd.splat_f64s(db));
+        for j in 0..wh.len() {
+            ah[j] = simd.mul_add_e_f64s(sa, wh[j], ah[j]);
+            bh[j] = simd.mul_add_e_f64s(sb, wh[j], bh[j]);
+        }
+        for j in 0..wt.len() {
+            at[j] = madd::<S>(da, wt[j], at[j]);
+            bt[j] = madd::<S>(db, wt[j], bt[j]);
+        }
+    }
+    for (col, &vl) in pairs
+        .into_remainder()
+        .chunks_exact_mut(n)
+        .zip(vp.remainder())
+    {
         axpy(simd, -tau * vl, w, col);
     }
 }
