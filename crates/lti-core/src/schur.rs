@@ -1546,14 +1546,18 @@ fn lanv2(mut a: f64, mut b: f64, mut c: f64, mut d: f64) -> Lanv2 {
 mod tests {
     use super::*;
 
-    /// Dense Hessenberg + Francis through the given instantiation; returns (T, U, iterations).
-    fn dense_with<S: pulp::Simd>(simd: S, a: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, usize) {
+    /// Dense Hessenberg + Francis through the given instantiation; returns (T, U, sorted
+    /// real parts of the eigenvalues).
+    fn dense_with<S: pulp::Simd>(
+        simd: S,
+        a: &DMatrix<f64>,
+    ) -> (DMatrix<f64>, DMatrix<f64>, Vec<f64>) {
         let n = a.nrows();
         let mut h = a.clone();
         let mut z = DMatrix::zeros(n, n);
         let mut ws = vec![0.0; dense_scratch_len(n)];
         let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
-        let its = pulp::NullaryFnOnce::call(DenseKernel {
+        pulp::NullaryFnOnce::call(DenseKernel {
             simd,
             h: h.as_mut_slice(),
             z: z.as_mut_slice(),
@@ -1564,7 +1568,8 @@ mod tests {
             cap: 30 * n,
         })
         .unwrap();
-        (h, z, its)
+        wr.sort_by(f64::total_cmp);
+        (h, z, wr)
     }
 
     fn lcg_matrix(n: usize, seed: u64) -> DMatrix<f64> {
@@ -1579,29 +1584,126 @@ mod tests {
         })
     }
 
+    /// Test matrices for both kernel instantiations: random (orders 1..64), zero, identity,
+    /// a defective Jordan block, a triangular matrix, a graded matrix (entries scaled by
+    /// 2^(i-j)), a Hessenberg matrix with two consecutive tiny subdiagonals (the sweep then
+    /// starts below the top of the active block), a companion matrix of (s+1)...(s+8), and a
+    /// tridiagonal Toeplitz matrix with the closed-form spectrum 2 + 2 cos(kπ/(n+1)); each
+    /// with the expected sorted real parts of the eigenvalues when known.
+    fn kernel_cases() -> Vec<(String, DMatrix<f64>, Option<Vec<f64>>)> {
+        let mut cases = Vec::new();
+        for (n, seed) in [
+            (1, 1),
+            (2, 2),
+            (5, 3),
+            (9, 4),
+            (17, 5),
+            (28, 6),
+            (41, 7),
+            (64, 8),
+        ] {
+            cases.push((format!("random {n}"), lcg_matrix(n, seed), None));
+        }
+        cases.push(("zero".into(), DMatrix::zeros(12, 12), Some(vec![0.0; 12])));
+        cases.push((
+            "identity".into(),
+            DMatrix::identity(12, 12),
+            Some(vec![1.0; 12]),
+        ));
+        let jordan = DMatrix::from_fn(12, 12, |i, j| {
+            if i == j {
+                -2.0
+            } else if j == i + 1 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        cases.push(("jordan".into(), jordan, None));
+        let tri = lcg_matrix(20, 11).upper_triangle();
+        let mut d: Vec<f64> = (0..20).map(|k| tri[(k, k)]).collect();
+        d.sort_by(f64::total_cmp);
+        cases.push(("triangular".into(), tri, Some(d)));
+        let r = lcg_matrix(24, 12);
+        let graded = DMatrix::from_fn(24, 24, |i, j| r[(i, j)] * 2f64.powi(i as i32 - j as i32));
+        cases.push(("graded".into(), graded, None));
+        let mut small = lcg_matrix(30, 13).upper_triangle();
+        for k in 1..30 {
+            small[(k, k - 1)] = if k == 10 || k == 11 { 1e-9 } else { 0.5 };
+        }
+        cases.push(("two small subdiagonals".into(), small, None));
+        // Companion matrix of (s+1)(s+2)...(s+8), coefficients in increasing powers.
+        let mut poly = vec![1.0f64];
+        for r in 1..=8 {
+            let mut next = vec![0.0; poly.len() + 1];
+            for (k, &p) in poly.iter().enumerate() {
+                next[k] += p * r as f64;
+                next[k + 1] += p;
+            }
+            poly = next;
+        }
+        let m = poly.len() - 1;
+        let comp = DMatrix::from_fn(m, m, |i, j| {
+            if i == 0 {
+                -poly[m - 1 - j] / poly[m]
+            } else if i == j + 1 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        cases.push((
+            "companion".into(),
+            comp,
+            Some((1..=8).rev().map(|r| -(r as f64)).collect()),
+        ));
+        let n = 40;
+        let toep = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                2.0
+            } else if i.abs_diff(j) == 1 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let mut e: Vec<f64> = (1..=n)
+            .map(|k| 2.0 + 2.0 * (k as f64 * std::f64::consts::PI / (n + 1) as f64).cos())
+            .collect();
+        e.sort_by(f64::total_cmp);
+        cases.push(("toeplitz".into(), toep, Some(e)));
+        cases
+    }
+
     /// Both instantiations of the kernel (plain scalar and, where the CPU has it, AVX2+FMA)
-    /// give a backward-stable Schur form; the dispatcher picks one of them.
+    /// give a backward-stable Schur form with the right eigenvalues; the dispatcher picks one.
     #[test]
     fn scalar_and_simd_kernels_are_backward_stable() {
-        for (n, seed) in [(1, 1), (2, 2), (5, 3), (9, 4), (17, 5), (28, 6), (41, 7)] {
-            let a = lcg_matrix(n, seed);
+        for (name, a, want) in kernel_cases() {
+            let n = a.nrows();
             let eye = DMatrix::<f64>::identity(n, n);
             let mut runs = vec![dense_with(pulp::Scalar, &a)];
             #[cfg(target_arch = "x86_64")]
             if let Some(v3) = pulp::x86::V3::try_new() {
                 runs.push(v3.vectorize(|| dense_with(v3, &a)));
             }
-            for (t, u, _) in &runs {
-                let res = (u * t * u.transpose() - &a).norm() / a.norm();
+            for (t, u, wr) in &runs {
+                let scale = a.norm().max(f64::MIN_POSITIVE);
+                let res = (u * t * u.transpose() - &a).norm() / scale;
                 let orth = (u.transpose() * u - &eye).norm();
                 assert!(
                     res < 20.0 * n as f64 * f64::EPSILON,
-                    "n = {n}: residual {res:e}"
+                    "{name}: residual {res:e}"
                 );
                 assert!(
                     orth < 20.0 * n as f64 * f64::EPSILON,
-                    "n = {n}: ‖UᵀU − I‖ {orth:e}"
+                    "{name}: ‖UᵀU − I‖ {orth:e}"
                 );
+                if let Some(want) = &want {
+                    for (g, w) in wr.iter().zip(want) {
+                        assert!((g - w).abs() < 1e-9 * (1.0 + w.abs()), "{name}: {g} vs {w}");
+                    }
+                }
                 for j in 0..n {
                     for i in j + 2..n {
                         assert_eq!(t[(i, j)], 0.0);
