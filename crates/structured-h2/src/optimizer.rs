@@ -99,8 +99,14 @@ pub struct Settings {
     pub time_limit: Option<Duration>,
     /// Variable scaling. Default [`Scaling::Start`].
     pub scaling: Scaling,
-    /// Length (in scaled variables, `‖Δξ‖∞`) of the first trial step along steepest descent.
-    /// Default `0.1` (10 % of the starting values).
+    /// Length (in scaled variables, `‖Δξ‖∞`) of the first trial step along steepest descent
+    /// (and after every reset to steepest descent). Default `2.0`: the first trial may change a
+    /// parameter by 200 % of its starting value; a trial that destabilizes the loop or does not
+    /// decrease `J` enough is cut back by the line search, and the first accepted step sets the
+    /// Shanno–Phua scale of the inverse Hessian. Measured from the nominal designs (evaluations
+    /// / iterations): 28-state full car at 30 m/s 17/15 instead of 19/18 with `0.1`; its
+    /// 32-parameter active design 55/53 instead of 115/114; quarter, half and three-axle cars
+    /// 0-20 % fewer evaluations. A small first step gives BFGS a poor first curvature pair.
     pub initial_step: f64,
     /// Sufficient-decrease constant `c1` of the Wolfe conditions. Default `1e-4`.
     pub wolfe_c1: f64,
@@ -126,7 +132,7 @@ impl Default for Settings {
             max_line_search_evaluations: 40,
             time_limit: None,
             scaling: Scaling::Start,
-            initial_step: 0.1,
+            initial_step: 2.0,
             wolfe_c1: 1e-4,
             wolfe_c2: 0.9,
             record_history: true,

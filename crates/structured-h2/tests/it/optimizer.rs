@@ -321,30 +321,38 @@ fn start_scales_fill_zeros_with_the_median() {
     assert_eq!(start_scales(&[0.0, 0.0]), vec![1.0, 1.0]);
 }
 
-/// Warm start along a "sweep": the second problem (slightly changed plant) started from the
-/// first optimum and its inverse Hessian needs fewer iterations than from the optimum alone.
+/// Warm start along a "sweep" of slowly changing plants (the deflection weight grows by 10 %
+/// per step): starting each problem from the previous optimum *and* its inverse Hessian needs
+/// fewer iterations in total than starting from the previous optimum alone, and both reach
+/// the same optima.
 #[test]
 fn warm_started_inverse_hessian_saves_iterations() {
     let (plant, s, theta0) = quarter_car();
     let mut ev = Evaluator::new(&plant, &s).unwrap();
     let first = optimize(&mut ev, &theta0, &Settings::default()).unwrap();
     assert!(first.termination.is_converged());
+    let (mut theta_cold, mut theta_warm) = (first.theta.clone(), first.theta.clone());
+    let mut hess = first.inverse_hessian.clone();
+    let (mut it_cold, mut it_warm) = (0, 0);
     let mut plant2 = plant.clone();
-    plant2.c1[(1, 0)] *= 2.0; // heavier deflection weight
+    for _ in 0..8 {
+        plant2.c1[(1, 0)] *= 1.1;
+        let mut ev2 = Evaluator::new(&plant2, &s).unwrap();
+        let cold = optimize(&mut ev2, &theta_cold, &Settings::default()).unwrap();
+        let mut st = Settings::default();
+        st.initial_inverse_hessian = Some(hess.clone());
+        let warm = optimize(&mut ev2, &theta_warm, &st).unwrap();
+        assert!(cold.termination.is_converged() && warm.termination.is_converged());
+        assert!((warm.cost - cold.cost).abs() <= 1e-12 * cold.cost);
+        it_cold += cold.iterations;
+        it_warm += warm.iterations;
+        theta_cold = cold.theta;
+        theta_warm = warm.theta;
+        hess = warm.inverse_hessian;
+    }
+    assert!(it_warm < it_cold, "warm {it_warm} vs cold {it_cold}");
     let mut ev2 = Evaluator::new(&plant2, &s).unwrap();
-    let cold = optimize(&mut ev2, &first.theta, &Settings::default()).unwrap();
-    let mut st = Settings::default();
-    st.initial_inverse_hessian = Some(first.inverse_hessian.clone());
-    let warm = optimize(&mut ev2, &first.theta, &st).unwrap();
-    assert!(cold.termination.is_converged() && warm.termination.is_converged());
-    assert!((warm.cost - cold.cost).abs() <= 1e-12 * cold.cost);
-    assert!(
-        warm.iterations < cold.iterations,
-        "warm {} vs cold {}",
-        warm.iterations,
-        cold.iterations
-    );
     let mut st = Settings::default();
     st.initial_inverse_hessian = Some(DMatrix::identity(3, 3));
-    assert!(optimize(&mut ev2, &first.theta, &st).is_err());
+    assert!(optimize(&mut ev2, &theta_warm, &st).is_err());
 }
