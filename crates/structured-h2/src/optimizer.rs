@@ -33,7 +33,7 @@
 //! BFGS updates are skipped when `yᵀs ≤ 1e-10 ‖s‖ ‖y‖` (curvature safeguard), and a failed line
 //! search along a quasi-Newton direction is retried once along steepest descent. Close to the
 //! minimizer, where the change of `J` drops below its round-off, a trial point is also accepted
-//! under the approximate Wolfe conditions of Hager & Zhang (cost within `1e-12 |J|`, slope
+//! under the approximate Wolfe conditions of Hager & Zhang (cost within `1e-10 |J|`, slope
 //! condition on `φ'`), so the tight gradient tolerance stays reachable; three such steps in a
 //! row end the run as [`Termination::RelativeDecrease`].
 //!
@@ -294,7 +294,7 @@ pub struct IterationInfo {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
     /// Final parameters `θ`: the best point found (up to round-off: an approximate-Wolfe step
-    /// may raise `J` by at most `1e-12 |J|`).
+    /// may raise `J` by at most `1e-10 |J|`).
     pub theta: Vec<f64>,
     /// Physical values at `θ` ([`crate::GainStructure::physical_values`]).
     pub values: Vec<f64>,
@@ -446,7 +446,10 @@ fn line_search(
     // Approximate Wolfe (Hager & Zhang 2005): near a minimizer the cost change drops below its
     // round-off, while the directional derivative stays accurate. A trial point whose cost is
     // within `eps_f` of `f0` is accepted when `σ φ'(0) ≤ φ'(α) ≤ (1 − 2 c1) |φ'(0)|`.
-    let eps_f = 1e-12 * f0.abs().max(f64::MIN_POSITIVE);
+    // The window is 1e-10 |J|: the full car's cost near its optimum evaluates with ~2e-12
+    // relative noise at some speeds (8.03 m/s), so a 1e-12 window failed there (tests/convergence.rs
+    // of vehicle-models); an accepted step can raise J by at most this much.
+    let eps_f = 1e-10 * f0.abs().max(f64::MIN_POSITIVE);
     let near = |f: f64| f.is_finite() && f <= f0 + eps_f;
     // Ends the search with the best sufficient-decrease point found so far (`eval_limit`: the
     // global evaluation cap, rather than the line-search cap, stopped it).
