@@ -33,7 +33,7 @@
 //! BFGS updates are skipped when `yᵀs ≤ 1e-10 ‖s‖ ‖y‖` (curvature safeguard), and a failed line
 //! search along a quasi-Newton direction is retried once along steepest descent. Close to the
 //! minimizer, where the change of `J` drops below its round-off, a trial point is also accepted
-//! under the approximate Wolfe conditions of Hager & Zhang (cost within `1e-12 |J|`, slope
+//! under the approximate Wolfe conditions of Hager & Zhang (cost within `1e-10 |J|`, slope
 //! condition on `φ'`), so the tight gradient tolerance stays reachable; three such steps in a
 //! row end the run as [`Termination::RelativeDecrease`].
 //!
@@ -99,8 +99,14 @@ pub struct Settings {
     pub time_limit: Option<Duration>,
     /// Variable scaling. Default [`Scaling::Start`].
     pub scaling: Scaling,
-    /// Length (in scaled variables, `‖Δξ‖∞`) of the first trial step along steepest descent.
-    /// Default `0.1` (10 % of the starting values).
+    /// Length (in scaled variables, `‖Δξ‖∞`) of the first trial step along steepest descent
+    /// (and after every reset to steepest descent). Default `2.0`: the first trial may change a
+    /// parameter by 200 % of its starting value; a trial that destabilizes the loop or does not
+    /// decrease `J` enough is cut back by the line search, and the first accepted step sets the
+    /// Shanno–Phua scale of the inverse Hessian. Measured from the nominal designs (evaluations
+    /// / iterations): 28-state full car at 30 m/s 17/15 instead of 19/18 with `0.1`; its
+    /// 32-parameter active design 55/53 instead of 115/114; quarter, half and three-axle cars
+    /// 0-20 % fewer evaluations. A small first step gives BFGS a poor first curvature pair.
     pub initial_step: f64,
     /// Sufficient-decrease constant `c1` of the Wolfe conditions. Default `1e-4`.
     pub wolfe_c1: f64,
@@ -126,7 +132,7 @@ impl Default for Settings {
             max_line_search_evaluations: 40,
             time_limit: None,
             scaling: Scaling::Start,
-            initial_step: 0.1,
+            initial_step: 2.0,
             wolfe_c1: 1e-4,
             wolfe_c2: 0.9,
             record_history: true,
@@ -288,7 +294,7 @@ pub struct IterationInfo {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
     /// Final parameters `θ`: the best point found (up to round-off: an approximate-Wolfe step
-    /// may raise `J` by at most `1e-12 |J|`).
+    /// may raise `J` by at most `1e-10 |J|`).
     pub theta: Vec<f64>,
     /// Physical values at `θ` ([`crate::GainStructure::physical_values`]).
     pub values: Vec<f64>,
@@ -440,7 +446,10 @@ fn line_search(
     // Approximate Wolfe (Hager & Zhang 2005): near a minimizer the cost change drops below its
     // round-off, while the directional derivative stays accurate. A trial point whose cost is
     // within `eps_f` of `f0` is accepted when `σ φ'(0) ≤ φ'(α) ≤ (1 − 2 c1) |φ'(0)|`.
-    let eps_f = 1e-12 * f0.abs().max(f64::MIN_POSITIVE);
+    // The window is 1e-10 |J|: the full car's cost near its optimum evaluates with ~2e-12
+    // relative noise at some speeds (8.03 m/s), so a 1e-12 window failed there (tests/convergence.rs
+    // of vehicle-models); an accepted step can raise J by at most this much.
+    let eps_f = 1e-10 * f0.abs().max(f64::MIN_POSITIVE);
     let near = |f: f64| f.is_finite() && f <= f0 + eps_f;
     // Ends the search with the best sufficient-decrease point found so far (`eval_limit`: the
     // global evaluation cap, rather than the line-search cap, stopped it).
