@@ -8,7 +8,8 @@
 //!    column norms of every index are comparable (EISPACK `balanc` / LAPACK `dgebal` with
 //!    `JOB = 'S'`; no permutations). Powers of two make the scaling exact in floating point.
 //! 2. Householder reduction to upper Hessenberg form `H = Q₀ᵀ B Q₀` (Golub & Van Loan, *Matrix
-//!    Computations*, 4th ed., Alg. 7.4.2), with `Q₀` accumulated explicitly.
+//!    Computations*, 4th ed., Alg. 7.4.2); `Q₀` is formed afterwards by backward accumulation
+//!    of the reflectors (LAPACK `dorghr`).
 //! 3. Francis implicit double-shift QR on `H` with deflation (Golub & Van Loan Alg. 7.5.1/7.5.2),
 //!    written after LAPACK `dlahqr`: the "small subdiagonal" test compares `|h(k,k-1)|` with its
 //!    neighbours (Ahues & Tisseur criterion), two consecutive small subdiagonals start the sweep
@@ -46,6 +47,20 @@
 //! Hessenberg step is about 1/6 of the flops of the factorization at n = 28 (the QR sweeps
 //! dominate), so it cannot decide the benchmark, and it would pull faer and its build time into
 //! the crate only for that step.
+//!
+//! # Speed
+//!
+//! The crate is compiled for baseline x86-64 (SSE2). The dense kernel (Hessenberg reduction +
+//! Francis QR) is instantiated twice, generic over a `pulp::Simd` token: when the CPU has AVX2
+//! and FMA, it runs inside `pulp`'s target-feature trampoline (safe code on our side) with
+//! explicit 256-bit column updates and fused multiply-adds; otherwise the plain scalar
+//! instantiation runs. Both are tested. At n = 28 (random dense matrices of the benches) this
+//! and the loop restructuring (row updates of two consecutive reflectors fused, whole-vector
+//! column updates, rolling loads in the deflation searches, `dorghr`-style `Q₀`) cut the
+//! instruction count from 1.64 M to 0.74 M per factorization (valgrind); the number of QR
+//! sweeps is unchanged (≈ 2 per eigenvalue). Aggressive early deflation (a `dlaqr3`-style
+//! window without reordering) was tried and did not pay at these orders: it rarely deflates
+//! and costs about one sweep per call.
 
 use crate::check;
 use crate::error::{LtiError, Result};
@@ -1206,7 +1221,13 @@ fn francis<S: pulp::Simd>(
             let mut v = start_vector(h, m);
 
             // Double-shift QR sweep: chase the bulge from m to i.
-
+            //
+            // Row updates are fused in pairs of consecutive 3-row reflectors: the first of a
+            // pair is applied at once only to the three columns its column update needs; the
+            // second then applies both, in order, to the columns right of them (rows
+            // k-1..k+2, one load and store per entry for two reflectors). Every entry sees
+            // the same operations in the same order as with immediate updates.
+            let mut pend: Option<[f64; 5]> = None;
             for k in m..i {
                 let nr = 3.min(i - k + 1);
                 if k > m {
@@ -1232,13 +1253,42 @@ fn francis<S: pulp::Simd>(
                 if nr == 3 {
                     let v3 = v[2];
                     let t3 = t1 * v3;
-                    // Rows k..k+2, columns k..n (each column's 3 entries are contiguous).
-                    for col in h[k * n..].chunks_exact_mut(n) {
+                    // Rows k..k+2 of columns k.. (each column's 3 entries are contiguous).
+                    let row3 = |col: &mut [f64]| {
                         let seg: &mut [f64; 3] = (&mut col[k..k + 3]).try_into().unwrap();
                         let sum = -madd::<S>(v3, seg[2], madd::<S>(v2, seg[1], seg[0]));
                         seg[0] = madd::<S>(sum, t1, seg[0]);
                         seg[1] = madd::<S>(sum, t2, seg[1]);
                         seg[2] = madd::<S>(sum, t3, seg[2]);
+                    };
+                    if let Some([p1, p2, p3, pv2, pv3]) = pend.take() {
+                        // Second of a pair: alone on columns k, k+1; fused from k+2 on.
+                        for col in h[k * n..(k + 2) * n].chunks_exact_mut(n) {
+                            row3(col);
+                        }
+                        for col in h[(k + 2) * n..].chunks_exact_mut(n) {
+                            let seg: &mut [f64; 4] = (&mut col[k - 1..k + 3]).try_into().unwrap();
+                            let [mut a0, mut a1, mut a2, mut a3] = *seg;
+                            let sum = -madd::<S>(pv3, a2, madd::<S>(pv2, a1, a0));
+                            a0 = madd::<S>(sum, p1, a0);
+                            a1 = madd::<S>(sum, p2, a1);
+                            a2 = madd::<S>(sum, p3, a2);
+                            let sum = -madd::<S>(v3, a3, madd::<S>(v2, a2, a1));
+                            a1 = madd::<S>(sum, t1, a1);
+                            a2 = madd::<S>(sum, t2, a2);
+                            a3 = madd::<S>(sum, t3, a3);
+                            *seg = [a0, a1, a2, a3];
+                        }
+                    } else if k + 3 <= i {
+                        // First of a pair (the next step is a 3-row one too).
+                        for col in h[k * n..(k + 3) * n].chunks_exact_mut(n) {
+                            row3(col);
+                        }
+                        pend = Some([t1, t2, t3, v2, v3]);
+                    } else {
+                        for col in h[k * n..].chunks_exact_mut(n) {
+                            row3(col);
+                        }
                     }
                     // Columns k..k+2, rows 0..=min(k+3, i). The rows below are exact zeros
                     // (Hessenberg below the bulge, deflated below i) and stay so, so the row
