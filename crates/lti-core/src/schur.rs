@@ -1254,8 +1254,7 @@ fn francis<S: pulp::Simd>(
                     let v3 = v[2];
                     let t3 = t1 * v3;
                     // Rows k..k+2 of columns k.. (each column's 3 entries are contiguous).
-                    let row3 = |col: &mut [f64]| {
-                        let seg: &mut [f64; 3] = (&mut col[k..k + 3]).try_into().unwrap();
+                    let row3 = |seg: &mut [f64]| {
                         let sum = -madd::<S>(v3, seg[2], madd::<S>(v2, seg[1], seg[0]));
                         seg[0] = madd::<S>(sum, t1, seg[0]);
                         seg[1] = madd::<S>(sum, t2, seg[1]);
@@ -1263,9 +1262,8 @@ fn francis<S: pulp::Simd>(
                     };
                     if let Some([p1, p2, p3, pv2, pv3]) = pend.take() {
                         // Second of a pair: alone on columns k, k+1; fused from k+2 on.
-                        for col in h[k * n..(k + 2) * n].chunks_exact_mut(n) {
-                            row3(col);
-                        }
+                        row3(&mut h[k * n + k..k * n + k + 3]);
+                        row3(&mut h[(k + 1) * n + k..(k + 1) * n + k + 3]);
                         for col in h[(k + 2) * n..].chunks_exact_mut(n) {
                             let seg: &mut [f64; 4] = (&mut col[k - 1..k + 3]).try_into().unwrap();
                             let [mut a0, mut a1, mut a2, mut a3] = *seg;
@@ -1281,13 +1279,13 @@ fn francis<S: pulp::Simd>(
                         }
                     } else if k + 3 <= i {
                         // First of a pair (the next step is a 3-row one too).
-                        for col in h[k * n..(k + 3) * n].chunks_exact_mut(n) {
-                            row3(col);
-                        }
+                        row3(&mut h[k * n + k..k * n + k + 3]);
+                        row3(&mut h[(k + 1) * n + k..(k + 1) * n + k + 3]);
+                        row3(&mut h[(k + 2) * n + k..(k + 2) * n + k + 3]);
                         pend = Some([t1, t2, t3, v2, v3]);
                     } else {
                         for col in h[k * n..].chunks_exact_mut(n) {
-                            row3(col);
+                            row3(&mut col[k..k + 3]);
                         }
                     }
                     // Columns k..k+2, rows 0..=min(k+3, i). The rows below are exact zeros
