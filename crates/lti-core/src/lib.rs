@@ -81,6 +81,7 @@ pub mod error;
 pub mod freq;
 pub mod h2;
 pub mod interconnect;
+pub mod kernels;
 pub mod lyapunov;
 pub mod plant;
 pub mod riccati;

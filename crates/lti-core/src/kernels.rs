@@ -1,0 +1,577 @@
+//! Allocation-free dense matrix products for small matrices, written into caller-owned output.
+//!
+//! nalgebra's `gemm` on dynamic matrices calls `matrixmultiply`, which allocates packing buffers
+//! on every call above 5x5; the evaluation loops of this workspace (28-state plants) call such
+//! products thousands of times. These kernels allocate nothing and are tuned for the sizes at
+//! hand (a few to a few dozen rows and columns):
+//!
+//! - [`gemm_into`]: `C ← α A B + β C`;
+//! - [`gemm_tn_into`]: `C ← α Aᵀ B + β C`;
+//! - [`gemm_nt_into`]: `C ← α A Bᵀ + β C`;
+//! - [`syrk_tn_into`]: `C ← Aᵀ A` (symmetric, computed once per pair and mirrored).
+//!
+//! With `β = 0` the output is overwritten, never read (a NaN already in `C` does not
+//! propagate), as in BLAS.
+//!
+//! # Speed
+//! Column-major register-blocked micro-kernels (8 rows x 4 columns of `C` in registers, `A`
+//! streamed by columns). They are compiled twice: once for the baseline target and once with
+//! AVX2 and FMA enabled, chosen at run time (safe dispatch through `pulp`'s `V3` token), so a
+//! binary built for plain x86-64 still uses fused multiply-adds where the CPU has them.
+//!
+//! ```
+//! use lti_core::kernels::gemm_into;
+//! use lti_core::nalgebra::dmatrix;
+//! let a = dmatrix![1.0, 2.0; 3.0, 4.0];
+//! let b = dmatrix![1.0; 1.0];
+//! let mut c = dmatrix![f64::NAN; f64::NAN];
+//! gemm_into(&mut c, 1.0, &a, &b, 0.0)?; // β = 0 overwrites the NaNs
+//! assert_eq!(c, dmatrix![3.0; 7.0]);
+//! # Ok::<(), lti_core::LtiError>(())
+//! ```
+
+use crate::error::{LtiError, Result};
+use nalgebra::DMatrix;
+
+/// A kernel body compiled for a given arithmetic flavour: `FMA = true` uses fused
+/// multiply-adds (only ever instantiated inside an FMA-enabled context).
+pub(crate) trait Kernel {
+    type Output;
+    fn run<const FMA: bool>(self) -> Self::Output;
+}
+
+#[cfg(target_arch = "x86_64")]
+struct V3Call<K>(K);
+
+#[cfg(target_arch = "x86_64")]
+impl<K: Kernel> pulp::NullaryFnOnce for V3Call<K> {
+    type Output = K::Output;
+    #[inline(always)]
+    fn call(self) -> K::Output {
+        self.0.run::<true>()
+    }
+}
+
+/// Runs `k` with AVX2 + FMA when the CPU has them, else with baseline arithmetic.
+#[inline(always)]
+pub(crate) fn dispatch<K: Kernel>(k: K) -> K::Output {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        return simd.vectorize(V3Call(k));
+    }
+    k.run::<false>()
+}
+
+/// `a · b + c`, fused when `FMA` (then the caller runs inside an FMA-enabled context, so this
+/// is one instruction, never a library call).
+#[inline(always)]
+pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+/// A column-major matrix in a slice: entry `(i, j)` at `data[i + j * ld]`.
+#[derive(Clone, Copy)]
+pub(crate) struct Strided<'a> {
+    pub data: &'a [f64],
+    pub ld: usize,
+}
+
+/// Shapes of one product `C (m x n) ← α op(A) op(B) + β C` with inner dimension `k`.
+#[derive(Clone, Copy)]
+pub(crate) struct Dims {
+    pub m: usize,
+    pub n: usize,
+    pub k: usize,
+}
+
+/// `C ← β C` (`β = 0` overwrites).
+#[inline(always)]
+fn scale_c(m: usize, n: usize, beta: f64, c: &mut [f64], ldc: usize) {
+    if beta == 1.0 {
+        return;
+    }
+    for j in 0..n {
+        let col = &mut c[j * ldc..j * ldc + m];
+        if beta == 0.0 {
+            col.fill(0.0);
+        } else {
+            col.iter_mut().for_each(|x| *x *= beta);
+        }
+    }
+}
+
+/// Micro-kernel: `C[i..i+MR, j..j+NR] += α Σ_p A[i.., p] B[p, j..]`. With `BT`, `B` is stored
+/// transposed (`B[p, j]` at `b.data[j + p * ld]`).
+#[inline(always)]
+fn micro<const FMA: bool, const MR: usize, const NR: usize, const BT: bool>(
+    i: usize,
+    j: usize,
+    k: usize,
+    alpha: f64,
+    a: Strided<'_>,
+    b: Strided<'_>,
+    c: &mut [f64],
+    ldc: usize,
+) {
+    let mut acc = [[0.0f64; MR]; NR];
+    for p in 0..k {
+        let ap: &[f64; MR] = a.data[p * a.ld + i..p * a.ld + i + MR]
+            .try_into()
+            .expect("MR rows");
+        let bp: [f64; NR] = if BT {
+            *<&[f64; NR]>::try_from(&b.data[p * b.ld + j..p * b.ld + j + NR]).expect("NR cols")
+        } else {
+            std::array::from_fn(|jj| b.data[(j + jj) * b.ld + p])
+        };
+        for jj in 0..NR {
+            for r in 0..MR {
+                acc[jj][r] = madd::<FMA>(ap[r], bp[jj], acc[jj][r]);
+            }
+        }
+    }
+    for jj in 0..NR {
+        let cc = &mut c[(j + jj) * ldc + i..(j + jj) * ldc + i + MR];
+        for r in 0..MR {
+            cc[r] = madd::<FMA>(alpha, acc[jj][r], cc[r]);
+        }
+    }
+}
+
+#[inline(always)]
+fn column_block<const FMA: bool, const NR: usize, const BT: bool>(
+    j: usize,
+    d: Dims,
+    alpha: f64,
+    a: Strided<'_>,
+    b: Strided<'_>,
+    c: &mut [f64],
+    ldc: usize,
+) {
+    let mut i = 0;
+    while i + 8 <= d.m {
+        micro::<FMA, 8, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
+        i += 8;
+    }
+    if i + 4 <= d.m {
+        micro::<FMA, 4, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
+        i += 4;
+    }
+    if i + 2 <= d.m {
+        micro::<FMA, 2, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
+        i += 2;
+    }
+    if i < d.m {
+        micro::<FMA, 1, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
+    }
+}
+
+/// `C ← α A op(B) + β C` (`op(B) = Bᵀ` when `bt`), `C` at `c` with leading dimension `ldc`.
+pub(crate) struct Nn<'a, 'c> {
+    pub d: Dims,
+    pub alpha: f64,
+    pub a: Strided<'a>,
+    pub b: Strided<'a>,
+    pub bt: bool,
+    pub beta: f64,
+    pub c: &'c mut [f64],
+    pub ldc: usize,
+}
+
+impl Kernel for Nn<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const FMA: bool>(self) {
+        if self.bt {
+            nn_body::<FMA, true>(self)
+        } else {
+            nn_body::<FMA, false>(self)
+        }
+    }
+}
+
+#[inline(always)]
+fn nn_body<const FMA: bool, const BT: bool>(k: Nn<'_, '_>) {
+    let Nn {
+        d,
+        alpha,
+        a,
+        b,
+        beta,
+        c,
+        ldc,
+        ..
+    } = k;
+    if d.m == 0 || d.n == 0 {
+        return;
+    }
+    scale_c(d.m, d.n, beta, c, ldc);
+    if d.k == 0 || alpha == 0.0 {
+        return;
+    }
+    let mut j = 0;
+    while j + 4 <= d.n {
+        column_block::<FMA, 4, BT>(j, d, alpha, a, b, c, ldc);
+        j += 4;
+    }
+    while j < d.n {
+        column_block::<FMA, 1, BT>(j, d, alpha, a, b, c, ldc);
+        j += 1;
+    }
+}
+
+/// `C ← α Aᵀ B + β C` by dot products of contiguous columns (`A` is `k x m`, `B` is `k x n`).
+/// With `sym` (then `A = B`), only `i ≤ j` is computed and mirrored, and `β` must be 0.
+pub(crate) struct Tn<'a, 'c> {
+    pub d: Dims,
+    pub alpha: f64,
+    pub a: Strided<'a>,
+    pub b: Strided<'a>,
+    pub beta: f64,
+    pub c: &'c mut [f64],
+    pub ldc: usize,
+    pub sym: bool,
+}
+
+impl Kernel for Tn<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const FMA: bool>(self) {
+        tn_body::<FMA>(self)
+    }
+}
+
+/// `Σ_p A[p, i+r] B[p, j]` for `r < MR`, four lanes per row.
+#[inline(always)]
+fn dots<const FMA: bool, const MR: usize>(
+    i: usize,
+    j: usize,
+    k: usize,
+    a: Strided<'_>,
+    b: Strided<'_>,
+) -> [f64; MR] {
+    let bc = &b.data[j * b.ld..j * b.ld + k];
+    let ac: [&[f64]; MR] = std::array::from_fn(|r| &a.data[(i + r) * a.ld..(i + r) * a.ld + k]);
+    let mut acc = [[0.0f64; 4]; MR];
+    let chunks = k / 4;
+    for q in 0..chunks {
+        let bq: &[f64; 4] = bc[4 * q..4 * q + 4].try_into().expect("4 lanes");
+        for r in 0..MR {
+            let aq: &[f64; 4] = ac[r][4 * q..4 * q + 4].try_into().expect("4 lanes");
+            for l in 0..4 {
+                acc[r][l] = madd::<FMA>(aq[l], bq[l], acc[r][l]);
+            }
+        }
+    }
+    let mut s: [f64; MR] =
+        std::array::from_fn(|r| (acc[r][0] + acc[r][2]) + (acc[r][1] + acc[r][3]));
+    for p in 4 * chunks..k {
+        for r in 0..MR {
+            s[r] = madd::<FMA>(ac[r][p], bc[p], s[r]);
+        }
+    }
+    s
+}
+
+#[inline(always)]
+fn tn_body<const FMA: bool>(t: Tn<'_, '_>) {
+    let Tn {
+        d,
+        alpha,
+        a,
+        b,
+        beta,
+        c,
+        ldc,
+        sym,
+    } = t;
+    if d.m == 0 || d.n == 0 {
+        return;
+    }
+    scale_c(d.m, d.n, beta, c, ldc);
+    if d.k == 0 || alpha == 0.0 {
+        return;
+    }
+    for j in 0..d.n {
+        let iend = if sym { j + 1 } else { d.m };
+        let mut i = 0;
+        while i + 4 <= iend {
+            let s = dots::<FMA, 4>(i, j, d.k, a, b);
+            for r in 0..4 {
+                let o = &mut c[j * ldc + i + r];
+                *o = madd::<FMA>(alpha, s[r], *o);
+            }
+            i += 4;
+        }
+        while i < iend {
+            let s = dots::<FMA, 1>(i, j, d.k, a, b);
+            let o = &mut c[j * ldc + i];
+            *o = madd::<FMA>(alpha, s[0], *o);
+            i += 1;
+        }
+    }
+    if sym {
+        for j in 0..d.n {
+            for i in 0..j {
+                c[i * ldc + j] = c[j * ldc + i];
+            }
+        }
+    }
+}
+
+fn mismatch(what: &'static str, expected: (usize, usize), got: (usize, usize)) -> LtiError {
+    LtiError::DimensionMismatch {
+        what,
+        expected: format!("{}x{}", expected.0, expected.1),
+        got: format!("{}x{}", got.0, got.1),
+    }
+}
+
+fn strided(m: &DMatrix<f64>) -> Strided<'_> {
+    Strided {
+        data: m.as_slice(),
+        ld: m.nrows(),
+    }
+}
+
+/// `C ← α A B + β C` without allocating. `A` is `m x k`, `B` is `k x n`, `C` is `m x n`; any
+/// of them may be empty. `β = 0` overwrites `C` (its old entries, even NaN, are not read).
+///
+/// Errors: [`LtiError::DimensionMismatch`] naming `B` (inner dimensions differ) or `C`
+/// (wrong output shape).
+pub fn gemm_into(
+    c: &mut DMatrix<f64>,
+    alpha: f64,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    beta: f64,
+) -> Result<()> {
+    let (m, k) = a.shape();
+    if b.nrows() != k {
+        return Err(mismatch("B in C ← αAB + βC", (k, b.ncols()), b.shape()));
+    }
+    let n = b.ncols();
+    if c.shape() != (m, n) {
+        return Err(mismatch("C in C ← αAB + βC", (m, n), c.shape()));
+    }
+    let ldc = m;
+    dispatch(Nn {
+        d: Dims { m, n, k },
+        alpha,
+        a: strided(a),
+        b: strided(b),
+        bt: false,
+        beta,
+        c: c.as_mut_slice(),
+        ldc,
+    });
+    Ok(())
+}
+
+/// `C ← α A Bᵀ + β C` without allocating. `A` is `m x k`, `B` is `n x k`, `C` is `m x n`.
+/// Errors as [`gemm_into`].
+pub fn gemm_nt_into(
+    c: &mut DMatrix<f64>,
+    alpha: f64,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    beta: f64,
+) -> Result<()> {
+    let (m, k) = a.shape();
+    if b.ncols() != k {
+        return Err(mismatch("B in C ← αABᵀ + βC", (b.nrows(), k), b.shape()));
+    }
+    let n = b.nrows();
+    if c.shape() != (m, n) {
+        return Err(mismatch("C in C ← αABᵀ + βC", (m, n), c.shape()));
+    }
+    dispatch(Nn {
+        d: Dims { m, n, k },
+        alpha,
+        a: strided(a),
+        b: strided(b),
+        bt: true,
+        beta,
+        c: c.as_mut_slice(),
+        ldc: m,
+    });
+    Ok(())
+}
+
+/// `C ← α Aᵀ B + β C` without allocating. `A` is `k x m`, `B` is `k x n`, `C` is `m x n`.
+/// Errors as [`gemm_into`].
+pub fn gemm_tn_into(
+    c: &mut DMatrix<f64>,
+    alpha: f64,
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    beta: f64,
+) -> Result<()> {
+    let (k, m) = a.shape();
+    if b.nrows() != k {
+        return Err(mismatch("B in C ← αAᵀB + βC", (k, b.ncols()), b.shape()));
+    }
+    let n = b.ncols();
+    if c.shape() != (m, n) {
+        return Err(mismatch("C in C ← αAᵀB + βC", (m, n), c.shape()));
+    }
+    dispatch(Tn {
+        d: Dims { m, n, k },
+        alpha,
+        a: strided(a),
+        b: strided(b),
+        beta,
+        c: c.as_mut_slice(),
+        ldc: m,
+        sym: false,
+    });
+    Ok(())
+}
+
+/// `C ← Aᵀ A` without allocating (`A` is `k x m`, `C` is `m x m`); each entry pair `(i, j)`,
+/// `(j, i)` is computed once, so `C` is exactly symmetric. Errors:
+/// [`LtiError::DimensionMismatch`] naming `C`.
+pub fn syrk_tn_into(c: &mut DMatrix<f64>, a: &DMatrix<f64>) -> Result<()> {
+    let (k, m) = a.shape();
+    if c.shape() != (m, m) {
+        return Err(mismatch("C in C ← AᵀA", (m, m), c.shape()));
+    }
+    dispatch(Tn {
+        d: Dims { m, n: m, k },
+        alpha: 1.0,
+        a: strided(a),
+        b: strided(a),
+        beta: 0.0,
+        c: c.as_mut_slice(),
+        ldc: m,
+        sym: true,
+    });
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn mat(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
+        // A small LCG: deterministic, no extra dependency.
+        let mut s = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        DMatrix::from_fn(rows, cols, |_, _| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        })
+    }
+
+    fn close(x: &DMatrix<f64>, y: &DMatrix<f64>, k: usize) -> bool {
+        let scale = 1.0 + y.amax();
+        x.shape() == y.shape()
+            && x.iter()
+                .zip(y.iter())
+                .all(|(a, b)| (a - b).abs() <= 1e-14 * (k as f64 + 1.0) * scale)
+    }
+
+    fn check_all(m: usize, n: usize, k: usize, alpha: f64, beta: f64, seed: u64) {
+        let a = mat(m, k, seed);
+        let b = mat(k, n, seed + 1);
+        let c0 = mat(m, n, seed + 2);
+        let mut expect = c0.clone() * beta;
+        expect += &a * &b * alpha;
+        let mut c = if beta == 0.0 {
+            DMatrix::from_element(m, n, f64::NAN)
+        } else {
+            c0.clone()
+        };
+        gemm_into(&mut c, alpha, &a, &b, beta).unwrap();
+        assert!(close(&c, &expect, k), "nn {m}x{n}x{k}");
+
+        let bt = b.transpose();
+        let mut c = if beta == 0.0 {
+            DMatrix::from_element(m, n, f64::NAN)
+        } else {
+            c0.clone()
+        };
+        gemm_nt_into(&mut c, alpha, &a, &bt, beta).unwrap();
+        assert!(close(&c, &expect, k), "nt {m}x{n}x{k}");
+
+        let at = a.transpose();
+        let mut c = if beta == 0.0 {
+            DMatrix::from_element(m, n, f64::NAN)
+        } else {
+            c0.clone()
+        };
+        gemm_tn_into(&mut c, alpha, &at, &b, beta).unwrap();
+        assert!(close(&c, &expect, k), "tn {m}x{n}x{k}");
+
+        let mut s = DMatrix::from_element(k, k, f64::NAN);
+        syrk_tn_into(&mut s, &a).unwrap();
+        let es = a.transpose() * &a;
+        assert!(close(&s, &es, m), "syrk {m}x{k}");
+        assert_eq!(s, s.transpose(), "syrk symmetric");
+    }
+
+    #[test]
+    fn matches_nalgebra_on_edge_shapes() {
+        let dims = [0usize, 1, 2, 3, 4, 5, 7, 8, 9, 12, 16, 17, 28, 33];
+        let mut seed = 1;
+        for &m in &dims {
+            for &n in &[0usize, 1, 3, 4, 5, 8, 28] {
+                for &k in &[0usize, 1, 3, 4, 6, 28] {
+                    check_all(m, n, k, 1.0, 0.0, seed);
+                    check_all(m, n, k, -0.7, 1.0, seed + 7);
+                    check_all(m, n, k, 2.0, 0.5, seed + 13);
+                    seed += 17;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn beta_zero_overwrites_nan_and_alpha_zero_keeps_beta_c() {
+        let a = DMatrix::from_element(3, 2, f64::NAN);
+        let b = mat(2, 4, 3);
+        let mut c = DMatrix::from_element(3, 4, f64::NAN);
+        // α = 0: A and B are not read (BLAS semantics), β = 0 zeroes C.
+        gemm_into(&mut c, 0.0, &a, &b, 0.0).unwrap();
+        assert!(c.iter().all(|&v| v == 0.0));
+        let mut c = mat(3, 4, 5);
+        let c0 = c.clone();
+        gemm_into(&mut c, 0.0, &a, &b, 2.0).unwrap();
+        assert_eq!(c, c0 * 2.0);
+    }
+
+    #[test]
+    fn shape_errors_name_the_matrix() {
+        let a = mat(3, 2, 1);
+        let b = mat(3, 4, 2);
+        let mut c = DMatrix::zeros(3, 4);
+        let e = gemm_into(&mut c, 1.0, &a, &b, 0.0).unwrap_err();
+        assert!(e.to_string().contains("B in"), "{e}");
+        let b = mat(2, 4, 2);
+        let mut c = DMatrix::zeros(4, 4);
+        let e = gemm_into(&mut c, 1.0, &a, &b, 0.0).unwrap_err();
+        assert!(e.to_string().contains("C in"), "{e}");
+        assert!(gemm_tn_into(&mut c, 1.0, &a, &b, 0.0).is_err());
+        assert!(gemm_nt_into(&mut c, 1.0, &a, &b, 0.0).is_err());
+        assert!(syrk_tn_into(&mut c, &a).is_err());
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        #[test]
+        fn random_shapes_match_nalgebra(
+            m in 0usize..40, n in 0usize..40, k in 0usize..40,
+            alpha in -2.0f64..2.0, beta_pick in 0usize..3, seed in 0u64..1000,
+        ) {
+            let beta = [0.0, 1.0, -0.3][beta_pick];
+            check_all(m, n, k, alpha, beta, seed);
+        }
+    }
+}
