@@ -32,6 +32,7 @@
 
 use crate::check;
 use crate::error::{LtiError, Result};
+use crate::kernels::{dispatch, madd, Dims, Kernel, Nn, Strided};
 use crate::schur::RealSchur;
 use nalgebra::DMatrix;
 
@@ -132,7 +133,9 @@ impl RealSchur {
     ) -> Result<()> {
         let n = self.n();
         check::shape("Q", q, n, n)?;
-        check::finite("Q", q)?;
+        if !all_finite(q) {
+            check::finite("Q", q)?;
+        }
         check::shape("X", x, n, n)?;
         if n == 0 {
             return Ok(());
@@ -171,7 +174,9 @@ impl RealSchur {
         }
         // A nearly singular equation (above the tolerance) can still overflow: never return
         // a non-finite X as a success.
-        check::finite("X (Lyapunov solution overflowed)", x)?;
+        if !all_finite(x) {
+            check::finite("X (Lyapunov solution overflowed)", x)?;
+        }
         Ok(())
     }
 }
@@ -216,15 +221,15 @@ impl RealSchur {
                 }
             }
         }
-        ws.w.gemm(1.0, &ws.qs, &self.u, 0.0);
-        ws.y.gemm(1.0, &self.ut, &ws.w, 0.0);
+        square_product(&ws.qs, &self.u, &mut ws.w);
+        square_product(&self.ut, &ws.w, &mut ws.y);
     }
 
     /// `x ← U Y Uᵀ` symmetrized (balancing scale applied), dense `U`.
     fn transform_out(&self, x: &mut DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
         let n = self.n();
-        ws.w.gemm(1.0, &ws.y, &self.ut, 0.0);
-        x.gemm(1.0, &self.u, &ws.w, 0.0);
+        square_product(&ws.y, &self.ut, &mut ws.w);
+        square_product(&self.u, &ws.w, x);
         let xs = x.as_mut_slice();
         for j in 0..n {
             for i in 0..=j {
@@ -277,7 +282,34 @@ impl RealSchur {
     }
 }
 
-/// Blocks up to this order are multiplied by hand-written loops; larger ones by `gemm`.
+/// Fast finiteness test (the detailed error comes from [`check::finite`]).
+fn all_finite(m: &DMatrix<f64>) -> bool {
+    m.as_slice().iter().all(|v| v.is_finite())
+}
+
+/// `out = a b` for square `n x n` matrices (allocation-free kernel).
+fn square_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    dispatch(Nn {
+        d: Dims { m: n, n, k: n },
+        alpha: 1.0,
+        a: Strided {
+            data: a.as_slice(),
+            ld: n,
+        },
+        b: Strided {
+            data: b.as_slice(),
+            ld: n,
+        },
+        bt: false,
+        beta: 0.0,
+        c: out.as_mut_slice(),
+        ldc: n,
+    });
+}
+
+/// Blocks up to this order are multiplied by hand-written loops; larger ones by the
+/// register-blocked kernel of [`crate::kernels`].
 const SMALL_BLOCK: usize = 4;
 
 /// `out = m · blockdiag(B_k)` where the diagonal blocks of `b` (an `n x n` block-diagonal
@@ -287,13 +319,28 @@ fn mul_right_blocks(starts: &[usize], m: &DMatrix<f64>, b: &DMatrix<f64>, out: &
     let n = m.nrows();
     for w in starts.windows(2) {
         let (o, s) = (w[0], w[1] - w[0]);
-        if s > SMALL_BLOCK {
-            out.columns_mut(o, s)
-                .gemm(1.0, &m.columns(o, s), &b.view((o, o), (s, s)), 0.0);
-            continue;
-        }
         let (mv, bv) = (m.as_slice(), b.as_slice());
         let ov = out.as_mut_slice();
+        if s > SMALL_BLOCK {
+            // out[:, o..o+s] = m[:, o..o+s] · B_k
+            dispatch(Nn {
+                d: Dims { m: n, n: s, k: s },
+                alpha: 1.0,
+                a: Strided {
+                    data: &mv[o * n..],
+                    ld: n,
+                },
+                b: Strided {
+                    data: &bv[o * n + o..],
+                    ld: n,
+                },
+                bt: false,
+                beta: 0.0,
+                c: &mut ov[o * n..],
+                ldc: n,
+            });
+            continue;
+        }
         for c in 0..s {
             let oc = &mut ov[(o + c) * n..(o + c + 1) * n];
             let b0 = bv[(o + c) * n + o];
@@ -315,13 +362,28 @@ fn mul_left_blocks(starts: &[usize], b: &DMatrix<f64>, m: &DMatrix<f64>, out: &m
     let n = m.nrows();
     for w in starts.windows(2) {
         let (o, s) = (w[0], w[1] - w[0]);
-        if s > SMALL_BLOCK {
-            out.rows_mut(o, s)
-                .gemm(1.0, &b.view((o, o), (s, s)), &m.rows(o, s), 0.0);
-            continue;
-        }
         let (mv, bv) = (m.as_slice(), b.as_slice());
         let ov = out.as_mut_slice();
+        if s > SMALL_BLOCK {
+            // out[o..o+s, :] = B_k · m[o..o+s, :]
+            dispatch(Nn {
+                d: Dims { m: s, n, k: s },
+                alpha: 1.0,
+                a: Strided {
+                    data: &bv[o * n + o..],
+                    ld: n,
+                },
+                b: Strided {
+                    data: &mv[o..],
+                    ld: n,
+                },
+                bt: false,
+                beta: 0.0,
+                c: &mut ov[o..],
+                ldc: n,
+            });
+            continue;
+        }
         match s {
             // A 1x1 block of `Ub` is exactly 1 (see `RealSchur::factor_blocks`).
             1 => {
@@ -393,6 +455,32 @@ fn sylv_sym_upper(
     eig: &impl Fn(usize) -> (f64, f64),
     tol: f64,
 ) -> Result<()> {
+    struct Sylv<'a, E> {
+        t: &'a [f64],
+        n: usize,
+        y: &'a mut [f64],
+        eig: &'a E,
+        tol: f64,
+    }
+    impl<E: Fn(usize) -> (f64, f64)> Kernel for Sylv<'_, E> {
+        type Output = Result<()>;
+        #[inline(always)]
+        fn run<const FMA: bool>(self) -> Result<()> {
+            sylv_sym_upper_body::<FMA>(self.t, self.n, self.y, self.eig, self.tol)
+        }
+    }
+    dispatch(Sylv { t, n, y, eig, tol })
+}
+
+/// Body of [`sylv_sym_upper`], compiled with and without fused multiply-adds.
+#[inline(always)]
+fn sylv_sym_upper_body<const FMA: bool>(
+    t: &[f64],
+    n: usize,
+    y: &mut [f64],
+    eig: &impl Fn(usize) -> (f64, f64),
+    tol: f64,
+) -> Result<()> {
     let mut jend = n;
     while jend > 0 {
         let bj = block_ending_at(t, n, jend);
@@ -407,7 +495,7 @@ fn sylv_sym_upper(
                     let tcl = tl[c];
                     let ycl = yl[c];
                     for ((w, &yv), &tv) in wc.iter_mut().zip(&yl[..c1]).zip(&tl[..c1]) {
-                        *w += tcl * yv + ycl * tv;
+                        *w = madd::<FMA>(ycl, tv, madd::<FMA>(tcl, yv, *w));
                     }
                 }
             }
@@ -445,7 +533,7 @@ fn sylv_sym_upper(
                     for (k, tk) in (r0..iend).zip(t[r0 * n..iend * n].chunks_exact(n)) {
                         let ykc = rest[k - r0];
                         for (w, &tv) in above.iter_mut().zip(&tk[..r0]) {
-                            *w += tv * ykc;
+                            *w = madd::<FMA>(tv, ykc, *w);
                         }
                     }
                 }

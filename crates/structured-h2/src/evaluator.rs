@@ -17,6 +17,7 @@
 
 use crate::structure::GainStructure;
 use crate::{H2Error, Result};
+use lti_core::kernels::{gemm_into, gemm_nt_into, gemm_tn_into, syrk_tn_into};
 use lti_core::{GeneralizedPlant, LyapunovWorkspace, RealSchur};
 use nalgebra::DMatrix;
 
@@ -89,8 +90,6 @@ pub struct Evaluator<'a> {
     bct: DMatrix<f64>,
     cc: DMatrix<f64>,
     dc: DMatrix<f64>,
-    /// `C2ᵀ` (n x p).
-    c2t: DMatrix<f64>,
     /// `D21ᵀ` (nw x p).
     d21t: DMatrix<f64>,
     schur: Option<RealSchur>,
@@ -143,40 +142,11 @@ pub struct H2Report {
 }
 
 fn is_zero(m: &DMatrix<f64>) -> bool {
-    m.iter().all(|&v| v == 0.0)
+    m.as_slice().iter().all(|&v| v == 0.0)
 }
 
-/// `out = aᵀ b + beta out` by contiguous column dot products (`a` is `k x m`, `b` is `k x p`,
-/// `out` is `m x p`). Faster than nalgebra's generic `gemm_tr` at these sizes; no allocation.
-fn at_b(a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64, out: &mut DMatrix<f64>) {
-    let k = a.nrows();
-    let m = out.nrows();
-    let (av, bv) = (a.as_slice(), b.as_slice());
-    for (j, oc) in out.as_mut_slice().chunks_exact_mut(m).enumerate() {
-        let bc = &bv[j * k..(j + 1) * k];
-        for (i, o) in oc.iter_mut().enumerate() {
-            let ac = &av[i * k..(i + 1) * k];
-            let d: f64 = ac.iter().zip(bc).map(|(x, y)| x * y).sum();
-            *o = if beta == 0.0 { d } else { beta * *o + d };
-        }
-    }
-}
-
-/// `out = aᵀ a` (symmetric; the upper half is computed and mirrored).
-fn at_a(a: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let k = a.nrows();
-    let m = out.nrows();
-    let av = a.as_slice();
-    let ov = out.as_mut_slice();
-    for j in 0..m {
-        let bc = &av[j * k..(j + 1) * k];
-        for i in 0..=j {
-            let ac = &av[i * k..(i + 1) * k];
-            let d: f64 = ac.iter().zip(bc).map(|(x, y)| x * y).sum();
-            ov[j * m + i] = d;
-            ov[i * m + j] = d;
-        }
-    }
+fn all_finite(m: &DMatrix<f64>) -> bool {
+    m.as_slice().iter().all(|v| v.is_finite())
 }
 
 impl<'a> Evaluator<'a> {
@@ -222,7 +192,6 @@ impl<'a> Evaluator<'a> {
             bct: plant.b1.transpose(),
             cc: DMatrix::zeros(nz, n),
             dc: DMatrix::zeros(nz, nw),
-            c2t: plant.c2.transpose(),
             d21t: plant.d21.transpose(),
             schur: None,
             lyap_ws: LyapunovWorkspace::new(n),
@@ -275,34 +244,35 @@ impl<'a> Evaluator<'a> {
         Ok(())
     }
 
-    /// Forms `F`, `Ac`, `Bc`, `Cc`, `Dc`. Returns `false` when `Dc ≠ 0` (infinite cost).
-    fn form_closed_loop(&mut self, theta: &[f64]) -> bool {
+    /// Forms `F`, `Ac`, `Bc`, `Cc`, `Dc` (allocation-free kernels of `lti_core::kernels`).
+    /// Returns `false` when `Dc ≠ 0` (infinite cost).
+    fn form_closed_loop(&mut self, theta: &[f64]) -> Result<bool> {
         let pl = self.plant;
         self.structure.gain_into(theta, &mut self.f);
-        self.b2f.gemm(1.0, &pl.b2, &self.f, 0.0);
-        self.d12f.gemm(1.0, &pl.d12, &self.f, 0.0);
+        gemm_into(&mut self.b2f, 1.0, &pl.b2, &self.f, 0.0)?;
+        gemm_into(&mut self.d12f, 1.0, &pl.d12, &self.f, 0.0)?;
         self.ac.copy_from(&pl.a);
-        self.ac.gemm(1.0, &self.b2f, &pl.c2, 1.0);
+        gemm_into(&mut self.ac, 1.0, &self.b2f, &pl.c2, 1.0)?;
         self.cc.copy_from(&pl.c1);
-        self.cc.gemm(1.0, &self.d12f, &pl.c2, 1.0);
+        gemm_into(&mut self.cc, 1.0, &self.d12f, &pl.c2, 1.0)?;
         if self.has_d21 {
             self.bc.copy_from(&pl.b1);
-            self.bc.gemm(1.0, &self.b2f, &pl.d21, 1.0);
+            gemm_into(&mut self.bc, 1.0, &self.b2f, &pl.d21, 1.0)?;
             self.bct.tr_copy_from(&self.bc);
         }
         if self.check_dc {
             self.dc.copy_from(&pl.d11);
-            self.dc.gemm(1.0, &self.d12f, &pl.d21, 1.0);
+            gemm_into(&mut self.dc, 1.0, &self.d12f, &pl.d21, 1.0)?;
             if !is_zero(&self.dc) {
-                return false;
+                return Ok(false);
             }
         }
-        true
+        Ok(true)
     }
 
     /// `false` when a gain so large that `Ac`, `Bc` or `Cc` overflowed: the cost is then `+∞`.
     fn closed_loop_finite(&self) -> bool {
-        let fin = |m: &DMatrix<f64>| m.iter().all(|v| v.is_finite());
+        let fin = |m: &DMatrix<f64>| all_finite(m);
         fin(&self.ac) && fin(&self.cc) && (!self.has_d21 || fin(&self.bc))
     }
 
@@ -327,7 +297,7 @@ impl<'a> Evaluator<'a> {
         }
         self.cached = Cached::Nothing;
         self.last_theta.copy_from_slice(theta);
-        if !self.form_closed_loop(theta) || !self.closed_loop_finite() {
+        if !self.form_closed_loop(theta)? || !self.closed_loop_finite() {
             self.last_cost = f64::INFINITY;
             return Ok(f64::INFINITY);
         }
@@ -338,8 +308,8 @@ impl<'a> Evaluator<'a> {
         }
         // Q = Bc Bcᵀ = (Bcᵀ)ᵀ Bcᵀ (constant without D21);  Ac L + L Acᵀ + Q = 0 (eq. 27).
         if self.has_d21 {
-            at_a(&self.bct, &mut self.ql);
-            if self.ql.iter().any(|v| !v.is_finite()) {
+            syrk_tn_into(&mut self.ql, &self.bct)?;
+            if !all_finite(&self.ql) {
                 self.last_cost = f64::INFINITY;
                 return Ok(f64::INFINITY);
             }
@@ -356,7 +326,7 @@ impl<'a> Evaluator<'a> {
             Err(e) => return Err(e.into()),
         }
         // J = trace(Cc L Ccᵀ) (eq. 19).
-        self.ccl.gemm(1.0, &self.cc, &self.l, 0.0);
+        gemm_into(&mut self.ccl, 1.0, &self.cc, &self.l, 0.0)?;
         let j = self.ccl.dot(&self.cc);
         // A nearly marginal Ac gives a badly conditioned L; a negative or non-finite trace is a
         // symptom of that, reported as an infinite cost rather than a wrong number.
@@ -407,25 +377,26 @@ impl<'a> Evaluator<'a> {
     fn gradient_f(&mut self) -> Result<bool> {
         let pl = self.plant;
         // Q = Ccᵀ Cc;  Acᵀ K + K Ac + Q = 0 (eq. 22).
-        at_a(&self.cc, &mut self.q);
-        if self.q.iter().any(|v| !v.is_finite()) {
+        syrk_tn_into(&mut self.q, &self.cc)?;
+        if !all_finite(&self.q) {
             return Ok(false);
         }
         let schur = self.schur.as_ref().expect("factored");
         schur.solve_lyapunov_adjoint_into(&self.q, &mut self.k, &mut self.lyap_ws)?;
         // mn1 = B2ᵀ K
-        at_b(&pl.b2, &self.k, 0.0, &mut self.mn1);
-        if self.has_d21 {
+        gemm_tn_into(&mut self.mn1, 1.0, &pl.b2, &self.k, 0.0)?;
+        let beta = if self.has_d21 {
             // ∂J/∂F (D21 part) = 2 B2ᵀ K Bc D21ᵀ
-            self.mw.gemm(1.0, &self.mn1, &self.bc, 0.0);
-            self.djdf.gemm(2.0, &self.mw, &self.d21t, 0.0);
+            gemm_into(&mut self.mw, 1.0, &self.mn1, &self.bc, 0.0)?;
+            gemm_into(&mut self.djdf, 2.0, &self.mw, &self.d21t, 0.0)?;
+            1.0
         } else {
-            self.djdf.fill(0.0);
-        }
+            0.0
+        };
         // mn1 += D12ᵀ Cc; mn2 = mn1 L; ∂J/∂F += 2 mn2 C2ᵀ (eq. 25)
-        at_b(&pl.d12, &self.cc, 1.0, &mut self.mn1);
-        self.mn2.gemm(1.0, &self.mn1, &self.l, 0.0);
-        self.djdf.gemm(2.0, &self.mn2, &self.c2t, 1.0);
+        gemm_tn_into(&mut self.mn1, 1.0, &pl.d12, &self.cc, 1.0)?;
+        gemm_into(&mut self.mn2, 1.0, &self.mn1, &self.l, 0.0)?;
+        gemm_nt_into(&mut self.djdf, 2.0, &self.mn2, &pl.c2, beta)?;
         Ok(true)
     }
 
@@ -442,7 +413,7 @@ impl<'a> Evaluator<'a> {
     pub fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64> {
         self.check_theta(theta)?;
         self.cached = Cached::Nothing;
-        self.form_closed_loop(theta);
+        self.form_closed_loop(theta)?;
         if !self.closed_loop_finite() {
             return Ok(f64::INFINITY);
         }
