@@ -45,6 +45,8 @@ pub struct LyapunovWorkspace {
     w: DMatrix<f64>,
     y: DMatrix<f64>,
     tf: Vec<f64>,
+    /// Scratch for the basis changes of rectangular matrices (grows on first use only).
+    scratch: Vec<f64>,
 }
 
 impl LyapunovWorkspace {
@@ -56,6 +58,7 @@ impl LyapunovWorkspace {
             w: DMatrix::zeros(n, n),
             y: DMatrix::zeros(n, n),
             tf: vec![0.0; n * n],
+            scratch: Vec::new(),
         }
     }
 
@@ -124,6 +127,292 @@ impl RealSchur {
         self.solve_impl(q, x, ws, Kind::Adjoint)
     }
 
+    /// Schur-basis coordinates of the columns of `m` (`n x k`): `out = V⁻¹ m`, where
+    /// `A = V T V⁻¹` and `V = D U` (`D` the balancing scale, the identity without balancing;
+    /// with block-triangular splitting `U = P Ub`). For `G = V⁻¹ B` the solution of
+    /// `A X + X Aᵀ + B Bᵀ = 0` is `X = V Y Vᵀ` with `T Y + Y Tᵀ + G Gᵀ = 0`
+    /// ([`RealSchur::solve_lyapunov_schur`]): products with `X` can then be taken in Schur
+    /// coordinates without forming `X` (`C X Cᵀ = (C V) Y (C V)ᵀ`). Allocation-free after
+    /// the first call with a given `k`. Errors: [`LtiError::DimensionMismatch`] naming `M` or
+    /// `out`.
+    pub fn schur_basis_left(
+        &self,
+        m: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+    ) -> Result<()> {
+        let n = self.n();
+        let k = m.ncols();
+        check::shape("M (rows in the state basis)", m, n, k)?;
+        check::shape("out (V⁻¹ M)", out, n, k)?;
+        if n == 0 || k == 0 {
+            return Ok(());
+        }
+        ws.ensure(n);
+        if ws.scratch.len() < n * k {
+            ws.scratch.resize(n * k, 0.0);
+        }
+        let sc = &mut ws.scratch[..n * k];
+        let mv = m.as_slice();
+        let inv_d = |i: usize| if self.balanced { 1.0 / self.d[i] } else { 1.0 };
+        if self.split {
+            let perm = self.perm();
+            for j in 0..k {
+                for r in 0..n {
+                    let i = perm[r];
+                    sc[j * n + r] = mv[j * n + i] * inv_d(i);
+                }
+            }
+            mul_left_blocks(&self.block_starts, &self.ubt, sc, k, out.as_mut_slice());
+        } else {
+            for j in 0..k {
+                for i in 0..n {
+                    sc[j * n + i] = mv[j * n + i] * inv_d(i);
+                }
+            }
+            dispatch(Nn {
+                d: Dims { m: n, n: k, k: n },
+                alpha: 1.0,
+                a: Strided {
+                    data: self.ut.as_slice(),
+                    ld: n,
+                },
+                b: Strided { data: sc, ld: n },
+                bt: false,
+                beta: 0.0,
+                c: out.as_mut_slice(),
+                ldc: n,
+            });
+        }
+        Ok(())
+    }
+
+    /// Schur-basis coordinates of the rows of `m` (`r x n`): `out = m V` (see
+    /// [`RealSchur::schur_basis_left`]). For `H = C V` the solution of
+    /// `Aᵀ X + X A + Cᵀ C = 0` is `X = V⁻ᵀ Y V⁻¹` with `Tᵀ Y + Y T + Hᵀ H = 0`
+    /// ([`RealSchur::solve_lyapunov_adjoint_schur`]). Errors as
+    /// [`RealSchur::schur_basis_left`].
+    pub fn schur_basis_right(
+        &self,
+        m: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+    ) -> Result<()> {
+        let n = self.n();
+        let r = m.nrows();
+        check::shape("M (columns in the state basis)", m, r, n)?;
+        check::shape("out (M V)", out, r, n)?;
+        if n == 0 || r == 0 {
+            return Ok(());
+        }
+        ws.ensure(n);
+        if ws.scratch.len() < n * r {
+            ws.scratch.resize(n * r, 0.0);
+        }
+        let sc = &mut ws.scratch[..n * r];
+        let mv = m.as_slice();
+        let dd = |i: usize| if self.balanced { self.d[i] } else { 1.0 };
+        if self.split {
+            let perm = self.perm();
+            for c in 0..n {
+                let j = perm[c];
+                let s = dd(j);
+                for (o, &v) in sc[c * r..(c + 1) * r]
+                    .iter_mut()
+                    .zip(&mv[j * r..(j + 1) * r])
+                {
+                    *o = v * s;
+                }
+            }
+            mul_right_blocks(&self.block_starts, sc, r, &self.ub, out.as_mut_slice());
+        } else {
+            for c in 0..n {
+                let s = dd(c);
+                for (o, &v) in sc[c * r..(c + 1) * r]
+                    .iter_mut()
+                    .zip(&mv[c * r..(c + 1) * r])
+                {
+                    *o = v * s;
+                }
+            }
+            dispatch(Nn {
+                d: Dims { m: r, n, k: n },
+                alpha: 1.0,
+                a: Strided { data: sc, ld: r },
+                b: Strided {
+                    data: self.u.as_slice(),
+                    ld: n,
+                },
+                bt: false,
+                beta: 0.0,
+                c: out.as_mut_slice(),
+                ldc: r,
+            });
+        }
+        Ok(())
+    }
+
+    /// Solves `T Y + Y Tᵀ + G Gᵀ = 0` in Schur coordinates (`g` is `n x k`, typically
+    /// `V⁻¹ B` from [`RealSchur::schur_basis_left`]; `y` is `n x n`, exactly symmetric on
+    /// return). `X = V Y Vᵀ` ([`RealSchur::gramian_from_schur`]) then solves
+    /// `A X + X Aᵀ + B Bᵀ = 0`. Forming `G Gᵀ` costs `n² k`, against `4 n³` for the two basis
+    /// changes of [`RealSchur::solve_lyapunov_into`]. Allocation-free when `ws` has order `n`.
+    /// Errors: [`LtiError::DimensionMismatch`] / [`LtiError::NonFinite`] naming `G` or `Y`,
+    /// [`LtiError::SingularLyapunov`].
+    pub fn solve_lyapunov_schur(
+        &self,
+        g: &DMatrix<f64>,
+        y: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+    ) -> Result<()> {
+        let n = self.n();
+        check::shape("G (n x k, Schur coordinates)", g, n, g.ncols())?;
+        if !all_finite(g) {
+            check::finite("G", g)?;
+        }
+        check::shape("Y", y, n, n)?;
+        if n == 0 {
+            return Ok(());
+        }
+        ws.ensure(n);
+        // W = G Gᵀ (entries (i, j) and (j, i) are the same products: exactly symmetric).
+        dispatch(Nn {
+            d: Dims {
+                m: n,
+                n,
+                k: g.ncols(),
+            },
+            alpha: 1.0,
+            a: Strided {
+                data: g.as_slice(),
+                ld: n,
+            },
+            b: Strided {
+                data: g.as_slice(),
+                ld: n,
+            },
+            bt: true,
+            beta: 0.0,
+            c: y.as_mut_slice(),
+            ldc: n,
+        });
+        self.finish_schur_solve(y, ws, Kind::Direct)
+    }
+
+    /// Solves `Tᵀ Y + Y T + Hᵀ H = 0` in Schur coordinates (`h` is `r x n`, typically `C V`
+    /// from [`RealSchur::schur_basis_right`]). `X = V⁻ᵀ Y V⁻¹`
+    /// ([`RealSchur::adjoint_gramian_from_schur`]) then solves `Aᵀ X + X A + Cᵀ C = 0`.
+    /// Errors as [`RealSchur::solve_lyapunov_schur`], naming `H`.
+    pub fn solve_lyapunov_adjoint_schur(
+        &self,
+        h: &DMatrix<f64>,
+        y: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+    ) -> Result<()> {
+        let n = self.n();
+        check::shape("H (r x n, Schur coordinates)", h, h.nrows(), n)?;
+        if !all_finite(h) {
+            check::finite("H", h)?;
+        }
+        check::shape("Y", y, n, n)?;
+        if n == 0 {
+            return Ok(());
+        }
+        ws.ensure(n);
+        let r = h.nrows();
+        // W = Hᵀ H, upper triangle computed and mirrored.
+        dispatch(crate::kernels::Tn {
+            d: Dims { m: n, n, k: r },
+            alpha: 1.0,
+            a: Strided {
+                data: h.as_slice(),
+                ld: r,
+            },
+            b: Strided {
+                data: h.as_slice(),
+                ld: r,
+            },
+            beta: 0.0,
+            c: y.as_mut_slice(),
+            ldc: n,
+            sym: true,
+        });
+        self.finish_schur_solve(y, ws, Kind::Adjoint)
+    }
+
+    /// Back-substitution on `y` (holding `W`), symmetrization and the overflow check.
+    fn finish_schur_solve(
+        &self,
+        y: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+        kind: Kind,
+    ) -> Result<()> {
+        let n = self.n();
+        if !all_finite(y) {
+            check::finite("W (G Gᵀ or Hᵀ H overflowed)", y)?;
+        }
+        self.solve_schur_in_place(y.as_mut_slice(), &mut ws.tf, kind)?;
+        let ys = y.as_mut_slice();
+        for j in 0..n {
+            for i in 0..j {
+                let v = 0.5 * (ys[j * n + i] + ys[i * n + j]);
+                ys[j * n + i] = v;
+                ys[i * n + j] = v;
+            }
+        }
+        if !all_finite(y) {
+            check::finite("Y (Lyapunov solution overflowed)", y)?;
+        }
+        Ok(())
+    }
+
+    /// `x = V Y Vᵀ`: the solution of the direct equation from its Schur-coordinate form
+    /// ([`RealSchur::solve_lyapunov_schur`]). `y` and `x` are `n x n`; `x` is exactly
+    /// symmetric. Errors: [`LtiError::DimensionMismatch`] naming `Y` or `X`.
+    pub fn gramian_from_schur(
+        &self,
+        y: &DMatrix<f64>,
+        x: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+    ) -> Result<()> {
+        self.from_schur(y, x, ws, Kind::Direct)
+    }
+
+    /// `x = V⁻ᵀ Y V⁻¹`: the solution of the adjoint equation from its Schur-coordinate form
+    /// ([`RealSchur::solve_lyapunov_adjoint_schur`]). Errors as
+    /// [`RealSchur::gramian_from_schur`].
+    pub fn adjoint_gramian_from_schur(
+        &self,
+        y: &DMatrix<f64>,
+        x: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+    ) -> Result<()> {
+        self.from_schur(y, x, ws, Kind::Adjoint)
+    }
+
+    fn from_schur(
+        &self,
+        y: &DMatrix<f64>,
+        x: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+        kind: Kind,
+    ) -> Result<()> {
+        let n = self.n();
+        check::shape("Y", y, n, n)?;
+        check::shape("X", x, n, n)?;
+        if n == 0 {
+            return Ok(());
+        }
+        ws.ensure(n);
+        ws.y.copy_from(y);
+        if self.split {
+            self.transform_out_split(x, ws, kind);
+        } else {
+            self.transform_out(x, ws, kind);
+        }
+        Ok(())
+    }
+
     fn solve_impl(
         &self,
         q: &DMatrix<f64>,
@@ -146,27 +435,7 @@ impl RealSchur {
         } else {
             self.transform_in(q, ws, kind);
         }
-        let tol = n as f64 * f64::EPSILON * self.t_norm;
-        match kind {
-            Kind::Direct => {
-                let eig = |k: usize| (self.wr[k], self.wi[k]);
-                sylv_sym_upper(self.t.as_slice(), n, ws.y.as_mut_slice(), &eig, tol)?;
-            }
-            Kind::Adjoint => {
-                // T' = P Tᵀ P: T'[p, q] = T[n-1-q, n-1-p]
-                let t = self.t.as_slice();
-                for qc in 0..n {
-                    for p in 0..n {
-                        ws.tf[qc * n + p] = t[(n - 1 - p) * n + (n - 1 - qc)];
-                    }
-                }
-                let y = ws.y.as_mut_slice();
-                y.reverse();
-                let eig = |k: usize| (self.wr[n - 1 - k], self.wi[n - 1 - k]);
-                sylv_sym_upper(&ws.tf, n, y, &eig, tol)?;
-                y.reverse();
-            }
-        }
+        self.solve_schur_in_place(ws.y.as_mut_slice(), &mut ws.tf, kind)?;
         if self.split {
             self.transform_out_split(x, ws, kind);
         } else {
@@ -182,6 +451,34 @@ impl RealSchur {
 }
 
 impl RealSchur {
+    /// Solves `T Y + Y Tᵀ + W = 0` (direct) or `Tᵀ Y + Y T + W = 0` (adjoint) in place: `y`
+    /// holds the symmetric `W` (only its upper triangle is read) and receives `Y`. `tf` is
+    /// `n²` scratch for the adjoint.
+    fn solve_schur_in_place(&self, y: &mut [f64], tf: &mut [f64], kind: Kind) -> Result<()> {
+        let n = self.n();
+        let tol = n as f64 * f64::EPSILON * self.t_norm;
+        match kind {
+            Kind::Direct => {
+                let eig = |k: usize| (self.wr[k], self.wi[k]);
+                sylv_sym_upper(self.t.as_slice(), n, y, &eig, tol)
+            }
+            Kind::Adjoint => {
+                // T' = P Tᵀ P: T'[p, q] = T[n-1-q, n-1-p]
+                let t = self.t.as_slice();
+                for qc in 0..n {
+                    for p in 0..n {
+                        tf[qc * n + p] = t[(n - 1 - p) * n + (n - 1 - qc)];
+                    }
+                }
+                y.reverse();
+                let eig = |k: usize| (self.wr[n - 1 - k], self.wi[n - 1 - k]);
+                let r = sylv_sym_upper(tf, n, y, &eig, tol);
+                y.reverse();
+                r
+            }
+        }
+    }
+
     /// Entry `(i, j)` of `Q` moved into balanced coordinates (`A = D Ab D⁻¹`): the direct
     /// equation needs `D⁻¹ Q D⁻¹`, the adjoint `D Q D`. Identity when not balanced.
     #[inline]
@@ -258,16 +555,40 @@ impl RealSchur {
             }
         }
         // W = Qp Ub (column blocks), Y = Ubᵀ W (row blocks).
-        mul_right_blocks(&self.block_starts, &ws.qs, &self.ub, &mut ws.w);
-        mul_left_blocks(&self.block_starts, &self.ubt, &ws.w, &mut ws.y);
+        mul_right_blocks(
+            &self.block_starts,
+            ws.qs.as_slice(),
+            n,
+            &self.ub,
+            ws.w.as_mut_slice(),
+        );
+        mul_left_blocks(
+            &self.block_starts,
+            &self.ubt,
+            ws.w.as_slice(),
+            n,
+            ws.y.as_mut_slice(),
+        );
     }
 
     /// [`Self::transform_out`] for `U = P Ub`: `Xp = Ub Y Ubᵀ` blockwise, then scattered to
     /// `x[perm r, perm c]`.
     fn transform_out_split(&self, x: &mut DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
         let n = self.n();
-        mul_right_blocks(&self.block_starts, &ws.y, &self.ubt, &mut ws.w);
-        mul_left_blocks(&self.block_starts, &self.ub, &ws.w, &mut ws.qs);
+        mul_right_blocks(
+            &self.block_starts,
+            ws.y.as_slice(),
+            n,
+            &self.ubt,
+            ws.w.as_mut_slice(),
+        );
+        mul_left_blocks(
+            &self.block_starts,
+            &self.ub,
+            ws.w.as_slice(),
+            n,
+            ws.qs.as_mut_slice(),
+        );
         let perm = self.perm();
         let xp = ws.qs.as_slice();
         let xs = x.as_mut_slice();
@@ -312,44 +633,47 @@ fn square_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
 /// register-blocked kernel of [`crate::kernels`].
 const SMALL_BLOCK: usize = 4;
 
-/// `out = m · blockdiag(B_k)` where the diagonal blocks of `b` (an `n x n` block-diagonal
-/// matrix, blocks at `starts`) are the only nonzeros: column block `k` of `out` is
-/// `m[:, k] · B_k`.
-fn mul_right_blocks(starts: &[usize], m: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let n = m.nrows();
+/// `out = m · blockdiag(B_k)` where `m` is `rows x n` (column-major slice) and the diagonal
+/// blocks of `b` (an `n x n` block-diagonal matrix, blocks at `starts`) are its only nonzeros:
+/// column block `k` of `out` is `m[:, k] · B_k`.
+fn mul_right_blocks(starts: &[usize], m: &[f64], rows: usize, b: &DMatrix<f64>, out: &mut [f64]) {
+    let nb = b.nrows();
+    let bv = b.as_slice();
     for w in starts.windows(2) {
         let (o, s) = (w[0], w[1] - w[0]);
-        let (mv, bv) = (m.as_slice(), b.as_slice());
-        let ov = out.as_mut_slice();
         if s > SMALL_BLOCK {
             // out[:, o..o+s] = m[:, o..o+s] · B_k
             dispatch(Nn {
-                d: Dims { m: n, n: s, k: s },
+                d: Dims {
+                    m: rows,
+                    n: s,
+                    k: s,
+                },
                 alpha: 1.0,
                 a: Strided {
-                    data: &mv[o * n..],
-                    ld: n,
+                    data: &m[o * rows..],
+                    ld: rows,
                 },
                 b: Strided {
-                    data: &bv[o * n + o..],
-                    ld: n,
+                    data: &bv[o * nb + o..],
+                    ld: nb,
                 },
                 bt: false,
                 beta: 0.0,
-                c: &mut ov[o * n..],
-                ldc: n,
+                c: &mut out[o * rows..],
+                ldc: rows,
             });
             continue;
         }
         for c in 0..s {
-            let oc = &mut ov[(o + c) * n..(o + c + 1) * n];
-            let b0 = bv[(o + c) * n + o];
-            for (y, &x) in oc.iter_mut().zip(&mv[o * n..(o + 1) * n]) {
+            let oc = &mut out[(o + c) * rows..(o + c + 1) * rows];
+            let b0 = bv[(o + c) * nb + o];
+            for (y, &x) in oc.iter_mut().zip(&m[o * rows..(o + 1) * rows]) {
                 *y = b0 * x;
             }
             for k in 1..s {
-                let bk = bv[(o + c) * n + o + k];
-                for (y, &x) in oc.iter_mut().zip(&mv[(o + k) * n..(o + k + 1) * n]) {
+                let bk = bv[(o + c) * nb + o + k];
+                for (y, &x) in oc.iter_mut().zip(&m[(o + k) * rows..(o + k + 1) * rows]) {
                     *y += bk * x;
                 }
             }
@@ -357,17 +681,21 @@ fn mul_right_blocks(starts: &[usize], m: &DMatrix<f64>, b: &DMatrix<f64>, out: &
     }
 }
 
-/// `out = blockdiag(B_k) · m`: row block `k` of `out` is `B_k · m[k, :]`.
-fn mul_left_blocks(starts: &[usize], b: &DMatrix<f64>, m: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    let n = m.nrows();
+/// `out = blockdiag(B_k) · m` with `m` `n x cols`: row block `k` of `out` is `B_k · m[k, :]`.
+fn mul_left_blocks(starts: &[usize], b: &DMatrix<f64>, m: &[f64], cols: usize, out: &mut [f64]) {
+    let n = b.nrows();
+    let bv = b.as_slice();
+    let (mv, ov) = (&m[..n * cols], &mut out[..n * cols]);
     for w in starts.windows(2) {
         let (o, s) = (w[0], w[1] - w[0]);
-        let (mv, bv) = (m.as_slice(), b.as_slice());
-        let ov = out.as_mut_slice();
         if s > SMALL_BLOCK {
             // out[o..o+s, :] = B_k · m[o..o+s, :]
             dispatch(Nn {
-                d: Dims { m: s, n, k: s },
+                d: Dims {
+                    m: s,
+                    n: cols,
+                    k: s,
+                },
                 alpha: 1.0,
                 a: Strided {
                     data: &bv[o * n + o..],
@@ -689,4 +1017,145 @@ fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
         b[k] = s / m[k][k];
     }
     b.iter().all(|v| v.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::schur::SchurOptions;
+
+    fn lcg(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// A stable `n x n` matrix; `reducible` hides a block upper triangular structure behind a
+    /// permutation (so the factorization splits), `scaled` makes it badly scaled (so balancing
+    /// has work to do).
+    fn test_matrix(n: usize, seed: u64, reducible: bool, scaled: bool) -> DMatrix<f64> {
+        let mut r = lcg(seed);
+        let mut a = DMatrix::from_fn(n, n, |_, _| r());
+        if reducible {
+            let h = n / 2;
+            for j in 0..h {
+                for i in h..n {
+                    a[(i, j)] = 0.0;
+                }
+            }
+            // Permute: reverse the order of the states.
+            let p = DMatrix::from_fn(n, n, |i, j| if i + j == n - 1 { 1.0 } else { 0.0 });
+            a = &p * a * &p;
+        }
+        let shift = a.norm() + 1.0;
+        a -= DMatrix::identity(n, n) * shift;
+        if scaled {
+            let d = DMatrix::from_fn(
+                n,
+                n,
+                |i, j| if i == j { 4f64.powi(i as i32 % 5) } else { 0.0 },
+            );
+            let di = DMatrix::from_fn(n, n, |i, j| {
+                if i == j {
+                    4f64.powi(-(i as i32 % 5))
+                } else {
+                    0.0
+                }
+            });
+            a = &d * a * &di;
+        }
+        a
+    }
+
+    fn rel(x: &DMatrix<f64>, y: &DMatrix<f64>) -> f64 {
+        (x - y).norm() / (1.0 + y.norm())
+    }
+
+    #[test]
+    fn schur_coordinate_solves_match_the_full_solvers() {
+        for (reducible, balance) in [(false, false), (true, false), (false, true), (true, true)] {
+            for n in [1usize, 2, 5, 12] {
+                let a = test_matrix(n, 3 + n as u64, reducible, balance);
+                let opts = SchurOptions::balanced(balance);
+                let s = RealSchur::with_options(&a, opts).unwrap();
+                if reducible && n > 2 {
+                    assert!(s.split, "n = {n}: the reducible matrix must split");
+                }
+                let mut r = lcg(99 + n as u64);
+                let b = DMatrix::from_fn(n, 3, |_, _| r());
+                let c = DMatrix::from_fn(4, n, |_, _| r());
+                let mut ws = LyapunovWorkspace::new(n);
+
+                let x_ref = s.solve_lyapunov(&(&b * b.transpose())).unwrap();
+                let mut g = DMatrix::zeros(n, 3);
+                s.schur_basis_left(&b, &mut g, &mut ws).unwrap();
+                let mut y = DMatrix::from_element(n, n, f64::NAN);
+                s.solve_lyapunov_schur(&g, &mut y, &mut ws).unwrap();
+                assert_eq!(y, y.transpose());
+                let mut x = DMatrix::zeros(n, n);
+                s.gramian_from_schur(&y, &mut x, &mut ws).unwrap();
+                assert!(
+                    rel(&x, &x_ref) < 1e-12,
+                    "direct n={n} {reducible} {balance}"
+                );
+                // The residual of the original equation, independently of the reference.
+                let res = &a * &x + &x * a.transpose() + &b * b.transpose();
+                assert!(
+                    res.norm() <= 1e-10 * (1.0 + a.norm() * x.norm()),
+                    "residual"
+                );
+                // C X Cᵀ = (C V) Y (C V)ᵀ without forming X.
+                let mut h = DMatrix::zeros(4, n);
+                s.schur_basis_right(&c, &mut h, &mut ws).unwrap();
+                let cxc = &c * &x_ref * c.transpose();
+                assert!(rel(&(&h * &y * h.transpose()), &cxc) < 1e-12, "C X Cᵀ");
+
+                let k_ref = s.solve_lyapunov_adjoint(&(c.transpose() * &c)).unwrap();
+                let mut yk = DMatrix::from_element(n, n, f64::NAN);
+                s.solve_lyapunov_adjoint_schur(&h, &mut yk, &mut ws)
+                    .unwrap();
+                let mut k = DMatrix::zeros(n, n);
+                s.adjoint_gramian_from_schur(&yk, &mut k, &mut ws).unwrap();
+                assert!(
+                    rel(&k, &k_ref) < 1e-12,
+                    "adjoint n={n} {reducible} {balance}"
+                );
+                // Bᵀ K B = Gᵀ Yk G.
+                let bkb = b.transpose() * &k_ref * &b;
+                assert!(rel(&(g.transpose() * &yk * &g), &bkb) < 1e-12, "Bᵀ K B");
+                // V⁻¹ (V M) = M: the two basis changes are inverse to each other.
+                let mut vb = DMatrix::zeros(3, n);
+                s.schur_basis_right(&b.transpose(), &mut vb, &mut ws)
+                    .unwrap();
+                let back = &vb * &g; // Bᵀ V V⁻¹ B = Bᵀ B
+                assert!(rel(&back, &(b.transpose() * &b)) < 1e-12, "V V⁻¹");
+            }
+        }
+    }
+
+    #[test]
+    fn schur_coordinate_shape_errors() {
+        let a = test_matrix(4, 1, false, false);
+        let s = RealSchur::new(&a).unwrap();
+        let mut ws = LyapunovWorkspace::new(4);
+        let mut out = DMatrix::zeros(4, 2);
+        assert!(s
+            .schur_basis_left(&DMatrix::zeros(3, 2), &mut out, &mut ws)
+            .is_err());
+        assert!(s
+            .schur_basis_right(&DMatrix::zeros(2, 3), &mut out, &mut ws)
+            .is_err());
+        let mut y = DMatrix::zeros(3, 3);
+        assert!(s
+            .solve_lyapunov_schur(&DMatrix::zeros(4, 1), &mut y, &mut ws)
+            .is_err());
+        let mut y = DMatrix::zeros(4, 4);
+        let g = DMatrix::from_element(4, 1, f64::NAN);
+        let e = s.solve_lyapunov_schur(&g, &mut y, &mut ws).unwrap_err();
+        assert!(e.to_string().contains("`G`"), "{e}");
+    }
 }
