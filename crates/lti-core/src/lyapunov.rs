@@ -375,7 +375,7 @@ impl RealSchur {
         x: &mut DMatrix<f64>,
         ws: &mut LyapunovWorkspace,
     ) -> Result<()> {
-        self.from_schur(y, x, ws, Kind::Direct)
+        self.back_from_schur(y, x, ws, Kind::Direct)
     }
 
     /// `x = V⁻ᵀ Y V⁻¹`: the solution of the adjoint equation from its Schur-coordinate form
@@ -387,10 +387,10 @@ impl RealSchur {
         x: &mut DMatrix<f64>,
         ws: &mut LyapunovWorkspace,
     ) -> Result<()> {
-        self.from_schur(y, x, ws, Kind::Adjoint)
+        self.back_from_schur(y, x, ws, Kind::Adjoint)
     }
 
-    fn from_schur(
+    fn back_from_schur(
         &self,
         y: &DMatrix<f64>,
         x: &mut DMatrix<f64>,

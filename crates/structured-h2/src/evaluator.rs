@@ -14,10 +14,16 @@
 //! `J = +∞` when `Ac` is not Hurwitz or `Dc ≠ 0` (Theorem 1). The factor 2 of eq. (25) is
 //! confirmed by the finite-difference property tests. With `D21 = 0` the last term vanishes and
 //! `2 (B2ᵀ K + D12ᵀ Cc) L C2ᵀ = 2 (D12ᵀ D12 F C2 + D12ᵀ C1 + B2ᵀ K) L C2ᵀ` is eq. (25) verbatim.
+//!
+//! Both Gramians are kept in the Schur basis of `Ac = V T V⁻¹` (`lti_core`'s
+//! [`RealSchur::solve_lyapunov_schur`]): with `G = V⁻¹ Bc`, `H = Cc V`,
+//! `L = V Yl Vᵀ` and `K = V⁻ᵀ Yk V⁻¹`, every quantity above is a product of thin matrices with
+//! `Yl` and `Yk` (`J = trace(H Yl Hᵀ)`, `B2ᵀ K L C2ᵀ = (V⁻¹B2)ᵀ Yk Yl (C2 V)ᵀ`), so the four
+//! `n³` basis changes of the Gramians are never done; `L` is formed only when asked for.
 
 use crate::structure::GainStructure;
 use crate::{H2Error, Result};
-use lti_core::kernels::{gemm_into, gemm_nt_into, gemm_tn_into, syrk_tn_into};
+use lti_core::kernels::{gemm_into, gemm_nt_into, gemm_tn_into};
 use lti_core::{GeneralizedPlant, LyapunovWorkspace, RealSchur};
 use nalgebra::DMatrix;
 
@@ -86,21 +92,29 @@ pub struct Evaluator<'a> {
     d12f: DMatrix<f64>,
     ac: DMatrix<f64>,
     bc: DMatrix<f64>,
-    /// `Bcᵀ` (nw x n).
-    bct: DMatrix<f64>,
     cc: DMatrix<f64>,
     dc: DMatrix<f64>,
     /// `D21ᵀ` (nw x p).
     d21t: DMatrix<f64>,
     schur: Option<RealSchur>,
     lyap_ws: LyapunovWorkspace,
-    q: DMatrix<f64>,
-    /// `Bc Bcᵀ` (constant `B1 B1ᵀ` when `D21 = 0`).
-    ql: DMatrix<f64>,
+    /// `G = V⁻¹ Bc` (n x nw), with `Ac = V T V⁻¹` from the Schur factorization.
+    g: DMatrix<f64>,
+    /// `V⁻¹ B2` (n x m).
+    g2: DMatrix<f64>,
+    /// `H = Cc V` (nz x n).
+    h: DMatrix<f64>,
+    /// `C2 V` (p x n).
+    h2: DMatrix<f64>,
+    /// `L` in Schur coordinates: `L = V Yl Vᵀ`, `T Yl + Yl Tᵀ + G Gᵀ = 0`.
+    yl: DMatrix<f64>,
+    /// `K` in Schur coordinates: `K = V⁻ᵀ Yk V⁻¹`, `Tᵀ Yk + Yk T + Hᵀ H = 0`.
+    yk: DMatrix<f64>,
+    /// `H Yl` (nz x n); `Cc L Ccᵀ = H Yl Hᵀ`.
+    hyl: DMatrix<f64>,
+    /// `L` itself, formed only on request (`l_valid`).
     l: DMatrix<f64>,
-    k: DMatrix<f64>,
-    /// `Cc L` (nz x n).
-    ccl: DMatrix<f64>,
+    l_valid: bool,
     /// m x n temporaries.
     mn1: DMatrix<f64>,
     mn2: DMatrix<f64>,
@@ -149,6 +163,19 @@ fn all_finite(m: &DMatrix<f64>) -> bool {
     m.as_slice().iter().all(|v| v.is_finite())
 }
 
+/// `true` when `m` is finite and no entry of a Gram product with inner dimension `k`
+/// (`M Mᵀ` or `Mᵀ M`) can overflow: `k · max|mᵢⱼ|² < f64::MAX`.
+fn gram_is_finite(m: &DMatrix<f64>, k: usize) -> bool {
+    let mut amax = 0.0f64;
+    for &v in m.as_slice() {
+        if !v.is_finite() {
+            return false;
+        }
+        amax = amax.max(v.abs());
+    }
+    (amax * amax * k.max(1) as f64).is_finite()
+}
+
 impl<'a> Evaluator<'a> {
     /// Builds an evaluator. Errors: empty structure ([`H2Error::EmptyStructure`]), structure
     /// shape ≠ `(n_controls, n_measurements)` ([`H2Error::DimensionMismatch`]), `D22 ≠ 0`
@@ -189,17 +216,20 @@ impl<'a> Evaluator<'a> {
             d12f: DMatrix::zeros(nz, p),
             ac: DMatrix::zeros(n, n),
             bc: plant.b1.clone(),
-            bct: plant.b1.transpose(),
             cc: DMatrix::zeros(nz, n),
             dc: DMatrix::zeros(nz, nw),
             d21t: plant.d21.transpose(),
             schur: None,
             lyap_ws: LyapunovWorkspace::new(n),
-            q: DMatrix::zeros(n, n),
-            ql: &plant.b1 * plant.b1.transpose(),
+            g: DMatrix::zeros(n, nw),
+            g2: DMatrix::zeros(n, m),
+            h: DMatrix::zeros(nz, n),
+            h2: DMatrix::zeros(p, n),
+            yl: DMatrix::zeros(n, n),
+            yk: DMatrix::zeros(n, n),
+            hyl: DMatrix::zeros(nz, n),
             l: DMatrix::zeros(n, n),
-            k: DMatrix::zeros(n, n),
-            ccl: DMatrix::zeros(nz, n),
+            l_valid: false,
             mn1: DMatrix::zeros(m, n),
             mn2: DMatrix::zeros(m, n),
             mw: DMatrix::zeros(m, nw),
@@ -209,6 +239,16 @@ impl<'a> Evaluator<'a> {
             last_cost: f64::NAN,
             evaluations: 0,
         })
+    }
+
+    /// Forms `L = V Yl Vᵀ` from its Schur-coordinate form (valid after a finite cost).
+    fn ensure_l(&mut self) -> Result<()> {
+        if !self.l_valid {
+            let schur = self.schur.as_ref().expect("factored");
+            schur.gramian_from_schur(&self.yl, &mut self.l, &mut self.lyap_ws)?;
+            self.l_valid = true;
+        }
+        Ok(())
     }
 
     /// The plant.
@@ -258,7 +298,6 @@ impl<'a> Evaluator<'a> {
         if self.has_d21 {
             self.bc.copy_from(&pl.b1);
             gemm_into(&mut self.bc, 1.0, &self.b2f, &pl.d21, 1.0)?;
-            self.bct.tr_copy_from(&self.bc);
         }
         if self.check_dc {
             self.dc.copy_from(&pl.d11);
@@ -296,6 +335,7 @@ impl<'a> Evaluator<'a> {
             return Ok(self.last_cost);
         }
         self.cached = Cached::Nothing;
+        self.l_valid = false;
         self.last_theta.copy_from_slice(theta);
         if !self.form_closed_loop(theta)? || !self.closed_loop_finite() {
             self.last_cost = f64::INFINITY;
@@ -306,16 +346,19 @@ impl<'a> Evaluator<'a> {
             self.last_cost = f64::INFINITY;
             return Ok(f64::INFINITY);
         }
-        // Q = Bc Bcᵀ = (Bcᵀ)ᵀ Bcᵀ (constant without D21);  Ac L + L Acᵀ + Q = 0 (eq. 27).
-        if self.has_d21 {
-            syrk_tn_into(&mut self.ql, &self.bct)?;
-            if !all_finite(&self.ql) {
-                self.last_cost = f64::INFINITY;
-                return Ok(f64::INFINITY);
-            }
-        }
+        // Everything in the Schur basis of Ac = V T V⁻¹ (no n³ basis changes): with
+        // G = V⁻¹ Bc and H = Cc V, L = V Yl Vᵀ where T Yl + Yl Tᵀ + G Gᵀ = 0 (eq. 27), and
+        // J = trace(Cc L Ccᵀ) = trace(H Yl Hᵀ) (eq. 19).
         let schur = self.schur.as_ref().expect("factored");
-        match schur.solve_lyapunov_into(&self.ql, &mut self.l, &mut self.lyap_ws) {
+        let pl = self.plant;
+        let b = if self.has_d21 { &self.bc } else { &pl.b1 };
+        schur.schur_basis_left(b, &mut self.g, &mut self.lyap_ws)?;
+        schur.schur_basis_right(&self.cc, &mut self.h, &mut self.lyap_ws)?;
+        if !gram_is_finite(&self.g, self.g.ncols()) || !all_finite(&self.h) {
+            self.last_cost = f64::INFINITY;
+            return Ok(f64::INFINITY);
+        }
+        match schur.solve_lyapunov_schur(&self.g, &mut self.yl, &mut self.lyap_ws) {
             Ok(()) => {}
             // A (numerically) singular Lyapunov operator on a stable Ac means eigenvalues at
             // the stability boundary: the cost is infinite, not an error.
@@ -325,9 +368,8 @@ impl<'a> Evaluator<'a> {
             }
             Err(e) => return Err(e.into()),
         }
-        // J = trace(Cc L Ccᵀ) (eq. 19).
-        gemm_into(&mut self.ccl, 1.0, &self.cc, &self.l, 0.0)?;
-        let j = self.ccl.dot(&self.cc);
+        gemm_into(&mut self.hyl, 1.0, &self.h, &self.yl, 0.0)?;
+        let j = self.hyl.dot(&self.h);
         // A nearly marginal Ac gives a badly conditioned L; a negative or non-finite trace is a
         // symptom of that, reported as an infinite cost rather than a wrong number.
         let j = if j.is_finite() && j >= 0.0 {
@@ -376,27 +418,31 @@ impl<'a> Evaluator<'a> {
     /// `∂J/∂F` at the cached stable point, into `self.djdf`; `false` when `Ccᵀ Cc` overflows.
     fn gradient_f(&mut self) -> Result<bool> {
         let pl = self.plant;
-        // Q = Ccᵀ Cc;  Acᵀ K + K Ac + Q = 0 (eq. 22).
-        syrk_tn_into(&mut self.q, &self.cc)?;
-        if !all_finite(&self.q) {
+        // K = V⁻ᵀ Yk V⁻¹ with Tᵀ Yk + Yk T + Hᵀ H = 0 (eq. 22), so that with L = V Yl Vᵀ
+        //   B2ᵀ K L C2ᵀ = (V⁻¹B2)ᵀ Yk Yl (C2 V)ᵀ,   D12ᵀ Cc L C2ᵀ = D12ᵀ H Yl (C2 V)ᵀ,
+        //   B2ᵀ K Bc D21ᵀ = (V⁻¹B2)ᵀ Yk G D21ᵀ.
+        if !gram_is_finite(&self.h, self.h.nrows()) {
+            // Hᵀ H = (Cc V)ᵀ (Cc V) overflows: the gain is far outside any meaningful range.
             return Ok(false);
         }
         let schur = self.schur.as_ref().expect("factored");
-        schur.solve_lyapunov_adjoint_into(&self.q, &mut self.k, &mut self.lyap_ws)?;
-        // mn1 = B2ᵀ K
-        gemm_tn_into(&mut self.mn1, 1.0, &pl.b2, &self.k, 0.0)?;
+        schur.solve_lyapunov_adjoint_schur(&self.h, &mut self.yk, &mut self.lyap_ws)?;
+        schur.schur_basis_left(&pl.b2, &mut self.g2, &mut self.lyap_ws)?;
+        schur.schur_basis_right(&pl.c2, &mut self.h2, &mut self.lyap_ws)?;
+        // mn1 = (V⁻¹B2)ᵀ Yk  (= B2ᵀ K V)
+        gemm_tn_into(&mut self.mn1, 1.0, &self.g2, &self.yk, 0.0)?;
         let beta = if self.has_d21 {
             // ∂J/∂F (D21 part) = 2 B2ᵀ K Bc D21ᵀ
-            gemm_into(&mut self.mw, 1.0, &self.mn1, &self.bc, 0.0)?;
+            gemm_into(&mut self.mw, 1.0, &self.mn1, &self.g, 0.0)?;
             gemm_into(&mut self.djdf, 2.0, &self.mw, &self.d21t, 0.0)?;
             1.0
         } else {
             0.0
         };
-        // mn1 += D12ᵀ Cc; mn2 = mn1 L; ∂J/∂F += 2 mn2 C2ᵀ (eq. 25)
-        gemm_tn_into(&mut self.mn1, 1.0, &pl.d12, &self.cc, 1.0)?;
-        gemm_into(&mut self.mn2, 1.0, &self.mn1, &self.l, 0.0)?;
-        gemm_nt_into(&mut self.djdf, 2.0, &self.mn2, &pl.c2, beta)?;
+        // mn1 += D12ᵀ H; mn2 = mn1 Yl; ∂J/∂F += 2 mn2 (C2 V)ᵀ (eq. 25)
+        gemm_tn_into(&mut self.mn1, 1.0, &pl.d12, &self.h, 1.0)?;
+        gemm_into(&mut self.mn2, 1.0, &self.mn1, &self.yl, 0.0)?;
+        gemm_nt_into(&mut self.djdf, 2.0, &self.mn2, &self.h2, beta)?;
         Ok(true)
     }
 
@@ -425,7 +471,11 @@ impl<'a> Evaluator<'a> {
     /// cost is infinite.
     pub fn controllability_gramian(&mut self, theta: &[f64]) -> Result<Option<DMatrix<f64>>> {
         let j = self.cost_inner(theta)?;
-        Ok(j.is_finite().then(|| self.l.clone()))
+        if !j.is_finite() {
+            return Ok(None);
+        }
+        self.ensure_l()?;
+        Ok(Some(self.l.clone()))
     }
 
     /// J, ‖H‖₂ and the RMS of every cost output at `θ` (Table 3 reports these). With an
@@ -439,7 +489,7 @@ impl<'a> Evaluator<'a> {
         let nz = self.plant.n_costs();
         let output_rms = if j.is_finite() {
             (0..nz)
-                .map(|i| self.ccl.row(i).dot(&self.cc.row(i)).max(0.0).sqrt())
+                .map(|i| self.hyl.row(i).dot(&self.h.row(i)).max(0.0).sqrt())
                 .collect()
         } else {
             vec![f64::INFINITY; nz]
@@ -488,6 +538,7 @@ impl<'a> Evaluator<'a> {
         if !j.is_finite() {
             return Ok(vec![f64::INFINITY; cp.nrows()]);
         }
+        self.ensure_l()?;
         let dpf = dp * &self.f;
         let cpc = cp + &dpf * &self.plant.c2;
         let feed = &dpf * &self.plant.d21;
