@@ -193,8 +193,9 @@ impl Kernel for Nn<'_, '_> {
     }
 }
 
+/// Body of [`Nn`] (for callers already inside a dispatched context).
 #[inline(always)]
-fn nn_body<const FMA: bool, const BT: bool>(k: Nn<'_, '_>) {
+pub(crate) fn nn_body<const FMA: bool, const BT: bool>(k: Nn<'_, '_>) {
     let Nn {
         d,
         alpha,
@@ -217,8 +218,105 @@ fn nn_body<const FMA: bool, const BT: bool>(k: Nn<'_, '_>) {
         column_block::<FMA, 4, BT>(j, d, alpha, a, b, c, ldc);
         j += 4;
     }
+    if j + 2 <= d.n {
+        column_block::<FMA, 2, BT>(j, d, alpha, a, b, c, ldc);
+        j += 2;
+    }
     while j < d.n {
         column_block::<FMA, 1, BT>(j, d, alpha, a, b, c, ldc);
+        j += 1;
+    }
+}
+
+/// `C += A1 B1ᵀ + A2 B2ᵀ` with both products summed term by term into one accumulator (the
+/// symmetric update of the Lyapunov back-substitution, where the two products nearly cancel
+/// for non-normal `T`: summing them separately would lose accuracy). `Bk` are stored
+/// transposed (`Bk[p, j]` at `data[j + p * ld]`).
+pub(crate) struct Nn2<'a, 'c> {
+    pub d: Dims,
+    pub a1: Strided<'a>,
+    pub b1: Strided<'a>,
+    pub a2: Strided<'a>,
+    pub b2: Strided<'a>,
+    pub c: &'c mut [f64],
+    pub ldc: usize,
+}
+
+#[inline(always)]
+fn micro2<const FMA: bool, const MR: usize, const NR: usize>(
+    i: usize,
+    j: usize,
+    k: &Nn2<'_, '_>,
+    c: &mut [f64],
+) {
+    // Accumulate onto C itself (each entry sees the same operation order as a plain loop).
+    let mut acc: [[f64; MR]; NR] =
+        std::array::from_fn(|jj| std::array::from_fn(|r| c[(j + jj) * k.ldc + i + r]));
+    let (a1, b1, a2, b2) = (k.a1, k.b1, k.a2, k.b2);
+    for p in 0..k.d.k {
+        let ap1: &[f64; MR] = a1.data[p * a1.ld + i..p * a1.ld + i + MR]
+            .try_into()
+            .expect("MR rows");
+        let ap2: &[f64; MR] = a2.data[p * a2.ld + i..p * a2.ld + i + MR]
+            .try_into()
+            .expect("MR rows");
+        let bp1: &[f64; NR] = b1.data[p * b1.ld + j..p * b1.ld + j + NR]
+            .try_into()
+            .expect("NR cols");
+        let bp2: &[f64; NR] = b2.data[p * b2.ld + j..p * b2.ld + j + NR]
+            .try_into()
+            .expect("NR cols");
+        for jj in 0..NR {
+            for r in 0..MR {
+                acc[jj][r] = madd::<FMA>(ap2[r], bp2[jj], madd::<FMA>(ap1[r], bp1[jj], acc[jj][r]));
+            }
+        }
+    }
+    for jj in 0..NR {
+        let cc = &mut c[(j + jj) * k.ldc + i..(j + jj) * k.ldc + i + MR];
+        cc.copy_from_slice(&acc[jj]);
+    }
+}
+
+#[inline(always)]
+fn column_block2<const FMA: bool, const NR: usize>(j: usize, k: &Nn2<'_, '_>, c: &mut [f64]) {
+    let m = k.d.m;
+    let mut i = 0;
+    while i + 8 <= m {
+        micro2::<FMA, 8, NR>(i, j, k, c);
+        i += 8;
+    }
+    if i + 4 <= m {
+        micro2::<FMA, 4, NR>(i, j, k, c);
+        i += 4;
+    }
+    if i + 2 <= m {
+        micro2::<FMA, 2, NR>(i, j, k, c);
+        i += 2;
+    }
+    if i < m {
+        micro2::<FMA, 1, NR>(i, j, k, c);
+    }
+}
+
+/// Body of [`Nn2`] (for callers already inside a dispatched context).
+#[inline(always)]
+pub(crate) fn nn2_body<const FMA: bool>(mut k: Nn2<'_, '_>) {
+    let c = std::mem::take(&mut k.c);
+    if k.d.m == 0 || k.d.n == 0 || k.d.k == 0 {
+        return;
+    }
+    let mut j = 0;
+    while j + 4 <= k.d.n {
+        column_block2::<FMA, 4>(j, &k, c);
+        j += 4;
+    }
+    if j + 2 <= k.d.n {
+        column_block2::<FMA, 2>(j, &k, c);
+        j += 2;
+    }
+    while j < k.d.n {
+        column_block2::<FMA, 1>(j, &k, c);
         j += 1;
     }
 }
@@ -561,6 +659,49 @@ mod tests {
         assert!(gemm_tn_into(&mut c, 1.0, &a, &b, 0.0).is_err());
         assert!(gemm_nt_into(&mut c, 1.0, &a, &b, 0.0).is_err());
         assert!(syrk_tn_into(&mut c, &a).is_err());
+    }
+
+    #[test]
+    fn two_product_update_matches_nalgebra() {
+        let mut seed = 5;
+        for &m in &[0usize, 1, 2, 3, 7, 8, 13, 26] {
+            for &n in &[0usize, 1, 2, 3, 5] {
+                for &k in &[0usize, 1, 4, 9] {
+                    let a1 = mat(m, k, seed);
+                    let a2 = mat(m, k, seed + 1);
+                    // B1, B2 stored transposed: k x n.
+                    let b1 = mat(k, n, seed + 2);
+                    let b2 = mat(k, n, seed + 3);
+                    let c0 = mat(m, n, seed + 4);
+                    let expect = &c0 + &a1 * &b1 + &a2 * &b2;
+                    let mut c = c0.clone();
+                    let (b1t, b2t) = (b1.transpose(), b2.transpose());
+                    nn2_body::<false>(Nn2 {
+                        d: Dims { m, n, k },
+                        a1: Strided {
+                            data: a1.as_slice(),
+                            ld: m,
+                        },
+                        b1: Strided {
+                            data: b1t.as_slice(),
+                            ld: n,
+                        },
+                        a2: Strided {
+                            data: a2.as_slice(),
+                            ld: m,
+                        },
+                        b2: Strided {
+                            data: b2t.as_slice(),
+                            ld: n,
+                        },
+                        c: c.as_mut_slice(),
+                        ldc: m,
+                    });
+                    assert!(close(&c, &expect, 2 * k), "nn2 {m}x{n}x{k}");
+                    seed += 11;
+                }
+            }
+        }
     }
 
     proptest! {

@@ -32,7 +32,7 @@
 
 use crate::check;
 use crate::error::{LtiError, Result};
-use crate::kernels::{dispatch, madd, Dims, Kernel, Nn, Strided};
+use crate::kernels::{dispatch, madd, nn2_body, Dims, Kernel, Nn, Nn2, Strided};
 use crate::schur::RealSchur;
 use nalgebra::DMatrix;
 
@@ -57,7 +57,7 @@ impl LyapunovWorkspace {
             qs: DMatrix::zeros(n, n),
             w: DMatrix::zeros(n, n),
             y: DMatrix::zeros(n, n),
-            tf: vec![0.0; n * n],
+            tf: vec![0.0; n * n + 2 * n],
             scratch: Vec::new(),
         }
     }
@@ -68,7 +68,7 @@ impl LyapunovWorkspace {
     }
 
     fn ensure(&mut self, n: usize) {
-        if self.n != n || self.tf.len() != n * n {
+        if self.n != n || self.tf.len() != n * n + 2 * n {
             *self = Self::new(n);
         }
     }
@@ -347,19 +347,11 @@ impl RealSchur {
         ws: &mut LyapunovWorkspace,
         kind: Kind,
     ) -> Result<()> {
-        let n = self.n();
         if !all_finite(y) {
             check::finite("W (G Gᵀ or Hᵀ H overflowed)", y)?;
         }
+        // The back-substitution returns an exactly symmetric Y.
         self.solve_schur_in_place(y.as_mut_slice(), &mut ws.tf, kind)?;
-        let ys = y.as_mut_slice();
-        for j in 0..n {
-            for i in 0..j {
-                let v = 0.5 * (ys[j * n + i] + ys[i * n + j]);
-                ys[j * n + i] = v;
-                ys[i * n + j] = v;
-            }
-        }
         if !all_finite(y) {
             check::finite("Y (Lyapunov solution overflowed)", y)?;
         }
@@ -453,14 +445,15 @@ impl RealSchur {
 impl RealSchur {
     /// Solves `T Y + Y Tᵀ + W = 0` (direct) or `Tᵀ Y + Y T + W = 0` (adjoint) in place: `y`
     /// holds the symmetric `W` (only its upper triangle is read) and receives `Y`. `tf` is
-    /// `n²` scratch for the adjoint.
+    /// `n² + 2n` scratch (`T'` for the adjoint, and a column-block buffer).
     fn solve_schur_in_place(&self, y: &mut [f64], tf: &mut [f64], kind: Kind) -> Result<()> {
         let n = self.n();
+        let (tf, buf) = tf.split_at_mut(n * n);
         let tol = n as f64 * f64::EPSILON * self.t_norm;
         match kind {
             Kind::Direct => {
                 let eig = |k: usize| (self.wr[k], self.wi[k]);
-                sylv_sym_upper(self.t.as_slice(), n, y, &eig, tol)
+                sylv_sym_upper(self.t.as_slice(), n, y, buf, &eig, tol)
             }
             Kind::Adjoint => {
                 // T' = P Tᵀ P: T'[p, q] = T[n-1-q, n-1-p]
@@ -472,7 +465,7 @@ impl RealSchur {
                 }
                 y.reverse();
                 let eig = |k: usize| (self.wr[n - 1 - k], self.wi[n - 1 - k]);
-                let r = sylv_sym_upper(tf, n, y, &eig, tol);
+                let r = sylv_sym_upper(tf, n, y, buf, &eig, tol);
                 y.reverse();
                 r
             }
@@ -773,13 +766,15 @@ fn block_ending_at(t: &[f64], n: usize, end: usize) -> usize {
     }
 }
 
-/// Solves `T Y + Y Tᵀ + W = 0` in place (`y` holds symmetric `W` on entry, symmetric `Y` on
-/// return) for upper quasi-triangular `T` whose 2x2 blocks are marked by nonzero subdiagonal
-/// entries. `eig(k)` gives the eigenvalue at diagonal position `k` for the singularity check.
+/// Solves `T Y + Y Tᵀ + W = 0` in place (`y` holds symmetric `W` on entry, only its upper
+/// triangle is read; symmetric `Y` on return) for upper quasi-triangular `T` whose 2x2 blocks
+/// are marked by nonzero subdiagonal entries. `eig(k)` gives the eigenvalue at diagonal
+/// position `k` for the singularity check. `buf` is `2n` scratch.
 fn sylv_sym_upper(
     t: &[f64],
     n: usize,
     y: &mut [f64],
+    buf: &mut [f64],
     eig: &impl Fn(usize) -> (f64, f64),
     tol: f64,
 ) -> Result<()> {
@@ -787,6 +782,7 @@ fn sylv_sym_upper(
         t: &'a [f64],
         n: usize,
         y: &'a mut [f64],
+        buf: &'a mut [f64],
         eig: &'a E,
         tol: f64,
     }
@@ -794,18 +790,34 @@ fn sylv_sym_upper(
         type Output = Result<()>;
         #[inline(always)]
         fn run<const FMA: bool>(self) -> Result<()> {
-            sylv_sym_upper_body::<FMA>(self.t, self.n, self.y, self.eig, self.tol)
+            sylv_sym_upper_body::<FMA>(self.t, self.n, self.y, self.buf, self.eig, self.tol)
         }
     }
-    dispatch(Sylv { t, n, y, eig, tol })
+    dispatch(Sylv {
+        t,
+        n,
+        y,
+        buf,
+        eig,
+        tol,
+    })
 }
 
 /// Body of [`sylv_sym_upper`], compiled with and without fused multiply-adds.
+///
+/// Column blocks `c0..c1` from the right. The block column `W[0..c1, c0..c1]` is copied to
+/// `buf` (leading dimension `c1`), updated with the solved columns to its right by two
+/// register-blocked products, `W += Y[0..c1, c1..] T[c0..c1, c1..]ᵀ + T[0..c1, c1..]
+/// Y[c0..c1, c1..]ᵀ`, then solved by block back-substitution from the bottom, each solved
+/// block updating the rows above it (`W[0..r0] += T[0..r0, r0..r1] Y[r0..r1]`), and written
+/// back. Only entries on and above the diagonal are read and written during the recursion; the
+/// lower triangle is mirrored once at the end.
 #[inline(always)]
 fn sylv_sym_upper_body<const FMA: bool>(
     t: &[f64],
     n: usize,
     y: &mut [f64],
+    buf: &mut [f64],
     eig: &impl Fn(usize) -> (f64, f64),
     tol: f64,
 ) -> Result<()> {
@@ -814,19 +826,32 @@ fn sylv_sym_upper_body<const FMA: bool>(
         let bj = block_ending_at(t, n, jend);
         let c0 = jend - bj;
         let c1 = jend;
-        // W[0..c1, c] += Σ_{l ≥ c1} (T[c,l] Y[0..c1,l] + Y[c,l] T[0..c1,l])
-        {
-            let (left, right) = y.split_at_mut(c1 * n);
-            for c in c0..c1 {
-                let wc = &mut left[c * n..c * n + c1];
-                for (yl, tl) in right.chunks_exact(n).zip(t[c1 * n..].chunks_exact(n)) {
-                    let tcl = tl[c];
-                    let ycl = yl[c];
-                    for ((w, &yv), &tv) in wc.iter_mut().zip(&yl[..c1]).zip(&tl[..c1]) {
-                        *w = madd::<FMA>(ycl, tv, madd::<FMA>(tcl, yv, *w));
-                    }
-                }
-            }
+        let wb = &mut buf[..bj * c1];
+        for jj in 0..bj {
+            wb[jj * c1..(jj + 1) * c1].copy_from_slice(&y[(c0 + jj) * n..(c0 + jj) * n + c1]);
+        }
+        let k = n - c1;
+        if k > 0 {
+            let yr = &y[c1 * n..];
+            let tr = &t[c1 * n..];
+            let d = Dims { m: c1, n: bj, k };
+            // W += Y[0..c1, c1..] · T[c0..c1, c1..]ᵀ + T[0..c1, c1..] · Y[c0..c1, c1..]ᵀ,
+            // term by term (the two products nearly cancel for non-normal T).
+            nn2_body::<FMA>(Nn2 {
+                d,
+                a1: Strided { data: yr, ld: n },
+                b1: Strided {
+                    data: &tr[c0..],
+                    ld: n,
+                },
+                a2: Strided { data: tr, ld: n },
+                b2: Strided {
+                    data: &yr[c0..],
+                    ld: n,
+                },
+                c: wb,
+                ldc: c1,
+            });
         }
         // Back-substitution over the row blocks 0..c1, bottom to top.
         let mut iend = c1;
@@ -835,8 +860,8 @@ fn sylv_sym_upper_body<const FMA: bool>(
             let r0 = iend - bi;
             // Singularity: λ_i + λ_j for the eigenvalues of both blocks.
             for a in r0..iend {
+                let (ar, ai) = eig(a);
                 for b in c0..c1 {
-                    let (ar, ai) = eig(a);
                     let (br, bim) = eig(b);
                     // max(|Re|, |Im|) of the sum: no squares, so no underflow for tiny A.
                     let (sr, si) = (ar + br, ai + bim);
@@ -845,21 +870,20 @@ fn sylv_sym_upper_body<const FMA: bool>(
                     }
                 }
             }
-            let ok = solve_block(t, n, y, r0, bi, c0, bj);
-            if !ok {
+            if !solve_block(t, n, wb, c1, r0, bi, c0, bj) {
                 return Err(singular(eig(r0), eig(c0), tol));
             }
             if r0 == c0 && bj == 2 {
-                let v = 0.5 * (y[c0 * n + c0 + 1] + y[(c0 + 1) * n + c0]);
-                y[c0 * n + c0 + 1] = v;
-                y[(c0 + 1) * n + c0] = v;
+                let v = 0.5 * (wb[c0 + 1] + wb[c1 + c0]);
+                wb[c0 + 1] = v;
+                wb[c1 + c0] = v;
             }
-            // W[0..r0, c] += Σ_{k in r0..iend} T[0..r0, k] Y[k, c]
+            // W[0..r0, :] += T[0..r0, r0..iend] · Y[r0..iend, :]
             if r0 > 0 {
-                for c in c0..c1 {
-                    let (above, rest) = y[c * n..(c + 1) * n].split_at_mut(r0);
-                    for (k, tk) in (r0..iend).zip(t[r0 * n..iend * n].chunks_exact(n)) {
-                        let ykc = rest[k - r0];
+                for jj in 0..bj {
+                    let (above, rest) = wb[jj * c1..(jj + 1) * c1].split_at_mut(r0);
+                    for (kk, tk) in t[r0 * n..iend * n].chunks_exact(n).enumerate() {
+                        let ykc = rest[kk];
                         for (w, &tv) in above.iter_mut().zip(&tk[..r0]) {
                             *w = madd::<FMA>(tv, ykc, *w);
                         }
@@ -868,13 +892,16 @@ fn sylv_sym_upper_body<const FMA: bool>(
             }
             iend = r0;
         }
-        // Mirror the new columns into the rows of the columns still to come.
-        for c in c0..c1 {
-            for r in 0..c0 {
-                y[r * n + c] = y[c * n + r];
-            }
+        for jj in 0..bj {
+            y[(c0 + jj) * n..(c0 + jj) * n + c1].copy_from_slice(&wb[jj * c1..(jj + 1) * c1]);
         }
         jend = c0;
+    }
+    // Mirror the upper triangle into the lower one.
+    for j in 0..n {
+        for i in 0..j {
+            y[i * n + j] = y[j * n + i];
+        }
     }
     Ok(())
 }
@@ -890,12 +917,14 @@ fn singular(li: (f64, f64), lj: (f64, f64), tol: f64) -> LtiError {
 }
 
 /// Solves the block equation `T_ii Y_ij + Y_ij T_jjᵀ = −W_ij` in place (`W_ij` = the block of
-/// `y` at rows `r0..r0+bi`, columns `c0..c0+bj`). Returns `false` on a zero pivot.
+/// the column buffer `y` (leading dimension `ld`, its column 0 is column `c0` of `Y`) at rows
+/// `r0..r0+bi`, columns `0..bj`). Returns `false` on a zero pivot.
 #[inline(always)]
 fn solve_block(
     t: &[f64],
     n: usize,
     y: &mut [f64],
+    ld: usize,
     r0: usize,
     bi: usize,
     c0: usize,
@@ -908,7 +937,7 @@ fn solve_block(
             if s == 0.0 {
                 return false;
             }
-            let p = c0 * n + r0;
+            let p = r0;
             y[p] = -y[p] / s;
             true
         }
@@ -919,7 +948,7 @@ fn solve_block(
                 [tt(r0, r0) + b, tt(r0, r0 + 1)],
                 [tt(r0 + 1, r0), tt(r0 + 1, r0 + 1) + b],
             ];
-            let p = c0 * n + r0;
+            let p = r0;
             let mut rhs = [-y[p], -y[p + 1]];
             if !gauss(&mut m, &mut rhs) {
                 return false;
@@ -935,7 +964,7 @@ fn solve_block(
                 [tt(c0, c0) + a, tt(c0, c0 + 1)],
                 [tt(c0 + 1, c0), tt(c0 + 1, c0 + 1) + a],
             ];
-            let (p0, p1) = (c0 * n + r0, (c0 + 1) * n + r0);
+            let (p0, p1) = (r0, ld + r0);
             let mut rhs = [-y[p0], -y[p1]];
             if !gauss(&mut m, &mut rhs) {
                 return false;
@@ -964,7 +993,7 @@ fn solve_block(
                 [b10, 0.0, a00 + b11, a01],
                 [0.0, b10, a10, a11 + b11],
             ];
-            let (p0, p1) = (c0 * n + r0, (c0 + 1) * n + r0);
+            let (p0, p1) = (r0, ld + r0);
             let mut rhs = [-y[p0], -y[p0 + 1], -y[p1], -y[p1 + 1]];
             if !gauss(&mut m, &mut rhs) {
                 return false;
