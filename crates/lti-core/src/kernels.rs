@@ -118,6 +118,14 @@ fn micro<const FMA: bool, const MR: usize, const NR: usize, const BT: bool>(
     ldc: usize,
 ) {
     let mut acc = [[0.0f64; MR]; NR];
+    // Columns of B (when not transposed), sliced once so that `bcols[jj][p]` needs no check.
+    let bcols: [&[f64]; NR] = std::array::from_fn(|jj| {
+        if BT {
+            &b.data[..0]
+        } else {
+            &b.data[(j + jj) * b.ld..(j + jj) * b.ld + k]
+        }
+    });
     for p in 0..k {
         let ap: &[f64; MR] = a.data[p * a.ld + i..p * a.ld + i + MR]
             .try_into()
@@ -125,7 +133,7 @@ fn micro<const FMA: bool, const MR: usize, const NR: usize, const BT: bool>(
         let bp: [f64; NR] = if BT {
             *<&[f64; NR]>::try_from(&b.data[p * b.ld + j..p * b.ld + j + NR]).expect("NR cols")
         } else {
-            std::array::from_fn(|jj| b.data[(j + jj) * b.ld + p])
+            std::array::from_fn(|jj| bcols[jj][p])
         };
         for jj in 0..NR {
             for r in 0..MR {

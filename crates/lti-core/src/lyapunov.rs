@@ -879,13 +879,22 @@ fn sylv_sym_upper_body<const FMA: bool>(
                 wb[c1 + c0] = v;
             }
             // W[0..r0, :] += T[0..r0, r0..iend] · Y[r0..iend, :]
+            // (One pass per column over both rows of a 2-row block: the same operations per
+            // entry as two passes, `w ← t₁ y₁ + (t₀ y₀ + w)`.)
             if r0 > 0 {
+                let t0 = &t[r0 * n..r0 * n + r0];
                 for jj in 0..bj {
                     let (above, rest) = wb[jj * c1..(jj + 1) * c1].split_at_mut(r0);
-                    for (kk, tk) in t[r0 * n..iend * n].chunks_exact(n).enumerate() {
-                        let ykc = rest[kk];
-                        for (w, &tv) in above.iter_mut().zip(&tk[..r0]) {
-                            *w = madd::<FMA>(tv, ykc, *w);
+                    let y0 = rest[0];
+                    if bi == 2 {
+                        let y1 = rest[1];
+                        let t1 = &t[(r0 + 1) * n..(r0 + 1) * n + r0];
+                        for ((w, &a), &b) in above.iter_mut().zip(t0).zip(t1) {
+                            *w = madd::<FMA>(b, y1, madd::<FMA>(a, y0, *w));
+                        }
+                    } else {
+                        for (w, &a) in above.iter_mut().zip(t0) {
+                            *w = madd::<FMA>(a, y0, *w);
                         }
                     }
                 }
