@@ -17,6 +17,8 @@
 //! - [`interconnect`]: [`series`], [`parallel`], [`append`], [`feedback`].
 //! - [`discrete`]: [`expm`] (scaling and squaring, Higham 2005) and [`discretize`] (exact
 //!   sampling of a white-noise-driven system by Van Loan's method) for time-domain simulation.
+//! - [`kernels`]: allocation-free small dense products into caller-owned output
+//!   ([`kernels::gemm_into`] and its transposed variants), runtime-dispatched to AVX2/FMA.
 //! - [`plant`]: [`GeneralizedPlant`] (eq. 14) and
 //!   [`close_static`](GeneralizedPlant::close_static) (eq. 16).
 //!
