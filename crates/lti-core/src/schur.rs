@@ -1065,11 +1065,18 @@ fn francis<S: pulp::Simd>(
             // Look for a single small subdiagonal element.
             // (The diagonal entry h(k, k) is carried over from the previous k; h(k-1, k-1)
             // and h(k, k-1) are adjacent in memory.)
+            // The entries read are also copied to the scratch `dg`, `sb` for the
+            // bulge-start search below.
             let mut k = i;
             let mut dk = h[idx(i, i)];
+            let (dg, rest) = scratch.split_at_mut(n);
+            let sb = &mut rest[..n];
+            dg[i] = dk;
             while k > l {
                 let pair = &h[idx(k - 1, k - 1)..idx(k - 1, k - 1) + 2];
                 let (dk1, hkk1) = (pair[0], pair[1].abs());
+                dg[k - 1] = dk1;
+                sb[k] = pair[1];
                 if hkk1 <= smlnum {
                     break;
                 }
@@ -1195,28 +1202,62 @@ fn francis<S: pulp::Simd>(
                 v
             };
             let mut m = i - 2;
-            // Rolling window: h(m, m), h(m+1, m+1), h(m+1, m), h(m+2, m+1) are carried over
-            // from the previous m; h(m-1, m-1) and h(m, m-1) are adjacent in memory.
-            let (mut hmm, mut h22) = (h[idx(m, m)], h[idx(m + 1, m + 1)]);
-            let (mut h21, mut h32) = (h[idx(m + 1, m)], h[idx(m + 2, m + 1)]);
-            while m > l {
-                let pair = &h[idx(m - 1, m - 1)..idx(m - 1, m - 1) + 2];
-                let (hm1m1, hmm1) = (pair[0], pair[1]);
-                let hm1 = hm1m1.abs() + hmm.abs() + h22.abs();
-                let hsub = hmm1.abs();
-                let u0 = h21 * h[idx(m, m + 1)] + (hmm - rt1r) * (hmm - rt2r) - rt1i * rt2i;
-                let u12 = (h21 * (hmm + h22 - rt1r - rt2r)).abs() + (h21 * h32).abs();
-                let (h00, h01) = (hsub * u12, u0.abs() * hm1);
-                if !(h00.is_finite() && h01.is_finite() && h01 > SCREEN_MIN && h00 > ulp * h01) {
-                    let v = start_vector(h, m);
-                    let h00 = hsub * (v[1].abs() + v[2].abs());
-                    let h01 = v[0].abs() * hm1;
-                    if h00 <= ulp * h01 {
-                        break;
-                    }
+            if m > l {
+                // The screen of every candidate m is computed first in one branch-free pass
+                // over gathered copies of the diagonal (dg), subdiagonal (sb: sb[k] =
+                // h(k, k-1)) and superdiagonal (sp: sp[k] = h(k, k+1)), which vectorizes;
+                // then the candidates are visited from m = i-2 down as before, the scaled
+                // test deciding. Same arithmetic as the scalar screen, entry by entry.
+                // (dg and sb were filled by the deflation search, which covered l..=i.)
+                let (dg, rest) = scratch.split_at_mut(n);
+                let (sb, rest) = rest.split_at_mut(n);
+                let (sp, rest) = rest.split_at_mut(n);
+                let flags = &mut rest[..n];
+                for k in l + 1..i - 1 {
+                    sp[k] = h[idx(k, k + 1)];
                 }
-                (h22, hmm, h32, h21) = (hmm, hm1m1, h21, hmm1);
-                m -= 1;
+                let c = i - 2 - l; // candidates m = l+1 ..= i-2
+                let d0 = &dg[l..l + c];
+                let d1 = &dg[l + 1..l + 1 + c];
+                let d2 = &dg[l + 2..l + 2 + c];
+                let s0 = &sb[l + 1..l + 1 + c];
+                let s1 = &sb[l + 2..l + 2 + c];
+                let s2 = &sb[l + 3..l + 3 + c];
+                let u = &sp[l + 1..l + 1 + c];
+                let f = &mut flags[l + 1..l + 1 + c];
+                for j in 0..c {
+                    let (hm1m1, hmm, h22) = (d0[j], d1[j], d2[j]);
+                    let (hmm1, h21, h32) = (s0[j], s1[j], s2[j]);
+                    let hm1 = hm1m1.abs() + hmm.abs() + h22.abs();
+                    let hsub = hmm1.abs();
+                    let u0 = h21 * u[j] + (hmm - rt1r) * (hmm - rt2r) - rt1i * rt2i;
+                    let u12 = (h21 * (hmm + h22 - rt1r - rt2r)).abs() + (h21 * h32).abs();
+                    let (h00, h01) = (hsub * u12, u0.abs() * hm1);
+                    let clear =
+                        h00.is_finite() & h01.is_finite() & (h01 > SCREEN_MIN) & (h00 > ulp * h01);
+                    f[j] = if clear { 0.0 } else { 1.0 };
+                }
+                while m > l {
+                    // Next candidate at or below m.
+                    match flags[l + 1..=m].iter().rposition(|&x| x != 0.0) {
+                        Some(j) => m = l + 1 + j,
+                        None => {
+                            m = l;
+                            break;
+                        }
+                    }
+                    {
+                        let hm1 = dg[m - 1].abs() + dg[m].abs() + dg[m + 1].abs();
+                        let hsub = sb[m].abs();
+                        let v = start_vector(h, m);
+                        let h00 = hsub * (v[1].abs() + v[2].abs());
+                        let h01 = v[0].abs() * hm1;
+                        if h00 <= ulp * h01 {
+                            break;
+                        }
+                    }
+                    m -= 1;
+                }
             }
             let mut v = start_vector(h, m);
 
