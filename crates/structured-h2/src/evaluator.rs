@@ -11,7 +11,14 @@
 //! ∂J/∂F = 2 (B2ᵀ K + D12ᵀ Cc) L C2ᵀ + 2 B2ᵀ K Bc D21ᵀ      (eq. 25, plus the D21 term)
 //! ```
 //!
-//! `J = +∞` when `Ac` is not Hurwitz or `Dc ≠ 0` (Theorem 1). The factor 2 of eq. (25) is
+//! `J = +∞` when `Ac` is not Hurwitz or `Dc ≠ 0` (Theorem 1), and also when `Ac` is only
+//! *numerically* Hurwitz: spectral abscissa `α ≥ −`[`NUMERICAL_MARGIN`]` · n · ε · ‖Ac‖_F`.
+//! The Lyapunov operator's separation is at most `2|α|`, so the relative error of `L` and `J`
+//! grows like `ε ‖Ac‖ / |α|`; measured on the half car at 10 m/s, whose optimum drives the rear
+//! spring to zero (an eigenvalue `α ∝ kr` → 0 whose mode is nearly uncontrollable), `J` is
+//! noisy at 5e-6 relative at `α / ‖Ac‖_F = 9e-15` and at 1e-8 at 1e-11, and BFGS on that noise
+//! returned a cost 3e-5 *below* the true infimum. With the margin (≈ 6e-12 `‖Ac‖_F` for
+//! `n = 28`) such points are infeasible and reported costs stay accurate to ~1e-8. The factor 2 of eq. (25) is
 //! confirmed by the finite-difference property tests. With `D21 = 0` the last term vanishes and
 //! `2 (B2ᵀ K + D12ᵀ Cc) L C2ᵀ = 2 (D12ᵀ D12 F C2 + D12ᵀ C1 + B2ᵀ K) L C2ᵀ` is eq. (25) verbatim.
 //!
@@ -26,6 +33,12 @@ use crate::{H2Error, Result};
 use lti_core::kernels::{gemm_into, gemm_nt_into, gemm_tn_into};
 use lti_core::{GeneralizedPlant, LyapunovWorkspace, RealSchur};
 use nalgebra::DMatrix;
+
+/// Relative stability margin of [`Evaluator`]: a closed loop whose spectral abscissa is above
+/// `−NUMERICAL_MARGIN · n · ε · ‖Ac‖_F` has `J = +∞` (module docs). `1e3` keeps the relative
+/// error of `J` near such points below ~1e-8 (measured) while excluding only loops stable by
+/// less than `2.2e-13 · n · ‖Ac‖_F` (`6e-12 ‖Ac‖_F` for the 28-state full car).
+pub const NUMERICAL_MARGIN: f64 = 1e3;
 
 /// A differentiable objective over the parameters of a gain structure: what the optimizer
 /// ([`crate::optimize`]) and the start search ([`crate::find_stabilizing_start`]) need.
@@ -342,7 +355,8 @@ impl<'a> Evaluator<'a> {
             return Ok(f64::INFINITY);
         }
         self.factor()?;
-        if !self.schur().is_stable() {
+        let margin = NUMERICAL_MARGIN * self.ac.nrows() as f64 * f64::EPSILON * self.ac.norm();
+        if !self.schur().is_stable_with_margin(margin) {
             self.last_cost = f64::INFINITY;
             return Ok(f64::INFINITY);
         }

@@ -79,7 +79,7 @@ pub mod optimizer;
 pub mod start;
 pub mod structure;
 
-pub use evaluator::{Evaluator, H2Report, Objective};
+pub use evaluator::{Evaluator, H2Report, Objective, NUMERICAL_MARGIN};
 pub use multi::MultiModel;
 pub use optimizer::{
     optimize, optimize_with_observer, IterationInfo, Outcome, Scaling, Settings, Termination,

@@ -3,7 +3,7 @@
 //! optimum is only known to ~1e-12 relative (the approximate-Wolfe acceptance must cover that
 //! round-off).
 
-use structured_h2::{optimize, Evaluator, Settings, Termination};
+use structured_h2::{optimize, Evaluator, GainStructure, Settings, Termination};
 use vehicle_models::{
     build_plant, passive_structure_default, preset, preset_list, PlantSpec, Symmetry,
 };
@@ -40,7 +40,7 @@ fn full_car_converges_where_the_cost_is_noisy() {
 fn every_preset_converges_from_nominal() {
     for (name, _) in preset_list() {
         if name == "half-car-pitch" {
-            continue; // see below
+            continue; // its optimum at 10 m/s is on the boundary kr = 0: see below
         }
         for speed in [10.0, 30.0] {
             let (t, evals, j) = run(name, speed);
@@ -52,4 +52,35 @@ fn every_preset_converges_from_nominal() {
             assert!(evals <= 60, "{name} at {speed} m/s: {evals} evaluations");
         }
     }
+}
+
+/// The half car (pitch) at 10 m/s: the optimum drives the rear spring to zero, where the closed
+/// loop gets an eigenvalue at 0 (the body pitching about the front axle) whose mode is nearly
+/// uncontrollable, so `J` stays finite but its Lyapunov solve is ill-conditioned. BFGS on the
+/// resulting noise used to return a cost 3e-5 below what the balanced, independently computed
+/// H2 norm gave at its own final point. The evaluator's numerical stability margin keeps the
+/// iterates where `J` is accurate: the reported cost now agrees with `lti_core::h2_norm` of the
+/// final closed loop to 1e-7, and the rear spring still ends essentially at zero.
+#[test]
+fn boundary_optimum_reports_an_accurate_cost() {
+    let car = preset("half-car-pitch").unwrap();
+    let mut spec = PlantSpec::default();
+    spec.road.speed = 10.0;
+    let vp = build_plant(&car, &spec).unwrap();
+    let ps = passive_structure_default(&vp.vehicle, Symmetry::LeftRight).unwrap();
+    let theta0 = ps.nominal_theta().unwrap();
+    let mut ev = Evaluator::new(&vp.plant, &ps.structure).unwrap();
+    let out = optimize(&mut ev, &theta0, &Settings::default()).unwrap();
+    let f = ps.structure.gain(&out.theta).unwrap();
+    let j_ref = lti_core::h2_norm(&vp.plant.close_static(&f).unwrap())
+        .unwrap()
+        .powi(2);
+    assert!(
+        (out.cost - j_ref).abs() <= 1e-7 * j_ref,
+        "reported J = {} vs balanced H2² = {j_ref} ({:?})",
+        out.cost,
+        out.termination
+    );
+    assert!(out.values[2] < 1.0, "kr = {} N/m", out.values[2]);
+    assert!(out.cost < ev.cost(&theta0).unwrap());
 }
