@@ -166,8 +166,9 @@ mod prop {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(24))]
-        /// trace(C P Cᵀ) = trace(Bᵀ K B) (the two forms of eq. 19), and
-        /// ‖diag(G₁, G₂)‖₂² = ‖G₁‖₂² + ‖G₂‖₂².
+        /// trace(C P Cᵀ) = trace(Bᵀ K B) (the two forms of eq. 19), to 1e-13 of the terms'
+        /// size (`‖C‖² ‖P‖ + ‖B‖² ‖K‖`; relative to J alone the gap reached 5e-12 in 20 000
+        /// cases where J is small by cancellation), and ‖diag(G₁, G₂)‖₂² = ‖G₁‖₂² + ‖G₂‖₂².
         #[test]
         fn h2_two_gramians_agree_and_append_adds(
             seed in any::<u64>(), n1 in 1usize..=5, n2 in 1usize..=5,
@@ -177,11 +178,14 @@ mod prop {
             let g2 = random_stable(seed.wrapping_add(1), n2, p, m);
             let j1 = h2_norm_squared(&g1).unwrap();
             let k = observability_gramian(&g1).unwrap();
-            let j1_obs = (g1.b().transpose() * k * g1.b()).trace();
-            prop_assert!((j1 - j1_obs).abs() < 1e-12 * j1.max(1e-300));
+            let j1_obs = (g1.b().transpose() * &k * g1.b()).trace();
+            // Relative to the size of the terms, not to J (which can be small by cancellation).
+            let pc = controllability_gramian(&g1).unwrap();
+            let scale = g1.c().norm_squared() * pc.norm() + g1.b().norm_squared() * k.norm();
+            prop_assert!((j1 - j1_obs).abs() < 1e-13 * scale, "obs {:e}", (j1 - j1_obs).abs() / scale);
             let j2 = h2_norm_squared(&g2).unwrap();
             let ja = h2_norm_squared(&append(&g1, &g2).unwrap()).unwrap();
-            prop_assert!((ja - j1 - j2).abs() < 1e-12 * ja);
+            prop_assert!((ja - j1 - j2).abs() < 1e-12 * ja, "append {:e} j1 {j1} j2 {j2}", (ja - j1 - j2).abs() / ja);
         }
     }
 }
