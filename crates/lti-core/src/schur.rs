@@ -1301,8 +1301,7 @@ fn francis<S: pulp::Simd>(
                         seg[1] = madd::<S>(sum, t2, seg[1]);
                         seg[2] = madd::<S>(sum, t3, seg[2]);
                     };
-                    let prev = pend.take();
-                    if let Some([p1, p2, p3, pv2, pv3]) = prev {
+                    if let Some([p1, p2, p3, pv2, pv3]) = pend.take() {
                         // Second of a pair: alone on columns k, k+1; fused from k+2 on.
                         row3(&mut h[k * n + k..k * n + k + 3]);
                         row3(&mut h[(k + 1) * n + k..(k + 1) * n + k + 3]);
@@ -1346,19 +1345,7 @@ fn francis<S: pulp::Simd>(
                         v3,
                     );
                     // Accumulate into Z: columns k..k+2, all rows.
-                    // Z is not read during the sweep: the pair's two reflectors are applied
-                    // together (columns k-1..k+2) at the second step.
-                    if let Some(p) = prev {
-                        cols4_pair(
-                            simd,
-                            &mut z[(k - 1) * n..(k + 3) * n],
-                            n,
-                            p,
-                            [t1, t2, t3, v2, v3],
-                        );
-                    } else if pend.is_none() {
-                        cols3(simd, &mut z[k * n..(k + 3) * n], n, n, t1, t2, t3, v2, v3);
-                    }
+                    cols3(simd, &mut z[k * n..(k + 3) * n], n, n, t1, t2, t3, v2, v3);
                 } else if nr == 2 {
                     for col in h[k * n..].chunks_exact_mut(n) {
                         let seg: &mut [f64; 2] = (&mut col[k..k + 2]).try_into().unwrap();
@@ -1450,52 +1437,6 @@ fn cols3<S: pulp::Simd>(
         *x = madd::<S>(sum, t1, *x);
         *y = madd::<S>(sum, t2, *y);
         *w = madd::<S>(sum, t3, *w);
-    }
-}
-
-/// Two consecutive 3-column reflector updates from the right, `p` on columns 0..3 then `q`
-/// on columns 1..4 of the four consecutive columns `block` (`n` rows each, all rows); each
-/// reflector is `[t1, t2, t3, v2, v3]` as in [`cols3`], with the same arithmetic per entry.
-#[inline(always)]
-fn cols4_pair<S: pulp::Simd>(simd: S, block: &mut [f64], n: usize, p: [f64; 5], q: [f64; 5]) {
-    let (c0, rest) = block.split_at_mut(n);
-    let (c1, rest) = rest.split_at_mut(n);
-    let (c2, c3) = rest.split_at_mut(n);
-    let (a0, at) = S::as_mut_simd_f64s(c0);
-    let (b0, bt) = S::as_mut_simd_f64s(c1);
-    let (e0, et) = S::as_mut_simd_f64s(c2);
-    let (d0, dt) = S::as_mut_simd_f64s(&mut c3[..n]);
-    let sp: [S::f64s; 5] = p.map(|x| simd.splat_f64s(x));
-    let sq: [S::f64s; 5] = q.map(|x| simd.splat_f64s(x));
-    for (((a, b), e), d) in a0
-        .iter_mut()
-        .zip(b0.iter_mut())
-        .zip(e0.iter_mut())
-        .zip(d0.iter_mut())
-    {
-        let sum = simd.mul_add_e_f64s(sp[4], *e, simd.mul_add_e_f64s(sp[3], *b, *a));
-        *a = simd.negate_mul_add_e_f64s(sum, sp[0], *a);
-        let bb = simd.negate_mul_add_e_f64s(sum, sp[1], *b);
-        let ee = simd.negate_mul_add_e_f64s(sum, sp[2], *e);
-        let sum = simd.mul_add_e_f64s(sq[4], *d, simd.mul_add_e_f64s(sq[3], ee, bb));
-        *b = simd.negate_mul_add_e_f64s(sum, sq[0], bb);
-        *e = simd.negate_mul_add_e_f64s(sum, sq[1], ee);
-        *d = simd.negate_mul_add_e_f64s(sum, sq[2], *d);
-    }
-    for (((a, b), e), d) in at
-        .iter_mut()
-        .zip(bt.iter_mut())
-        .zip(et.iter_mut())
-        .zip(dt.iter_mut())
-    {
-        let sum = -madd::<S>(p[4], *e, madd::<S>(p[3], *b, *a));
-        *a = madd::<S>(sum, p[0], *a);
-        let bb = madd::<S>(sum, p[1], *b);
-        let ee = madd::<S>(sum, p[2], *e);
-        let sum = -madd::<S>(q[4], *d, madd::<S>(q[3], ee, bb));
-        *b = madd::<S>(sum, q[0], bb);
-        *e = madd::<S>(sum, q[1], ee);
-        *d = madd::<S>(sum, q[2], *d);
     }
 }
 
