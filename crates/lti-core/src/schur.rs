@@ -57,7 +57,7 @@
 //! instantiation runs. Both are tested. At n = 28 (random dense matrices of the benches) this
 //! and the loop restructuring (row updates of two consecutive reflectors fused, whole-vector
 //! column updates, rolling loads in the deflation searches, `dorghr`-style `Q₀`) cut the
-//! instruction count from 1.64 M to 0.74 M per factorization (valgrind); the number of QR
+//! instruction count from 1.64 M to 0.71 M per factorization (valgrind); the number of QR
 //! sweeps is unchanged (≈ 2 per eigenvalue). Aggressive early deflation (a `dlaqr3`-style
 //! window without reordering) was tried and did not pay at these orders: it rarely deflates
 //! and costs about one sweep per call.
