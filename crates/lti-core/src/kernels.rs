@@ -590,29 +590,25 @@ mod tests {
         let c0 = mat(m, n, seed + 2);
         let mut expect = c0.clone() * beta;
         expect += &a * &b * alpha;
-        let mut c = if beta == 0.0 {
-            DMatrix::from_element(m, n, f64::NAN)
-        } else {
-            c0.clone()
+        // A fresh output: NaN-filled for beta = 0 (must be overwritten, not propagated).
+        let fresh = || {
+            if beta == 0.0 {
+                DMatrix::from_element(m, n, f64::NAN)
+            } else {
+                c0.clone()
+            }
         };
+        let mut c = fresh();
         gemm_into(&mut c, alpha, &a, &b, beta).unwrap();
         assert!(close(&c, &expect, k), "nn {m}x{n}x{k}");
 
         let bt = b.transpose();
-        let mut c = if beta == 0.0 {
-            DMatrix::from_element(m, n, f64::NAN)
-        } else {
-            c0.clone()
-        };
+        let mut c = fresh();
         gemm_nt_into(&mut c, alpha, &a, &bt, beta).unwrap();
         assert!(close(&c, &expect, k), "nt {m}x{n}x{k}");
 
         let at = a.transpose();
-        let mut c = if beta == 0.0 {
-            DMatrix::from_element(m, n, f64::NAN)
-        } else {
-            c0.clone()
-        };
+        let mut c = fresh();
         gemm_tn_into(&mut c, alpha, &at, &b, beta).unwrap();
         assert!(close(&c, &expect, k), "tn {m}x{n}x{k}");
 
