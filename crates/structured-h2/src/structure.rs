@@ -327,6 +327,33 @@ impl FullStaticOutputFeedback {
         }
         Ok(theta)
     }
+
+    /// Per-parameter scales for [`crate::Scaling::Custom`] from a start gain `f0`: every entry
+    /// of column `j` is scaled by `max_i |f0[i, j]|` (1 for an all-zero column), in the
+    /// row-major order of `θ`. Suspension gains have stiffness-like columns (~1e4) and
+    /// damping-like ones (~1e3), and entries that start at zero (the off-diagonal entries of a
+    /// passive gain) get their column's size (scaled by 1 instead, the 28-state full car's
+    /// active design needed more than 500 iterations). Errors on a shape mismatch.
+    pub fn column_scales(&self, f0: &DMatrix<f64>) -> Result<Vec<f64>> {
+        if f0.shape() != (self.m, self.p) {
+            return Err(H2Error::DimensionMismatch {
+                what: "F0 (full static output feedback)",
+                expected: format!("{}x{}", self.m, self.p),
+                got: format!("{}x{}", f0.nrows(), f0.ncols()),
+            });
+        }
+        let col: Vec<f64> = (0..self.p)
+            .map(|j| {
+                let m = f0.column(j).amax();
+                if m > 0.0 && m.is_finite() {
+                    m
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        Ok((0..self.m).flat_map(|_| col.iter().copied()).collect())
+    }
 }
 
 impl GainStructure for FullStaticOutputFeedback {

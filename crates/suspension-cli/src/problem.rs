@@ -523,20 +523,10 @@ fn build_structure(
             let theta0 = s
                 .theta_from_gain(&f0)
                 .map_err(|e| anyhow!("`start.gain`: {e}"))?;
-            // Scale each entry by the largest start entry of its column (stiffness-like columns
-            // are ~1e4, damping-like ~1e3), so that off-diagonal entries that start at zero are
-            // not scaled by 1 (BFGS would then crawl).
-            let col_scale: Vec<f64> = (0..ny)
-                .map(|j| {
-                    let m = f0.column(j).amax();
-                    if m > 0.0 {
-                        m
-                    } else {
-                        1.0
-                    }
-                })
-                .collect();
-            let scales: Vec<f64> = (0..nu).flat_map(|_| col_scale.iter().copied()).collect();
+            // Each entry scaled by the largest start entry of its column (zero entries included).
+            let scales = s
+                .column_scales(&f0)
+                .map_err(|e| anyhow!("`start.gain`: {e}"))?;
             let names = (0..s.n_params()).map(|i| s.param_name(i)).collect();
             let units = (0..nu)
                 .flat_map(|_| {

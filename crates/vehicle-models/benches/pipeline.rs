@@ -71,17 +71,7 @@ fn active_problem(vp: &VehiclePlant) -> (FullStaticOutputFeedback, Vec<f64>, Set
     let (nu, ny) = f0.shape();
     let s = FullStaticOutputFeedback::new(nu, ny);
     let theta0 = s.theta_from_gain(&f0).unwrap();
-    let col: Vec<f64> = (0..ny)
-        .map(|j| {
-            let m = f0.column(j).amax();
-            if m > 0.0 {
-                m
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    let scales = (0..nu).flat_map(|_| col.iter().copied()).collect();
+    let scales = s.column_scales(&f0).unwrap();
     let mut settings = settings();
     settings.scaling = Scaling::Custom(scales);
     (s, theta0, settings)

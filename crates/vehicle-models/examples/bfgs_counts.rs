@@ -76,18 +76,8 @@ fn main() {
     let (nu, ny) = f0.shape();
     let st = FullStaticOutputFeedback::new(nu, ny);
     let th = st.theta_from_gain(&f0).unwrap();
-    let col: Vec<f64> = (0..ny)
-        .map(|j| {
-            let m = f0.column(j).amax();
-            if m > 0.0 {
-                m
-            } else {
-                1.0
-            }
-        })
-        .collect();
     let mut sa = base.clone();
-    sa.scaling = Scaling::Custom((0..nu).flat_map(|_| col.iter().copied()).collect());
+    sa.scaling = Scaling::Custom(st.column_scales(&f0).unwrap());
     let mut ev = Evaluator::new(&vp.plant, &st).unwrap();
     let out = optimize(&mut ev, &th, &sa).unwrap();
     println!(

@@ -45,16 +45,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     let f0 = vp.vehicle.nominal_gain();
     let (nu, ny) = f0.shape();
-    let col: Vec<f64> = (0..ny)
-        .map(|j| {
-            let m = f0.column(j).amax();
-            if m > 0.0 {
-                m
-            } else {
-                1.0
-            }
-        })
-        .collect();
+    // One scale per column (the first row of the per-parameter scales).
+    let col =
+        structured_h2::FullStaticOutputFeedback::new(nu, ny).column_scales(&f0)?[..ny].to_vec();
     let out = json!({
         "plants": plants,
         "passive": {"shape": [nu, ny], "params": params, "theta0": theta0,

@@ -356,3 +356,16 @@ fn warm_started_inverse_hessian_saves_iterations() {
     st.initial_inverse_hessian = Some(DMatrix::identity(3, 3));
     assert!(optimize(&mut ev2, &theta_warm, &st).is_err());
 }
+
+/// Per-column scales of a full gain: each entry gets its column's largest start magnitude
+/// (zero entries included), 1 for an all-zero column, row-major like `θ`; wrong shape errs.
+#[test]
+fn full_sof_column_scales() {
+    let s = FullStaticOutputFeedback::new(2, 4);
+    let f0 = dmatrix![2e4, 0.0, -1.5e3, 0.0; 0.0, 3e4, 0.0, 0.0];
+    assert_eq!(
+        s.column_scales(&f0).unwrap(),
+        vec![2e4, 3e4, 1.5e3, 1.0, 2e4, 3e4, 1.5e3, 1.0]
+    );
+    assert!(s.column_scales(&DMatrix::zeros(4, 2)).is_err());
+}
