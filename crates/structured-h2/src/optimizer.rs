@@ -41,7 +41,8 @@
 //! Sweeps (speeds, weights) converge fastest when each run starts from the previous optimum
 //! *and* its inverse Hessian: pass [`Outcome::inverse_hessian`] as
 //! [`Settings::initial_inverse_hessian`] (both in the units of `θ`). On the full car's 36-speed
-//! sweep this needs 227 evaluations instead of 494 (θ only) or 698 (cold starts).
+//! sweep this needs 227 evaluations instead of 494 (θ only) or 698 (cold starts), measured with
+//! `initial_step` 0.1; 226 with the current default (`bfgs_counts` example).
 //!
 //! ## Iteration 0
 //! The start is evaluated with its gradient; a non-stabilizing start (infinite cost and spectral
