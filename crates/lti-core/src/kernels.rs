@@ -236,6 +236,55 @@ pub(crate) fn nn_body<const FMA: bool, const BT: bool>(k: Nn<'_, '_>) {
     }
 }
 
+/// `C ← A B` on and above the diagonal only, for a square `n x n` result `C` (`A` is
+/// `n x k`, `B` is `k x n`): column block `j..j+4` gets rows `0..j+4`, so about 4/7 of the
+/// full product's flops at n = 28. The strictly lower part of `C` below the diagonal blocks is
+/// left untouched. Used where the product is known to be symmetric (`Uᵀ (Q U)`,
+/// `U (Y Uᵀ)`) and only one triangle is read.
+pub(crate) struct NnUpper<'a, 'c> {
+    pub n: usize,
+    pub k: usize,
+    pub a: Strided<'a>,
+    pub b: Strided<'a>,
+    pub c: &'c mut [f64],
+    pub ldc: usize,
+}
+
+impl Kernel for NnUpper<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn run<const FMA: bool>(self) {
+        let NnUpper { n, k, a, b, c, ldc } = self;
+        if n == 0 {
+            return;
+        }
+        let mut j = 0;
+        while j < n {
+            let w = (n - j).min(4);
+            let d = Dims {
+                m: (j + w).min(n),
+                n: j + w,
+                k,
+            };
+            // Overwrite (β = 0) the rows this block computes, then accumulate.
+            for jj in j..j + w {
+                c[jj * ldc..jj * ldc + d.m].fill(0.0);
+            }
+            if k > 0 {
+                match w {
+                    4 => column_block::<FMA, 4, false>(j, d, 1.0, a, b, c, ldc),
+                    _ => {
+                        for jj in j..j + w {
+                            column_block::<FMA, 1, false>(jj, d, 1.0, a, b, c, ldc);
+                        }
+                    }
+                }
+            }
+            j += w;
+        }
+    }
+}
+
 /// `C += A1 B1ᵀ + A2 B2ᵀ` with both products summed term by term into one accumulator (the
 /// symmetric update of the Lyapunov back-substitution, where the two products nearly cancel
 /// for non-normal `T`: summing them separately would lose accuracy). `Bk` are stored
@@ -703,6 +752,49 @@ mod tests {
                     });
                     assert!(close(&c, &expect, 2 * k), "nn2 {m}x{n}x{k}");
                     seed += 11;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn upper_product_matches_nalgebra_on_and_above_the_diagonal() {
+        for &n in &[0usize, 1, 2, 3, 4, 5, 7, 8, 9, 13, 28, 33] {
+            for &k in &[0usize, 1, 5, 28] {
+                let a = mat(n, k, 3 * n as u64 + k as u64);
+                let b = mat(k, n, 7 * n as u64 + k as u64);
+                let expect = &a * &b;
+                // NaN-filled output: every entry on and above the diagonal must be written.
+                let mut c = DMatrix::from_element(n, n, f64::NAN);
+                for fma in [false, true] {
+                    let kern = NnUpper {
+                        n,
+                        k,
+                        a: Strided {
+                            data: a.as_slice(),
+                            ld: n,
+                        },
+                        b: Strided {
+                            data: b.as_slice(),
+                            ld: k,
+                        },
+                        c: c.as_mut_slice(),
+                        ldc: n,
+                    };
+                    if fma {
+                        dispatch(kern);
+                    } else {
+                        kern.run::<false>();
+                    }
+                    for j in 0..n {
+                        for i in 0..=j {
+                            let (x, e) = (c[(i, j)], expect[(i, j)]);
+                            assert!(
+                                (x - e).abs() <= 1e-14 * (k as f64 + 1.0),
+                                "upper {n}x{k} ({i}, {j}): {x} vs {e}"
+                            );
+                        }
+                    }
                 }
             }
         }

@@ -32,7 +32,7 @@
 
 use crate::check;
 use crate::error::{LtiError, Result};
-use crate::kernels::{dispatch, madd, nn2_body, Dims, Kernel, Nn, Nn2, Strided};
+use crate::kernels::{dispatch, madd, nn2_body, Dims, Kernel, Nn, Nn2, NnUpper, Strided};
 use crate::schur::RealSchur;
 use nalgebra::DMatrix;
 
@@ -444,16 +444,26 @@ impl RealSchur {
 
 impl RealSchur {
     /// Solves `T Y + Y Tᵀ + W = 0` (direct) or `Tᵀ Y + Y T + W = 0` (adjoint) in place: `y`
-    /// holds the symmetric `W` (only its upper triangle is read) and receives `Y`. `tf` is
+    /// holds the symmetric `W` (only its upper triangle is read, in both cases) and receives
+    /// `Y`. `tf` is
     /// `n² + 2n` scratch (`T'` for the adjoint, and a column-block buffer).
     fn solve_schur_in_place(&self, y: &mut [f64], tf: &mut [f64], kind: Kind) -> Result<()> {
         let n = self.n();
         let (tf, buf) = tf.split_at_mut(n * n);
         let tol = n as f64 * f64::EPSILON * self.t_norm;
+        // Every pair sum λ_i + λ_j has |Re| > tol when all real parts lie on one side of
+        // ±tol/2 (the usual stable case): then the per-block test cannot fire and is skipped.
+        let (lo, hi) = self
+            .wr
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        let check = !(hi < -0.5 * tol || lo > 0.5 * tol);
         match kind {
             Kind::Direct => {
                 let eig = |k: usize| (self.wr[k], self.wi[k]);
-                sylv_sym_upper(self.t.as_slice(), n, y, buf, &eig, tol)
+                sylv_sym_upper(self.t.as_slice(), n, y, buf, &eig, tol, check)
             }
             Kind::Adjoint => {
                 // T' = P Tᵀ P: T'[p, q] = T[n-1-q, n-1-p]
@@ -463,9 +473,16 @@ impl RealSchur {
                         tf[qc * n + p] = t[(n - 1 - p) * n + (n - 1 - qc)];
                     }
                 }
+                // The kernel reads the upper triangle of P W P, i.e. the lower one of W, which
+                // the basis change leaves unset: mirror the upper triangle first.
+                for j in 0..n {
+                    for i in 0..j {
+                        y[i * n + j] = y[j * n + i];
+                    }
+                }
                 y.reverse();
                 let eig = |k: usize| (self.wr[n - 1 - k], self.wi[n - 1 - k]);
-                let r = sylv_sym_upper(tf, n, y, buf, &eig, tol);
+                let r = sylv_sym_upper(tf, n, y, buf, &eig, tol, check);
                 y.reverse();
                 r
             }
@@ -512,18 +529,20 @@ impl RealSchur {
             }
         }
         square_product(&ws.qs, &self.u, &mut ws.w);
-        square_product(&self.ut, &ws.w, &mut ws.y);
+        // Q̃ is symmetric and the back-substitution reads its upper triangle only.
+        square_product_upper(&self.ut, &ws.w, &mut ws.y);
     }
 
-    /// `x ← U Y Uᵀ` symmetrized (balancing scale applied), dense `U`.
+    /// `x ← U Y Uᵀ`, its upper triangle computed and mirrored (exactly symmetric; balancing
+    /// scale applied), dense `U`.
     fn transform_out(&self, x: &mut DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
         let n = self.n();
         square_product(&ws.y, &self.ut, &mut ws.w);
-        square_product(&self.u, &ws.w, x);
+        square_product_upper(&self.u, &ws.w, x);
         let xs = x.as_mut_slice();
         for j in 0..n {
             for i in 0..=j {
-                let v = self.balance_out(0.5 * (xs[j * n + i] + xs[i * n + j]), i, j, kind);
+                let v = self.balance_out(xs[j * n + i], i, j, kind);
                 xs[j * n + i] = v;
                 xs[i * n + j] = v;
             }
@@ -598,7 +617,7 @@ impl RealSchur {
 
 /// Fast finiteness test (the detailed error comes from [`check::finite`]).
 fn all_finite(m: &DMatrix<f64>) -> bool {
-    m.as_slice().iter().all(|v| v.is_finite())
+    check::all_finite(m.as_slice())
 }
 
 /// `out = a b` for square `n x n` matrices (allocation-free kernel).
@@ -617,6 +636,27 @@ fn square_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
         },
         bt: false,
         beta: 0.0,
+        c: out.as_mut_slice(),
+        ldc: n,
+    });
+}
+
+/// `out = a b` on and above the diagonal only (square `n x n`; the rest of `out` holds
+/// garbage), for products known to be symmetric: 4/7 of the flops of [`square_product`] at
+/// n = 28.
+fn square_product_upper(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    dispatch(NnUpper {
+        n,
+        k: n,
+        a: Strided {
+            data: a.as_slice(),
+            ld: n,
+        },
+        b: Strided {
+            data: b.as_slice(),
+            ld: n,
+        },
         c: out.as_mut_slice(),
         ldc: n,
     });
@@ -769,7 +809,8 @@ fn block_ending_at(t: &[f64], n: usize, end: usize) -> usize {
 /// Solves `T Y + Y Tᵀ + W = 0` in place (`y` holds symmetric `W` on entry, only its upper
 /// triangle is read; symmetric `Y` on return) for upper quasi-triangular `T` whose 2x2 blocks
 /// are marked by nonzero subdiagonal entries. `eig(k)` gives the eigenvalue at diagonal
-/// position `k` for the singularity check. `buf` is `2n` scratch.
+/// position `k` for the singularity check, which runs per block pair only when `check` (the
+/// caller clears it when no pair sum can be within `tol` of zero). `buf` is `2n` scratch.
 fn sylv_sym_upper(
     t: &[f64],
     n: usize,
@@ -777,6 +818,7 @@ fn sylv_sym_upper(
     buf: &mut [f64],
     eig: &impl Fn(usize) -> (f64, f64),
     tol: f64,
+    check: bool,
 ) -> Result<()> {
     struct Sylv<'a, E> {
         t: &'a [f64],
@@ -785,12 +827,15 @@ fn sylv_sym_upper(
         buf: &'a mut [f64],
         eig: &'a E,
         tol: f64,
+        check: bool,
     }
     impl<E: Fn(usize) -> (f64, f64)> Kernel for Sylv<'_, E> {
         type Output = Result<()>;
         #[inline(always)]
         fn run<const FMA: bool>(self) -> Result<()> {
-            sylv_sym_upper_body::<FMA>(self.t, self.n, self.y, self.buf, self.eig, self.tol)
+            sylv_sym_upper_body::<FMA>(
+                self.t, self.n, self.y, self.buf, self.eig, self.tol, self.check,
+            )
         }
     }
     dispatch(Sylv {
@@ -800,6 +845,7 @@ fn sylv_sym_upper(
         buf,
         eig,
         tol,
+        check,
     })
 }
 
@@ -820,6 +866,7 @@ fn sylv_sym_upper_body<const FMA: bool>(
     buf: &mut [f64],
     eig: &impl Fn(usize) -> (f64, f64),
     tol: f64,
+    check: bool,
 ) -> Result<()> {
     let mut jend = n;
     while jend > 0 {
@@ -829,6 +876,10 @@ fn sylv_sym_upper_body<const FMA: bool>(
         let wb = &mut buf[..bj * c1];
         for jj in 0..bj {
             wb[jj * c1..(jj + 1) * c1].copy_from_slice(&y[(c0 + jj) * n..(c0 + jj) * n + c1]);
+        }
+        if bj == 2 {
+            // W[c0+1, c0] lies below the diagonal: take its upper mirror W[c0, c0+1].
+            wb[c0 + 1] = wb[c1 + c0];
         }
         let k = n - c1;
         if k > 0 {
@@ -859,7 +910,7 @@ fn sylv_sym_upper_body<const FMA: bool>(
             let bi = block_ending_at(t, n, iend);
             let r0 = iend - bi;
             // Singularity: λ_i + λ_j for the eigenvalues of both blocks.
-            for a in r0..iend {
+            for a in (r0..iend).filter(|_| check) {
                 let (ar, ai) = eig(a);
                 for b in c0..c1 {
                     let (br, bim) = eig(b);

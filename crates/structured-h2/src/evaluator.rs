@@ -173,7 +173,7 @@ fn is_zero(m: &DMatrix<f64>) -> bool {
 }
 
 fn all_finite(m: &DMatrix<f64>) -> bool {
-    m.as_slice().iter().all(|v| v.is_finite())
+    lti_core::check::all_finite(m.as_slice())
 }
 
 /// `true` when `m` is finite and no entry of a Gram product with inner dimension `k`
