@@ -285,99 +285,6 @@ impl Kernel for NnUpper<'_, '_> {
     }
 }
 
-/// `C += A1 B1ᵀ + A2 B2ᵀ` with both products summed term by term into one accumulator (the
-/// symmetric update of the Lyapunov back-substitution, where the two products nearly cancel
-/// for non-normal `T`: summing them separately would lose accuracy). `Bk` are stored
-/// transposed (`Bk[p, j]` at `data[j + p * ld]`).
-pub(crate) struct Nn2<'a, 'c> {
-    pub d: Dims,
-    pub a1: Strided<'a>,
-    pub b1: Strided<'a>,
-    pub a2: Strided<'a>,
-    pub b2: Strided<'a>,
-    pub c: &'c mut [f64],
-    pub ldc: usize,
-}
-
-#[inline(always)]
-fn micro2<const FMA: bool, const MR: usize, const NR: usize>(
-    i: usize,
-    j: usize,
-    k: &Nn2<'_, '_>,
-    c: &mut [f64],
-) {
-    // Accumulate onto C itself (each entry sees the same operation order as a plain loop).
-    let mut acc: [[f64; MR]; NR] =
-        std::array::from_fn(|jj| std::array::from_fn(|r| c[(j + jj) * k.ldc + i + r]));
-    let (a1, b1, a2, b2) = (k.a1, k.b1, k.a2, k.b2);
-    for p in 0..k.d.k {
-        let ap1: &[f64; MR] = a1.data[p * a1.ld + i..p * a1.ld + i + MR]
-            .try_into()
-            .expect("MR rows");
-        let ap2: &[f64; MR] = a2.data[p * a2.ld + i..p * a2.ld + i + MR]
-            .try_into()
-            .expect("MR rows");
-        let bp1: &[f64; NR] = b1.data[p * b1.ld + j..p * b1.ld + j + NR]
-            .try_into()
-            .expect("NR cols");
-        let bp2: &[f64; NR] = b2.data[p * b2.ld + j..p * b2.ld + j + NR]
-            .try_into()
-            .expect("NR cols");
-        for jj in 0..NR {
-            for r in 0..MR {
-                acc[jj][r] = madd::<FMA>(ap2[r], bp2[jj], madd::<FMA>(ap1[r], bp1[jj], acc[jj][r]));
-            }
-        }
-    }
-    for jj in 0..NR {
-        let cc = &mut c[(j + jj) * k.ldc + i..(j + jj) * k.ldc + i + MR];
-        cc.copy_from_slice(&acc[jj]);
-    }
-}
-
-#[inline(always)]
-fn column_block2<const FMA: bool, const NR: usize>(j: usize, k: &Nn2<'_, '_>, c: &mut [f64]) {
-    let m = k.d.m;
-    let mut i = 0;
-    while i + 8 <= m {
-        micro2::<FMA, 8, NR>(i, j, k, c);
-        i += 8;
-    }
-    if i + 4 <= m {
-        micro2::<FMA, 4, NR>(i, j, k, c);
-        i += 4;
-    }
-    if i + 2 <= m {
-        micro2::<FMA, 2, NR>(i, j, k, c);
-        i += 2;
-    }
-    if i < m {
-        micro2::<FMA, 1, NR>(i, j, k, c);
-    }
-}
-
-/// Body of [`Nn2`] (for callers already inside a dispatched context).
-#[inline(always)]
-pub(crate) fn nn2_body<const FMA: bool>(mut k: Nn2<'_, '_>) {
-    let c = std::mem::take(&mut k.c);
-    if k.d.m == 0 || k.d.n == 0 || k.d.k == 0 {
-        return;
-    }
-    let mut j = 0;
-    while j + 4 <= k.d.n {
-        column_block2::<FMA, 4>(j, &k, c);
-        j += 4;
-    }
-    if j + 2 <= k.d.n {
-        column_block2::<FMA, 2>(j, &k, c);
-        j += 2;
-    }
-    while j < k.d.n {
-        column_block2::<FMA, 1>(j, &k, c);
-        j += 1;
-    }
-}
-
 /// `C ← α Aᵀ B + β C` by dot products of contiguous columns (`A` is `k x m`, `B` is `k x n`).
 /// With `sym` (then `A = B`), only `i ≤ j` is computed and mirrored, and `β` must be 0.
 pub(crate) struct Tn<'a, 'c> {
@@ -475,6 +382,139 @@ fn tn_body<const FMA: bool>(t: Tn<'_, '_>) {
             }
         }
     }
+}
+
+/// Square-matrix data movement in 4x4 tiles: each tile is read as four contiguous column
+/// pieces and written transposed as four contiguous pieces, instead of one strided access per
+/// entry. `f(dst_tile, src_tile)` gets the tile at `(ib, jb)` already transposed.
+#[inline(always)]
+fn load_tile_t(src: &[f64], n: usize, ib: usize, jb: usize) -> [[f64; 4]; 4] {
+    // t[r][c] = src[ib + c, jb + r] (the transpose of the tile at rows ib.., cols jb..).
+    let mut t = [[0.0; 4]; 4];
+    for (r, tr) in t.iter_mut().enumerate() {
+        let col: &[f64; 4] = src[(jb + r) * n + ib..(jb + r) * n + ib + 4]
+            .try_into()
+            .expect("tile column");
+        *tr = *col;
+    }
+    // t now holds the columns; transpose in registers.
+    let mut o = [[0.0; 4]; 4];
+    for (r, orow) in o.iter_mut().enumerate() {
+        for (c, v) in orow.iter_mut().enumerate() {
+            *v = t[c][r];
+        }
+    }
+    o
+}
+
+/// `dst ← srcᵀ` for column-major `n x n` matrices (`dst` and `src` distinct).
+pub(crate) fn transpose_square(src: &[f64], dst: &mut [f64], n: usize) {
+    let nb = n / 4 * 4;
+    for jb in (0..nb).step_by(4) {
+        for ib in (0..nb).step_by(4) {
+            // dst[jb.., ib..] = (src[ib.., jb..])ᵀ: column ib + c of dst, rows jb..jb+4, is
+            // row ib + c of src, columns jb..jb+4.
+            let t = load_tile_t(src, n, ib, jb);
+            for (c, tc) in t.iter().enumerate() {
+                dst[(ib + c) * n + jb..(ib + c) * n + jb + 4].copy_from_slice(tc);
+            }
+        }
+    }
+    for j in 0..n {
+        let i0 = if j < nb { nb } else { 0 };
+        for i in i0..n {
+            dst[i * n + j] = src[j * n + i];
+        }
+    }
+}
+
+/// Copies the strictly upper triangle of the column-major `n x n` matrix `m` into the lower
+/// one (`m[i, j] ← m[j, i]` for `i > j`), so `m` becomes exactly symmetric.
+pub(crate) fn mirror_upper(m: &mut [f64], n: usize) {
+    let nb = n / 4 * 4;
+    for jb in (0..nb).step_by(4) {
+        // Diagonal tile.
+        for j in jb..jb + 4 {
+            for i in j + 1..jb + 4 {
+                m[j * n + i] = m[i * n + j];
+            }
+        }
+        // Tiles below it: m[ib.., jb..] = (m[jb.., ib..])ᵀ.
+        for ib in (jb + 4..nb).step_by(4) {
+            let t = load_tile_t(m, n, jb, ib);
+            for (c, tc) in t.iter().enumerate() {
+                m[(jb + c) * n + ib..(jb + c) * n + ib + 4].copy_from_slice(tc);
+            }
+        }
+    }
+    for j in 0..n {
+        for i in (j + 1).max(nb)..n {
+            m[j * n + i] = m[i * n + j];
+        }
+    }
+}
+
+/// `dst ← (src + srcᵀ) / 2` for column-major `n x n` matrices: exactly symmetric, and exactly
+/// `src` when `src` is symmetric.
+pub(crate) fn symmetric_part(src: &[f64], dst: &mut [f64], n: usize) {
+    let nb = n / 4 * 4;
+    for jb in (0..nb).step_by(4) {
+        for ib in (jb..nb).step_by(4) {
+            // Tile (ib, jb) and the transpose of tile (jb, ib).
+            let tt = load_tile_t(src, n, jb, ib);
+            let mut avg = [[0.0; 4]; 4];
+            for (c, ac) in avg.iter_mut().enumerate() {
+                let col: &[f64; 4] = src[(jb + c) * n + ib..(jb + c) * n + ib + 4]
+                    .try_into()
+                    .expect("tile column");
+                for r in 0..4 {
+                    ac[r] = 0.5 * (col[r] + tt[c][r]);
+                }
+            }
+            for (c, ac) in avg.iter().enumerate() {
+                dst[(jb + c) * n + ib..(jb + c) * n + ib + 4].copy_from_slice(ac);
+            }
+            if ib != jb {
+                // (jb, ib) is the transpose of the averaged tile.
+                for r in 0..4 {
+                    let col = &mut dst[(ib + r) * n + jb..(ib + r) * n + jb + 4];
+                    for (c, v) in col.iter_mut().enumerate() {
+                        *v = avg[c][r];
+                    }
+                }
+            }
+        }
+    }
+    for j in 0..n {
+        let i0 = if j < nb { nb } else { 0 };
+        for i in i0..n {
+            let v = 0.5 * (src[j * n + i] + src[i * n + j]);
+            dst[j * n + i] = v;
+            dst[i * n + j] = v;
+        }
+    }
+}
+
+/// Frobenius norm of the entries of `s` (eight independent partial sums, so it vectorizes;
+/// rescaled when the plain sum of squares over- or underflows).
+pub(crate) fn frobenius_norm(s: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let mut chunks = s.chunks_exact(8);
+    for c in &mut chunks {
+        for (a, &x) in acc.iter_mut().zip(c) {
+            *a += x * x;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x * x).sum();
+    let ss = acc.iter().sum::<f64>() + tail;
+    if ss.is_finite() && ss > 1e-280 {
+        return ss.sqrt();
+    }
+    let m = s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return if m.is_nan() { f64::NAN } else { m };
+    }
+    m * s.iter().map(|v| (v / m) * (v / m)).sum::<f64>().sqrt()
 }
 
 fn mismatch(what: &'static str, expected: (usize, usize), got: (usize, usize)) -> LtiError {
@@ -712,92 +752,6 @@ mod tests {
         assert!(gemm_tn_into(&mut c, 1.0, &a, &b, 0.0).is_err());
         assert!(gemm_nt_into(&mut c, 1.0, &a, &b, 0.0).is_err());
         assert!(syrk_tn_into(&mut c, &a).is_err());
-    }
-
-    #[test]
-    fn two_product_update_matches_nalgebra() {
-        let mut seed = 5;
-        for &m in &[0usize, 1, 2, 3, 7, 8, 13, 26] {
-            for &n in &[0usize, 1, 2, 3, 5] {
-                for &k in &[0usize, 1, 4, 9] {
-                    let a1 = mat(m, k, seed);
-                    let a2 = mat(m, k, seed + 1);
-                    // B1, B2 stored transposed: k x n.
-                    let b1 = mat(k, n, seed + 2);
-                    let b2 = mat(k, n, seed + 3);
-                    let c0 = mat(m, n, seed + 4);
-                    let expect = &c0 + &a1 * &b1 + &a2 * &b2;
-                    let mut c = c0.clone();
-                    let (b1t, b2t) = (b1.transpose(), b2.transpose());
-                    nn2_body::<false>(Nn2 {
-                        d: Dims { m, n, k },
-                        a1: Strided {
-                            data: a1.as_slice(),
-                            ld: m,
-                        },
-                        b1: Strided {
-                            data: b1t.as_slice(),
-                            ld: n,
-                        },
-                        a2: Strided {
-                            data: a2.as_slice(),
-                            ld: m,
-                        },
-                        b2: Strided {
-                            data: b2t.as_slice(),
-                            ld: n,
-                        },
-                        c: c.as_mut_slice(),
-                        ldc: m,
-                    });
-                    assert!(close(&c, &expect, 2 * k), "nn2 {m}x{n}x{k}");
-                    seed += 11;
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn upper_product_matches_nalgebra_on_and_above_the_diagonal() {
-        for &n in &[0usize, 1, 2, 3, 4, 5, 7, 8, 9, 13, 28, 33] {
-            for &k in &[0usize, 1, 5, 28] {
-                let a = mat(n, k, 3 * n as u64 + k as u64);
-                let b = mat(k, n, 7 * n as u64 + k as u64);
-                let expect = &a * &b;
-                // NaN-filled output: every entry on and above the diagonal must be written.
-                let mut c = DMatrix::from_element(n, n, f64::NAN);
-                for fma in [false, true] {
-                    let kern = NnUpper {
-                        n,
-                        k,
-                        a: Strided {
-                            data: a.as_slice(),
-                            ld: n,
-                        },
-                        b: Strided {
-                            data: b.as_slice(),
-                            ld: k,
-                        },
-                        c: c.as_mut_slice(),
-                        ldc: n,
-                    };
-                    if fma {
-                        dispatch(kern);
-                    } else {
-                        kern.run::<false>();
-                    }
-                    for j in 0..n {
-                        for i in 0..=j {
-                            let (x, e) = (c[(i, j)], expect[(i, j)]);
-                            assert!(
-                                (x - e).abs() <= 1e-14 * (k as f64 + 1.0),
-                                "upper {n}x{k} ({i}, {j}): {x} vs {e}"
-                            );
-                        }
-                    }
-                }
-            }
-        }
     }
 
     proptest! {

@@ -32,7 +32,9 @@
 
 use crate::check;
 use crate::error::{LtiError, Result};
-use crate::kernels::{dispatch, madd, nn2_body, Dims, Kernel, Nn, Nn2, NnUpper, Strided};
+use crate::kernels::{
+    dispatch, madd, mirror_upper, symmetric_part, Dims, Kernel, Nn, NnUpper, Strided,
+};
 use crate::schur::RealSchur;
 use nalgebra::DMatrix;
 
@@ -446,10 +448,10 @@ impl RealSchur {
     /// Solves `T Y + Y Tᵀ + W = 0` (direct) or `Tᵀ Y + Y T + W = 0` (adjoint) in place: `y`
     /// holds the symmetric `W` (only its upper triangle is read, in both cases) and receives
     /// `Y`. `tf` is
-    /// `n² + 2n` scratch (`T'` for the adjoint, and a column-block buffer).
+    /// `n² + 2n` scratch (`T'` for the adjoint; the rest is unused).
     fn solve_schur_in_place(&self, y: &mut [f64], tf: &mut [f64], kind: Kind) -> Result<()> {
         let n = self.n();
-        let (tf, buf) = tf.split_at_mut(n * n);
+        let tf = &mut tf[..n * n];
         let tol = n as f64 * f64::EPSILON * self.t_norm;
         // Every pair sum λ_i + λ_j has |Re| > tol when all real parts lie on one side of
         // ±tol/2 (the usual stable case): then the per-block test cannot fire and is skipped.
@@ -463,7 +465,7 @@ impl RealSchur {
         match kind {
             Kind::Direct => {
                 let eig = |k: usize| (self.wr[k], self.wi[k]);
-                sylv_sym_upper(self.t.as_slice(), n, y, buf, &eig, tol, check)
+                sylv_sym_upper(self.t.as_slice(), n, y, &eig, tol, check)
             }
             Kind::Adjoint => {
                 // T' = P Tᵀ P: T'[p, q] = T[n-1-q, n-1-p]
@@ -475,14 +477,10 @@ impl RealSchur {
                 }
                 // The kernel reads the upper triangle of P W P, i.e. the lower one of W, which
                 // the basis change leaves unset: mirror the upper triangle first.
-                for j in 0..n {
-                    for i in 0..j {
-                        y[i * n + j] = y[j * n + i];
-                    }
-                }
+                mirror_upper(y, n);
                 y.reverse();
                 let eig = |k: usize| (self.wr[n - 1 - k], self.wi[n - 1 - k]);
-                let r = sylv_sym_upper(tf, n, y, buf, &eig, tol, check);
+                let r = sylv_sym_upper(tf, n, y, &eig, tol, check);
                 y.reverse();
                 r
             }
@@ -518,13 +516,12 @@ impl RealSchur {
     /// `ws.y ← Q̃ = Uᵀ sym(Q) U` (balancing scale applied), dense `U`.
     fn transform_in(&self, q: &DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
         let n = self.n();
-        {
+        symmetric_part(q.as_slice(), ws.qs.as_mut_slice(), n);
+        if self.balanced {
             let qs = ws.qs.as_mut_slice();
-            let qv = q.as_slice();
             for j in 0..n {
                 for i in 0..n {
-                    let v = 0.5 * (qv[j * n + i] + qv[i * n + j]);
-                    qs[j * n + i] = self.balance_in(v, i, j, kind);
+                    qs[j * n + i] = self.balance_in(qs[j * n + i], i, j, kind);
                 }
             }
         }
@@ -540,13 +537,14 @@ impl RealSchur {
         square_product(&ws.y, &self.ut, &mut ws.w);
         square_product_upper(&self.u, &ws.w, x);
         let xs = x.as_mut_slice();
-        for j in 0..n {
-            for i in 0..=j {
-                let v = self.balance_out(xs[j * n + i], i, j, kind);
-                xs[j * n + i] = v;
-                xs[i * n + j] = v;
+        if self.balanced {
+            for j in 0..n {
+                for i in 0..=j {
+                    xs[j * n + i] = self.balance_out(xs[j * n + i], i, j, kind);
+                }
             }
         }
+        mirror_upper(xs, n);
     }
 
     /// [`Self::transform_in`] for `U = P Ub` (block-diagonal `Ub`): gathers `Pᵀ sym(Q) P`, then
@@ -810,12 +808,11 @@ fn block_ending_at(t: &[f64], n: usize, end: usize) -> usize {
 /// triangle is read; symmetric `Y` on return) for upper quasi-triangular `T` whose 2x2 blocks
 /// are marked by nonzero subdiagonal entries. `eig(k)` gives the eigenvalue at diagonal
 /// position `k` for the singularity check, which runs per block pair only when `check` (the
-/// caller clears it when no pair sum can be within `tol` of zero). `buf` is `2n` scratch.
+/// caller clears it when no pair sum can be within `tol` of zero).
 fn sylv_sym_upper(
     t: &[f64],
     n: usize,
     y: &mut [f64],
-    buf: &mut [f64],
     eig: &impl Fn(usize) -> (f64, f64),
     tol: f64,
     check: bool,
@@ -824,7 +821,6 @@ fn sylv_sym_upper(
         t: &'a [f64],
         n: usize,
         y: &'a mut [f64],
-        buf: &'a mut [f64],
         eig: &'a E,
         tol: f64,
         check: bool,
@@ -833,16 +829,13 @@ fn sylv_sym_upper(
         type Output = Result<()>;
         #[inline(always)]
         fn run<const FMA: bool>(self) -> Result<()> {
-            sylv_sym_upper_body::<FMA>(
-                self.t, self.n, self.y, self.buf, self.eig, self.tol, self.check,
-            )
+            sylv_sym_upper_body::<FMA>(self.t, self.n, self.y, self.eig, self.tol, self.check)
         }
     }
     dispatch(Sylv {
         t,
         n,
         y,
-        buf,
         eig,
         tol,
         check,
@@ -851,19 +844,23 @@ fn sylv_sym_upper(
 
 /// Body of [`sylv_sym_upper`], compiled with and without fused multiply-adds.
 ///
-/// Column blocks `c0..c1` from the right. The block column `W[0..c1, c0..c1]` is copied to
-/// `buf` (leading dimension `c1`), updated with the solved columns to its right by two
-/// register-blocked products, `W += Y[0..c1, c1..] T[c0..c1, c1..]ᵀ + T[0..c1, c1..]
-/// Y[c0..c1, c1..]ᵀ`, then solved by block back-substitution from the bottom, each solved
-/// block updating the rows above it (`W[0..r0] += T[0..r0, r0..r1] Y[r0..r1]`), and written
-/// back. Only entries on and above the diagonal are read and written during the recursion; the
-/// lower triangle is mirrored once at the end.
+/// Right-looking block recursion over the column blocks `c0..c1` of `W` (in `y`, in place),
+/// from the right. When block column `c0..c1` is reached, every contribution of the solved
+/// columns to its right has already been added, so it is solved at once by block
+/// back-substitution from the bottom, each solved block `Y[r0..r1, c0..c1]` updating the
+/// rows above it in the same columns (`W[0..r0] += T[0..r0, r0..r1] Y[r0..r1]`). Then the
+/// solved block column updates the leading `c0 x c0` block by the symmetric rank-2 term
+/// `W[0..c0, 0..c0] += Y[0..c0, c0..c1] T[0..c0, c0..c1]ᵀ + T[0..c0, c0..c1] Y[0..c0, c0..c1]ᵀ`
+/// (upper triangle only, both products summed term by term per entry: for non-normal `T`
+/// they nearly cancel). The update walks whole columns of length up to `c0`, which vectorize,
+/// instead of one thin product per block column. Only entries on and above the diagonal are
+/// read (the lower entry of a 2x2 diagonal block is taken from its mirror); the lower
+/// triangle, partly overwritten by whole-vector updates, is mirrored once at the end.
 #[inline(always)]
 fn sylv_sym_upper_body<const FMA: bool>(
     t: &[f64],
     n: usize,
     y: &mut [f64],
-    buf: &mut [f64],
     eig: &impl Fn(usize) -> (f64, f64),
     tol: f64,
     check: bool,
@@ -873,61 +870,37 @@ fn sylv_sym_upper_body<const FMA: bool>(
         let bj = block_ending_at(t, n, jend);
         let c0 = jend - bj;
         let c1 = jend;
-        let wb = &mut buf[..bj * c1];
-        for jj in 0..bj {
-            wb[jj * c1..(jj + 1) * c1].copy_from_slice(&y[(c0 + jj) * n..(c0 + jj) * n + c1]);
-        }
         if bj == 2 {
             // W[c0+1, c0] lies below the diagonal: take its upper mirror W[c0, c0+1].
-            wb[c0 + 1] = wb[c1 + c0];
+            y[c0 * n + c0 + 1] = y[(c0 + 1) * n + c0];
         }
-        let k = n - c1;
-        if k > 0 {
-            let yr = &y[c1 * n..];
-            let tr = &t[c1 * n..];
-            let d = Dims { m: c1, n: bj, k };
-            // W += Y[0..c1, c1..] · T[c0..c1, c1..]ᵀ + T[0..c1, c1..] · Y[c0..c1, c1..]ᵀ,
-            // term by term (the two products nearly cancel for non-normal T).
-            nn2_body::<FMA>(Nn2 {
-                d,
-                a1: Strided { data: yr, ld: n },
-                b1: Strided {
-                    data: &tr[c0..],
-                    ld: n,
-                },
-                a2: Strided { data: tr, ld: n },
-                b2: Strided {
-                    data: &yr[c0..],
-                    ld: n,
-                },
-                c: wb,
-                ldc: c1,
-            });
-        }
-        // Back-substitution over the row blocks 0..c1, bottom to top.
+        let (left, right) = y.split_at_mut(c0 * n);
+        // Back-substitution over the row blocks 0..c1 of columns c0..c1, bottom to top.
         let mut iend = c1;
         while iend > 0 {
             let bi = block_ending_at(t, n, iend);
             let r0 = iend - bi;
-            // Singularity: λ_i + λ_j for the eigenvalues of both blocks.
-            for a in (r0..iend).filter(|_| check) {
-                let (ar, ai) = eig(a);
-                for b in c0..c1 {
-                    let (br, bim) = eig(b);
-                    // max(|Re|, |Im|) of the sum: no squares, so no underflow for tiny A.
-                    let (sr, si) = (ar + br, ai + bim);
-                    if sr.abs().max(si.abs()) <= tol {
-                        return Err(singular(eig(a), eig(b), tol));
+            if check {
+                // Singularity: λ_i + λ_j for the eigenvalues of both blocks.
+                for a in r0..iend {
+                    let (ar, ai) = eig(a);
+                    for b in c0..c1 {
+                        let (br, bim) = eig(b);
+                        // max(|Re|, |Im|) of the sum: no squares, so no underflow for tiny A.
+                        let (sr, si) = (ar + br, ai + bim);
+                        if sr.abs().max(si.abs()) <= tol {
+                            return Err(singular(eig(a), eig(b), tol));
+                        }
                     }
                 }
             }
-            if !solve_block(t, n, wb, c1, r0, bi, c0, bj) {
+            if !solve_block(t, n, right, n, r0, bi, c0, bj) {
                 return Err(singular(eig(r0), eig(c0), tol));
             }
             if r0 == c0 && bj == 2 {
-                let v = 0.5 * (wb[c0 + 1] + wb[c1 + c0]);
-                wb[c0 + 1] = v;
-                wb[c1 + c0] = v;
+                let v = 0.5 * (right[c0 + 1] + right[n + c0]);
+                right[c0 + 1] = v;
+                right[n + c0] = v;
             }
             // W[0..r0, :] += T[0..r0, r0..iend] · Y[r0..iend, :]
             // (One pass per column over both rows of a 2-row block: the same operations per
@@ -935,7 +908,7 @@ fn sylv_sym_upper_body<const FMA: bool>(
             if r0 > 0 {
                 let t0 = &t[r0 * n..r0 * n + r0];
                 for jj in 0..bj {
-                    let (above, rest) = wb[jj * c1..(jj + 1) * c1].split_at_mut(r0);
+                    let (above, rest) = right[jj * n..(jj + 1) * n].split_at_mut(r0);
                     let y0 = rest[0];
                     if bi == 2 {
                         let y1 = rest[1];
@@ -952,17 +925,43 @@ fn sylv_sym_upper_body<const FMA: bool>(
             }
             iend = r0;
         }
-        for jj in 0..bj {
-            y[(c0 + jj) * n..(c0 + jj) * n + c1].copy_from_slice(&wb[jj * c1..(jj + 1) * c1]);
+        // Rank-2 update of the leading block by the solved block column (upper part; rows
+        // rounded up to whole 4-vectors where that stays inside the leading block).
+        if c0 > 0 {
+            let ya = &right[..c0];
+            let ta = &t[c0 * n..c0 * n + c0];
+            if bj == 2 {
+                let yb = &right[n..n + c0];
+                let tb = &t[(c0 + 1) * n..(c0 + 1) * n + c0];
+                for (l, col) in left.chunks_exact_mut(n).enumerate() {
+                    let rows = (l + 1).next_multiple_of(4).min(c0);
+                    let (sya, sta, syb, stb) = (ya[l], ta[l], yb[l], tb[l]);
+                    for ((((w, &y1), &t1), &y2), &t2) in col[..rows]
+                        .iter_mut()
+                        .zip(&ya[..rows])
+                        .zip(&ta[..rows])
+                        .zip(&yb[..rows])
+                        .zip(&tb[..rows])
+                    {
+                        let v = madd::<FMA>(y1, sta, madd::<FMA>(t1, sya, *w));
+                        *w = madd::<FMA>(y2, stb, madd::<FMA>(t2, syb, v));
+                    }
+                }
+            } else {
+                for (l, col) in left.chunks_exact_mut(n).enumerate() {
+                    let rows = (l + 1).next_multiple_of(4).min(c0);
+                    let (sya, sta) = (ya[l], ta[l]);
+                    for ((w, &y1), &t1) in col[..rows].iter_mut().zip(&ya[..rows]).zip(&ta[..rows])
+                    {
+                        *w = madd::<FMA>(y1, sta, madd::<FMA>(t1, sya, *w));
+                    }
+                }
+            }
         }
         jend = c0;
     }
     // Mirror the upper triangle into the lower one.
-    for j in 0..n {
-        for i in 0..j {
-            y[i * n + j] = y[j * n + i];
-        }
-    }
+    mirror_upper(y, n);
     Ok(())
 }
 

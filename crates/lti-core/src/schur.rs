@@ -64,6 +64,7 @@
 
 use crate::check;
 use crate::error::{LtiError, Result};
+use crate::kernels::{frobenius_norm, transpose_square};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
@@ -243,7 +244,7 @@ impl RealSchur {
         self.wi.resize(n, 0.0);
         self.d.resize(n, 1.0);
         self.work.resize(dense_scratch_len(n), 0.0);
-        self.t.copy_from(a);
+        self.t.as_mut_slice().copy_from_slice(a.as_slice());
         self.d.iter_mut().for_each(|v| *v = 1.0);
         self.balanced = self.opts.balance;
         if self.balanced {
@@ -297,11 +298,11 @@ impl RealSchur {
             self.wr.iter_mut().for_each(|v| *v = f64::NAN);
             return Err(e);
         }
-        self.u.transpose_to(&mut self.ut);
+        transpose_square(self.u.as_slice(), self.ut.as_mut_slice(), n);
         if self.split {
-            self.ub.transpose_to(&mut self.ubt);
+            transpose_square(self.ub.as_slice(), self.ubt.as_mut_slice(), n);
         }
-        self.t_norm = self.t.norm();
+        self.t_norm = frobenius_norm(self.t.as_slice());
         Ok(())
     }
 
