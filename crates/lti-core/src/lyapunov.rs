@@ -43,7 +43,6 @@ use nalgebra::DMatrix;
 #[derive(Debug, Clone, Default)]
 pub struct LyapunovWorkspace {
     n: usize,
-    qs: DMatrix<f64>,
     w: DMatrix<f64>,
     y: DMatrix<f64>,
     tf: Vec<f64>,
@@ -56,7 +55,6 @@ impl LyapunovWorkspace {
     pub fn new(n: usize) -> Self {
         Self {
             n,
-            qs: DMatrix::zeros(n, n),
             w: DMatrix::zeros(n, n),
             y: DMatrix::zeros(n, n),
             tf: vec![0.0; n * n + 2 * n],
@@ -67,6 +65,19 @@ impl LyapunovWorkspace {
     /// The order this workspace is sized for.
     pub fn n(&self) -> usize {
         self.n
+    }
+
+    /// A workspace of order `n` whose `tf` reuses the allocation `tf` (any length; resized,
+    /// which only allocates when it is shorter than needed).
+    fn with_scratch(n: usize, mut tf: Vec<f64>) -> Self {
+        tf.resize(n * n + 2 * n, 0.0);
+        Self {
+            n,
+            w: DMatrix::zeros(n, n),
+            y: DMatrix::zeros(n, n),
+            tf,
+            scratch: Vec::new(),
+        }
     }
 
     fn ensure(&mut self, n: usize) {
@@ -108,8 +119,8 @@ impl RealSchur {
     }
 
     /// Allocation-free form of [`RealSchur::solve_lyapunov`]: writes `X` into `x` (`n x n`,
-    /// else [`LtiError::DimensionMismatch`] naming `X`). Allocates nothing when `ws` has order
-    /// `n`.
+    /// else [`LtiError::DimensionMismatch`] naming `X`; on any other error the contents of `x`
+    /// are unspecified). Allocates nothing when `ws` has order `n`.
     pub fn solve_lyapunov_into(
         &self,
         q: &DMatrix<f64>,
@@ -425,9 +436,9 @@ impl RealSchur {
         }
         ws.ensure(n);
         if self.split {
-            self.transform_in_split(q, ws, kind);
+            self.transform_in_split(q, x, ws, kind);
         } else {
-            self.transform_in(q, ws, kind);
+            self.transform_in(q, x, ws, kind);
         }
         self.solve_schur_in_place(ws.y.as_mut_slice(), &mut ws.tf, kind)?;
         if self.split {
@@ -513,19 +524,26 @@ impl RealSchur {
         }
     }
 
-    /// `ws.y ← Q̃ = Uᵀ sym(Q) U` (balancing scale applied), dense `U`.
-    fn transform_in(&self, q: &DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
+    /// `ws.y ← Q̃ = Uᵀ sym(Q) U` (balancing scale applied), dense `U`. `qs` (the caller's
+    /// output matrix, not yet written) holds `sym(Q)` meanwhile.
+    fn transform_in(
+        &self,
+        q: &DMatrix<f64>,
+        qs: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+        kind: Kind,
+    ) {
         let n = self.n();
-        symmetric_part(q.as_slice(), ws.qs.as_mut_slice(), n);
+        symmetric_part(q.as_slice(), qs.as_mut_slice(), n);
         if self.balanced {
-            let qs = ws.qs.as_mut_slice();
+            let qs = qs.as_mut_slice();
             for j in 0..n {
                 for i in 0..n {
                     qs[j * n + i] = self.balance_in(qs[j * n + i], i, j, kind);
                 }
             }
         }
-        square_product(&ws.qs, &self.u, &mut ws.w);
+        square_product(qs, &self.u, &mut ws.w);
         // Q̃ is symmetric and the back-substitution reads its upper triangle only.
         square_product_upper(&self.ut, &ws.w, &mut ws.y);
     }
@@ -549,11 +567,17 @@ impl RealSchur {
 
     /// [`Self::transform_in`] for `U = P Ub` (block-diagonal `Ub`): gathers `Pᵀ sym(Q) P`, then
     /// multiplies by the diagonal blocks only (`Σ_i s_i² n` instead of `n³` per product).
-    fn transform_in_split(&self, q: &DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
+    fn transform_in_split(
+        &self,
+        q: &DMatrix<f64>,
+        qs: &mut DMatrix<f64>,
+        ws: &mut LyapunovWorkspace,
+        kind: Kind,
+    ) {
         let n = self.n();
         let perm = self.perm();
         {
-            let qs = ws.qs.as_mut_slice();
+            let qs = qs.as_mut_slice();
             let qv = q.as_slice();
             for c in 0..n {
                 let j = perm[c];
@@ -567,7 +591,7 @@ impl RealSchur {
         // W = Qp Ub (column blocks), Y = Ubᵀ W (row blocks).
         mul_right_blocks(
             &self.block_starts,
-            ws.qs.as_slice(),
+            qs.as_slice(),
             n,
             &self.ub,
             ws.w.as_mut_slice(),
@@ -581,8 +605,8 @@ impl RealSchur {
         );
     }
 
-    /// [`Self::transform_out`] for `U = P Ub`: `Xp = Ub Y Ubᵀ` blockwise, then scattered to
-    /// `x[perm r, perm c]`.
+    /// [`Self::transform_out`] for `U = P Ub`: `Xp = Ub Y Ubᵀ` blockwise (in `ws.y`, free
+    /// once `Y Ubᵀ` is formed), then scattered to `x[perm r, perm c]`.
     fn transform_out_split(&self, x: &mut DMatrix<f64>, ws: &mut LyapunovWorkspace, kind: Kind) {
         let n = self.n();
         mul_right_blocks(
@@ -597,10 +621,10 @@ impl RealSchur {
             &self.ub,
             ws.w.as_slice(),
             n,
-            ws.qs.as_mut_slice(),
+            ws.y.as_mut_slice(),
         );
         let perm = self.perm();
-        let xp = ws.qs.as_slice();
+        let xp = ws.y.as_slice();
         let xs = x.as_mut_slice();
         for c in 0..n {
             for r in 0..=c {
@@ -778,12 +802,23 @@ fn mul_left_blocks(starts: &[usize], b: &DMatrix<f64>, m: &[f64], cols: usize, o
 /// Solves `A X + X Aᵀ + Q = 0` (one factorization, one solve). See [`RealSchur`] to reuse the
 /// factorization for several right-hand sides or for the adjoint equation.
 pub fn solve_lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>> {
-    RealSchur::new(a)?.solve_lyapunov(q)
+    solve_once(a, q, Kind::Direct)
 }
 
 /// Solves `Aᵀ X + X A + Q = 0` (one factorization, one solve).
 pub fn solve_lyapunov_adjoint(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>> {
-    RealSchur::new(a)?.solve_lyapunov_adjoint(q)
+    solve_once(a, q, Kind::Adjoint)
+}
+
+/// One factorization and one solve; the factorization's scratch (free once it is done)
+/// becomes the solver's, one allocation fewer.
+fn solve_once(a: &DMatrix<f64>, q: &DMatrix<f64>, kind: Kind) -> Result<DMatrix<f64>> {
+    let mut s = RealSchur::new(a)?;
+    let n = s.n();
+    let mut ws = LyapunovWorkspace::with_scratch(n, std::mem::take(&mut s.work));
+    let mut x = DMatrix::zeros(n, n);
+    s.solve_impl(q, &mut x, &mut ws, kind)?;
+    Ok(x)
 }
 
 fn fmt_eig((re, im): (f64, f64)) -> String {
@@ -1034,18 +1069,14 @@ fn solve_block(
         }
         _ => {
             // [A + b00 I, b01 I; b10 I, A + b11 I] vec(Y) = −vec(W)
-            let (a00, a01, a10, a11) = (
-                tt(r0, r0),
-                tt(r0, r0 + 1),
-                tt(r0 + 1, r0),
-                tt(r0 + 1, r0 + 1),
-            );
-            let (b00, b01, b10, b11) = (
-                tt(c0, c0),
-                tt(c0, c0 + 1),
-                tt(c0 + 1, c0),
-                tt(c0 + 1, c0 + 1),
-            );
+            // (Each block column is two contiguous entries: one bounds check per pair.)
+            let blk = |o: usize| {
+                let c0: &[f64; 2] = t[o * n + o..o * n + o + 2].try_into().unwrap();
+                let c1: &[f64; 2] = t[(o + 1) * n + o..(o + 1) * n + o + 2].try_into().unwrap();
+                (c0[0], c1[0], c0[1], c1[1])
+            };
+            let (a00, a01, a10, a11) = blk(r0);
+            let (b00, b01, b10, b11) = blk(c0);
             let mut m = [
                 [a00 + b00, a01, b01, 0.0],
                 [a10, a11 + b00, 0.0, b01],
@@ -1067,15 +1098,18 @@ fn solve_block(
 }
 
 /// Gaussian elimination with partial pivoting on a small dense system; `false` on a zero
-/// pivot. `b` is overwritten with the solution.
+/// pivot or a non-finite solution. `b` is overwritten with the solution. One division per
+/// pivot: the multipliers and the back-substitution use its reciprocal.
 #[inline(always)]
 fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
+    let mut inv = [0.0; N];
     for k in 0..N {
         let mut p = k;
         let mut best = m[k][k].abs();
         for r in k + 1..N {
-            if m[r][k].abs() > best {
-                best = m[r][k].abs();
+            let v = m[r][k].abs();
+            if v > best {
+                best = v;
                 p = r;
             }
         }
@@ -1086,9 +1120,10 @@ fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
             m.swap(p, k);
             b.swap(p, k);
         }
-        let piv = m[k][k];
+        let ip = 1.0 / m[k][k];
+        inv[k] = ip;
         for r in k + 1..N {
-            let f = m[r][k] / piv;
+            let f = m[r][k] * ip;
             if f != 0.0 {
                 for c in k + 1..N {
                     m[r][c] -= f * m[k][c];
@@ -1102,7 +1137,7 @@ fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
         for c in k + 1..N {
             s -= m[k][c] * b[c];
         }
-        b[k] = s / m[k][k];
+        b[k] = s * inv[k];
     }
     b.iter().all(|v| v.is_finite())
 }

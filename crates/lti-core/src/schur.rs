@@ -155,7 +155,7 @@ pub struct RealSchur {
     pub(crate) t_norm: f64,
     opts: SchurOptions,
     iterations: usize,
-    work: Vec<f64>,
+    pub(crate) work: Vec<f64>,
     /// Start offsets of the diagonal blocks of `Pᵀ A P` (plus `n` at the end); `[0, n]` when
     /// `A` is irreducible or the splitting is off.
     pub(crate) block_starts: Vec<usize>,
@@ -234,7 +234,12 @@ impl RealSchur {
     /// state (refactor again before solving).
     pub fn refactor(&mut self, a: &DMatrix<f64>) -> Result<()> {
         let n = check::square("A", a)?;
-        check::finite("A", a)?;
+        // One pass: finiteness and whether A has a zero entry (used below to skip the SCC
+        // search for matrices without one).
+        let (finite, has_zero) = scan_finite_and_zero(a.as_slice());
+        if !finite {
+            check::finite("A", a)?;
+        }
         if self.t.nrows() != n {
             self.t = DMatrix::zeros(n, n);
             self.u = DMatrix::zeros(n, n);
@@ -252,13 +257,15 @@ impl RealSchur {
         }
         let cap = self.opts.max_iterations_per_eigenvalue.saturating_mul(n);
         self.block_starts.clear();
-        // A matrix without a single zero entry is irreducible: skip the (branchy) SCC search
-        // after one vectorized pass.
-        let has_zero = self
-            .t
-            .as_slice()
-            .iter()
-            .fold(false, |acc, &x| acc | (x == 0.0));
+        // A matrix without a single zero entry is irreducible: skip the (branchy) SCC search.
+        // (Balancing can underflow an entry to zero: look again after it.)
+        let has_zero = has_zero
+            || (self.balanced
+                && self
+                    .t
+                    .as_slice()
+                    .iter()
+                    .fold(false, |acc, &x| acc | (x == 0.0)));
         let nblocks = if self.opts.block_triangular && n > 2 && has_zero {
             self.scc.run(self.t.as_slice(), n, &mut self.block_starts)
         } else {
@@ -293,16 +300,19 @@ impl RealSchur {
             self.wr.iter_mut().for_each(|v| *v = f64::NAN);
             return Err(LtiError::SchurNoConvergence { n, iterations, row });
         }
-        // Overflow inside the iteration (entries near f64::MAX) must not leak out as NaN.
-        if let Err(e) = check::finite("T (Schur factor; input too large?)", &self.t) {
-            self.wr.iter_mut().for_each(|v| *v = f64::NAN);
-            return Err(e);
+        // Overflow inside the iteration (entries near f64::MAX) must not leak out as NaN. A
+        // finite Frobenius norm implies finite entries; the entrywise check runs otherwise.
+        self.t_norm = frobenius_norm(self.t.as_slice());
+        if !self.t_norm.is_finite() {
+            if let Err(e) = check::finite("T (Schur factor; input too large?)", &self.t) {
+                self.wr.iter_mut().for_each(|v| *v = f64::NAN);
+                return Err(e);
+            }
         }
         transpose_square(self.u.as_slice(), self.ut.as_mut_slice(), n);
         if self.split {
             transpose_square(self.ub.as_slice(), self.ubt.as_mut_slice(), n);
         }
-        self.t_norm = frobenius_norm(self.t.as_slice());
         Ok(())
     }
 
@@ -667,6 +677,27 @@ fn madd<S: pulp::Simd>(a: f64, b: f64, c: f64) -> f64 {
     } else {
         a.mul_add(b, c)
     }
+}
+
+/// `(all entries finite, some entry is zero)` in one branch-free pass (eight lanes, so it
+/// vectorizes).
+fn scan_finite_and_zero(s: &[f64]) -> (bool, bool) {
+    let mut acc = [0.0f64; 8];
+    let mut zero = [false; 8];
+    let mut chunks = s.chunks_exact(8);
+    for c in &mut chunks {
+        for l in 0..8 {
+            acc[l] += c[l] * 0.0;
+            zero[l] |= c[l] == 0.0;
+        }
+    }
+    let mut fin = acc.iter().sum::<f64>() == 0.0;
+    let mut z = zero.iter().any(|&b| b);
+    for &x in chunks.remainder() {
+        fin &= x.is_finite();
+        z |= x == 0.0;
+    }
+    (fin, z)
 }
 
 /// The arguments of [`hessenberg`] + [`francis`] on one dense block, as a callable for
