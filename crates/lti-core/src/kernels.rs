@@ -384,42 +384,66 @@ fn tn_body<const FMA: bool>(t: Tn<'_, '_>) {
     }
 }
 
-/// Square-matrix data movement in 4x4 tiles: each tile is read as four contiguous column
-/// pieces and written transposed as four contiguous pieces, instead of one strided access per
-/// entry. `f(dst_tile, src_tile)` gets the tile at `(ib, jb)` already transposed.
+/// The 4x4 tile of `src` at rows `r..r+4` of the four columns in `cols` (`4n` entries,
+/// columns of length `n`), transposed: `out[c][k] = cols[k][r + c]`.
 #[inline(always)]
-fn load_tile_t(src: &[f64], n: usize, ib: usize, jb: usize) -> [[f64; 4]; 4] {
-    // t[r][c] = src[ib + c, jb + r] (the transpose of the tile at rows ib.., cols jb..).
-    let mut t = [[0.0; 4]; 4];
-    for (r, tr) in t.iter_mut().enumerate() {
-        let col: &[f64; 4] = src[(jb + r) * n + ib..(jb + r) * n + ib + 4]
-            .try_into()
-            .expect("tile column");
-        *tr = *col;
+fn tile_t(cols: &[f64], n: usize, r: usize) -> [[f64; 4]; 4] {
+    let col = |k: usize| -> [f64; 4] { cols[k * n + r..k * n + r + 4].try_into().expect("tile") };
+    let (a, b, c, d) = (col(0), col(1), col(2), col(3));
+    [
+        [a[0], b[0], c[0], d[0]],
+        [a[1], b[1], c[1], d[1]],
+        [a[2], b[2], c[2], d[2]],
+        [a[3], b[3], c[3], d[3]],
+    ]
+}
+
+/// Splits four consecutive columns (`4n` entries) into the four column slices.
+#[inline(always)]
+fn four_cols(block: &mut [f64], n: usize) -> [&mut [f64]; 4] {
+    let (c0, rest) = block.split_at_mut(n);
+    let (c1, rest) = rest.split_at_mut(n);
+    let (c2, c3) = rest.split_at_mut(n);
+    [c0, c1, c2, c3]
+}
+
+/// Data movement in 4x4 tiles: column `ib + c` of `dst`, rows `jb..jb+4`, comes from row
+/// `ib + c` of the tile of `src` at rows `ib..`, columns `jb..` (`f` combines it with the
+/// entries of `dst`'s own tile position in `src`, for the symmetric part). Only the part of
+/// the matrix covered by whole tiles (`n / 4 * 4`) is handled; the caller does the edges.
+#[inline(always)]
+fn tiles_t(src: &[f64], dst: &mut [f64], n: usize, f: impl Fn(f64, f64) -> f64, with_self: bool) {
+    let nb = n / 4 * 4;
+    if nb == 0 {
+        return;
     }
-    // t now holds the columns; transpose in registers.
-    let mut o = [[0.0; 4]; 4];
-    for (r, orow) in o.iter_mut().enumerate() {
-        for (c, v) in orow.iter_mut().enumerate() {
-            *v = t[c][r];
+    for (ibq, dcols) in dst[..nb * n].chunks_exact_mut(4 * n).enumerate() {
+        let ib = 4 * ibq;
+        let mut d = four_cols(dcols, n);
+        let own = &src[ib * n..(ib + 4) * n];
+        for (jbq, scols) in src[..nb * n].chunks_exact(4 * n).enumerate() {
+            let jb = 4 * jbq;
+            // Row ib + c of src's tile (rows ib.., cols jb..) is t[c].
+            let t = tile_t(scols, n, ib);
+            for (c, dc) in d.iter_mut().enumerate() {
+                let out: &mut [f64; 4] = (&mut dc[jb..jb + 4]).try_into().expect("tile");
+                if with_self {
+                    let s: &[f64; 4] = own[c * n + jb..c * n + jb + 4].try_into().expect("tile");
+                    for e in 0..4 {
+                        out[e] = f(s[e], t[c][e]);
+                    }
+                } else {
+                    *out = t[c];
+                }
+            }
         }
     }
-    o
 }
 
 /// `dst ← srcᵀ` for column-major `n x n` matrices (`dst` and `src` distinct).
 pub(crate) fn transpose_square(src: &[f64], dst: &mut [f64], n: usize) {
+    tiles_t(src, dst, n, |_, t| t, false);
     let nb = n / 4 * 4;
-    for jb in (0..nb).step_by(4) {
-        for ib in (0..nb).step_by(4) {
-            // dst[jb.., ib..] = (src[ib.., jb..])ᵀ: column ib + c of dst, rows jb..jb+4, is
-            // row ib + c of src, columns jb..jb+4.
-            let t = load_tile_t(src, n, ib, jb);
-            for (c, tc) in t.iter().enumerate() {
-                dst[(ib + c) * n + jb..(ib + c) * n + jb + 4].copy_from_slice(tc);
-            }
-        }
-    }
     for j in 0..n {
         let i0 = if j < nb { nb } else { 0 };
         for i in i0..n {
@@ -439,11 +463,16 @@ pub(crate) fn mirror_upper(m: &mut [f64], n: usize) {
                 m[j * n + i] = m[i * n + j];
             }
         }
-        // Tiles below it: m[ib.., jb..] = (m[jb.., ib..])ᵀ.
-        for ib in (jb + 4..nb).step_by(4) {
-            let t = load_tile_t(m, n, jb, ib);
-            for (c, tc) in t.iter().enumerate() {
-                m[(jb + c) * n + ib..(jb + c) * n + ib + 4].copy_from_slice(tc);
+        // Tiles below it (rows ib.., columns jb..) from the tiles right of it (rows jb..,
+        // columns ib..), which lie in the columns past jb + 4.
+        let (left, right) = m.split_at_mut((jb + 4) * n);
+        let mut d = four_cols(&mut left[jb * n..], n);
+        for (ibq, scols) in right[..(nb - jb - 4) * n].chunks_exact(4 * n).enumerate() {
+            let ib = jb + 4 + 4 * ibq;
+            let t = tile_t(scols, n, jb);
+            for (c, dc) in d.iter_mut().enumerate() {
+                // Column jb + c, rows ib..ib+4 = row jb + c of the source tile.
+                dc[ib..ib + 4].copy_from_slice(&t[c]);
             }
         }
     }
@@ -457,34 +486,8 @@ pub(crate) fn mirror_upper(m: &mut [f64], n: usize) {
 /// `dst ← (src + srcᵀ) / 2` for column-major `n x n` matrices: exactly symmetric, and exactly
 /// `src` when `src` is symmetric.
 pub(crate) fn symmetric_part(src: &[f64], dst: &mut [f64], n: usize) {
+    tiles_t(src, dst, n, |s, t| 0.5 * (s + t), true);
     let nb = n / 4 * 4;
-    for jb in (0..nb).step_by(4) {
-        for ib in (jb..nb).step_by(4) {
-            // Tile (ib, jb) and the transpose of tile (jb, ib).
-            let tt = load_tile_t(src, n, jb, ib);
-            let mut avg = [[0.0; 4]; 4];
-            for (c, ac) in avg.iter_mut().enumerate() {
-                let col: &[f64; 4] = src[(jb + c) * n + ib..(jb + c) * n + ib + 4]
-                    .try_into()
-                    .expect("tile column");
-                for r in 0..4 {
-                    ac[r] = 0.5 * (col[r] + tt[c][r]);
-                }
-            }
-            for (c, ac) in avg.iter().enumerate() {
-                dst[(jb + c) * n + ib..(jb + c) * n + ib + 4].copy_from_slice(ac);
-            }
-            if ib != jb {
-                // (jb, ib) is the transpose of the averaged tile.
-                for r in 0..4 {
-                    let col = &mut dst[(ib + r) * n + jb..(ib + r) * n + jb + 4];
-                    for (c, v) in col.iter_mut().enumerate() {
-                        *v = avg[c][r];
-                    }
-                }
-            }
-        }
-    }
     for j in 0..n {
         let i0 = if j < nb { nb } else { 0 };
         for i in i0..n {
@@ -752,6 +755,84 @@ mod tests {
         assert!(gemm_tn_into(&mut c, 1.0, &a, &b, 0.0).is_err());
         assert!(gemm_nt_into(&mut c, 1.0, &a, &b, 0.0).is_err());
         assert!(syrk_tn_into(&mut c, &a).is_err());
+    }
+
+    #[test]
+    fn tiled_moves_match_the_definitions() {
+        for n in 0usize..=13 {
+            let a = mat(n, n, 40 + n as u64);
+            let mut t = DMatrix::from_element(n, n, f64::NAN);
+            transpose_square(a.as_slice(), t.as_mut_slice(), n);
+            assert_eq!(t, a.transpose(), "transpose {n}");
+            let mut s = DMatrix::from_element(n, n, f64::NAN);
+            symmetric_part(a.as_slice(), s.as_mut_slice(), n);
+            assert_eq!(s, s.transpose(), "symmetric part {n} not exactly symmetric");
+            let expect = (&a + a.transpose()) * 0.5;
+            assert!((&s - &expect).amax() <= 1e-16, "symmetric part {n}");
+            let mut m = a.clone();
+            mirror_upper(m.as_mut_slice(), n);
+            for j in 0..n {
+                for i in 0..n {
+                    let e = if i <= j { a[(i, j)] } else { a[(j, i)] };
+                    assert_eq!(m[(i, j)], e, "mirror {n} ({i}, {j})");
+                }
+            }
+            let nrm = frobenius_norm(a.as_slice());
+            assert!(
+                (nrm - a.norm()).abs() <= 1e-15 * (1.0 + a.norm()),
+                "norm {n}"
+            );
+        }
+        // Norm without overflow or underflow of the squares.
+        let big = DMatrix::from_element(3, 3, 1e200);
+        assert!((frobenius_norm(big.as_slice()) / 3e200 - 1.0).abs() < 1e-15);
+        let tiny = DMatrix::from_element(3, 3, 1e-200);
+        assert!((frobenius_norm(tiny.as_slice()) / 3e-200 - 1.0).abs() < 1e-15);
+        assert!(frobenius_norm(&[1.0, f64::NAN]).is_nan());
+        assert_eq!(frobenius_norm(&[1.0, f64::INFINITY]), f64::INFINITY);
+    }
+
+    #[test]
+    fn upper_product_matches_nalgebra_on_and_above_the_diagonal() {
+        for &n in &[0usize, 1, 2, 3, 4, 5, 7, 8, 9, 13, 28, 33] {
+            for &k in &[0usize, 1, 5, 28] {
+                let a = mat(n, k, 3 * n as u64 + k as u64);
+                let b = mat(k, n, 7 * n as u64 + k as u64);
+                let expect = &a * &b;
+                // NaN-filled output: every entry on and above the diagonal must be written.
+                let mut c = DMatrix::from_element(n, n, f64::NAN);
+                for fma in [false, true] {
+                    let kern = NnUpper {
+                        n,
+                        k,
+                        a: Strided {
+                            data: a.as_slice(),
+                            ld: n,
+                        },
+                        b: Strided {
+                            data: b.as_slice(),
+                            ld: k,
+                        },
+                        c: c.as_mut_slice(),
+                        ldc: n,
+                    };
+                    if fma {
+                        dispatch(kern);
+                    } else {
+                        kern.run::<false>();
+                    }
+                    for j in 0..n {
+                        for i in 0..=j {
+                            let (x, e) = (c[(i, j)], expect[(i, j)]);
+                            assert!(
+                                (x - e).abs() <= 1e-14 * (k as f64 + 1.0),
+                                "upper {n}x{k} ({i}, {j}): {x} vs {e}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     proptest! {
