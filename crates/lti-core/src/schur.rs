@@ -241,7 +241,8 @@ impl RealSchur {
             check::finite("A", a)?;
         }
         if self.t.nrows() != n {
-            self.t = DMatrix::zeros(n, n);
+            // (`t` is overwritten with A below; a clone avoids zero-filling it first.)
+            self.t = a.clone();
             self.u = DMatrix::zeros(n, n);
             self.ut = DMatrix::zeros(n, n);
         }
@@ -1049,7 +1050,8 @@ fn larfg(v: &mut [f64; 3], nr: usize) -> f64 {
 }
 
 /// Francis double-shift QR (LAPACK `dlahqr` with `WANTT = WANTZ = true`) on the column-major
-/// upper Hessenberg `h`, accumulating into `z`. Fills the eigenvalues `wr + i wi`.
+/// upper Hessenberg `h` (exact zeros below the subdiagonal, as [`hessenberg`] leaves them),
+/// accumulating into `z`. Fills the eigenvalues `wr + i wi`.
 /// Errors with `(iterations, active row)` when the total iteration budget `cap` is exhausted.
 #[inline(always)]
 fn francis<S: pulp::Simd>(
@@ -1065,13 +1067,7 @@ fn francis<S: pulp::Simd>(
     if n == 0 {
         return Ok(0);
     }
-    let _ = scratch;
-    // Exact zeros below the subdiagonal.
-    for j in 0..n {
-        for i in j + 2..n {
-            h[j * n + i] = 0.0;
-        }
-    }
+    // (Entries below the subdiagonal are exact zeros: `hessenberg` leaves them so.)
     if n == 1 {
         wr[0] = h[0];
         wi[0] = 0.0;
