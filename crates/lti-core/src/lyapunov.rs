@@ -1098,18 +1098,15 @@ fn solve_block(
 }
 
 /// Gaussian elimination with partial pivoting on a small dense system; `false` on a zero
-/// pivot or a non-finite solution. `b` is overwritten with the solution. One division per
-/// pivot: the multipliers and the back-substitution use its reciprocal.
+/// pivot. `b` is overwritten with the solution.
 #[inline(always)]
 fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
-    let mut inv = [0.0; N];
     for k in 0..N {
         let mut p = k;
         let mut best = m[k][k].abs();
         for r in k + 1..N {
-            let v = m[r][k].abs();
-            if v > best {
-                best = v;
+            if m[r][k].abs() > best {
+                best = m[r][k].abs();
                 p = r;
             }
         }
@@ -1120,10 +1117,9 @@ fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
             m.swap(p, k);
             b.swap(p, k);
         }
-        let ip = 1.0 / m[k][k];
-        inv[k] = ip;
+        let piv = m[k][k];
         for r in k + 1..N {
-            let f = m[r][k] * ip;
+            let f = m[r][k] / piv;
             if f != 0.0 {
                 for c in k + 1..N {
                     m[r][c] -= f * m[k][c];
@@ -1137,7 +1133,7 @@ fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
         for c in k + 1..N {
             s -= m[k][c] * b[c];
         }
-        b[k] = s * inv[k];
+        b[k] = s / m[k][k];
     }
     b.iter().all(|v| v.is_finite())
 }
