@@ -938,20 +938,41 @@ fn sylv_sym_upper_body<const FMA: bool>(
                 right[n + c0] = v;
             }
             // W[0..r0, :] += T[0..r0, r0..iend] · Y[r0..iend, :]
-            // (One pass per column over both rows of a 2-row block: the same operations per
-            // entry as two passes, `w ← t₁ y₁ + (t₀ y₀ + w)`.)
+            // (One pass over both rows of a 2-row block and both columns of a 2-column block:
+            // the same operations per entry as separate passes, `w ← t₁ y₁ + (t₀ y₀ + w)`.)
             if r0 > 0 {
                 let t0 = &t[r0 * n..r0 * n + r0];
-                for jj in 0..bj {
-                    let (above, rest) = right[jj * n..(jj + 1) * n].split_at_mut(r0);
-                    let y0 = rest[0];
-                    if bi == 2 {
-                        let y1 = rest[1];
-                        let t1 = &t[(r0 + 1) * n..(r0 + 1) * n + r0];
+                let t1 = &t[(r0 + 1) * n..(r0 + 1) * n + if bi == 2 { r0 } else { 0 }];
+                match (bi, bj) {
+                    (2, 2) => {
+                        // Both columns in one pass over both rows of T.
+                        let (ca, cb) = right[..2 * n].split_at_mut(n);
+                        let (ya0, ya1, yb0, yb1) = (ca[r0], ca[r0 + 1], cb[r0], cb[r0 + 1]);
+                        for (((wa, wb), &a), &b) in
+                            ca[..r0].iter_mut().zip(cb[..r0].iter_mut()).zip(t0).zip(t1)
+                        {
+                            *wa = madd::<FMA>(b, ya1, madd::<FMA>(a, ya0, *wa));
+                            *wb = madd::<FMA>(b, yb1, madd::<FMA>(a, yb0, *wb));
+                        }
+                    }
+                    (1, 2) => {
+                        let (ca, cb) = right[..2 * n].split_at_mut(n);
+                        let (ya0, yb0) = (ca[r0], cb[r0]);
+                        for ((wa, wb), &a) in ca[..r0].iter_mut().zip(cb[..r0].iter_mut()).zip(t0) {
+                            *wa = madd::<FMA>(a, ya0, *wa);
+                            *wb = madd::<FMA>(a, yb0, *wb);
+                        }
+                    }
+                    (2, _) => {
+                        let (above, rest) = right[..n].split_at_mut(r0);
+                        let (y0, y1) = (rest[0], rest[1]);
                         for ((w, &a), &b) in above.iter_mut().zip(t0).zip(t1) {
                             *w = madd::<FMA>(b, y1, madd::<FMA>(a, y0, *w));
                         }
-                    } else {
+                    }
+                    _ => {
+                        let (above, rest) = right[..n].split_at_mut(r0);
+                        let y0 = rest[0];
                         for (w, &a) in above.iter_mut().zip(t0) {
                             *w = madd::<FMA>(a, y0, *w);
                         }
