@@ -7,13 +7,20 @@
 //! block recursion is that of LAPACK `dtrsyl` / SLICOT `SB03MY`. With `A = U T Uᵀ`
 //! ([`RealSchur`]):
 //!
-//! 1. `Q̃ = Uᵀ Q U`;
+//! 1. `Q̃ = Uᵀ Q U` (`W = Q U` in full, then only the upper triangle of `Uᵀ W`: `Q̃` is
+//!    symmetric and step 2 reads nothing else);
 //! 2. solve `T Y + Y Tᵀ + Q̃ = 0` by block back-substitution over the 1x1 and 2x2 diagonal
-//!    blocks of `T`, column block by column block from the right. `Y` is symmetric, so only the
-//!    blocks on and above the diagonal are solved; the rest are mirrored. Each block equation
-//!    `T_ii Y_ij + Y_ij T_jjᵀ = −W_ij` is a 1x1, 2x2 or 4x4 linear system solved by Gaussian
-//!    elimination with partial pivoting;
-//! 3. `X = U Y Uᵀ`, symmetrized exactly.
+//!    blocks of `T`, column block by column block from the right (right-looking: each solved
+//!    block column updates the leading block by a symmetric rank-2 term). `Y` is symmetric,
+//!    so only the blocks on and above the diagonal are solved; the rest are mirrored. Each
+//!    block equation `T_ii Y_ij + Y_ij T_jjᵀ = −W_ij` is a 1x1, 2x2 or 4x4 linear system solved
+//!    by Gaussian elimination with partial pivoting;
+//! 3. `X = U Y Uᵀ` (`W = Y Uᵀ` in full, the upper triangle of `U W`, mirrored: exactly
+//!    symmetric).
+//!
+//! Singularity is tested pair by pair only when some pair sum can be within `tol` of zero
+//! (below): when every eigenvalue has real part `< −tol/2` (or every one `> tol/2`), no pair
+//! can, and the test is skipped.
 //!
 //! The adjoint equation `Aᵀ X + X A + Q = 0` becomes `Tᵀ Y + Y T + Q̃ = 0` with the same `Q̃`.
 //! With the index reversal `P` (`P_ij = δ_{i, n−1−j}`), `T' = P Tᵀ P` is again upper
