@@ -94,6 +94,9 @@ pub struct Design {
     pub reports: Vec<Report>,
     /// The optimizer's outcome, when optimized.
     pub outcome: Option<Outcome>,
+    /// BFGS restarts after a stall (step or line-search failure), at most 2; their
+    /// iterations and evaluations are included in `outcome`.
+    pub restarts: usize,
 }
 
 /// Parses a road class name (`"B"` or `"b"`).
@@ -274,6 +277,7 @@ impl Problem {
             cost,
             reports,
             outcome: None,
+            restarts: 0,
         })
     }
 
@@ -290,7 +294,7 @@ impl Problem {
             .iter()
             .map(|p| (&p.plant.plant, p.weight))
             .collect();
-        let outcome = if models.len() == 1 {
+        let (outcome, restarts) = if models.len() == 1 {
             let mut ev = Evaluator::new(models[0].0, s).map_err(|e| anyhow!("{e}"))?;
             self.run(&mut ev, theta0, observer)?
         } else {
@@ -299,6 +303,7 @@ impl Problem {
         };
         let mut d = self.evaluate(name, &outcome.theta)?;
         d.outcome = Some(outcome);
+        d.restarts = restarts;
         Ok(d)
     }
 
@@ -307,7 +312,8 @@ impl Problem {
         obj: &mut dyn Objective,
         theta0: &[f64],
         observer: &mut dyn FnMut(&structured_h2::IterationInfo),
-    ) -> Result<Outcome> {
+    ) -> Result<(Outcome, usize)> {
+        let started = std::time::Instant::now();
         let mut start = theta0.to_vec();
         let mut settings = self.settings.clone();
         // θ² parameters starting at exactly 0 sit on a stationary point of the parameterization
@@ -355,10 +361,52 @@ impl Problem {
                 .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
             start = found.theta;
         }
-        structured_h2::optimize_with_observer(obj, &start, &settings, observer)
-            .map_err(|e| anyhow!("{e}"))
+        let mut out = structured_h2::optimize_with_observer(obj, &start, &settings, observer)
+            .map_err(|e| anyhow!("{e}"))?;
+        // A stall (step or line search failing) short of a stationary point is typically stale
+        // BFGS curvature in badly matched units, e.g. after a start from zero whose scales are
+        // 1 while the optimum has springs of 1e4: restart from where it stopped, rescaled to
+        // that point, with a fresh inverse Hessian, at most twice, within the original budget.
+        let mut restarts = 0;
+        for _ in 0..MAX_RESTARTS {
+            use structured_h2::optimizer::Termination;
+            if !matches!(
+                out.termination,
+                Termination::StepTolerance | Termination::LineSearchFailed
+            ) || out.iterations >= settings.max_iterations
+                || out.evaluations >= settings.max_evaluations
+            {
+                break;
+            }
+            let mut again = settings.clone();
+            again.scaling = structured_h2::optimizer::Scaling::Custom(
+                structured_h2::optimizer::start_scales(&out.theta),
+            );
+            again.initial_inverse_hessian = None;
+            again.max_iterations = settings.max_iterations - out.iterations;
+            again.max_evaluations = settings.max_evaluations - out.evaluations;
+            again.time_limit = settings
+                .time_limit
+                .map(|t| t.saturating_sub(started.elapsed()));
+            let next = structured_h2::optimize_with_observer(obj, &out.theta, &again, observer)
+                .map_err(|e| anyhow!("{e}"))?;
+            // (The restart accepts only descent steps: its end point is at least as good.)
+            let first = std::mem::replace(&mut out, next);
+            out.iterations += first.iterations;
+            out.evaluations += first.evaluations;
+            out.gradient_evaluations += first.gradient_evaluations;
+            out.skipped_updates += first.skipped_updates;
+            let mut history = first.history;
+            history.append(&mut out.history);
+            out.history = history;
+            restarts += 1;
+        }
+        Ok((out, restarts))
     }
 }
+
+/// BFGS restarts after a stall (see `Problem::run`).
+const MAX_RESTARTS: usize = 2;
 
 fn plant_at(
     vehicle: &VehicleDescription,

@@ -108,7 +108,8 @@ fn num(v: f64) -> Value {
 }
 
 /// The JSON document of one design (stable keys: `h2_norm`, `parameters`, `rms`,
-/// `iterations`, `termination`, plus `outputs`, `gradient`, `points`).
+/// `iterations`, `termination`, `converged`, `restarts`, plus `outputs`, `gradient`,
+/// `points`).
 pub fn design_json(problem: &Problem, d: &Design) -> Value {
     let params: Map<String, Value> = d
         .names
@@ -155,6 +156,7 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
         doc["evaluations"] = json!(o.evaluations);
         doc["termination"] = json!(format!("{:?}", o.termination));
         doc["converged"] = json!(o.termination.is_converged());
+        doc["restarts"] = json!(d.restarts);
         let g: Map<String, Value> = d
             .names
             .iter()

@@ -14,8 +14,8 @@ fn optimum(text: &str) -> (Vec<f64>, f64) {
     let d = p.optimize("opt", &p.theta0, &mut |_| {}).unwrap();
     let o = d.outcome.as_ref().unwrap();
     println!(
-        "{text:?}: {:?} after {} iterations: {:?}, J = {}",
-        o.termination, o.iterations, d.values, d.cost
+        "{text:?}: {:?} after {} iterations ({} restarts): {:?}, J = {}",
+        o.termination, o.iterations, d.restarts, d.values, d.cost
     );
     assert!(o.termination.is_converged(), "{:?}", o.termination);
     (d.values.clone(), d.cost)
@@ -55,4 +55,35 @@ fn zero_dampers_are_searched_and_optimized() {
             );
         }
     }
+}
+
+/// A run that stalls (here forced by a coarse step tolerance) is restarted from where it
+/// stopped, rescaled, at most twice; the counts add up and the cost never rises. With the
+/// default tolerances the paper's problem never restarts.
+#[test]
+fn stalled_runs_are_restarted_at_most_twice() {
+    let l = parse("", "start.toml").unwrap();
+    let mut p = Problem::from_config(&l).unwrap();
+    let plain = p.optimize("opt", &p.theta0, &mut |_| {}).unwrap();
+    assert_eq!(plain.restarts, 0);
+
+    // A coarse step tolerance stops BFGS long before the optimum.
+    p.settings.step_tolerance = 0.3;
+    let mut accepted = Vec::new();
+    let d = p
+        .optimize("opt", &p.theta0, &mut |info| accepted.push(info.cost))
+        .unwrap();
+    let o = d.outcome.as_ref().unwrap();
+    println!(
+        "restarts {}, {:?} after {} iterations, J = {} (optimum {})",
+        d.restarts, o.termination, o.iterations, d.cost, plain.cost
+    );
+    assert!((1..=2).contains(&d.restarts), "{} restarts", d.restarts);
+    // Across the restarts the accepted costs never rise (beyond the approximate-Wolfe window).
+    if let Some(k) = accepted.windows(2).position(|w| w[1] > w[0] * (1.0 + 1e-9)) {
+        panic!("cost rose after accepted iterate {k}: {accepted:?}");
+    }
+    // The observer sees each run's start and every accepted iterate.
+    assert_eq!(accepted.len(), o.iterations + 1 + d.restarts);
+    assert!(d.cost >= plain.cost * (1.0 - 1e-12) && d.cost <= plain.cost * 1.01);
 }
