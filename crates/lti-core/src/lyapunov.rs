@@ -1126,15 +1126,18 @@ fn solve_block(
 }
 
 /// Gaussian elimination with partial pivoting on a small dense system; `false` on a zero
-/// pivot. `b` is overwritten with the solution.
+/// pivot or a non-finite solution. `b` is overwritten with the solution. One division per
+/// pivot: the multipliers and the back-substitution use its reciprocal.
 #[inline(always)]
 fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
+    let mut inv = [0.0; N];
     for k in 0..N {
         let mut p = k;
         let mut best = m[k][k].abs();
         for r in k + 1..N {
-            if m[r][k].abs() > best {
-                best = m[r][k].abs();
+            let v = m[r][k].abs();
+            if v > best {
+                best = v;
                 p = r;
             }
         }
@@ -1145,9 +1148,10 @@ fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
             m.swap(p, k);
             b.swap(p, k);
         }
-        let piv = m[k][k];
+        let ip = 1.0 / m[k][k];
+        inv[k] = ip;
         for r in k + 1..N {
-            let f = m[r][k] / piv;
+            let f = m[r][k] * ip;
             if f != 0.0 {
                 for c in k + 1..N {
                     m[r][c] -= f * m[k][c];
@@ -1161,7 +1165,7 @@ fn gauss<const N: usize>(m: &mut [[f64; N]; N], b: &mut [f64; N]) -> bool {
         for c in k + 1..N {
             s -= m[k][c] * b[c];
         }
-        b[k] = s / m[k][k];
+        b[k] = s * inv[k];
     }
     b.iter().all(|v| v.is_finite())
 }
