@@ -528,7 +528,7 @@ fn mismatch(what: &'static str, expected: (usize, usize), got: (usize, usize)) -
     }
 }
 
-fn strided(m: &DMatrix<f64>) -> Strided<'_> {
+pub(crate) fn strided(m: &DMatrix<f64>) -> Strided<'_> {
     Strided {
         data: m.as_slice(),
         ld: m.nrows(),

@@ -40,7 +40,7 @@
 use crate::check;
 use crate::error::{LtiError, Result};
 use crate::kernels::{
-    dispatch, madd, mirror_upper, symmetric_part, Dims, Kernel, Nn, NnUpper, Strided,
+    dispatch, madd, mirror_upper, strided, symmetric_part, Dims, Kernel, Nn, NnUpper, Strided,
 };
 use crate::schur::RealSchur;
 use nalgebra::DMatrix;
@@ -655,14 +655,8 @@ fn square_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     dispatch(Nn {
         d: Dims { m: n, n, k: n },
         alpha: 1.0,
-        a: Strided {
-            data: a.as_slice(),
-            ld: n,
-        },
-        b: Strided {
-            data: b.as_slice(),
-            ld: n,
-        },
+        a: strided(a),
+        b: strided(b),
         bt: false,
         beta: 0.0,
         c: out.as_mut_slice(),
@@ -678,14 +672,8 @@ fn square_product_upper(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f6
     dispatch(NnUpper {
         n,
         k: n,
-        a: Strided {
-            data: a.as_slice(),
-            ld: n,
-        },
-        b: Strided {
-            data: b.as_slice(),
-            ld: n,
-        },
+        a: strided(a),
+        b: strided(b),
         c: out.as_mut_slice(),
         ldc: n,
     });
