@@ -64,7 +64,7 @@ impl LyapunovWorkspace {
             n,
             w: DMatrix::zeros(n, n),
             y: DMatrix::zeros(n, n),
-            tf: vec![0.0; n * n + 2 * n],
+            tf: vec![0.0; n * n],
             scratch: Vec::new(),
         }
     }
@@ -77,7 +77,7 @@ impl LyapunovWorkspace {
     /// A workspace of order `n` whose `tf` reuses the allocation `tf` (any length; resized,
     /// which only allocates when it is shorter than needed).
     fn with_scratch(n: usize, mut tf: Vec<f64>) -> Self {
-        tf.resize(n * n + 2 * n, 0.0);
+        tf.resize(n * n, 0.0);
         Self {
             n,
             w: DMatrix::zeros(n, n),
@@ -88,7 +88,7 @@ impl LyapunovWorkspace {
     }
 
     fn ensure(&mut self, n: usize) {
-        if self.n != n || self.tf.len() != n * n + 2 * n {
+        if self.n != n || self.tf.len() != n * n {
             *self = Self::new(n);
         }
     }
@@ -465,11 +465,9 @@ impl RealSchur {
 impl RealSchur {
     /// Solves `T Y + Y Tᵀ + W = 0` (direct) or `Tᵀ Y + Y T + W = 0` (adjoint) in place: `y`
     /// holds the symmetric `W` (only its upper triangle is read, in both cases) and receives
-    /// `Y`. `tf` is
-    /// `n² + 2n` scratch (`T'` for the adjoint; the rest is unused).
+    /// `Y`. `tf` is `n²` scratch (`T'` for the adjoint).
     fn solve_schur_in_place(&self, y: &mut [f64], tf: &mut [f64], kind: Kind) -> Result<()> {
         let n = self.n();
-        let tf = &mut tf[..n * n];
         let tol = n as f64 * f64::EPSILON * self.t_norm;
         // Every pair sum λ_i + λ_j has |Re| > tol when all real parts lie on one side of
         // ±tol/2 (the usual stable case): then the per-block test cannot fire and is skipped.
