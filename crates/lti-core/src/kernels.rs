@@ -261,11 +261,8 @@ impl Kernel for NnUpper<'_, '_> {
         let mut j = 0;
         while j < n {
             let w = (n - j).min(4);
-            let d = Dims {
-                m: (j + w).min(n),
-                n: j + w,
-                k,
-            };
+            // Rows 0..j+w: the part of the column block on and above the diagonal.
+            let d = Dims { m: j + w, n: w, k };
             // Overwrite (β = 0) the rows this block computes, then accumulate.
             for jj in j..j + w {
                 c[jj * ldc..jj * ldc + d.m].fill(0.0);
