@@ -171,6 +171,14 @@ proptest! {
     /// Full-state feedback (`C2 = I`) with `z = [C1q x; R½ u]` (so `D12ᵀ C1 = 0`,
     /// `D12ᵀ D12 = R > 0`): BFGS from `F = 0` converges to the LQR gain `−R⁻¹ B2ᵀ P` from
     /// `lti_core::riccati::lqr`, and `J` to `trace(B1ᵀ P B1)`.
+    ///
+    /// The gain is checked in the metric the cost gives it: for LQR,
+    /// `J(F) − J* = trace((F − F*)ᵀ R (F − F*) X_F)` exactly, with `X_F` the closed-loop
+    /// controllability Gramian. A cost converged to `ε J*` therefore pins `F` only to
+    /// `|F − F*| ≲ √(ε J* / (λmin(R) λmin(X_F)))`, which for nearly flat directions is looser
+    /// than a fixed relative bound: a fixed `1e-5 max|K|` failed for seed 6095252167928086196
+    /// (found by a CI run; the session-2 code fails it too). The check below passed 3000 cases
+    /// in one local run.
     #[test]
     fn state_feedback_converges_to_lqr_random(seed in any::<u64>()) {
         use rand::Rng;
@@ -192,6 +200,7 @@ proptest! {
         let rr = rh.transpose() * &rh;
         let (k, p) = lti_core::riccati::lqr(&a, &b2, &q, &rr).unwrap();
         let jstar = (b1.transpose() * &p * &b1).trace();
+        let (a0, b10, b20) = (a.clone(), b1.clone(), b2.clone());
         let plant = GeneralizedPlant::from_eq14(a, b1, b2, c1, d12, DMatrix::identity(n, n))
             .unwrap();
         let s = FullStaticOutputFeedback::state_feedback(n, m);
@@ -202,14 +211,18 @@ proptest! {
             "{:?}", out.termination
         );
         prop_assert!((out.cost - jstar).abs() <= 1e-10 * jstar, "J {} vs {} ({:?}, {} it)", out.cost, jstar, out.termination, out.iterations);
-        let kmax = k.amax();
-        for i in 0..m {
-            for j in 0..n {
-                prop_assert!(
-                    (out.gain[(i, j)] + k[(i, j)]).abs() <= 1e-5 * kmax,
-                    "F {} vs −K {}", out.gain, -&k
-                );
-            }
-        }
+        // The exact cost difference of the gain error, from an independent Lyapunov solve.
+        let d = &out.gain + &k;
+        let x_f = lti_core::solve_lyapunov(&(&a0 + &b20 * &out.gain), &(&b10 * b10.transpose()))
+            .unwrap();
+        let dj = (d.transpose() * &rr * &d * &x_f).trace();
+        prop_assert!(
+            dj >= -1e-12 * jstar && dj <= 1e-9 * jstar,
+            "J(F) − J* = {dj:e} (J* = {jstar}): F {} vs −K {}", out.gain, -&k
+        );
+        // What that bound implies entry by entry.
+        let lam = rr.clone().symmetric_eigenvalues().min() * x_f.clone().symmetric_eigenvalues().min();
+        let bound = (1e-9 * jstar / lam).sqrt() + 1e-12 * k.amax();
+        prop_assert!(d.amax() <= bound, "|F + K| = {:e} > {bound:e}", d.amax());
     }
 }
