@@ -60,13 +60,7 @@ pub struct LyapunovWorkspace {
 impl LyapunovWorkspace {
     /// A workspace for equations of order `n`.
     pub fn new(n: usize) -> Self {
-        Self {
-            n,
-            w: DMatrix::zeros(n, n),
-            y: DMatrix::zeros(n, n),
-            tf: vec![0.0; n * n],
-            scratch: Vec::new(),
-        }
+        Self::with_scratch(n, Vec::new())
     }
 
     /// The order this workspace is sized for.
