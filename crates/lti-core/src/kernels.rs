@@ -648,12 +648,13 @@ pub fn syrk_tn_into(c: &mut DMatrix<f64>, a: &DMatrix<f64>) -> Result<()> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn mat(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
-        // A small LCG: deterministic, no extra dependency.
+    /// A `rows x cols` matrix with entries in [-1, 1) from a small LCG: deterministic, no
+    /// extra dependency (shared with the Schur kernel's unit tests).
+    pub(crate) fn mat(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
         let mut s = seed
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);

@@ -234,12 +234,7 @@ impl RealSchur {
     /// state (refactor again before solving).
     pub fn refactor(&mut self, a: &DMatrix<f64>) -> Result<()> {
         let n = check::square("A", a)?;
-        // One pass: finiteness and whether A has a zero entry (used below to skip the SCC
-        // search for matrices without one).
-        let (finite, has_zero) = scan_finite_and_zero(a.as_slice());
-        if !finite {
-            check::finite("A", a)?;
-        }
+        check::finite("A", a)?;
         if self.t.nrows() != n {
             // (`t` is overwritten with A below; a clone avoids zero-filling it first.)
             self.t = a.clone();
@@ -258,15 +253,13 @@ impl RealSchur {
         }
         let cap = self.opts.max_iterations_per_eigenvalue.saturating_mul(n);
         self.block_starts.clear();
-        // A matrix without a single zero entry is irreducible: skip the (branchy) SCC search.
-        // (Balancing can underflow an entry to zero: look again after it.)
-        let has_zero = has_zero
-            || (self.balanced
-                && self
-                    .t
-                    .as_slice()
-                    .iter()
-                    .fold(false, |acc, &x| acc | (x == 0.0)));
+        // A matrix without a single zero entry is irreducible: skip the (branchy) SCC search
+        // after one vectorized pass.
+        let has_zero = self
+            .t
+            .as_slice()
+            .iter()
+            .fold(false, |acc, &x| acc | (x == 0.0));
         let nblocks = if self.opts.block_triangular && n > 2 && has_zero {
             self.scc.run(self.t.as_slice(), n, &mut self.block_starts)
         } else {
@@ -680,27 +673,6 @@ fn madd<S: pulp::Simd>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// `(all entries finite, some entry is zero)` in one branch-free pass (eight lanes, so it
-/// vectorizes).
-fn scan_finite_and_zero(s: &[f64]) -> (bool, bool) {
-    let mut acc = [0.0f64; 8];
-    let mut zero = [false; 8];
-    let mut chunks = s.chunks_exact(8);
-    for c in &mut chunks {
-        for l in 0..8 {
-            acc[l] += c[l] * 0.0;
-            zero[l] |= c[l] == 0.0;
-        }
-    }
-    let mut fin = acc.iter().sum::<f64>() == 0.0;
-    let mut z = zero.iter().any(|&b| b);
-    for &x in chunks.remainder() {
-        fin &= x.is_finite();
-        z |= x == 0.0;
-    }
-    (fin, z)
-}
-
 /// The arguments of [`hessenberg`] + [`francis`] on one dense block, as a callable for
 /// `pulp`'s target-feature trampoline.
 struct DenseKernel<'a, S> {
@@ -807,7 +779,7 @@ fn hessenberg<S: pulp::Simd>(
         let m = n - k - 1; // length of the Householder vector (rows k+1..n)
         let colk = &mut h[k * n + k + 1..(k + 1) * n];
         let alpha = colk[0];
-        let xnorm = norm2(&colk[1..]);
+        let xnorm = frobenius_norm(&colk[1..]);
         taus[k] = 0.0;
         if xnorm == 0.0 {
             continue;
@@ -998,20 +970,6 @@ fn axpy<S: pulp::Simd>(simd: S, a: f64, x: &[f64], y: &mut [f64]) {
     for (yv, xv) in yt.iter_mut().zip(xt) {
         *yv = madd::<S>(a, *xv, *yv);
     }
-}
-
-fn norm2(x: &[f64]) -> f64 {
-    let s: f64 = x.iter().map(|v| v * v).sum();
-    if s.is_finite() && s > 1e-280 {
-        return s.sqrt();
-    }
-    // Scaled fallback against overflow/underflow of the squares.
-    let m = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    if m == 0.0 {
-        return 0.0;
-    }
-    let s: f64 = x.iter().map(|v| (v / m) * (v / m)).sum();
-    m * s.sqrt()
 }
 
 /// Householder reflector of order 2 or 3 (LAPACK `dlarfg`): returns `tau` and overwrites
@@ -1690,15 +1648,7 @@ mod tests {
     }
 
     fn lcg_matrix(n: usize, seed: u64) -> DMatrix<f64> {
-        let mut x = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        DMatrix::from_fn(n, n, |_, _| {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((x >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        })
+        crate::kernels::tests::mat(n, n, seed)
     }
 
     /// Test matrices for both kernel instantiations: random (orders 1..64), zero, identity,
