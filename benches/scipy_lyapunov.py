@@ -15,6 +15,9 @@ It creates a virtual environment in benches/.venv, installs numpy and scipy ther
 re-executes itself inside it. It prints, per n, the median and minimum of many timed runs of
   scipy.linalg.schur(A, output='real')                   (LAPACK dgees)
   scipy.linalg.solve_continuous_lyapunov(A, -Q)          (dgees + dtrsyl, A X + X A^T + Q = 0)
+  the H2 norm sqrt(trace(C P C^T)) with P from solve_continuous_lyapunov(A, -B B^T), B n x 3
+  and C 12 x n (what `h2_norm` computes; scipy has no H2-norm routine, and this path does not
+  balance A, which lti-core's `h2_norm` does),
   the pair at n = 28: scipy does not expose Bartels-Stewart on a given Schur form, so the pair
   is two solve_continuous_lyapunov calls (A and A^T), what a straightforward scipy optimizer
   does.
@@ -69,6 +72,14 @@ def main():
     for n in (8, 16, 28, 64):
         a, q = inputs(n, 42 + n)
         x = sl.solve_continuous_lyapunov(a, -q)
+        hrng = np.random.default_rng(1000 + n)
+        hb = hrng.uniform(-1.0, 1.0, (n, 3))
+        hc = hrng.uniform(-1.0, 1.0, (12, n))
+
+        def h2():
+            p = sl.solve_continuous_lyapunov(a, -(hb @ hb.T))
+            return np.sqrt(np.trace(hc @ p @ hc.T))
+
         res = np.linalg.norm(a @ x + x @ a.T + q) / (
             np.linalg.norm(a) * np.linalg.norm(x) + np.linalg.norm(q)
         )
@@ -82,6 +93,7 @@ def main():
                     sl.solve_continuous_lyapunov(a.T, -q),
                 ),
             ),
+            ("h2 norm (lyapunov + trace)", h2),
         ]
         for name, fn in rows:
             if name.startswith("pair") and n != 28:

@@ -1,12 +1,13 @@
 //! Benchmarks of the lti-core kernels: real Schur alone, one Lyapunov solve (factor + solve),
-//! and the factor-once pair (refactor + direct + adjoint solve, allocation-free) used by the
-//! optimizer, on seeded random stable matrices of orders 8, 16, 28, 64.
+//! the factor-once pair (refactor + direct + adjoint solve, allocation-free) used by the
+//! optimizer, and the H2 norm of a system (`h2_norm`: balanced Schur, one Lyapunov solve,
+//! `trace(C P Cᵀ)`), on seeded random stable matrices of orders 8, 16, 28, 64.
 //!
 //! The matrices are `M − (g + 0.1) I`-style shifted random matrices with a symmetric PSD `Q`,
 //! generated from the same recipe as `benches/scipy_lyapunov.py` at the workspace root.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use lti_core::nalgebra::DMatrix;
-use lti_core::{LyapunovWorkspace, RealSchur};
+use lti_core::{LyapunovWorkspace, RealSchur, StateSpace};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
@@ -91,5 +92,23 @@ fn bench_pair(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_schur, bench_lyapunov, bench_pair);
+/// `h2_norm` of `(A, B, C, 0)`: `A` from [`inputs`], seeded random `B` (n x 3, like the full
+/// car's three road inputs) and `C` (12 x n, like its 12 cost outputs).
+fn bench_h2(c: &mut Criterion) {
+    let mut g = c.benchmark_group("h2_norm");
+    for n in SIZES {
+        let (a, _) = inputs(n, 42 + n as u64);
+        let mut r = ChaCha8Rng::seed_from_u64(1000 + n as u64);
+        let b = DMatrix::<f64>::from_fn(n, 3, |_, _| r.random_range(-1.0..1.0));
+        let cm = DMatrix::<f64>::from_fn(12, n, |_, _| r.random_range(-1.0..1.0));
+        let sys = StateSpace::strictly_proper(a, b, cm).unwrap();
+        assert!(lti_core::h2_norm(&sys).unwrap().is_finite());
+        g.bench_with_input(BenchmarkId::from_parameter(n), &sys, |bch, sys| {
+            bch.iter(|| lti_core::h2_norm(black_box(sys)).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_schur, bench_lyapunov, bench_pair, bench_h2);
 criterion_main!(benches);
