@@ -11,8 +11,8 @@
 //! - [`RealSchur`] (`A = U T Uᵀ`) and the Lyapunov solvers on it ([`lyapunov`]): one
 //!   factorization of `A` serves both `A P + P Aᵀ + Q = 0` and `Aᵀ K + K A + R = 0`.
 //! - [`h2`]: Gramians, [`h2_norm`], [`h2_norm_squared`], [`output_covariance`].
-//! - [`riccati`]: [`care`], [`care_with_cross`], [`lqr`] (matrix sign function of the
-//!   Hamiltonian, refined by Newton–Kleinman on the Lyapunov solver).
+//! - [`riccati`]: [`care`], [`care_with_cross`], [`care_with_options`], [`lqr`] (matrix sign
+//!   function of the Hamiltonian, refined by Newton–Kleinman on the Lyapunov solver).
 //! - [`freq`]: [`freqresp`], [`sigma`], [`singular_values`], [`magnitude`], [`logspace`].
 //! - [`interconnect`]: [`series`], [`parallel`], [`append`], [`feedback`].
 //! - [`discrete`]: [`expm`] (scaling and squaring, Higham 2005) and [`discretize`] (exact
@@ -99,7 +99,7 @@ pub use h2::{
 pub use interconnect::{append, feedback, parallel, series, FeedbackSign};
 pub use lyapunov::{solve_lyapunov, solve_lyapunov_adjoint, LyapunovWorkspace};
 pub use plant::{ClosedLoop, GeneralizedPlant};
-pub use riccati::{care, care_with_cross, lqr, CareSolution};
+pub use riccati::{care, care_with_cross, care_with_options, lqr, CareOptions, CareSolution};
 pub use schur::{RealSchur, SchurOptions};
 pub use statespace::StateSpace;
 

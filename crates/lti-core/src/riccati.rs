@@ -34,12 +34,46 @@ use nalgebra::DMatrix;
 /// Cap on Newton iterations of the matrix sign function (it converges quadratically, typically
 /// in 10–20 iterations with determinant scaling).
 const SIGN_MAX_ITERATIONS: usize = 100;
-/// Cap on Newton–Kleinman refinement steps.
-const NK_MAX_STEPS: usize = 6;
-/// Relative residual above which the final solution is rejected.
-const ACCEPT_RESIDUAL: f64 = 1e-8;
 /// Relative tolerance of the symmetry checks of `Q` and `R`.
 const SYMMETRY_TOL: f64 = 1e-10;
+
+/// Acceptance and refinement settings of [`care_with_options`] (the defaults are what [`care`],
+/// [`care_with_cross`] and [`lqr`] use).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct CareOptions {
+    /// Largest relative residual ([`CareSolution::residual`]) accepted after refinement; above
+    /// it the solve ends in [`LtiError::NoConvergence`]. Default `1e-8`. `0.0` accepts only an
+    /// exact solution; `f64::INFINITY` accepts any stabilizing one.
+    pub max_residual: f64,
+    /// Cap on Newton–Kleinman refinement steps after the sign-function solution (each step is
+    /// one Schur factorization and one Lyapunov solve; a step is kept only when it lowers the
+    /// residual). Default 6; `0` returns the sign-function solution as it is.
+    pub max_newton_steps: usize,
+}
+
+impl Default for CareOptions {
+    fn default() -> Self {
+        Self {
+            max_residual: 1e-8,
+            max_newton_steps: 6,
+        }
+    }
+}
+
+impl CareOptions {
+    /// Sets [`CareOptions::max_residual`].
+    pub fn max_residual(mut self, tol: f64) -> Self {
+        self.max_residual = tol;
+        self
+    }
+
+    /// Sets [`CareOptions::max_newton_steps`].
+    pub fn max_newton_steps(mut self, steps: usize) -> Self {
+        self.max_newton_steps = steps;
+        self
+    }
+}
 
 /// The stabilizing solution of a CARE with diagnostics.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,7 +108,7 @@ pub struct CareSolution {
 /// ([`LtiError::NotSymmetric`]), `R` not positive definite
 /// ([`LtiError::NotPositiveDefinite`] with `what = "R"`), no stabilizing solution
 /// ([`LtiError::NoStabilizingSolution`]), and [`LtiError::NoConvergence`] when the refined
-/// residual stays above `1e-8`.
+/// residual stays above `1e-8` ([`care_with_options`] sets that bound and the refinement).
 ///
 /// ```
 /// use lti_core::riccati::care;
@@ -96,7 +130,7 @@ pub fn care(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<CareSolution> {
-    care_impl(a, b, q, r, None)
+    care_with_options(a, b, q, r, None, &CareOptions::default())
 }
 
 /// Solves the CARE with a cross term,
@@ -110,7 +144,48 @@ pub fn care_with_cross(
     r: &DMatrix<f64>,
     n: &DMatrix<f64>,
 ) -> Result<CareSolution> {
-    care_impl(a, b, q, r, Some(n))
+    care_with_options(a, b, q, r, Some(n), &CareOptions::default())
+}
+
+/// [`care`] (`cross = None`) or [`care_with_cross`] (`cross = Some(N)`) with explicit
+/// [`CareOptions`]: the residual accepted and the Newton–Kleinman refinement.
+///
+/// Same errors as [`care`], with [`LtiError::NoConvergence`] (carrying the residual reached)
+/// when the refined residual is above `opts.max_residual`, and [`LtiError::InvalidArgument`]
+/// when `opts.max_residual` is negative or NaN.
+///
+/// ```
+/// use lti_core::riccati::{care_with_options, CareOptions};
+/// use lti_core::LtiError;
+/// use nalgebra::dmatrix;
+/// let (a, b) = (dmatrix![0.0, 1.0; -2.0, -0.3], dmatrix![0.0; 1.0]);
+/// let (q, r) = (dmatrix![1.0, 0.0; 0.0, 0.5], dmatrix![0.1]);
+/// let strict = CareOptions::default().max_residual(1e-14);
+/// match care_with_options(&a, &b, &q, &r, None, &strict) {
+///     Ok(sol) => assert!(sol.residual <= 1e-14),
+///     Err(LtiError::NoConvergence { residual, .. }) => assert!(residual > 1e-14),
+///     Err(e) => return Err(e.into()),
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn care_with_options(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    cross: Option<&DMatrix<f64>>,
+    opts: &CareOptions,
+) -> Result<CareSolution> {
+    if opts.max_residual.is_nan() || opts.max_residual < 0.0 {
+        return Err(LtiError::InvalidArgument {
+            what: "CareOptions::max_residual",
+            reason: format!(
+                "must be a non-negative bound on the relative residual, got {}",
+                opts.max_residual
+            ),
+        });
+    }
+    care_impl(a, b, q, r, cross, opts)
 }
 
 /// The LQR state-feedback gain: returns `(K, P)` with `K = R⁻¹ Bᵀ P` and `P` the stabilizing
@@ -132,6 +207,7 @@ fn care_impl(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
     cross: Option<&DMatrix<f64>>,
+    opts: &CareOptions,
 ) -> Result<CareSolution> {
     // ---- validation ----
     let n = check::square("A", a)?;
@@ -199,7 +275,7 @@ fn care_impl(
     let mut p = p0;
     let mut res = rel_res(&p);
     let mut newton_steps = 0;
-    for step in 0..NK_MAX_STEPS {
+    for step in 0..opts.max_newton_steps {
         if res <= 4.0 * f64::EPSILON {
             break;
         }
@@ -232,7 +308,7 @@ fn care_impl(
             break;
         }
     }
-    if res.is_nan() || res > ACCEPT_RESIDUAL {
+    if res.is_nan() || res > opts.max_residual {
         return Err(LtiError::NoConvergence {
             what: "CARE (sign function + Newton-Kleinman)",
             iterations: sign_iterations + newton_steps,

@@ -1,7 +1,10 @@
 //! CARE / LQR: closed forms, residuals, closed-loop stability and optimality.
 
 use lti_core::nalgebra::{dmatrix, DMatrix};
-use lti_core::{care, care_with_cross, lqr, solve_lyapunov, LtiError, StateSpace};
+use lti_core::{
+    care, care_with_cross, care_with_options, lqr, solve_lyapunov, CareOptions, LtiError,
+    StateSpace,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -126,6 +129,92 @@ fn random_care_residual_stability_and_optimality() {
             }
         }
     }
+}
+
+/// A stricter residual bound than the solver reaches ends in `NoConvergence`, carrying the very
+/// residual (and iteration count) that the default solve reports; the reached bound itself is
+/// accepted.
+#[test]
+fn residual_bound_below_what_is_reached_is_no_convergence() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut checked = 0;
+    for case in 0..8 {
+        let (n, m) = (3 + case % 5, 1 + case % 2);
+        let (a, b, q, r) = random_problem(&mut rng, n, m);
+        let sol = care(&a, &b, &q, &r).unwrap();
+        if sol.residual == 0.0 {
+            continue; // exact in floating point: no smaller bound to violate
+        }
+        checked += 1;
+        let strict = CareOptions::default().max_residual(0.5 * sol.residual);
+        match care_with_options(&a, &b, &q, &r, None, &strict) {
+            Err(LtiError::NoConvergence {
+                what,
+                iterations,
+                residual,
+            }) => {
+                assert!(what.contains("CARE"), "{what}");
+                assert_eq!(residual, sol.residual, "case {case}");
+                assert_eq!(iterations, sol.sign_iterations + sol.newton_steps);
+                let msg = care_with_options(&a, &b, &q, &r, None, &strict)
+                    .unwrap_err()
+                    .to_string();
+                assert!(msg.contains("did not converge"), "{msg}");
+            }
+            other => panic!("case {case}: expected NoConvergence, got {other:?}"),
+        }
+        let exact = CareOptions::default().max_residual(sol.residual);
+        let again = care_with_options(&a, &b, &q, &r, None, &exact).unwrap();
+        assert_eq!(again.p, sol.p);
+    }
+    assert!(
+        checked >= 4,
+        "only {checked} problems had a nonzero residual"
+    );
+}
+
+/// Newton–Kleinman steps only ever lower the residual: without them the sign-function solution
+/// comes back as it is (still stabilizing, residual no better than refined).
+#[test]
+fn refinement_steps_are_capped_and_only_lower_the_residual() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    for case in 0..6 {
+        let (n, m) = (2 + case, 1 + case % 3);
+        let (a, b, q, r) = random_problem(&mut rng, n, m);
+        let refined = care(&a, &b, &q, &r).unwrap();
+        let raw = care_with_options(
+            &a,
+            &b,
+            &q,
+            &r,
+            None,
+            &CareOptions::default().max_newton_steps(0),
+        )
+        .unwrap();
+        assert_eq!(raw.newton_steps, 0);
+        assert!(refined.newton_steps <= CareOptions::default().max_newton_steps);
+        assert!(raw.residual >= refined.residual, "case {case}");
+        assert!(raw.closed_loop_abscissa < 0.0);
+        assert!((&raw.p - &refined.p).norm() <= 1e-8 * refined.p.norm());
+    }
+}
+
+#[test]
+fn invalid_care_options_are_rejected_by_name() {
+    let (a, b, q, r) = (dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0], dmatrix![1.0]);
+    for tol in [f64::NAN, -1e-9] {
+        let opts = CareOptions::default().max_residual(tol);
+        match care_with_options(&a, &b, &q, &r, None, &opts) {
+            Err(LtiError::InvalidArgument { what, .. }) => {
+                assert_eq!(what, "CareOptions::max_residual")
+            }
+            other => panic!("tol {tol}: expected InvalidArgument, got {other:?}"),
+        }
+    }
+    // Infinity accepts any stabilizing solution (the scalar one here is exact anyway).
+    let opts = CareOptions::default().max_residual(f64::INFINITY);
+    let sol = care_with_options(&a, &b, &q, &r, None, &opts).unwrap();
+    assert!((sol.p[(0, 0)] - (2f64.sqrt() - 1.0)).abs() < 1e-14);
 }
 
 #[test]
