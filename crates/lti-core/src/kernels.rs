@@ -652,6 +652,16 @@ pub(crate) mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
+    /// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
+    /// --release`; proptest itself lets an explicit count win over the variable).
+    fn proptest_cases(default: u32) -> u32 {
+        std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    }
+
     /// A `rows x cols` matrix with entries in [-1, 1) from a small LCG: deterministic, no
     /// extra dependency (shared with the Schur kernel's unit tests).
     pub(crate) fn mat(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
@@ -834,7 +844,7 @@ pub(crate) mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(48))]
+        #![proptest_config(ProptestConfig::with_cases(proptest_cases(48)))]
         #[test]
         fn random_shapes_match_nalgebra(
             m in 0usize..40, n in 0usize..40, k in 0usize..40,

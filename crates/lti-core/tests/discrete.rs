@@ -1,6 +1,8 @@
 //! Matrix exponential and exact white-noise discretization against closed forms and
 //! independent methods.
 
+mod common;
+
 use lti_core::discrete::{discretize, expm, psd_factor};
 use lti_core::{controllability_gramian, LtiError, StateSpace};
 use nalgebra::{dmatrix, DMatrix};
@@ -154,7 +156,7 @@ fn stable_matrix(n: usize, seed: &[f64]) -> DMatrix<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig::with_cases(common::proptest_cases(24)))]
     /// Stationarity: with the continuous Gramian P, A_d P A_dᵀ + Q_d − P = 0.
     #[test]
     fn stationary_covariance_is_continuous_gramian(

@@ -1,5 +1,7 @@
 //! H2 norms, Gramians and output covariances against closed forms (eqs. 19-21).
 
+mod common;
+
 use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::{
     controllability_gramian, h2_norm, h2_norm_squared, observability_gramian, output_covariance,
@@ -165,7 +167,7 @@ mod prop {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(24))]
+        #![proptest_config(ProptestConfig::with_cases(common::proptest_cases(24)))]
         /// trace(C P Cᵀ) = trace(Bᵀ K B) (the two forms of eq. 19), to 1e-13 of the terms'
         /// size (`‖C‖² ‖P‖ + ‖B‖² ‖K‖`; relative to J alone the gap reached 5e-12 in 20 000
         /// cases where J is small by cancellation), and ‖diag(G₁, G₂)‖₂² = ‖G₁‖₂² + ‖G₂‖₂².

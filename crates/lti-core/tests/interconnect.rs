@@ -1,6 +1,8 @@
 //! Series / parallel / append / feedback and the generalized plant's closed loop (eq. 16),
 //! checked through transfer functions at test frequencies.
 
+mod common;
+
 use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::{
     append, feedback, freqresp, parallel, series, Complex64, FeedbackSign, GeneralizedPlant,
@@ -88,7 +90,7 @@ fn series_of_first_orders_is_product() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(32))]
+    #![proptest_config(ProptestConfig::with_cases(common::proptest_cases(32)))]
     #[test]
     fn interconnection_identities_hold_on_random_systems(
         seed in any::<u64>(),

@@ -12,7 +12,7 @@ fn is_exactly_symmetric(x: &DMatrix<f64>) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(common::proptest_cases(64)))]
 
     /// A X + X Aᵀ + Q = 0 and Aᵀ K + K A + R = 0 on one factorization.
     #[test]

@@ -1,5 +1,7 @@
 //! CARE / LQR: closed forms, residuals, closed-loop stability and optimality.
 
+mod common;
+
 use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::{
     care, care_with_cross, care_with_options, lqr, solve_lyapunov, CareOptions, LtiError,
@@ -345,7 +347,7 @@ mod prop {
     use proptest::prelude::*;
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(24))]
+        #![proptest_config(ProptestConfig::with_cases(common::proptest_cases(24)))]
         /// Random problems with Q > 0 and R > 0: small residual, stable closed loop, P symmetric
         /// positive definite, and the LQR cost identity trace(X(K)) = trace(P) from an
         /// independent Lyapunov solve.

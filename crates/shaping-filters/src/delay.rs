@@ -388,7 +388,7 @@ mod tests {
         use proptest::prelude::*;
 
         proptest! {
-            #![proptest_config(ProptestConfig::with_cases(48))]
+            #![proptest_config(ProptestConfig::with_cases(crate::testutil::proptest_cases(48)))]
 
             #[test]
             fn all_pass_and_exact_feedthrough(n in 1usize..=20, lt in -3.0f64..1.0, f in 0.0f64..3.0) {

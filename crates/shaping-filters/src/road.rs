@@ -591,7 +591,7 @@ mod tests {
         use proptest::prelude::*;
 
         proptest! {
-            #![proptest_config(ProptestConfig::with_cases(48))]
+            #![proptest_config(ProptestConfig::with_cases(crate::testutil::proptest_cases(48)))]
 
             #[test]
             fn h2_squared_is_gr_over_two_cutoff(

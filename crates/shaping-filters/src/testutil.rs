@@ -19,3 +19,13 @@ pub(crate) fn eval(sys: &StateSpace, s: Complex64) -> DMatrix<Complex64> {
     let x = m.lu().solve(&b).expect("sI - A singular at test frequency");
     c * x + d
 }
+
+/// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
+/// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
+/// --release`; proptest itself lets an explicit count win over the variable).
+pub(crate) fn proptest_cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}

@@ -195,8 +195,18 @@ fn quarter_car_h2_matches_hand_assembly() {
     assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
 }
 
+/// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
+/// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
+/// --release`; proptest itself lets an explicit count win over the variable).
+fn proptest_cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig::with_cases(proptest_cases(24)))]
     /// Random quarter cars with tyre damping: the augmented-road-state realization equals the
     /// paper's shifted-state realization (eqs. 2-3) in H2 norm.
     #[test]

@@ -1,9 +1,19 @@
-//! Seeded test matrices shared by the `schur` and `lyapunov` test binaries.
+//! Seeded test matrices and the property-test case count shared by the lti-core test binaries.
 #![allow(dead_code)]
 
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+
+/// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
+/// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
+/// --release`; proptest itself lets an explicit count win over the variable).
+pub fn proptest_cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
 
 /// A seeded RNG.
 pub fn rng(seed: u64) -> ChaCha8Rng {

@@ -234,7 +234,7 @@ mod fuzz {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: crate::common::proptest_cases(256), ..ProptestConfig::default() })]
 
         /// Arbitrary θ (huge, tiny, non-finite): never a panic, never NaN or a negative cost;
         /// every rejection an error value naming the parameter.

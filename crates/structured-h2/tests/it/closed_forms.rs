@@ -140,7 +140,7 @@ fn state_feedback_converges_to_lqr_double_integrator() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::common::proptest_cases(24), ..ProptestConfig::default() })]
 
     /// J from the evaluator equals ‖H‖₂² of `lti_core`'s closed loop (`close_static`, `h2_norm`)
     /// and the output RMS values add up to J.
@@ -166,7 +166,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::common::proptest_cases(24), ..ProptestConfig::default() })]
 
     /// Full-state feedback (`C2 = I`) with `z = [C1q x; R½ u]` (so `D12ᵀ C1 = 0`,
     /// `D12ᵀ D12 = R > 0`): BFGS from `F = 0` converges to the LQR gain `−R⁻¹ B2ᵀ P` from

@@ -6,6 +6,16 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use structured_h2::{GainStructure, LinearStructure, Transform};
 
+/// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
+/// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
+/// --release`; proptest itself lets an explicit count win over the variable).
+pub fn proptest_cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }

@@ -24,7 +24,7 @@ fn check_structure_case(seed: u64, transforms: &[u8], d21: bool) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::common::proptest_cases(32), ..ProptestConfig::default() })]
 
     /// Free parameters: eq. (25) with the factor 2 and the tied-entry chain rule (eqs. 28-31).
     #[test]

@@ -7,7 +7,7 @@ use rand::Rng;
 use structured_h2::{optimize, Evaluator, MultiModel, Objective, Settings};
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::common::proptest_cases(24), ..ProptestConfig::default() })]
 
     /// Gradient of the weighted sum vs central differences, and the sum vs the single models.
     #[test]
