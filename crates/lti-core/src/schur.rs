@@ -247,6 +247,18 @@ impl RealSchur {
         self.work.resize(dense_scratch_len(n), 0.0);
         self.t.as_mut_slice().copy_from_slice(a.as_slice());
         self.d.iter_mut().for_each(|v| *v = 1.0);
+        // Entries far from 1 in magnitude are brought into range first (see `range_exponent`);
+        // T and the eigenvalues are scaled back at the end.
+        let amax = self
+            .t
+            .as_slice()
+            .iter()
+            .fold(0.0f64, |m, &x| m.max(x.abs()));
+        let range_exp = range_exponent(amax);
+        if range_exp != 0 {
+            let s = 2f64.powi(range_exp);
+            self.t.as_mut_slice().iter_mut().for_each(|v| *v *= s);
+        }
         self.balanced = self.opts.balance;
         if self.balanced {
             balance(self.t.as_mut_slice(), n, &mut self.d);
@@ -294,8 +306,23 @@ impl RealSchur {
             self.wr.iter_mut().for_each(|v| *v = f64::NAN);
             return Err(LtiError::SchurNoConvergence { n, iterations, row });
         }
-        // Overflow inside the iteration (entries near f64::MAX) must not leak out as NaN. A
-        // finite Frobenius norm implies finite entries; the entrywise check runs otherwise.
+        if range_exp != 0 {
+            // Exact (powers of two) unless an entry over- or underflows on the way back.
+            let s = 2f64.powi(-range_exp);
+            for v in self
+                .t
+                .as_mut_slice()
+                .iter_mut()
+                .chain(self.wr.iter_mut())
+                .chain(self.wi.iter_mut())
+            {
+                *v *= s;
+            }
+        }
+        // Overflow (entries near f64::MAX whose Schur form does not fit in f64) must not leak
+        // out as ∞ or NaN. A finite Frobenius norm implies finite entries; the entrywise check
+        // runs otherwise. (Finite T means finite eigenvalues: a real one is a diagonal entry,
+        // a complex pair's `|β| = √|b c| ≤ max(|b|, |c|)` for its off-diagonal entries b, c.)
         self.t_norm = frobenius_norm(self.t.as_slice());
         if !self.t_norm.is_finite() {
             if let Err(e) = check::finite("T (Schur factor; input too large?)", &self.t) {
@@ -670,6 +697,29 @@ fn madd<S: pulp::Simd>(a: f64, b: f64, c: f64) -> f64 {
         a * b + c
     } else {
         a.mul_add(b, c)
+    }
+}
+
+/// `log2(2^BIGNUM_EXP)` and `log2(2^-BIGNUM_EXP)`: the range `[2^-459, 2^459]` (≈ 6.7e-139 to
+/// 1.5e138) LAPACK's `dgees` keeps the largest entry in (its `SMLNUM = √safmin / ε` and
+/// `BIGNUM = 1 / SMLNUM`), so that the shifts, the `2x2` standardizations and the deflation
+/// tests neither overflow nor lose everything to underflow.
+const BIGNUM_EXP: i32 = 459;
+
+/// The power of two `e` that brings `amax = max |a_ij|` into `[2^-BIGNUM_EXP, 2^BIGNUM_EXP]`
+/// (`0` when it is already there, or zero); `A` is factored as `2^e A` and `T` and the
+/// eigenvalues are scaled back by `2^-e` (LAPACK `dgees` does the same with `dlascl`).
+fn range_exponent(amax: f64) -> i32 {
+    if amax == 0.0 || !amax.is_finite() {
+        return 0;
+    }
+    let l = amax.log2();
+    if l > BIGNUM_EXP as f64 {
+        BIGNUM_EXP - l.ceil() as i32
+    } else if l < -(BIGNUM_EXP as f64) {
+        -BIGNUM_EXP - l.floor() as i32
+    } else {
+        0
     }
 }
 

@@ -338,7 +338,7 @@ fn refactor_reuses_buffers_and_matches_new() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(common::proptest_cases(64)))]
     #[test]
     fn random_matrices_factor(n in 1usize..=40, seed in any::<u64>(), kind in 0u32..5) {
         let mut r = common::rng(seed);
@@ -438,8 +438,27 @@ fn huge_entries_error_or_finite_never_nan() {
     // Entries near f64::MAX: the factorization either succeeds with finite factors or
     // reports an error; it never returns NaN as a success and never hangs.
     let mut r = common::rng(77);
-    for scale in [1e150, 1e300, 1.7e308] {
-        let a = common::random(&mut r, 6, 6) * scale;
+    // (the last one: a fuzz case that used to come back Ok with infinite eigenvalues)
+    let fuzzed = DMatrix::from_column_slice(
+        3,
+        3,
+        &[
+            0.0,
+            -2.1767027582214347,
+            -2.4661610757255366,
+            0.0,
+            0.0,
+            -0.00911602544999618,
+            85735726.63301004,
+            f64::MAX,
+            0.0,
+        ],
+    );
+    let mats = [1e150, 1e300, 1.7e308]
+        .map(|scale| common::random(&mut r, 6, 6) * scale)
+        .into_iter()
+        .chain([fuzzed]);
+    for a in mats {
         match RealSchur::new(&a) {
             Ok(s) => {
                 assert!(s.t().iter().all(|v| v.is_finite()));
@@ -455,6 +474,49 @@ fn huge_entries_error_or_finite_never_nan() {
                 ),
                 "{e}"
             ),
+        }
+    }
+}
+
+/// Matrices whose entries are all far from 1 (2^-1000 .. 2^1000 times a well-scaled one) are
+/// factored as accurately as the well-scaled one: LAPACK-style scaling of the largest entry
+/// into `[2^-459, 2^459]` before the iteration, undone exactly on `T` and the eigenvalues.
+/// Without it the shifts overflow to ∞ (entries ~1e300) or underflow to 0 (entries ~1e-300).
+#[test]
+fn extreme_magnitudes_are_scaled_into_range() {
+    let mut r = common::rng(91);
+    for (n, kind) in [(6, 0), (12, 1), (9, 3)] {
+        let a0 = common::stable(&mut r, n, kind);
+        let s0 = RealSchur::new(&a0).unwrap();
+        let q = common::psd(&mut r, n, 2);
+        let x0 = s0.solve_lyapunov(&q).unwrap();
+        for p in [-1000, -700, -480, 470, 700, 1000] {
+            let c = 2f64.powi(p);
+            let a = &a0 * c; // exact: a power of two
+            for balance in [false, true] {
+                let s = RealSchur::with_options(&a, SchurOptions::balanced(balance))
+                    .unwrap_or_else(|e| panic!("n = {n}, 2^{p}, balance {balance}: {e}"));
+                // Back to the well-scaled matrix (exactly) to measure the backward error.
+                let got: Vec<(f64, f64)> = sorted_eigs(&s)
+                    .into_iter()
+                    .map(|(re, im)| (re / c, im / c))
+                    .collect();
+                let d = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(s.scaling()));
+                let di = DMatrix::from_diagonal(&d.diagonal().map(|v| 1.0 / v));
+                let back = &d * s.u() * (s.t() / c) * s.u().transpose() * &di;
+                let err = (&back - &a0).norm() / a0.norm();
+                assert!(
+                    err <= 100.0 * n as f64 * EPS,
+                    "n = {n}, 2^{p}: backward error {err:e}"
+                );
+                let mut want = sorted_eigs(&s0);
+                let tol = 1e-10 * a0.norm();
+                assert_eigs_close(&got, &mut want, tol);
+                // Lyapunov: X(c A) = X(A) / c.
+                let x = s.solve_lyapunov(&q).unwrap() * c;
+                let rel = (&x - &x0).norm() / x0.norm();
+                assert!(rel <= 1e-10, "n = {n}, 2^{p}: X off by {rel:e}");
+            }
         }
     }
 }
@@ -582,7 +644,7 @@ fn block_triangular_splitting_with_balancing_and_iteration_cap() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(24))]
+    #![proptest_config(ProptestConfig::with_cases(common::proptest_cases(24)))]
     #[test]
     fn prop_block_triangular_random_patterns(
         seed in 0u64..1000,
