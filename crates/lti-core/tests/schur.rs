@@ -525,6 +525,19 @@ fn extreme_magnitudes_are_scaled_into_range() {
 /// and irreducible, off-diagonal blocks above dense) hidden by a random symmetric permutation:
 /// returns `Pᵀ B P`-style `A` with `A[p[i], p[j]] = B[i, j]`.
 fn hidden_block_triangular(r: &mut rand_chacha::ChaCha8Rng, sizes: &[usize]) -> DMatrix<f64> {
+    hidden_block_triangular_with_blocks(r, sizes).0
+}
+
+/// [`hidden_block_triangular`] and the eigenvalues of its diagonal blocks, each block factored
+/// on its own: the spectrum of `A`, computed the way the split factorization computes it.
+/// (The unsplit factorization is no reference for it: when blocks have nearby eigenvalues the
+/// dense coupling makes that cluster ill-conditioned in `A`, e.g. three eigenvalues within 0.013
+/// of −4.82 agreeing only to 1e-7 between the two factorizations, both backward stable.)
+fn hidden_block_triangular_with_blocks(
+    r: &mut rand_chacha::ChaCha8Rng,
+    sizes: &[usize],
+) -> (DMatrix<f64>, Vec<(f64, f64)>) {
+    let mut eigs = Vec::new();
     use rand::seq::SliceRandom;
     let n: usize = sizes.iter().sum();
     let mut b = DMatrix::zeros(n, n);
@@ -534,6 +547,7 @@ fn hidden_block_triangular(r: &mut rand_chacha::ChaCha8Rng, sizes: &[usize]) -> 
         // through the coupling and make the unsplit reference inaccurate, not the split one).
         let shift = rand::Rng::random_range(r, 0.0..3.0);
         let blk = common::stable(r, s, 0) - DMatrix::identity(s, s) * shift;
+        eigs.extend(sorted_eigs(&RealSchur::new(&blk).unwrap()));
         b.view_mut((o, o), (s, s)).copy_from(&blk);
         if o + s < n {
             let right = common::random(r, s, n - o - s);
@@ -543,21 +557,23 @@ fn hidden_block_triangular(r: &mut rand_chacha::ChaCha8Rng, sizes: &[usize]) -> 
     }
     let mut p: Vec<usize> = (0..n).collect();
     p.shuffle(r);
-    DMatrix::from_fn(n, n, |i, j| {
+    let a = DMatrix::from_fn(n, n, |i, j| {
         let (bi, bj) = (
             p.iter().position(|&x| x == i).unwrap(),
             p.iter().position(|&x| x == j).unwrap(),
         );
         b[(bi, bj)]
-    })
+    });
+    (a, eigs)
 }
 
 #[test]
 fn block_triangular_splitting_matches_the_full_factorization() {
     // The full car's pattern (16 + 1 + 1 + 4 + 4 + 2) and a few others, each under a random
-    // permutation: backward error, orthogonality, standardized form (check_schur), the same
-    // eigenvalues as the unsplit factorization, the detected block sizes, and a Lyapunov solve
-    // on the split factorization against the Kronecker reference.
+    // permutation: backward error, orthogonality, standardized form (check_schur) of both the
+    // split and the unsplit factorization, the same eigenvalues as the diagonal blocks factored
+    // one by one, the detected block sizes, and a Lyapunov solve on the split factorization
+    // against the Kronecker reference.
     let mut r = common::rng(2026);
     let patterns: [&[usize]; 5] = [
         &[16, 1, 1, 4, 4, 2],
@@ -568,7 +584,7 @@ fn block_triangular_splitting_matches_the_full_factorization() {
     ];
     for sizes in patterns {
         for _rep in 0..3 {
-            let a = hidden_block_triangular(&mut r, sizes);
+            let (a, mut block_eigs) = hidden_block_triangular_with_blocks(&mut r, sizes);
             let n = a.nrows();
             let split = RealSchur::new(&a).unwrap();
             let whole =
@@ -587,8 +603,7 @@ fn block_triangular_splitting_matches_the_full_factorization() {
             got.sort_unstable();
             want.sort_unstable();
             assert_eq!(got, want, "block sizes of {sizes:?}");
-            let mut we = sorted_eigs(&whole);
-            assert_eigs_close(&sorted_eigs(&split), &mut we, 1e-9 * a.norm());
+            assert_eigs_close(&sorted_eigs(&split), &mut block_eigs, 1e-9 * a.norm());
             let q = common::psd(&mut r, n, 2);
             let x = split.solve_lyapunov(&q).unwrap();
             let xr = common::kron_lyapunov(&a, &q);
@@ -651,12 +666,12 @@ proptest! {
         sizes in proptest::collection::vec(1usize..6, 1..6),
     ) {
         let mut r = common::rng(seed);
-        let a = hidden_block_triangular(&mut r, &sizes);
+        let (a, mut block_eigs) = hidden_block_triangular_with_blocks(&mut r, &sizes);
         let s = RealSchur::new(&a).unwrap();
         let whole = RealSchur::with_options(&a, SchurOptions::default().with_block_triangular(false)).unwrap();
         assert_backward(&a, &s, 50.0);
-        let mut we = sorted_eigs(&whole);
-        assert_eigs_close(&sorted_eigs(&s), &mut we, 1e-9 * a.norm().max(1.0));
+        assert_backward(&a, &whole, 50.0);
+        assert_eigs_close(&sorted_eigs(&s), &mut block_eigs, 1e-9 * a.norm().max(1.0));
         // Never more blocks than the construction has (a random dense block is irreducible).
         prop_assert!(s.block_starts().len() - 1 <= sizes.len());
     }
