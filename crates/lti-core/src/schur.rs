@@ -3,6 +3,10 @@
 //!
 //! # Algorithm
 //!
+//! 0. Range scaling (always, when needed): a matrix whose largest entry is outside
+//!    `[2^-459, 2^459]` is multiplied by the power of two that brings it inside, and `T` and
+//!    the eigenvalues are multiplied back at the end (LAPACK `dgees`), so entries near
+//!    `f64::MAX` or `1e-300` neither overflow the shifts nor underflow the deflation tests.
 //! 1. Optional balancing (off by default, [`SchurOptions::balance`]): a diagonal similarity
 //!    `B = D⁻¹ A D` with `D` a power-of-two scaling chosen so that the off-diagonal row and
 //!    column norms of every index are comparable (EISPACK `balanc` / LAPACK `dgebal` with
