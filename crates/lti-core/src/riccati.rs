@@ -147,6 +147,19 @@ pub fn care_with_cross(
     care_with_options(a, b, q, r, Some(n), &CareOptions::default())
 }
 
+/// The LQR state-feedback gain: returns `(K, P)` with `K = R⁻¹ Bᵀ P` and `P` the stabilizing
+/// CARE solution, so that `u = −K x` minimizes `∫ xᵀQx + uᵀRu dt` and `A − B K` is stable.
+/// The optimal cost from `x₀` is `x₀ᵀ P x₀`. Same errors as [`care`].
+pub fn lqr(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+    let sol = care(a, b, q, r)?;
+    Ok((sol.k, sol.p))
+}
+
 /// [`care`] (`cross = None`) or [`care_with_cross`] (`cross = Some(N)`) with explicit
 /// [`CareOptions`]: the residual accepted and the Newton–Kleinman refinement.
 ///
@@ -176,6 +189,7 @@ pub fn care_with_options(
     cross: Option<&DMatrix<f64>>,
     opts: &CareOptions,
 ) -> Result<CareSolution> {
+    // ---- validation ----
     if opts.max_residual.is_nan() || opts.max_residual < 0.0 {
         return Err(LtiError::InvalidArgument {
             what: "CareOptions::max_residual",
@@ -185,31 +199,6 @@ pub fn care_with_options(
             ),
         });
     }
-    care_impl(a, b, q, r, cross, opts)
-}
-
-/// The LQR state-feedback gain: returns `(K, P)` with `K = R⁻¹ Bᵀ P` and `P` the stabilizing
-/// CARE solution, so that `u = −K x` minimizes `∫ xᵀQx + uᵀRu dt` and `A − B K` is stable.
-/// The optimal cost from `x₀` is `x₀ᵀ P x₀`. Same errors as [`care`].
-pub fn lqr(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
-    let sol = care(a, b, q, r)?;
-    Ok((sol.k, sol.p))
-}
-
-fn care_impl(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    r: &DMatrix<f64>,
-    cross: Option<&DMatrix<f64>>,
-    opts: &CareOptions,
-) -> Result<CareSolution> {
-    // ---- validation ----
     let n = check::square("A", a)?;
     check::nonempty("A", a)?;
     let m = b.ncols();
