@@ -704,10 +704,10 @@ fn madd<S: pulp::Simd>(a: f64, b: f64, c: f64) -> f64 {
     }
 }
 
-/// `log2(2^BIGNUM_EXP)` and `log2(2^-BIGNUM_EXP)`: the range `[2^-459, 2^459]` (≈ 6.7e-139 to
-/// 1.5e138) LAPACK's `dgees` keeps the largest entry in (its `SMLNUM = √safmin / ε` and
-/// `BIGNUM = 1 / SMLNUM`), so that the shifts, the `2x2` standardizations and the deflation
-/// tests neither overflow nor lose everything to underflow.
+/// The largest entry of the matrix the iteration sees is kept in `[2^-BIGNUM_EXP, 2^BIGNUM_EXP]`
+/// = `[2^-459, 2^459]` (≈ 6.7e-139 to 1.5e138), LAPACK `dgees`'s range (`SMLNUM = √safmin / ε
+/// = 2^-511 / 2^-52`, `BIGNUM = 1 / SMLNUM`), so that the shifts, the 2x2 standardizations and
+/// the deflation tests neither overflow nor lose everything to underflow.
 const BIGNUM_EXP: i32 = 459;
 
 /// The power of two `e` that brings `amax = max |a_ij|` into `[2^-BIGNUM_EXP, 2^BIGNUM_EXP]`
