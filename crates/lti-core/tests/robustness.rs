@@ -352,20 +352,32 @@ fn nearly_unstable_real_modes() {
 /// (found by the 10 000-case fuzz run of `output_covariance`).
 #[test]
 fn overflowing_h2_norm_is_an_error_not_zero() {
+    // ‖H‖₂ = 1e300 · √(0.5 · 0.01) fits in f64; ‖H‖₂² = 5e597 and C P Cᵀ do not.
     let sys = StateSpace::strictly_proper(
         diag(&[-1.0, -1.0]),
         dmatrix![1.0; -0.9],
         dmatrix![1e300, 1e300],
     )
     .unwrap();
-    for r in [h2_norm_squared(&sys), lti_core::h2_norm(&sys)] {
-        assert!(matches!(r, Err(LtiError::NonFinite { .. })), "{r:?}");
-    }
+    assert!(matches!(
+        h2_norm_squared(&sys),
+        Err(LtiError::NonFinite { .. })
+    ));
+    let h = lti_core::h2_norm(&sys).unwrap();
+    let exact = 1e300 * (0.5f64 * 0.01).sqrt();
+    // (the 0.01 is 1 − 1.8 + 0.81: cancellation costs about two digits)
+    assert!((h - exact).abs() <= 1e-12 * exact, "{h:e} vs {exact:e}");
     assert!(matches!(
         lti_core::output_covariance(&sys),
         Err(LtiError::NonFinite { .. })
     ));
-    // One step below overflow it is an ordinary number.
+    // A norm beyond f64::MAX (1e320 / √2) is an error from both.
+    let sys =
+        StateSpace::strictly_proper(dmatrix![-1.0], dmatrix![1e160], dmatrix![1e160]).unwrap();
+    for r in [h2_norm_squared(&sys), lti_core::h2_norm(&sys)] {
+        assert!(matches!(r, Err(LtiError::NonFinite { .. })), "{r:?}");
+    }
+    // One step below overflow the square is an ordinary number.
     let sys = StateSpace::strictly_proper(
         diag(&[-1.0, -1.0]),
         dmatrix![1.0; -0.9],
@@ -375,4 +387,51 @@ fn overflowing_h2_norm_is_an_error_not_zero() {
     let j = h2_norm_squared(&sys).unwrap();
     let exact = 1e300 * 0.5 * (1.0 - 1.8 + 0.81);
     assert!((j - exact).abs() <= 1e-12 * exact, "{j:e} vs {exact:e}");
+}
+
+/// The H2 norm is linear in `B` and in `C`: scaling them by 1e-200 .. 1e200 scales the norm
+/// exactly so (to rounding), because `B` and `C` enter the Lyapunov solve scaled to unit size;
+/// unscaled, `B Bᵀ` underflows to 0 (norm 0) or `C P Cᵀ` overflows (an error) long before the
+/// norm leaves the f64 range.
+#[test]
+fn h2_norm_is_homogeneous_in_b_and_c_across_the_f64_range() {
+    let mut r = common::rng(404);
+    for n in [1, 4, 9] {
+        let a = common::stable(&mut r, n, 1);
+        let b0 = common::random(&mut r, n, 2);
+        let c0 = common::random(&mut r, 3, n);
+        let h0 = lti_core::h2_norm(
+            &StateSpace::strictly_proper(a.clone(), b0.clone(), c0.clone()).unwrap(),
+        )
+        .unwrap();
+        let cov0 = lti_core::output_covariance(
+            &StateSpace::strictly_proper(a.clone(), b0.clone(), c0.clone()).unwrap(),
+        )
+        .unwrap();
+        for (sb, sc) in [
+            (1e-200, 1.0),
+            (1.0, 1e-250),
+            (1e200, 1.0),
+            (1.0, 1e250),
+            (1e-150, 1e150),
+            (3e-170, 7e-120),
+        ] {
+            let sys = StateSpace::strictly_proper(a.clone(), &b0 * sb, &c0 * sc).unwrap();
+            let h = lti_core::h2_norm(&sys).unwrap();
+            let want = h0 * sb * sc;
+            assert!(
+                (h - want).abs() <= 1e-13 * want,
+                "n = {n}, B x {sb:e}, C x {sc:e}: {h:e} vs {want:e}"
+            );
+            // The square and the covariance where they are representable.
+            let w2 = (h0 * h0) * (sb * sc) * (sb * sc);
+            if w2.is_normal() {
+                let j = h2_norm_squared(&sys).unwrap();
+                assert!((j - w2).abs() <= 1e-13 * w2, "{j:e} vs {w2:e}");
+                let cov = lti_core::output_covariance(&sys).unwrap();
+                let want_cov = &cov0 * ((sb * sc) * (sb * sc));
+                assert!((&cov - &want_cov).amax() <= 1e-13 * want_cov.amax());
+            }
+        }
+    }
 }
