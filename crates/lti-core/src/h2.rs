@@ -55,7 +55,7 @@ pub fn observability_gramian(sys: &StateSpace) -> Result<DMatrix<f64>> {
 /// ```
 pub fn h2_norm(sys: &StateSpace) -> Result<f64> {
     match scaled_output_covariance(sys)? {
-        Scaled::Infinite => Ok(f64::INFINITY),
+        Scaled::Feedthrough { .. } | Scaled::Unstable { .. } => Ok(f64::INFINITY),
         Scaled::Value { y, exp } => finite_or_err(
             ldexp(trace_nonneg(&y).sqrt(), exp),
             "‖H‖₂ (H2 norm overflows f64)",
@@ -72,7 +72,7 @@ pub fn h2_norm(sys: &StateSpace) -> Result<f64> {
 /// clipped to `0`.
 pub fn h2_norm_squared(sys: &StateSpace) -> Result<f64> {
     match scaled_output_covariance(sys)? {
-        Scaled::Infinite => Ok(f64::INFINITY),
+        Scaled::Feedthrough { .. } | Scaled::Unstable { .. } => Ok(f64::INFINITY),
         Scaled::Value { y, exp } => finite_or_err(
             ldexp(trace_nonneg(&y), 2 * exp),
             "trace(C P Cᵀ) (H2 norm squared overflows f64)",
@@ -90,23 +90,17 @@ pub fn h2_norm_squared(sys: &StateSpace) -> Result<f64> {
 /// [`crate::LtiError::InvalidArgument`] when `D ≠ 0` (white noise through `D` has infinite
 /// variance). A static gain with `D = 0` gives the zero matrix.
 pub fn output_covariance(sys: &StateSpace) -> Result<DMatrix<f64>> {
-    if let Some(v) = sys.d().iter().find(|&&v| v != 0.0) {
-        return Err(crate::LtiError::InvalidArgument {
+    match scaled_output_covariance(sys)? {
+        Scaled::Feedthrough { entry } => Err(crate::LtiError::InvalidArgument {
             what: "D",
             reason: format!(
-                "output covariance is infinite with a nonzero feedthrough (found D entry {v})"
+                "output covariance is infinite with a nonzero feedthrough (found D entry {entry})"
             ),
-        });
-    }
-    match scaled_output_covariance(sys)? {
-        Scaled::Infinite => {
-            // D = 0 here, so only an unstable A gets this far.
-            let schur = RealSchur::new_balanced(sys.a())?;
-            Err(crate::LtiError::NotStable {
-                what: "A",
-                abscissa: schur.spectral_abscissa(),
-            })
-        }
+        }),
+        Scaled::Unstable { abscissa } => Err(crate::LtiError::NotStable {
+            what: "A",
+            abscissa,
+        }),
         Scaled::Value { y, exp } => {
             let y = y.map(|v| ldexp(v, 2 * exp));
             check::finite("C P Cᵀ (output covariance overflows f64)", &y)?;
@@ -115,17 +109,21 @@ pub fn output_covariance(sys: &StateSpace) -> Result<DMatrix<f64>> {
     }
 }
 
-/// `C P Cᵀ` as `2^(2 exp) · y` (or infinite: `D ≠ 0` or `A` unstable).
+/// `C P Cᵀ` as `2^(2 exp) · y`, or why it is infinite.
 enum Scaled {
-    Infinite,
+    /// `D ≠ 0` (its first nonzero entry).
+    Feedthrough { entry: f64 },
+    /// `A` is not stable (its spectral abscissa).
+    Unstable { abscissa: f64 },
+    /// Finite: `C P Cᵀ = 2^(2 exp) · y`.
     Value { y: DMatrix<f64>, exp: i32 },
 }
 
 /// `C P Cᵀ = 2^(2 exp) · C' P' C'ᵀ` with `B' = 2^eb B`, `C' = 2^ec C` (largest entries in
 /// `[0.5, 1)`), `A P' + P' Aᵀ + B' B'ᵀ = 0` and `exp = −(eb + ec)`; `y` symmetrized exactly.
 fn scaled_output_covariance(sys: &StateSpace) -> Result<Scaled> {
-    if sys.d().iter().any(|&v| v != 0.0) {
-        return Ok(Scaled::Infinite);
+    if let Some(&entry) = sys.d().iter().find(|&&v| v != 0.0) {
+        return Ok(Scaled::Feedthrough { entry });
     }
     let p_out = sys.n_outputs();
     if sys.n_states() == 0 {
@@ -136,7 +134,9 @@ fn scaled_output_covariance(sys: &StateSpace) -> Result<Scaled> {
     }
     let schur = RealSchur::new_balanced(sys.a())?;
     if !schur.is_stable() {
-        return Ok(Scaled::Infinite);
+        return Ok(Scaled::Unstable {
+            abscissa: schur.spectral_abscissa(),
+        });
     }
     let (eb, ec) = (unit_exponent(sys.b()), unit_exponent(sys.c()));
     let b = sys.b().map(|v| ldexp(v, eb));
@@ -152,7 +152,7 @@ fn scaled_output_covariance(sys: &StateSpace) -> Result<Scaled> {
 
 /// The power of two `e` with `2^e · max|m_ij|` in `[0.5, 1)` (`0` for a zero matrix).
 fn unit_exponent(m: &DMatrix<f64>) -> i32 {
-    let amax = m.iter().fold(0.0f64, |a, &v| a.max(v.abs()));
+    let amax = m.amax();
     if amax == 0.0 || !amax.is_finite() {
         0
     } else {

@@ -253,12 +253,7 @@ impl RealSchur {
         self.d.iter_mut().for_each(|v| *v = 1.0);
         // Entries far from 1 in magnitude are brought into range first (see `range_exponent`);
         // T and the eigenvalues are scaled back at the end.
-        let amax = self
-            .t
-            .as_slice()
-            .iter()
-            .fold(0.0f64, |m, &x| m.max(x.abs()));
-        let range_exp = range_exponent(amax);
+        let range_exp = range_exponent(a.amax());
         if range_exp != 0 {
             let s = 2f64.powi(range_exp);
             self.t.as_mut_slice().iter_mut().for_each(|v| *v *= s);
