@@ -302,15 +302,21 @@ impl FullStaticOutputFeedback {
         Self::new(m, n_states)
     }
 
+    /// `DimensionMismatch` naming `what` unless `f` is `m x p`.
+    fn check_gain_shape(&self, what: &'static str, f: &DMatrix<f64>) -> Result<()> {
+        if f.shape() == (self.m, self.p) {
+            return Ok(());
+        }
+        Err(H2Error::DimensionMismatch {
+            what,
+            expected: format!("{}x{}", self.m, self.p),
+            got: format!("{}x{}", f.nrows(), f.ncols()),
+        })
+    }
+
     /// `θ` of a given gain (row-major). Errors on a shape mismatch or non-finite entries.
     pub fn theta_from_gain(&self, f: &DMatrix<f64>) -> Result<Vec<f64>> {
-        if f.shape() != (self.m, self.p) {
-            return Err(H2Error::DimensionMismatch {
-                what: "F (full static output feedback)",
-                expected: format!("{}x{}", self.m, self.p),
-                got: format!("{}x{}", f.nrows(), f.ncols()),
-            });
-        }
+        self.check_gain_shape("F (full static output feedback)", f)?;
         let mut theta = Vec::with_capacity(self.m * self.p);
         for i in 0..self.m {
             for j in 0..self.p {
@@ -335,13 +341,7 @@ impl FullStaticOutputFeedback {
     /// passive gain) get their column's size (scaled by 1 instead, the 28-state full car's
     /// active design needed more than 500 iterations). Errors on a shape mismatch.
     pub fn column_scales(&self, f0: &DMatrix<f64>) -> Result<Vec<f64>> {
-        if f0.shape() != (self.m, self.p) {
-            return Err(H2Error::DimensionMismatch {
-                what: "F0 (full static output feedback)",
-                expected: format!("{}x{}", self.m, self.p),
-                got: format!("{}x{}", f0.nrows(), f0.ncols()),
-            });
-        }
+        self.check_gain_shape("F0 (full static output feedback)", f0)?;
         let col: Vec<f64> = (0..self.p)
             .map(|j| {
                 let m = f0.column(j).amax();
