@@ -16,10 +16,10 @@ fn library_path_reproduces_eq39() {
     let out = structured_h2::optimize(&mut ev, &theta0, &Settings::default()).unwrap();
     assert!(out.termination.is_converged());
     let eq39 = [17358.0, 2380.0, 19181.0, 2429.0];
-    for (v, p) in out.values.iter().zip(eq39) {
+    for (v, p) in out.values(&ps.structure).iter().zip(eq39) {
         assert!(((v - p) / p).abs() < 2e-3, "{v} vs {p}");
     }
-    let r = report(&plant, &out.gain).unwrap();
+    let r = report(&plant, &out.gain(&ps.structure).unwrap()).unwrap();
     assert!((r.h2_norm - 6.652).abs() / 6.652 < 1e-3);
 }
 

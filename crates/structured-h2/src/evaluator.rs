@@ -12,13 +12,8 @@
 //! ```
 //!
 //! `J = +∞` when `Ac` is not Hurwitz or `Dc ≠ 0` (Theorem 1), and also when `Ac` is only
-//! *numerically* Hurwitz: spectral abscissa `α ≥ −`[`NUMERICAL_MARGIN`]` · n · ε · ‖Ac‖_F`.
-//! The Lyapunov operator's separation is at most `2|α|`, so the relative error of `L` and `J`
-//! grows like `ε ‖Ac‖ / |α|`; measured on the half car at 10 m/s, whose optimum drives the rear
-//! spring to zero (an eigenvalue `α ∝ kr` → 0 whose mode is nearly uncontrollable), `J` is
-//! noisy at 5e-6 relative at `α / ‖Ac‖_F = 9e-15` and at 1e-8 at 1e-11, and BFGS on that noise
-//! returned a cost 3e-5 *below* the true infimum. With the margin (≈ 6e-12 `‖Ac‖_F` for
-//! `n = 28`) such points are infeasible and reported costs stay accurate to ~1e-8. The factor 2 of eq. (25) is
+//! *numerically* Hurwitz: the workspace's one stability rule, [`crate::stability`]
+//! (`α ≥ −NUMERICAL_MARGIN · n · ε · ‖Ac‖_F`), decides it. The factor 2 of eq. (25) is
 //! confirmed by the finite-difference property tests. With `D21 = 0` the last term vanishes and
 //! `2 (B2ᵀ K + D12ᵀ Cc) L C2ᵀ = 2 (D12ᵀ D12 F C2 + D12ᵀ C1 + B2ᵀ K) L C2ᵀ` is eq. (25) verbatim.
 //!
@@ -28,36 +23,26 @@
 //! `Yl` and `Yk` (`J = trace(H Yl Hᵀ)`, `B2ᵀ K L C2ᵀ = (V⁻¹B2)ᵀ Yk Yl (C2 V)ᵀ`), so the four
 //! `n³` basis changes of the Gramians are never done; `L` is formed only when asked for.
 
+use crate::stability::{ClosedLoopStability, Stability};
 use crate::structure::GainStructure;
 use crate::{H2Error, Result};
 use lti_core::kernels::{gemm_into, gemm_nt_into, gemm_tn_into};
 use lti_core::{GeneralizedPlant, LyapunovWorkspace, RealSchur};
 use nalgebra::DMatrix;
 
-/// Relative stability margin of [`Evaluator`]: a closed loop whose spectral abscissa is above
-/// `−NUMERICAL_MARGIN · n · ε · ‖Ac‖_F` has `J = +∞` (module docs). `1e3` keeps the relative
-/// error of `J` near such points below ~1e-8 (measured) while excluding only loops stable by
-/// less than `2.2e-13 · n · ‖Ac‖_F` (`6e-12 ‖Ac‖_F` for the 28-state full car).
-pub const NUMERICAL_MARGIN: f64 = 1e3;
-
-/// A differentiable objective over the parameters of a gain structure: what the optimizer
-/// ([`crate::optimize`]) and the start search ([`crate::find_stabilizing_start`]) need.
+/// A differentiable objective over a parameter vector `θ`: all that BFGS
+/// ([`crate::optimizer::bfgs`]) sees.
 ///
-/// Implemented by [`Evaluator`] (one plant) and [`crate::MultiModel`] (a weighted sum).
+/// Implemented by [`Evaluator`] (one plant) and [`crate::MultiModel`] (a weighted sum); the
+/// driver ([`crate::optimize`]) also needs [`ClosedLoopStability`] for its start checks.
 pub trait Objective {
-    /// The gain structure the parameters belong to.
-    fn structure(&self) -> &dyn GainStructure;
+    /// Number of parameters.
+    fn n_params(&self) -> usize;
     /// Cost only (`+∞` when the closed loop is not stable).
     fn cost(&mut self, theta: &[f64]) -> Result<f64>;
     /// Cost and `∂J/∂θ` (written into `grad`, length `n_params`). When the cost is `+∞` the
     /// gradient is set to zero (it is undefined there).
     fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64>;
-    /// Largest real part of the closed-loop eigenvalues (the maximum over all models).
-    fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64>;
-    /// Number of parameters.
-    fn n_params(&self) -> usize {
-        self.structure().n_params()
-    }
 }
 
 /// What the last evaluation left in the workspaces (lets a gradient request at the point of the
@@ -162,6 +147,9 @@ pub struct H2Report {
     pub output_rms: Vec<f64>,
     /// Spectral abscissa of `Ac`.
     pub abscissa: f64,
+    /// Whether `Ac` is stable by the workspace's rule ([`crate::stability`]); when it is and the
+    /// cost is still `+∞`, the closed loop has a white-noise feedthrough `Dc ≠ 0`.
+    pub stable: bool,
     /// The gain `F(θ)`.
     pub gain: DMatrix<f64>,
     /// Physical parameter values ([`GainStructure::physical_values`]).
@@ -355,8 +343,7 @@ impl<'a> Evaluator<'a> {
             return Ok(f64::INFINITY);
         }
         self.factor()?;
-        let margin = NUMERICAL_MARGIN * self.ac.nrows() as f64 * f64::EPSILON * self.ac.norm();
-        if !self.schur().is_stable_with_margin(margin) {
+        if !self.current_stability().is_stable() {
             self.last_cost = f64::INFINITY;
             return Ok(f64::INFINITY);
         }
@@ -469,16 +456,31 @@ impl<'a> Evaluator<'a> {
         Ok(self.gradient_f()?.then(|| self.djdf.clone()))
     }
 
-    /// Spectral abscissa of `Ac = A + B2 F(θ) C2` (the maximal real part of its eigenvalues).
-    pub fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64> {
+    /// The stability of the factored `Ac` by the workspace's rule ([`crate::stability`]).
+    fn current_stability(&self) -> Stability {
+        Stability::new(
+            self.schur().spectral_abscissa(),
+            self.ac.nrows(),
+            self.ac.norm(),
+        )
+    }
+
+    /// Spectral abscissa of `Ac = A + B2 F(θ) C2` and its margin ([`crate::stability`]):
+    /// [`Stability::is_stable`] is `false` exactly where the cost is `+∞` for instability.
+    pub fn stability(&mut self, theta: &[f64]) -> Result<Stability> {
         self.check_theta(theta)?;
         self.cached = Cached::Nothing;
         self.form_closed_loop(theta)?;
         if !self.closed_loop_finite() {
-            return Ok(f64::INFINITY);
+            return Ok(Stability::overflowed());
         }
         self.factor()?;
-        Ok(self.schur().spectral_abscissa())
+        Ok(self.current_stability())
+    }
+
+    /// Spectral abscissa of `Ac = A + B2 F(θ) C2` (the maximal real part of its eigenvalues).
+    pub fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64> {
+        Ok(self.stability(theta)?.abscissa)
     }
 
     /// The controllability Gramian `L` of the closed loop at `θ` (eq. 27), or `None` when the
@@ -496,9 +498,9 @@ impl<'a> Evaluator<'a> {
     /// infinite cost the RMS values are `+∞` too.
     pub fn report(&mut self, theta: &[f64]) -> Result<H2Report> {
         let j = self.cost_inner(theta)?;
-        let abscissa = match &self.schur {
-            Some(s) if j.is_finite() => s.spectral_abscissa(),
-            _ => self.spectral_abscissa(theta)?,
+        let stability = match &self.schur {
+            Some(_) if j.is_finite() => self.current_stability(),
+            _ => self.stability(theta)?,
         };
         let nz = self.plant.n_costs();
         let output_rms = if j.is_finite() {
@@ -513,7 +515,8 @@ impl<'a> Evaluator<'a> {
             cost: j,
             h2_norm: j.sqrt(),
             output_rms,
-            abscissa,
+            abscissa: stability.abscissa,
+            stable: stability.is_stable(),
             gain,
             values: self.structure.physical_values(theta),
         })
@@ -570,8 +573,8 @@ impl<'a> Evaluator<'a> {
 }
 
 impl Objective for Evaluator<'_> {
-    fn structure(&self) -> &dyn GainStructure {
-        self.structure
+    fn n_params(&self) -> usize {
+        self.structure.n_params()
     }
     fn cost(&mut self, theta: &[f64]) -> Result<f64> {
         Evaluator::cost(self, theta)
@@ -579,7 +582,10 @@ impl Objective for Evaluator<'_> {
     fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
         Evaluator::cost_and_gradient(self, theta, grad)
     }
-    fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64> {
-        Evaluator::spectral_abscissa(self, theta)
+}
+
+impl ClosedLoopStability for Evaluator<'_> {
+    fn stability(&mut self, theta: &[f64]) -> Result<Stability> {
+        Evaluator::stability(self, theta)
     }
 }

@@ -11,10 +11,16 @@
 //!   [`Evaluator::output_rms`] for extra physical outputs `z_p = Cp x + Dp u`.
 //! - Structures: [`LinearStructure`] (`F = F0 + Σ g_i(θ_i) E_i`: decentralized, tied, signed,
 //!   with [`Transform`]s) and [`FullStaticOutputFeedback`] (state feedback when `C2 = I`).
-//! - [`optimize`]: dense BFGS with a Wolfe line search that treats destabilizing steps as
-//!   `J = +∞`; [`Settings`], [`Outcome`], [`Termination`], an observer per iteration.
+//! - [`optimize`]: the driver every front end calls ([`driver`]: zero-start lift, start check
+//!   and stabilizing-start search, stall restarts) around [`optimizer::bfgs`], a dense BFGS
+//!   with a Wolfe line search that treats destabilizing steps as `J = +∞`; [`Settings`],
+//!   [`Outcome`], [`Termination`], an observer per iteration.
+//! - [`stability`]: the one stability rule ([`Stability`]) used by the cost, the start checks
+//!   and every report.
 //! - [`MultiModel`]: `Σ_k w_k J_k(θ)` over several plants sharing one structure.
 //! - [`find_stabilizing_start`]: a stabilizing `θ` by minimizing the spectral abscissa.
+//! - Seams: [`Objective`] (cost, cost + gradient: what BFGS sees), [`ClosedLoopStability`]
+//!   (what the start search sees), [`Problem`] (both and the structure: what the driver sees).
 //!
 //! ## The math (equation numbers of the paper)
 //! Plant (eq. 14) `ẋ = A x + B1 w + B2 u, z = C1 x + D12 u, y = C2 x` (this crate also accepts
@@ -68,105 +74,28 @@
 //! assert!(out.cost < ev.cost(&theta0)?);
 //! let report = ev.report(&out.theta)?;
 //! assert!((report.h2_norm - out.cost.sqrt()).abs() < 1e-12 * report.h2_norm);
-//! println!("k = {:.1} N/m, c = {:.1} N s/m, ‖H‖₂ = {:.4}", out.values[0], out.values[1], out.h2_norm);
+//! let values = structure.values(&out.theta); // θ mapped through the structure
+//! println!("k = {:.1} N/m, c = {:.1} N s/m, ‖H‖₂ = {:.4}", values[0], values[1], report.h2_norm);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![deny(missing_docs)]
 
+pub mod driver;
+pub mod error;
 pub mod evaluator;
 pub mod multi;
 pub mod optimizer;
+pub mod stability;
 pub mod start;
 pub mod structure;
 
-pub use evaluator::{Evaluator, H2Report, Objective, NUMERICAL_MARGIN};
+pub use driver::{optimize, optimize_with_observer, Problem};
+pub use error::{H2Error, Result};
+pub use evaluator::{Evaluator, H2Report, Objective};
 pub use multi::MultiModel;
-pub use optimizer::{
-    optimize, optimize_with_observer, IterationInfo, Outcome, Scaling, Settings, Termination,
-};
+pub use optimizer::{bfgs, IterationInfo, Outcome, Scaling, Settings, Termination};
+pub use stability::{ClosedLoopStability, Stability, NUMERICAL_MARGIN};
 pub use start::{find_stabilizing_start, StabilizingStart, StartSearch};
 pub use structure::{
     FullStaticOutputFeedback, GainStructure, LinearStructure, Parameter, Transform,
 };
-
-/// Errors of this crate.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum H2Error {
-    /// A gain-structure definition or argument is inconsistent.
-    #[error("invalid structure: {0}")]
-    InvalidStructure(String),
-    /// A parameter vector has the wrong length or non-finite entries.
-    #[error("invalid parameter vector: {0}")]
-    InvalidParameters(String),
-    /// A parameter vector (or gradient buffer) has the wrong length.
-    #[error("expected {expected} parameters, got {got}")]
-    ParameterCount {
-        /// Number of parameters of the structure.
-        expected: usize,
-        /// Length given.
-        got: usize,
-    },
-    /// A parameter is NaN or infinite.
-    #[error("parameter {index} (`{name}`) is {value}")]
-    NonFiniteParameter {
-        /// Index of the parameter.
-        index: usize,
-        /// Its name.
-        name: String,
-        /// The offending value.
-        value: f64,
-    },
-    /// The gain structure has no free parameters: nothing to evaluate or optimize.
-    #[error("the gain structure has no free parameters")]
-    EmptyStructure,
-    /// Dimensions of a structure, plant or matrix argument do not fit together.
-    #[error("dimension mismatch in {what}: expected {expected}, got {got}")]
-    DimensionMismatch {
-        /// Which object or relation.
-        what: &'static str,
-        /// Expected shape, as text.
-        expected: String,
-        /// Shape found.
-        got: String,
-    },
-    /// The plant has a feature this crate does not handle (e.g. `D22 ≠ 0`).
-    #[error("unsupported plant: {0}")]
-    UnsupportedPlant(String),
-    /// The starting point does not stabilize the closed loop (`Ac` not Hurwitz).
-    #[error("the starting parameters do not stabilize the closed loop: spectral abscissa {abscissa:e} is not safely below 0 (unstable or marginal; try `find_stabilizing_start`)")]
-    NotStabilizing {
-        /// Largest real part of the closed-loop eigenvalues at the start.
-        abscissa: f64,
-    },
-    /// The start search ([`find_stabilizing_start`]) found no stabilizing parameters.
-    #[error("no stabilizing parameters found in {evaluations} evaluations: best spectral abscissa {best_abscissa:e}")]
-    NoStabilizingStart {
-        /// Smallest spectral abscissa found.
-        best_abscissa: f64,
-        /// Evaluations spent.
-        evaluations: usize,
-    },
-    /// A settings field is out of range.
-    #[error("invalid setting `{field}`: {reason}")]
-    InvalidSettings {
-        /// The field.
-        field: &'static str,
-        /// Why it was rejected.
-        reason: String,
-    },
-    /// Models of a multi-model objective do not fit together, or a weight is invalid.
-    #[error("multi-model objective, model {index}: {reason}")]
-    InvalidModel {
-        /// Index of the offending model.
-        index: usize,
-        /// Why it was rejected.
-        reason: String,
-    },
-    /// An error from `lti-core`.
-    #[error(transparent)]
-    Lti(#[from] lti_core::LtiError),
-}
-
-/// `Result` with [`H2Error`].
-pub type Result<T, E = H2Error> = std::result::Result<T, E>;

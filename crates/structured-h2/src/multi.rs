@@ -2,6 +2,7 @@
 //! (e.g. one passive suspension for several speeds or road classes).
 
 use crate::evaluator::{Evaluator, Objective};
+use crate::stability::{ClosedLoopStability, Stability};
 use crate::structure::GainStructure;
 use crate::{H2Error, Result};
 use lti_core::GeneralizedPlant;
@@ -85,6 +86,11 @@ impl<'a> MultiModel<'a> {
         &self.weights
     }
 
+    /// The shared gain structure.
+    pub fn gain_structure(&self) -> &'a dyn GainStructure {
+        self.structure
+    }
+
     /// The per-model evaluators (e.g. for [`Evaluator::report`] at the optimum).
     pub fn evaluators_mut(&mut self) -> &mut [Evaluator<'a>] {
         &mut self.evaluators
@@ -97,8 +103,8 @@ impl<'a> MultiModel<'a> {
 }
 
 impl Objective for MultiModel<'_> {
-    fn structure(&self) -> &dyn GainStructure {
-        self.structure
+    fn n_params(&self) -> usize {
+        self.structure.n_params()
     }
 
     fn cost(&mut self, theta: &[f64]) -> Result<f64> {
@@ -141,14 +147,21 @@ impl Objective for MultiModel<'_> {
         }
         Ok(total)
     }
+}
 
-    fn spectral_abscissa(&mut self, theta: &[f64]) -> Result<f64> {
-        let mut a = f64::NEG_INFINITY;
+impl ClosedLoopStability for MultiModel<'_> {
+    /// The least stable model with a positive weight (largest [`Stability::excess`]).
+    fn stability(&mut self, theta: &[f64]) -> Result<Stability> {
+        let mut worst: Option<Stability> = None;
         for (ev, &w) in self.evaluators.iter_mut().zip(&self.weights) {
             if w > 0.0 {
-                a = a.max(ev.spectral_abscissa(theta)?);
+                let s = ev.stability(theta)?;
+                if worst.is_none_or(|b| s.excess() > b.excess() || s.excess().is_nan()) {
+                    worst = Some(s);
+                }
             }
         }
-        Ok(a)
+        // `new` rejects all-zero weights, so some model has a positive weight.
+        Ok(worst.unwrap_or_else(Stability::overflowed))
     }
 }

@@ -45,19 +45,16 @@
 //! `initial_step` 0.1; 226 with the current default (`bfgs_counts` example).
 //!
 //! ## Iteration 0
-//! The start is evaluated with its gradient; a non-stabilizing start (infinite cost and spectral
-//! abscissa `≥ −`[`MARGINAL_ABSCISSA`]) is [`H2Error::NotStabilizing`] (use
-//! [`crate::find_stabilizing_start`] first).
+//! The start is evaluated with its gradient; an infinite cost there is
+//! [`H2Error::InfiniteStartCost`]. [`bfgs`] is the bare loop; front ends call the driver
+//! [`crate::optimize`], which checks the start's stability (and can search a stabilizing one),
+//! lifts `θ²` parameters off zero and restarts after a stall.
 
 use crate::evaluator::Objective;
+use crate::start::StabilizingStart;
 use crate::{H2Error, Result};
 use nalgebra::DMatrix;
 use std::time::{Duration, Instant};
-
-/// A start whose cost is infinite and whose spectral abscissa is above `−√ε ≈ −1.5e-8` (1/s)
-/// is reported as [`H2Error::NotStabilizing`] (marginal: eigenvalues on the imaginary axis up to
-/// rounding) rather than as an unsupported plant.
-pub const MARGINAL_ABSCISSA: f64 = 1.4901161193847656e-8;
 
 /// How the optimization variables are scaled: `θ_i = s_i ξ_i`.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,6 +116,14 @@ pub struct Settings {
     /// [`Outcome::inverse_hessian`] of a neighbouring problem in a sweep. Default `None`
     /// (identity in the scaled variables, rescaled after the first step).
     pub initial_inverse_hessian: Option<DMatrix<f64>>,
+    /// Driver ([`crate::optimize`]): search a stabilizing start ([`crate::find_stabilizing_start`])
+    /// when the given one is not stable, instead of failing with [`H2Error::NotStabilizing`].
+    /// Default `false`. Ignored by the bare [`bfgs`].
+    pub find_stabilizing_start: bool,
+    /// Driver ([`crate::optimize`]): BFGS restarts after a stall (step or line-search failure
+    /// short of a stationary point), within the same budgets. Default 2. Ignored by the bare
+    /// [`bfgs`].
+    pub max_restarts: usize,
 }
 
 impl Default for Settings {
@@ -138,6 +143,8 @@ impl Default for Settings {
             wolfe_c2: 0.9,
             record_history: true,
             initial_inverse_hessian: None,
+            find_stabilizing_start: false,
+            max_restarts: 2,
         }
     }
 }
@@ -297,10 +304,6 @@ pub struct Outcome {
     /// Final parameters `θ`: the best point found (up to round-off: an approximate-Wolfe step
     /// may raise `J` by at most `1e-10 |J|`).
     pub theta: Vec<f64>,
-    /// Physical values at `θ` ([`crate::GainStructure::physical_values`]).
-    pub values: Vec<f64>,
-    /// The gain `F(θ)`.
-    pub gain: DMatrix<f64>,
     /// Objective `J(θ)`.
     pub cost: f64,
     /// `√J` (the H2 norm for a single plant).
@@ -309,7 +312,7 @@ pub struct Outcome {
     pub gradient: Vec<f64>,
     /// The scales `s_i` used (`θ_i = s_i ξ_i`).
     pub scales: Vec<f64>,
-    /// BFGS iterations performed.
+    /// BFGS iterations performed (over all restarts).
     pub iterations: usize,
     /// Cost evaluations (closed-loop factorizations).
     pub evaluations: usize,
@@ -319,12 +322,30 @@ pub struct Outcome {
     pub skipped_updates: usize,
     /// Why it stopped.
     pub termination: Termination,
-    /// Accepted iterates (empty when `record_history` is off).
+    /// Accepted iterates (empty when `record_history` is off); a restart appends its own,
+    /// numbered from 0 again.
     pub history: Vec<IterationInfo>,
+    /// BFGS restarts after a stall ([`crate::optimize`]; 0 for the bare [`bfgs`]). Their
+    /// iterations and evaluations are included above.
+    pub restarts: usize,
+    /// The start search's result when the driver had to search a stabilizing start.
+    pub start_search: Option<StabilizingStart>,
     /// The final BFGS inverse-Hessian approximation in the units of `θ` (`S H_ξ S` with
     /// `S = diag(scales)`); pass it as [`Settings::initial_inverse_hessian`] to warm-start a
     /// neighbouring problem.
     pub inverse_hessian: DMatrix<f64>,
+}
+
+impl Outcome {
+    /// Physical parameter values at the optimum, `θ` mapped through `structure`
+    /// ([`crate::GainStructure::physical_values`]).
+    pub fn values(&self, structure: &dyn crate::GainStructure) -> Vec<f64> {
+        structure.physical_values(&self.theta)
+    }
+    /// The gain `F(θ)` at the optimum for `structure`.
+    pub fn gain(&self, structure: &dyn crate::GainStructure) -> Result<DMatrix<f64>> {
+        structure.gain(&self.theta)
+    }
 }
 
 /// The default scales of [`Scaling::Start`]: `|θ0_i|`, and for zero entries the median of the
@@ -341,15 +362,6 @@ pub fn start_scales(theta0: &[f64]) -> Vec<f64> {
         .iter()
         .map(|t| if *t == 0.0 { fill } else { t.abs() })
         .collect()
-}
-
-/// Minimizes `objective` from the stabilizing start `theta0`. See [`optimize_with_observer`].
-pub fn optimize(
-    objective: &mut dyn Objective,
-    theta0: &[f64],
-    settings: &Settings,
-) -> Result<Outcome> {
-    optimize_with_observer(objective, theta0, settings, &mut |_| {})
 }
 
 /// State shared by the line search.
@@ -621,13 +633,15 @@ fn finish_weak(
     }
 }
 
-/// Minimizes `objective` by BFGS in scaled variables from the stabilizing start `theta0`,
-/// calling `observer` at the start and after every accepted iteration.
+/// The bare BFGS loop: minimizes `objective` in scaled variables from the start `theta0`
+/// (whose cost must be finite), calling `observer` at the start and after every accepted
+/// iteration. Front ends call the driver [`crate::optimize`] instead, which adds the start
+/// checks, the start search, the zero-start lift and the stall restarts.
 ///
-/// Errors (bad input only): wrong length or non-finite `theta0`, invalid settings, a start that
-/// does not stabilize the loop ([`H2Error::NotStabilizing`]), numerical breakdown. Running out
-/// of iterations, evaluations or time is an [`Outcome`] with the matching [`Termination`].
-pub fn optimize_with_observer(
+/// Errors (bad input only): wrong length or non-finite `theta0`, invalid settings, an infinite
+/// cost at the start ([`H2Error::InfiniteStartCost`]), numerical breakdown. Running out of
+/// iterations, evaluations or time is an [`Outcome`] with the matching [`Termination`].
+pub fn bfgs(
     objective: &mut dyn Objective,
     theta0: &[f64],
     settings: &Settings,
@@ -639,8 +653,12 @@ pub fn optimize_with_observer(
         return Err(H2Error::EmptyStructure);
     }
     settings.validate(n)?;
-    // Length and finiteness of θ0 (names the parameter).
-    objective.structure().gain(theta0)?;
+    if theta0.len() != n {
+        return Err(H2Error::ParameterCount {
+            expected: n,
+            got: theta0.len(),
+        });
+    }
     let scales: Vec<f64> = match &settings.scaling {
         Scaling::Start => start_scales(theta0),
         Scaling::Unit => vec![1.0; n],
@@ -648,18 +666,18 @@ pub fn optimize_with_observer(
     };
     let mut xi: Vec<f64> = theta0.iter().zip(&scales).map(|(t, s)| t / s).collect();
     let mut g_theta = vec![0.0; n];
+    // The objective validates θ0 first (an Evaluator names the parameter); this catches
+    // objectives that do not.
     let mut f = objective.cost_and_gradient(theta0, &mut g_theta)?;
+    if let Some(index) = theta0.iter().position(|v| !v.is_finite()) {
+        return Err(H2Error::NonFiniteParameter {
+            index,
+            name: format!("theta[{index}]"),
+            value: theta0[index],
+        });
+    }
     if !f.is_finite() {
-        let abscissa = objective.spectral_abscissa(theta0)?;
-        // An abscissa of −1e-17 is a marginal loop that rounding put on the stable side (e.g.
-        // an undamped oscillator): not a usable start either.
-        if abscissa >= -MARGINAL_ABSCISSA {
-            return Err(H2Error::NotStabilizing { abscissa });
-        }
-        return Err(H2Error::UnsupportedPlant(format!(
-            "the cost is infinite at the start although the closed loop is stable (spectral \
-             abscissa {abscissa:e}): D11 + D12 F D21 ≠ 0 or the loop is numerically marginal"
-        )));
+        return Err(H2Error::InfiniteStartCost);
     }
     let mut ctx = Ctx {
         obj: objective,
@@ -873,10 +891,7 @@ pub fn optimize_with_observer(
             h[(i, j)] *= ctx.scales[i] * ctx.scales[j];
         }
     }
-    let structure = ctx.obj.structure();
     Ok(Outcome {
-        values: structure.physical_values(&theta),
-        gain: structure.gain(&theta)?,
         cost: f,
         h2_norm: f.sqrt(),
         gradient: g_theta,
@@ -889,5 +904,7 @@ pub fn optimize_with_observer(
         history,
         inverse_hessian: h,
         theta,
+        restarts: 0,
+        start_search: None,
     })
 }

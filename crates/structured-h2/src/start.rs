@@ -2,7 +2,7 @@
 //! derivative-free Nelder–Mead simplex (the abscissa is not differentiable where eigenvalues
 //! cross), stopping as soon as `α(θ) ≤ target`.
 
-use crate::evaluator::Objective;
+use crate::stability::ClosedLoopStability;
 use crate::{H2Error, Result};
 
 /// Options of [`find_stabilizing_start`].
@@ -38,14 +38,15 @@ pub struct StabilizingStart {
     pub evaluations: usize,
 }
 
-/// Finds `θ` with `max Re λ(A + B2 F(θ) C2) ≤ options.target`, starting from `theta0`, by
+/// Finds `θ` with `max Re λ(A + B2 F(θ) C2) ≤ options.target` (and stable by the workspace's
+/// rule, [`crate::stability`]), starting from `theta0`, by
 /// Nelder–Mead on the spectral abscissa (restarted around the best point when the simplex
 /// collapses). Returns `theta0` itself if it already qualifies. For a [`crate::MultiModel`] the
 /// abscissa is the maximum over its models.
 ///
 /// Errors: invalid `theta0` or options, [`H2Error::NoStabilizingStart`] when the cap is reached.
 pub fn find_stabilizing_start(
-    objective: &mut dyn Objective,
+    objective: &mut dyn ClosedLoopStability,
     theta0: &[f64],
     options: &StartSearch,
 ) -> Result<StabilizingStart> {
@@ -67,11 +68,10 @@ pub fn find_stabilizing_start(
             reason: "must be at least 1".into(),
         });
     }
-    let n = objective.n_params();
+    let n = theta0.len();
     if n == 0 {
         return Err(H2Error::EmptyStructure);
     }
-    objective.structure().gain(theta0)?;
     let mut evals = 0usize;
     // Stops the search at the first point that meets the target.
     macro_rules! found {
@@ -83,10 +83,19 @@ pub fn find_stabilizing_start(
             })
         };
     }
-    let eval = |obj: &mut dyn Objective, th: &[f64], evals: &mut usize| -> Result<f64> {
+    // The abscissa, except that a loop the stability rule rejects (abscissa within the
+    // numerical margin below 0) counts as 0: it never meets the (negative) target.
+    let eval = |obj: &mut dyn ClosedLoopStability, th: &[f64], evals: &mut usize| -> Result<f64> {
         *evals += 1;
-        let a = obj.spectral_abscissa(th)?;
-        Ok(if a.is_nan() { f64::INFINITY } else { a })
+        let s = obj.stability(th)?;
+        let a = s.abscissa;
+        Ok(if a.is_nan() {
+            f64::INFINITY
+        } else if s.is_stable() {
+            a
+        } else {
+            a.max(0.0)
+        })
     };
     let a0 = eval(objective, theta0, &mut evals)?;
     let mut best = (theta0.to_vec(), a0);

@@ -46,6 +46,14 @@ pub trait GainStructure: Send + Sync {
     fn physical_values(&self, theta: &[f64]) -> Vec<f64> {
         theta.to_vec()
     }
+
+    /// `true` when `θ_i = 0` is a stationary point of parameter `i`'s parameterization
+    /// (`g_i'(0) = 0`, e.g. `θ²`), so that a start at exactly 0 could never move; the driver
+    /// ([`crate::optimize`]) lifts such starts off zero. Default `false`.
+    fn zero_is_stationary(&self, i: usize) -> bool {
+        let _ = i;
+        false
+    }
 }
 
 /// How an optimization variable `θ_i` maps to the physical parameter value `g_i(θ_i)`.
@@ -263,6 +271,11 @@ impl GainStructure for LinearStructure {
                 f[(r, c)] += coef * g;
             }
         }
+    }
+    fn zero_is_stationary(&self, i: usize) -> bool {
+        self.params
+            .get(i)
+            .is_some_and(|p| p.transform == Transform::Square)
     }
     fn physical_values(&self, theta: &[f64]) -> Vec<f64> {
         self.values(theta)

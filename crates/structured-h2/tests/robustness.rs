@@ -5,7 +5,7 @@
 use lti_core::nalgebra::dmatrix;
 use lti_core::GeneralizedPlant;
 use structured_h2::{
-    find_stabilizing_start, optimize, Evaluator, GainStructure, H2Error, LinearStructure,
+    bfgs, find_stabilizing_start, optimize, Evaluator, GainStructure, H2Error, LinearStructure,
     Objective, Scaling, Settings, StartSearch, Termination, Transform,
 };
 
@@ -39,8 +39,8 @@ struct DoubleWell {
 }
 
 impl Objective for DoubleWell {
-    fn structure(&self) -> &dyn GainStructure {
-        &self.s
+    fn n_params(&self) -> usize {
+        self.s.n_params()
     }
     fn cost(&mut self, t: &[f64]) -> structured_h2::Result<f64> {
         self.costs += 1;
@@ -51,9 +51,6 @@ impl Objective for DoubleWell {
         let x = t[0];
         g[0] = x.powi(3) - x;
         Ok(1.0 + x.powi(4) / 4.0 - x * x / 2.0)
-    }
-    fn spectral_abscissa(&mut self, _t: &[f64]) -> structured_h2::Result<f64> {
-        Ok(-1.0)
     }
 }
 
@@ -66,7 +63,7 @@ fn curvature_safeguard_skips_updates_in_concave_regions() {
     st.scaling = Scaling::Unit;
     st.initial_step = 0.01;
     st.max_line_search_evaluations = 2;
-    let out = optimize(&mut obj, &[0.02], &st).unwrap();
+    let out = bfgs(&mut obj, &[0.02], &st, &mut |_| {}).unwrap();
     assert!(out.skipped_updates >= 1, "no update skipped: {out:?}");
     // Still ends at the minimum x = 1 (J = 3/4), monotonically.
     assert!(
@@ -92,23 +89,47 @@ fn curvature_safeguard_skips_updates_in_concave_regions() {
 }
 
 /// An undamped quarter car (c = 0) is marginally stable (eigenvalues on the imaginary axis):
-/// the optimizer refuses the start with `NotStabilizing`; zero spring and damper likewise.
+/// its cost is `+∞` and the bare BFGS loop refuses the start. The driver lifts `θ²` parameters
+/// that start at exactly 0 (a stationary point of the parameterization) and then converges to
+/// the optimum it reaches from the nominal start; a clearly unstable start (negative damper,
+/// free transform) is `NotStabilizing`, naming the start search.
 #[test]
 fn marginal_and_unstable_starts_are_not_stabilizing() {
     let plant = quarter_car();
     let s = spring_damper(Transform::Square);
     let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let reference = optimize(
+        &mut ev,
+        &s.theta_from_values(&[2.0e4, 1.5e3]).unwrap(),
+        &Settings::default(),
+    )
+    .unwrap();
     for values in [[2.0e4, 0.0], [0.0, 0.0], [0.0, 1.5e3]] {
         let theta = s.theta_from_values(&values).unwrap();
         let j = ev.cost(&theta).unwrap();
         assert_eq!(j, f64::INFINITY, "{values:?}");
-        match optimize(&mut ev, &theta, &Settings::default()) {
-            Err(H2Error::NotStabilizing { abscissa }) => {
-                assert!(abscissa.abs() < 1e-6, "{values:?}: abscissa {abscissa:e}")
-            }
-            other => panic!("{values:?}: expected NotStabilizing, got {other:?}"),
+        let stability = ev.stability(&theta).unwrap();
+        assert!(!stability.is_stable(), "{values:?}: {stability:?}");
+        assert!(stability.abscissa.abs() < 1e-6, "{values:?}: {stability:?}");
+        match bfgs(&mut ev, &theta, &Settings::default(), &mut |_| {}) {
+            Err(H2Error::InfiniteStartCost) => {}
+            other => panic!("{values:?}: expected InfiniteStartCost, got {other:?}"),
         }
     }
+    // The driver's lift: a zero damper starts at 1e-3 of its scale, then BFGS turns it on.
+    let out = optimize(
+        &mut ev,
+        &s.theta_from_values(&[2.0e4, 0.0]).unwrap(),
+        &Settings::default(),
+    )
+    .unwrap();
+    assert!(out.termination.is_converged(), "{:?}", out.termination);
+    assert!(
+        (out.cost - reference.cost).abs() <= 1e-8 * reference.cost,
+        "J = {} vs {}",
+        out.cost,
+        reference.cost
+    );
     // A destabilizing (negative) damper with the free transform: clearly unstable.
     let sf = spring_damper(Transform::Free);
     let mut ev = Evaluator::new(&plant, &sf).unwrap();

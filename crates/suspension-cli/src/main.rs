@@ -82,6 +82,10 @@ enum Command {
         /// Use the paper's stopping rule (every |dJ/dθ| < 1e-4) instead of the tight default.
         #[arg(long)]
         paper_stop: bool,
+        /// If the start does not stabilize the loop, search one that does (minimizing the
+        /// spectral abscissa) instead of failing.
+        #[arg(long)]
+        find_stabilizing: bool,
         /// Write the result as JSON (`-` for standard output).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
@@ -232,13 +236,15 @@ fn run(cli: Cli) -> Result<()> {
             structure,
             evaluate,
             paper_stop,
+            find_stabilizing,
             json,
         } => {
-            let settings = if paper_stop {
+            let mut settings = if paper_stop {
                 structured_h2::Settings::paper()
             } else {
                 structured_h2::Settings::default()
             };
+            settings.find_stabilizing_start = find_stabilizing;
             let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings)?;
             if !is_stdout(&json) {
                 print!("{table}");

@@ -251,7 +251,9 @@ pub fn parse_structure(
     Ok((s, theta))
 }
 
-/// Runs the subcommand; returns the text table and the JSON document.
+/// Runs the subcommand with the library driver ([`structured_h2::optimize`]: the same start
+/// check or search, zero-start lift and stall restarts as `suspension optimize`); returns the
+/// text table and the JSON document.
 pub fn run(
     plant_path: &Path,
     structure: &str,
@@ -270,14 +272,21 @@ pub fn run(
              (make the plant strictly proper from w to z, e.g. D11 = 0 and D12 F D21 = 0)"
         );
     }
-    let mut ev = Evaluator::new(&plant, s).map_err(|e| anyhow!("{plant_file}: {e}"))?;
+    let mut ev = Evaluator::new(&plant, s).with_context(|| plant_file.clone())?;
     let outcome = if evaluate_only {
         None
     } else {
-        Some(structured_h2::optimize(&mut ev, &theta0, settings).map_err(|e| anyhow!("{e}"))?)
+        match structured_h2::optimize(&mut ev, &theta0, settings) {
+            Err(structured_h2::H2Error::NotStabilizing { abscissa }) => bail!(
+                "{plant_file}: the start does not stabilize the closed loop (spectral abscissa \
+                 {abscissa:.3e} is not safely below 0); change the start or pass \
+                 --find-stabilizing"
+            ),
+            other => Some(other?),
+        }
     };
     let theta = outcome.as_ref().map_or(theta0.clone(), |o| o.theta.clone());
-    let rep = ev.report(&theta).map_err(|e| anyhow!("{e}"))?;
+    let rep = ev.report(&theta)?;
     let names: Vec<String> = (0..s.n_params()).map(|i| s.param_name(i)).collect();
     let znames: Vec<String> = match &pf.cost_names {
         Some(n) if n.len() == plant.n_costs() => n.clone(),
@@ -301,8 +310,16 @@ pub fn run(
     if let Some(o) = &outcome {
         let _ = writeln!(
             t,
-            "Optimizer: {:?} after {} iterations, {} evaluations",
-            o.termination, o.iterations, o.evaluations
+            "Optimizer: {:?} after {} iterations, {} evaluations, {} restarts{}",
+            o.termination,
+            o.iterations,
+            o.evaluations,
+            o.restarts,
+            if o.start_search.is_some() {
+                " (stabilizing start searched)"
+            } else {
+                ""
+            }
         );
     }
     let start_vals = s.physical_values(&theta0);
@@ -346,6 +363,8 @@ pub fn run(
         doc["evaluations"] = json!(o.evaluations);
         doc["termination"] = json!(format!("{:?}", o.termination));
         doc["converged"] = json!(o.termination.is_converged());
+        doc["restarts"] = json!(o.restarts);
+        doc["start_searched"] = json!(o.start_search.is_some());
     }
     Ok((t, doc))
 }

@@ -6,11 +6,11 @@ use anyhow::{anyhow, bail, Context, Result};
 use nalgebra::DMatrix;
 use shaping_filters::RoadClass;
 use structured_h2::{
-    Evaluator, FullStaticOutputFeedback, GainStructure, LinearStructure, MultiModel, Objective,
+    Evaluator, FullStaticOutputFeedback, GainStructure, H2Error, LinearStructure, MultiModel,
     Outcome, Settings, Transform,
 };
 use vehicle_models::{
-    build_plant, passive_structure, report, PlantSpec, Report, RoadSpec, Symmetry,
+    build_plant, passive_structure, report_at, PlantSpec, Report, RoadSpec, Symmetry,
     VehicleDescription, VehiclePlant,
 };
 
@@ -69,10 +69,8 @@ pub struct Problem {
     pub units: Vec<String>,
     /// Start `θ`.
     pub theta0: Vec<f64>,
-    /// Optimizer settings.
+    /// Optimizer settings (including the driver's start search and restarts).
     pub settings: Settings,
-    /// Search for a stabilizing start when the given one is not.
-    pub find_stabilizing: bool,
 }
 
 /// A design evaluated (and possibly optimized) on a problem's points.
@@ -92,11 +90,9 @@ pub struct Design {
     pub cost: f64,
     /// Reports per operating point.
     pub reports: Vec<Report>,
-    /// The optimizer's outcome, when optimized.
+    /// The optimizer's outcome, when optimized (its `restarts` counts the driver's BFGS
+    /// restarts after a stall).
     pub outcome: Option<Outcome>,
-    /// BFGS restarts after a stall (step or line-search failure), at most 2; their
-    /// iterations and evaluations are included in `outcome`.
-    pub restarts: usize,
 }
 
 /// Parses a road class name (`"B"` or `"b"`).
@@ -194,8 +190,9 @@ impl Problem {
                 .map_err(|e| anyhow!("{src}: {e:#}"))?;
         let mut settings = settings(loaded).map_err(|e| anyhow!("{src}: {e:#}"))?;
         if let Some(sc) = scales {
-            settings.scaling = structured_h2::optimizer::Scaling::Custom(sc);
+            settings.scaling = structured_h2::Scaling::Custom(sc);
         }
+        settings.find_stabilizing_start = cfg.start.find_stabilizing;
         Ok(Problem {
             source: src,
             vehicle,
@@ -206,7 +203,6 @@ impl Problem {
             units,
             theta0,
             settings,
-            find_stabilizing: cfg.start.find_stabilizing,
         })
     }
 
@@ -252,20 +248,20 @@ impl Problem {
         s.theta_from_gain(&f).map_err(|e| anyhow!("{e}"))
     }
 
-    /// Evaluates `θ` on every point.
+    /// Evaluates `θ` on every point (through the optimizer's own evaluator: one cost route and
+    /// one stability rule for tables and optimization).
     pub fn evaluate(&self, name: &str, theta: &[f64]) -> Result<Design> {
-        let gain = self
-            .structure
-            .as_dyn()
-            .gain(theta)
-            .map_err(|e| anyhow!("{e}"))?;
-        let values = self.structure.as_dyn().physical_values(theta);
+        let s = self.structure.as_dyn();
+        let gain = s.gain(theta)?;
+        let values = s.physical_values(theta);
         let mut reports = Vec::new();
         let mut cost = 0.0;
         for p in &self.points {
-            let r = report(&p.plant, &gain)
-                .map_err(|e| anyhow!("design `{name}` at {} m/s: {e}", p.speed))?;
-            cost += p.weight * r.h2_norm * r.h2_norm;
+            let r = Evaluator::new(&p.plant.plant, s)
+                .map_err(vehicle_models::VehicleError::from)
+                .and_then(|mut ev| report_at(&p.plant, &mut ev, theta))
+                .with_context(|| format!("design `{name}` at {} m/s", p.speed))?;
+            cost += p.weight * r.cost;
             reports.push(r);
         }
         Ok(Design {
@@ -277,11 +273,11 @@ impl Problem {
             cost,
             reports,
             outcome: None,
-            restarts: 0,
         })
     }
 
-    /// Optimizes from `theta0` (checked for stability; optionally searched).
+    /// Optimizes from `theta0` with the library driver ([`structured_h2::optimize`]: start check
+    /// or search, zero-start lift, stall restarts), on one point or all of them.
     pub fn optimize(
         &self,
         name: &str,
@@ -294,119 +290,30 @@ impl Problem {
             .iter()
             .map(|p| (&p.plant.plant, p.weight))
             .collect();
-        let (outcome, restarts) = if models.len() == 1 {
-            let mut ev = Evaluator::new(models[0].0, s).map_err(|e| anyhow!("{e}"))?;
-            self.run(&mut ev, theta0, observer)?
+        let run = if models.len() == 1 {
+            let mut ev = Evaluator::new(models[0].0, s)?;
+            structured_h2::optimize_with_observer(&mut ev, theta0, &self.settings, observer)
         } else {
-            let mut mm = MultiModel::new(&models, s).map_err(|e| anyhow!("{e}"))?;
-            self.run(&mut mm, theta0, observer)?
+            let mut mm = MultiModel::new(&models, s)?;
+            structured_h2::optimize_with_observer(&mut mm, theta0, &self.settings, observer)
+        };
+        let outcome = match run {
+            Err(H2Error::NotStabilizing { abscissa }) => bail!(
+                "{}: the start point does not stabilize the closed loop (spectral abscissa \
+                 {abscissa:.3e} is not safely below 0); change [start] or set \
+                 `start.find_stabilizing = true`",
+                self.source
+            ),
+            Err(e @ H2Error::NoStabilizingStart { .. }) => {
+                return Err(anyhow::Error::new(e).context("searching a stabilizing start"))
+            }
+            other => other?,
         };
         let mut d = self.evaluate(name, &outcome.theta)?;
         d.outcome = Some(outcome);
-        d.restarts = restarts;
         Ok(d)
     }
-
-    fn run(
-        &self,
-        obj: &mut dyn Objective,
-        theta0: &[f64],
-        observer: &mut dyn FnMut(&structured_h2::IterationInfo),
-    ) -> Result<(Outcome, usize)> {
-        let started = std::time::Instant::now();
-        let mut start = theta0.to_vec();
-        let mut settings = self.settings.clone();
-        // θ² parameters starting at exactly 0 sit on a stationary point of the parameterization
-        // (∂J/∂θ = 2θ ∂J/∂k = 0): BFGS could never move them (a full car started with zero
-        // dampers stays undamped). Start them at 1e-3 of the median nonzero |θ| (value 1e-6 of
-        // its square) with the median as their scale.
-        if let Structure::Linear(s) = &self.structure {
-            let zeros: Vec<usize> = (0..start.len())
-                .filter(|&i| start[i] == 0.0 && s.parameters()[i].transform == Transform::Square)
-                .collect();
-            if !zeros.is_empty() {
-                let scales = match &settings.scaling {
-                    structured_h2::optimizer::Scaling::Custom(sc) => sc.clone(),
-                    _ => structured_h2::optimizer::start_scales(&start),
-                };
-                for &i in &zeros {
-                    start[i] = 1e-3 * scales[i];
-                }
-                settings.scaling = structured_h2::optimizer::Scaling::Custom(scales);
-            }
-        }
-        let abscissa = obj.spectral_abscissa(&start).map_err(|e| anyhow!("{e}"))?;
-        // Marginal loops (eigenvalues on the axis up to rounding) count as not stabilizing.
-        if abscissa >= -structured_h2::optimizer::MARGINAL_ABSCISSA {
-            if !self.find_stabilizing {
-                bail!(
-                    "{}: the start point does not stabilize the closed loop (spectral abscissa {abscissa:.3e} >= 0); \
-                     change [start] or set `start.find_stabilizing = true`",
-                    self.source
-                );
-            }
-            // Ask for a well-damped start first (abscissa ≤ −1 1/s): from a barely stable one
-            // (the default target −1e-3) BFGS can slide to the stability boundary k → 0 and
-            // stop there (crates/structured-h2/tests/robustness.rs); fall back to the default.
-            let mut demanding = structured_h2::StartSearch::default();
-            demanding.target = -1.0;
-            let found = structured_h2::find_stabilizing_start(obj, &start, &demanding)
-                .or_else(|_| {
-                    structured_h2::find_stabilizing_start(
-                        obj,
-                        &start,
-                        &structured_h2::StartSearch::default(),
-                    )
-                })
-                .map_err(|e| anyhow!("searching a stabilizing start: {e}"))?;
-            start = found.theta;
-        }
-        let mut out = structured_h2::optimize_with_observer(obj, &start, &settings, observer)
-            .map_err(|e| anyhow!("{e}"))?;
-        // A stall (step or line search failing) short of a stationary point is typically stale
-        // BFGS curvature in badly matched units, e.g. after a start from zero whose scales are
-        // 1 while the optimum has springs of 1e4: restart from where it stopped, rescaled to
-        // that point, with a fresh inverse Hessian, at most twice, within the original budget.
-        let mut restarts = 0;
-        for _ in 0..MAX_RESTARTS {
-            use structured_h2::optimizer::Termination;
-            if !matches!(
-                out.termination,
-                Termination::StepTolerance | Termination::LineSearchFailed
-            ) || out.iterations >= settings.max_iterations
-                || out.evaluations >= settings.max_evaluations
-            {
-                break;
-            }
-            let mut again = settings.clone();
-            again.scaling = structured_h2::optimizer::Scaling::Custom(
-                structured_h2::optimizer::start_scales(&out.theta),
-            );
-            again.initial_inverse_hessian = None;
-            again.max_iterations = settings.max_iterations - out.iterations;
-            again.max_evaluations = settings.max_evaluations - out.evaluations;
-            again.time_limit = settings
-                .time_limit
-                .map(|t| t.saturating_sub(started.elapsed()));
-            let next = structured_h2::optimize_with_observer(obj, &out.theta, &again, observer)
-                .map_err(|e| anyhow!("{e}"))?;
-            // (The restart accepts only descent steps: its end point is at least as good.)
-            let first = std::mem::replace(&mut out, next);
-            out.iterations += first.iterations;
-            out.evaluations += first.evaluations;
-            out.gradient_evaluations += first.gradient_evaluations;
-            out.skipped_updates += first.skipped_updates;
-            let mut history = first.history;
-            history.append(&mut out.history);
-            out.history = history;
-            restarts += 1;
-        }
-        Ok((out, restarts))
-    }
 }
-
-/// BFGS restarts after a stall (see `Problem::run`).
-const MAX_RESTARTS: usize = 2;
 
 fn plant_at(
     vehicle: &VehicleDescription,

@@ -156,7 +156,7 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
         doc["evaluations"] = json!(o.evaluations);
         doc["termination"] = json!(format!("{:?}", o.termination));
         doc["converged"] = json!(o.termination.is_converged());
-        doc["restarts"] = json!(d.restarts);
+        doc["restarts"] = json!(o.restarts);
         let g: Map<String, Value> = d
             .names
             .iter()

@@ -15,7 +15,7 @@ fn optimum(text: &str) -> (Vec<f64>, f64) {
     let o = d.outcome.as_ref().unwrap();
     println!(
         "{text:?}: {:?} after {} iterations ({} restarts): {:?}, J = {}",
-        o.termination, o.iterations, d.restarts, d.values, d.cost
+        o.termination, o.iterations, o.restarts, d.values, d.cost
     );
     assert!(o.termination.is_converged(), "{:?}", o.termination);
     (d.values.clone(), d.cost)
@@ -65,7 +65,7 @@ fn stalled_runs_are_restarted_at_most_twice() {
     let l = parse("", "start.toml").unwrap();
     let mut p = Problem::from_config(&l).unwrap();
     let plain = p.optimize("opt", &p.theta0, &mut |_| {}).unwrap();
-    assert_eq!(plain.restarts, 0);
+    assert_eq!(plain.outcome.as_ref().unwrap().restarts, 0);
 
     // A coarse step tolerance stops BFGS long before the optimum.
     p.settings.step_tolerance = 0.3;
@@ -76,14 +76,14 @@ fn stalled_runs_are_restarted_at_most_twice() {
     let o = d.outcome.as_ref().unwrap();
     println!(
         "restarts {}, {:?} after {} iterations, J = {} (optimum {})",
-        d.restarts, o.termination, o.iterations, d.cost, plain.cost
+        o.restarts, o.termination, o.iterations, d.cost, plain.cost
     );
-    assert!((1..=2).contains(&d.restarts), "{} restarts", d.restarts);
+    assert!((1..=2).contains(&o.restarts), "{} restarts", o.restarts);
     // Across the restarts the accepted costs never rise (beyond the approximate-Wolfe window).
     if let Some(k) = accepted.windows(2).position(|w| w[1] > w[0] * (1.0 + 1e-9)) {
         panic!("cost rose after accepted iterate {k}: {accepted:?}");
     }
     // The observer sees each run's start and every accepted iterate.
-    assert_eq!(accepted.len(), o.iterations + 1 + d.restarts);
+    assert_eq!(accepted.len(), o.iterations + 1 + o.restarts);
     assert!(d.cost >= plain.cost * (1.0 - 1e-12) && d.cost <= plain.cost * 1.01);
 }

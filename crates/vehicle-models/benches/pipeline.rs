@@ -100,7 +100,7 @@ fn benches(c: &mut Criterion) {
         let out = optimize(&mut ev, &theta0, &settings()).unwrap();
         eprintln!(
             "passive 30 m/s: {} iterations, {} evaluations, {} gradients, ‖H‖₂ = {:.6}, values {:?}",
-            out.iterations, out.evaluations, out.gradient_evaluations, out.h2_norm, out.values
+            out.iterations, out.evaluations, out.gradient_evaluations, out.h2_norm, out.values(&ps.structure)
         );
         eprintln!(
             "sweep (1 chunk): {} evaluations",

@@ -62,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                                 Evaluator::new(&vp.plant, &ps.structure).expect("evaluator");
                             let o = optimize(&mut ev, &theta, &s).expect("optimize");
                             let line = serde_json::json!({
-                                "speed": v, "h2_norm": o.h2_norm, "values": o.values,
+                                "speed": v, "h2_norm": o.h2_norm, "values": o.values(&ps.structure),
                                 "iterations": o.iterations, "evaluations": o.evaluations,
                                 "termination": format!("{:?}", o.termination),
                             });

@@ -104,7 +104,7 @@ pub use plant::{
     RoadSpec, VehiclePlant,
 };
 pub use presets::{preset, preset_list, PRESET_NAMES};
-pub use report::{closed_loop_h2, report, OutputRms, Report, ReportRow};
+pub use report::{closed_loop_h2, report, report_at, OutputRms, Report, ReportRow};
 pub use structure::{
     axle_label, passive_structure, passive_structure_default, PassiveStructure, Symmetry,
 };

@@ -1,11 +1,17 @@
 //! RMS report of a closed loop in physical units (the rows of Table 3).
+//!
+//! Every number here is aggregation over [`structured_h2::Evaluator::report`] and
+//! [`structured_h2::Evaluator::output_rms`]: the same closed loop → Schur → Lyapunov route and
+//! the same stability rule ([`structured_h2::stability`]) as the optimizer, so a design the
+//! optimizer treats as unstable (`J = +∞`) is [`VehicleError::Unstable`] here, and a design it
+//! accepts gets the cost it optimized.
 
 use crate::error::{Result, VehicleError};
 use crate::plant::{OutputKind, VehiclePlant};
 use crate::structure::axle_label;
-use lti_core::{RealSchur, StateSpace};
 use nalgebra::DMatrix;
 use serde::Serialize;
+use structured_h2::{Evaluator, FullStaticOutputFeedback};
 
 /// RMS of one physical output (SI units).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -37,6 +43,8 @@ pub struct ReportRow {
 /// H2 norm, RMS of every physical output, and the Table 3 rows.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// The cost `J = ‖H_zw‖₂²` (eq. 23), as the optimizer sees it.
+    pub cost: f64,
     /// Closed-loop H2 norm `√J` (eq. 19).
     pub h2_norm: f64,
     /// RMS of every physical output, SI.
@@ -67,42 +75,45 @@ fn axle_name(a: usize, n: usize) -> String {
     }
 }
 
-/// The closed loop `u = F y` of `plant` (eq. 16) as `(A_c, B_c, C_c)` and its controllability
-/// Gramian; errors with [`VehicleError::Unstable`] when the loop is not stable.
-fn closed_loop(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<(StateSpace, DMatrix<f64>)> {
-    let cl = plant.plant.close_static(f)?;
-    let schur = RealSchur::new(cl.a())?;
-    if !schur.is_stable() {
-        return Err(VehicleError::Unstable {
-            abscissa: schur.spectral_abscissa(),
-        });
-    }
-    let p = schur.solve_lyapunov(&(cl.b() * cl.b().transpose()))?;
-    Ok((cl, p))
+/// Evaluates the gain `f` (`nu x 2nu`) on `plant`: H2 norm (infinite when the closed loop has a
+/// direct feedthrough), RMS of every physical output and the Table 3 rows. A loop that is not
+/// stable by the workspace's rule is [`VehicleError::Unstable`].
+pub fn report(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<Report> {
+    let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
+    let s = FullStaticOutputFeedback::new(nu, ny);
+    let theta = s.theta_from_gain(f)?;
+    let mut ev = Evaluator::new(&plant.plant, &s)?;
+    report_at(plant, &mut ev, &theta)
 }
 
-/// Evaluates the gain `f` (`nu x 2nu`) on `plant`: H2 norm (infinite when the closed loop has a
-/// direct feedthrough), RMS of every physical output and the Table 3 rows. An unstable loop is
-/// [`VehicleError::Unstable`].
-pub fn report(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<Report> {
-    let (cl, p) = closed_loop(plant, f)?;
-    let h2 = if cl.d().iter().any(|&v| v != 0.0) {
-        f64::INFINITY
-    } else {
-        (cl.c() * &p * cl.c().transpose()).trace().max(0.0).sqrt()
-    };
-    let cpc = &plant.cp + &plant.dp * f * &plant.plant.c2;
-    let cov = &cpc * &p * cpc.transpose();
+/// The report of `plant` at the parameters `theta` of the evaluator's gain structure (`ev` must
+/// have been built on `plant.plant`): what [`report`] does for a gain, without forming `F`
+/// twice. Errors: [`VehicleError::Unstable`], a plant/evaluator mismatch
+/// ([`VehicleError::Structure`] from the dimension checks), bad `theta`.
+pub fn report_at(plant: &VehiclePlant, ev: &mut Evaluator<'_>, theta: &[f64]) -> Result<Report> {
+    let r = ev.report(theta)?;
+    if !r.stable {
+        return Err(VehicleError::Unstable {
+            abscissa: r.abscissa,
+        });
+    }
+    let rms = ev.output_rms(theta, &plant.cp, &plant.dp)?;
     let outputs: Vec<OutputRms> = plant
         .physical
         .iter()
-        .enumerate()
-        .map(|(i, o)| OutputRms {
+        .zip(rms)
+        .map(|(o, rms)| OutputRms {
             name: o.name.clone(),
             unit: o.unit,
-            rms: cov[(i, i)].max(0.0).sqrt(),
+            rms,
         })
         .collect();
+    Ok(aggregate(plant, r.cost, outputs))
+}
+
+/// The Table 3 rows from the cost and the physical outputs' RMS values.
+fn aggregate(plant: &VehiclePlant, cost: f64, outputs: Vec<OutputRms>) -> Report {
+    let h2 = cost.sqrt();
     let v = &plant.vehicle;
     let mut rows = vec![ReportRow {
         key: "h2_norm".into(),
@@ -195,16 +206,20 @@ pub fn report(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<Report> {
         _ => -1,
     };
     rows.sort_by_key(|r| order(&r.key));
-    Ok(Report {
+    Report {
+        cost,
         h2_norm: h2,
         outputs,
         rows,
-    })
+    }
 }
 
-/// Closed-loop H2 norm `√J` of `plant` with gain `f`; `+∞` when the loop is unstable or has a
-/// direct feedthrough.
+/// Closed-loop H2 norm `√J` of `plant` with gain `f`; `+∞` when the loop is not stable by the
+/// workspace's rule or has a direct feedthrough (the optimizer's cost, through its evaluator).
 pub fn closed_loop_h2(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<f64> {
-    let cl = plant.plant.close_static(f)?;
-    Ok(lti_core::h2_norm(&cl)?)
+    let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
+    let s = FullStaticOutputFeedback::new(nu, ny);
+    let theta = s.theta_from_gain(f)?;
+    let mut ev = Evaluator::new(&plant.plant, &s)?;
+    Ok(ev.cost(&theta)?.sqrt())
 }

@@ -10,9 +10,7 @@
 //! an [`Objective`] wrapper, so that what is counted is exactly what the optimizer calls).
 
 use allocation_counter::AllocationInfo;
-use structured_h2::{
-    optimize, Evaluator, FullStaticOutputFeedback, GainStructure, Objective, Settings,
-};
+use structured_h2::{bfgs, Evaluator, FullStaticOutputFeedback, Objective, Settings};
 use vehicle_models::{build_plant, passive_structure_default, preset, PlantSpec, Symmetry};
 use vehicle_models::{PassiveStructure, VehiclePlant};
 
@@ -116,17 +114,14 @@ impl Counting<'_> {
 }
 
 impl Objective for Counting<'_> {
-    fn structure(&self) -> &dyn GainStructure {
-        self.inner.gain_structure()
+    fn n_params(&self) -> usize {
+        self.inner.gain_structure().n_params()
     }
     fn cost(&mut self, theta: &[f64]) -> structured_h2::Result<f64> {
         self.count(|ev| ev.cost(theta))
     }
     fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> structured_h2::Result<f64> {
         self.count(|ev| ev.cost_and_gradient(theta, grad))
-    }
-    fn spectral_abscissa(&mut self, theta: &[f64]) -> structured_h2::Result<f64> {
-        self.count(|ev| ev.spectral_abscissa(theta))
     }
 }
 
@@ -139,7 +134,7 @@ fn the_optimizer_calls_the_allocation_free_path() {
         after_first: 0,
     };
     let theta = ps.nominal_theta().unwrap();
-    let out = optimize(&mut obj, &theta, &Settings::default()).unwrap();
+    let out = bfgs(&mut obj, &theta, &Settings::default(), &mut |_| {}).unwrap();
     assert!(out.termination.is_converged(), "{:?}", out.termination);
     assert!(obj.calls > 10, "{} objective calls", obj.calls);
     assert_eq!(

@@ -119,15 +119,16 @@ fn interval_bound_at_zero_and_optimum_on_a_bound() {
     let out = optimize(&mut ev, &theta0, &Settings::default()).unwrap();
     assert!(out.cost.is_finite() && out.cost > 0.0, "{out:?}");
     assert!(out.cost <= ev.cost(&theta0).unwrap());
-    for (v, (lo, hi)) in out.values.iter().zip(bounds) {
+    let values = out.values(&b);
+    for (v, (lo, hi)) in values.iter().zip(bounds) {
         assert!(*v >= lo && *v <= hi, "value {v} outside [{lo}, {hi}]");
     }
     // Both dampers end on (or within 0.1 % of) their upper bound.
     for i in [1, 3] {
         assert!(
-            out.values[i] >= 0.999 * 1800.0,
+            values[i] >= 0.999 * 1800.0,
             "damper {i} = {} not at the bound 1800 ({:?})",
-            out.values[i],
+            values[i],
             out.termination
         );
     }
@@ -162,15 +163,16 @@ fn optimum_pushed_towards_zero_stiffness_stays_finite() {
     let mut st = Settings::default();
     st.max_iterations = 200;
     let out = optimize(&mut ev, &theta0, &st).unwrap();
+    let values = out.values(&s);
     println!(
         "soft-spring optimum: {:?} after {} iterations ({:?})",
-        out.values, out.iterations, out.termination
+        values, out.iterations, out.termination
     );
     assert!(out.cost.is_finite() && out.cost >= 0.0 && out.cost <= j0);
-    assert!(out.values.iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert!(values.iter().all(|v| v.is_finite() && *v >= 0.0));
     assert!(ev.spectral_abscissa(&out.theta).unwrap() < 0.0);
     assert!(
-        out.values[0] < nominal[0] && out.values[2] < nominal[2],
+        values[0] < nominal[0] && values[2] < nominal[2],
         "springs softened"
     );
     assert!(out

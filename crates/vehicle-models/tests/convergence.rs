@@ -81,6 +81,7 @@ fn boundary_optimum_reports_an_accurate_cost() {
         out.cost,
         out.termination
     );
-    assert!(out.values[2] < 1.0, "kr = {} N/m", out.values[2]);
+    let values = out.values(&ps.structure);
+    assert!(values[2] < 1.0, "kr = {} N/m", values[2]);
     assert!(out.cost < ev.cost(&theta0).unwrap());
 }

@@ -139,7 +139,8 @@ fn d22_nonzero_is_unsupported_and_dc_nonzero_is_infinite() {
     assert_eq!(ev.cost(&[-0.5]).unwrap(), f64::INFINITY);
     assert!(ev.cost(&[0.0]).unwrap().is_finite());
     let e = optimize(&mut ev, &[-0.5], &Settings::default()).unwrap_err();
-    assert!(matches!(e, H2Error::UnsupportedPlant(_)), "{e:?}");
+    assert!(matches!(e, H2Error::InfiniteStartCost), "{e:?}");
+    assert!(e.to_string().contains("D11 + D12 F D21"), "{e}");
 }
 
 #[test]

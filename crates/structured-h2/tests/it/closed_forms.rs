@@ -212,13 +212,14 @@ proptest! {
         );
         prop_assert!((out.cost - jstar).abs() <= 1e-10 * jstar, "J {} vs {} ({:?}, {} it)", out.cost, jstar, out.termination, out.iterations);
         // The exact cost difference of the gain error, from an independent Lyapunov solve.
-        let d = &out.gain + &k;
-        let x_f = lti_core::solve_lyapunov(&(&a0 + &b20 * &out.gain), &(&b10 * b10.transpose()))
+        let gain = s.gain(&out.theta).unwrap();
+        let d = &gain + &k;
+        let x_f = lti_core::solve_lyapunov(&(&a0 + &b20 * &gain), &(&b10 * b10.transpose()))
             .unwrap();
         let dj = (d.transpose() * &rr * &d * &x_f).trace();
         prop_assert!(
             dj >= -1e-12 * jstar && dj <= 1e-9 * jstar,
-            "J(F) − J* = {dj:e} (J* = {jstar}): F {} vs −K {}", out.gain, -&k
+            "J(F) − J* = {dj:e} (J* = {jstar}): F {} vs −K {}", gain, -&k
         );
         // What that bound implies entry by entry.
         let lam = rr.clone().symmetric_eigenvalues().min() * x_f.clone().symmetric_eigenvalues().min();

@@ -7,8 +7,9 @@ use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::GeneralizedPlant;
 use std::time::Duration;
 use structured_h2::{
-    find_stabilizing_start, optimize, optimize_with_observer, Evaluator, FullStaticOutputFeedback,
-    GainStructure, LinearStructure, Objective, Settings, StartSearch, Termination, Transform,
+    find_stabilizing_start, optimize, optimize_with_observer, ClosedLoopStability, Evaluator,
+    FullStaticOutputFeedback, GainStructure, LinearStructure, Objective, Problem, Settings,
+    Stability, StartSearch, Termination, Transform,
 };
 
 /// Wraps an objective and counts the trial points where the cost was infinite.
@@ -20,8 +21,8 @@ struct CountInfinite<'a, 'b> {
 }
 
 impl Objective for CountInfinite<'_, '_> {
-    fn structure(&self) -> &dyn GainStructure {
-        self.inner.gain_structure()
+    fn n_params(&self) -> usize {
+        self.inner.gain_structure().n_params()
     }
     fn cost(&mut self, theta: &[f64]) -> structured_h2::Result<f64> {
         self.costs += 1;
@@ -35,8 +36,17 @@ impl Objective for CountInfinite<'_, '_> {
         self.gradients += 1;
         self.inner.cost_and_gradient(theta, g)
     }
-    fn spectral_abscissa(&mut self, theta: &[f64]) -> structured_h2::Result<f64> {
-        self.inner.spectral_abscissa(theta)
+}
+
+impl ClosedLoopStability for CountInfinite<'_, '_> {
+    fn stability(&mut self, theta: &[f64]) -> structured_h2::Result<Stability> {
+        self.inner.stability(theta)
+    }
+}
+
+impl Problem for CountInfinite<'_, '_> {
+    fn structure(&self) -> &dyn GainStructure {
+        self.inner.gain_structure()
     }
 }
 
@@ -82,7 +92,8 @@ fn quarter_car_converges_with_large_parameters() {
         .unwrap();
     assert_eq!(out.termination, Termination::GradientTolerance, "{out:#?}");
     assert!(out.cost < j0);
-    assert!(out.values.iter().all(|&v| v > 10.0), "{:?}", out.values);
+    let values = s.values(&out.theta);
+    assert!(values.iter().all(|&v| v > 10.0), "{values:?}");
     assert_eq!(calls, out.history.len());
     assert_eq!(out.history.len(), out.iterations + 1);
     for w in out.history.windows(2) {

@@ -1,0 +1,162 @@
+//! The library driver: the optimization policy every front end shares.
+//!
+//! [`optimize`] wraps the bare BFGS loop ([`crate::optimizer::bfgs`]) in the policy that makes it
+//! robust on suspension problems, so that the CLI's `optimize`, `sweep`, `paper` and `plant`
+//! commands, the library's users and the Python package get the same optimizer:
+//!
+//! 1. **Zero-start lift.** A parameter whose zero is a stationary point of its
+//!    parameterization ([`GainStructure::zero_is_stationary`], e.g. `k = θ²`) and that starts at
+//!    exactly 0 could never move (`∂J/∂θ = 2θ ∂J/∂k = 0`): a full car started with zero dampers
+//!    would stay undamped. Such parameters start at `1e-3` of their scale (value `1e-6` of its
+//!    square), and the scales of the start (before the lift) are kept.
+//! 2. **Start check and search.** The start must be stable by the workspace's one rule
+//!    ([`crate::stability`]); otherwise the result is [`H2Error::NotStabilizing`], or, with
+//!    [`Settings::find_stabilizing_start`], a Nelder–Mead search on the spectral abscissa
+//!    ([`find_stabilizing_start`]) for a well-damped start (abscissa ≤ −1 1/s: from a barely
+//!    stable start BFGS can slide to the stability boundary `k → 0` and stop there), falling
+//!    back to the search's default target (−1e-3 1/s).
+//! 3. **Stall restarts.** A stall short of a stationary point ([`Termination::StepTolerance`]
+//!    or [`Termination::LineSearchFailed`]) is typically stale BFGS curvature in badly matched
+//!    units, e.g. after a start from zero whose scales are 1 while the optimum has springs of
+//!    1e4: the run restarts from where it stopped, rescaled to that point, with a fresh inverse
+//!    Hessian, at most [`Settings::max_restarts`] times, within the original budgets
+//!    (iterations, evaluations, time). Counts and history are merged into one [`Outcome`].
+
+use crate::evaluator::{Evaluator, Objective};
+use crate::multi::MultiModel;
+use crate::optimizer::{
+    bfgs, start_scales, IterationInfo, Outcome, Scaling, Settings, Termination,
+};
+use crate::stability::ClosedLoopStability;
+use crate::start::{find_stabilizing_start, StartSearch};
+use crate::structure::GainStructure;
+use crate::{H2Error, Result};
+use std::time::Instant;
+
+/// What the driver needs of a problem: the cost and gradient (BFGS), the closed loop's
+/// stability (start check and search) and the gain structure (zero-start lift). Implemented by
+/// [`Evaluator`] and [`MultiModel`].
+pub trait Problem: Objective + ClosedLoopStability {
+    /// The gain structure the parameters belong to.
+    fn structure(&self) -> &dyn GainStructure;
+}
+
+impl Problem for Evaluator<'_> {
+    fn structure(&self) -> &dyn GainStructure {
+        self.gain_structure()
+    }
+}
+
+impl Problem for MultiModel<'_> {
+    fn structure(&self) -> &dyn GainStructure {
+        self.gain_structure()
+    }
+}
+
+/// Minimizes `problem` from `theta0` with the driver's policy (module docs). See
+/// [`optimize_with_observer`].
+pub fn optimize(problem: &mut dyn Problem, theta0: &[f64], settings: &Settings) -> Result<Outcome> {
+    optimize_with_observer(problem, theta0, settings, &mut |_| {})
+}
+
+/// Minimizes `problem` from `theta0` with the driver's policy (module docs), calling `observer`
+/// at every accepted iterate of every BFGS run.
+///
+/// Errors: invalid settings, wrong length or non-finite `theta0`, a start that is not stable
+/// ([`H2Error::NotStabilizing`], unless `settings.find_stabilizing_start`), a failed search
+/// ([`H2Error::NoStabilizingStart`]), an infinite cost at a stable start
+/// ([`H2Error::InfiniteStartCost`]: a white-noise feedthrough), numerical breakdown.
+/// Non-convergence is an [`Outcome`] with its [`Termination`].
+pub fn optimize_with_observer(
+    problem: &mut dyn Problem,
+    theta0: &[f64],
+    settings: &Settings,
+    observer: &mut dyn FnMut(&IterationInfo),
+) -> Result<Outcome> {
+    let started = Instant::now();
+    let n = problem.n_params();
+    if n == 0 {
+        return Err(H2Error::EmptyStructure);
+    }
+    settings.validate(n)?;
+    if theta0.len() != n {
+        return Err(H2Error::ParameterCount {
+            expected: n,
+            got: theta0.len(),
+        });
+    }
+    let mut start = theta0.to_vec();
+    let mut settings = settings.clone();
+    // 1. Zero-start lift.
+    let zeros: Vec<usize> = {
+        let s = problem.structure();
+        (0..n)
+            .filter(|&i| start[i] == 0.0 && s.zero_is_stationary(i))
+            .collect()
+    };
+    if !zeros.is_empty() {
+        let scales = match &settings.scaling {
+            Scaling::Custom(sc) => sc.clone(),
+            _ => start_scales(&start),
+        };
+        for &i in &zeros {
+            start[i] = 1e-3 * scales[i];
+        }
+        settings.scaling = Scaling::Custom(scales);
+    }
+    // 2. Start check and search.
+    let stability = problem.stability(&start)?;
+    let mut start_search = None;
+    if !stability.is_stable() {
+        if !settings.find_stabilizing_start {
+            return Err(H2Error::NotStabilizing {
+                abscissa: stability.abscissa,
+            });
+        }
+        let demanding = StartSearch {
+            target: -1.0,
+            ..StartSearch::default()
+        };
+        let found = find_stabilizing_start(problem, &start, &demanding)
+            .or_else(|_| find_stabilizing_start(problem, &start, &StartSearch::default()))?;
+        start.clone_from(&found.theta);
+        start_search = Some(found);
+    }
+    // 3. BFGS with stall restarts.
+    let mut out = bfgs(problem, &start, &settings, observer)?;
+    for _ in 0..settings.max_restarts {
+        if !matches!(
+            out.termination,
+            Termination::StepTolerance | Termination::LineSearchFailed
+        ) || out.iterations >= settings.max_iterations
+            || out.evaluations >= settings.max_evaluations
+        {
+            break;
+        }
+        let mut again = settings.clone();
+        again.scaling = Scaling::Custom(start_scales(&out.theta));
+        again.initial_inverse_hessian = None;
+        again.max_iterations = settings.max_iterations - out.iterations;
+        again.max_evaluations = settings.max_evaluations - out.evaluations;
+        again.time_limit = settings
+            .time_limit
+            .map(|t| t.saturating_sub(started.elapsed()));
+        if again.time_limit.is_some_and(|t| t.is_zero()) {
+            out.termination = Termination::TimeLimit;
+            break;
+        }
+        let next = bfgs(problem, &out.theta, &again, observer)?;
+        // The restart accepts only descent steps: its end point is at least as good.
+        let first = std::mem::replace(&mut out, next);
+        out.iterations += first.iterations;
+        out.evaluations += first.evaluations;
+        out.gradient_evaluations += first.gradient_evaluations;
+        out.skipped_updates += first.skipped_updates;
+        out.restarts = first.restarts + 1;
+        let mut history = first.history;
+        history.append(&mut out.history);
+        out.history = history;
+    }
+    out.start_search = start_search;
+    Ok(out)
+}
