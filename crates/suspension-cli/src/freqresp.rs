@@ -198,14 +198,16 @@ pub fn run(args: &Args) -> Result<()> {
     // mags[design][output][input][freq]
     let mut mags: Vec<Vec<Vec<Vec<f64>>>> = Vec::new();
     for d in &designs {
-        let sys = physical_loop(plant, &d.gain, &idx)?;
-        if !sys.is_stable().map_err(|e| anyhow!("{e}"))? {
+        let stability = vehicle_models::closed_loop_stability(plant, &d.gain)?;
+        if !stability.is_stable() {
             bail!(
-                "design `{}` does not stabilize the closed loop at {} m/s",
+                "design `{}` does not stabilize the closed loop at {} m/s (spectral abscissa {:.3e})",
                 d.name,
-                point.speed
+                point.speed,
+                stability.abscissa
             );
         }
+        let sys = physical_loop(plant, &d.gain, &idx)?;
         let h = freqresp(&sys, &omegas).map_err(|e| anyhow!("design `{}`: {e}", d.name))?;
         mags.push(
             (0..idx.len())

@@ -19,7 +19,6 @@ use crate::output::write_atomic;
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::Problem;
 use anyhow::{anyhow, bail, Context, Result};
-use lti_core::controllability_gramian;
 use lti_core::discrete::{discretize, psd_factor};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -161,7 +160,7 @@ pub fn run(args: &Args) -> Result<()> {
     let n = cl.n_states();
     let disc =
         discretize(cl.a(), cl.b(), dt).map_err(|e| anyhow!("discretizing the closed loop: {e}"))?;
-    let p = controllability_gramian(&cl).map_err(|e| anyhow!("stationary covariance: {e}"))?;
+    let p = vehicle_models::closed_loop_gramian(plant, &f).context("stationary covariance")?;
     let lp = psd_factor(&((&p + p.transpose()) * 0.5))
         .map_err(|e| anyhow!("stationary covariance: {e}"))?;
     let road_idx: Vec<(usize, String)> = plant

@@ -87,3 +87,85 @@ fn stalled_runs_are_restarted_at_most_twice() {
     assert_eq!(accepted.len(), o.iterations + 1 + o.restarts);
     assert!(d.cost >= plain.cost * (1.0 - 1e-12) && d.cost <= plain.cost * 1.01);
 }
+
+/// `suspension plant` runs the library driver too: the paper's plant exported as plant JSON,
+/// its passive structure as structure JSON with every parameter starting at exactly 0, and
+/// `--find-stabilizing` converge to the optimum of the config run started from zero (same
+/// start search, zero-start lift and restarts), itself eq. (39).
+#[test]
+fn a_plant_json_started_from_zero_converges_like_the_config_run() {
+    use serde_json::json;
+    let rows = |m: &lti_core::nalgebra::DMatrix<f64>| -> Vec<Vec<f64>> {
+        (0..m.nrows())
+            .map(|i| m.row(i).iter().copied().collect())
+            .collect()
+    };
+    let vp = vehicle_models::build_plant(
+        &vehicle_models::preset("full-car-8dof").unwrap(),
+        &vehicle_models::PlantSpec::default(),
+    )
+    .unwrap();
+    let pl = &vp.plant;
+    let plant = json!({
+        "A": rows(&pl.a), "B1": rows(&pl.b1), "B2": rows(&pl.b2),
+        "C1": rows(&pl.c1), "D12": rows(&pl.d12), "C2": rows(&pl.c2),
+    });
+    let ps =
+        vehicle_models::passive_structure_default(&vp.vehicle, vehicle_models::Symmetry::LeftRight)
+            .unwrap();
+    let params: Vec<_> = ps
+        .structure
+        .parameters()
+        .iter()
+        .map(|p| {
+            let entries: Vec<_> = p
+                .entries
+                .iter()
+                .map(|&(r, c, a)| json!([r, c, a]))
+                .collect();
+            json!({ "name": p.name, "entries": entries, "start": 0.0, "transform": "square" })
+        })
+        .collect();
+    let dir = std::env::temp_dir().join(format!("plant-from-zero-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (plant_path, structure_path) = (dir.join("plant.json"), dir.join("structure.json"));
+    std::fs::write(&plant_path, plant.to_string()).unwrap();
+    std::fs::write(&structure_path, json!({ "parameters": params }).to_string()).unwrap();
+
+    let mut settings = structured_h2::Settings::default();
+    let refused = suspension_cli::plantcmd::run(
+        &plant_path,
+        structure_path.to_str().unwrap(),
+        false,
+        &settings,
+    )
+    .unwrap_err();
+    assert!(
+        format!("{refused:#}").contains("--find-stabilizing"),
+        "{refused:#}"
+    );
+    settings.find_stabilizing_start = true;
+    let (_, doc) = suspension_cli::plantcmd::run(
+        &plant_path,
+        structure_path.to_str().unwrap(),
+        false,
+        &settings,
+    )
+    .unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(doc["converged"], json!(true), "{doc:#}");
+    assert_eq!(doc["start_searched"], json!(true), "{doc:#}");
+    let (v_cfg, j_cfg) = optimum(
+        "[start]\nfind_stabilizing = true\n[start.values]\nkf = 0.0\ncf = 0.0\nkr = 0.0\ncr = 0.0\n",
+    );
+    let h2 = doc["h2_norm"].as_f64().unwrap();
+    assert!(
+        (h2 * h2 - j_cfg).abs() <= 1e-8 * j_cfg,
+        "J = {} vs {j_cfg}",
+        h2 * h2
+    );
+    for (name, want) in ["kf", "cf", "kr", "cr"].iter().zip(&v_cfg) {
+        let got = doc["parameters"][*name].as_f64().unwrap();
+        assert!((got - want).abs() <= 1e-4 * want, "{name}: {got} vs {want}");
+    }
+}

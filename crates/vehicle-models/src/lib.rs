@@ -104,7 +104,10 @@ pub use plant::{
     RoadSpec, VehiclePlant,
 };
 pub use presets::{preset, preset_list, PRESET_NAMES};
-pub use report::{closed_loop_h2, report, report_at, OutputRms, Report, ReportRow};
+pub use report::{
+    closed_loop_gramian, closed_loop_h2, closed_loop_stability, report, report_at, OutputRms,
+    Report, ReportRow,
+};
 pub use structure::{
     axle_label, passive_structure, passive_structure_default, PassiveStructure, Symmetry,
 };

@@ -11,7 +11,7 @@ use crate::plant::{OutputKind, VehiclePlant};
 use crate::structure::axle_label;
 use nalgebra::DMatrix;
 use serde::Serialize;
-use structured_h2::{Evaluator, FullStaticOutputFeedback};
+use structured_h2::{Evaluator, FullStaticOutputFeedback, Stability};
 
 /// RMS of one physical output (SI units).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -79,10 +79,8 @@ fn axle_name(a: usize, n: usize) -> String {
 /// direct feedthrough), RMS of every physical output and the Table 3 rows. A loop that is not
 /// stable by the workspace's rule is [`VehicleError::Unstable`].
 pub fn report(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<Report> {
-    let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
-    let s = FullStaticOutputFeedback::new(nu, ny);
-    let theta = s.theta_from_gain(f)?;
-    let mut ev = Evaluator::new(&plant.plant, &s)?;
+    let s = full_structure(plant);
+    let (mut ev, theta) = gain_evaluator(plant, &s, f)?;
     report_at(plant, &mut ev, &theta)
 }
 
@@ -214,12 +212,51 @@ fn aggregate(plant: &VehiclePlant, cost: f64, outputs: Vec<OutputRms>) -> Report
     }
 }
 
+/// An evaluator for the gain `f` on `plant` (every entry of `F` a parameter) and its `θ`.
+fn gain_evaluator<'a>(
+    plant: &'a VehiclePlant,
+    s: &'a FullStaticOutputFeedback,
+    f: &DMatrix<f64>,
+) -> Result<(Evaluator<'a>, Vec<f64>)> {
+    let theta = s.theta_from_gain(f)?;
+    Ok((Evaluator::new(&plant.plant, s)?, theta))
+}
+
+fn full_structure(plant: &VehiclePlant) -> FullStaticOutputFeedback {
+    FullStaticOutputFeedback::new(plant.plant.n_controls(), plant.plant.n_measurements())
+}
+
+/// Stability of the closed loop `u = F y` by the workspace's one rule
+/// ([`structured_h2::stability`]): what the optimizer, the reports, frequency responses and
+/// simulations all use.
+pub fn closed_loop_stability(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<Stability> {
+    let s = full_structure(plant);
+    let (mut ev, theta) = gain_evaluator(plant, &s, f)?;
+    Ok(ev.stability(&theta)?)
+}
+
+/// The controllability Gramian `L` of the closed loop `u = F y` (eq. 27; the stationary state
+/// covariance under unit white road noise), from the optimizer's evaluator. A loop that is not
+/// stable by the workspace's rule is [`VehicleError::Unstable`].
+pub fn closed_loop_gramian(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    let s = full_structure(plant);
+    let (mut ev, theta) = gain_evaluator(plant, &s, f)?;
+    let stability = ev.stability(&theta)?;
+    if !stability.is_stable() {
+        return Err(VehicleError::Unstable {
+            abscissa: stability.abscissa,
+        });
+    }
+    ev.controllability_gramian(&theta)?
+        .ok_or(VehicleError::Unstable {
+            abscissa: stability.abscissa,
+        })
+}
+
 /// Closed-loop H2 norm `√J` of `plant` with gain `f`; `+∞` when the loop is not stable by the
 /// workspace's rule or has a direct feedthrough (the optimizer's cost, through its evaluator).
 pub fn closed_loop_h2(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<f64> {
-    let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
-    let s = FullStaticOutputFeedback::new(nu, ny);
-    let theta = s.theta_from_gain(f)?;
-    let mut ev = Evaluator::new(&plant.plant, &s)?;
+    let s = full_structure(plant);
+    let (mut ev, theta) = gain_evaluator(plant, &s, f)?;
     Ok(ev.cost(&theta)?.sqrt())
 }

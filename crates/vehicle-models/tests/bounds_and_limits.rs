@@ -266,3 +266,65 @@ fn absurd_pade_orders_return_quickly() {
         }
     }
 }
+
+/// One stability rule: near the stability boundary (the quarter car's spring driven to nearly
+/// zero, where the body mode's eigenvalue `α ∝ k` crosses the numerical margin of
+/// `structured_h2::stability`), the optimizer's cost is `+∞` exactly where the report refuses
+/// the design as unstable, and both agree with `Evaluator::stability`.
+#[test]
+fn a_design_at_the_boundary_is_treated_the_same_by_optimizer_and_report() {
+    let car = preset("quarter-car").unwrap();
+    let p = build_plant(&car, &PlantSpec::default()).unwrap();
+    let (s, nominal) = passive(&p);
+    let mut ev = Evaluator::new(&p.plant, &s).unwrap();
+    let (mut stable, mut unstable) = (0, 0);
+    // k from 1e-12 to 1e-2 N/m with the nominal damper: the slow mode's abscissa is about
+    // −k/c, the margin about 1e3 · n · ε · ‖Ac‖_F.
+    for e in 0..=40 {
+        let k = 10f64.powf(-12.0 + 0.25 * e as f64);
+        let mut values = nominal.clone();
+        values[0] = k;
+        let theta = s.theta_from_values(&values).unwrap();
+        let rule = ev.stability(&theta).unwrap();
+        let cost = ev.cost(&theta).unwrap();
+        let f = s.gain(&theta).unwrap();
+        let rep = vehicle_models::report(&p, &f);
+        let h2 = vehicle_models::closed_loop_h2(&p, &f).unwrap();
+        assert_eq!(
+            cost.is_finite(),
+            rule.is_stable(),
+            "k = {k:e}: {rule:?}, J = {cost}"
+        );
+        assert_eq!(
+            rep.is_ok(),
+            rule.is_stable(),
+            "k = {k:e}: {rule:?}, {rep:?}"
+        );
+        assert_eq!(
+            h2.is_finite(),
+            rule.is_stable(),
+            "k = {k:e}: {rule:?}, ‖H‖ = {h2}"
+        );
+        assert_eq!(
+            vehicle_models::closed_loop_stability(&p, &f)
+                .unwrap()
+                .is_stable(),
+            rule.is_stable()
+        );
+        if let Ok(r) = rep {
+            assert!(
+                (r.cost - cost).abs() <= 1e-10 * cost,
+                "k = {k:e}: {} vs {cost}",
+                r.cost
+            );
+            stable += 1;
+        } else {
+            unstable += 1;
+        }
+    }
+    // The sweep crosses the boundary: both sides are reached.
+    assert!(
+        stable >= 5 && unstable >= 5,
+        "{stable} stable, {unstable} unstable"
+    );
+}
