@@ -108,3 +108,45 @@ fn missing_config_file_and_bad_plant() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("`A`"), "{}", stderr(&o));
 }
+
+/// Standard output that cannot be written is an error (exit 2, a message naming standard
+/// output), never a panic; a reader that closes the pipe early gets a quiet exit 141.
+#[test]
+fn unwritable_and_closed_standard_output() {
+    use std::process::{Command, Stdio};
+    let bin = env!("CARGO_BIN_EXE_suspension");
+    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        for args in [&["presets"][..], &["example-config", "quarter-car"]] {
+            let o = Command::new(bin)
+                .args(args)
+                .stdout(full.try_clone().unwrap())
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains("writing to standard output"),
+                "{args:?}: {err}"
+            );
+            assert!(!err.contains("panicked"), "{args:?}: {err}");
+        }
+    }
+    // A pipe whose reader is gone before the table is written (the read end is closed right
+    // after the spawn, long before the child has started; a run that still won the race wrote
+    // its table normally, so it is retried).
+    let closed = (0..5).any(|_| {
+        let mut child = Command::new(bin)
+            .args(["presets"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.is_empty(), "{err}");
+        assert!(matches!(o.status.code(), Some(141 | 0)), "{:?}", o.status);
+        o.status.code() == Some(141)
+    });
+    assert!(closed, "never saw the closed pipe");
+}

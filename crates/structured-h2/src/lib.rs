@@ -85,6 +85,8 @@ pub mod error;
 pub mod evaluator;
 pub mod multi;
 pub mod optimizer;
+#[cfg(feature = "serde")]
+mod settings_serde;
 pub mod stability;
 pub mod start;
 pub mod structure;

@@ -72,7 +72,8 @@ pub enum Scaling {
 }
 
 /// Optimizer settings. Build with [`Settings::default`] and change fields; validated when the
-/// optimizer starts ([`Settings::validate`]).
+/// optimizer starts ([`Settings::validate`]). With the `serde` feature they (de)serialize as one
+/// table of optional keys over a `stop = "tight" | "paper"` preset (the CLI's `[optimizer]`).
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub struct Settings {

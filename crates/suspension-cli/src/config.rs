@@ -29,9 +29,11 @@ pub struct Config {
     /// Start point.
     #[serde(default)]
     pub start: StartSection,
-    /// Optimizer settings and stopping rule.
+    /// Optimizer settings and stopping rule: the library's own [`structured_h2::Settings`]
+    /// (`stop = "tight" | "paper"`, tolerances, limits, `time_limit` in seconds; see its
+    /// serde form).
     #[serde(default)]
-    pub optimizer: OptimizerSection,
+    pub optimizer: structured_h2::Settings,
     /// Named designs (parameter values) for `evaluate`, `freqresp`, `simulate`.
     #[serde(default)]
     pub designs: Vec<DesignSection>,
@@ -195,43 +197,6 @@ pub struct StartSection {
     pub find_stabilizing: bool,
 }
 
-/// `[optimizer]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OptimizerSection {
-    /// `"tight"` (default: scale-aware, converges to the stationary point) or `"paper"`
-    /// (every |∂J/∂θ_i| < 1e-4, θ in N/m and N s/m).
-    #[serde(default = "default_stop")]
-    pub stop: String,
-    /// Scale-aware gradient tolerance (default 1e-8).
-    pub gradient_tolerance: Option<f64>,
-    /// The paper's absolute gradient tolerance (used with `stop = "paper"`, default 1e-4).
-    pub paper_gradient_tolerance: Option<f64>,
-    /// Maximum BFGS iterations (default 500).
-    pub max_iterations: Option<usize>,
-    /// Maximum cost evaluations (default 10000).
-    pub max_evaluations: Option<usize>,
-    /// Wall-clock limit in seconds.
-    pub time_limit: Option<f64>,
-}
-
-fn default_stop() -> String {
-    "tight".into()
-}
-
-impl Default for OptimizerSection {
-    fn default() -> Self {
-        Self {
-            stop: default_stop(),
-            gradient_tolerance: None,
-            paper_gradient_tolerance: None,
-            max_iterations: None,
-            max_evaluations: None,
-            time_limit: None,
-        }
-    }
-}
-
 /// `[[designs]]`: a named set of parameter values to evaluate.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -374,7 +339,7 @@ impl Loaded {
                     .as_str()
                     .ok_or_else(|| anyhow!("{src}: `vehicle.preset` must be a string"))?;
                 let d = vehicle_models::preset(name)
-                    .map_err(|e| anyhow!("{src}: vehicle.preset: {e}"))?;
+                    .with_context(|| format!("{src}: vehicle.preset"))?;
                 toml::Value::try_from(&d).context("serializing preset")?
             }
             (None, Some(f)) => {

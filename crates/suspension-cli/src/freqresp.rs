@@ -15,6 +15,7 @@ use crate::problem::{Problem, Structure};
 use anyhow::{anyhow, bail, Context, Result};
 use lti_core::{freqresp, StateSpace};
 use nalgebra::DMatrix;
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use vehicle_models::{OutputKind, VehiclePlant};
 
@@ -77,11 +78,7 @@ pub fn designs(loaded: &Loaded, problem: &Problem, with_active: bool) -> Result<
                 None => problem.theta_from_named(&problem.theta0, &ds.values),
             }
             .map_err(|e| anyhow!("{src}: designs[{i}] ({}): {e:#}", ds.name))?;
-            let gain = problem
-                .structure
-                .as_dyn()
-                .gain(&theta)
-                .map_err(|e| anyhow!("{e}"))?;
+            let gain = problem.structure.as_dyn().gain(&theta)?;
             out.push(NamedGain {
                 name: ds.name.clone(),
                 gain,
@@ -90,11 +87,7 @@ pub fn designs(loaded: &Loaded, problem: &Problem, with_active: bool) -> Result<
         }
         return Ok(out);
     }
-    let nominal = problem
-        .structure
-        .as_dyn()
-        .gain(&problem.theta0)
-        .map_err(|e| anyhow!("{e}"))?;
+    let nominal = problem.structure.as_dyn().gain(&problem.theta0)?;
     out.push(NamedGain {
         name: "nominal".into(),
         gain: nominal,
@@ -143,13 +136,13 @@ pub fn designs(loaded: &Loaded, problem: &Problem, with_active: bool) -> Result<
 
 /// The closed loop from the road noise to the physical outputs `idx`.
 pub fn physical_loop(plant: &VehiclePlant, f: &DMatrix<f64>, idx: &[usize]) -> Result<StateSpace> {
-    let cl = plant.plant.close_static(f).map_err(|e| anyhow!("{e}"))?;
+    let cl = plant.plant.close_static(f)?;
     let cpc = &plant.cp + &plant.dp * f * &plant.plant.c2;
     let dpc = &plant.dp * f * &plant.plant.d21;
     let c = DMatrix::from_fn(idx.len(), cpc.ncols(), |i, j| cpc[(idx[i], j)]);
     let d = DMatrix::from_fn(idx.len(), dpc.ncols(), |i, j| dpc[(idx[i], j)]);
     let (a, b, _, _) = cl.into_parts();
-    StateSpace::new(a, b, c, d).map_err(|e| anyhow!("{e}"))
+    Ok(StateSpace::new(a, b, c, d)?)
 }
 
 /// Runs `suspension freqresp`.
@@ -284,14 +277,17 @@ pub fn run(args: &Args) -> Result<()> {
     fig.write_svg(&args.out.join("fig8.svg"))?;
     fig.write_png(&args.out.join("fig8.png"))?;
     // Summary: peak magnitude per design and channel.
-    println!(
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "Frequency responses at V = {} m/s, {} frequencies {}..{} Hz",
         point.speed,
         freqs.len(),
         args.fmin,
         args.fmax
     );
-    println!(
+    let _ = writeln!(
+        out,
         "{:<20} {:<44} {:>12} {:>10}",
         "design", "channel", "peak |H|", "at Hz"
     );
@@ -304,7 +300,8 @@ pub fn run(args: &Args) -> Result<()> {
                     .copied()
                     .enumerate()
                     .fold((0, 0.0), |a, (j, v)| if v > a.1 { (j, v) } else { a });
-                println!(
+                let _ = writeln!(
+                    out,
                     "{:<20} {:<44} {:>12.5e} {:>10.3}",
                     d.name,
                     format!("{n} / {inp}"),
@@ -314,6 +311,7 @@ pub fn run(args: &Args) -> Result<()> {
             }
         }
     }
+    crate::output::print(&out)?;
     eprintln!(
         "freqresp: {} designs; files in {}",
         designs.len(),

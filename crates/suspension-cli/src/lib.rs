@@ -2,9 +2,12 @@
 //!
 //! The library behind the `suspension` command: configuration parsing and validation
 //! ([`config`]), problem assembly from a configuration ([`problem`]), the paper's main job
-//! ([`paper`]), user plants from JSON ([`plantcmd`]), tables and JSON documents ([`report`]),
-//! atomic output files ([`output`]) and plots ([`plot`]). The binary (`src/main.rs`) only parses
-//! flags and dispatches; everything it does can be called (and fuzzed) from here.
+//! ([`paper`]), user plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7),
+//! frequency responses ([`freqresp`], Figure 8), time-domain runs ([`simulate`]), tables and
+//! JSON documents ([`report`]), atomic output files ([`output`]) and plots ([`plot`]). The
+//! binary (`src/main.rs`) only parses flags and dispatches; everything it does can be called
+//! (and fuzzed) from here. Optimization goes through the library driver
+//! [`structured_h2::optimize`], evaluation through [`structured_h2::Evaluator`].
 //!
 //! ```
 //! // The paper's problem is the default configuration.
@@ -16,9 +19,12 @@
 //! ```
 
 pub mod config;
+pub mod freqresp;
 pub mod output;
 pub mod paper;
 pub mod plantcmd;
 pub mod plot;
 pub mod problem;
 pub mod report;
+pub mod simulate;
+pub mod sweep;

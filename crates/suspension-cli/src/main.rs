@@ -3,11 +3,7 @@
 //! With no arguments it runs the paper's example and prints Table 3 and eq. (39) beside the
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
-mod freqresp;
-mod simulate;
-mod sweep;
-
-use suspension_cli::{config, output, paper, plantcmd, plot, problem, report};
+use suspension_cli::{config, freqresp, output, paper, plantcmd, problem, report, simulate, sweep};
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
@@ -106,28 +102,11 @@ enum Command {
     },
 }
 
-/// Errors that are the user's (bad input): exit status 2.
-/// Exits quietly (status 141, as a shell does for SIGPIPE) when standard output is closed early,
-/// e.g. `suspension sweep … | head`: `print!` panics on a broken pipe, and the workspace forbids
-/// the `unsafe` needed to restore the default SIGPIPE action.
-fn quiet_broken_pipe() {
-    let default = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        let msg = info
-            .payload()
-            .downcast_ref::<String>()
-            .map(String::as_str)
-            .or_else(|| info.payload().downcast_ref::<&str>().copied())
-            .unwrap_or("");
-        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
-            std::process::exit(141);
-        }
-        default(info);
-    }));
-}
-
+/// Errors that are the user's (bad input, unwritable output): exit status 2. A standard output
+/// closed early by its reader (`suspension sweep … | head`) exits quietly with status 141, as a
+/// shell does for SIGPIPE: every table goes through [`output::print`], which reports the
+/// closed pipe by its `io::ErrorKind` instead of panicking like `print!`.
 fn main() -> ExitCode {
-    quiet_broken_pipe();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -138,6 +117,7 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<output::StdoutClosed>().is_some() => ExitCode::from(141),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
@@ -160,7 +140,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Paper { json } => {
             let run = paper::run()?;
             if !is_stdout(&json) {
-                print!("{}", paper::render(&run));
+                output::print(&paper::render(&run))?;
             }
             if let Some(p) = json {
                 write_json(&p, &paper::to_json(&run))?;
@@ -181,14 +161,11 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             if !is_stdout(&json) {
-                print!(
-                    "{}",
-                    report::design_table(
-                        &problem,
-                        &d,
-                        Some(&problem.structure.as_dyn().physical_values(&problem.theta0))
-                    )
-                );
+                output::print(&report::design_table(
+                    &problem,
+                    &d,
+                    Some(&problem.structure.as_dyn().physical_values(&problem.theta0)),
+                ))?;
             }
             if let Some(p) = json {
                 write_json(&p, &report::design_json(&problem, &d))?;
@@ -210,12 +187,11 @@ fn run(cli: Cli) -> Result<()> {
                 designs.push(problem.evaluate(&ds.name, &theta)?);
             }
             if !is_stdout(&json) {
-                for (i, d) in designs.iter().enumerate() {
-                    if i > 0 {
-                        println!();
-                    }
-                    print!("{}", report::design_table(&problem, d, None));
-                }
+                let tables: Vec<String> = designs
+                    .iter()
+                    .map(|d| report::design_table(&problem, d, None))
+                    .collect();
+                output::print(&tables.join("\n"))?;
             }
             if let Some(p) = json {
                 let v = if designs.len() == 1 {
@@ -247,7 +223,7 @@ fn run(cli: Cli) -> Result<()> {
             settings.find_stabilizing_start = find_stabilizing;
             let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings)?;
             if !is_stdout(&json) {
-                print!("{table}");
+                output::print(&table)?;
             }
             if let Some(p) = json {
                 write_json(&p, &doc)?;
@@ -257,12 +233,14 @@ fn run(cli: Cli) -> Result<()> {
         Command::Freqresp(args) => freqresp::run(&args)?,
         Command::Simulate(args) => simulate::run(&args)?,
         Command::Presets => {
-            for (name, summary) in vehicle_models::preset_list() {
-                println!("{name:<18} {summary}");
-            }
+            let list: String = vehicle_models::preset_list()
+                .into_iter()
+                .map(|(name, summary)| format!("{name:<18} {summary}\n"))
+                .collect();
+            output::print(&list)?;
         }
         Command::ExampleConfig { preset } => {
-            print!("{}", example_config(&preset)?);
+            output::print(&example_config(&preset)?)?;
         }
     }
     Ok(())

@@ -8,9 +8,7 @@ use std::path::Path;
 /// Writes `bytes` to `path` atomically. `-` writes to standard output.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if path.as_os_str() == "-" {
-        let mut out = std::io::stdout().lock();
-        out.write_all(bytes).context("writing to standard output")?;
-        return out.flush().context("writing to standard output");
+        return print(&String::from_utf8_lossy(bytes));
     }
     let tmp = temp_path(path)?;
     {
@@ -57,4 +55,30 @@ pub fn temp_path(path: &Path) -> Result<std::path::PathBuf> {
         name.to_string_lossy(),
         std::process::id()
     )))
+}
+
+/// Standard output was closed early by its reader (`suspension … | head`): `main` exits
+/// quietly with status 141, as a shell does for SIGPIPE.
+#[derive(Debug)]
+pub struct StdoutClosed;
+
+impl std::fmt::Display for StdoutClosed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("standard output was closed")
+    }
+}
+
+impl std::error::Error for StdoutClosed {}
+
+/// Writes `text` to standard output and flushes it. A closed pipe
+/// ([`std::io::ErrorKind::BrokenPipe`]) is [`StdoutClosed`]; any other failure (e.g. a full
+/// disk behind a redirection, `> /dev/full`) is an error naming standard output, never a panic.
+pub fn print(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(anyhow::Error::new(e).context("writing to standard output")),
+    }
 }

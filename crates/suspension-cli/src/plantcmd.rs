@@ -84,7 +84,7 @@ fn mat(file: &str, what: &str, rows: &[Vec<f64>], nr: usize, nc: usize) -> Resul
     if rows.is_empty() && (nr == 0 || nc == 0) {
         return Ok(DMatrix::zeros(nr, nc));
     }
-    let m = matrix_from_rows(what, rows).map_err(|e| anyhow!("{file}: {e:#}"))?;
+    let m = matrix_from_rows(what, rows).with_context(|| file.to_string())?;
     if m.shape() != (nr, nc) {
         bail!(
             "{file}: `{what}` is {}x{}, expected {nr}x{nc}",
@@ -110,7 +110,7 @@ fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
 /// matrix.
 pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
     let file = source.to_string();
-    let pf: PlantFile = serde_json::from_str(text).map_err(|e| anyhow!("{file}: {e}"))?;
+    let pf: PlantFile = serde_json::from_str(text).with_context(|| file.to_string())?;
     let n = pf.a.len();
     let nw = pf.b1.first().map_or(0, Vec::len);
     let nu = pf.b2.first().map_or(0, Vec::len);
@@ -142,7 +142,7 @@ pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPla
         None => zero(ny, nu),
     };
     let plant = lti_core::GeneralizedPlant::new(a, b1, b2, c1, d11, d12, c2, d21, d22)
-        .map_err(|e| anyhow!("{file}: {e}"))?;
+        .with_context(|| file.to_string())?;
     Ok((plant, pf))
 }
 
@@ -179,7 +179,7 @@ fn load_structure(
         let f0 = mat(plant_file, "start_gain", rows, nu, ny)?;
         let theta = s
             .theta_from_gain(&f0)
-            .map_err(|e| anyhow!("{plant_file}: {e}"))?;
+            .with_context(|| plant_file.to_string())?;
         return Ok((Built::Full(s), theta));
     }
     let path = Path::new(spec);
@@ -200,7 +200,7 @@ pub fn parse_structure(
 ) -> Result<(LinearStructure, Vec<f64>)> {
     let (nu, ny) = (plant.n_controls(), plant.n_measurements());
     let file = source.to_string();
-    let sf: StructureFile = serde_json::from_str(text).map_err(|e| anyhow!("{file}: {e}"))?;
+    let sf: StructureFile = serde_json::from_str(text).with_context(|| file.to_string())?;
     if sf.parameters.is_empty() {
         bail!("{file}: `parameters` is empty: the structure needs at least one parameter");
     }
@@ -208,7 +208,7 @@ pub fn parse_structure(
     if let Some(rows) = &sf.offset {
         s = s
             .with_offset(mat(&file, "offset", rows, nu, ny)?)
-            .map_err(|e| anyhow!("{file}: {e}"))?;
+            .with_context(|| file.to_string())?;
     }
     let mut values = Vec::new();
     for (i, p) in sf.parameters.iter().enumerate() {
@@ -242,12 +242,12 @@ pub fn parse_structure(
             }
         }
         s.add(p.name.clone(), t, p.entries.clone())
-            .map_err(|e| anyhow!("{file}: {field}: {e}"))?;
+            .with_context(|| format!("{file}: {field}"))?;
         values.push(p.start);
     }
     let theta = s
         .theta_from_values(&values)
-        .map_err(|e| anyhow!("{file}: start values: {e}"))?;
+        .with_context(|| format!("{file}: start values"))?;
     Ok((s, theta))
 }
 
@@ -264,7 +264,7 @@ pub fn run(
     let (plant, pf) = load_plant(plant_path)?;
     let (built, theta0) = load_structure(structure, &plant, &pf, &plant_file)?;
     let s = built.as_dyn();
-    let f0 = s.gain(&theta0).map_err(|e| anyhow!("{e}"))?;
+    let f0 = s.gain(&theta0)?;
     let dc = &plant.d11 + &plant.d12 * &f0 * &plant.d21;
     if dc.iter().any(|&v| v != 0.0) {
         bail!(

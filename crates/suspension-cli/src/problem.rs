@@ -236,7 +236,7 @@ impl Problem {
             }
             phys[i] = *v;
         }
-        s.theta_from_values(&phys).map_err(|e| anyhow!("{e}"))
+        Ok(s.theta_from_values(&phys)?)
     }
 
     /// `θ` of a full gain given as rows (active-sof only).
@@ -245,7 +245,7 @@ impl Problem {
             bail!("`gain` is only for structure kind `active-sof`");
         };
         let f = matrix_from_rows("gain", rows)?;
-        s.theta_from_gain(&f).map_err(|e| anyhow!("{e}"))
+        Ok(s.theta_from_gain(&f)?)
     }
 
     /// Evaluates `θ` on every point (through the optimizer's own evaluator: one cost route and
@@ -324,7 +324,7 @@ fn plant_at(
     let mut s = spec.clone();
     s.road.speed = speed;
     s.road.gr = gr;
-    build_plant(vehicle, &s).map_err(|e| anyhow!("{e}"))
+    Ok(build_plant(vehicle, &s)?)
 }
 
 /// A matrix from rows, checking they have equal lengths and finite entries.
@@ -392,8 +392,7 @@ fn build_structure(
                 values[i] = *v;
             }
             let mut s = LinearStructure::new(base.shape().0, base.shape().1)
-                .with_offset(base.offset().clone())
-                .map_err(|e| anyhow!("{e}"))?;
+                .with_offset(base.offset().clone())?;
             for (i, p) in base.parameters().iter().enumerate() {
                 let mut t = p.transform;
                 if let Some(&[lo, hi]) = sec.bounds.get(&p.name) {
@@ -415,12 +414,9 @@ fn build_structure(
                 if sec.fixed.contains(&p.name) {
                     t = Transform::Fixed;
                 }
-                s.add(p.name.clone(), t, p.entries.clone())
-                    .map_err(|e| anyhow!("{e}"))?;
+                s.add(p.name.clone(), t, p.entries.clone())?;
             }
-            let theta0 = s
-                .theta_from_values(&values)
-                .map_err(|e| anyhow!("start values: {e}"))?;
+            let theta0 = s.theta_from_values(&values).context("start values")?;
             Ok((Structure::Linear(s), names, units, theta0, None))
         };
     match sec.kind {
@@ -431,7 +427,7 @@ fn build_structure(
                 Symmetry::PerWheel
             };
             let t = transform(sec.transform.unwrap_or(TransformKind::Square));
-            let ps = passive_structure(&plant.vehicle, sym, t).map_err(|e| anyhow!("{e}"))?;
+            let ps = passive_structure(&plant.vehicle, sym, t)?;
             let units = ps
                 .names()
                 .iter()
@@ -460,7 +456,7 @@ fn build_structure(
             for (i, p) in sec.parameters.iter().enumerate() {
                 let t = transform(p.transform.or(sec.transform).unwrap_or(TransformKind::Free));
                 s.add(p.name.clone(), t, p.entries.clone())
-                    .map_err(|e| anyhow!("`structure.parameters[{i}]`: {e}"))?;
+                    .with_context(|| format!("`structure.parameters[{i}]`"))?;
                 starts.push(p.start);
             }
             let units = vec!["-".to_string(); starts.len()];
@@ -475,13 +471,9 @@ fn build_structure(
                 Some(rows) => matrix_from_rows("start.gain", rows)?,
                 None => plant.vehicle.nominal_gain(),
             };
-            let theta0 = s
-                .theta_from_gain(&f0)
-                .map_err(|e| anyhow!("`start.gain`: {e}"))?;
+            let theta0 = s.theta_from_gain(&f0).context("`start.gain`")?;
             // Each entry scaled by the largest start entry of its column (zero entries included).
-            let scales = s
-                .column_scales(&f0)
-                .map_err(|e| anyhow!("`start.gain`: {e}"))?;
+            let scales = s.column_scales(&f0).context("`start.gain`")?;
             let names = (0..s.n_params()).map(|i| s.param_name(i)).collect();
             let units = (0..nu)
                 .flat_map(|_| {
@@ -497,33 +489,6 @@ fn build_structure(
 }
 
 fn settings(loaded: &Loaded) -> Result<Settings> {
-    let o = &loaded.config.optimizer;
-    let mut s = match o.stop.as_str() {
-        "tight" => Settings::default(),
-        "paper" => Settings::paper(),
-        other => bail!("`optimizer.stop` = `{other}`: use \"tight\" or \"paper\""),
-    };
-    if let Some(t) = o.gradient_tolerance {
-        s.gradient_tolerance = t;
-    }
-    if let Some(t) = o.paper_gradient_tolerance {
-        s.paper_gradient_tolerance = Some(t);
-    }
-    if let Some(n) = o.max_iterations {
-        s.max_iterations = n;
-    }
-    if let Some(n) = o.max_evaluations {
-        s.max_evaluations = n;
-    }
-    if let Some(t) = o.time_limit {
-        let d = std::time::Duration::try_from_secs_f64(t)
-            .ok()
-            .filter(|_| t > 0.0)
-            .ok_or_else(|| {
-                anyhow!("`optimizer.time_limit` must be finite and > 0 seconds (at most ~5.8e11 years), got {t}")
-            })?;
-        s.time_limit = Some(d);
-    }
-    s.validate(1).map_err(|e| anyhow!("[optimizer]: {e}"))?;
-    Ok(s)
+    // Deserialized and validated as `structured_h2::Settings` when the config was parsed.
+    Ok(loaded.config.optimizer.clone())
 }

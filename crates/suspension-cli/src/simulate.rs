@@ -137,19 +137,15 @@ pub fn run(args: &Args) -> Result<()> {
                 Some(rows) => problem.theta_from_gain_rows(rows),
                 None => problem.theta_from_named(&problem.theta0, &ds.values),
             }
-            .map_err(|e| anyhow!("{src}: designs[{i}] ({other}): {e:#}"))?
+            .with_context(|| format!("{src}: designs[{i}] ({other})"))?
         }
     };
-    let f = problem
-        .structure
-        .as_dyn()
-        .gain(&theta)
-        .map_err(|e| anyhow!("{e}"))?;
+    let f = problem.structure.as_dyn().gain(&theta)?;
     let point = &problem.points[0];
     let plant = &point.plant;
     let prediction =
         report(plant, &f).map_err(|e| anyhow!("design `{name}` at {} m/s: {e}", point.speed))?;
-    let cl = plant.plant.close_static(&f).map_err(|e| anyhow!("{e}"))?;
+    let cl = plant.plant.close_static(&f)?;
     let cpc = &plant.cp + &plant.dp * &f * &plant.plant.c2;
     if (&plant.dp * &f * &plant.plant.d21)
         .iter()
@@ -158,11 +154,9 @@ pub fn run(args: &Args) -> Result<()> {
         bail!("a physical output has a direct feedthrough from the road noise (infinite variance); cannot simulate");
     }
     let n = cl.n_states();
-    let disc =
-        discretize(cl.a(), cl.b(), dt).map_err(|e| anyhow!("discretizing the closed loop: {e}"))?;
+    let disc = discretize(cl.a(), cl.b(), dt).context("discretizing the closed loop")?;
     let p = vehicle_models::closed_loop_gramian(plant, &f).context("stationary covariance")?;
-    let lp = psd_factor(&((&p + p.transpose()) * 0.5))
-        .map_err(|e| anyhow!("stationary covariance: {e}"))?;
+    let lp = psd_factor(&((&p + p.transpose()) * 0.5)).context("stationary covariance")?;
     let road_idx: Vec<(usize, String)> = plant
         .state_names
         .iter()
@@ -319,11 +313,14 @@ pub fn run(args: &Args) -> Result<()> {
     fig.write_svg(&args.out.join("simulate.svg"))?;
     fig.write_png(&args.out.join("simulate.png"))?;
     // The table.
-    println!(
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
         "Simulation of design `{name}` at V = {} m/s: T = {duration} s, dt = {dt} s, {samples} samples, seed {seed}; x0 ~ stationary N(0, P)",
         point.speed
     );
-    println!(
+    let _ = writeln!(
+        out,
         "{:<28} {:>6} {:>13} {:>13} {:>8} {:>10} {:>9}",
         "output", "unit", "sample RMS", "H2 RMS", "ratio", "rel. s.e.", "tau_eff s"
     );
@@ -342,7 +339,8 @@ pub fn run(args: &Args) -> Result<()> {
         let rms = ms.sqrt();
         let pred = prediction.outputs[i].rms;
         let o = &plant.physical[i];
-        println!(
+        let _ = writeln!(
+            out,
             "{:<28} {:>6} {:>13.5e} {:>13.5e} {:>8.4} {:>9.2}% {:>9.3}",
             o.name,
             o.unit,
@@ -353,6 +351,7 @@ pub fn run(args: &Args) -> Result<()> {
             tau
         );
     }
+    crate::output::print(&out)?;
     eprintln!(
         "simulate: {rows} rows (every {stride}. sample) written to {}",
         args.out.display()

@@ -108,7 +108,7 @@ pub fn run(args: &Args) -> Result<()> {
             .as_deref()
             .unwrap_or(&loaded.config.sweep.speeds),
     )
-    .map_err(|e| anyhow!("{src}: {e:#}"))?;
+    .with_context(|| src.to_string())?;
     let fixed_at = args.fixed_at.unwrap_or(loaded.config.sweep.fixed_at);
     if !(fixed_at.is_finite() && fixed_at > 0.0) {
         bail!("{src}: `sweep.fixed_at` must be a speed > 0 m/s, got {fixed_at}");
@@ -127,7 +127,7 @@ pub fn run(args: &Args) -> Result<()> {
     let at = |speed: f64| -> Result<Problem> {
         let plant = template
             .plant_at(speed, gr)
-            .map_err(|e| anyhow!("{src}: at {speed} m/s: {e:#}"))?;
+            .with_context(|| format!("{src}: at {speed} m/s"))?;
         let mut p = template.clone();
         p.points = vec![Point {
             speed,
@@ -265,7 +265,7 @@ pub fn run(args: &Args) -> Result<()> {
     let complete = !was_interrupted && rows.len() == speeds.len();
     write(complete)?;
     if args.json.as_ref().is_none_or(|p| p.as_os_str() != "-") {
-        print!("{}", summary(&meta, &rows));
+        crate::output::print(&summary(&meta, &rows))?;
     }
     eprintln!(
         "sweep: {} of {} speeds in {elapsed:.2} s on {threads} thread(s); files in {}",

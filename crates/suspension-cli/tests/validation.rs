@@ -110,15 +110,15 @@ fn non_finite_numbers_name_the_field() {
         ),
         (
             "[optimizer]\ntime_limit = inf\n".to_string(),
-            "optimizer.time_limit",
+            "invalid setting `time_limit`",
         ),
         (
             "[optimizer]\ntime_limit = 1e300\n".to_string(),
-            "optimizer.time_limit",
+            "invalid setting `time_limit`",
         ),
         (
             "[optimizer]\ntime_limit = -1.0\n".to_string(),
-            "optimizer.time_limit",
+            "invalid setting `time_limit`",
         ),
         (
             "[optimizer]\ngradient_tolerance = nan\n".to_string(),
@@ -307,7 +307,7 @@ fn structure_entries_out_of_range_and_other_structure_errors() {
     );
     rejects(
         "[optimizer]\nstop = \"loose\"\n",
-        &["optimizer.stop", "loose"],
+        &["stop", "loose", "`tight` or `paper`"],
     );
     rejects("[optimizer]\nmax_iterations = 0\n", &["max_iterations"]);
     rejects(
