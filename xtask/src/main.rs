@@ -179,7 +179,7 @@ fn reproduction_md(paper: &Value) -> Result<String> {
         "\nThe nominal and optimal-passive columns agree with the paper to its printed digits \
          (≤ 0.1 %). The active H2 norm agrees within 0.1 %; the other active rows differ by up to \
          about 2 %: our active optimum is converged (tight gradient tolerance), and the paper's run \
-         likely was not (see `../shared/spec/model.md` and the notes in docs/theory.md).\n"
+         likely was not (see docs/model.md and the notes in docs/theory.md).\n"
     );
     let _ = writeln!(s, "## Figures\n");
     for (f, cap) in [

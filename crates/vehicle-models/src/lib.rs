@@ -17,7 +17,7 @@
 //!   decentralized gain with left/right ties per axle (eqs. 7-8); [`report()`]: H2 norm and the
 //!   Table 3 rows of a gain.
 //!
-//! ## Conventions (`../shared/spec/model.md`)
+//! ## Conventions (`docs/model.md`)
 //! - Body frame at the sprung mass's centre of mass, `x` forward, `y` left, `z` up; body point
 //!   `(x, y)` moves by `zb + y φ − x θ`.
 //! - `q = [heave, roll?, pitch?, wheels…, seats…]`, mechanical state `[q; q̇]`.

@@ -5,7 +5,7 @@ use crate::error::{Result, VehicleError};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-/// Gravity used for static wheel loads (the paper's normalization, `../shared/spec/model.md`):
+/// Gravity used for static wheel loads (the paper's normalization, `docs/model.md`):
 /// `g = 9.8 m/s²` (with 9.81 the Table 3 percentages shift by 0.1 %).
 pub const GRAVITY: f64 = 9.8;
 

@@ -247,7 +247,7 @@ pub fn full_car_7dof() -> VehicleDescription {
 /// `Iy = 2344.4 kg m²`, `mw = 40 kg`, `kt = 182087 N/m`, `kf = 20984.8`, `kr = 19121.7 N/m`,
 /// `cf = 1306`, `cr = 1470 N s/m`, half track 0.72 m, `lf = 1.125`, `lr = 1.511 m`; seat
 /// `mp = 60 kg`, `kp = 10507.1 N/m`, `cp = 875.6 N s/m` at 0.24 m ahead of the centre of mass
-/// and 0.34 m to the left (`../shared/spec/model.md`). Wheel order FL, FR, RL, RR.
+/// and 0.34 m to the left (`docs/model.md`). Wheel order FL, FR, RL, RR.
 pub fn full_car_8dof() -> VehicleDescription {
     use table2::*;
     let w = |name: &str, x: f64, y: f64, k: f64, c: f64, t: Track| {

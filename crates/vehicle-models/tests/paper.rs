@@ -1,6 +1,6 @@
 //! The paper's acceptance test: Table 3 (nominal and optimal passive columns) and the H2 norm
 //! of the Table 2 car at 30 m/s on a class B road, against the values printed in Zuo & Nayfeh
-//! (2003) (external reference), with the conventions of `shared/spec/model.md`.
+//! (2003) (external reference), with the conventions of `docs/model.md`.
 
 use nalgebra::DMatrix;
 use vehicle_models::{
