@@ -177,8 +177,8 @@ proptest! {
     /// controllability Gramian. A cost converged to `ε J*` therefore pins `F` only to
     /// `|F − F*| ≲ √(ε J* / (λmin(R) λmin(X_F)))`, which for nearly flat directions is looser
     /// than a fixed relative bound: a fixed `1e-5 max|K|` failed for seed 6095252167928086196
-    /// (found by a CI run; not a regression: older revisions fail it too). The check below passed 3000 cases
-    /// in one local run.
+    /// (found by a CI run; not a regression: older revisions fail it too). The check below
+    /// passed 3000 cases in one local run.
     #[test]
     fn state_feedback_converges_to_lqr_random(seed in any::<u64>()) {
         use rand::Rng;
