@@ -105,3 +105,8 @@ pub use statespace::StateSpace;
 
 pub use nalgebra;
 pub use num_complex::Complex64;
+
+// The README example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -62,3 +62,8 @@ pub use delay::{pade_coefficients, pade_delay, MAX_PADE_ORDER};
 pub use error::{FilterError, Result};
 pub use iso2631::{iso2631_paper, iso2631_wd, iso2631_wk, ComfortFilter};
 pub use road::{axle_delays, road_filter, track_excitation, RoadClass, Roughness, TwoTrackRoad};
+
+// The README example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -170,3 +170,8 @@ pub enum H2Error {
 
 /// `Result` with [`H2Error`].
 pub type Result<T, E = H2Error> = std::result::Result<T, E>;
+
+// The README example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -108,3 +108,8 @@ pub use report::{closed_loop_h2, report, OutputRms, Report, ReportRow};
 pub use structure::{
     axle_label, passive_structure, passive_structure_default, PassiveStructure, Symmetry,
 };
+
+// The README example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
