@@ -132,7 +132,7 @@ fn nonsymmetric_q_uses_symmetric_part() {
 /// Measured (printed with `--nocapture`), `D M D⁻¹` with `D` spanning 1e-4..1e4 and
 /// `Q = D Qm D`: the normwise relative residual is tiny either way (plain ~1e-16, balanced
 /// ~1e-21), but the componentwise error of X against the exact `D Y D` is 1e-6..4e-3 without
-/// balancing and ~5e-15 with it (n = 4, 12, 28). See docs/performance.md.
+/// balancing and ~5e-15 with it (n = 4, 12, 28). See docs/reliability.md.
 #[test]
 fn badly_scaled_balancing() {
     let mut r = common::rng(2024);
@@ -255,7 +255,7 @@ fn errors() {
 
 /// Prints the largest relative residuals over sizes 1..=40 and all matrix kinds (run with
 /// `cargo test -p lti-core --test lyapunov -- --ignored --nocapture residual_report`); the
-/// figures are recorded in docs/performance.md.
+/// figures are recorded in docs/reliability.md.
 #[test]
 #[ignore]
 fn residual_report() {

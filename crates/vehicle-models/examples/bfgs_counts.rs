@@ -2,7 +2,7 @@
 //! the presets, the warm-started 36-speed full-car sweep and the 32-parameter active design,
 //! for the optimizer settings given by the environment: `STEP` (`Settings::initial_step`,
 //! default: the library default) and `C2` (`Settings::wolfe_c2`). Counts are deterministic,
-//! so this compares settings without timing noise (docs/performance.md, "Fewer iterations").
+//! so this compares settings without timing noise (docs/performance.md, "Design decisions").
 //!
 //! Run: `STEP=0.1 cargo run --release -p vehicle-models --example bfgs_counts`.
 use structured_h2::{optimize, Evaluator, FullStaticOutputFeedback, Scaling, Settings};
