@@ -101,3 +101,8 @@ pub use start::{find_stabilizing_start, StabilizingStart, StartSearch};
 pub use structure::{
     FullStaticOutputFeedback, GainStructure, LinearStructure, Parameter, Transform,
 };
+
+// The README example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -17,7 +17,7 @@
 //!   decentralized gain with left/right ties per axle (eqs. 7-8); [`report()`]: H2 norm and the
 //!   Table 3 rows of a gain.
 //!
-//! ## Conventions (`../shared/spec/model.md`)
+//! ## Conventions (`docs/model.md`)
 //! - Body frame at the sprung mass's centre of mass, `x` forward, `y` left, `z` up; body point
 //!   `(x, y)` moves by `zb + y φ − x θ`.
 //! - `q = [heave, roll?, pitch?, wheels…, seats…]`, mechanical state `[q; q̇]`.
@@ -111,3 +111,8 @@ pub use report::{
 pub use structure::{
     axle_label, passive_structure, passive_structure_default, PassiveStructure, Symmetry,
 };
+
+// The README example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
