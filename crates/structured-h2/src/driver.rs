@@ -85,6 +85,13 @@ pub fn optimize_with_observer(
             got: theta0.len(),
         });
     }
+    if let Some(index) = theta0.iter().position(|v| !v.is_finite()) {
+        return Err(H2Error::NonFiniteParameter {
+            index,
+            name: problem.structure().param_name(index),
+            value: theta0[index],
+        });
+    }
     let mut start = theta0.to_vec();
     let mut settings = settings.clone();
     // 1. Zero-start lift.
@@ -104,26 +111,35 @@ pub fn optimize_with_observer(
         }
         settings.scaling = Scaling::Custom(scales);
     }
-    // 2. Start check and search.
-    let stability = problem.stability(&start)?;
+    // 2. Start check and search. BFGS evaluates the start first: a finite cost there means a
+    // stable loop by the one rule, so the stability is computed (one more factorization) only
+    // when the cost is infinite.
     let mut start_search = None;
-    if !stability.is_stable() {
-        if !settings.find_stabilizing_start {
-            return Err(H2Error::NotStabilizing {
-                abscissa: stability.abscissa,
-            });
+    let mut out = match bfgs(problem, &start, &settings, observer) {
+        Err(H2Error::InfiniteStartCost) => {
+            let stability = problem.stability(&start)?;
+            if stability.is_stable() {
+                // Stable but infinite: a white-noise feedthrough D11 + D12 F D21 ≠ 0.
+                return Err(H2Error::InfiniteStartCost);
+            }
+            if !settings.find_stabilizing_start {
+                return Err(H2Error::NotStabilizing {
+                    abscissa: stability.abscissa,
+                });
+            }
+            let demanding = StartSearch {
+                target: -1.0,
+                ..StartSearch::default()
+            };
+            let found = find_stabilizing_start(problem, &start, &demanding)
+                .or_else(|_| find_stabilizing_start(problem, &start, &StartSearch::default()))?;
+            start.clone_from(&found.theta);
+            start_search = Some(found);
+            bfgs(problem, &start, &settings, observer)?
         }
-        let demanding = StartSearch {
-            target: -1.0,
-            ..StartSearch::default()
-        };
-        let found = find_stabilizing_start(problem, &start, &demanding)
-            .or_else(|_| find_stabilizing_start(problem, &start, &StartSearch::default()))?;
-        start.clone_from(&found.theta);
-        start_search = Some(found);
-    }
-    // 3. BFGS with stall restarts.
-    let mut out = bfgs(problem, &start, &settings, observer)?;
+        other => other?,
+    };
+    // 3. Stall restarts.
     for _ in 0..settings.max_restarts {
         if !matches!(
             out.termination,
