@@ -26,6 +26,39 @@ pub enum FilterError {
         /// Why it was rejected.
         reason: &'static str,
     },
+    /// An axle placed on a track at or ahead of the track's lead axle (wheelbase delays need
+    /// every further axle behind the lead one).
+    #[error(
+        "axle {axle} on the {track} track (x = {x}) is not behind axle {lead_axle} (x = {lead_x})"
+    )]
+    AxleNotBehind {
+        /// The track's name.
+        track: String,
+        /// The offending axle.
+        axle: usize,
+        /// Its longitudinal position, m.
+        x: f64,
+        /// The track's lead axle.
+        lead_axle: usize,
+        /// The lead axle's longitudinal position, m.
+        lead_x: f64,
+    },
+    /// A road class name that is not one of Table 1's (`A`..`H`, any case).
+    #[error("unknown road class `{name}` (use A, B, C, D, E, F, G or H)")]
+    UnknownRoadClass {
+        /// The name given.
+        name: String,
+    },
+    /// A field of a [`crate::RoadSpec`] is invalid. `field` is the field's name inside the
+    /// road table (`"speed"`, `"gr"`, …); the message shows it as `road.<field>`.
+    #[error("invalid `road.{field}`: {reason}")]
+    InvalidRoad {
+        /// The field's name (`"gr"`, `"cutoff"`, `"speed"`, `"pade_order"`, `"class"`,
+        /// `"model"`).
+        field: &'static str,
+        /// Why it was rejected (includes the value).
+        reason: String,
+    },
     /// Building the state space failed.
     #[error(transparent)]
     Lti(#[from] lti_core::LtiError),

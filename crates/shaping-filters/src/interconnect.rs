@@ -1,5 +1,5 @@
 //! Small interconnections of state-space systems used to assemble the filters (series
-//! connection, block-diagonal stacking). Kept private: `lti-core` owns the general ones.
+//! connection). Kept private: `lti-core` owns the general ones.
 
 use lti_core::StateSpace;
 use nalgebra::DMatrix;
@@ -41,29 +41,6 @@ pub(crate) fn cascade(sections: &[StateSpace]) -> Result<StateSpace> {
         acc = series(&acc, s)?;
     }
     Ok(acc)
-}
-
-/// Block-diagonal stacking: inputs, outputs and states concatenated, no coupling.
-pub(crate) fn block_diag(systems: &[StateSpace]) -> Result<StateSpace> {
-    let n: usize = systems.iter().map(StateSpace::n_states).sum();
-    let m: usize = systems.iter().map(StateSpace::n_inputs).sum();
-    let p: usize = systems.iter().map(StateSpace::n_outputs).sum();
-    let mut a = DMatrix::zeros(n, n);
-    let mut b = DMatrix::zeros(n, m);
-    let mut c = DMatrix::zeros(p, n);
-    let mut d = DMatrix::zeros(p, m);
-    let (mut i, mut j, mut k) = (0, 0, 0);
-    for s in systems {
-        let (ni, mi, pi) = (s.n_states(), s.n_inputs(), s.n_outputs());
-        a.view_mut((i, i), (ni, ni)).copy_from(s.a());
-        b.view_mut((i, j), (ni, mi)).copy_from(s.b());
-        c.view_mut((k, i), (pi, ni)).copy_from(s.c());
-        d.view_mut((k, j), (pi, mi)).copy_from(s.d());
-        i += ni;
-        j += mi;
-        k += pi;
-    }
-    Ok(StateSpace::new(a, b, c, d)?)
 }
 
 #[cfg(test)]

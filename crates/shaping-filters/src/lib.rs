@@ -4,10 +4,20 @@
 //! [`lti_core::StateSpace`] so that a vehicle model can assemble the generalized plant by
 //! interconnection:
 //!
-//! - [`road`]: ISO road classes ([`RoadClass`], Table 1), the roughness PSD with a spatial cutoff
-//!   ([`Roughness`], eqs. 9-11) and its shaping filter [`road_filter`] (eq. 12); multi-axle track
-//!   excitation with shared road state ([`track_excitation`]) and the two-track seam
-//!   ([`TwoTrackRoad`]).
+//! - [`road`]: ISO road classes ([`RoadClass`], Table 1, names parsed by its `FromStr`), the
+//!   roughness PSD with a spatial cutoff ([`Roughness`], eqs. 9-11) and its shaping filter
+//!   [`road_filter`] (eq. 12); one track's multi-axle excitation ([`track_excitation`]).
+//! - [`two_track`]: the road under every axle of every track of a vehicle, the API plant
+//!   assembly uses: [`TrackLayout`] (a track's lead axle and the distances of its further axles
+//!   behind it; tracks may differ), and the seam [`TwoTrackRoad`], whose
+//!   [`excitation`](TwoTrackRoad::excitation) returns one [`RoadExcitation`] (state space from
+//!   the road white noises to the displacement under each axle, with input, state and output
+//!   names). Variants: [`TwoTrackRoad::Independent`] (the paper's, one noise and one filter per
+//!   track) and [`TwoTrackRoad::Correlated`] (a coherence `γ(Ω)` between the tracks, each
+//!   track's PSD unchanged). A new road model is a new variant here and nothing else.
+//! - [`spec`]: [`RoadSpec`] (class or `Gr`, cutoff, speed, Padé order, track model), the one
+//!   place of the road defaults (`RoadSpec::DEFAULT_*`), and its serialized form [`RoadTable`]
+//!   (the `[road]` table of a configuration; behind the `serde` feature).
 //! - [`delay`]: the `[N/N]` Padé approximation of the wheelbase delay, [`pade_delay`], in a
 //!   balanced realization that stays well scaled up to N = 20.
 //! - [`iso2631`]: comfort weighting of the seat acceleration: the paper's eq. 13
@@ -55,10 +65,14 @@ pub mod error;
 mod interconnect;
 pub mod iso2631;
 pub mod road;
+pub mod spec;
 #[cfg(test)]
 mod testutil;
+pub mod two_track;
 
 pub use delay::{pade_coefficients, pade_delay, MAX_PADE_ORDER};
 pub use error::{FilterError, Result};
 pub use iso2631::{iso2631_paper, iso2631_wd, iso2631_wk, ComfortFilter};
-pub use road::{axle_delays, road_filter, track_excitation, RoadClass, Roughness, TwoTrackRoad};
+pub use road::{axle_delays, road_filter, track_excitation, RoadClass, Roughness};
+pub use spec::{NoPoint, RoadSpec, RoadTable};
+pub use two_track::{RoadExcitation, TrackLayout, TwoTrackRoad};

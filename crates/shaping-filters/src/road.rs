@@ -31,18 +31,19 @@ use lti_core::StateSpace;
 use nalgebra::dmatrix;
 use std::f64::consts::PI;
 
-use crate::delay::pade_delay;
 use crate::error::{positive, FilterError, Result};
-use crate::interconnect::block_diag;
 
 /// Road classes of the paper's Table 1 (after ISO 8608), from A (very good) to H.
 ///
-/// With the `serde` feature they (de)serialize as lowercase names: `"a"`, …, `"h"`.
+/// Names are parsed in one place, [`RoadClass::from_str`](#impl-FromStr-for-RoadClass): `"B"`
+/// or `"b"`; any other name is [`FilterError::UnknownRoadClass`], whose message lists A-H. With
+/// the `serde` feature they serialize as lowercase names (`"a"`, …, `"h"`) and deserialize
+/// through that parser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 #[cfg_attr(
     feature = "serde",
     derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "lowercase")
+    serde(rename_all = "lowercase", try_from = "String")
 )]
 pub enum RoadClass {
     /// Very good, `Gr = 4e-7`.
@@ -199,6 +200,59 @@ impl Roughness {
     }
 }
 
+impl std::str::FromStr for RoadClass {
+    type Err = FilterError;
+    /// `"A"`..`"H"`, any case, surrounding blanks ignored.
+    fn from_str(s: &str) -> Result<Self> {
+        let t = s.trim();
+        RoadClass::ALL
+            .iter()
+            .copied()
+            .find(|c| c.name().eq_ignore_ascii_case(t))
+            .ok_or_else(|| FilterError::UnknownRoadClass { name: s.into() })
+    }
+}
+
+impl TryFrom<String> for RoadClass {
+    type Error = FilterError;
+    fn try_from(s: String) -> Result<Self> {
+        s.parse()
+    }
+}
+
+impl RoadClass {
+    /// The class's letter, `"A"`..`"H"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            RoadClass::A => "A",
+            RoadClass::B => "B",
+            RoadClass::C => "C",
+            RoadClass::D => "D",
+            RoadClass::E => "E",
+            RoadClass::F => "F",
+            RoadClass::G => "G",
+            RoadClass::H => "H",
+        }
+    }
+}
+
+impl std::fmt::Display for RoadClass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// `Gr` from "a class or a coefficient" (the one rule for both, used by [`Roughness`]'s and
+/// [`crate::RoadSpec`]'s serialized forms): the class's `Gr`, the coefficient, `None` if neither
+/// is given, an error naming both if both are.
+pub(crate) fn gr_of(class: Option<RoadClass>, gr: Option<f64>) -> Result<Option<f64>, String> {
+    match (class, gr) {
+        (Some(c), None) => Ok(Some(c.gr())),
+        (None, g) => Ok(g),
+        (Some(_), Some(_)) => Err("give either `class` or `gr`, not both".into()),
+    }
+}
+
 impl From<RoadClass> for Roughness {
     fn from(class: RoadClass) -> Self {
         Self::from_class(class)
@@ -227,13 +281,14 @@ fn default_cutoff() -> f64 {
 impl TryFrom<RoughnessRepr> for Roughness {
     type Error = String;
     fn try_from(r: RoughnessRepr) -> std::result::Result<Self, String> {
-        let base = match (r.class, r.gr) {
-            (Some(class), None) => Roughness::from_class(class),
-            (None, Some(gr)) => Roughness::new(gr, r.cutoff).map_err(|e| e.to_string())?,
-            (Some(_), Some(_)) => return Err("roughness: give `class` or `gr`, not both".into()),
-            (None, None) => return Err("roughness: one of `class` or `gr` is required".into()),
-        };
-        base.with_cutoff(r.cutoff).map_err(|e| e.to_string())
+        let gr = gr_of(r.class, r.gr)
+            .map_err(|e| format!("roughness: {e}"))?
+            .ok_or("roughness: one of `class` or `gr` is required")?;
+        let rough = Roughness::new(gr, r.cutoff).map_err(|e| e.to_string())?;
+        Ok(Roughness {
+            class: r.class,
+            ..rough
+        })
     }
 }
 
@@ -294,13 +349,14 @@ pub fn axle_delays(axle_offsets: &[f64], speed: f64) -> Result<Vec<f64>> {
 }
 
 /// Excitation of one track (one wheel path) of a multi-axle vehicle, from one unit white
-/// noise to the road displacement under each axle.
+/// noise to the road displacement under each axle: the one-track case of
+/// [`TwoTrackRoad::excitation`](crate::TwoTrackRoad::excitation).
 ///
 /// `axle_offsets[i]` is the distance (m) of the (i+2)-th axle behind the front axle (empty for
 /// a single axle; `[lf + lr]` for a two-axle car). The result has 1 input, `1 + len` outputs
 /// `[z_front; z_axle2; …]`, and `1 + len · pade_order` states `[x_road; x_pade_2; …]`: the road
-/// filter state is shared, and each axle behind the first sees the front displacement through
-/// its own `[N/N]` Padé approximation of the delay `L_i / V` (see [`pade_delay`]). It is
+/// filter state (eq. 12) is shared, and each axle behind the first sees the front displacement
+/// through its own `[N/N]` Padé approximation of the delay `L_i / V` (see [`pade_delay`](crate::pade_delay)). It is
 /// strictly proper (`D = 0`).
 pub fn track_excitation(
     roughness: &Roughness,
@@ -308,81 +364,25 @@ pub fn track_excitation(
     axle_offsets: &[f64],
     pade_order: usize,
 ) -> Result<StateSpace> {
-    let road = roughness.filter(speed)?;
-    let delays = axle_delays(axle_offsets, speed)?;
-    let pades = delays
+    let axles: Vec<(usize, f64)> = axle_offsets
         .iter()
-        .map(|&t| pade_delay(pade_order, t))
-        .collect::<Result<Vec<_>>>()?;
-    // Road (1 state) drives the block diagonal of the Padé filters: their inputs are all the
-    // front displacement x_road (C_road = 1, D_road = 0).
-    let bank = block_diag(&pades)?;
-    let nb = bank.n_states();
-    let r = pades.len();
-    let n = 1 + nb;
-    let mut a = nalgebra::DMatrix::zeros(n, n);
-    a[(0, 0)] = road.a()[(0, 0)];
-    a.view_mut((1, 1), (nb, nb)).copy_from(bank.a());
-    let ones = nalgebra::DMatrix::from_element(r, 1, 1.0);
-    a.view_mut((1, 0), (nb, 1)).copy_from(&(bank.b() * &ones));
-    let mut b = nalgebra::DMatrix::zeros(n, 1);
-    b[(0, 0)] = road.b()[(0, 0)];
-    let mut c = nalgebra::DMatrix::zeros(1 + r, n);
-    c[(0, 0)] = 1.0;
-    c.view_mut((1, 0), (r, 1)).copy_from(&(bank.d() * &ones));
-    c.view_mut((1, 1), (r, nb)).copy_from(bank.c());
-    Ok(StateSpace::strictly_proper(a, b, c)?)
-}
-
-/// Model of the left and right tracks of a vehicle: the seam for correlated roads.
-///
-/// Only [`TwoTrackRoad::Independent`] (the paper's choice, section 2.2) exists now. A
-/// correlated model (Rill's two-dimensional road, a coherence filter `γ(Ω)` between the tracks)
-/// would be a new variant whose [`TwoTrackRoad::excitation`] mixes the two white noises through
-/// a coherence filter before the tracks' shaping filters; the interface (2 white-noise inputs,
-/// outputs per axle left/right) stays the same.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[non_exhaustive]
-pub enum TwoTrackRoad {
-    /// Left and right uncorrelated, each driven by its own unit white noise (paper, spec).
-    #[default]
-    Independent,
-}
-
-impl TwoTrackRoad {
-    /// Two-track excitation: inputs `[w_left, w_right]`, outputs per axle, left then right:
-    /// `[z_1L, z_1R, z_2L, z_2R, …]` (for a car: FL, FR, RL, RR, the spec's wheel order).
-    /// States: the left track's `[x_road; Padé…]`, then the right track's (see
-    /// [`track_excitation`]). Same validation as [`track_excitation`].
-    pub fn excitation(
-        &self,
-        roughness: &Roughness,
-        speed: f64,
-        axle_offsets: &[f64],
-        pade_order: usize,
-    ) -> Result<StateSpace> {
-        match self {
-            TwoTrackRoad::Independent => {
-                let one = track_excitation(roughness, speed, axle_offsets, pade_order)?;
-                let both = block_diag(&[one.clone(), one])?;
-                // Reorder outputs from [L axles…, R axles…] to per axle [L, R].
-                let axles = 1 + axle_offsets.len();
-                let (a, b, c, d) = both.into_parts();
-                let perm = |m: &nalgebra::DMatrix<f64>| {
-                    nalgebra::DMatrix::from_fn(2 * axles, m.ncols(), |i, j| {
-                        m[((i % 2) * axles + i / 2, j)]
-                    })
-                };
-                let (c, d) = (perm(&c), perm(&d));
-                Ok(StateSpace::new(a, b, c, d)?)
-            }
-        }
-    }
+        .enumerate()
+        .map(|(i, &l)| (i + 1, l))
+        .collect();
+    let track = crate::TrackLayout::from_offsets("track", 0, &axles)?;
+    let ex = crate::TwoTrackRoad::Independent.excitation(
+        roughness,
+        speed,
+        std::slice::from_ref(&track),
+        pade_order,
+    )?;
+    Ok(ex.system)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::delay::pade_delay;
     use crate::testutil::eval;
     use lti_core::{h2_norm, Complex64};
 
@@ -549,28 +549,6 @@ mod tests {
         assert_eq!((single.n_states(), single.n_outputs()), (1, 1));
     }
 
-    #[test]
-    fn independent_two_track_orders_outputs_by_axle() {
-        let r = Roughness::from_class(RoadClass::B);
-        let sys = TwoTrackRoad::Independent
-            .excitation(&r, 25.0, &[2.636], 4)
-            .unwrap();
-        assert_eq!(
-            (sys.n_states(), sys.n_inputs(), sys.n_outputs()),
-            (10, 2, 4)
-        );
-        let one = track_excitation(&r, 25.0, &[2.636], 4).unwrap();
-        let s = Complex64::new(0.0, 3.0);
-        let h = eval(&sys, s);
-        let h1 = eval(&one, s);
-        // FL, FR, RL, RR: left rows from w_left only, right rows from w_right only.
-        for axle in 0..2 {
-            assert!((h[(2 * axle, 0)] - h1[(axle, 0)]).norm() < 1e-14);
-            assert!((h[(2 * axle + 1, 1)] - h1[(axle, 0)]).norm() < 1e-14);
-            assert!(h[(2 * axle, 1)].norm() == 0.0 && h[(2 * axle + 1, 0)].norm() == 0.0);
-        }
-    }
-
     #[cfg(feature = "serde")]
     #[test]
     fn serde_names_are_lowercase_and_validated() {
@@ -582,6 +560,14 @@ mod tests {
         assert!(serde_json::from_str::<Roughness>(r#"{"class":"b","gr":1e-6}"#).is_err());
         assert!(serde_json::from_str::<Roughness>(r#"{}"#).is_err());
         assert_eq!(serde_json::to_string(&RoadClass::H).unwrap(), r#""h""#);
+        // Class names parse in any case (one parser, `RoadClass::from_str`).
+        let r: Roughness = serde_json::from_str(r#"{"class":"B"}"#).unwrap();
+        assert_eq!(r, Roughness::from_class(RoadClass::B));
+        let e = serde_json::from_str::<Roughness>(r#"{"class":"z"}"#).unwrap_err();
+        assert!(
+            e.to_string().contains("unknown road class `z` (use A"),
+            "{e}"
+        );
         let back: Roughness = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(back, r);
     }

@@ -1,0 +1,386 @@
+//! [`RoadSpec`]: the road a plant is built for (class or `Gr`, cutoff, speed, Padé order, track
+//! model), with every default named here once, and [`RoadTable`], its serialized form (the
+//! `[road]` table of a configuration file).
+
+use crate::delay::MAX_PADE_ORDER;
+use crate::error::{FilterError, Result};
+use crate::road::{gr_of, RoadClass, Roughness};
+use crate::two_track::{RoadExcitation, TrackLayout, TwoTrackRoad};
+
+/// Road and speed (section 2.2): roughness `Gr` (eq. 9, from a class of Table 1 or given),
+/// spatial cutoff `Ω0` (eqs. 10-12), speed `V`, Padé order of the wheelbase delays and the
+/// track model. Default: the paper's section 4 road ([`RoadSpec::paper`]).
+///
+/// With the `serde` feature it deserializes from a [`RoadTable`] without points, e.g.
+/// `{ class = "B", speed = 30.0 }` or `{ gr = 16e-7 }` (every field optional; exactly one of
+/// `class` and `gr` or neither for the default class; validated) and serializes with `gr`.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "RoadTable", into = "RoadTable")
+)]
+pub struct RoadSpec {
+    /// Road roughness coefficient `Gr`, m²/(cycle/m) (Table 1: class B = 16e-7).
+    pub gr: f64,
+    /// Cut-off spatial frequency `Ω0`, cycle/m ([`RoadSpec::DEFAULT_CUTOFF`]).
+    pub cutoff: f64,
+    /// Vehicle speed `V`, m/s (> 0; [`RoadSpec::DEFAULT_SPEED`]).
+    pub speed: f64,
+    /// Order `N` of the `[N/N]` Padé approximant of the wheelbase delay
+    /// ([`RoadSpec::DEFAULT_PADE_ORDER`]).
+    pub pade_order: usize,
+    /// How the tracks are generated (default [`TwoTrackRoad::Independent`], the paper's).
+    pub model: TwoTrackRoad,
+}
+
+impl RoadSpec {
+    /// The paper's road class, B (`Gr = 16e-7`).
+    pub const DEFAULT_CLASS: RoadClass = RoadClass::B;
+    /// The paper's spatial cutoff `Ω0`, 0.005 cycle/m.
+    pub const DEFAULT_CUTOFF: f64 = Roughness::DEFAULT_CUTOFF;
+    /// The paper's speed, 30 m/s.
+    pub const DEFAULT_SPEED: f64 = 30.0;
+    /// The paper's Padé order, 4.
+    pub const DEFAULT_PADE_ORDER: usize = 4;
+
+    /// The paper's section 4 road: class B, `Ω0 = 0.005`, `V = 30 m/s`, Padé 4, independent
+    /// tracks.
+    pub fn paper() -> Self {
+        Self {
+            gr: Self::DEFAULT_CLASS.gr(),
+            cutoff: Self::DEFAULT_CUTOFF,
+            speed: Self::DEFAULT_SPEED,
+            pade_order: Self::DEFAULT_PADE_ORDER,
+            model: TwoTrackRoad::Independent,
+        }
+    }
+
+    /// A road of ISO class `class` (Table 1) at `speed`, other fields the defaults.
+    pub fn from_class(class: RoadClass, speed: f64) -> Self {
+        Self {
+            gr: class.gr(),
+            speed,
+            ..Self::paper()
+        }
+    }
+
+    /// Checks that `Gr`, `Ω0` and `V` are finite and positive, `1 ≤ N ≤ MAX_PADE_ORDER` and the
+    /// model's parameters; errors are [`FilterError::InvalidRoad`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        for (field, v) in [
+            ("gr", self.gr),
+            ("cutoff", self.cutoff),
+            ("speed", self.speed),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(FilterError::InvalidRoad {
+                    field,
+                    reason: format!("must be finite and > 0, got {v}"),
+                });
+            }
+        }
+        if self.pade_order == 0 || self.pade_order > MAX_PADE_ORDER {
+            return Err(FilterError::InvalidRoad {
+                field: "pade_order",
+                reason: format!(
+                    "must be between 1 and {MAX_PADE_ORDER}, got {} (the paper uses {})",
+                    self.pade_order,
+                    Self::DEFAULT_PADE_ORDER
+                ),
+            });
+        }
+        self.model.validate().map_err(|e| FilterError::InvalidRoad {
+            field: "model",
+            reason: e.to_string(),
+        })
+    }
+
+    /// The same road at another operating point: speed `speed` and, if given, the class or
+    /// `Gr` of that point (not both); validated.
+    pub fn at(&self, speed: f64, class: Option<RoadClass>, gr: Option<f64>) -> Result<Self> {
+        let gr = gr_of(class, gr)
+            .map_err(|reason| FilterError::InvalidRoad {
+                field: "gr",
+                reason,
+            })?
+            .unwrap_or(self.gr);
+        let spec = Self {
+            gr,
+            speed,
+            ..self.clone()
+        };
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// The roughness (`Gr`, `Ω0`) of this road.
+    pub fn roughness(&self) -> Result<Roughness> {
+        Roughness::new(self.gr, self.cutoff)
+    }
+
+    /// The road under every axle of `tracks` ([`TwoTrackRoad::excitation`] with this road's
+    /// roughness, speed, Padé order and model), after [`RoadSpec::validate`].
+    pub fn excitation(&self, tracks: &[TrackLayout]) -> Result<RoadExcitation> {
+        self.validate()?;
+        self.model
+            .excitation(&self.roughness()?, self.speed, tracks, self.pade_order)
+    }
+}
+
+impl Default for RoadSpec {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+/// The serialized form of a [`RoadSpec`] (the `[road]` table of a configuration), with a list
+/// of operating points of a type `P` the front end chooses (a `RoadSpec` alone takes none:
+/// `P =` [`NoPoint`]).
+///
+/// Every field is optional; the defaults are [`RoadSpec`]'s constants. `class` is parsed by
+/// [`RoadClass`]'s `FromStr` (any case); an unknown name is reported as
+/// ``invalid `road.class`: unknown road class `Z` (use A, …, H)``. [`RoadTable::spec`] resolves
+/// class or `Gr` (not both) and validates.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct RoadTable<P = NoPoint> {
+    /// ISO 8608 class `"A"`..`"H"` (Table 1); default [`RoadSpec::DEFAULT_CLASS`] unless `gr`
+    /// is given.
+    #[cfg_attr(
+        feature = "serde",
+        serde(
+            default,
+            skip_serializing_if = "Option::is_none",
+            deserialize_with = "class_field"
+        )
+    )]
+    pub class: Option<RoadClass>,
+    /// Roughness coefficient `Gr`, m²/(cycle/m), instead of a class.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub gr: Option<f64>,
+    /// Spatial cutoff `Ω0`, cycle/m.
+    #[cfg_attr(feature = "serde", serde(default = "default_cutoff"))]
+    pub cutoff: f64,
+    /// Speed `V`, m/s.
+    #[cfg_attr(feature = "serde", serde(default = "default_speed"))]
+    pub speed: f64,
+    /// Padé order of the wheelbase delays.
+    #[cfg_attr(feature = "serde", serde(default = "default_pade_order"))]
+    pub pade_order: usize,
+    /// The track model (`"independent"` or `{ correlated = { coherence_cutoff = … } }`).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "TwoTrackRoad::is_independent")
+    )]
+    pub model: TwoTrackRoad,
+    /// Operating points (`[[road.points]]`), for front ends that optimize over several.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default = "Vec::new", skip_serializing_if = "Vec::is_empty")
+    )]
+    pub points: Vec<P>,
+}
+
+/// The operating-point type of a plain [`RoadSpec`]: none can be given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum NoPoint {}
+
+impl<P> Default for RoadTable<P> {
+    fn default() -> Self {
+        Self {
+            class: None,
+            gr: None,
+            cutoff: RoadSpec::DEFAULT_CUTOFF,
+            speed: RoadSpec::DEFAULT_SPEED,
+            pade_order: RoadSpec::DEFAULT_PADE_ORDER,
+            model: TwoTrackRoad::default(),
+            points: Vec::new(),
+        }
+    }
+}
+
+impl<P> RoadTable<P> {
+    /// The road this table describes (class or `Gr`, not both; neither: the default class),
+    /// validated ([`RoadSpec::validate`]).
+    pub fn spec(&self) -> Result<RoadSpec> {
+        let gr = gr_of(self.class, self.gr)
+            .map_err(|reason| FilterError::InvalidRoad {
+                field: "gr",
+                reason,
+            })?
+            .unwrap_or(RoadSpec::DEFAULT_CLASS.gr());
+        let spec = RoadSpec {
+            gr,
+            cutoff: self.cutoff,
+            speed: self.speed,
+            pade_order: self.pade_order,
+            model: self.model,
+        };
+        spec.validate()?;
+        Ok(spec)
+    }
+}
+
+impl From<RoadSpec> for RoadTable {
+    fn from(s: RoadSpec) -> Self {
+        Self {
+            class: None,
+            gr: Some(s.gr),
+            cutoff: s.cutoff,
+            speed: s.speed,
+            pade_order: s.pade_order,
+            model: s.model,
+            points: Vec::new(),
+        }
+    }
+}
+
+impl TryFrom<RoadTable> for RoadSpec {
+    type Error = FilterError;
+    fn try_from(t: RoadTable) -> Result<Self> {
+        t.spec()
+    }
+}
+
+#[cfg(feature = "serde")]
+fn default_cutoff() -> f64 {
+    RoadSpec::DEFAULT_CUTOFF
+}
+#[cfg(feature = "serde")]
+fn default_speed() -> f64 {
+    RoadSpec::DEFAULT_SPEED
+}
+#[cfg(feature = "serde")]
+fn default_pade_order() -> usize {
+    RoadSpec::DEFAULT_PADE_ORDER
+}
+
+/// `class` of a road table: the [`RoadClass`] parser, its error naming `road.class`.
+#[cfg(feature = "serde")]
+fn class_field<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Option<RoadClass>, D::Error> {
+    use serde::de::Error;
+    let name = <String as serde::Deserialize>::deserialize(d)?;
+    name.parse().map(Some).map_err(|e: FilterError| {
+        D::Error::custom(FilterError::InvalidRoad {
+            field: "class",
+            reason: e.to_string(),
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_paper_road() {
+        let s = RoadSpec::default();
+        assert_eq!(s.gr, 16e-7);
+        assert_eq!((s.cutoff, s.speed, s.pade_order), (0.005, 30.0, 4));
+        assert!(s.model.is_independent());
+        assert_eq!(RoadTable::<NoPoint>::default().spec().unwrap(), s);
+        assert_eq!(RoadSpec::from_class(RoadClass::D, 12.0).gr, 256e-7);
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let field = |s: RoadSpec| match s.validate() {
+            Err(FilterError::InvalidRoad { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        let p = RoadSpec::paper;
+        assert_eq!(field(RoadSpec { gr: -1.0, ..p() }), "gr");
+        assert_eq!(
+            field(RoadSpec {
+                cutoff: f64::NAN,
+                ..p()
+            }),
+            "cutoff"
+        );
+        assert_eq!(field(RoadSpec { speed: 0.0, ..p() }), "speed");
+        assert_eq!(
+            field(RoadSpec {
+                pade_order: 0,
+                ..p()
+            }),
+            "pade_order"
+        );
+        assert_eq!(
+            field(RoadSpec {
+                pade_order: 21,
+                ..p()
+            }),
+            "pade_order"
+        );
+        let bad_model = RoadSpec {
+            model: TwoTrackRoad::Correlated {
+                coherence_cutoff: -1.0,
+            },
+            ..p()
+        };
+        assert_eq!(field(bad_model), "model");
+        let e = RoadSpec { speed: 0.0, ..p() }.validate().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid `road.speed`: must be finite and > 0, got 0"
+        );
+        assert!(p().at(20.0, Some(RoadClass::A), Some(1e-6)).is_err());
+        let at = p().at(20.0, Some(RoadClass::C), None).unwrap();
+        assert_eq!((at.speed, at.gr), (20.0, 64e-7));
+        assert_eq!(p().at(20.0, None, None).unwrap().gr, 16e-7);
+    }
+
+    #[test]
+    fn class_names_parse_in_any_case_and_list_a_to_h() {
+        assert_eq!("b".parse::<RoadClass>().unwrap(), RoadClass::B);
+        assert_eq!(" H ".parse::<RoadClass>().unwrap(), RoadClass::H);
+        for c in RoadClass::ALL {
+            assert_eq!(c.name().parse::<RoadClass>().unwrap(), c);
+            assert_eq!(c.to_string(), c.name());
+        }
+        let e = "Z".parse::<RoadClass>().unwrap_err().to_string();
+        assert_eq!(e, "unknown road class `Z` (use A, B, C, D, E, F, G or H)");
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn serde_reads_class_or_gr_with_defaults() {
+        let s: RoadSpec = serde_json::from_str(r#"{"class":"B"}"#).unwrap();
+        assert_eq!(s, RoadSpec::paper());
+        let s: RoadSpec = serde_json::from_str(r#"{}"#).unwrap();
+        assert_eq!(s, RoadSpec::paper());
+        let s: RoadSpec = serde_json::from_str(r#"{"gr":1e-6,"speed":12.0}"#).unwrap();
+        assert_eq!((s.gr, s.speed), (1e-6, 12.0));
+        let e = serde_json::from_str::<RoadSpec>(r#"{"class":"Z"}"#).unwrap_err();
+        assert!(e
+            .to_string()
+            .contains("invalid `road.class`: unknown road class `Z`"));
+        let e = serde_json::from_str::<RoadSpec>(r#"{"class":"b","gr":1e-6}"#).unwrap_err();
+        assert!(e.to_string().contains("not both"), "{e}");
+        let e = serde_json::from_str::<RoadSpec>(r#"{"speed":-1.0}"#).unwrap_err();
+        assert!(e.to_string().contains("road.speed"), "{e}");
+        assert!(serde_json::from_str::<RoadSpec>(r#"{"points":[{}]}"#).is_err());
+        assert!(serde_json::from_str::<RoadSpec>(r#"{"speeed":1.0}"#).is_err());
+        let corr = RoadSpec {
+            model: TwoTrackRoad::Correlated {
+                coherence_cutoff: 0.2,
+            },
+            ..RoadSpec::from_class(RoadClass::C, 20.0)
+        };
+        let text = serde_json::to_string(&corr).unwrap();
+        assert_eq!(serde_json::from_str::<RoadSpec>(&text).unwrap(), corr);
+        let text = serde_json::to_string(&RoadSpec::paper()).unwrap();
+        assert!(!text.contains("model"), "{text}");
+    }
+}
