@@ -24,9 +24,11 @@
 //! - Deflection `d = z_wheel − z_body_corner`; suspension force `u = k d + c ḋ` pushes the body
 //!   up and the wheel down; `y = [d_1, ḋ_1, d_2, ḋ_2, …]` (eq. 37), so a passive suspension is
 //!   `F = blockdiag([k_i c_i])` with positive entries (eq. 7).
-//! - Road: each track its own unit white noise through `√(2π Gr V)/(s + 2π V Ω0)`; rear axles
-//!   see the front delayed by `(x_front − x)/V` through a `[N/N]` Padé, one per track per rear
-//!   axle. Tyre damping: road states in `x` and `q̇0` from the road dynamics (see [`plant`]).
+//! - Road ([`RoadSpec`], defined in shaping-filters and re-exported here): by default each track
+//!   its own unit white noise through `√(2π Gr V)/(s + 2π V Ω0)` (eq. 12; `model` selects
+//!   another [`TwoTrackRoad`]); rear axles see the front delayed by `(x_front − x)/V` through a
+//!   `[N/N]` Padé, one per track per rear axle. Tyre damping: road states in `x` and `q̇0` from
+//!   the road dynamics (see [`plant`]).
 //! - Cost (eq. 38): ISO-filtered absolute seat acceleration, heave velocity, roll rate, pitch
 //!   rate, deflections, dynamic tyre forces `kt (q0 − z_wheel)` in N; paper weights by default.
 //! - Static wheel loads with `g = 9.8` (lever rule + unsprung weight) normalize contact forces.
@@ -101,7 +103,7 @@ pub use model::{
 };
 pub use plant::{
     build_plant, ComfortFilter, CostWeights, OutputKind, PhysicalOutput, PlantSpec, RoadClass,
-    RoadSpec, VehiclePlant,
+    RoadSpec, TwoTrackRoad, VehiclePlant,
 };
 pub use presets::{preset, preset_list, PRESET_NAMES};
 pub use report::{closed_loop_h2, report, OutputRms, Report, ReportRow};

@@ -3,8 +3,10 @@
 //! (eq. 38).
 //!
 //! # State ordering
-//! `x = [q (nq); q̇ (nq); road filter per track (left, right); Padé states per track per rear
-//! axle (track-major, axle ascending); comfort-filter states per comfort point]`.
+//! `x = [q (nq); q̇ (nq); road states; comfort-filter states per comfort point]`, the road states
+//! those of [`shaping_filters::TwoTrackRoad::excitation`]: for the paper's independent tracks,
+//! road filter per track (left, right), then Padé states per track per rear axle (track-major,
+//! axle ascending).
 //!
 //! # Tyre damping (eqs. 2-3)
 //! Instead of the state shift `q̇ − M⁻¹Bv q0` of eq. (2), the road states are part of `x` and
@@ -15,140 +17,24 @@
 //! physical meaning. Without tyre damping (`Bv = 0`) it is eq. (3) exactly.
 //!
 //! # Road (section 2.2)
-//! Each track present is driven by its own unit white noise `w` (left first), through
-//! `G(s) = √(2π Gr V)/(s + 2π V Ω0)`; this is the road under the track's frontmost axle. Each
-//! further axle on the track sees it delayed by `(x_front − x_axle)/V` through its own `[N/N]`
-//! Padé approximant (one per track per rear axle), realized by [`shaping_filters::pade_delay`]
-//! (balanced; a companion-form realization is too ill-conditioned at `T ≈ 0.09 s`: the H2 norm
-//! of the paper's plant moved in the 4th digit at `N = 4`).
+//! Built by shaping-filters' road API from the [`RoadSpec`] (its `model` chooses the track
+//! model): one [`shaping_filters::TrackLayout`] per track present (left first), whose lead axle
+//! is the track's frontmost; with the paper's [`TwoTrackRoad::Independent`] each track is
+//! driven by its own unit white noise `w` through `G(s) = √(2π Gr V)/(s + 2π V Ω0)` (eq. 12),
+//! the road under the lead axle. Each further axle on the track sees it delayed by
+//! `(x_front − x_axle)/V` through its own `[N/N]` Padé approximant (one per track per rear
+//! axle), realized by [`shaping_filters::pade_delay`] (balanced; a companion-form realization
+//! is too ill-conditioned at `T ≈ 0.09 s`: the H2 norm of the paper's plant moved in the 4th
+//! digit at `N = 4`). Each contact's row of `q0 = Cr xr` is the excitation's output row of its
+//! track and axle.
 
 use crate::error::{invalid, Result, VehicleError};
 use crate::model::{LinearVehicle, Track, VehicleModel};
-use lti_core::{GeneralizedPlant, StateSpace};
+use lti_core::GeneralizedPlant;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
-pub use shaping_filters::{ComfortFilter, RoadClass};
-
-/// Road and speed (section 2.2).
-///
-/// Deserializes from `{ gr = 16e-7, speed = 30.0 }` or `{ class = "b", speed = 30.0 }`
-/// (exactly one of `gr` and `class`, Table 1 classes `"a"` … `"h"`), with optional `cutoff`
-/// (default 0.005) and `pade_order` (default 4); it serializes with `gr`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RoadSpecRepr", into = "RoadSpecRepr")]
-pub struct RoadSpec {
-    /// Road roughness coefficient `Gr`, m²/(cycle/m) (Table 1: class B = 16e-7).
-    pub gr: f64,
-    /// Cut-off spatial frequency `Ω0`, cycle/m (default 0.005).
-    pub cutoff: f64,
-    /// Vehicle speed `V`, m/s (> 0).
-    pub speed: f64,
-    /// Order `N` of the `[N/N]` Padé approximant of the wheelbase delay (default 4).
-    pub pade_order: usize,
-}
-
-/// Serialized form of [`RoadSpec`].
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RoadSpecRepr {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    class: Option<RoadClass>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    gr: Option<f64>,
-    #[serde(default = "default_cutoff")]
-    cutoff: f64,
-    speed: f64,
-    #[serde(default = "default_pade")]
-    pade_order: usize,
-}
-
-impl TryFrom<RoadSpecRepr> for RoadSpec {
-    type Error = String;
-    fn try_from(r: RoadSpecRepr) -> std::result::Result<Self, String> {
-        let gr = match (r.class, r.gr) {
-            (Some(c), None) => c.gr(),
-            (None, Some(g)) => g,
-            (Some(_), Some(_)) => return Err("road: give either `class` or `gr`, not both".into()),
-            (None, None) => return Err("road: missing `class` or `gr`".into()),
-        };
-        let spec = RoadSpec {
-            gr,
-            cutoff: r.cutoff,
-            speed: r.speed,
-            pade_order: r.pade_order,
-        };
-        spec.validate().map_err(|e| e.to_string())?;
-        Ok(spec)
-    }
-}
-
-impl From<RoadSpec> for RoadSpecRepr {
-    fn from(s: RoadSpec) -> Self {
-        RoadSpecRepr {
-            class: None,
-            gr: Some(s.gr),
-            cutoff: s.cutoff,
-            speed: s.speed,
-            pade_order: s.pade_order,
-        }
-    }
-}
-
-fn default_cutoff() -> f64 {
-    0.005
-}
-fn default_pade() -> usize {
-    4
-}
-
-impl RoadSpec {
-    /// The paper's section 4 road: class B (`Gr = 16e-7`), `Ω0 = 0.005`, `V = 30 m/s`, Padé 4.
-    pub fn paper() -> Self {
-        Self {
-            gr: 16e-7,
-            cutoff: 0.005,
-            speed: 30.0,
-            pade_order: 4,
-        }
-    }
-    /// A road of ISO class `class` (Table 1) at `speed`, `Ω0 = 0.005`, Padé 4.
-    pub fn from_class(class: RoadClass, speed: f64) -> Self {
-        Self {
-            gr: class.gr(),
-            speed,
-            ..Self::paper()
-        }
-    }
-    /// Checks that `Gr`, `Ω0` and `V` are finite and positive and `N ≥ 1`.
-    pub fn validate(&self) -> Result<()> {
-        for (f, v) in [
-            ("road.gr", self.gr),
-            ("road.cutoff", self.cutoff),
-            ("road.speed", self.speed),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(f, format!("must be finite and > 0, got {v}")));
-            }
-        }
-        if self.pade_order == 0 || self.pade_order > shaping_filters::MAX_PADE_ORDER {
-            return Err(invalid(
-                "road.pade_order",
-                format!(
-                    "must be between 1 and {}, got {}",
-                    shaping_filters::MAX_PADE_ORDER,
-                    self.pade_order
-                ),
-            ));
-        }
-        Ok(())
-    }
-}
-
-impl Default for RoadSpec {
-    fn default() -> Self {
-        Self::paper()
-    }
-}
+pub use shaping_filters::{ComfortFilter, RoadClass, RoadSpec, TwoTrackRoad};
+use shaping_filters::{FilterError, TrackLayout};
 
 /// Weights `e_i` of the cost outputs (eq. 38). A weight of 0 leaves the output out of `z`
 /// (it stays among the physical outputs for reporting). Default: the paper's values.
@@ -298,105 +184,65 @@ struct RoadModel {
     b: DMatrix<f64>,
     /// `q0 = c xr`, one row per contact.
     c: DMatrix<f64>,
-    names: Vec<String>,
-    tracks: Vec<Track>,
+    state_names: Vec<String>,
+    input_names: Vec<String>,
 }
 
+/// A road field error as the plant's (`road.<field>`).
+fn road_error(e: FilterError) -> VehicleError {
+    match e {
+        FilterError::InvalidRoad { field, reason } => invalid(format!("road.{field}"), reason),
+        e => VehicleError::Filter(e),
+    }
+}
+
+/// The road states of `v` under `road`: one [`TrackLayout`] per track present (left first),
+/// its lead axle the track's lowest axle index, each further axle at `x_lead − x` behind it
+/// (`x` the frontmost contact of the axle on the track), built by
+/// [`RoadSpec::excitation`]; `c` picks the output row of each contact's track and axle.
 fn road_model(v: &LinearVehicle, road: &RoadSpec) -> Result<RoadModel> {
     let mut tracks: Vec<Track> = v.contacts.iter().map(|c| c.track).collect();
     tracks.sort();
     tracks.dedup();
-    let filt = shaping_filters::road_filter(road.gr, road.cutoff, road.speed)?;
-    let (af, bf, cf) = (filt.a()[(0, 0)], filt.b()[(0, 0)], filt.c()[(0, 0)]);
-    // Per track: lead axle and x; further axles with their x.
-    struct Delay {
-        track: usize,
-        axle: usize,
-        start: usize,
-        sys: StateSpace,
-    }
-    let mut delays: Vec<Delay> = Vec::new();
-    let mut names: Vec<String> = tracks
-        .iter()
-        .map(|t| format!("road {}", t.as_str()))
-        .collect();
-    let mut nr = tracks.len();
-    let mut lead = Vec::new();
-    for (ti, &t) in tracks.iter().enumerate() {
-        let on: Vec<_> = v.contacts.iter().filter(|c| c.track == t).collect();
-        let a0 = on.iter().map(|c| c.axle).min().unwrap_or(0);
-        let x0 = on
+    let x_of = |t: Track, a: usize| {
+        v.contacts
             .iter()
-            .filter(|c| c.axle == a0)
+            .filter(|c| c.track == t && c.axle == a)
             .map(|c| c.x)
-            .fold(f64::NEG_INFINITY, f64::max);
-        lead.push(a0);
-        let mut axles: Vec<usize> = on.iter().map(|c| c.axle).filter(|&a| a != a0).collect();
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let mut layouts = Vec::with_capacity(tracks.len());
+    for &t in &tracks {
+        let on = v.contacts.iter().filter(|c| c.track == t);
+        let a0 = on.clone().map(|c| c.axle).min().unwrap_or(0);
+        let mut axles: Vec<usize> = on.map(|c| c.axle).filter(|&a| a != a0).collect();
         axles.sort();
         axles.dedup();
-        for a in axles {
-            let xa = on
-                .iter()
-                .filter(|c| c.axle == a)
-                .map(|c| c.x)
-                .fold(f64::NEG_INFINITY, f64::max);
-            let delay = (x0 - xa) / road.speed;
-            if !(delay.is_finite() && delay > 0.0) {
-                return Err(VehicleError::InconsistentModel {
+        let behind: Vec<(usize, f64)> = axles.iter().map(|&a| (a, x_of(t, a))).collect();
+        let layout =
+            TrackLayout::from_positions(t.as_str(), (a0, x_of(t, a0)), &behind).map_err(|e| {
+                VehicleError::InconsistentModel {
                     model: v.name.clone(),
-                    reason: format!(
-                        "axle {a} on the {} track (x = {xa}) is not behind axle {a0} (x = {x0})",
-                        t.as_str()
-                    ),
-                });
-            }
-            let sys = shaping_filters::pade_delay(road.pade_order, delay)?;
-            for k in 0..sys.n_states() {
-                names.push(format!("pade {} axle{a} {k}", t.as_str()));
-            }
-            delays.push(Delay {
-                track: ti,
-                axle: a,
-                start: nr,
-                sys,
-            });
-            nr += road.pade_order;
-        }
+                    reason: e.to_string(),
+                }
+            })?;
+        layouts.push(layout);
     }
-    let nw = tracks.len();
-    let mut a = DMatrix::zeros(nr, nr);
-    let mut b = DMatrix::zeros(nr, nw);
-    for ti in 0..nw {
-        a[(ti, ti)] = af;
-        b[(ti, ti)] = bf;
-    }
-    for d in &delays {
-        let n = d.sys.n_states();
-        a.view_mut((d.start, d.start), (n, n)).copy_from(d.sys.a());
-        for i in 0..n {
-            // Padé input = front road displacement cf · x_track.
-            a[(d.start + i, d.track)] += d.sys.b()[(i, 0)] * cf;
-        }
-    }
-    let mut c = DMatrix::zeros(v.contacts.len(), nr);
+    let ex = road.excitation(&layouts).map_err(road_error)?;
+    let rows = ex.system.c();
+    let mut c = DMatrix::zeros(v.contacts.len(), rows.ncols());
     for (j, ct) in v.contacts.iter().enumerate() {
         let ti = tracks.iter().position(|&t| t == ct.track).unwrap_or(0);
-        if ct.axle == lead[ti] {
-            c[(j, ti)] = cf;
-        } else if let Some(d) = delays.iter().find(|d| d.track == ti && d.axle == ct.axle) {
-            let n = d.sys.n_states();
-            for i in 0..n {
-                c[(j, d.start + i)] = d.sys.c()[(0, i)];
-            }
-            c[(j, ti)] += d.sys.d()[(0, 0)] * cf;
+        if let Some(r) = ex.output_index(ti, ct.axle) {
+            c.row_mut(j).copy_from(&rows.row(r));
         }
     }
     Ok(RoadModel {
-        a,
-        b,
+        a: ex.system.a().clone(),
+        b: ex.system.b().clone(),
         c,
-        names,
-        tracks,
+        state_names: ex.state_names,
+        input_names: ex.input_names,
     })
 }
 
@@ -411,7 +257,7 @@ fn road_model(v: &LinearVehicle, road: &RoadSpec) -> Result<RoadModel> {
 /// (`seat_acceleration[body]`). The seat acceleration is algebraic in `(x, u, w)` (from eq. 1); it drives the comfort
 /// filter, whose output (strictly proper for the paper filter) keeps `D12 = 0`.
 pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<VehiclePlant> {
-    spec.road.validate()?;
+    spec.road.validate().map_err(road_error)?;
     spec.weights.validate()?;
     let v = model.linear_model()?;
     v.validate()?;
@@ -463,7 +309,7 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
 
     let mut state_names: Vec<String> = v.dof_names.iter().map(|d| format!("q {d}")).collect();
     state_names.extend(v.dof_names.iter().map(|d| format!("qdot {d}")));
-    state_names.extend(road.names.iter().cloned());
+    state_names.extend(road.state_names.iter().cloned());
 
     // Physical outputs.
     let mut physical = Vec::new();
@@ -603,11 +449,7 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
     )?;
     Ok(VehiclePlant {
         plant,
-        disturbance_names: road
-            .tracks
-            .iter()
-            .map(|t| format!("road {}", t.as_str()))
-            .collect(),
+        disturbance_names: road.input_names,
         control_names: v.channels.iter().map(|c| c.name.clone()).collect(),
         measurement_names,
         cost_names,
