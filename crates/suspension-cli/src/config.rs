@@ -7,7 +7,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use vehicle_models::{ComfortFilter, CostWeights, VehicleDescription};
+use vehicle_models::{ComfortFilter, CostWeights, RoadClass, RoadSpec, VehicleDescription};
 
 /// The whole configuration file.
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -43,68 +43,30 @@ pub struct Config {
     pub simulate: SimulateSection,
 }
 
-/// `[road]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RoadSection {
-    /// ISO 8608 class `"A"`..`"H"` (default `"B"`), unless `gr` is given.
-    pub class: Option<String>,
-    /// Roughness coefficient `Gr`, m²/(cycle/m); overrides `class`.
-    pub gr: Option<f64>,
-    /// Spatial cutoff `Ω0`, cycle/m (default 0.005).
-    #[serde(default = "default_cutoff")]
-    pub cutoff: f64,
-    /// Speed `V`, m/s (default 30).
-    #[serde(default = "default_speed")]
-    pub speed: f64,
-    /// Padé order of the wheelbase delay (default 4).
-    #[serde(default = "default_pade")]
-    pub pade_order: usize,
-    /// Several operating points optimized together (multi-model objective); when present, they
-    /// replace `speed`/`class`/`gr`.
-    #[serde(default)]
-    pub points: Vec<OperatingPoint>,
-}
-
-fn default_cutoff() -> f64 {
-    0.005
-}
-fn default_speed() -> f64 {
-    30.0
-}
-fn default_pade() -> usize {
-    4
-}
-fn one() -> f64 {
-    1.0
-}
-
-impl Default for RoadSection {
-    fn default() -> Self {
-        Self {
-            class: None,
-            gr: None,
-            cutoff: default_cutoff(),
-            speed: default_speed(),
-            pade_order: default_pade(),
-            points: Vec::new(),
-        }
-    }
-}
+/// `[road]`: a [`shaping_filters::RoadTable`], the serialized form of the library's
+/// [`vehicle_models::RoadSpec`] (`class` `"A"`..`"H"` or `gr`, `cutoff`, `speed`, `pade_order`,
+/// `model`; every default one of `RoadSpec::DEFAULT_*`), with `[[road.points]]`: several
+/// operating points optimized together (multi-model objective); when present, they replace
+/// `speed` and, where a point gives one, the class or `gr`.
+pub type RoadSection = shaping_filters::RoadTable<OperatingPoint>;
 
 /// `[[road.points]]`: one operating point of a multi-model design.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OperatingPoint {
     /// Speed, m/s.
     pub speed: f64,
     /// Road class (default: the section's).
-    pub class: Option<String>,
-    /// Roughness coefficient (default: the section's).
+    pub class: Option<RoadClass>,
+    /// Roughness coefficient (default: the section's); not together with `class`.
     pub gr: Option<f64>,
     /// Weight `w_k` of this point in `Σ w_k J_k` (default 1).
     #[serde(default = "one")]
     pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// `[cost]`.
@@ -252,9 +214,14 @@ pub struct SweepSection {
     /// Speeds `"start:stop:step"` (m/s), overridden by `--speeds`. Default `"5:40:1"`.
     #[serde(default = "default_speeds")]
     pub speeds: String,
-    /// Speed whose optimum is the fixed design compared across speeds (default 30).
+    /// Speed whose optimum is the fixed design compared across speeds (default
+    /// `RoadSpec::DEFAULT_SPEED`, 30).
     #[serde(default = "default_speed")]
     pub fixed_at: f64,
+}
+
+fn default_speed() -> f64 {
+    RoadSpec::DEFAULT_SPEED
 }
 
 fn default_speeds() -> String {

@@ -1,7 +1,8 @@
 //! # suspension-cli
 //!
 //! The library behind the `suspension` command: configuration parsing and validation
-//! ([`config`]), problem assembly from a configuration ([`problem`]), the paper's main job
+//! ([`config`]), the `example-config` template generated from the defaults ([`example`]),
+//! problem assembly from a configuration ([`problem`]), the paper's main job
 //! ([`paper`]), user plants from JSON ([`plantcmd`]), tables and JSON documents ([`report`]),
 //! atomic output files ([`output`]) and plots ([`plot`]). The binary (`src/main.rs`) only parses
 //! flags and dispatches; everything it does can be called (and fuzzed) from here.
@@ -16,6 +17,7 @@
 //! ```
 
 pub mod config;
+pub mod example;
 pub mod output;
 pub mod paper;
 pub mod plantcmd;

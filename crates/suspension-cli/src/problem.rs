@@ -2,16 +2,15 @@
 //! the results the subcommands print.
 
 use crate::config::{Loaded, StructureKind, TransformKind};
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use nalgebra::DMatrix;
-use shaping_filters::RoadClass;
 use structured_h2::{
     Evaluator, FullStaticOutputFeedback, GainStructure, LinearStructure, MultiModel, Objective,
     Outcome, Settings, Transform,
 };
 use vehicle_models::{
-    build_plant, passive_structure, report, PlantSpec, Report, RoadSpec, Symmetry,
-    VehicleDescription, VehiclePlant,
+    build_plant, passive_structure, report, PlantSpec, Report, Symmetry, VehicleDescription,
+    VehiclePlant,
 };
 
 /// Largest Padé order of the wheelbase delay a configuration may ask for
@@ -99,27 +98,14 @@ pub struct Design {
     pub restarts: usize,
 }
 
-/// Parses a road class name (`"B"` or `"b"`).
-pub fn road_class(s: &str) -> Result<RoadClass> {
-    RoadClass::ALL
-        .iter()
-        .copied()
-        .find(|c| format!("{c:?}").eq_ignore_ascii_case(s.trim()))
-        .ok_or_else(|| anyhow!("unknown road class `{s}` (use A, B, C, D, E, F, G or H)"))
-}
-
-fn gr_of(class: &Option<String>, gr: Option<f64>, default: f64, field: &str) -> Result<f64> {
-    let v = match (gr, class) {
-        (Some(g), _) => g,
-        (None, Some(c)) => road_class(c)
-            .with_context(|| format!("`{field}.class`"))?
-            .gr(),
-        (None, None) => default,
-    };
-    if !(v.is_finite() && v > 0.0) {
-        bail!("`{field}.gr` must be finite and > 0, got {v}");
+/// A road error of `road.points[i]` naming the point's field.
+fn point_error(src: &str, i: usize, e: shaping_filters::FilterError) -> anyhow::Error {
+    match e {
+        shaping_filters::FilterError::InvalidRoad { field, reason } => {
+            anyhow!("{src}: invalid `road.points[{i}].{field}`: {reason}")
+        }
+        e => anyhow!("{src}: road.points[{i}]: {e}"),
     }
-    Ok(v)
 }
 
 fn transform(kind: TransformKind) -> Transform {
@@ -137,40 +123,27 @@ impl Problem {
         let cfg = &loaded.config;
         let vehicle = loaded.vehicle()?;
         let road = &cfg.road;
-        if road.pade_order == 0 || road.pade_order > MAX_PADE_ORDER {
-            bail!(
-                "{src}: `road.pade_order` = {}: must be between 1 and {MAX_PADE_ORDER} (the paper uses \
-                 4; the nominal H2 norm no longer changes above order 6)",
-                road.pade_order
-            );
-        }
-        let base_gr = gr_of(&road.class, road.gr, RoadClass::B.gr(), "road")
-            .map_err(|e| anyhow!("{src}: {e:#}"))?;
+        let base = road.spec().map_err(|e| anyhow!("{src}: {e}"))?;
         let spec = PlantSpec {
-            road: RoadSpec {
-                gr: base_gr,
-                cutoff: road.cutoff,
-                speed: road.speed,
-                pade_order: road.pade_order,
-            },
+            road: base.clone(),
             comfort_filter: cfg.cost.comfort_filter,
             weights: cfg.cost.weights.clone(),
         };
         let mut pts: Vec<(f64, f64, f64)> = Vec::new();
         if road.points.is_empty() {
-            pts.push((road.speed, base_gr, 1.0));
+            pts.push((base.speed, base.gr, 1.0));
         } else {
             for (i, p) in road.points.iter().enumerate() {
-                let field = format!("road.points[{i}]");
-                let gr =
-                    gr_of(&p.class, p.gr, base_gr, &field).map_err(|e| anyhow!("{src}: {e:#}"))?;
+                let at = base
+                    .at(p.speed, p.class, p.gr)
+                    .map_err(|e| point_error(&src, i, e))?;
                 if !(p.weight.is_finite() && p.weight >= 0.0) {
                     bail!(
-                        "{src}: `{field}.weight` must be finite and >= 0, got {}",
+                        "{src}: `road.points[{i}].weight` must be finite and >= 0, got {}",
                         p.weight
                     );
                 }
-                pts.push((p.speed, gr, p.weight));
+                pts.push((at.speed, at.gr, p.weight));
             }
         }
         let mut points = Vec::with_capacity(pts.len());
