@@ -16,8 +16,8 @@
 //!   track) and [`TwoTrackRoad::Correlated`] (a coherence `γ(Ω)` between the tracks, each
 //!   track's PSD unchanged). A new road model is a new variant here and nothing else.
 //! - [`spec`]: [`RoadSpec`] (class or `Gr`, cutoff, speed, Padé order, track model), the one
-//!   place of the road defaults (`RoadSpec::DEFAULT_*`), and its serialized form [`RoadTable`]
-//!   (the `[road]` table of a configuration; behind the `serde` feature).
+//!   place of the road defaults (`RoadSpec::DEFAULT_*`), and [`RoadTable`], its serialized form
+//!   (the `[road]` table of a configuration; (de)serialization with the `serde` feature).
 //! - [`delay`]: the `[N/N]` Padé approximation of the wheelbase delay, [`pade_delay`], in a
 //!   balanced realization that stays well scaled up to N = 20.
 //! - [`iso2631`]: comfort weighting of the seat acceleration: the paper's eq. 13
