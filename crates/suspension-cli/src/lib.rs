@@ -1,12 +1,13 @@
 //! # suspension-cli
 //!
 //! The library behind the `suspension` command: configuration parsing and validation
-//! ([`config`]), problem assembly from a configuration ([`problem`]), the paper's main job
-//! ([`paper`]), user plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7),
-//! frequency responses ([`freqresp`], Figure 8), time-domain runs ([`simulate`]), tables and
-//! JSON documents ([`report`]), atomic output files ([`output`]) and plots ([`plot`]). The
-//! binary (`src/main.rs`) only parses flags and dispatches; everything it does can be called
-//! (and fuzzed) from here. Optimization goes through the library driver
+//! ([`config`]), the `example-config` template generated from the defaults ([`example`]),
+//! problem assembly from a configuration ([`problem`]), the paper's main job ([`paper`]), user
+//! plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7), frequency responses
+//! ([`freqresp`], Figure 8), time-domain runs ([`simulate`]), tables and JSON documents
+//! ([`report`]), atomic output files ([`output`]) and plots ([`plot`]). The binary
+//! (`src/main.rs`) only parses flags and dispatches; everything it does can be called (and
+//! fuzzed) from here. Optimization goes through the library driver
 //! [`structured_h2::optimize`], evaluation through [`structured_h2::Evaluator`].
 //!
 //! ```
@@ -19,6 +20,7 @@
 //! ```
 
 pub mod config;
+pub mod example;
 pub mod freqresp;
 pub mod output;
 pub mod paper;
