@@ -651,16 +651,7 @@ pub fn syrk_tn_into(c: &mut DMatrix<f64>, a: &DMatrix<f64>) -> Result<()> {
 pub(crate) mod tests {
     use super::*;
     use proptest::prelude::*;
-
-    /// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
-    /// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
-    /// --release`; proptest itself lets an explicit count win over the variable).
-    fn proptest_cases(default: u32) -> u32 {
-        std::env::var("PROPTEST_CASES")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(default)
-    }
+    use test_support::cases::proptest_cases;
 
     /// A `rows x cols` matrix with entries in [-1, 1) from a small LCG: deterministic, no
     /// extra dependency (shared with the Schur kernel's unit tests).

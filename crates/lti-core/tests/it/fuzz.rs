@@ -4,7 +4,7 @@
 //! (and a nonnegative H2 norm); everything else is an `Err` value.
 //!
 //! Cases per target: `FUZZ_CASES` (default 256). The long run recorded in docs/reliability.md:
-//! `FUZZ_CASES=10000 cargo test -p lti-core --test fuzz`.
+//! `FUZZ_CASES=10000 cargo test -p lti-core --test it fuzz`.
 
 use lti_core::nalgebra::DMatrix;
 use lti_core::{
@@ -14,10 +14,7 @@ use lti_core::{
 use proptest::prelude::*;
 
 fn cases() -> u32 {
-    std::env::var("FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(256)
+    test_support::cases::fuzz_cases(256)
 }
 
 /// Mostly ordinary numbers (so deep code paths are reached), sometimes pathological ones.

@@ -1,7 +1,7 @@
 //! Series / parallel / append / feedback and the generalized plant's closed loop (eq. 16),
 //! checked through transfer functions at test frequencies.
 
-mod common;
+use crate::common;
 
 use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::{

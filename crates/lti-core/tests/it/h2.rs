@@ -1,6 +1,6 @@
 //! H2 norms, Gramians and output covariances against closed forms (eqs. 19-21).
 
-mod common;
+use crate::common;
 
 use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::{

@@ -1,6 +1,6 @@
 //! Real Schur factorization: backward error, orthogonality and the standardized quasi-triangular
 //! form on structured and random matrices; eigenvalues against closed forms; error variants.
-mod common;
+use crate::common;
 
 use lti_core::{LtiError, RealSchur, SchurOptions};
 use nalgebra::{dmatrix, DMatrix};
@@ -142,7 +142,7 @@ fn zero_identity_diagonal() {
 fn already_triangular() {
     let mut r = common::rng(1);
     for n in [2, 6, 20] {
-        let mut a = common::random(&mut r, n, n);
+        let mut a = common::uniform(&mut r, n, n);
         for j in 0..n {
             for i in j + 1..n {
                 a[(i, j)] = 0.0;
@@ -174,7 +174,7 @@ fn defective_jordan_block() {
         }
         // A rotated (non-triangular) Jordan block: Q J Qᵀ.
         let mut r = common::rng(n as u64);
-        let q = common::random(&mut r, n, n).qr().q();
+        let q = common::uniform(&mut r, n, n).qr().q();
         let b = &q * &a * q.transpose();
         let s = RealSchur::new(&b).unwrap();
         assert_backward(&b, &s, 50.0);
@@ -302,7 +302,7 @@ fn nearly_unstable() {
     l[(3, 3)] = -2.0;
     l[(4, 4)] = -5.0;
     let mut r = common::rng(3);
-    let q = common::random(&mut r, 5, 5).qr().q();
+    let q = common::uniform(&mut r, 5, 5).qr().q();
     let a = &q * &l * q.transpose();
     let s = RealSchur::new(&a).unwrap();
     assert_backward(&a, &s, 20.0);
@@ -344,7 +344,7 @@ proptest! {
         let mut r = common::rng(seed);
         let a = if kind == 4 {
             // unstructured random matrix (not necessarily stable), entries scaled by 10^k
-            common::random(&mut r, n, n) * 10f64.powi((seed % 7) as i32 - 3)
+            common::uniform(&mut r, n, n) * 10f64.powi((seed % 7) as i32 - 3)
         } else {
             common::stable(&mut r, n, kind)
         };
@@ -389,7 +389,7 @@ fn errors() {
     ));
     // Iteration cap: a random 10x10 matrix needs more than 0 (or 1 per eigenvalue) iterations.
     let mut r = common::rng(5);
-    let b = common::random(&mut r, 10, 10);
+    let b = common::uniform(&mut r, 10, 10);
     for cap in [0, 1] {
         match RealSchur::with_max_iterations(&b, cap) {
             Err(LtiError::SchurNoConvergence {
@@ -455,7 +455,7 @@ fn huge_entries_error_or_finite_never_nan() {
         ],
     );
     let mats = [1e150, 1e300, 1.7e308]
-        .map(|scale| common::random(&mut r, 6, 6) * scale)
+        .map(|scale| common::uniform(&mut r, 6, 6) * scale)
         .into_iter()
         .chain([fuzzed]);
     for a in mats {
@@ -550,7 +550,7 @@ fn hidden_block_triangular_with_blocks(
         eigs.extend(sorted_eigs(&RealSchur::new(&blk).unwrap()));
         b.view_mut((o, o), (s, s)).copy_from(&blk);
         if o + s < n {
-            let right = common::random(r, s, n - o - s);
+            let right = common::uniform(r, s, n - o - s);
             b.view_mut((o, o + s), (s, n - o - s)).copy_from(&right);
         }
         o += s;

@@ -1,6 +1,6 @@
 //! CARE / LQR: closed forms, residuals, closed-loop stability and optimality.
 
-mod common;
+use crate::common;
 
 use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::{

@@ -1,7 +1,7 @@
 //! Matrix exponential and exact white-noise discretization against closed forms and
 //! independent methods.
 
-mod common;
+use crate::common;
 
 use lti_core::discrete::{discretize, expm, psd_factor};
 use lti_core::{controllability_gramian, LtiError, StateSpace};

@@ -1,7 +1,7 @@
 //! Bartels–Stewart Lyapunov solver: residuals on random stable matrices (sizes 1..=40, complex
 //! pairs, repeated eigenvalues), exact symmetry, agreement with a dense Kronecker solve for
 //! n ≤ 8, closed forms, balancing on badly scaled matrices, and every error variant.
-mod common;
+use crate::common;
 
 use lti_core::{solve_lyapunov, solve_lyapunov_adjoint, LtiError, LyapunovWorkspace, RealSchur};
 use nalgebra::{dmatrix, DMatrix};
@@ -120,7 +120,7 @@ fn into_variants_reuse_and_match() {
 fn nonsymmetric_q_uses_symmetric_part() {
     let mut r = common::rng(4);
     let a = common::stable(&mut r, 6, 0);
-    let q = common::random(&mut r, 6, 6);
+    let q = common::uniform(&mut r, 6, 6);
     let qs = (&q + q.transpose()) * 0.5;
     let x = solve_lyapunov(&a, &q).unwrap();
     assert!(is_exactly_symmetric(&x));
@@ -225,7 +225,7 @@ fn errors() {
     ));
     // Singular: eigenvalues ±1 (λ1 + λ2 = 0), diagonal and rotated; also a pair ±i.
     let mut rq = common::rng(1);
-    let rot = common::random(&mut rq, 3, 3).qr().q();
+    let rot = common::uniform(&mut rq, 3, 3).qr().q();
     for a in [
         dmatrix![1.0, 0.0; 0.0, -1.0],
         dmatrix![0.0, 1.0; 1.0, 0.0],
@@ -254,7 +254,7 @@ fn errors() {
 }
 
 /// Prints the largest relative residuals over sizes 1..=40 and all matrix kinds (run with
-/// `cargo test -p lti-core --test lyapunov -- --ignored --nocapture residual_report`); the
+/// `cargo test -p lti-core --test it -- --ignored --nocapture residual_report`); the
 /// figures are recorded in docs/performance.md.
 #[test]
 #[ignore]

@@ -10,7 +10,7 @@
 //! - nearly unstable and marginal systems: the H2 norm is the closed form, `+∞`, or a clear
 //!   error (`SingularLyapunov`, `NonFinite` for an overflowing Gramian), never NaN or negative.
 
-mod common;
+use crate::common;
 
 use lti_core::nalgebra::{dmatrix, DMatrix, DVector};
 use lti_core::{h2_norm_squared, solve_lyapunov, LtiError, RealSchur, SchurOptions, StateSpace};
@@ -53,7 +53,7 @@ fn balanced_schur_on_structured_matrices() {
         ("zero", DMatrix::zeros(5, 5)),
         ("diagonal", diag(&[-1.0, -1e-8, -1e8, 3.0, 0.0])),
     ];
-    let mut tri = common::random(&mut rng, 7, 7);
+    let mut tri = common::uniform(&mut rng, 7, 7);
     for j in 0..7 {
         for i in j + 1..7 {
             tri[(i, j)] = 0.0;
@@ -166,7 +166,7 @@ fn lyapunov_on_triangular_and_jordan_matches_kronecker() {
     let mut rng = common::rng(17);
     let mut cases = Vec::new();
     for n in [3usize, 6] {
-        let mut t = common::random(&mut rng, n, n);
+        let mut t = common::uniform(&mut rng, n, n);
         for j in 0..n {
             t[(j, j)] = -0.2 - (j as f64);
             for i in j + 1..n {
@@ -215,8 +215,8 @@ fn h2_norm_is_invariant_under_bad_state_scaling() {
     let mut rng = common::rng(2027);
     for n in [4usize, 12, 28] {
         let m = common::stable(&mut rng, n, 1);
-        let b = common::random(&mut rng, n, 2);
-        let c = common::random(&mut rng, 3, n);
+        let b = common::uniform(&mut rng, n, 2);
+        let c = common::uniform(&mut rng, 3, n);
         let reference =
             h2_norm_squared(&StateSpace::strictly_proper(m.clone(), b.clone(), c.clone()).unwrap())
                 .unwrap();
@@ -257,7 +257,7 @@ fn h2_norm_is_invariant_under_bad_state_scaling() {
 #[test]
 fn nearly_marginal_oscillators_give_closed_form_infinity_or_error() {
     let mut rng = common::rng(99);
-    let q = common::random(&mut rng, 2, 2).qr().q();
+    let q = common::uniform(&mut rng, 2, 2).qr().q();
     let mut resolved = 0;
     let mut refused = 0;
     for k in 1..=20 {
@@ -313,7 +313,7 @@ fn nearly_marginal_oscillators_give_closed_form_infinity_or_error() {
 #[test]
 fn nearly_unstable_real_modes() {
     let mut rng = common::rng(4);
-    let q = common::random(&mut rng, 5, 5).qr().q();
+    let q = common::uniform(&mut rng, 5, 5).qr().q();
     for k in [2, 6, 10, 14, 15, 16, 17, 20, 300] {
         let eps = 10f64.powi(-k);
         let l = diag(&[-eps, -1.0, -2.0, -3.0, -4.0]);
@@ -398,8 +398,8 @@ fn h2_norm_is_homogeneous_in_b_and_c_across_the_f64_range() {
     let mut r = common::rng(404);
     for n in [1, 4, 9] {
         let a = common::stable(&mut r, n, 1);
-        let b0 = common::random(&mut r, n, 2);
-        let c0 = common::random(&mut r, 3, n);
+        let b0 = common::uniform(&mut r, n, 2);
+        let c0 = common::uniform(&mut r, 3, n);
         let h0 = lti_core::h2_norm(
             &StateSpace::strictly_proper(a.clone(), b0.clone(), c0.clone()).unwrap(),
         )
