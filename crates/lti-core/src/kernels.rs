@@ -650,6 +650,7 @@ pub fn syrk_tn_into(c: &mut DMatrix<f64>, a: &DMatrix<f64>) -> Result<()> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use approx::abs_diff_eq;
     use proptest::prelude::*;
     use test_support::cases::proptest_cases;
 
@@ -669,10 +670,7 @@ pub(crate) mod tests {
 
     fn close(x: &DMatrix<f64>, y: &DMatrix<f64>, k: usize) -> bool {
         let scale = 1.0 + y.amax();
-        x.shape() == y.shape()
-            && x.iter()
-                .zip(y.iter())
-                .all(|(a, b)| (a - b).abs() <= 1e-14 * (k as f64 + 1.0) * scale)
+        x.shape() == y.shape() && abs_diff_eq!(x, y, epsilon = 1e-14 * (k as f64 + 1.0) * scale)
     }
 
     fn check_all(m: usize, n: usize, k: usize, alpha: f64, beta: f64, seed: u64) {

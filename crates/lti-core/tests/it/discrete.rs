@@ -3,14 +3,11 @@
 
 use crate::common;
 
+use approx::abs_diff_eq;
 use lti_core::discrete::{discretize, expm, psd_factor};
 use lti_core::{controllability_gramian, LtiError, StateSpace};
 use nalgebra::{dmatrix, DMatrix};
 use proptest::prelude::*;
-
-fn max_abs(m: &DMatrix<f64>) -> f64 {
-    m.iter().fold(0.0, |a, v| a.max(v.abs()))
-}
 
 /// Taylor series with many terms (reference for small norms).
 fn taylor(a: &DMatrix<f64>, terms: usize) -> DMatrix<f64> {
@@ -51,8 +48,10 @@ fn expm_nilpotent() {
         let n = dmatrix![0.0, s, 2.0 * s; 0.0, 0.0, -s; 0.0, 0.0, 0.0];
         let want = DMatrix::identity(3, 3) + &n + &n * &n / 2.0;
         let e = expm(&n).unwrap();
-        let err = max_abs(&(&e - &want)) / max_abs(&want);
-        assert!(err < 1e-13, "s = {s}: relative error {err:e}");
+        assert!(
+            abs_diff_eq!(e, want, epsilon = 1e-13 * want.amax()),
+            "s = {s}: e^N = {e} vs {want}"
+        );
     }
 }
 
@@ -62,9 +61,11 @@ fn expm_rotation_generator() {
         let a = dmatrix![0.0, -t; t, 0.0];
         let e = expm(&a).unwrap();
         let want = dmatrix![t.cos(), -t.sin(); t.sin(), t.cos()];
-        let err = max_abs(&(&e - &want));
         // Squaring amplifies rounding roughly by the number of squarings.
-        assert!(err < 1e-13 * t.max(1.0), "t = {t}: error {err:e}");
+        assert!(
+            abs_diff_eq!(e, want, epsilon = 1e-13 * t.max(1.0)),
+            "t = {t}: e^A = {e} vs {want}"
+        );
     }
 }
 
@@ -75,17 +76,24 @@ fn expm_inverse_and_taylor() {
         let m = &a * s;
         let (e, einv) = (expm(&m).unwrap(), expm(&(-&m)).unwrap());
         // Rounding in the product is relative to ‖e^A‖ ‖e^-A‖.
-        let cond = max_abs(&e) * max_abs(&einv);
-        let err = max_abs(&(&e * &einv - DMatrix::identity(3, 3)));
+        let cond = e.amax() * einv.amax();
+        let prod = &e * &einv;
         assert!(
-            err < 1e-14 * cond.max(1.0),
-            "scale {s}: e^A e^-A - I = {err:e} (cond {cond:e})"
+            abs_diff_eq!(
+                prod,
+                DMatrix::identity(3, 3),
+                epsilon = 1e-14 * cond.max(1.0)
+            ),
+            "scale {s}: e^A e^-A = {prod} (cond {cond:e})"
         );
     }
     // Small norm: against a 30-term Taylor series.
     let m = &a * 0.05;
-    let err = max_abs(&(expm(&m).unwrap() - taylor(&m, 30)));
-    assert!(err < 1e-15, "against Taylor: {err:e}");
+    let (e, t) = (expm(&m).unwrap(), taylor(&m, 30));
+    assert!(
+        abs_diff_eq!(e, t, epsilon = 1e-15),
+        "e^A = {e} vs Taylor {t}"
+    );
 }
 
 #[test]
@@ -131,9 +139,17 @@ fn double_integrator_closed_form() {
     let dt = 0.01;
     let d = discretize(&dmatrix![0.0, 1.0; 0.0, 0.0], &dmatrix![0.0; 1.0], dt).unwrap();
     let want = dmatrix![dt.powi(3) / 3.0, dt * dt / 2.0; dt * dt / 2.0, dt];
-    assert!(max_abs(&(&d.qd - &want)) < 1e-15);
-    assert!(max_abs(&(&d.ad - dmatrix![1.0, dt; 0.0, 1.0])) < 1e-15);
-    assert!(max_abs(&(&d.lq * d.lq.transpose() - &want)) < 1e-15);
+    assert!(abs_diff_eq!(d.qd, want, epsilon = 1e-15));
+    assert!(abs_diff_eq!(
+        d.ad,
+        dmatrix![1.0, dt; 0.0, 1.0],
+        epsilon = 1e-15
+    ));
+    assert!(abs_diff_eq!(
+        &d.lq * d.lq.transpose(),
+        want,
+        epsilon = 1e-15
+    ));
 }
 
 #[test]
@@ -142,7 +158,11 @@ fn semidefinite_qd_is_factored() {
     let a = dmatrix![-1.0, 0.0; 0.0, -2.0];
     let d = discretize(&a, &dmatrix![1.0; 0.0], 0.1).unwrap();
     assert_eq!(d.qd[(1, 1)], 0.0);
-    assert!(max_abs(&(&d.lq * d.lq.transpose() - &d.qd)) < 1e-16);
+    assert!(abs_diff_eq!(
+        &d.lq * d.lq.transpose(),
+        d.qd,
+        epsilon = 1e-16
+    ));
 }
 
 fn stable_matrix(n: usize, seed: &[f64]) -> DMatrix<f64> {
@@ -172,11 +192,10 @@ proptest! {
         let p = controllability_gramian(&sys).unwrap();
         let d = discretize(&a, &b, dt).unwrap();
         let res = &d.ad * &p * d.ad.transpose() + &d.qd - &p;
-        let scale = max_abs(&p).max(1e-300);
-        prop_assert!(max_abs(&res) <= 1e-11 * scale, "residual {:e} (scale {:e})", max_abs(&res), scale);
+        let scale = p.amax().max(1e-300);
+        prop_assert!(res.amax() <= 1e-11 * scale, "residual {:e} (scale {:e})", res.amax(), scale);
         // The factor reproduces Qd.
-        let err = max_abs(&(&d.lq * d.lq.transpose() - &d.qd));
-        prop_assert!(err <= 1e-12 * max_abs(&d.qd).max(1e-300));
+        prop_assert!(abs_diff_eq!(&d.lq * d.lq.transpose(), d.qd, epsilon = 1e-12 * d.qd.amax().max(1e-300)));
     }
 
     /// e^{A} e^{-A} = I and e^{A/2}² = e^{A} for random matrices of moderate norm.
@@ -188,12 +207,11 @@ proptest! {
         let a = DMatrix::from_fn(n, n, |i, j| seed[(i * n + j) % seed.len()]);
         let e = expm(&a).unwrap();
         let einv = expm(&(-&a)).unwrap();
-        let cond = max_abs(&e) * max_abs(&einv);
-        let err = max_abs(&(&e * &einv - DMatrix::identity(n, n)));
-        prop_assert!(err <= 1e-13 * cond.max(1.0) * (n as f64), "e^A e^-A - I = {:e} (cond {:e})", err, cond);
+        let cond = e.amax() * einv.amax();
+        let prod = &e * &einv;
+        prop_assert!(abs_diff_eq!(prod, DMatrix::identity(n, n), epsilon = 1e-13 * cond.max(1.0) * (n as f64)), "e^A e^-A = {} (cond {:e})", prod, cond);
         let h = expm(&(&a * 0.5)).unwrap();
-        let err2 = max_abs(&(&h * &h - &e));
-        prop_assert!(err2 <= 1e-12 * max_abs(&e).max(1.0));
+        prop_assert!(abs_diff_eq!(&h * &h, e, epsilon = 1e-12 * e.amax().max(1.0)));
     }
 }
 

@@ -2,6 +2,7 @@
 
 use crate::common;
 
+use approx::relative_eq;
 use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::{
     controllability_gramian, h2_norm, h2_norm_squared, observability_gramian, output_covariance,
@@ -21,16 +22,15 @@ fn oscillator(zeta: f64, omega: f64) -> StateSpace {
     .unwrap()
 }
 
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
-}
-
 #[test]
 fn first_order_h2_is_one_over_sqrt_2a() {
     for a in [1e-2, 0.1, 0.5, 1.0, 2.0, 10.0, 1e3] {
         let h2 = h2_norm(&first_order(a)).unwrap();
         let exact = 1.0 / (2.0 * a).sqrt();
-        assert!(rel(h2, exact) < 1e-12, "a = {a}: {h2} vs {exact}");
+        assert!(
+            relative_eq!(h2, exact, max_relative = 1e-12),
+            "a = {a}: {h2} vs {exact}"
+        );
     }
 }
 
@@ -45,11 +45,11 @@ fn oscillator_h2_squared_is_one_over_4_zeta_omega_cubed() {
         let j = h2_norm_squared(&oscillator(zeta, omega)).unwrap();
         let exact = 1.0 / (4.0 * zeta * omega.powi(3));
         assert!(
-            rel(j, exact) < 1e-10,
+            relative_eq!(j, exact, max_relative = 1e-10),
             "zeta {zeta} omega {omega}: {j} vs {exact}"
         );
         let h2 = h2_norm(&oscillator(zeta, omega)).unwrap();
-        assert!(rel(h2, exact.sqrt()) < 1e-10);
+        assert!(relative_eq!(h2, exact.sqrt(), max_relative = 1e-10));
     }
 }
 
@@ -83,7 +83,11 @@ fn gramians_of_a_diagonal_system_match_closed_form() {
     }
     // Two routes to the same norm: trace(C P Cᵀ) and trace(Bᵀ K B).
     let j_obs = (sys.b().transpose() * &k * sys.b()).trace();
-    assert!(rel(h2_norm_squared(&sys).unwrap(), j_obs) < 1e-12);
+    assert!(relative_eq!(
+        h2_norm_squared(&sys).unwrap(),
+        j_obs,
+        max_relative = 1e-12
+    ));
 }
 
 #[test]
@@ -119,10 +123,22 @@ fn output_covariance_diagonal_holds_per_output_h2_squared() {
     .unwrap();
     let cov = output_covariance(&sys).unwrap();
     // Closed forms: E[x²] = 1/(4ζω³), E[v²] = 1/(4ζω), E[x v] = 0.
-    assert!(rel(cov[(0, 0)], 1.0 / (4.0 * zeta * omega.powi(3))) < 1e-10);
-    assert!(rel(cov[(1, 1)], 1.0 / (4.0 * zeta * omega)) < 1e-10);
+    assert!(relative_eq!(
+        cov[(0, 0)],
+        1.0 / (4.0 * zeta * omega.powi(3)),
+        max_relative = 1e-10
+    ));
+    assert!(relative_eq!(
+        cov[(1, 1)],
+        1.0 / (4.0 * zeta * omega),
+        max_relative = 1e-10
+    ));
     assert!(cov[(0, 1)].abs() < 1e-12 && cov[(0, 1)] == cov[(1, 0)]);
-    assert!(rel(cov.trace(), h2_norm_squared(&sys).unwrap()) < 1e-12);
+    assert!(relative_eq!(
+        cov.trace(),
+        h2_norm_squared(&sys).unwrap(),
+        max_relative = 1e-12
+    ));
 }
 
 #[test]

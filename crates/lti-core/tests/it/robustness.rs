@@ -11,6 +11,7 @@
 //!   error (`SingularLyapunov`, `NonFinite` for an overflowing Gramian), never NaN or negative.
 
 use crate::common;
+use approx::{abs_diff_eq, relative_eq};
 
 use lti_core::nalgebra::{dmatrix, DMatrix, DVector};
 use lti_core::{h2_norm_squared, solve_lyapunov, LtiError, RealSchur, SchurOptions, StateSpace};
@@ -40,10 +41,6 @@ fn both(a: &DMatrix<f64>) -> [RealSchur; 2] {
 
 fn diag(v: &[f64]) -> DMatrix<f64> {
     DMatrix::from_diagonal(&DVector::from_column_slice(v))
-}
-
-fn max_rel(x: &DMatrix<f64>, r: &DMatrix<f64>) -> f64 {
-    (x - r).amax() / r.amax().max(f64::MIN_POSITIVE)
 }
 
 #[test]
@@ -192,8 +189,14 @@ fn lyapunov_on_triangular_and_jordan_matches_kronecker() {
         for s in both(a) {
             let x = s.solve_lyapunov(&q).unwrap();
             let k = s.solve_lyapunov_adjoint(&q).unwrap();
-            assert!(max_rel(&x, &xref) < 1e-10, "{a}: {:e}", max_rel(&x, &xref));
-            assert!(max_rel(&k, &kref) < 1e-10, "{a}: {:e}", max_rel(&k, &kref));
+            assert!(
+                abs_diff_eq!(x, xref, epsilon = 1e-10 * xref.amax()),
+                "{a}: {x} vs {xref}"
+            );
+            assert!(
+                abs_diff_eq!(k, kref, epsilon = 1e-10 * kref.amax()),
+                "{a}: {k} vs {kref}"
+            );
         }
     }
     // 2x2 Jordan block closed form: A = [−a 1; 0 −a], Q = I:
@@ -202,7 +205,10 @@ fn lyapunov_on_triangular_and_jordan_matches_kronecker() {
         let x = solve_lyapunov(&dmatrix![-a, 1.0; 0.0, -a], &DMatrix::identity(2, 2)).unwrap();
         let want = dmatrix![(2.0 * a * a + 1.0) / (4.0 * a * a * a), 1.0 / (4.0 * a * a);
                             1.0 / (4.0 * a * a), 1.0 / (2.0 * a)];
-        assert!(max_rel(&x, &want) < 1e-12, "a = {a}: {x} vs {want}");
+        assert!(
+            abs_diff_eq!(x, want, epsilon = 1e-12 * want.amax()),
+            "a = {a}: {x} vs {want}"
+        );
     }
 }
 
@@ -243,8 +249,16 @@ fn h2_norm_is_invariant_under_bad_state_scaling() {
             rel(balanced),
             rel(library)
         );
-        assert!(rel(balanced) < 1e-11, "balanced: {:e}", rel(balanced));
-        assert!(rel(library) < 1e-11, "h2_norm_squared: {:e}", rel(library));
+        assert!(
+            relative_eq!(balanced, reference, max_relative = 1e-11),
+            "balanced: {:e}",
+            rel(balanced)
+        );
+        assert!(
+            relative_eq!(library, reference, max_relative = 1e-11),
+            "h2_norm_squared: {:e}",
+            rel(library)
+        );
         // The unbalanced path is finite but may be inaccurate (documents why we balance).
         assert!(plain.is_finite() && plain >= 0.0);
     }
@@ -308,14 +322,20 @@ fn nearly_marginal_oscillators_give_closed_form_infinity_or_error() {
 }
 
 /// Eigenvalues summing to (almost) zero inside a larger, rotated matrix: the cost is finite and
-/// accurate, `+∞`, or `SingularLyapunov` — never NaN or negative; both factorizations agree on
-/// which.
+/// accurate, `+∞`, or `SingularLyapunov` — never NaN or negative. A slow eigenvalue at
+/// `−ε ≤ −1e-14` (about 50 ε_mach ‖A‖ from the axis) is resolved and must give a finite cost;
+/// closer ones may be `+∞` or an error. The count guard keeps the test from passing on `+∞`
+/// alone (measured: 4 of the 9 cases finite, those with `ε ≥ 1e-14`; 3 of them accurate enough
+/// to check against the closed form).
 #[test]
 fn nearly_unstable_real_modes() {
     let mut rng = common::rng(4);
     let q = common::uniform(&mut rng, 5, 5).qr().q();
-    for k in [2, 6, 10, 14, 15, 16, 17, 20, 300] {
+    let ks = [2, 6, 10, 14, 15, 16, 17, 20, 300];
+    let (mut finite, mut checked) = (0, 0);
+    for k in ks {
         let eps = 10f64.powi(-k);
+        let resolvable = k <= 14;
         let l = diag(&[-eps, -1.0, -2.0, -3.0, -4.0]);
         let a = &q * &l * q.transpose();
         let b = &q * DMatrix::from_element(5, 1, 1.0);
@@ -329,22 +349,34 @@ fn nearly_unstable_real_modes() {
         let sys = StateSpace::strictly_proper(a, b, c).unwrap();
         match h2_norm_squared(&sys) {
             Ok(j) if j.is_finite() => {
+                finite += 1;
                 assert!(j >= 0.0);
                 // The slow eigenvalue is computed to ~ 10 ε ‖A‖ absolute.
                 let tol = 100.0 * EPS / eps + 1e-12;
                 if tol < 0.1 {
-                    let e = (j - exact).abs() / exact;
+                    checked += 1;
                     assert!(
-                        e < tol,
-                        "ε = {eps:e}: J = {j:e} vs {exact:e} (rel. {e:e} > {tol:e})"
+                        relative_eq!(j, exact, max_relative = tol),
+                        "ε = {eps:e}: J = {j:e} vs {exact:e} (tol {tol:e})"
                     );
                 }
             }
-            Ok(j) => assert_eq!(j, f64::INFINITY),
-            Err(LtiError::SingularLyapunov { .. }) | Err(LtiError::NonFinite { .. }) => {}
+            Ok(j) => {
+                assert_eq!(j, f64::INFINITY);
+                assert!(!resolvable, "ε = {eps:e}: J = +∞");
+            }
+            Err(e @ (LtiError::SingularLyapunov { .. } | LtiError::NonFinite { .. })) => {
+                assert!(!resolvable, "ε = {eps:e}: {e}");
+            }
             Err(e) => panic!("ε = {eps:e}: {e}"),
         }
     }
+    let want = ks.iter().filter(|&&k| k <= 14).count();
+    assert!(
+        finite >= want && checked >= 3,
+        "only {finite} of {} cases finite (want {want}), {checked} checked",
+        ks.len()
+    );
 }
 
 /// `C P Cᵀ` overflowing: with `C = [1e300, 1e300]` and `P = ½ [1 −0.9; −0.9 0.81]` the product
