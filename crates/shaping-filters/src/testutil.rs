@@ -20,12 +20,5 @@ pub(crate) fn eval(sys: &StateSpace, s: Complex64) -> DMatrix<Complex64> {
     c * x + d
 }
 
-/// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
-/// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
-/// --release`; proptest itself lets an explicit count win over the variable).
-pub(crate) fn proptest_cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
+/// Property-test case count (`PROPTEST_CASES`), shared with the workspace's other tests.
+pub(crate) use test_support::cases::proptest_cases;
