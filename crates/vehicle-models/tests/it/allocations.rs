@@ -1,5 +1,5 @@
 //! Allocations in the optimizer's hot path, counted with a counting global allocator
-//! (`allocation-counter`, linked into this test binary only).
+//! (`allocation-counter`, linked into this test binary only; it counts per thread).
 //!
 //! After a warm-up evaluation (the Schur factorization object and the workspaces take their
 //! sizes), every cost and cost+gradient evaluation allocates nothing: the products run through

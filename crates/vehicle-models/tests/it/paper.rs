@@ -1,8 +1,11 @@
 //! The paper's acceptance test: Table 3 (nominal and optimal passive columns) and the H2 norm
 //! of the Table 2 car at 30 m/s on a class B road, against the values printed in Zuo & Nayfeh
-//! (2003) (external reference), with the conventions of `shared/spec/model.md`.
+//! (2003) (external reference, `test_support::paper`), with the conventions of
+//! `shared/spec/model.md`.
 
+use approx::relative_eq;
 use nalgebra::DMatrix;
+use test_support::paper::{self, Column, EQ39, TABLE2_NOMINAL, TABLE3};
 use vehicle_models::{
     build_plant, passive_structure_default, preset, report, PlantSpec, Report, RoadSpec, Symmetry,
     VehiclePlant,
@@ -20,7 +23,7 @@ fn plant(pade: usize) -> VehiclePlant {
     build_plant(&car, &spec).unwrap()
 }
 
-fn gain(p: &VehiclePlant, kf: f64, cf: f64, kr: f64, cr: f64) -> DMatrix<f64> {
+fn gain(p: &VehiclePlant, [kf, cf, kr, cr]: [f64; 4]) -> DMatrix<f64> {
     let s = passive_structure_default(&p.vehicle, Symmetry::LeftRight).unwrap();
     assert_eq!(s.names(), ["kf", "cf", "kr", "cr"]);
     let theta = s.structure.theta_from_values(&[kf, cf, kr, cr]).unwrap();
@@ -28,15 +31,15 @@ fn gain(p: &VehiclePlant, kf: f64, cf: f64, kr: f64, cr: f64) -> DMatrix<f64> {
     s.structure.gain(&theta).unwrap()
 }
 
-/// `(key, paper value, printed decimals)`.
-fn check(r: &Report, expected: &[(&str, f64)]) {
-    for &(key, want) in expected {
+/// Every Table 3 row of `r` against the paper's `column`, to its printed digits (0.1 %).
+fn check(r: &Report, column: Column) {
+    for row in &TABLE3 {
+        let (key, want) = (row.key, row.value(column));
         let got = r.row(key).unwrap_or_else(|| panic!("missing row {key}"));
-        let rel = (got - want).abs() / want;
-        println!("{key:>22}: {got:.5} paper {want} rel {rel:.2e}");
+        println!("{key:>22}: {got:.5} paper {want}");
         assert!(
-            rel <= 1e-3,
-            "{key}: got {got}, paper {want} (rel {rel:.2e})"
+            relative_eq!(got, want, max_relative = 1e-3),
+            "{key}: got {got}, paper {want}"
         );
     }
 }
@@ -47,38 +50,12 @@ fn table3_nominal_and_eq39() {
     assert_eq!(p.plant.n_states(), 28);
     // (a) nominal design, Table 2.
     let f_nom = p.vehicle.nominal_gain();
-    assert!((&f_nom - gain(&p, 20984.8, 1306.0, 19121.7, 1470.0)).amax() < 1e-9);
+    assert!((&f_nom - gain(&p, paper::values(&TABLE2_NOMINAL))).amax() < 1e-9);
     let r = report(&p, &f_nom).unwrap();
-    check(
-        &r,
-        &[
-            ("h2_norm", 7.142),
-            ("seat_acceleration", 0.2296),
-            ("travel_front", 6.542),
-            ("travel_rear", 5.186),
-            ("contact_force_front", 9.565),
-            ("contact_force_rear", 12.075),
-            ("heave", 3.693),
-            ("pitch", 0.789),
-            ("roll", 5.195),
-        ],
-    );
+    check(&r, Column::Nominal);
     // (b) eq. (39).
-    let r = report(&p, &gain(&p, 17358.0, 2380.0, 19181.0, 2429.0)).unwrap();
-    check(
-        &r,
-        &[
-            ("h2_norm", 6.652),
-            ("seat_acceleration", 0.2275),
-            ("travel_front", 5.083),
-            ("travel_rear", 3.837),
-            ("contact_force_front", 8.827),
-            ("contact_force_rear", 11.342),
-            ("heave", 3.078),
-            ("pitch", 1.002),
-            ("roll", 4.468),
-        ],
-    );
+    let r = report(&p, &gain(&p, paper::values(&EQ39))).unwrap();
+    check(&r, Column::Passive);
 }
 
 #[test]
@@ -108,7 +85,7 @@ fn pade_order_sensitivity() {
 fn eq39_is_stationary() {
     let p = plant(4);
     let j = |x: &[f64; 4]| {
-        let f = gain(&p, x[0], x[1], x[2], x[3]);
+        let f = gain(&p, *x);
         vehicle_models::closed_loop_h2(&p, &f).unwrap().powi(2)
     };
     let rel_grad = |x: [f64; 4]| -> f64 {
@@ -123,14 +100,14 @@ fn eq39_is_stationary() {
             })
             .fold(0.0, f64::max)
     };
-    let g39 = rel_grad([17358.0, 2380.0, 19181.0, 2429.0]);
-    let gnom = rel_grad([20984.8, 1306.0, 19121.7, 1470.0]);
+    let g39 = rel_grad(paper::values(&EQ39));
+    let gnom = rel_grad(paper::values(&TABLE2_NOMINAL));
     assert!(g39 < 1e-3, "eq. 39 relative gradient {g39}");
     assert!(gnom > 1e-2, "nominal relative gradient {gnom}");
 }
 
 /// The seam with `structured-h2`: optimizing the passive structure of the Table 2 plant from
-/// the nominal design reaches eq. (39) (within 0.2 %) and the optimal-passive H2 norm 6.652.
+/// the nominal design reaches eq. (39) (within 0.2 %) and the optimal-passive H2 norm (6.652).
 #[test]
 fn optimizer_reaches_eq39() {
     let p = plant(4);
@@ -143,8 +120,9 @@ fn optimizer_reaches_eq39() {
     )
     .unwrap();
     let values = s.structure.values(&out.theta);
-    for (got, want) in values.iter().zip([17358.0, 2380.0, 19181.0, 2429.0]) {
-        assert!((got - want).abs() <= 2e-3 * want, "{values:?}");
+    for (got, want) in values.iter().zip(paper::values(&EQ39)) {
+        assert!(relative_eq!(*got, want, max_relative = 2e-3), "{values:?}");
     }
-    assert!((out.cost.sqrt() - 6.652).abs() <= 1e-3 * 6.652);
+    let h2 = paper::table3("h2_norm").passive;
+    assert!(relative_eq!(out.cost.sqrt(), h2, max_relative = 1e-3));
 }

@@ -7,6 +7,7 @@ use nalgebra::{dmatrix, DMatrix};
 use num_complex::Complex64;
 use proptest::prelude::*;
 use std::f64::consts::PI;
+use test_support::cases::proptest_cases;
 use vehicle_models::{
     build_plant, closed_loop_h2, preset, presets, report, CostWeights, PlantSpec, RoadSpec,
     VehicleDescription,
@@ -193,16 +194,6 @@ fn quarter_car_h2_matches_hand_assembly() {
     let got = closed_loop_h2(&p, &p.vehicle.nominal_gain()).unwrap();
     let want = h2_norm(&hand).unwrap();
     assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
-}
-
-/// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
-/// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
-/// --release`; proptest itself lets an explicit count win over the variable).
-fn proptest_cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
 }
 
 proptest! {

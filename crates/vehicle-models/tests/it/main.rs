@@ -1,0 +1,13 @@
+//! vehicle-models' integration tests, one binary: each module is one area of the public API.
+//!
+//! The binary links `allocation-counter`'s counting global allocator (for [`allocations`]); it
+//! counts per thread, so the other modules' tests running in parallel do not disturb its counts.
+
+mod allocations;
+mod bounds_and_limits;
+mod convergence;
+mod gradient_accuracy;
+mod input;
+mod models;
+mod paper;
+mod plant;
