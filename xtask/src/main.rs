@@ -74,48 +74,41 @@ fn suspension_binary() -> Result<PathBuf> {
     Ok(target.join("release").join("suspension"))
 }
 
-/// Table 3 rows: key, label, unit, paper values (active, passive, nominal).
-const TABLE3: [(&str, &str, &str, [f64; 3]); 9] = [
-    ("h2_norm", "Total H2 norm", "-", [5.853, 6.652, 7.142]),
+/// Table 3 rows as this page prints them: key, label, unit. The paper's values come from the
+/// `paper` block of `suspension paper --json` (`paper.table3.<column>.<key>`), the one copy the
+/// CLI prints beside its own table.
+const TABLE3: [(&str, &str, &str); 9] = [
+    ("h2_norm", "Total H2 norm", "-"),
     (
         "seat_acceleration",
         "RMS ISO-weighted seat acceleration",
         "m/s²",
-        [0.1976, 0.2275, 0.2296],
     ),
-    (
-        "travel_front",
-        "RMS suspension travel, front ave.",
-        "mm",
-        [4.781, 5.083, 6.542],
-    ),
-    (
-        "travel_rear",
-        "RMS suspension travel, rear ave.",
-        "mm",
-        [3.308, 3.837, 5.186],
-    ),
+    ("travel_front", "RMS suspension travel, front ave.", "mm"),
+    ("travel_rear", "RMS suspension travel, rear ave.", "mm"),
     (
         "contact_force_front",
         "RMS normalized contact force, front ave.",
         "%",
-        [8.764, 8.827, 9.565],
     ),
     (
         "contact_force_rear",
         "RMS normalized contact force, rear ave.",
         "%",
-        [8.708, 11.342, 12.075],
     ),
-    ("heave", "RMS heave velocity", "cm/s", [2.282, 3.078, 3.693]),
-    (
-        "pitch",
-        "RMS pitch rate",
-        "10⁻² rad/s",
-        [0.450, 1.002, 0.789],
-    ),
-    ("roll", "RMS roll rate", "10⁻² rad/s", [3.683, 4.468, 5.195]),
+    ("heave", "RMS heave velocity", "cm/s"),
+    ("pitch", "RMS pitch rate", "10⁻² rad/s"),
+    ("roll", "RMS roll rate", "10⁻² rad/s"),
 ];
+
+/// The paper's value of `path` (e.g. `["table3", "optimal_active", "h2_norm"]`) in the `paper`
+/// block of the JSON document.
+fn paper_value(doc: &Value, path: &[&str]) -> Result<f64> {
+    path.iter()
+        .fold(&doc["paper"], |v, k| &v[*k])
+        .as_f64()
+        .ok_or_else(|| format!("paper JSON lacks `paper.{}`", path.join(".")))
+}
 
 fn get(d: &Value, key: &str) -> Result<f64> {
     let v = if key == "h2_norm" {
@@ -147,9 +140,10 @@ fn reproduction_md(paper: &Value) -> Result<String> {
         "| row | unit | active (ours) | active (paper) | diff | passive (ours) | passive (paper) | diff | nominal (ours) | nominal (paper) | diff |"
     );
     let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for (key, label, unit, paper_vals) in TABLE3 {
+    for (key, label, unit) in TABLE3 {
         let _ = write!(s, "| {label} | {unit} |");
-        for (c, p) in cols.iter().zip(paper_vals) {
+        for c in cols {
+            let p = paper_value(paper, &["table3", c, key])?;
             let v = get(&designs[c], key)?;
             let _ = write!(s, " {v:.4} | {p} | {:+.2} % |", 100.0 * (v - p) / p);
         }
@@ -167,7 +161,7 @@ fn reproduction_md(paper: &Value) -> Result<String> {
         let v = designs["optimal_passive"]["parameters"][name]
             .as_f64()
             .ok_or_else(|| format!("paper JSON lacks parameter `{name}`"))?;
-        let p = paper["paper"]["eq39"][name].as_f64().unwrap_or(f64::NAN);
+        let p = paper_value(paper, &["eq39", name])?;
         let _ = writeln!(
             s,
             "| {name} ({unit}) | {v:.1} | {p} | {:+.3} % |",
