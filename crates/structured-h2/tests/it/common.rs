@@ -2,34 +2,15 @@
 
 use lti_core::nalgebra::DMatrix;
 use lti_core::GeneralizedPlant;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use structured_h2::{GainStructure, LinearStructure, Transform};
 
-/// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
-/// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
-/// --release`; proptest itself lets an explicit count win over the variable).
-pub fn proptest_cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
-
-pub fn rng(seed: u64) -> ChaCha8Rng {
-    ChaCha8Rng::seed_from_u64(seed)
-}
-
-pub fn randn(r: &mut ChaCha8Rng, rows: usize, cols: usize) -> DMatrix<f64> {
-    DMatrix::from_fn(rows, cols, |_, _| r.random_range(-1.0..1.0))
-}
-
-/// `A = M − (‖M‖_F + 1) I`: its logarithmic norm is ≤ −1, so `A + E` is stable for `‖E‖₂ < 1`.
-pub fn stable_a(r: &mut ChaCha8Rng, n: usize) -> DMatrix<f64> {
-    let m = randn(r, n, n);
-    let c = m.norm() + 1.0;
-    m - DMatrix::identity(n, n) * c
-}
+/// Case-count knob and seeded generators shared with the other crates' tests (`randn`: uniform
+/// entries in [-1, 1); `stable_a`: `A = M − (‖M‖_F + 1) I`, logarithmic norm ≤ −1, so `A + E`
+/// is stable for `‖E‖₂ < 1`).
+pub use test_support::cases::proptest_cases;
+pub use test_support::random::{rng, stable_lognorm as stable_a, uniform as randn};
 
 /// Plant dimensions.
 #[derive(Debug, Clone, Copy)]

@@ -6,6 +6,8 @@
 //! - `bad_input`: every rejected input and its error.
 //! - `optimizer`: convergence, termination reasons, the `+∞` line-search path, start search.
 //! - `multimodel`: weighted multi-plant objective.
+//! - `robustness`: BFGS curvature safeguard, line-search cap, non-stabilizing and marginal
+//!   starts, overflowing trial steps.
 
 mod bad_input;
 mod closed_forms;
@@ -13,3 +15,4 @@ mod common;
 mod gradient;
 mod multimodel;
 mod optimizer;
+mod robustness;
