@@ -1,8 +1,10 @@
 //! Every subcommand on the shipped example configs, JSON parsed and checked, and a snapshot of
 //! the main table's layout (numbers masked, so it checks the layout, not the digits).
 
-use crate::support::{rel, run, stderr, stdout, tempdir, write};
+use crate::support::{run, stderr, stdout, tempdir, write};
+use approx::relative_eq;
 use serde_json::Value;
+use test_support::paper::{self, Column, EQ39};
 
 fn json_of(args: &[&str]) -> Value {
     let o = run(args);
@@ -45,14 +47,12 @@ fn optimize_every_example_config() {
 fn optimize_paper_config_reaches_eq39() {
     let j = json_of(&["optimize", "examples/paper_full_car.toml", "--json", "-"]);
     assert_eq!(j["termination"], "GradientTolerance");
-    for (name, paper) in [
-        ("kf", 17358.0),
-        ("cf", 2380.0),
-        ("kr", 19181.0),
-        ("cr", 2429.0),
-    ] {
+    for paper::Parameter {
+        name, value: paper, ..
+    } in EQ39
+    {
         let v = j["parameters"][name].as_f64().unwrap();
-        assert!(rel(v, paper) <= 2e-3, "{name} = {v}");
+        assert!(relative_eq!(v, paper, max_relative = 2e-3), "{name} = {v}");
     }
 }
 
@@ -61,8 +61,17 @@ fn evaluate_designs_of_the_paper_config() {
     let j = json_of(&["evaluate", "examples/paper_full_car.toml", "--json", "-"]);
     let arr = j.as_array().expect("two designs -> array");
     assert_eq!(arr.len(), 2);
-    assert!(rel(arr[0]["h2_norm"].as_f64().unwrap(), 7.142) <= 1e-3);
-    assert!(rel(arr[1]["h2_norm"].as_f64().unwrap(), 6.652) <= 1e-3);
+    let h2 = paper::table3("h2_norm");
+    assert!(relative_eq!(
+        arr[0]["h2_norm"].as_f64().unwrap(),
+        h2.value(Column::Nominal),
+        max_relative = 1e-3
+    ));
+    assert!(relative_eq!(
+        arr[1]["h2_norm"].as_f64().unwrap(),
+        h2.value(Column::Passive),
+        max_relative = 1e-3
+    ));
 }
 
 #[test]
@@ -75,7 +84,11 @@ fn active_config_beats_passive() {
     ]);
     assert_eq!(a["parameters"].as_object().unwrap().len(), 32);
     assert!(
-        rel(a["h2_norm"].as_f64().unwrap(), 5.853) <= 1e-3,
+        relative_eq!(
+            a["h2_norm"].as_f64().unwrap(),
+            paper::table3("h2_norm").value(Column::Active),
+            max_relative = 1e-3
+        ),
         "{}",
         a["h2_norm"]
     );
@@ -121,12 +134,11 @@ fn plant_subcommand_with_structure_file_and_full() {
     ]);
     check_design_json(&f);
     // Both structures here are the same single [k c] gain: same optimum.
-    assert!(
-        rel(
-            s["h2_norm"].as_f64().unwrap(),
-            f["h2_norm"].as_f64().unwrap()
-        ) < 1e-6
-    );
+    assert!(relative_eq!(
+        s["h2_norm"].as_f64().unwrap(),
+        f["h2_norm"].as_f64().unwrap(),
+        max_relative = 1e-6
+    ));
     let e = json_of(&[
         "plant",
         "examples/plant.json",
@@ -163,10 +175,11 @@ fn presets_and_example_configs_round_trip() {
         );
         let by_preset = json_of(&["evaluate", &preset, "--json", "-"]);
         assert!(
-            rel(
+            relative_eq!(
                 by_cfg["h2_norm"].as_f64().unwrap(),
-                by_preset["h2_norm"].as_f64().unwrap()
-            ) < 1e-12,
+                by_preset["h2_norm"].as_f64().unwrap(),
+                max_relative = 1e-12
+            ),
             "{name}"
         );
     }

@@ -41,8 +41,3 @@ pub fn write(dir: &Path, name: &str, text: &str) -> String {
     std::fs::write(&p, text).unwrap();
     p.display().to_string()
 }
-
-/// Relative difference.
-pub fn rel(a: f64, b: f64) -> f64 {
-    ((a - b) / b).abs()
-}

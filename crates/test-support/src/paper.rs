@@ -106,24 +106,14 @@ pub const TABLE3: [Table3Row; 9] = [
         "%",
         [8.708, 11.342, 12.075],
     ),
-    row(
-        "heave",
-        "RMS heave velocity",
-        "cm/s",
-        [2.282, 3.078, 3.693],
-    ),
+    row("heave", "RMS heave velocity", "cm/s", [2.282, 3.078, 3.693]),
     row(
         "pitch",
         "RMS pitch rate",
         "1e-2 rad/s",
         [0.450, 1.002, 0.789],
     ),
-    row(
-        "roll",
-        "RMS roll rate",
-        "1e-2 rad/s",
-        [3.683, 4.468, 5.195],
-    ),
+    row("roll", "RMS roll rate", "1e-2 rad/s", [3.683, 4.468, 5.195]),
 ];
 
 /// The Table 3 row with key `key`.

@@ -4,6 +4,7 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use test_support::paper::{self, Column, EQ39};
 
 const BIN: &str = env!("CARGO_BIN_EXE_suspension");
 
@@ -132,10 +133,12 @@ fn sweep_full_car_files_and_numbers() {
             r[0]
         );
     }
-    // Nominal H2 at 30 m/s is Table 3's 7.142; optimal is 6.652.
+    // Nominal and optimal H2 at 30 m/s are Table 3's (7.142 and 6.652).
     let r30 = rows.iter().find(|r| (r[0] - 30.0).abs() < 1e-9).unwrap();
-    assert!((r30[nom] - 7.142).abs() < 1e-3, "nominal {}", r30[nom]);
-    assert!((r30[opt] - 6.652).abs() < 1e-3, "optimal {}", r30[opt]);
+    let h2 = paper::table3("h2_norm");
+    let (h2_nom, h2_opt) = (h2.value(Column::Nominal), h2.value(Column::Passive));
+    assert!((r30[nom] - h2_nom).abs() < 1e-3, "nominal {}", r30[nom]);
+    assert!((r30[opt] - h2_opt).abs() < 1e-3, "optimal {}", r30[opt]);
     // The fixed design is the optimum at 30 m/s.
     assert!((r30[fix] - r30[opt]).abs() <= 1e-7 * r30[opt]);
     // Speed matters: the fixed design loses at 10 m/s.
@@ -161,12 +164,10 @@ fn sweep_full_car_files_and_numbers() {
         assert!(j["nominal"]["parameters"][k].as_f64().unwrap() > 0.0);
     }
     // eq. (39): kf, cf, kr, cr = 17358, 2380, 19181, 2429 (within 0.2 %).
-    for (k, v) in [
-        ("kf", 17358.0),
-        ("cf", 2380.0),
-        ("kr", 19181.0),
-        ("cr", 2429.0),
-    ] {
+    for paper::Parameter {
+        name: k, value: v, ..
+    } in EQ39
+    {
         let a = p30["optimal"]["parameters"][k].as_f64().unwrap();
         assert!((a / v - 1.0).abs() < 2e-3, "{k} = {a}, eq. (39) {v}");
     }

@@ -2,7 +2,7 @@
 //! rejection an `Err` whose message names the source (`fuzz`).
 //!
 //! Targets (cases each: `FUZZ_CASES`, default 256; the long run recorded in docs/reliability.md
-//! is `FUZZ_CASES=10000 cargo test -p suspension-cli --test fuzz`):
+//! is `FUZZ_CASES=10000 cargo test -p suspension-cli --test it fuzz`):
 //! - `config::parse` + `Problem::from_config` on (a) arbitrary strings, (b) structured
 //!   mutations of valid configurations (random field names, numbers as TOML literals including
 //!   `nan`, `inf`, `-1e308`, 0, negatives, Padé orders 0..=100, random speeds), (c) vehicle
@@ -17,10 +17,7 @@ use suspension_cli::plantcmd::{parse_plant, parse_structure};
 use suspension_cli::problem::Problem;
 
 fn cases() -> u32 {
-    std::env::var("FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(256)
+    test_support::cases::fuzz_cases(256)
 }
 
 /// Parses and assembles; on success evaluates the start when `evaluate`. Every error must name

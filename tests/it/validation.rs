@@ -1,6 +1,6 @@
 //! Validation messages (issue 8): every rejected configuration or plant field gives an error
 //! naming the file, the field and the reason; where the TOML parser knows the line, the message
-//! keeps it. Complements `tests/it/bad_input.rs` (which runs the binary on a few cases).
+//! keeps it. Complements [`bad_input`](super::bad_input) (which runs the binary on a few cases).
 
 use suspension_cli::config::{load, parse, parse_speeds};
 use suspension_cli::plantcmd::{parse_plant, parse_structure};
