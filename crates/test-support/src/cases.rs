@@ -18,7 +18,7 @@ pub fn proptest_cases(default: u32) -> u32 {
 }
 
 /// Fuzz-target case count: `default`, or `FUZZ_CASES` when it is set (the long run recorded in
-/// docs/reliability.md is `FUZZ_CASES=10000 cargo test -p <crate> --test it fuzz`).
+/// docs/reliability.md is `FUZZ_CASES=10000 cargo test -p <crate> --test it fuzz::`).
 pub fn fuzz_cases(default: u32) -> u32 {
     from_env("FUZZ_CASES", default)
 }

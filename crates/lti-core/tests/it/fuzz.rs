@@ -4,7 +4,7 @@
 //! (and a nonnegative H2 norm); everything else is an `Err` value.
 //!
 //! Cases per target: `FUZZ_CASES` (default 256). The long run recorded in docs/reliability.md:
-//! `FUZZ_CASES=10000 cargo test -p lti-core --test it fuzz`.
+//! `FUZZ_CASES=10000 cargo test -p lti-core --test it fuzz::`.
 
 use lti_core::nalgebra::DMatrix;
 use lti_core::{
