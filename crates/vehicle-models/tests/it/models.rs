@@ -1,6 +1,7 @@
 //! Second-order models of the presets: matrix properties, natural frequencies against closed
 //! forms and the paper's ranges, static loads, passive structures.
 
+use approx::relative_eq;
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
 use structured_h2::GainStructure;
@@ -48,7 +49,7 @@ fn static_loads_sum_to_total_weight() {
             + d.corners.iter().map(|c| c.unsprung_mass).sum::<f64>();
         let sum: f64 = loads.iter().sum();
         assert!(
-            (sum - GRAVITY * total).abs() < 1e-9 * sum,
+            relative_eq!(sum, GRAVITY * total, max_relative = 1e-9),
             "{name}: {sum} vs {}",
             GRAVITY * total
         );
@@ -85,7 +86,7 @@ fn quarter_car_natural_frequencies_closed_form() {
     let got = d.build().unwrap().natural_frequencies_hz().unwrap();
     assert_eq!(got.len(), 2);
     for (g, w) in got.iter().zip(want) {
-        assert!((g - w).abs() < 1e-10 * w, "{g} vs {w}");
+        assert!(relative_eq!(*g, w, max_relative = 1e-10), "{g} vs {w}");
     }
 }
 

@@ -2,6 +2,7 @@
 //! without tyre damping, the latter through the paper's state shift of eqs. 2-3), the
 //! roll-plane decoupling check, the Padé realization against its closed-form transfer function.
 
+use approx::relative_eq;
 use lti_core::{h2_norm, RealSchur, StateSpace};
 use nalgebra::{dmatrix, DMatrix};
 use num_complex::Complex64;
@@ -193,7 +194,10 @@ fn quarter_car_h2_matches_hand_assembly() {
     assert_eq!(p.plant.n_states(), 7);
     let got = closed_loop_h2(&p, &p.vehicle.nominal_gain()).unwrap();
     let want = h2_norm(&hand).unwrap();
-    assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+    assert!(
+        relative_eq!(got, want, max_relative = 1e-9),
+        "{got} vs {want}"
+    );
 }
 
 proptest! {
@@ -211,7 +215,7 @@ proptest! {
         let p = build_plant(&quarter(mb, mw, k, c, kt, ct), &spec).unwrap();
         let got = closed_loop_h2(&p, &p.vehicle.nominal_gain()).unwrap();
         let want = h2_norm(&hand).unwrap();
-        prop_assert!((got - want).abs() < 1e-8 * want, "{} vs {}", got, want);
+        prop_assert!(relative_eq!(got, want, max_relative = 1e-8), "{} vs {}", got, want);
     }
 }
 
@@ -245,7 +249,7 @@ fn roll_plane_symmetric_input_equals_quarter_car_heave() {
             // √(rounding): the variance is ~1e-16 relative, its square root ~1e-8.
             assert!(h < 1e-6 * q, "antisymmetric heave {h}");
         } else {
-            assert!((h - q).abs() < 1e-9 * q, "{h} vs {q}");
+            assert!(relative_eq!(h, q, max_relative = 1e-9), "{h} vs {q}");
         }
     }
 }
