@@ -650,17 +650,9 @@ pub fn syrk_tn_into(c: &mut DMatrix<f64>, a: &DMatrix<f64>) -> Result<()> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use approx::abs_diff_eq;
     use proptest::prelude::*;
-
-    /// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
-    /// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
-    /// --release`; proptest itself lets an explicit count win over the variable).
-    fn proptest_cases(default: u32) -> u32 {
-        std::env::var("PROPTEST_CASES")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(default)
-    }
+    use test_support::cases::proptest_cases;
 
     /// A `rows x cols` matrix with entries in [-1, 1) from a small LCG: deterministic, no
     /// extra dependency (shared with the Schur kernel's unit tests).
@@ -678,10 +670,7 @@ pub(crate) mod tests {
 
     fn close(x: &DMatrix<f64>, y: &DMatrix<f64>, k: usize) -> bool {
         let scale = 1.0 + y.amax();
-        x.shape() == y.shape()
-            && x.iter()
-                .zip(y.iter())
-                .all(|(a, b)| (a - b).abs() <= 1e-14 * (k as f64 + 1.0) * scale)
+        x.shape() == y.shape() && abs_diff_eq!(x, y, epsilon = 1e-14 * (k as f64 + 1.0) * scale)
     }
 
     fn check_all(m: usize, n: usize, k: usize, alpha: f64, beta: f64, seed: u64) {

@@ -1,28 +1,18 @@
-//! Seeded test matrices and the property-test case count shared by the lti-core test binaries.
-#![allow(dead_code)]
+//! Seeded random matrices for the property tests. Every generator draws from a
+//! [`ChaCha8Rng`] seeded by [`rng`], so a failing case is reproduced from its seed alone.
 
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-
-/// Property-test case count: `default`, or `PROPTEST_CASES` when it is set, so that one
-/// variable scales every property test for a soak run (`PROPTEST_CASES=2000 cargo test
-/// --release`; proptest itself lets an explicit count win over the variable).
-pub fn proptest_cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
+pub use rand_chacha::ChaCha8Rng;
 
 /// A seeded RNG.
 pub fn rng(seed: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(seed)
 }
 
-/// `n x m` matrix with entries uniform in [-1, 1].
-pub fn random(r: &mut ChaCha8Rng, n: usize, m: usize) -> DMatrix<f64> {
-    DMatrix::from_fn(n, m, |_, _| r.random_range(-1.0..1.0))
+/// `rows x cols` matrix with entries uniform in [-1, 1), drawn in column-major order.
+pub fn uniform(r: &mut ChaCha8Rng, rows: usize, cols: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(rows, cols, |_, _| r.random_range(-1.0..1.0))
 }
 
 /// Random stable matrix of one of several kinds (`kind % 4`):
@@ -31,11 +21,11 @@ pub fn random(r: &mut ChaCha8Rng, n: usize, m: usize) -> DMatrix<f64> {
 /// 2: like 1 but with repeated eigenvalues (a few distinct values, repeated, some in Jordan
 ///    chains);
 /// 3: random matrix shifted so that its eigenvalues sit just left of the axis (the shift is the
-///    Gershgorin bound of its skew part plus margin 0.05), with a wide spread of scales.
+///    Gershgorin bound of its symmetric part plus margin 0.05), with a wide spread of scales.
 pub fn stable(r: &mut ChaCha8Rng, n: usize, kind: u32) -> DMatrix<f64> {
     match kind % 4 {
         0 => {
-            let m = random(r, n, n);
+            let m = uniform(r, n, n);
             let g = (0..n)
                 .map(|i| m.row(i).iter().map(|v| v.abs()).sum::<f64>())
                 .fold(0.0, f64::max);
@@ -70,12 +60,12 @@ pub fn stable(r: &mut ChaCha8Rng, n: usize, kind: u32) -> DMatrix<f64> {
                 }
             }
             // Well-conditioned similarity S = I + 0.3 R / √n.
-            let s = DMatrix::identity(n, n) + random(r, n, n) * (0.3 / (n as f64).sqrt());
+            let s = DMatrix::identity(n, n) + uniform(r, n, n) * (0.3 / (n as f64).sqrt());
             let si = s.clone().try_inverse().expect("S is well conditioned");
             &s * l * si
         }
         _ => {
-            let m = random(r, n, n) * 3.0;
+            let m = uniform(r, n, n) * 3.0;
             let skew = (&m - m.transpose()) * 0.5;
             let sym = (&m + m.transpose()) * 0.5;
             // eigenvalues of sym(m) bounded by Gershgorin; shift sym part to be negative
@@ -87,24 +77,44 @@ pub fn stable(r: &mut ChaCha8Rng, n: usize, kind: u32) -> DMatrix<f64> {
     }
 }
 
-/// Random symmetric positive semidefinite `Q = B Bᵀ`, `B` is `n x m`.
+/// `A = M − (‖M‖_F + 1) I` with `M` uniform: its logarithmic norm is ≤ −1, so `A + E` is
+/// stable for `‖E‖₂ < 1`.
+pub fn stable_lognorm(r: &mut ChaCha8Rng, n: usize) -> DMatrix<f64> {
+    let m = uniform(r, n, n);
+    let c = m.norm() + 1.0;
+    m - DMatrix::identity(n, n) * c
+}
+
+/// Random symmetric positive semidefinite `Q = B Bᵀ`, `B` is `n x m` uniform.
 pub fn psd(r: &mut ChaCha8Rng, n: usize, m: usize) -> DMatrix<f64> {
-    let b = random(r, n, m);
+    let b = uniform(r, n, m);
     &b * b.transpose()
 }
 
-/// Dense Kronecker-product reference: `(I ⊗ A + A ⊗ I) vec X = −vec Q` by LU.
-pub fn kron_lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> DMatrix<f64> {
-    let n = a.nrows();
-    let eye = DMatrix::<f64>::identity(n, n);
-    let big = eye.kronecker(a) + a.kronecker(&eye);
-    let rhs = -DMatrix::from_column_slice(n * n, 1, q.as_slice());
-    let sol = big.lu().solve(&rhs).expect("nonsingular Kronecker system");
-    DMatrix::from_column_slice(n, n, sol.as_slice())
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// Relative residual ‖A X + X Aᵀ + Q‖ / (‖A‖‖X‖ + ‖Q‖) (Frobenius norms).
-pub fn lyap_residual(a: &DMatrix<f64>, x: &DMatrix<f64>, q: &DMatrix<f64>) -> f64 {
-    let r = a * x + x * a.transpose() + q;
-    r.norm() / (a.norm() * x.norm() + q.norm())
+    #[test]
+    fn generators_are_seeded_and_stable() {
+        assert_eq!(uniform(&mut rng(7), 3, 2), uniform(&mut rng(7), 3, 2));
+        let mut r = rng(1);
+        for kind in 0..4 {
+            for n in [1, 4, 9] {
+                let a = stable(&mut r, n, kind);
+                let alpha = a
+                    .complex_eigenvalues()
+                    .iter()
+                    .map(|l| l.re)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                assert!(alpha < 0.0, "kind {kind}, n {n}: abscissa {alpha}");
+            }
+        }
+        let a = stable_lognorm(&mut r, 6);
+        let sym = (&a + a.transpose()) * 0.5;
+        assert!(sym.symmetric_eigenvalues().max() <= -1.0 + 1e-12);
+        let q = psd(&mut r, 5, 2);
+        assert_eq!(q, q.transpose());
+        assert!(q.symmetric_eigenvalues().min() >= -1e-12);
+    }
 }
