@@ -3,7 +3,7 @@
 //! Every function here factors `A` with balancing ([`RealSchur::new_balanced`]): a state
 //! scaling changes neither the norm nor (up to the scaling) the Gramians, but without balancing
 //! a realization with entries spanning 1e-8..1e8 loses digits — measured in
-//! `tests/robustness.rs`: `‖H‖₂²` relative error 7e-8 (n = 4) and 3e-4 (n = 12) unbalanced
+//! `tests/it/robustness.rs`: `‖H‖₂²` relative error 7e-8 (n = 4) and 3e-4 (n = 12) unbalanced
 //! against 5e-16 and 2e-15 balanced. Balancing is an exact power-of-two diagonal similarity
 //! costing O(n²) per sweep.
 

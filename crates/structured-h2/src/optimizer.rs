@@ -461,8 +461,8 @@ fn line_search(
     // round-off, while the directional derivative stays accurate. A trial point whose cost is
     // within `eps_f` of `f0` is accepted when `σ φ'(0) ≤ φ'(α) ≤ (1 − 2 c1) |φ'(0)|`.
     // The window is 1e-10 |J|: the full car's cost near its optimum evaluates with ~2e-12
-    // relative noise at some speeds (8.03 m/s), so a 1e-12 window failed there (tests/convergence.rs
-    // of vehicle-models); an accepted step can raise J by at most this much.
+    // relative noise at some speeds (8.03 m/s), so a 1e-12 window failed there (vehicle-models'
+    // convergence tests); an accepted step can raise J by at most this much.
     let eps_f = 1e-10 * f0.abs().max(f64::MIN_POSITIVE);
     let near = |f: f64| f.is_finite() && f <= f0 + eps_f;
     // Ends the search with the best sufficient-decrease point found so far (`eval_limit`: the
