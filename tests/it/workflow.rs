@@ -87,3 +87,49 @@ fn user_defined_structure_plugs_into_the_optimizer() {
     assert!(out.cost < j0);
     assert!(out.h2_norm >= 6.652 * (1.0 - 1e-3));
 }
+
+/// One cost route: vehicle-models and the CLI compute no Gramian, H2 norm or Schur form of
+/// their own; every cost, RMS value and covariance comes from `structured_h2::Evaluator`
+/// (frequency responses and time runs may still close the loop with `close_static`).
+#[test]
+fn no_cost_route_outside_the_evaluator() {
+    fn sources(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                sources(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let root = crate::support::root();
+    let mut files = Vec::new();
+    for dir in ["crates/vehicle-models/src", "crates/suspension-cli/src"] {
+        sources(&root.join(dir), &mut files);
+    }
+    assert!(files.len() > 10, "{files:?}");
+    let forbidden = [
+        "solve_lyapunov",
+        "h2_norm(",
+        "h2_norm_squared",
+        "RealSchur",
+        "lti_core::controllability_gramian",
+        "lti_core::observability_gramian",
+        "output_covariance",
+    ];
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        for (i, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for word in forbidden {
+                assert!(
+                    !code.contains(word),
+                    "{}:{}: `{word}` outside the evaluator: {line}",
+                    f.display(),
+                    i + 1
+                );
+            }
+        }
+    }
+}
