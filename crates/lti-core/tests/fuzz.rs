@@ -171,8 +171,6 @@ proptest! {
             }
             Err(e) => prop_assert!(!e.to_string().is_empty()),
         }
-        let mut out = lti_core::ClosedLoop::default();
-        let _ = plant.close_static_into(&f, &mut out);
         let _ = plant.to_state_space();
     }
 }

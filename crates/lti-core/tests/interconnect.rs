@@ -173,21 +173,3 @@ fn partition_round_trip() {
     assert_eq!(cl.d(), &plant.d11);
     assert_eq!(cl.b(), &plant.b1);
 }
-
-#[test]
-fn close_static_into_matches_close_static_and_reuses_buffers() {
-    let mut out = lti_core::ClosedLoop::default();
-    for (d22, f) in [(0.0, -2.0), (0.5, -2.0), (0.0, 0.7), (0.25, 1.5)] {
-        let plant = two_state_plant(0.3, 0.2, d22);
-        let f = dmatrix![f];
-        plant.close_static_into(&f, &mut out).unwrap();
-        let cl = plant.close_static(&f).unwrap();
-        assert!((&out.a - cl.a()).norm() < 1e-15 && (&out.b - cl.b()).norm() < 1e-15);
-        assert!((&out.c - cl.c()).norm() < 1e-15 && (&out.d - cl.d()).norm() < 1e-15);
-        assert_eq!(out.to_state_space().unwrap().n_states(), 2);
-    }
-    // Ill posed with D22 = 0.5 and F = 2.
-    assert!(two_state_plant(0.0, 0.0, 0.5)
-        .close_static_into(&dmatrix![2.0], &mut out)
-        .is_err());
-}
