@@ -66,6 +66,7 @@
 //! window without reordering) was tried and did not pay at these orders: it rarely deflates
 //! and costs about one sweep per call.
 
+mod basis;
 mod francis;
 mod hessenberg;
 mod lanv2;
@@ -75,6 +76,7 @@ mod scc;
 use crate::check;
 use crate::error::{LtiError, Result};
 use crate::kernels::{frobenius_norm, transpose_square};
+pub(crate) use basis::{Equation, SchurBasis};
 use francis::francis;
 use hessenberg::hessenberg;
 use nalgebra::DMatrix;
@@ -155,32 +157,18 @@ impl SchurOptions {
 /// ```
 #[derive(Debug, Clone)]
 pub struct RealSchur {
-    pub(crate) t: DMatrix<f64>,
-    pub(crate) u: DMatrix<f64>,
-    /// `Uᵀ`, kept so that the Lyapunov transforms are plain products.
-    pub(crate) ut: DMatrix<f64>,
+    t: DMatrix<f64>,
+    /// The basis change `V = D U` (and the split's `P`, `Ub`).
+    basis: SchurBasis,
     /// Real and imaginary parts of the eigenvalues, in the order of the diagonal of `T`.
-    pub(crate) wr: Vec<f64>,
-    pub(crate) wi: Vec<f64>,
-    /// Balancing scaling `D` (all ones when not balanced).
-    pub(crate) d: Vec<f64>,
-    pub(crate) balanced: bool,
+    wr: Vec<f64>,
+    wi: Vec<f64>,
     /// Frobenius norm of `T` (used for the singularity tolerance of the Lyapunov solvers).
-    pub(crate) t_norm: f64,
+    t_norm: f64,
     opts: SchurOptions,
     iterations: usize,
-    pub(crate) work: Vec<f64>,
-    /// Start offsets of the diagonal blocks of `Pᵀ A P` (plus `n` at the end); `[0, n]` when
-    /// `A` is irreducible or the splitting is off.
-    pub(crate) block_starts: Vec<usize>,
+    work: Vec<f64>,
     scc: Scc,
-    /// `true` when the last factorization split `A` into several diagonal blocks; then
-    /// `U = P Ub` with `Ub` = [`RealSchur::ub`] block diagonal and `P` from `perm`.
-    pub(crate) split: bool,
-    /// `Ub = blockdiag(U_i)` (valid when `split`).
-    pub(crate) ub: DMatrix<f64>,
-    /// `Ubᵀ` (valid when `split`).
-    pub(crate) ubt: DMatrix<f64>,
 }
 
 impl Default for RealSchur {
@@ -194,21 +182,14 @@ impl RealSchur {
     fn empty(opts: SchurOptions) -> Self {
         Self {
             t: DMatrix::zeros(0, 0),
-            u: DMatrix::zeros(0, 0),
-            ut: DMatrix::zeros(0, 0),
+            basis: SchurBasis::default(),
             wr: Vec::new(),
             wi: Vec::new(),
-            d: Vec::new(),
-            balanced: false,
             t_norm: 0.0,
             opts,
             iterations: 0,
             work: Vec::new(),
-            block_starts: Vec::new(),
             scc: Scc::default(),
-            split: false,
-            ub: DMatrix::zeros(0, 0),
-            ubt: DMatrix::zeros(0, 0),
         }
     }
 
@@ -252,15 +233,15 @@ impl RealSchur {
         if self.t.nrows() != n {
             // (`t` is overwritten with A below; a clone avoids zero-filling it first.)
             self.t = a.clone();
-            self.u = DMatrix::zeros(n, n);
-            self.ut = DMatrix::zeros(n, n);
+            self.basis.u = DMatrix::zeros(n, n);
+            self.basis.ut = DMatrix::zeros(n, n);
         }
         self.wr.resize(n, 0.0);
         self.wi.resize(n, 0.0);
-        self.d.resize(n, 1.0);
+        self.basis.d.resize(n, 1.0);
         self.work.resize(dense_scratch_len(n), 0.0);
         self.t.as_mut_slice().copy_from_slice(a.as_slice());
-        self.d.iter_mut().for_each(|v| *v = 1.0);
+        self.basis.d.iter_mut().for_each(|v| *v = 1.0);
         // Entries far from 1 in magnitude are brought into range first (see `range_exponent`);
         // T and the eigenvalues are scaled back at the end.
         let range_exp = range_exponent(a.amax());
@@ -268,12 +249,12 @@ impl RealSchur {
             let s = 2f64.powi(range_exp);
             self.t.as_mut_slice().iter_mut().for_each(|v| *v *= s);
         }
-        self.balanced = self.opts.balance;
-        if self.balanced {
-            balance(self.t.as_mut_slice(), n, &mut self.d);
+        self.basis.balanced = self.opts.balance;
+        if self.basis.balanced {
+            balance(self.t.as_mut_slice(), n, &mut self.basis.d);
         }
         let cap = self.opts.max_iterations_per_eigenvalue.saturating_mul(n);
-        self.block_starts.clear();
+        self.basis.block_starts.clear();
         // A matrix without a single zero entry is irreducible: skip the (branchy) SCC search
         // after one vectorized pass.
         let has_zero = self
@@ -282,24 +263,29 @@ impl RealSchur {
             .iter()
             .fold(false, |acc, &x| acc | (x == 0.0));
         let nblocks = if self.opts.block_triangular && n > 2 && has_zero {
-            self.scc.run(self.t.as_slice(), n, &mut self.block_starts)
+            self.scc.run(
+                self.t.as_slice(),
+                n,
+                &mut self.basis.block_starts,
+                &mut self.basis.perm,
+            )
         } else {
             1
         };
-        self.split = nblocks > 1;
-        let res = if self.split {
-            if self.ub.nrows() != n {
-                self.ub = DMatrix::zeros(n, n);
-                self.ubt = DMatrix::zeros(n, n);
+        self.basis.split = nblocks > 1;
+        let res = if self.basis.split {
+            if self.basis.ub.nrows() != n {
+                self.basis.ub = DMatrix::zeros(n, n);
+                self.basis.ubt = DMatrix::zeros(n, n);
             }
             self.factor_blocks(n, cap)
         } else {
-            self.block_starts.clear();
-            self.block_starts.extend_from_slice(&[0, n]);
+            self.basis.block_starts.clear();
+            self.basis.block_starts.extend_from_slice(&[0, n]);
             let h = self.t.as_mut_slice();
             factor_dense(
                 h,
-                self.u.as_mut_slice(),
+                self.basis.u.as_mut_slice(),
                 n,
                 &mut self.work,
                 &mut self.wr,
@@ -339,9 +325,9 @@ impl RealSchur {
                 return Err(e);
             }
         }
-        transpose_square(self.u.as_slice(), self.ut.as_mut_slice(), n);
-        if self.split {
-            transpose_square(self.ub.as_slice(), self.ubt.as_mut_slice(), n);
+        transpose_square(self.basis.u.as_slice(), self.basis.ut.as_mut_slice(), n);
+        if self.basis.split {
+            transpose_square(self.basis.ub.as_slice(), self.basis.ubt.as_mut_slice(), n);
         }
         Ok(())
     }
@@ -350,13 +336,23 @@ impl RealSchur {
     /// `n` (`[0, n]` when it factored `A` as a whole; see [`SchurOptions::block_triangular`]).
     /// Block `k` covers the diagonal positions `starts[k]..starts[k + 1]` of `T`.
     pub fn block_starts(&self) -> &[usize] {
-        &self.block_starts
+        &self.basis.block_starts
     }
 
-    /// The permutation of the last split factorization: position `r` of `Pᵀ A P` is index
-    /// `perm[r]` of `A` (meaningful only when `split`).
-    pub(crate) fn perm(&self) -> &[usize] {
-        &self.scc.perm
+    /// The basis change `V` of this factorization (`A = V T V⁻¹`).
+    pub(crate) fn basis(&self) -> &SchurBasis {
+        &self.basis
+    }
+
+    /// Frobenius norm of `T`.
+    pub(crate) fn t_norm(&self) -> f64 {
+        self.t_norm
+    }
+
+    /// Takes the factorization's scratch buffer (free once it is done; the next
+    /// [`refactor`](Self::refactor) reallocates it).
+    pub(crate) fn take_scratch(&mut self) -> Vec<f64> {
+        std::mem::take(&mut self.work)
     }
 
     /// Order `n` of the factored matrix.
@@ -372,7 +368,7 @@ impl RealSchur {
 
     /// The orthogonal factor `U` (of the balanced matrix `D⁻¹ A D` when balanced).
     pub fn u(&self) -> &DMatrix<f64> {
-        &self.u
+        &self.basis.u
     }
 
     /// Number of Francis double-shift QR sweeps the last factorization took (a diagnostic).
@@ -382,13 +378,13 @@ impl RealSchur {
 
     /// `true` when this factorization was computed with balancing.
     pub fn is_balanced(&self) -> bool {
-        self.balanced
+        self.basis.balanced
     }
 
     /// The diagonal of the balancing scaling `D` (`A = D U T Uᵀ D⁻¹`); all ones when not
     /// balanced. Entries are powers of two.
     pub fn scaling(&self) -> &[f64] {
-        &self.d
+        &self.basis.d
     }
 
     /// Eigenvalues read off the diagonal blocks of `T`, in the order of the blocks; a complex

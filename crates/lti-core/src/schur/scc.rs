@@ -12,7 +12,7 @@ impl RealSchur {
         n: usize,
         cap: usize,
     ) -> std::result::Result<usize, (usize, usize)> {
-        let perm = &self.scc.perm;
+        let perm = &self.basis.perm;
         // B = Pᵀ A P: B[r, c] = A[perm[r], perm[c]], built in `scratch`, then copied to `t`.
         let scratch = &mut self.scc.fbuf;
         scratch.resize(3 * n * n + dense_scratch_len(n), 0.0);
@@ -26,15 +26,15 @@ impl RealSchur {
         }
         let t = self.t.as_mut_slice();
         t.copy_from_slice(b);
-        let u = self.u.as_mut_slice();
+        let u = self.basis.u.as_mut_slice();
         u.iter_mut().for_each(|x| *x = 0.0);
-        let ub = self.ub.as_mut_slice();
+        let ub = self.basis.ub.as_mut_slice();
         ub.iter_mut().for_each(|x| *x = 0.0);
         let (hb, rest) = rest.split_at_mut(n * n);
         let (zb, rest) = rest.split_at_mut(n * n);
         let ws = rest;
         let mut total = 0usize;
-        for blk in self.block_starts.windows(2) {
+        for blk in self.basis.block_starts.windows(2) {
             let (o, e) = (blk[0], blk[1]);
             let s = e - o;
             if s == 1 {
@@ -114,8 +114,6 @@ pub(super) struct Scc {
     comp: Vec<usize>,
     on_stack: Vec<bool>,
     count: Vec<usize>,
-    /// The permutation: position `r` of `Pᵀ A P` is row/column `perm[r]` of `A`.
-    pub(super) perm: Vec<usize>,
     fbuf: Vec<f64>,
 }
 
@@ -125,7 +123,13 @@ impl Scc {
     /// triangular with the components as diagonal blocks, in topological order (original order
     /// inside a block), and `starts` with the block offsets followed by `n`. Returns the number
     /// of blocks.
-    pub(super) fn run(&mut self, a: &[f64], n: usize, starts: &mut Vec<usize>) -> usize {
+    pub(super) fn run(
+        &mut self,
+        a: &[f64],
+        n: usize,
+        starts: &mut Vec<usize>,
+        perm: &mut Vec<usize>,
+    ) -> usize {
         const UNSEEN: usize = usize::MAX;
         self.index.clear();
         self.index.resize(n, UNSEEN);
@@ -207,10 +211,10 @@ impl Scc {
             acc += c;
         }
         starts.push(n);
-        self.perm.resize(n, 0);
+        perm.resize(n, 0);
         for v in 0..n {
             let b = ncomp - 1 - self.comp[v];
-            self.perm[self.count[b + 1]] = v;
+            perm[self.count[b + 1]] = v;
             self.count[b + 1] += 1;
         }
         ncomp
