@@ -16,8 +16,9 @@
 //! # Speed
 //! Column-major register-blocked micro-kernels (8 rows x 4 columns of `C` in registers, `A`
 //! streamed by columns). They are compiled twice: once for the baseline target and once with
-//! AVX2 and FMA enabled, chosen at run time (safe dispatch through `pulp`'s `V3` token), so a
-//! binary built for plain x86-64 still uses fused multiply-adds where the CPU has them.
+//! AVX2 and FMA enabled, chosen at run time (the crate's one SIMD dispatch, safe, through
+//! `pulp`'s `V3` token, shared with the Schur and Lyapunov kernels), so a binary built for
+//! plain x86-64 still uses fused multiply-adds where the CPU has them.
 //!
 //! ```
 //! use lti_core::kernels::gemm_into;
@@ -31,47 +32,8 @@
 //! ```
 
 use crate::error::{LtiError, Result};
+use crate::simd::{dispatch, madd, Kernel};
 use nalgebra::DMatrix;
-
-/// A kernel body compiled for a given arithmetic flavour: `FMA = true` uses fused
-/// multiply-adds (only ever instantiated inside an FMA-enabled context).
-pub(crate) trait Kernel {
-    type Output;
-    fn run<const FMA: bool>(self) -> Self::Output;
-}
-
-#[cfg(target_arch = "x86_64")]
-struct V3Call<K>(K);
-
-#[cfg(target_arch = "x86_64")]
-impl<K: Kernel> pulp::NullaryFnOnce for V3Call<K> {
-    type Output = K::Output;
-    #[inline(always)]
-    fn call(self) -> K::Output {
-        self.0.run::<true>()
-    }
-}
-
-/// Runs `k` with AVX2 + FMA when the CPU has them, else with baseline arithmetic.
-#[inline(always)]
-pub(crate) fn dispatch<K: Kernel>(k: K) -> K::Output {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = pulp::x86::V3::try_new() {
-        return simd.vectorize(V3Call(k));
-    }
-    k.run::<false>()
-}
-
-/// `a · b + c`, fused when `FMA` (then the caller runs inside an FMA-enabled context, so this
-/// is one instruction, never a library call).
-#[inline(always)]
-pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
-    if FMA {
-        a.mul_add(b, c)
-    } else {
-        a * b + c
-    }
-}
 
 /// A column-major matrix in a slice: entry `(i, j)` at `data[i + j * ld]`.
 #[derive(Clone, Copy)]
@@ -107,7 +69,7 @@ fn scale_c(m: usize, n: usize, beta: f64, c: &mut [f64], ldc: usize) {
 /// Micro-kernel: `C[i..i+MR, j..j+NR] += α Σ_p A[i.., p] B[p, j..]`. With `BT`, `B` is stored
 /// transposed (`B[p, j]` at `b.data[j + p * ld]`).
 #[inline(always)]
-fn micro<const FMA: bool, const MR: usize, const NR: usize, const BT: bool>(
+fn micro<S: pulp::Simd, const MR: usize, const NR: usize, const BT: bool>(
     i: usize,
     j: usize,
     k: usize,
@@ -137,20 +99,20 @@ fn micro<const FMA: bool, const MR: usize, const NR: usize, const BT: bool>(
         };
         for jj in 0..NR {
             for r in 0..MR {
-                acc[jj][r] = madd::<FMA>(ap[r], bp[jj], acc[jj][r]);
+                acc[jj][r] = madd::<S>(ap[r], bp[jj], acc[jj][r]);
             }
         }
     }
     for jj in 0..NR {
         let cc = &mut c[(j + jj) * ldc + i..(j + jj) * ldc + i + MR];
         for r in 0..MR {
-            cc[r] = madd::<FMA>(alpha, acc[jj][r], cc[r]);
+            cc[r] = madd::<S>(alpha, acc[jj][r], cc[r]);
         }
     }
 }
 
 #[inline(always)]
-fn column_block<const FMA: bool, const NR: usize, const BT: bool>(
+fn column_block<S: pulp::Simd, const NR: usize, const BT: bool>(
     j: usize,
     d: Dims,
     alpha: f64,
@@ -161,19 +123,19 @@ fn column_block<const FMA: bool, const NR: usize, const BT: bool>(
 ) {
     let mut i = 0;
     while i + 8 <= d.m {
-        micro::<FMA, 8, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
+        micro::<S, 8, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
         i += 8;
     }
     if i + 4 <= d.m {
-        micro::<FMA, 4, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
+        micro::<S, 4, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
         i += 4;
     }
     if i + 2 <= d.m {
-        micro::<FMA, 2, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
+        micro::<S, 2, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
         i += 2;
     }
     if i < d.m {
-        micro::<FMA, 1, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
+        micro::<S, 1, NR, BT>(i, j, d.k, alpha, a, b, c, ldc);
     }
 }
 
@@ -192,18 +154,18 @@ pub(crate) struct Nn<'a, 'c> {
 impl Kernel for Nn<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn run<const FMA: bool>(self) {
+    fn run<S: pulp::Simd>(self, _simd: S) {
         if self.bt {
-            nn_body::<FMA, true>(self)
+            nn_body::<S, true>(self)
         } else {
-            nn_body::<FMA, false>(self)
+            nn_body::<S, false>(self)
         }
     }
 }
 
 /// Body of [`Nn`] (for callers already inside a dispatched context).
 #[inline(always)]
-pub(crate) fn nn_body<const FMA: bool, const BT: bool>(k: Nn<'_, '_>) {
+pub(crate) fn nn_body<S: pulp::Simd, const BT: bool>(k: Nn<'_, '_>) {
     let Nn {
         d,
         alpha,
@@ -223,15 +185,15 @@ pub(crate) fn nn_body<const FMA: bool, const BT: bool>(k: Nn<'_, '_>) {
     }
     let mut j = 0;
     while j + 4 <= d.n {
-        column_block::<FMA, 4, BT>(j, d, alpha, a, b, c, ldc);
+        column_block::<S, 4, BT>(j, d, alpha, a, b, c, ldc);
         j += 4;
     }
     if j + 2 <= d.n {
-        column_block::<FMA, 2, BT>(j, d, alpha, a, b, c, ldc);
+        column_block::<S, 2, BT>(j, d, alpha, a, b, c, ldc);
         j += 2;
     }
     while j < d.n {
-        column_block::<FMA, 1, BT>(j, d, alpha, a, b, c, ldc);
+        column_block::<S, 1, BT>(j, d, alpha, a, b, c, ldc);
         j += 1;
     }
 }
@@ -253,7 +215,7 @@ pub(crate) struct NnUpper<'a, 'c> {
 impl Kernel for NnUpper<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn run<const FMA: bool>(self) {
+    fn run<S: pulp::Simd>(self, _simd: S) {
         let NnUpper { n, k, a, b, c, ldc } = self;
         if n == 0 {
             return;
@@ -269,10 +231,10 @@ impl Kernel for NnUpper<'_, '_> {
             }
             if k > 0 {
                 match w {
-                    4 => column_block::<FMA, 4, false>(j, d, 1.0, a, b, c, ldc),
+                    4 => column_block::<S, 4, false>(j, d, 1.0, a, b, c, ldc),
                     _ => {
                         for jj in j..j + w {
-                            column_block::<FMA, 1, false>(jj, d, 1.0, a, b, c, ldc);
+                            column_block::<S, 1, false>(jj, d, 1.0, a, b, c, ldc);
                         }
                     }
                 }
@@ -298,14 +260,14 @@ pub(crate) struct Tn<'a, 'c> {
 impl Kernel for Tn<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn run<const FMA: bool>(self) {
-        tn_body::<FMA>(self)
+    fn run<S: pulp::Simd>(self, _simd: S) {
+        tn_body::<S>(self)
     }
 }
 
 /// `Σ_p A[p, i+r] B[p, j]` for `r < MR`, four lanes per row.
 #[inline(always)]
-fn dots<const FMA: bool, const MR: usize>(
+fn dots<S: pulp::Simd, const MR: usize>(
     i: usize,
     j: usize,
     k: usize,
@@ -321,7 +283,7 @@ fn dots<const FMA: bool, const MR: usize>(
         for r in 0..MR {
             let aq: &[f64; 4] = ac[r][4 * q..4 * q + 4].try_into().expect("4 lanes");
             for l in 0..4 {
-                acc[r][l] = madd::<FMA>(aq[l], bq[l], acc[r][l]);
+                acc[r][l] = madd::<S>(aq[l], bq[l], acc[r][l]);
             }
         }
     }
@@ -329,14 +291,14 @@ fn dots<const FMA: bool, const MR: usize>(
         std::array::from_fn(|r| (acc[r][0] + acc[r][2]) + (acc[r][1] + acc[r][3]));
     for p in 4 * chunks..k {
         for r in 0..MR {
-            s[r] = madd::<FMA>(ac[r][p], bc[p], s[r]);
+            s[r] = madd::<S>(ac[r][p], bc[p], s[r]);
         }
     }
     s
 }
 
 #[inline(always)]
-fn tn_body<const FMA: bool>(t: Tn<'_, '_>) {
+fn tn_body<S: pulp::Simd>(t: Tn<'_, '_>) {
     let Tn {
         d,
         alpha,
@@ -358,17 +320,17 @@ fn tn_body<const FMA: bool>(t: Tn<'_, '_>) {
         let iend = if sym { j + 1 } else { d.m };
         let mut i = 0;
         while i + 4 <= iend {
-            let s = dots::<FMA, 4>(i, j, d.k, a, b);
+            let s = dots::<S, 4>(i, j, d.k, a, b);
             for r in 0..4 {
                 let o = &mut c[j * ldc + i + r];
-                *o = madd::<FMA>(alpha, s[r], *o);
+                *o = madd::<S>(alpha, s[r], *o);
             }
             i += 4;
         }
         while i < iend {
-            let s = dots::<FMA, 1>(i, j, d.k, a, b);
+            let s = dots::<S, 1>(i, j, d.k, a, b);
             let o = &mut c[j * ldc + i];
-            *o = madd::<FMA>(alpha, s[0], *o);
+            *o = madd::<S>(alpha, s[0], *o);
             i += 1;
         }
     }
@@ -827,7 +789,7 @@ pub(crate) mod tests {
                     if fma {
                         dispatch(kern);
                     } else {
-                        kern.run::<false>();
+                        kern.run(pulp::Scalar);
                     }
                     for j in 0..n {
                         for i in 0..=j {

@@ -88,6 +88,7 @@ pub mod lyapunov;
 pub mod plant;
 pub mod riccati;
 pub mod schur;
+mod simd;
 pub mod statespace;
 
 pub use discrete::{discretize, discretize_system, expm, psd_factor, Discretized};

@@ -6,8 +6,9 @@ use crate::check;
 #[cfg(doc)]
 use crate::error::LtiError;
 use crate::error::Result;
-use crate::kernels::{dispatch, Dims, Nn, Strided};
+use crate::kernels::{Dims, Nn, Strided};
 use crate::schur::{Equation, RealSchur};
+use crate::simd::dispatch;
 use nalgebra::DMatrix;
 
 impl RealSchur {

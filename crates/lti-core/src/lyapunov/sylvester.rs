@@ -2,8 +2,9 @@
 //! adjoint through the index reversal) over the 1x1 and 2x2 diagonal blocks of `T`.
 
 use crate::error::{LtiError, Result};
-use crate::kernels::{dispatch, madd, mirror_upper, Kernel};
+use crate::kernels::mirror_upper;
 use crate::schur::{Equation, RealSchur};
+use crate::simd::{dispatch, madd, Kernel};
 
 impl RealSchur {
     /// Solves `T Y + Y Tᵀ + W = 0` (direct) or `Tᵀ Y + Y T + W = 0` (adjoint) in place: `y`
@@ -94,8 +95,8 @@ fn sylv_sym_upper(
     impl<E: Fn(usize) -> (f64, f64)> Kernel for Sylv<'_, E> {
         type Output = Result<()>;
         #[inline(always)]
-        fn run<const FMA: bool>(self) -> Result<()> {
-            sylv_sym_upper_body::<FMA>(self.t, self.n, self.y, self.eig, self.tol, self.check)
+        fn run<S: pulp::Simd>(self, _simd: S) -> Result<()> {
+            sylv_sym_upper_body::<S>(self.t, self.n, self.y, self.eig, self.tol, self.check)
         }
     }
     dispatch(Sylv {
@@ -123,7 +124,7 @@ fn sylv_sym_upper(
 /// read (the lower entry of a 2x2 diagonal block is taken from its mirror); the lower
 /// triangle, partly overwritten by whole-vector updates, is mirrored once at the end.
 #[inline(always)]
-fn sylv_sym_upper_body<const FMA: bool>(
+fn sylv_sym_upper_body<S: pulp::Simd>(
     t: &[f64],
     n: usize,
     y: &mut [f64],
@@ -182,30 +183,30 @@ fn sylv_sym_upper_body<const FMA: bool>(
                         for (((wa, wb), &a), &b) in
                             ca[..r0].iter_mut().zip(cb[..r0].iter_mut()).zip(t0).zip(t1)
                         {
-                            *wa = madd::<FMA>(b, ya1, madd::<FMA>(a, ya0, *wa));
-                            *wb = madd::<FMA>(b, yb1, madd::<FMA>(a, yb0, *wb));
+                            *wa = madd::<S>(b, ya1, madd::<S>(a, ya0, *wa));
+                            *wb = madd::<S>(b, yb1, madd::<S>(a, yb0, *wb));
                         }
                     }
                     (1, 2) => {
                         let (ca, cb) = right[..2 * n].split_at_mut(n);
                         let (ya0, yb0) = (ca[r0], cb[r0]);
                         for ((wa, wb), &a) in ca[..r0].iter_mut().zip(cb[..r0].iter_mut()).zip(t0) {
-                            *wa = madd::<FMA>(a, ya0, *wa);
-                            *wb = madd::<FMA>(a, yb0, *wb);
+                            *wa = madd::<S>(a, ya0, *wa);
+                            *wb = madd::<S>(a, yb0, *wb);
                         }
                     }
                     (2, _) => {
                         let (above, rest) = right[..n].split_at_mut(r0);
                         let (y0, y1) = (rest[0], rest[1]);
                         for ((w, &a), &b) in above.iter_mut().zip(t0).zip(t1) {
-                            *w = madd::<FMA>(b, y1, madd::<FMA>(a, y0, *w));
+                            *w = madd::<S>(b, y1, madd::<S>(a, y0, *w));
                         }
                     }
                     _ => {
                         let (above, rest) = right[..n].split_at_mut(r0);
                         let y0 = rest[0];
                         for (w, &a) in above.iter_mut().zip(t0) {
-                            *w = madd::<FMA>(a, y0, *w);
+                            *w = madd::<S>(a, y0, *w);
                         }
                     }
                 }
@@ -230,8 +231,8 @@ fn sylv_sym_upper_body<const FMA: bool>(
                         .zip(&yb[..rows])
                         .zip(&tb[..rows])
                     {
-                        let v = madd::<FMA>(y1, sta, madd::<FMA>(t1, sya, *w));
-                        *w = madd::<FMA>(y2, stb, madd::<FMA>(t2, syb, v));
+                        let v = madd::<S>(y1, sta, madd::<S>(t1, sya, *w));
+                        *w = madd::<S>(y2, stb, madd::<S>(t2, syb, v));
                     }
                 }
             } else {
@@ -240,7 +241,7 @@ fn sylv_sym_upper_body<const FMA: bool>(
                     let (sya, sta) = (ya[l], ta[l]);
                     for ((w, &y1), &t1) in col[..rows].iter_mut().zip(&ya[..rows]).zip(&ta[..rows])
                     {
-                        *w = madd::<FMA>(y1, sta, madd::<FMA>(t1, sya, *w));
+                        *w = madd::<S>(y1, sta, madd::<S>(t1, sya, *w));
                     }
                 }
             }

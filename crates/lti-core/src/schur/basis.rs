@@ -4,7 +4,8 @@
 //! Gramians between the state basis and Schur coordinates; every case (dense or split `U`,
 //! balanced or not) is decided here, so its callers do not branch on the factorization.
 
-use crate::kernels::{dispatch, mirror_upper, strided, symmetric_part, Dims, Nn, NnUpper, Strided};
+use crate::kernels::{mirror_upper, strided, symmetric_part, Dims, Nn, NnUpper, Strided};
+use crate::simd::dispatch;
 use nalgebra::DMatrix;
 
 /// Which Lyapunov equation a congruence serves; it fixes where `D` goes.

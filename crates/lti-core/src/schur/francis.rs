@@ -1,7 +1,7 @@
 //! Francis implicit double-shift QR on a Hessenberg matrix (LAPACK `dlahqr`).
 
 use super::lanv2::lanv2;
-use super::madd;
+use crate::simd::madd;
 
 /// Householder reflector of order 2 or 3 (LAPACK `dlarfg`): returns `tau` and overwrites
 /// `v = [α, x...]` with `[β, v₂, v₃]` such that `(I − τ [1 v₂ v₃]ᵀ[1 v₂ v₃]) [α x]ᵀ = [β 0 0]ᵀ`.

@@ -1,8 +1,8 @@
 //! Householder reduction to upper Hessenberg form with backward accumulation of `Q`
 //! (Golub & Van Loan Alg. 7.4.2, LAPACK `dgehrd`/`dorghr`).
 
-use super::madd;
 use crate::kernels::frobenius_norm;
+use crate::simd::madd;
 
 /// Householder reduction of the column-major `n x n` matrix `h` to upper Hessenberg form,
 /// `h ← Qᵀ h Q`, with `u ← Q`. `w`, `v` and `taus` are scratch vectors of length `n`.

@@ -76,6 +76,7 @@ mod scc;
 use crate::check;
 use crate::error::{LtiError, Result};
 use crate::kernels::{frobenius_norm, transpose_square};
+use crate::simd::{dispatch, Kernel};
 pub(crate) use basis::{Equation, SchurBasis};
 use francis::francis;
 use hessenberg::hessenberg;
@@ -424,22 +425,8 @@ impl RealSchur {
     }
 }
 
-/// `a·b + c` in the kernels: fused (one rounding, one instruction) in the AVX2+FMA
-/// instantiation, a plain multiply and add in the scalar one (`f64::mul_add` without hardware
-/// FMA is a slow libm call). Only `pulp::Scalar` and `pulp::x86::V3` (which has FMA) are used.
-#[inline(always)]
-fn madd<S: pulp::Simd>(a: f64, b: f64, c: f64) -> f64 {
-    if S::IS_SCALAR {
-        a * b + c
-    } else {
-        a.mul_add(b, c)
-    }
-}
-
-/// The arguments of [`hessenberg`] + [`francis`] on one dense block, as a callable for
-/// `pulp`'s target-feature trampoline.
-struct DenseKernel<'a, S> {
-    simd: S,
+/// Hessenberg reduction + Francis QR of one dense block, as a [`Kernel`] for the dispatch.
+struct DenseKernel<'a> {
     h: &'a mut [f64],
     z: &'a mut [f64],
     n: usize,
@@ -449,17 +436,17 @@ struct DenseKernel<'a, S> {
     cap: usize,
 }
 
-impl<S: pulp::Simd> pulp::NullaryFnOnce for DenseKernel<'_, S> {
+impl Kernel for DenseKernel<'_> {
     type Output = std::result::Result<usize, (usize, usize)>;
 
     #[inline(always)]
-    fn call(self) -> Self::Output {
+    fn run<S: pulp::Simd>(self, simd: S) -> Self::Output {
         let (w1, rest) = self.ws.split_at_mut(self.n);
         let (w2, rest) = rest.split_at_mut(self.n);
         let (w3, rest) = rest.split_at_mut(self.n);
-        hessenberg(self.simd, self.h, self.z, self.n, w1, w2, w3);
+        hessenberg(simd, self.h, self.z, self.n, w1, w2, w3);
         francis(
-            self.simd, self.h, self.z, self.n, self.wr, self.wi, self.cap, rest,
+            simd, self.h, self.z, self.n, self.wr, self.wi, self.cap, rest,
         )
     }
 }
@@ -474,11 +461,8 @@ fn dense_scratch_len(n: usize) -> usize {
 /// Hessenberg reduction and Francis QR of the dense column-major `n x n` block `h`
 /// (`z ← Q`, see [`hessenberg`] and [`francis`]).
 ///
-/// Runtime dispatch: the crate is compiled for baseline x86-64 (SSE2), but the kernels are
-/// 2-3x faster with 256-bit vectors and fused multiply-adds. When the CPU has AVX2 and FMA
-/// (`pulp::x86::V3`), the whole kernel (every callee is `#[inline(always)]`) is instantiated
-/// inside `pulp`'s `#[target_feature(enable = "avx2,fma,...")]` trampoline, which keeps this
-/// crate free of `unsafe`; otherwise the plain instantiation runs.
+/// Runs on AVX2 + FMA where the CPU has them ([`crate::simd`]); every callee is
+/// `#[inline(always)]`, so the whole kernel is compiled inside that context.
 fn factor_dense(
     h: &mut [f64],
     z: &mut [f64],
@@ -488,21 +472,7 @@ fn factor_dense(
     wi: &mut [f64],
     cap: usize,
 ) -> std::result::Result<usize, (usize, usize)> {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = pulp::x86::V3::try_new() {
-        return simd.vectorize(DenseKernel {
-            simd,
-            h,
-            z,
-            n,
-            ws,
-            wr,
-            wi,
-            cap,
-        });
-    }
-    pulp::NullaryFnOnce::call(DenseKernel {
-        simd: pulp::Scalar,
+    dispatch(DenseKernel {
         h,
         z,
         n,
@@ -528,16 +498,18 @@ mod tests {
         let mut z = DMatrix::zeros(n, n);
         let mut ws = vec![0.0; dense_scratch_len(n)];
         let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
-        pulp::NullaryFnOnce::call(DenseKernel {
+        Kernel::run(
+            DenseKernel {
+                h: h.as_mut_slice(),
+                z: z.as_mut_slice(),
+                n,
+                ws: &mut ws,
+                wr: &mut wr,
+                wi: &mut wi,
+                cap: 30 * n,
+            },
             simd,
-            h: h.as_mut_slice(),
-            z: z.as_mut_slice(),
-            n,
-            ws: &mut ws,
-            wr: &mut wr,
-            wi: &mut wi,
-            cap: 30 * n,
-        })
+        )
         .unwrap();
         wr.sort_by(f64::total_cmp);
         (h, z, wr)
