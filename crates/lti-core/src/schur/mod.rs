@@ -51,6 +51,8 @@
 //! Hessenberg step is about 1/6 of the flops of the factorization at n = 28 (the QR sweeps
 //! dominate), so it cannot decide the benchmark, and it would pull faer and its build time into
 //! the crate only for that step.
+//! `benches/faer_crossover.rs` measures it against the whole factorization here up to
+//! n = 500 (figures in ARCHITECTURE.md).
 //!
 //! # Speed
 //!
