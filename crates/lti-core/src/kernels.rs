@@ -35,6 +35,41 @@ use crate::error::{LtiError, Result};
 use crate::simd::{dispatch, madd, Kernel};
 use nalgebra::DMatrix;
 
+/// Products `C ← α A op(B) + β C` with at least this many multiply-adds (`m·n·k`) go to faer's
+/// blocked, cache-tiled `matmul` (sequential); below it the register-blocked kernels here win.
+/// Measured (`benches/faer_crossover.rs`, square `n x n` products, medians on a loaded 2-core
+/// machine): ours 1.96 µs vs faer 2.24 µs at n = 28, 18.7 vs 20.9 µs at 64, 129 vs 51 µs at
+/// 100, 541 vs 418 µs at 200, 18.7 vs 10.9 ms at 500; the crossover lies between 64 and 100,
+/// so `96³`. Every product of the 28-state paper problem stays on the hand-written path (its
+/// numbers are unchanged); large models (a bus with many seats, Padé order 20) get faer's
+/// products in their basis changes.
+pub const FAER_MIN_MULS: usize = 96 * 96 * 96;
+
+/// Runs the `C ← α A op(B) + β C` product on the path its size calls for ([`FAER_MIN_MULS`]).
+pub(crate) fn nn(p: Nn<'_, '_>) {
+    let Dims { m, n, k } = p.d;
+    if m.saturating_mul(n).saturating_mul(k) < FAER_MIN_MULS {
+        dispatch(p);
+        return;
+    }
+    use faer::{Accum, MatMut, MatRef, Par};
+    let a = MatRef::from_column_major_slice_with_stride(p.a.data, m, k, p.a.ld);
+    let b = if p.bt {
+        MatRef::from_column_major_slice_with_stride(p.b.data, n, k, p.b.ld).transpose()
+    } else {
+        MatRef::from_column_major_slice_with_stride(p.b.data, k, n, p.b.ld)
+    };
+    let accum = if p.beta == 0.0 {
+        // β = 0 overwrites: the old entries (even NaN) are not read.
+        Accum::Replace
+    } else {
+        scale_c(m, n, p.beta, p.c, p.ldc);
+        Accum::Add
+    };
+    let c = MatMut::from_column_major_slice_with_stride_mut(p.c, m, n, p.ldc);
+    faer::linalg::matmul::matmul(c, accum, a, b, p.alpha, Par::Seq);
+}
+
 /// A column-major matrix in a slice: entry `(i, j)` at `data[i + j * ld]`.
 #[derive(Clone, Copy)]
 pub(crate) struct Strided<'a> {
@@ -515,7 +550,7 @@ pub fn gemm_into(
         return Err(mismatch("C in C ← αAB + βC", (m, n), c.shape()));
     }
     let ldc = m;
-    dispatch(Nn {
+    nn(Nn {
         d: Dims { m, n, k },
         alpha,
         a: strided(a),
@@ -545,7 +580,7 @@ pub fn gemm_nt_into(
     if c.shape() != (m, n) {
         return Err(mismatch("C in C ← αABᵀ + βC", (m, n), c.shape()));
     }
-    dispatch(Nn {
+    nn(Nn {
         d: Dims { m, n, k },
         alpha,
         a: strided(a),
@@ -668,6 +703,19 @@ pub(crate) mod tests {
         let es = a.transpose() * &a;
         assert!(close(&s, &es, m), "syrk {m}x{k}");
         assert_eq!(s, s.transpose(), "syrk symmetric");
+    }
+
+    /// Products on both sides of the faer crossover ([`FAER_MIN_MULS`]) agree with nalgebra's,
+    /// for every β (β = 0 overwrites a NaN-filled output) and for `B` given transposed.
+    #[test]
+    fn products_across_the_faer_crossover() {
+        let edge = 96;
+        assert!(edge * edge * edge >= FAER_MIN_MULS && 95 * 95 * 95 < FAER_MIN_MULS);
+        for (m, n, k) in [(95, 95, 95), (96, 96, 96), (130, 7, 1200), (150, 140, 60)] {
+            for beta in [0.0, 1.0, -0.5] {
+                check_all(m, n, k, 0.75, beta, (m * n + k) as u64);
+            }
+        }
     }
 
     #[test]

@@ -145,7 +145,7 @@ impl RealSchur {
         }
         ws.ensure(n);
         // W = G Gᵀ (entries (i, j) and (j, i) are the same products: exactly symmetric).
-        dispatch(Nn {
+        crate::kernels::nn(Nn {
             d: Dims {
                 m: n,
                 n,

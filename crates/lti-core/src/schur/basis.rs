@@ -86,7 +86,7 @@ impl SchurBasis {
                     sc[j * n + i] = mv[j * n + i] * inv_d(i);
                 }
             }
-            dispatch(Nn {
+            crate::kernels::nn(Nn {
                 d: Dims { m: n, n: k, k: n },
                 alpha: 1.0,
                 a: Strided {
@@ -131,7 +131,7 @@ impl SchurBasis {
                     *o = v * s;
                 }
             }
-            dispatch(Nn {
+            crate::kernels::nn(Nn {
                 d: Dims { m: r, n, k: n },
                 alpha: 1.0,
                 a: Strided { data: sc, ld: r },
@@ -291,7 +291,7 @@ impl SchurBasis {
 /// `out = a b` for square `n x n` matrices (allocation-free kernel).
 fn square_product(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let n = a.nrows();
-    dispatch(Nn {
+    crate::kernels::nn(Nn {
         d: Dims { m: n, n, k: n },
         alpha: 1.0,
         a: strided(a),
@@ -332,7 +332,7 @@ fn mul_right_blocks(starts: &[usize], m: &[f64], rows: usize, b: &DMatrix<f64>, 
         let (o, s) = (w[0], w[1] - w[0]);
         if s > SMALL_BLOCK {
             // out[:, o..o+s] = m[:, o..o+s] · B_k
-            dispatch(Nn {
+            crate::kernels::nn(Nn {
                 d: Dims {
                     m: rows,
                     n: s,
@@ -379,7 +379,7 @@ fn mul_left_blocks(starts: &[usize], b: &DMatrix<f64>, m: &[f64], cols: usize, o
         let (o, s) = (w[0], w[1] - w[0]);
         if s > SMALL_BLOCK {
             // out[o..o+s, :] = B_k · m[o..o+s, :]
-            dispatch(Nn {
+            crate::kernels::nn(Nn {
                 d: Dims {
                     m: s,
                     n: cols,

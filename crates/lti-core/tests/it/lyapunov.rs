@@ -57,6 +57,52 @@ proptest! {
     }
 }
 
+/// Large models cross the faer crossover of the products (`kernels::FAER_MIN_MULS`, `96³`
+/// multiply-adds) in the basis changes: at n = 120 and 150, plain, balanced and block-split
+/// (a block upper-triangular matrix whose split leaves two coupled diagonal blocks), the
+/// direct and adjoint solves keep their residuals, and the Schur-coordinate route
+/// (`schur_basis_left` + `solve_lyapunov_schur` + `gramian_from_schur`) gives the same `X`.
+#[test]
+fn large_models_across_the_faer_crossover() {
+    for (n, seed) in [(120usize, 7u64), (150, 8)] {
+        let mut r = common::rng(seed);
+        let mut a = common::stable(&mut r, n, 0);
+        // Zero the lower-left block: the split finds two diagonal blocks.
+        for i in n / 2..n {
+            for j in 0..n / 2 {
+                a[(i, j)] = 0.0;
+            }
+        }
+        let g = common::uniform(&mut r, n, 3);
+        let q = &g * g.transpose();
+        let at = a.transpose();
+        for s in [
+            RealSchur::new(&a).unwrap(),
+            RealSchur::new_balanced(&a).unwrap(),
+        ] {
+            assert!(s.block_starts().len() >= 2, "n = {n}: no split");
+            let x = s.solve_lyapunov(&q).unwrap();
+            let res = common::lyap_residual(&a, &x, &q);
+            assert!(res < 1e-12, "n = {n}: direct residual {res:e}");
+            let k = s.solve_lyapunov_adjoint(&q).unwrap();
+            let res = common::lyap_residual(&at, &k, &q);
+            assert!(res < 1e-12, "n = {n}: adjoint residual {res:e}");
+            let mut ws = LyapunovWorkspace::new(n);
+            let mut gs = DMatrix::zeros(n, 3);
+            s.schur_basis_left(&g, &mut gs, &mut ws).unwrap();
+            let mut y = DMatrix::zeros(n, n);
+            s.solve_lyapunov_schur(&gs, &mut y, &mut ws).unwrap();
+            let mut x2 = DMatrix::zeros(n, n);
+            s.gramian_from_schur(&y, &mut x2, &mut ws).unwrap();
+            let diff = (&x2 - &x).amax() / x.amax();
+            assert!(
+                diff < 1e-10,
+                "n = {n}: Schur-coordinate route differs by {diff:e}"
+            );
+        }
+    }
+}
+
 #[test]
 fn closed_forms() {
     // Scalar: 2 a x + q = 0.
