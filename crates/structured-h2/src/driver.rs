@@ -25,7 +25,7 @@
 use crate::evaluator::{Evaluator, Objective};
 use crate::multi::MultiModel;
 use crate::optimizer::{
-    bfgs, start_scales, IterationInfo, Outcome, Scaling, Settings, Termination,
+    bfgs, check_run, start_scales, IterationInfo, Outcome, Scaling, Settings, Termination,
 };
 use crate::stability::ClosedLoopStability;
 use crate::start::{find_stabilizing_start, StartSearch};
@@ -75,16 +75,7 @@ pub fn optimize_with_observer(
 ) -> Result<Outcome> {
     let started = Instant::now();
     let n = problem.n_params();
-    if n == 0 {
-        return Err(H2Error::EmptyStructure);
-    }
-    settings.validate(n)?;
-    if theta0.len() != n {
-        return Err(H2Error::ParameterCount {
-            expected: n,
-            got: theta0.len(),
-        });
-    }
+    check_run(n, theta0, settings)?;
     if let Some(index) = theta0.iter().position(|v| !v.is_finite()) {
         return Err(H2Error::NonFiniteParameter {
             index,

@@ -370,6 +370,22 @@ pub fn start_scales(theta0: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// The checks every run starts with (bare loop and driver): a non-empty structure, valid
+/// settings, `θ0` of the right length.
+pub(crate) fn check_run(n: usize, theta0: &[f64], settings: &Settings) -> Result<()> {
+    if n == 0 {
+        return Err(H2Error::EmptyStructure);
+    }
+    settings.validate(n)?;
+    if theta0.len() != n {
+        return Err(H2Error::ParameterCount {
+            expected: n,
+            got: theta0.len(),
+        });
+    }
+    Ok(())
+}
+
 /// The bare BFGS loop: minimizes `objective` in scaled variables from the start `theta0`
 /// (whose cost must be finite), calling `observer` at the start and after every accepted
 /// iteration. Front ends call the driver [`crate::optimize`] instead, which adds the start
@@ -386,16 +402,7 @@ pub fn bfgs(
 ) -> Result<Outcome> {
     let start = Instant::now();
     let n = objective.n_params();
-    if n == 0 {
-        return Err(H2Error::EmptyStructure);
-    }
-    settings.validate(n)?;
-    if theta0.len() != n {
-        return Err(H2Error::ParameterCount {
-            expected: n,
-            got: theta0.len(),
-        });
-    }
+    check_run(n, theta0, settings)?;
     let scales: Vec<f64> = match &settings.scaling {
         Scaling::Start => start_scales(theta0),
         Scaling::Unit => vec![1.0; n],
