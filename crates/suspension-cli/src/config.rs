@@ -335,7 +335,7 @@ impl Loaded {
             vehicle_models::VehicleError::InvalidField { field, reason } => {
                 anyhow!("{src}: invalid `vehicle.{field}`: {reason}")
             }
-            e => anyhow!("{src}: [vehicle]: {e}"),
+            e => anyhow::Error::new(e).context(format!("{src}: [vehicle]")),
         })?;
         Ok(d)
     }

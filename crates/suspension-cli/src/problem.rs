@@ -100,7 +100,7 @@ fn point_error(src: &str, i: usize, e: shaping_filters::FilterError) -> anyhow::
         shaping_filters::FilterError::InvalidRoad { field, reason } => {
             anyhow!("{src}: invalid `road.points[{i}].{field}`: {reason}")
         }
-        e => anyhow!("{src}: road.points[{i}]: {e}"),
+        e => anyhow::Error::new(e).context(format!("{src}: road.points[{i}]")),
     }
 }
 
@@ -119,7 +119,7 @@ impl Problem {
         let cfg = &loaded.config;
         let vehicle = loaded.vehicle()?;
         let road = &cfg.road;
-        let base = road.spec().map_err(|e| anyhow!("{src}: {e}"))?;
+        let base = road.spec().with_context(|| src.clone())?;
         let spec = PlantSpec {
             road: base.clone(),
             comfort_filter: cfg.cost.comfort_filter,
@@ -144,11 +144,11 @@ impl Problem {
         }
         let mut points = Vec::with_capacity(pts.len());
         for (i, &(speed, gr, weight)) in pts.iter().enumerate() {
-            let plant = plant_at(&vehicle, &spec, speed, gr).map_err(|e| {
+            let plant = plant_at(&vehicle, &spec, speed, gr).with_context(|| {
                 if road.points.is_empty() {
-                    anyhow!("{src}: {e:#}")
+                    src.clone()
                 } else {
-                    anyhow!("{src}: road.points[{i}]: {e:#}")
+                    format!("{src}: road.points[{i}]")
                 }
             })?;
             points.push(Point {
@@ -159,9 +159,8 @@ impl Problem {
             });
         }
         let (structure, names, units, theta0, scales) =
-            build_structure(loaded, &vehicle, &points[0].plant)
-                .map_err(|e| anyhow!("{src}: {e:#}"))?;
-        let mut settings = settings(loaded).map_err(|e| anyhow!("{src}: {e:#}"))?;
+            build_structure(loaded, &vehicle, &points[0].plant).with_context(|| src.clone())?;
+        let mut settings = settings(loaded).with_context(|| src.clone())?;
         if let Some(sc) = scales {
             settings.scaling = structured_h2::Scaling::Custom(sc);
         }
