@@ -304,7 +304,7 @@ pub struct IterationInfo {
     pub elapsed: Duration,
 }
 
-/// Result of [`optimize`].
+/// Result of [`bfgs`] and of the driver [`crate::optimize`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
     /// Final parameters `θ`: the best point found (up to round-off: an approximate-Wolfe step
