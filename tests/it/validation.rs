@@ -276,6 +276,14 @@ fn structure_entries_out_of_range_and_other_structure_errors() {
         &["structure.parameters[0]", "outside"],
     );
     rejects(&lin("[]"), &["structure.parameters[0]", "drives no entry"]);
+    // A repeated name would hide the first parameter in the table and the JSON map.
+    rejects(
+        &format!(
+            "{}[[structure.parameters]]\nname = \"k\"\nentries = [[0, 1, 1.0]]\nstart = 1e3\n",
+            lin("[[0, 0, 1.0]]")
+        ),
+        &["structure.parameters[1]", "`k`", "parameter 0", "unique"],
+    );
     rejects(
         &lin("[[0, 0, inf]]"),
         &["structure.parameters[0]", "not finite"],
@@ -393,6 +401,11 @@ fn structure_json_entries_and_fields() {
         &["parameters[0] (k).entries", "outside"],
     );
     err(&one("[]", ""), &["parameters[0] (k).entries", "empty"]);
+    err(
+        r#"{"parameters": [{"name": "k", "entries": [[0, 0, 1.0]], "start": 1.0},
+                           {"name": "k", "entries": [[0, 0, 2.0]], "start": 1.0}]}"#,
+        &["parameters[1] (k)", "parameter 0", "unique"],
+    );
     err(
         &one("[[0, 0, 1.0]]", r#", "transform": "log""#),
         &["transform", "log"],

@@ -164,7 +164,8 @@ impl LinearStructure {
         Ok(self)
     }
 
-    /// Adds a parameter; returns its index. Entries must lie inside `m x p`.
+    /// Adds a parameter; returns its index. Entries must lie inside `m x p`; the name must be new
+    /// (an error names both parameters otherwise).
     pub fn add(
         &mut self,
         name: impl Into<String>,
@@ -172,6 +173,14 @@ impl LinearStructure {
         entries: Vec<(usize, usize, f64)>,
     ) -> Result<usize> {
         let name = name.into();
+        if let Some(first) = self.params.iter().position(|p| p.name == name) {
+            // Reports, JSON maps and start values are keyed by name: a second parameter of the
+            // same name would silently hide the first.
+            return Err(H2Error::InvalidStructure(format!(
+                "parameter {} `{name}` has the name of parameter {first}: names must be unique",
+                self.params.len()
+            )));
+        }
         if let Transform::Interval { lo, hi, alpha } = transform {
             if !(lo.is_finite() && hi.is_finite() && lo < hi && alpha.is_finite() && alpha != 0.0) {
                 return Err(H2Error::InvalidStructure(format!(

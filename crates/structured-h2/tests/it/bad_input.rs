@@ -123,6 +123,25 @@ fn invalid_structure_entries_and_intervals() {
     assert!(Transform::Square.inverse(-1.0).is_err());
 }
 
+/// A second parameter with a name already taken is rejected with both indices: reports, JSON
+/// maps and start values are keyed by name, so it would silently hide the first.
+#[test]
+fn duplicate_parameter_names_are_rejected() {
+    let mut s = LinearStructure::new(1, 2);
+    s.add("k", Transform::Free, vec![(0, 0, 1.0)]).unwrap();
+    s.add("c", Transform::Free, vec![(0, 1, 1.0)]).unwrap();
+    let e = s
+        .add("k", Transform::Square, vec![(0, 1, 1.0)])
+        .unwrap_err();
+    assert!(matches!(e, H2Error::InvalidStructure(_)), "{e:?}");
+    let m = e.to_string();
+    assert!(
+        m.contains("parameter 2 `k`") && m.contains("parameter 0"),
+        "{m}"
+    );
+    assert_eq!(s.parameters().len(), 2);
+}
+
 #[test]
 fn d22_nonzero_is_unsupported_and_dc_nonzero_is_infinite() {
     let mut plant = scalar_plant(-1.0, 1.0);
