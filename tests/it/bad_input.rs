@@ -150,3 +150,58 @@ fn unwritable_and_closed_standard_output() {
     });
     assert!(closed, "never saw the closed pipe");
 }
+
+/// `--json` never destroys data: a character device is written in place (not replaced by a
+/// regular file), a symbolic link keeps being a link and its target gets the document, and the
+/// run's own config file is refused as an output (exit 2, the config unchanged).
+#[test]
+fn json_output_respects_devices_links_and_inputs() {
+    use std::os::unix::fs::FileTypeExt;
+    let bin = env!("CARGO_BIN_EXE_suspension");
+    let root = crate::support::root();
+    let cfg = root.join("examples/quarter_car.toml");
+    let run_json = |out: &std::path::Path, config: &std::path::Path| {
+        std::process::Command::new(bin)
+            .arg("evaluate")
+            .arg(config)
+            .arg("--json")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    // A character device.
+    let o = run_json(std::path::Path::new("/dev/null"), &cfg);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ft = std::fs::metadata("/dev/null").unwrap().file_type();
+    assert!(ft.is_char_device(), "/dev/null is no longer a device");
+    // A symbolic link to a file in another folder.
+    let dir = crate::support::tempdir("json-outputs");
+    std::fs::create_dir_all(dir.join("real")).unwrap();
+    let real = dir.join("real/result.json");
+    std::fs::write(&real, "old").unwrap();
+    let link = dir.join("link.json");
+    std::os::unix::fs::symlink("real/result.json", &link).unwrap();
+    let o = run_json(&link, &cfg);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&real).unwrap()).unwrap();
+    assert!(doc["h2_norm"].as_f64().unwrap() > 0.0, "{doc}");
+    // The run's own config, directly and through a link.
+    let own = dir.join("car.toml");
+    std::fs::copy(&cfg, &own).unwrap();
+    let before = std::fs::read_to_string(&own).unwrap();
+    let own_link = dir.join("car-link.toml");
+    std::os::unix::fs::symlink("car.toml", &own_link).unwrap();
+    for out in [&own, &own_link] {
+        let o = run_json(out, &own);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("input file of this run"), "{err}");
+        assert_eq!(std::fs::read_to_string(&own).unwrap(), before);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

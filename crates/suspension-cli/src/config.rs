@@ -252,6 +252,7 @@ pub struct Loaded {
 pub fn load(path: &Path) -> Result<Loaded> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read config file {}", path.display()))?;
+    crate::output::register_input(path);
     let config: Config = toml::from_str(&text)
         .map_err(|e| anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
     Ok(Loaded {
@@ -317,6 +318,7 @@ impl Loaded {
                 let text = std::fs::read_to_string(&path).with_context(|| {
                     format!("{src}: vehicle.file: cannot read {}", path.display())
                 })?;
+                crate::output::register_input(&path);
                 let d = if path.extension().is_some_and(|e| e == "json") {
                     VehicleDescription::from_json_str(&text)
                 } else {

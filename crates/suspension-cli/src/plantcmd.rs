@@ -99,6 +99,7 @@ fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
     let file = path.display().to_string();
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read plant file {file}"))?;
+    crate::output::register_input(path);
     parse_plant(&text, &file)
 }
 
@@ -186,6 +187,7 @@ fn load_structure(
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read structure file {file}"))?;
+    crate::output::register_input(path);
     let (s, theta) = parse_structure(&text, &file, plant)?;
     Ok((Built::Linear(s), theta))
 }
