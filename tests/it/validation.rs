@@ -276,6 +276,16 @@ fn structure_entries_out_of_range_and_other_structure_errors() {
         &["structure.parameters[0]", "outside"],
     );
     rejects(&lin("[]"), &["structure.parameters[0]", "drives no entry"]);
+    // Repeated design and seat names.
+    rejects(
+        "[[designs]]\nname = \"a\"\nvalues = { kf = 1e4 }\n[[designs]]\nname = \"a\"\nvalues = { kf = 2e4 }\n",
+        &["designs[1].name", "`a`", "designs[0]", "unique"],
+    );
+    let seat = "[[vehicle.seats]]\nname = \"driver\"\nx = 0.0\ny = 0.0\nmass = 80.0\nstiffness = 1e4\ndamping = 300.0\n";
+    rejects(
+        &format!("{QUARTER}{seat}{seat}"),
+        &["seats[1].name", "duplicate seat name `driver`", "seats[0]"],
+    );
     // A repeated name would hide the first parameter in the table and the JSON map.
     rejects(
         &format!(

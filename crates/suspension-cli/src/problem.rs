@@ -118,6 +118,15 @@ impl Problem {
         let src = loaded.source.clone();
         let cfg = &loaded.config;
         let vehicle = loaded.vehicle()?;
+        for (i, d) in cfg.designs.iter().enumerate() {
+            if let Some(j) = cfg.designs[..i].iter().position(|e| e.name == d.name) {
+                // Tables, legends and the JSON list would show two designs under one name.
+                bail!(
+                    "{src}: `designs[{i}].name` = `{}` repeats designs[{j}]: design names must be unique",
+                    d.name
+                );
+            }
+        }
         let road = &cfg.road;
         let base = road.spec().with_context(|| src.clone())?;
         let spec = PlantSpec {

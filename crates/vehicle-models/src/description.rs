@@ -316,6 +316,13 @@ impl VehicleDescription {
             if s.name.trim().is_empty() {
                 return Err(invalid(format!("seats[{i}].name"), "must not be empty"));
             }
+            if let Some(j) = self.seats[..i].iter().position(|d| d.name == s.name) {
+                // Comfort outputs and report rows are keyed by the seat's name.
+                return Err(invalid(
+                    format!("seats[{i}].name"),
+                    format!("duplicate seat name `{}` (also seats[{j}])", s.name),
+                ));
+            }
             positive(f("mass"), s.mass)?;
             positive(f("stiffness"), s.stiffness)?;
             nonnegative(f("damping"), s.damping)?;
