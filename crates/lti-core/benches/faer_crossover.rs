@@ -23,26 +23,14 @@ use faer::{Accum, Conj, MatMut, MatRef, Par};
 use lti_core::kernels;
 use lti_core::nalgebra::DMatrix;
 use lti_core::{LyapunovWorkspace, RealSchur};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
+
+#[path = "support/inputs.rs"]
+mod inputs;
+use inputs::inputs;
 use std::time::Duration;
 
 const SIZES: [usize; 6] = [28, 64, 100, 200, 300, 500];
-
-/// The recipe of the `lti_core` bench: a random matrix shifted to be stable, and `Q = B Bᵀ`.
-fn inputs(n: usize, seed: u64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let mut r = ChaCha8Rng::seed_from_u64(seed);
-    let m = DMatrix::<f64>::from_fn(n, n, |_, _| r.random_range(-1.0..1.0));
-    let sym = (&m + m.transpose()) * 0.5;
-    let g = (0..n)
-        .map(|i| sym.row(i).iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let a = m - DMatrix::identity(n, n) * (g + 0.1);
-    let b = DMatrix::<f64>::from_fn(n, 3, |_, _| r.random_range(-1.0..1.0));
-    let q = &b * b.transpose();
-    (a, q)
-}
 
 fn mat_ref(m: &DMatrix<f64>) -> MatRef<'_, f64> {
     MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
