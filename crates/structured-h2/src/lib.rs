@@ -95,7 +95,7 @@ pub use driver::{optimize, optimize_with_observer, Problem};
 pub use error::{H2Error, Result};
 pub use evaluator::{Evaluator, H2Report, Objective};
 pub use multi::MultiModel;
-pub use optimizer::{bfgs, IterationInfo, Outcome, Scaling, Settings, Termination};
+pub use optimizer::{bfgs, Interrupt, IterationInfo, Outcome, Scaling, Settings, Termination};
 pub use stability::{ClosedLoopStability, Stability, NUMERICAL_MARGIN};
 pub use start::{find_stabilizing_start, StabilizingStart, StartSearch};
 pub use structure::{

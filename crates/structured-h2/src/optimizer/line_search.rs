@@ -2,7 +2,7 @@
 //! `J = +∞` treated as an upper bracket, cost-only trial points and the approximate Wolfe
 //! conditions of Hager & Zhang near the minimizer (details in the [`super`] module docs).
 
-use super::Settings;
+use super::{Interrupt, Settings, Termination};
 use crate::evaluator::Objective;
 use crate::{H2Error, Result};
 
@@ -58,8 +58,9 @@ pub(super) enum LineSearch {
     /// A step was accepted; `f`, gradients written to the buffers. `approx` marks a step accepted
     /// by the approximate Wolfe conditions (cost change within round-off).
     Step { alpha: f64, f: f64, approx: bool },
-    /// No acceptable step; `eval_limit` when the global evaluation cap stopped it.
-    Failed { eval_limit: bool },
+    /// No acceptable step; `limit` names a run-wide stop that cut it short (the global
+    /// evaluation cap, an interrupt), `None` when the line search itself failed.
+    Failed { limit: Option<Termination> },
 }
 
 pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -106,10 +107,10 @@ pub(super) fn line_search(
     // convergence tests); an accepted step can raise J by at most this much.
     let eps_f = 1e-10 * f0.abs().max(f64::MIN_POSITIVE);
     let near = |f: f64| f.is_finite() && f <= f0 + eps_f;
-    // Ends the search with the best sufficient-decrease point found so far (`eval_limit`: the
-    // global evaluation cap, rather than the line-search cap, stopped it).
+    // Ends the search with the best sufficient-decrease point found so far (`limit`: a run-wide
+    // stop, the global evaluation cap or an interrupt, rather than the line-search cap).
     macro_rules! give_up {
-        ($eval_limit:expr) => {
+        ($limit:expr) => {
             return Ok(finish_weak(
                 lo_alpha,
                 lo_f,
@@ -117,17 +118,25 @@ pub(super) fn line_search(
                 &lo_g_xi,
                 g_theta,
                 g_xi,
-                $eval_limit,
+                $limit,
             ))
         };
     }
     macro_rules! check_budget {
         () => {
             if ctx.evaluations >= max_evals {
-                give_up!(true);
+                give_up!(Some(Termination::MaxEvaluations));
+            }
+            if ctx
+                .settings
+                .interrupt
+                .as_ref()
+                .is_some_and(Interrupt::is_triggered)
+            {
+                give_up!(Some(Termination::Interrupted));
             }
             if used >= cap {
-                give_up!(false);
+                give_up!(None);
             }
         };
     }
@@ -195,7 +204,7 @@ pub(super) fn line_search(
     loop {
         let width = (hi_alpha - lo_alpha).abs();
         if width <= 1e-16 * lo_alpha.abs().max(hi_alpha.abs()) || width == 0.0 {
-            give_up!(false);
+            give_up!(None);
         }
         check_budget!();
         used += 1;
@@ -260,7 +269,7 @@ fn finish_weak(
     lo_g_xi: &[f64],
     g_theta: &mut [f64],
     g_xi: &mut [f64],
-    eval_limit: bool,
+    limit: Option<Termination>,
 ) -> LineSearch {
     if lo_alpha > 0.0 {
         g_theta.copy_from_slice(lo_g_theta);
@@ -271,6 +280,6 @@ fn finish_weak(
             approx: false,
         }
     } else {
-        LineSearch::Failed { eval_limit }
+        LineSearch::Failed { limit }
     }
 }

@@ -59,7 +59,43 @@ use crate::{H2Error, Result};
 use inverse_hessian::InverseHessian;
 use line_search::{dot, inf_norm, line_search, Ctx, LineSearch};
 use nalgebra::DMatrix;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// A shared stop flag for a running optimization (Ctrl-C in the CLI, `KeyboardInterrupt` in
+/// Python, a GUI's cancel button). Clones share one flag. [`bfgs`] checks it before every cost
+/// evaluation; once triggered the run ends at the best point accepted so far with
+/// [`Termination::Interrupted`] (a line search in progress keeps its best sufficient-decrease
+/// point), and the driver starts no restart.
+#[derive(Debug, Clone, Default)]
+pub struct Interrupt(Arc<AtomicBool>);
+
+impl Interrupt {
+    /// A new, untriggered flag.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Asks every run holding a clone of this flag to stop (safe from a signal handler's thread).
+    pub fn trigger(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+    /// `true` once [`Interrupt::trigger`] was called (and not [`Interrupt::reset`] since).
+    pub fn is_triggered(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
+    /// Clears the flag, so the next run is not stopped at once.
+    pub fn reset(&self) {
+        self.0.store(false, Ordering::SeqCst);
+    }
+}
+
+/// Two interrupts are equal when they share one flag.
+impl PartialEq for Interrupt {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
 
 /// How the optimization variables are scaled: `θ_i = s_i ξ_i`.
 #[derive(Debug, Clone, PartialEq)]
@@ -130,6 +166,9 @@ pub struct Settings {
     /// short of a stationary point), within the same budgets. Default 2. Ignored by the bare
     /// [`bfgs`].
     pub max_restarts: usize,
+    /// A stop flag checked before every cost evaluation ([`Interrupt`]). Default `None`. Not
+    /// part of the serialized settings.
+    pub interrupt: Option<Interrupt>,
 }
 
 impl Default for Settings {
@@ -151,6 +190,7 @@ impl Default for Settings {
             initial_inverse_hessian: None,
             find_stabilizing_start: false,
             max_restarts: 2,
+            interrupt: None,
         }
     }
 }
@@ -271,6 +311,8 @@ pub enum Termination {
     TimeLimit,
     /// No acceptable step was found, even along steepest descent.
     LineSearchFailed,
+    /// [`Settings::interrupt`] was triggered; the outcome is the best point accepted so far.
+    Interrupted,
 }
 
 impl Termination {
@@ -494,6 +536,13 @@ pub fn bfgs(
             if ctx.evaluations >= settings.max_evaluations {
                 break 'outer Termination::MaxEvaluations;
             }
+            if settings
+                .interrupt
+                .as_ref()
+                .is_some_and(Interrupt::is_triggered)
+            {
+                break 'outer Termination::Interrupted;
+            }
             // Search direction p = −H g, reset to steepest descent if it is not a descent one.
             let mut result = None;
             for attempt in 0..2 {
@@ -535,10 +584,8 @@ pub fn bfgs(
                         result = Some((alpha, fnew, approx));
                         break;
                     }
-                    LineSearch::Failed { eval_limit: true } => {
-                        break 'outer Termination::MaxEvaluations;
-                    }
-                    LineSearch::Failed { eval_limit: false } => {}
+                    LineSearch::Failed { limit: Some(t) } => break 'outer t,
+                    LineSearch::Failed { limit: None } => {}
                 }
             }
             let Some((alpha, fnew, approx)) = result else {

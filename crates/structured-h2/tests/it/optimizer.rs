@@ -167,6 +167,91 @@ fn limits_are_reported_as_termination_reasons() {
     assert_eq!(out.termination, Termination::StepTolerance);
 }
 
+/// Wraps an evaluator and triggers an interrupt at its `at`-th cost-only evaluation, that is in
+/// the middle of a line search.
+struct TriggerAt<'a, 'b> {
+    inner: &'b mut Evaluator<'a>,
+    interrupt: structured_h2::Interrupt,
+    costs: usize,
+    at: usize,
+}
+
+impl Objective for TriggerAt<'_, '_> {
+    fn n_params(&self) -> usize {
+        self.inner.gain_structure().n_params()
+    }
+    fn cost(&mut self, theta: &[f64]) -> structured_h2::Result<f64> {
+        self.costs += 1;
+        if self.costs == self.at {
+            self.interrupt.trigger();
+        }
+        self.inner.cost(theta)
+    }
+    fn cost_and_gradient(&mut self, theta: &[f64], g: &mut [f64]) -> structured_h2::Result<f64> {
+        self.inner.cost_and_gradient(theta, g)
+    }
+}
+
+impl ClosedLoopStability for TriggerAt<'_, '_> {
+    fn stability(&mut self, theta: &[f64]) -> structured_h2::Result<Stability> {
+        self.inner.stability(theta)
+    }
+}
+
+impl Problem for TriggerAt<'_, '_> {
+    fn structure(&self) -> &dyn GainStructure {
+        self.inner.gain_structure()
+    }
+}
+
+/// An interrupt stops the run at the best accepted point, whether it comes between iterations
+/// (from the observer) or inside a line search (from the objective); a reset flag runs again.
+#[test]
+fn an_interrupt_ends_the_run_at_the_best_point_so_far() {
+    let (plant, s, theta0) = quarter_car();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let full = optimize(&mut ev, &theta0, &Settings::default()).unwrap();
+    assert!(full.iterations > 3, "{full:#?}");
+    let j0 = ev.cost(&theta0).unwrap();
+
+    let interrupt = structured_h2::Interrupt::new();
+    let mut st = Settings::default();
+    st.interrupt = Some(interrupt.clone());
+    let flag = interrupt.clone();
+    let out = optimize_with_observer(&mut ev, &theta0, &st, &mut |info| {
+        if info.iteration == 2 {
+            flag.trigger();
+        }
+    })
+    .unwrap();
+    assert_eq!(out.termination, Termination::Interrupted);
+    assert_eq!(out.iterations, 2);
+    assert_eq!(out.restarts, 0);
+    assert!(out.cost < j0 && out.cost > full.cost);
+    assert_eq!(out.cost, ev.cost(&out.theta).unwrap());
+
+    // Inside a line search: the run stops within that line search, at a point no worse than the
+    // last accepted one.
+    interrupt.reset();
+    let mut trig = TriggerAt {
+        inner: &mut ev,
+        interrupt: interrupt.clone(),
+        costs: 0,
+        at: 3,
+    };
+    let out = optimize(&mut trig, &theta0, &st).unwrap();
+    assert_eq!(out.termination, Termination::Interrupted);
+    assert!(out.iterations < full.iterations);
+    assert!(out.cost <= j0);
+    assert_eq!(trig.costs, 3, "no evaluation after the trigger");
+
+    // An untriggered (reset) flag does not change the run.
+    interrupt.reset();
+    let again = optimize(&mut ev, &theta0, &st).unwrap();
+    assert_eq!(again.termination, full.termination);
+    assert_eq!(again.theta, full.theta);
+}
+
 /// Start left of the scalar optimum with a huge first step: the first trial point crosses the
 /// stability boundary `f = −a`, the cost there is `+∞`, the line search backtracks, and the
 /// optimizer still converges.
