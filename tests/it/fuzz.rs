@@ -140,7 +140,7 @@ fn field() -> impl Strategy<Value = (String, String)> {
 /// A valid base configuration (`(section, field, value)` triples plus raw array tables) with
 /// `(section, field = value)` mutations merged in (last wins), each table emitted once so the
 /// document stays syntactically valid TOML most of the time.
-fn mutated_config() -> impl Strategy<Value = String> {
+pub(crate) fn mutated_config() -> impl Strategy<Value = String> {
     type Base = (
         Vec<(&'static str, &'static str, &'static str)>,
         &'static str,
@@ -257,7 +257,7 @@ fn json_matrix() -> impl Strategy<Value = String> {
 
 /// A consistent small plant (n = 2, nw = 1, nu = 1, nz = 2, ny = 1) with some blocks replaced
 /// by random matrices, optional blocks and stray keys.
-fn plant_json() -> impl Strategy<Value = String> {
+pub(crate) fn plant_json() -> impl Strategy<Value = String> {
     (
         proptest::collection::vec(proptest::option::weighted(0.3, json_matrix()), 6),
         proptest::option::weighted(0.3, json_matrix()),
@@ -289,7 +289,7 @@ fn plant_json() -> impl Strategy<Value = String> {
         })
 }
 
-fn structure_json() -> impl Strategy<Value = String> {
+pub(crate) fn structure_json() -> impl Strategy<Value = String> {
     (
         proptest::collection::vec(
             (
