@@ -47,6 +47,18 @@ pub trait GainStructure: Send + Sync {
         theta.to_vec()
     }
 
+    /// `∂J/∂p_i`, the gradient with respect to the physical values `p = physical_values(θ)`,
+    /// given `∂J/∂F` (`m x p`, eq. 25; e.g. from [`crate::Evaluator::gain_gradient`]), written
+    /// into `grad`: the gradient in physical units (N/m, N s/m for a suspension), where
+    /// [`GainStructure::pullback`] gives it in the optimization variable `θ` (for `p = θ²`,
+    /// `∂J/∂θ = 2θ ∂J/∂p`). It is computed from `∂J/∂F` directly, not by dividing by the
+    /// transform's derivative, so it is defined also where `g'(θ) = 0` (a `θ²` parameter at
+    /// zero, an interval parameter at its bound, a fixed parameter). The default is
+    /// [`GainStructure::pullback`], right for structures whose `θ` is the physical value.
+    fn physical_gradient(&self, theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]) {
+        self.pullback(theta, dj_df, grad);
+    }
+
     /// `true` when `θ_i = 0` is a stationary point of parameter `i`'s parameterization
     /// (`g_i'(0) = 0`, e.g. `θ²`), so that a start at exactly 0 could never move; the driver
     /// ([`crate::optimize`]) lifts such starts off zero. Default `false`.
@@ -288,6 +300,16 @@ impl GainStructure for LinearStructure {
     }
     fn physical_values(&self, theta: &[f64]) -> Vec<f64> {
         self.values(theta)
+    }
+    fn physical_gradient(&self, _theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]) {
+        // F = F0 + Σ p_i E_i is linear in the physical values: ∂J/∂p_i = Σ coef ∂J/∂F[r, c].
+        for (p, gi) in self.params.iter().zip(grad.iter_mut()) {
+            *gi = p
+                .entries
+                .iter()
+                .map(|&(r, c, coef)| coef * dj_df[(r, c)])
+                .sum();
+        }
     }
     fn pullback(&self, theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]) {
         for ((p, &t), gi) in self.params.iter().zip(theta).zip(grad.iter_mut()) {

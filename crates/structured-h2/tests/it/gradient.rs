@@ -107,3 +107,90 @@ fn decentralized_constructor_and_values() {
     let full = FullStaticOutputFeedback::new(2, 3);
     assert_eq!(full.param_name(5), "F[1,2]");
 }
+
+/// The same pattern with every transform replaced by `Free`: its `θ` is the physical value, so
+/// its cost is the cost as a function of the physical parameters `p`.
+fn free_copy(s: &structured_h2::LinearStructure) -> structured_h2::LinearStructure {
+    let mut c = structured_h2::LinearStructure::new(s.shape().0, s.shape().1)
+        .with_offset(s.offset().clone())
+        .unwrap();
+    for p in s.parameters() {
+        c.add(p.name.clone(), Transform::Free, p.entries.clone())
+            .unwrap();
+    }
+    c
+}
+
+fn check_physical_gradient_case(seed: u64, transforms: &[u8], zero_first: bool) {
+    let mut r = rng(seed);
+    let dims = random_dims(&mut r, NMAX);
+    let mut plant = random_plant(&mut r, dims, false);
+    let (s, mut theta) = random_structure(&mut r, dims.nu, dims.ny, transforms);
+    if zero_first {
+        // θ = 0 of a θ² parameter (g'(0) = 0): ∂J/∂θ vanishes there, ∂J/∂p does not.
+        theta[0] = 0.0;
+    }
+    make_stabilizing(&mut plant, &gain(&s, &theta));
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let djdf = ev.gain_gradient(&theta).unwrap().unwrap();
+    let mut gp = vec![0.0; theta.len()];
+    s.physical_gradient(&theta, &djdf, &mut gp);
+    // Against central differences of J in the physical values (through the free copy).
+    let free = free_copy(&s);
+    let p = s.physical_values(&theta);
+    let mut evf = Evaluator::new(&plant, &free).unwrap();
+    let j = evf.cost(&p).unwrap();
+    assert!(j.is_finite() && j > 0.0, "J = {j}");
+    let (fd, hs) = fd_gradient(|t| evf.cost(t).unwrap(), &p);
+    assert_gradient_close(&gp, &fd, &hs, j, &format!("seed {seed}, dims {dims:?}"));
+    // The chain rule links it to the gradient in θ: ∂J/∂θ_i = g_i'(θ_i) ∂J/∂p_i.
+    let mut gt = vec![0.0; theta.len()];
+    ev.cost_and_gradient(&theta, &mut gt).unwrap();
+    for (i, par) in s.parameters().iter().enumerate() {
+        let d = par.transform.derivative(theta[i]);
+        assert!(
+            (gt[i] - d * gp[i]).abs() <= 1e-12 * (gt[i].abs() + (d * gp[i]).abs()) + 1e-300,
+            "seed {seed}: component {i}: ∂J/∂θ {} vs g' ∂J/∂p {}",
+            gt[i],
+            d * gp[i]
+        );
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: crate::common::proptest_cases(32), ..ProptestConfig::default() })]
+
+    /// `GainStructure::physical_gradient`: ∂J/∂p against central differences of J in the
+    /// physical values, for free, square, interval and fixed transforms.
+    #[test]
+    fn physical_gradient_matches_fd_in_physical_values(seed in any::<u64>()) {
+        check_physical_gradient_case(seed, &[0, 1, 2, 3], false);
+    }
+}
+
+/// At `θ = 0` of a `θ²` parameter (where `∂J/∂θ = 0`) the physical gradient is still right.
+#[test]
+fn physical_gradient_is_defined_where_the_transform_is_flat() {
+    for seed in 0..16u64 {
+        check_physical_gradient_case(seed, &[1], true);
+    }
+}
+
+/// For the full static output feedback `θ` is `F` itself: the physical gradient is `∂J/∂F`.
+#[test]
+fn physical_gradient_of_full_sof_is_the_gain_gradient() {
+    let mut r = rng(7);
+    let dims = random_dims(&mut r, NMAX);
+    let mut plant = random_plant(&mut r, dims, false);
+    let s = FullStaticOutputFeedback::new(dims.nu, dims.ny);
+    let f = randn(&mut r, dims.nu, dims.ny);
+    make_stabilizing(&mut plant, &f);
+    let theta = s.theta_from_gain(&f).unwrap();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let djdf = ev.gain_gradient(&theta).unwrap().unwrap();
+    let mut gp = vec![0.0; theta.len()];
+    s.physical_gradient(&theta, &djdf, &mut gp);
+    let mut gt = vec![0.0; theta.len()];
+    ev.cost_and_gradient(&theta, &mut gt).unwrap();
+    assert_eq!(gp, gt);
+}
