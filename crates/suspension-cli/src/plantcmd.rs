@@ -299,6 +299,19 @@ pub fn run(
         ),
         None => (0..plant.n_costs()).map(|i| format!("z[{i}]")).collect(),
     };
+    use crate::report::{
+        fmt_num, h2_reason, not_converged_note, num_or_null, termination_name, Align, Table,
+    };
+    let stability = ev.stability(&theta)?;
+    let why = h2_reason(&stability, rep.h2_norm);
+    // ∂J/∂p (physical) and ∂J/∂θ, from one ∂J/∂F; none where the cost is infinite.
+    let grads = ev.gain_gradient(&theta)?.map(|djdf| {
+        let mut gp = vec![0.0; s.n_params()];
+        let mut gt = vec![0.0; s.n_params()];
+        s.physical_gradient(&theta, &djdf, &mut gp);
+        s.pullback(&theta, &djdf, &mut gt);
+        (gp, gt)
+    });
     let mut t = String::new();
     let _ = writeln!(
         t,
@@ -312,8 +325,8 @@ pub fn run(
     if let Some(o) = &outcome {
         let _ = writeln!(
             t,
-            "Optimizer: {:?} after {} iterations, {} evaluations, {} restarts{}",
-            o.termination,
+            "Optimizer: {} after {} iterations, {} evaluations, {} restarts{}",
+            termination_name(&o.termination),
             o.iterations,
             o.evaluations,
             o.restarts,
@@ -323,47 +336,99 @@ pub fn run(
                 ""
             }
         );
+        if let Some(note) = not_converged_note(&o.termination) {
+            let _ = writeln!(t, "{note}");
+        }
     }
     let start_vals = s.physical_values(&theta0);
-    let _ = writeln!(t, "\n{:<14} {:>14} {:>14}", "parameter", "start", "value");
+    let _ = writeln!(t);
+    let mut pt = Table::new(&[
+        ("parameter", Align::Left, 14),
+        ("start", Align::Right, 14),
+        ("value", Align::Right, 14),
+        ("dJ/dp", Align::Right, 11),
+    ]);
     for (i, n) in names.iter().enumerate() {
-        let _ = writeln!(
-            t,
-            "{:<14} {:>14.6} {:>14.6}",
-            n, start_vals[i], rep.values[i]
-        );
+        pt.row(vec![
+            n.clone(),
+            fmt_num(start_vals[i]),
+            fmt_num(rep.values[i]),
+            grads
+                .as_ref()
+                .map_or("-".to_string(), |g| format!("{:.3e}", g.0[i])),
+        ]);
     }
+    t.push_str(&pt.render());
     let _ = writeln!(
         t,
-        "\nH2 norm: {:.6}   (J = {:.6e}, spectral abscissa {:.4e})",
-        rep.h2_norm, rep.cost, rep.abscissa
-    );
-    let _ = writeln!(t, "{:<14} {:>14}", "output", "RMS");
-    for (n, r) in znames.iter().zip(&rep.output_rms) {
-        let _ = writeln!(t, "{:<14} {:>14.6e}", n, r);
-    }
-    let num = |v: f64| {
-        if v.is_finite() {
-            json!(v)
+        "\nH2 norm: {}   (J = {:.6e}, spectral abscissa {:.4e})",
+        if rep.h2_norm.is_finite() {
+            format!("{:.6}", rep.h2_norm)
         } else {
-            json!(v.to_string())
-        }
+            "inf".into()
+        },
+        rep.cost,
+        rep.abscissa
+    );
+    if let Some(w) = &why {
+        let _ = writeln!(t, "H2 norm not finite: {w}");
+    }
+    let mut ot = Table::new(&[("output", Align::Left, 14), ("RMS", Align::Right, 14)]);
+    for (n, r) in znames.iter().zip(&rep.output_rms) {
+        ot.row(vec![n.clone(), format!("{r:.6e}")]);
+    }
+    t.push_str(&ot.render());
+    let named = |vals: &[f64]| -> Value {
+        Value::Object(
+            names
+                .iter()
+                .zip(vals)
+                .map(|(n, v)| (n.clone(), num_or_null(*v)))
+                .collect::<Map<String, Value>>(),
+        )
     };
-    let params: Map<String, Value> = names
-        .iter()
-        .zip(&rep.values)
-        .map(|(n, v)| (n.clone(), num(*v)))
-        .collect();
     let rms: Map<String, Value> = znames
         .iter()
         .zip(&rep.output_rms)
-        .map(|(n, v)| (n.clone(), num(*v)))
+        .map(|(n, v)| (n.clone(), num_or_null(*v)))
         .collect();
-    let mut doc = json!({ "h2_norm": num(rep.h2_norm), "parameters": params, "rms": rms, "abscissa": num(rep.abscissa) });
+    let mut doc = json!({
+        "h2_norm": num_or_null(rep.h2_norm),
+        "objective": {
+            "definition": "J = ||H_zw||_2^2 (eq. 23)",
+            "cost": num_or_null(rep.cost),
+            "sqrt_cost": num_or_null(rep.cost.sqrt()),
+        },
+        "parameters": named(&rep.values),
+        "rms": rms,
+        "abscissa": num_or_null(rep.abscissa),
+        "stability": {
+            "abscissa": num_or_null(stability.abscissa),
+            "margin": num_or_null(stability.margin),
+            "stable": stability.is_stable(),
+        },
+    });
+    if let Some(w) = &why {
+        doc["h2_norm_reason"] = json!(w);
+        doc["objective"]["reason"] = json!(w);
+    }
+    match &grads {
+        Some((gp, gt)) => {
+            doc["gradient"] = named(gp);
+            doc["gradient_theta"] = named(gt);
+        }
+        None => {
+            doc["gradient"] = Value::Null;
+            doc["gradient_theta"] = Value::Null;
+            doc["gradient_reason"] = json!(why
+                .clone()
+                .unwrap_or_else(|| "the cost is not finite".into()));
+        }
+    }
     if let Some(o) = &outcome {
         doc["iterations"] = json!(o.iterations);
         doc["evaluations"] = json!(o.evaluations);
-        doc["termination"] = json!(format!("{:?}", o.termination));
+        doc["termination"] = json!(termination_name(&o.termination));
         doc["converged"] = json!(o.termination.is_converged());
         doc["restarts"] = json!(o.restarts);
         doc["start_searched"] = json!(o.start_search.is_some());

@@ -6,11 +6,11 @@ use anyhow::{anyhow, bail, Context, Result};
 use nalgebra::DMatrix;
 use structured_h2::{
     Evaluator, FullStaticOutputFeedback, GainStructure, H2Error, LinearStructure, MultiModel,
-    Outcome, Settings, Transform,
+    Outcome, Settings, Stability, Transform,
 };
 use vehicle_models::{
-    build_plant, passive_structure, report_at, PlantSpec, Report, Symmetry, VehicleDescription,
-    VehiclePlant,
+    build_plant, infinite_report, passive_structure, report_at, PlantSpec, Report, Symmetry,
+    VehicleDescription, VehiclePlant,
 };
 
 /// Largest Padé order of the wheelbase delay a configuration may ask for
@@ -87,8 +87,19 @@ pub struct Design {
     pub gain: DMatrix<f64>,
     /// The objective `Σ w_k J_k`.
     pub cost: f64,
-    /// Reports per operating point.
+    /// Reports per operating point (every value `+∞` at a point whose closed loop is not
+    /// stable, [`vehicle_models::infinite_report`]).
     pub reports: Vec<Report>,
+    /// Stability of the closed loop at each operating point (the workspace's one rule).
+    pub stability: Vec<Stability>,
+    /// `∂cost/∂p`: the gradient of the objective `Σ w_k J_k` with respect to the physical
+    /// parameter values (per N/m, per N s/m; [`GainStructure::physical_gradient`]); `None` when
+    /// the objective is infinite.
+    pub gradient: Option<Vec<f64>>,
+    /// `∂cost/∂θ`: the same gradient with respect to the optimizer's variables `θ` (for the
+    /// square transform `p = θ²`, `∂cost/∂θ = 2θ ∂cost/∂p`); `None` when the objective is
+    /// infinite.
+    pub gradient_theta: Option<Vec<f64>>,
     /// The optimizer's outcome, when optimized (its `restarts` counts the driver's BFGS
     /// restarts after a stall).
     pub outcome: Option<Outcome>,
@@ -230,21 +241,56 @@ impl Problem {
     }
 
     /// Evaluates `θ` on every point (through the optimizer's own evaluator: one cost route and
-    /// one stability rule for tables and optimization).
+    /// one stability rule for tables and optimization): the reports, the stability and the
+    /// gradient of the objective in physical units and in `θ`. A point whose closed loop is not
+    /// stable is reported with infinite values (not an error), so that a design can be shown
+    /// as unstable next to the others.
     pub fn evaluate(&self, name: &str, theta: &[f64]) -> Result<Design> {
         let s = self.structure.as_dyn();
         let gain = s.gain(theta)?;
         let values = s.physical_values(theta);
         let mut reports = Vec::new();
+        let mut stability = Vec::new();
         let mut cost = 0.0;
+        // Σ w_k ∂J_k/∂F, while every weighted point is finite.
+        let mut djdf = Some(DMatrix::zeros(gain.nrows(), gain.ncols()));
         for p in &self.points {
-            let r = Evaluator::new(&p.plant.plant, s)
+            let at = || format!("design `{name}` at {} m/s", p.speed);
+            let mut ev = Evaluator::new(&p.plant.plant, s)
                 .map_err(vehicle_models::VehicleError::from)
-                .and_then(|mut ev| report_at(&p.plant, &mut ev, theta))
-                .with_context(|| format!("design `{name}` at {} m/s", p.speed))?;
-            cost += p.weight * r.cost;
+                .with_context(at)?;
+            let st = ev.stability(theta).with_context(at)?;
+            let r = if st.is_stable() {
+                match report_at(&p.plant, &mut ev, theta) {
+                    Err(vehicle_models::VehicleError::Unstable { .. }) => infinite_report(&p.plant),
+                    other => other.with_context(at)?,
+                }
+            } else {
+                infinite_report(&p.plant)
+            };
+            // A point of weight 0 does not enter the objective (0 · ∞ would be NaN).
+            if p.weight > 0.0 {
+                cost += p.weight * r.cost;
+                if let Some(sum) = djdf.as_mut() {
+                    match ev.gain_gradient(theta).with_context(at)? {
+                        Some(g) if r.cost.is_finite() => *sum += g * p.weight,
+                        _ => djdf = None,
+                    }
+                }
+            }
+            stability.push(st);
             reports.push(r);
         }
+        let (gradient, gradient_theta) = match djdf.filter(|_| cost.is_finite()) {
+            Some(g) => {
+                let mut gp = vec![0.0; s.n_params()];
+                let mut gt = vec![0.0; s.n_params()];
+                s.physical_gradient(theta, &g, &mut gp);
+                s.pullback(theta, &g, &mut gt);
+                (Some(gp), Some(gt))
+            }
+            None => (None, None),
+        };
         Ok(Design {
             name: name.into(),
             names: self.names.clone(),
@@ -253,6 +299,9 @@ impl Problem {
             gain,
             cost,
             reports,
+            stability,
+            gradient,
+            gradient_theta,
             outcome: None,
         })
     }

@@ -1,10 +1,21 @@
 //! Tables for the terminal and JSON documents for scripts.
+//!
+//! Tables size their columns from their content ([`Table`]), so long row labels never push
+//! values out of their columns; numbers are shown with a bounded number of significant digits
+//! ([`fmt_num`], [`vehicle_models::format_sig`]), so a spring of 0.0003 N/m is never `0.0`.
+//! JSON documents write a non-finite number as `null` with a `*_reason` field beside it
+//! ([`num_or_null`], [`h2_reason`]); the schema is in docs/user-guide.md ("JSON documents").
 
 use crate::problem::{Design, Problem};
 use serde_json::{json, Map, Value};
 use std::fmt::Write;
+use structured_h2::{Stability, Termination};
+use vehicle_models::format_sig;
 
-fn fmt_num(v: f64) -> String {
+/// A number for a table cell: 6 significant digits at most for magnitudes in `[1e-3, 1e6)`
+/// (one decimal from 1000 on, four from 1, five below 1: the digits the paper prints),
+/// scientific notation with 5 significant digits outside, `inf`/`-inf` as such.
+pub fn fmt_num(v: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
     }
@@ -23,6 +34,141 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
+/// How a column of a [`Table`] is aligned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Align {
+    /// Left-aligned (labels, units).
+    Left,
+    /// Right-aligned (numbers).
+    Right,
+}
+
+/// A text table whose column widths come from its content (header and cells), one space
+/// between columns; the last column is not padded.
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    header: Vec<String>,
+    align: Vec<Align>,
+    min: Vec<usize>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// A table with these columns `(header, alignment, minimum width)`.
+    pub fn new(columns: &[(&str, Align, usize)]) -> Table {
+        Table {
+            header: columns.iter().map(|c| c.0.to_string()).collect(),
+            align: columns.iter().map(|c| c.1).collect(),
+            min: columns.iter().map(|c| c.2).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Appends a row (missing cells are empty, extra cells are dropped).
+    pub fn row(&mut self, cells: Vec<String>) -> &mut Table {
+        let mut cells = cells;
+        cells.resize(self.header.len(), String::new());
+        self.rows.push(cells);
+        self
+    }
+
+    /// The rendered table, one line per row after the header, each ending in a newline.
+    pub fn render(&self) -> String {
+        let n = self.header.len();
+        let width = |c: &str| c.chars().count();
+        let widths: Vec<usize> = (0..n)
+            .map(|j| {
+                std::iter::once(&self.header[j])
+                    .chain(self.rows.iter().map(|r| &r[j]))
+                    .map(|c| width(c))
+                    .max()
+                    .unwrap_or(0)
+                    .max(self.min[j])
+            })
+            .collect();
+        let mut s = String::new();
+        for cells in std::iter::once(&self.header).chain(&self.rows) {
+            let mut line = String::new();
+            for (j, c) in cells.iter().enumerate() {
+                if j > 0 {
+                    line.push(' ');
+                }
+                let pad = widths[j].saturating_sub(width(c));
+                match self.align[j] {
+                    Align::Left if j + 1 == n => line.push_str(c),
+                    Align::Left => {
+                        line.push_str(c);
+                        line.extend(std::iter::repeat_n(' ', pad));
+                    }
+                    Align::Right => {
+                        line.extend(std::iter::repeat_n(' ', pad));
+                        line.push_str(c);
+                    }
+                }
+            }
+            s.push_str(line.trim_end());
+            s.push('\n');
+        }
+        s
+    }
+}
+
+/// Why an H2 norm (or cost) is not a finite number, from the closed loop's stability: `None`
+/// when `value` is finite.
+pub fn h2_reason(stability: &Stability, value: f64) -> Option<String> {
+    if value.is_finite() {
+        None
+    } else if !stability.is_stable() {
+        Some(format!(
+            "unstable closed loop (spectral abscissa {} is not safely below 0)",
+            format_sig(stability.abscissa, 3)
+        ))
+    } else {
+        Some(
+            "infinite cost: the closed loop has a direct feedthrough D11 + D12 F D21 != 0 from \
+             the disturbances to the costs"
+                .into(),
+        )
+    }
+}
+
+/// A JSON number, or `null` when `v` is not finite (JSON has no `inf`; the document says why
+/// in a `*_reason` field beside it).
+pub fn num_or_null(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// The termination's name as printed in tables, JSON and CSV (its `Debug` form: every variant,
+/// also ones added later, prints by its own name).
+pub fn termination_name(t: &Termination) -> String {
+    format!("{t:?}")
+}
+
+/// The line a table prints under the optimizer summary when the run did not converge (`None`
+/// when it did).
+pub fn not_converged_note(t: &Termination) -> Option<String> {
+    (!t.is_converged()).then(|| {
+        format!(
+            "NOT CONVERGED: the optimizer stopped on {} before meeting the gradient tolerance; \
+             the values below are the best point it found",
+            termination_name(t)
+        )
+    })
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, g| m.max(g.abs()))
+}
+
+/// A value cell, `inf` shown as `inf` (the reason is printed beside the table).
+fn cell(v: f64) -> String {
+    fmt_num(v)
+}
+
 /// The readable table of one design: parameters, H2 norm, Table-3 rows and per-output RMS.
 pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> String {
     let mut s = String::new();
@@ -30,42 +176,60 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
     if let Some(o) = &d.outcome {
         let _ = writeln!(
             s,
-            "Optimizer: {:?} after {} iterations, {} evaluations ({} gradients), max |dJ/dθ| = {:.3e}",
-            o.termination,
+            "Optimizer: {} after {} iterations, {} evaluations ({} gradients), max |dJ/dθ| = {:.3e}",
+            termination_name(&o.termination),
             o.iterations,
             o.evaluations,
             o.gradient_evaluations,
-            o.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()))
+            max_abs(&o.gradient)
         );
+        if let Some(note) = not_converged_note(&o.termination) {
+            let _ = writeln!(s, "{note}");
+        }
     }
     let _ = writeln!(s);
     if d.names.len() <= 24 {
-        let _ = writeln!(
-            s,
-            "{:<12} {:>14} {:>14}  unit",
-            "parameter", "start", "value"
-        );
+        let mut t = Table::new(&[
+            ("parameter", Align::Left, 12),
+            ("start", Align::Right, 14),
+            ("value", Align::Right, 14),
+            ("dJ/dp", Align::Right, 11),
+            ("unit", Align::Left, 0),
+        ]);
         for (i, n) in d.names.iter().enumerate() {
             let st = start.map_or("-".to_string(), |t| fmt_num(t[i]));
-            let _ = writeln!(
-                s,
-                "{:<12} {:>14} {:>14}  {}",
-                n,
+            let g = d
+                .gradient
+                .as_ref()
+                .map_or("-".to_string(), |g| format!("{:.3e}", g[i]));
+            t.row(vec![
+                n.clone(),
                 st,
                 fmt_num(d.values[i]),
-                d.units[i]
-            );
+                g,
+                d.units[i].clone(),
+            ]);
         }
+        s.push_str(&t.render());
+        let _ = writeln!(
+            s,
+            "(dJ/dp: gradient of the objective per unit of the parameter, physical units)"
+        );
     } else {
         let _ = writeln!(s, "Gain F ({}x{}):", d.gain.nrows(), d.gain.ncols());
+        let cells: Vec<String> = d.gain.iter().map(|v| format_sig(*v, 6)).collect();
+        let w = cells.iter().map(String::len).max().unwrap_or(0).max(10);
         for i in 0..d.gain.nrows() {
             let row: Vec<String> = (0..d.gain.ncols())
-                .map(|j| format!("{:>10.1}", d.gain[(i, j)]))
+                .map(|j| format!("{:>w$}", format_sig(d.gain[(i, j)], 6)))
                 .collect();
             let _ = writeln!(s, "  {}", row.join(" "));
         }
+        if let Some(g) = &d.gradient {
+            let _ = writeln!(s, "max |dJ/dF| = {:.3e}", max_abs(g));
+        }
     }
-    for (p, r) in problem.points.iter().zip(&d.reports) {
+    for (k, (p, r)) in problem.points.iter().zip(&d.reports).enumerate() {
         let _ = writeln!(s);
         let _ = writeln!(
             s,
@@ -73,97 +237,169 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
             fmt_num(p.speed),
             p.gr,
             if problem.points.len() > 1 {
-                format!(", weight {}", p.weight)
+                format!(", weight {}", format_sig(p.weight, 6))
             } else {
                 String::new()
             }
         );
-        let _ = writeln!(s, "{:<34} {:>12}  unit", "row", "value");
+        if let Some(why) = d.stability.get(k).and_then(|st| h2_reason(st, r.h2_norm)) {
+            let _ = writeln!(s, "H2 norm not finite: {why}");
+        }
+        let mut t = Table::new(&[
+            ("row", Align::Left, 34),
+            ("value", Align::Right, 12),
+            ("unit", Align::Left, 0),
+        ]);
         for row in &r.rows {
-            let _ = writeln!(
-                s,
-                "{:<34} {:>12}  {}",
-                row.label,
-                fmt_num(row.value),
-                row.unit
-            );
+            t.row(vec![
+                row.label.clone(),
+                cell(row.value),
+                row.unit.to_string(),
+            ]);
         }
-        let _ = writeln!(s, "{:<34} {:>12}  unit (SI)", "output RMS", "value");
+        t.row(vec![
+            "output RMS".into(),
+            "value".into(),
+            "unit (SI)".into(),
+        ]);
         for o in &r.outputs {
-            let _ = writeln!(s, "{:<34} {:>12}  {}", o.name, fmt_num(o.rms), o.unit);
+            t.row(vec![o.name.clone(), cell(o.rms), o.unit.to_string()]);
         }
+        s.push_str(&t.render());
     }
     if problem.points.len() > 1 {
-        let _ = writeln!(s, "\nWeighted objective sum w_k J_k = {}", fmt_num(d.cost));
+        let _ = writeln!(
+            s,
+            "\nObjective (weighted sum over the operating points) Σ w_k J_k = {}",
+            fmt_num(d.cost)
+        );
     }
     s
 }
 
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        json!(v.to_string())
-    }
+/// A map `name → value` (non-finite values `null`).
+fn named(names: &[String], values: &[f64]) -> Value {
+    Value::Object(
+        names
+            .iter()
+            .zip(values)
+            .map(|(n, v)| (n.clone(), num_or_null(*v)))
+            .collect(),
+    )
 }
 
-/// The JSON document of one design (stable keys: `h2_norm`, `parameters`, `rms`,
-/// `iterations`, `termination`, `converged`, `restarts`, plus `outputs`, `gradient`,
-/// `points`).
+/// The JSON block of operating point `k` of a design: `speed`, `gr`, `weight`, `cost`,
+/// `h2_norm` (and `h2_norm_reason` when it is `null`), `rms`, `outputs`, `stability`.
+fn point_json(problem: &Problem, d: &Design, k: usize) -> Value {
+    let r = &d.reports[k];
+    let p = &problem.points[k];
+    let rms: Map<String, Value> = r
+        .rows
+        .iter()
+        .filter(|x| x.key != "h2_norm")
+        .map(|x| (x.key.clone(), num_or_null(x.value)))
+        .collect();
+    let outputs: Map<String, Value> = r
+        .outputs
+        .iter()
+        .map(|o| (o.name.clone(), num_or_null(o.rms)))
+        .collect();
+    let mut v = json!({
+        "speed": p.speed,
+        "gr": p.gr,
+        "weight": p.weight,
+        "cost": num_or_null(r.cost),
+        "h2_norm": num_or_null(r.h2_norm),
+        "rms": rms,
+        "outputs": outputs,
+    });
+    if let Some(st) = d.stability.get(k) {
+        if let Some(why) = h2_reason(st, r.h2_norm) {
+            v["h2_norm_reason"] = json!(why);
+        }
+        v["stability"] = json!({
+            "abscissa": num_or_null(st.abscissa),
+            "margin": num_or_null(st.margin),
+            "stable": st.is_stable(),
+        });
+    }
+    v
+}
+
+/// The JSON document of one design (schema in docs/user-guide.md, "JSON documents"):
+/// `name`, `parameters` and `parameter_units`, `objective` (`cost` = `Σ w_k J_k`, `sqrt_cost`),
+/// `points` (one complete block per operating point, [`point_json`]), and for a single
+/// operating point that point's `h2_norm`, `rms`, `outputs` and `stability` at the top level
+/// too; `gradient` (`∂cost/∂p`, physical units) and `gradient_theta` (`∂cost/∂θ`, the
+/// optimizer's variables), and when optimized `iterations`, `evaluations`, `termination`,
+/// `converged`, `restarts`. A non-finite number is `null` with a `*_reason` beside it.
 pub fn design_json(problem: &Problem, d: &Design) -> Value {
-    let params: Map<String, Value> = d
+    let units: Map<String, Value> = d
         .names
         .iter()
-        .zip(&d.values)
-        .map(|(n, v)| (n.clone(), num(*v)))
+        .zip(&d.units)
+        .map(|(n, u)| (n.clone(), json!(u)))
         .collect();
-    let point_json = |i: usize| {
-        let r = &d.reports[i];
-        let rms: Map<String, Value> = r
-            .rows
-            .iter()
-            .filter(|x| x.key != "h2_norm")
-            .map(|x| (x.key.clone(), num(x.value)))
-            .collect();
-        let outputs: Map<String, Value> = r
-            .outputs
-            .iter()
-            .map(|o| (o.name.clone(), num(o.rms)))
-            .collect();
-        json!({
-            "speed": problem.points[i].speed,
-            "gr": problem.points[i].gr,
-            "weight": problem.points[i].weight,
-            "h2_norm": num(r.h2_norm),
-            "rms": rms,
-            "outputs": outputs,
-        })
-    };
-    let first = point_json(0);
+    let objective_reason = (!d.cost.is_finite()).then(|| {
+        (0..d.reports.len())
+            .filter(|&k| problem.points[k].weight > 0.0)
+            .find_map(|k| {
+                let why = h2_reason(d.stability.get(k)?, d.reports[k].h2_norm)?;
+                Some(format!(
+                    "at {} m/s: {why}",
+                    format_sig(problem.points[k].speed, 6)
+                ))
+            })
+            .unwrap_or_else(|| "the objective is not finite".into())
+    });
+    let mut objective = json!({
+        "definition": if problem.points.len() == 1 {
+            "J = ||H_zw||_2^2 (eq. 23)"
+        } else {
+            "sum over the operating points of weight_k * J_k"
+        },
+        "cost": num_or_null(d.cost),
+        "sqrt_cost": num_or_null(d.cost.sqrt()),
+    });
+    if let Some(why) = &objective_reason {
+        objective["reason"] = json!(why);
+    }
+    let points: Vec<Value> = (0..d.reports.len())
+        .map(|k| point_json(problem, d, k))
+        .collect();
     let mut doc = json!({
         "name": d.name,
-        "h2_norm": if problem.points.len() == 1 { num(d.reports[0].h2_norm) } else { num(d.cost.sqrt()) },
-        "objective": num(d.cost),
-        "parameters": params,
-        "rms": first["rms"].clone(),
-        "outputs": first["outputs"].clone(),
+        "parameters": named(&d.names, &d.values),
+        "parameter_units": units,
+        "objective": objective,
     });
-    if problem.points.len() > 1 {
-        doc["points"] = Value::Array((0..d.reports.len()).map(point_json).collect());
+    if points.len() == 1 {
+        for key in ["h2_norm", "h2_norm_reason", "rms", "outputs", "stability"] {
+            if let Some(v) = points[0].get(key) {
+                doc[key] = v.clone();
+            }
+        }
+    }
+    doc["points"] = Value::Array(points);
+    match (&d.gradient, &d.gradient_theta) {
+        (Some(g), Some(gt)) => {
+            doc["gradient"] = named(&d.names, g);
+            doc["gradient_theta"] = named(&d.names, gt);
+        }
+        _ => {
+            doc["gradient"] = Value::Null;
+            doc["gradient_theta"] = Value::Null;
+            doc["gradient_reason"] = json!(objective_reason
+                .clone()
+                .unwrap_or_else(|| "the objective is not finite".into()));
+        }
     }
     if let Some(o) = &d.outcome {
         doc["iterations"] = json!(o.iterations);
         doc["evaluations"] = json!(o.evaluations);
-        doc["termination"] = json!(format!("{:?}", o.termination));
+        doc["termination"] = json!(termination_name(&o.termination));
         doc["converged"] = json!(o.termination.is_converged());
         doc["restarts"] = json!(o.restarts);
-        let g: Map<String, Value> = d
-            .names
-            .iter()
-            .zip(&o.gradient)
-            .map(|(n, v)| (n.clone(), num(*v)))
-            .collect();
-        doc["gradient"] = Value::Object(g);
     }
     doc
 }

@@ -585,7 +585,7 @@ impl VehicleDescription {
             if !(l.is_finite() && l > 0.0) {
                 return Err(invalid(
                     self.corner_field(i, "x"),
-                    format!("static wheel load {l} N is not positive: the sprung weight lies outside the axles"),
+                    format!("static wheel load {} N is not positive: the sprung weight lies outside the axles", crate::report::format_sig(l, 6)),
                 ));
             }
         }

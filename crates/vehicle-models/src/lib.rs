@@ -107,8 +107,8 @@ pub use plant::{
 };
 pub use presets::{preset, preset_list, PRESET_NAMES};
 pub use report::{
-    closed_loop_gramian, closed_loop_h2, closed_loop_stability, report, report_at, OutputRms,
-    Report, ReportRow,
+    closed_loop_gramian, closed_loop_h2, closed_loop_stability, format_sig, infinite_report,
+    report, report_at, OutputRms, Report, ReportRow,
 };
 pub use structure::{
     axle_label, passive_structure, passive_structure_default, PassiveStructure, Symmetry,

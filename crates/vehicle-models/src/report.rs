@@ -109,6 +109,54 @@ pub fn report_at(plant: &VehiclePlant, ev: &mut Evaluator<'_>, theta: &[f64]) ->
     Ok(aggregate(plant, r.cost, outputs))
 }
 
+/// The report of a design whose closed loop is not stable (or whose cost is infinite): every
+/// value `+∞`, with the same keys, labels and units as a stable report of `plant`, so that
+/// tables and JSON documents can show the rows as "not finite" next to the designs that are
+/// (never NaN: sums and ratios of `+∞` and positive loads stay `+∞`).
+pub fn infinite_report(plant: &VehiclePlant) -> Report {
+    let outputs = plant
+        .physical
+        .iter()
+        .map(|o| OutputRms {
+            name: o.name.clone(),
+            unit: o.unit,
+            rms: f64::INFINITY,
+        })
+        .collect();
+    aggregate(plant, f64::INFINITY, outputs)
+}
+
+/// `v` with at most `digits` significant digits (at least 1), for messages and tables:
+/// `-2192.6099999999997` becomes `-2192.61` with 6, `0.000312345` becomes `3.12345e-4`; plain
+/// decimals for magnitudes in `[1e-4, 10^digits)`, scientific notation outside, trailing
+/// zeros dropped; `inf`, `-inf` and `NaN` as Rust prints them.
+pub fn format_sig(v: f64, digits: usize) -> String {
+    let digits = digits.max(1);
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    // Round to `digits` significant digits first, so that the exponent is that of the result
+    // (9.9999996 with 6 digits is 10, not 9.99999...).
+    let sci = format!("{:.*e}", digits - 1, v);
+    let (mantissa, exp) = sci.split_once('e').unwrap_or((sci.as_str(), "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |t: &str| -> String {
+        if t.contains('.') {
+            t.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            t.to_string()
+        }
+    };
+    if exp < -4 || exp >= digits as i32 {
+        return format!("{}e{exp}", trim(mantissa));
+    }
+    let decimals = (digits as i32 - 1 - exp).max(0) as usize;
+    trim(&format!("{v:.decimals$}"))
+}
+
 /// The Table 3 rows from the cost and the physical outputs' RMS values.
 fn aggregate(plant: &VehiclePlant, cost: f64, outputs: Vec<OutputRms>) -> Report {
     let h2 = cost.sqrt();
@@ -259,4 +307,43 @@ pub fn closed_loop_h2(plant: &VehiclePlant, f: &DMatrix<f64>) -> Result<f64> {
     let s = full_structure(plant);
     let (mut ev, theta) = gain_evaluator(plant, &s, f)?;
     Ok(ev.cost(&theta)?.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_sig;
+
+    #[test]
+    fn format_sig_bounds_the_digits() {
+        assert_eq!(format_sig(-2192.6099999999997, 6), "-2192.61");
+        assert_eq!(format_sig(0.0003, 4), "0.0003");
+        assert_eq!(format_sig(0.000312345678, 4), "0.0003123");
+        assert_eq!(format_sig(3.12345e-7, 3), "3.12e-7");
+        assert_eq!(format_sig(9.9999996, 6), "10");
+        assert_eq!(format_sig(17367.4962, 6), "17367.5");
+        assert_eq!(format_sig(1e300, 6), "1e300");
+        assert_eq!(format_sig(-1.5e-300, 6), "-1.5e-300");
+        assert_eq!(format_sig(123456789.0, 6), "1.23457e8");
+        assert_eq!(format_sig(0.0, 6), "0");
+        assert_eq!(format_sig(f64::INFINITY, 6), "inf");
+        assert_eq!(format_sig(0.1 + 0.2, 6), "0.3");
+        // Never more than `digits` significant digits, whatever the magnitude.
+        for e in -320..=308 {
+            let v = std::f64::consts::PI * 10f64.powi(e);
+            let t = format_sig(v, 5);
+            let digits = t
+                .split('e')
+                .next()
+                .unwrap()
+                .chars()
+                .filter(char::is_ascii_digit)
+                .collect::<String>();
+            let significant = digits.trim_start_matches('0');
+            assert!(significant.len() <= 5, "{v:e} -> {t}");
+            let back: f64 = t.parse().unwrap();
+            if v.is_normal() {
+                assert!(((back - v) / v).abs() < 1e-4, "{v:e} -> {t}");
+            }
+        }
+    }
 }
