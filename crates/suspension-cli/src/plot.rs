@@ -20,6 +20,8 @@ pub enum LineKind {
     Dashed,
     /// Long dashes with wider gaps (dash-dot stand-in).
     DashDot,
+    /// No line: a cross at every point (e.g. sweep points whose optimization did not converge).
+    Markers,
 }
 
 /// One curve.
@@ -183,7 +185,12 @@ where
                     .copied()
                     .filter(|(x, y)| x.is_finite() && y.is_finite())
                     .collect();
+                let marker = s.kind == LineKind::Markers;
                 let anno = match s.kind {
+                    LineKind::Markers => chart.draw_series(
+                        pts.into_iter()
+                            .map(|p| Cross::new(p, 6, style.stroke_width(2))),
+                    )?,
                     LineKind::Solid => chart.draw_series(LineSeries::new(pts, style))?,
                     LineKind::Dotted => {
                         chart.draw_series(DashedLineSeries::new(pts, 3, 4, style))?
@@ -196,10 +203,19 @@ where
                     }
                 };
                 anno.label(s.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(
-                        vec![(x, y), (x + 20, y)],
-                        ShapeStyle::from(&color).stroke_width(2),
-                    )
+                    let path = if marker {
+                        // A cross drawn as one polyline.
+                        vec![
+                            (x + 5, y - 5),
+                            (x + 15, y + 5),
+                            (x + 10, y),
+                            (x + 5, y + 5),
+                            (x + 15, y - 5),
+                        ]
+                    } else {
+                        vec![(x, y), (x + 20, y)]
+                    };
+                    PathElement::new(path, ShapeStyle::from(&color).stroke_width(2))
                 });
             }
             chart

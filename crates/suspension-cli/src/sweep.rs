@@ -11,7 +11,7 @@
 //! design. Plants are built per speed and dropped once the speed's row is computed.
 
 use crate::config;
-use crate::output::{write_atomic, write_csv};
+use crate::output::write_atomic;
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::{Point, Problem};
 use anyhow::{anyhow, bail, Context, Result};
@@ -57,8 +57,24 @@ pub struct Args {
 /// One design's numbers at one speed.
 #[derive(Debug, Clone)]
 struct Perf {
-    /// Report row values (same order as `Meta::keys`; `h2_norm` first).
+    /// Report row values (same order as `Meta::keys`; `h2_norm` first; `+∞` where the closed
+    /// loop is not stable).
     rows: Vec<f64>,
+    /// Why the H2 norm is not finite (`None` when it is).
+    reason: Option<String>,
+}
+
+impl Perf {
+    fn of(d: &crate::problem::Design, keys: &[String]) -> Perf {
+        let r = &d.reports[0];
+        Perf {
+            rows: keys.iter().map(|k| r.row(k).unwrap_or(f64::NAN)).collect(),
+            reason: d
+                .stability
+                .first()
+                .and_then(|st| crate::report::h2_reason(st, r.h2_norm)),
+        }
+    }
 }
 
 /// One speed's results.
@@ -68,6 +84,8 @@ struct Row {
     optimal_values: Vec<f64>,
     iterations: usize,
     termination: String,
+    /// The optimizer met its gradient tolerance (`Termination::is_converged`).
+    converged: bool,
     optimal: Perf,
     nominal: Perf,
     fixed: Perf,
@@ -86,9 +104,7 @@ const DESIGNS: [&str; 3] = ["optimal", "nominal", "fixed"];
 
 fn perf(problem: &Problem, name: &str, theta: &[f64], keys: &[String]) -> Result<Perf> {
     let d = problem.evaluate(name, theta)?;
-    let r = &d.reports[0];
-    let rows = keys.iter().map(|k| r.row(k).unwrap_or(f64::NAN)).collect();
-    Ok(Perf { rows })
+    Ok(Perf::of(&d, keys))
 }
 
 /// Runs the sweep and writes the files; `interrupted` is set by the Ctrl-C handler.
@@ -206,18 +222,13 @@ pub fn run(args: &Args) -> Result<()> {
                     .as_ref()
                     .ok_or_else(|| anyhow!("no optimizer outcome"))?;
                 warm = o.theta.clone();
-                let optimal = Perf {
-                    rows: meta
-                        .keys
-                        .iter()
-                        .map(|k| d.reports[0].row(k).unwrap_or(f64::NAN))
-                        .collect(),
-                };
+                let optimal = Perf::of(&d, &meta.keys);
                 let row = Row {
                     speed,
                     optimal_values: d.values.clone(),
                     iterations: o.iterations,
-                    termination: format!("{:?}", o.termination),
+                    termination: crate::report::termination_name(&o.termination),
+                    converged: o.termination.is_converged(),
                     optimal,
                     nominal: perf(&p, "nominal", &template.theta0, &meta.keys)
                         .with_context(|| format!("nominal design at {speed} m/s"))?,
@@ -273,6 +284,9 @@ pub fn run(args: &Args) -> Result<()> {
         speeds.len(),
         args.out.display()
     );
+    if let Some(note) = non_converged_note(&rows) {
+        eprintln!("{note}");
+    }
     if was_interrupted {
         eprintln!(
             "interrupted: the {} speeds finished so far were written",
@@ -283,26 +297,126 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-fn summary(meta: &Meta, rows: &[Row]) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = write!(s, "{:>8}", "V [m/s]");
-    for (n, u) in meta.names.iter().zip(&meta.units).take(8) {
-        let _ = write!(s, " {:>14}", format!("{n} [{u}]"));
+/// The stderr summary of the speeds whose optimization did not converge (`None` when all did):
+/// `17 of 36 speeds did not converge (LineSearchFailed at 5, 7, 8 m/s); ...`, grouped by the
+/// termination's name.
+fn non_converged_note(rows: &[Row]) -> Option<String> {
+    let bad: Vec<&Row> = rows.iter().filter(|r| !r.converged).collect();
+    if bad.is_empty() {
+        return None;
     }
-    let _ = writeln!(s, " {:>10} {:>10} {:>10}", "H2 opt", "H2 nom", "H2 fixed");
-    for r in rows {
-        let _ = write!(s, "{:>8.2}", r.speed);
-        for v in r.optimal_values.iter().take(8) {
-            let _ = write!(s, " {v:>14.1}");
+    let mut groups: Vec<(&str, Vec<String>)> = Vec::new();
+    for r in &bad {
+        let v = vehicle_models::format_sig(r.speed, 6);
+        match groups.iter_mut().find(|g| g.0 == r.termination) {
+            Some(g) => g.1.push(v),
+            None => groups.push((&r.termination, vec![v])),
         }
-        let _ = writeln!(
-            s,
-            " {:>10.4} {:>10.4} {:>10.4}",
-            r.optimal.rows[0], r.nominal.rows[0], r.fixed.rows[0]
-        );
+    }
+    let list: Vec<String> = groups
+        .iter()
+        .map(|(t, v)| format!("{t} at {} m/s", v.join(", ")))
+        .collect();
+    Some(format!(
+        "warning: {} of {} speeds did not converge ({}): the optimizer stopped before meeting the \
+         gradient tolerance; their rows are the best points found, marked `*` in the table, \
+         `optimal_converged = false` in sweep.csv and with crosses in the figures",
+        bad.len(),
+        rows.len(),
+        list.join("; ")
+    ))
+}
+
+/// The table printed on standard output: speed, the optimal parameters (at most 8), the H2
+/// norm of the three designs, and a `*` (with a legend) on speeds that did not converge.
+fn summary(meta: &Meta, rows: &[Row]) -> String {
+    use crate::report::{Align, Table};
+    use vehicle_models::format_sig;
+    let mut cols: Vec<(String, Align, usize)> = vec![("V [m/s]".into(), Align::Right, 8)];
+    for (n, u) in meta.names.iter().zip(&meta.units).take(8) {
+        cols.push((format!("{n} [{u}]"), Align::Right, 14));
+    }
+    for h in ["H2 opt", "H2 nom", "H2 fixed"] {
+        cols.push((h.into(), Align::Right, 10));
+    }
+    cols.push(("".into(), Align::Left, 0));
+    let spec: Vec<(&str, Align, usize)> = cols.iter().map(|c| (c.0.as_str(), c.1, c.2)).collect();
+    let mut t = Table::new(&spec);
+    let h2 = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.4}")
+        } else {
+            "inf".into()
+        }
+    };
+    for r in rows {
+        let mut cells = vec![format!("{:.2}", r.speed)];
+        for v in r.optimal_values.iter().take(8) {
+            // Significant digits, so that a spring near zero is not printed as 0.0.
+            cells.push(if v.abs() >= 1.0 || *v == 0.0 {
+                format!("{v:.1}")
+            } else {
+                format_sig(*v, 3)
+            });
+        }
+        cells.push(h2(r.optimal.rows[0]));
+        cells.push(h2(r.nominal.rows[0]));
+        cells.push(h2(r.fixed.rows[0]));
+        cells.push(if r.converged {
+            String::new()
+        } else {
+            format!("* {}", r.termination)
+        });
+        t.row(cells);
+    }
+    let mut s = t.render();
+    let n_bad = rows.iter().filter(|r| !r.converged).count();
+    if n_bad > 0 {
+        s.push_str(&format!(
+            "* not converged ({n_bad} of {} speeds): the optimizer stopped before meeting the gradient \
+             tolerance; the row is the best point it found\n",
+            rows.len()
+        ));
+    }
+    let unstable: Vec<String> = rows
+        .iter()
+        .flat_map(|r| {
+            [
+                ("nominal", &r.nominal),
+                ("fixed", &r.fixed),
+                ("optimal", &r.optimal),
+            ]
+            .into_iter()
+            .filter_map(move |(d, p)| {
+                p.reason
+                    .as_ref()
+                    .map(|w| format!("{d} at {} m/s: {w}", format_sig(r.speed, 6)))
+            })
+        })
+        .collect();
+    for u in &unstable {
+        s.push_str(&format!("inf: {u}\n"));
     }
     s
+}
+
+/// One CSV field: a number in full precision, empty when not finite (the `status` column
+/// says why).
+fn csv_num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.10e}")
+    } else {
+        String::new()
+    }
+}
+
+/// A CSV field quoted when it holds a comma, a quote or a line break (RFC 4180).
+fn csv_text(t: &str) -> String {
+    if t.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", t.replace('"', "\"\""))
+    } else {
+        t.to_string()
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -331,19 +445,40 @@ fn write_all(
         }
     }
     header.push("optimal_iterations [-]".into());
-    let table: Vec<Vec<f64>> = rows
-        .iter()
-        .map(|r| {
-            let mut v = vec![r.speed];
-            v.extend(&r.optimal_values);
-            v.extend(&r.optimal.rows);
-            v.extend(&r.nominal.rows);
-            v.extend(&r.fixed.rows);
-            v.push(r.iterations as f64);
-            v
-        })
-        .collect();
-    write_csv(&out.join("sweep.csv"), &header, &table)?;
+    header.push("optimal_termination".into());
+    header.push("optimal_converged".into());
+    header.push("status".into());
+    let mut csv = header.join(",");
+    csv.push('\n');
+    for r in rows {
+        let mut v: Vec<String> = vec![csv_num(r.speed)];
+        for x in r
+            .optimal_values
+            .iter()
+            .chain(&r.optimal.rows)
+            .chain(&r.nominal.rows)
+            .chain(&r.fixed.rows)
+        {
+            v.push(csv_num(*x));
+        }
+        v.push(csv_num(r.iterations as f64));
+        v.push(csv_text(&r.termination));
+        v.push(r.converged.to_string());
+        // `ok`, or why fields of this row are empty (a design not stable at this speed).
+        let reasons: Vec<String> = DESIGNS
+            .iter()
+            .zip([&r.optimal, &r.nominal, &r.fixed])
+            .filter_map(|(d, p)| p.reason.as_ref().map(|w| format!("{d}: {w}")))
+            .collect();
+        v.push(if reasons.is_empty() {
+            "ok".into()
+        } else {
+            csv_text(&reasons.join("; "))
+        });
+        csv.push_str(&v.join(","));
+        csv.push('\n');
+    }
+    write_atomic(&out.join("sweep.csv"), csv.as_bytes())?;
     // JSON.
     let named = |vals: &[f64]| -> Value {
         let mut m = Map::new();
@@ -359,20 +494,27 @@ fn write_all(
         }
         Value::Object(m)
     };
+    // A design's block: `h2_norm` (`null` with `h2_norm_reason` when not finite) and `rows`.
+    let perf_json = |p: &Perf| -> Value {
+        let mut v = json!({ "h2_norm": num(p.rows[0]), "rows": keyed(&p.rows) });
+        if let Some(w) = &p.reason {
+            v["h2_norm_reason"] = json!(w);
+        }
+        v
+    };
     let points: Vec<Value> = rows
         .iter()
         .map(|r| {
+            let mut optimal = perf_json(&r.optimal);
+            optimal["parameters"] = named(&r.optimal_values);
+            optimal["iterations"] = json!(r.iterations);
+            optimal["termination"] = json!(r.termination);
+            optimal["converged"] = json!(r.converged);
             json!({
                 "speed": r.speed,
-                "optimal": {
-                    "parameters": named(&r.optimal_values),
-                    "h2_norm": num(r.optimal.rows[0]),
-                    "rows": keyed(&r.optimal.rows),
-                    "iterations": r.iterations,
-                    "termination": r.termination,
-                },
-                "nominal": { "h2_norm": num(r.nominal.rows[0]), "rows": keyed(&r.nominal.rows) },
-                "fixed": { "h2_norm": num(r.fixed.rows[0]), "rows": keyed(&r.fixed.rows) },
+                "optimal": optimal,
+                "nominal": perf_json(&r.nominal),
+                "fixed": perf_json(&r.fixed),
             })
         })
         .collect();
@@ -398,6 +540,8 @@ fn write_all(
         "nominal": { "parameters": named(&template.structure.as_dyn().physical_values(&template.theta0)) },
         "fixed": { "speed": fixed_at, "parameters": named(fixed_values) },
         "points": points,
+        "converged": rows.iter().filter(|r| r.converged).count(),
+        "not_converged": rows.iter().filter(|r| !r.converged).map(|r| r.speed).collect::<Vec<_>>(),
         "threads": threads,
         "elapsed_s": elapsed,
     });
@@ -434,10 +578,25 @@ fn line_kind(i: usize) -> LineKind {
     ][i % 4]
 }
 
+/// Crosses on the points of the speeds whose optimization did not converge (`None` when all
+/// did), `y` from `f`.
+fn not_converged_series(rows: &[Row], f: &dyn Fn(&Row) -> Vec<f64>) -> Option<Series> {
+    let points: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| !r.converged)
+        .flat_map(|r| f(r).into_iter().map(move |y| (r.speed, y)))
+        .collect();
+    (!points.is_empty()).then(|| Series {
+        label: "not converged".into(),
+        points,
+        kind: LineKind::Markers,
+    })
+}
+
 fn design_series(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Vec<Series> {
     let _ = meta;
     let get = |f: &dyn Fn(&Row) -> f64| rows.iter().map(|r| (r.speed, f(r))).collect::<Vec<_>>();
-    vec![
+    let mut v = vec![
         Series {
             label: "optimal".into(),
             points: get(&|r| r.optimal.rows[col]),
@@ -453,7 +612,9 @@ fn design_series(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Vec<Se
             points: get(&|r| r.fixed.rows[col]),
             kind: LineKind::DashDot,
         },
-    ]
+    ];
+    v.extend(not_converged_series(rows, &|r| vec![r.optimal.rows[col]]));
+    v
 }
 
 fn row_panel(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Panel {
@@ -505,6 +666,9 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figur
                                 .collect(),
                             kind: line_kind(k),
                         })
+                        .chain(not_converged_series(rows, &|r| {
+                            idx.iter().map(|&i| r.optimal_values[i]).collect()
+                        }))
                         .collect(),
                 }
             })
