@@ -6,6 +6,9 @@
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
+//! - `reports`: honest reports: non-converged sweep points flagged, one JSON block per
+//!   operating point, `null` + reason, physical gradients against central differences, table
+//!   layout and bounded digits.
 //! - `bad_input`: bad configs and plants exit with status 2 and name the field (the binary).
 //! - `validation`: every rejected configuration or plant field, through the library (file,
 //!   field, reason, line).
@@ -18,6 +21,7 @@ mod bad_input;
 mod cli;
 mod fuzz;
 mod paper;
+mod reports;
 mod start_search;
 mod support;
 mod sweep_freq_sim;

@@ -39,7 +39,8 @@ fn ok(o: &Output) -> String {
     String::from_utf8(o.stdout.clone()).unwrap()
 }
 
-/// Header and rows of a CSV file of numbers.
+/// Header and rows of a CSV file of numbers (a text field, e.g. sweep.csv's
+/// `optimal_termination`, `optimal_converged` and `status`, or an empty one, reads as NaN).
 fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -50,7 +51,11 @@ fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .map(str::to_string)
         .collect();
     let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
         .collect();
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{}: row length", path.display());
@@ -107,8 +112,8 @@ fn sweep_full_car_files_and_numbers() {
     let (h, rows) = csv(&out.join("sweep.csv"));
     assert_eq!(rows.len(), 3);
     assert_eq!(h[0], "speed [m/s]");
-    // 1 + 4 parameters + 3 designs x 9 rows + iterations.
-    assert_eq!(h.len(), 1 + 4 + 3 * 9 + 1, "{h:?}");
+    // 1 + 4 parameters + 3 designs x 9 rows + iterations, termination, converged, status.
+    assert_eq!(h.len(), 1 + 4 + 3 * 9 + 4, "{h:?}");
     let (opt, nom, fix) = (
         col(&h, "optimal_h2_norm [-]"),
         col(&h, "nominal_h2_norm [-]"),

@@ -188,6 +188,18 @@ fn run(cli: Cli) -> Result<()> {
                 .map_err(|e| anyhow!("{}: designs[{i}] ({}): {e:#}", loaded.source, ds.name))?;
                 designs.push(problem.evaluate(&ds.name, &theta)?);
             }
+            // An unstable design is a result (infinite values, `null` in JSON), said on stderr.
+            for d in &designs {
+                for ((p, st), r) in problem.points.iter().zip(&d.stability).zip(&d.reports) {
+                    if let Some(why) = report::h2_reason(st, r.h2_norm) {
+                        eprintln!(
+                            "warning: design `{}` at {} m/s: {why}",
+                            d.name,
+                            vehicle_models::format_sig(p.speed, 6)
+                        );
+                    }
+                }
+            }
             if !is_stdout(&json) {
                 let tables: Vec<String> = designs
                     .iter()

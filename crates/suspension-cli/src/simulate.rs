@@ -319,11 +319,16 @@ pub fn run(args: &Args) -> Result<()> {
         "Simulation of design `{name}` at V = {} m/s: T = {duration} s, dt = {dt} s, {samples} samples, seed {seed}; x0 ~ stationary N(0, P)",
         point.speed
     );
-    let _ = writeln!(
-        out,
-        "{:<28} {:>6} {:>13} {:>13} {:>8} {:>10} {:>9}",
-        "output", "unit", "sample RMS", "H2 RMS", "ratio", "rel. s.e.", "tau_eff s"
-    );
+    use crate::report::{Align, Table};
+    let mut table = Table::new(&[
+        ("output", Align::Left, 28),
+        ("unit", Align::Right, 6),
+        ("sample RMS", Align::Right, 13),
+        ("H2 RMS", Align::Right, 13),
+        ("ratio", Align::Right, 8),
+        ("rel. s.e.", Align::Right, 10),
+        ("tau_eff s", Align::Right, 9),
+    ]);
     for i in 0..np {
         let ms = sumsq[i] / samples as f64;
         let means: Vec<f64> = (0..BATCHES)
@@ -339,22 +344,31 @@ pub fn run(args: &Args) -> Result<()> {
         let rms = ms.sqrt();
         let pred = prediction.outputs[i].rms;
         let o = &plant.physical[i];
-        let _ = writeln!(
-            out,
-            "{:<28} {:>6} {:>13.5e} {:>13.5e} {:>8.4} {:>9.2}% {:>9.3}",
-            o.name,
-            o.unit,
-            rms,
-            pred,
-            rms / pred,
-            100.0 * rel_rms,
-            tau
-        );
+        table.row(vec![
+            o.name.clone(),
+            o.unit.to_string(),
+            format!("{rms:.5e}"),
+            format!("{pred:.5e}"),
+            format!("{:.4}", rms / pred),
+            format!("{:.2}%", 100.0 * rel_rms),
+            format!("{tau:.3}"),
+        ]);
     }
+    out.push_str(&table.render());
     crate::output::print(&out)?;
     eprintln!(
-        "simulate: {rows} rows (every {stride}. sample) written to {}",
+        "simulate: {rows} rows ({}) written to {}",
+        sampling_note(stride, samples),
         args.out.display()
     );
     Ok(())
+}
+
+/// How `simulate.csv` samples the run: `every sample of 6001`, or `one sample in 4 of 240001`.
+pub fn sampling_note(stride: usize, samples: usize) -> String {
+    if stride <= 1 {
+        format!("every sample of {samples}")
+    } else {
+        format!("one sample in {stride} of {samples}")
+    }
 }
