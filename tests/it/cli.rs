@@ -14,10 +14,17 @@ fn json_of(args: &[&str]) -> Value {
 }
 
 fn check_design_json(j: &Value) {
-    for key in ["h2_norm", "parameters", "rms", "iterations", "termination"] {
+    for key in ["objective", "parameters", "iterations", "termination"] {
         assert!(j.get(key).is_some(), "missing key {key} in {j}");
     }
-    assert!(j["h2_norm"].as_f64().unwrap() > 0.0);
+    assert!(j["objective"]["cost"].as_f64().unwrap() > 0.0);
+    // One operating point (or a plant): its block is also at the top level.
+    if j.get("points").is_none_or(|p| p.as_array().unwrap().len() == 1) {
+        assert!(j["h2_norm"].as_f64().unwrap() > 0.0);
+        if let Some(p) = j.get("points") {
+            assert_eq!(j["rms"], p[0]["rms"]);
+        }
+    }
 }
 
 #[test]
@@ -32,12 +39,12 @@ fn optimize_every_example_config() {
         check_design_json(&j);
         // The optimum is no worse than the start (evaluated separately).
         let e = json_of(&["evaluate", cfg, "--json", "-"]);
-        let start_h2 = match &e {
-            Value::Array(v) => v[0]["h2_norm"].as_f64().unwrap(),
-            v => v["h2_norm"].as_f64().unwrap(),
+        let start_cost = match &e {
+            Value::Array(v) => v[0]["objective"]["cost"].as_f64().unwrap(),
+            v => v["objective"]["cost"].as_f64().unwrap(),
         };
         assert!(
-            j["h2_norm"].as_f64().unwrap() <= start_h2 * (1.0 + 1e-12),
+            j["objective"]["cost"].as_f64().unwrap() <= start_cost * (1.0 + 1e-12),
             "{cfg}"
         );
     }
