@@ -19,7 +19,9 @@ fn check_design_json(j: &Value) {
     }
     assert!(j["objective"]["cost"].as_f64().unwrap() > 0.0);
     // One operating point (or a plant): its block is also at the top level.
-    if j.get("points").is_none_or(|p| p.as_array().unwrap().len() == 1) {
+    if j.get("points")
+        .is_none_or(|p| p.as_array().unwrap().len() == 1)
+    {
         assert!(j["h2_norm"].as_f64().unwrap() > 0.0);
         if let Some(p) = j.get("points") {
             assert_eq!(j["rms"], p[0]["rms"]);

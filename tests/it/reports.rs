@@ -171,8 +171,15 @@ fn half_car_sweep_flags_every_non_converged_speed() {
         for (k, n) in names.iter().enumerate() {
             let printed: f64 = cells[1 + k].parse().unwrap();
             let exact: f64 = r[col(&h, &format!("optimal_{n}"))].parse().unwrap();
+            // One decimal from 1 on, 3 significant digits below (a spring of 2.7e-4 N/m
+            // printed as `0.0` fails here).
+            let tol = if exact.abs() >= 1.0 {
+                0.05 + 1e-12 * exact.abs()
+            } else {
+                5e-3 * exact.abs()
+            };
             assert!(
-                (printed - exact).abs() <= 0.05 + 5e-3 * exact.abs(),
+                (printed - exact).abs() <= tol,
                 "{n}: printed {printed} for {exact} in `{line}`"
             );
         }
