@@ -65,18 +65,48 @@ impl RoadSpec {
         }
     }
 
-    /// Checks that `Gr`, `Ω0` and `V` are finite and positive, `1 ≤ N ≤ MAX_PADE_ORDER` and the
-    /// model's parameters; errors are [`FilterError::InvalidRoad`] naming the field.
+    /// Slowest speed accepted, m/s (0.36 km/h): below it the road filter's pole `2π Ω0 V` and
+    /// the Padé delays' poles approach 0 and the loop is marginal by the stability rule.
+    pub const MIN_SPEED: f64 = 0.1;
+    /// Fastest speed accepted, m/s (720 km/h, beyond any road vehicle; the ISO 8608 road model
+    /// is meant for road speeds). A typo such as `1e5` used to be optimized silently.
+    pub const MAX_SPEED: f64 = 200.0;
+    /// Range of `Gr` accepted, m²/(cycle/m): 1e-12 (400 000 times smoother than class A) to 1
+    /// (150 times rougher than class H).
+    pub const GR_RANGE: (f64, f64) = (1e-12, 1.0);
+    /// Range of the spatial cutoff `Ω0` accepted, cycle/m (usual values 0.001-0.02).
+    pub const CUTOFF_RANGE: (f64, f64) = (1e-5, 1.0);
+
+    /// Checks that `Gr`, `Ω0` and `V` are finite and in their plausible ranges
+    /// ([`RoadSpec::GR_RANGE`], [`RoadSpec::CUTOFF_RANGE`], [`RoadSpec::MIN_SPEED`] to
+    /// [`RoadSpec::MAX_SPEED`]), `1 ≤ N ≤ MAX_PADE_ORDER` and the model's parameters; errors are
+    /// [`FilterError::InvalidRoad`] naming the field.
     pub fn validate(&self) -> Result<()> {
-        for (field, v) in [
-            ("gr", self.gr),
-            ("cutoff", self.cutoff),
-            ("speed", self.speed),
+        for (field, v, (lo, hi), unit) in [
+            ("gr", self.gr, Self::GR_RANGE, "m^2/(cycle/m)"),
+            ("cutoff", self.cutoff, Self::CUTOFF_RANGE, "cycle/m"),
+            (
+                "speed",
+                self.speed,
+                (Self::MIN_SPEED, Self::MAX_SPEED),
+                "m/s",
+            ),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(FilterError::InvalidRoad {
                     field,
-                    reason: format!("must be finite and > 0, got {v}"),
+                    reason: format!("must be finite and > 0, got {}", short(v)),
+                });
+            }
+            if !(lo..=hi).contains(&v) {
+                return Err(FilterError::InvalidRoad {
+                    field,
+                    reason: format!(
+                        "{} {unit} is outside the plausible range {} to {} {unit}",
+                        short(v),
+                        short(lo),
+                        short(hi)
+                    ),
                 });
             }
         }
@@ -125,6 +155,15 @@ impl RoadSpec {
         self.validate()?;
         self.model
             .excitation(&self.roughness()?, self.speed, tracks, self.pade_order)
+    }
+}
+
+/// An input number as the user would write it, without 300 digits for `1e300` or `1e-300`.
+fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 

@@ -120,7 +120,8 @@ pub struct StructureSection {
     /// Transform of every parameter (default: `square` for passive kinds, `free` otherwise).
     pub transform: Option<TransformKind>,
     /// Interval bounds `[lo, hi]` per parameter name (eq. 36); such parameters use the sine map.
-    #[serde(default)]
+    /// Exactly two numbers each (a third is an error, not ignored).
+    #[serde(default, deserialize_with = "bounds_field")]
     pub bounds: BTreeMap<String, [f64; 2]>,
     /// Names of parameters held fixed at their start values.
     #[serde(default)]
@@ -136,7 +137,9 @@ pub struct StructureSection {
 pub struct LinearParameter {
     /// Name.
     pub name: String,
-    /// `[row, col, coefficient]` entries of `F` (0-based; `F` is `n_controls x n_measurements`).
+    /// `[row, col, coefficient]` entries of `F` (0-based; `F` is `n_controls x n_measurements`);
+    /// exactly three numbers each.
+    #[serde(deserialize_with = "entries_field")]
     pub entries: Vec<(usize, usize, f64)>,
     /// Start value (physical).
     pub start: f64,
@@ -154,9 +157,18 @@ pub struct StartSection {
     /// Start gain for `active-sof` (rows of `F`); default: the nominal passive gain.
     pub gain: Option<Vec<Vec<f64>>>,
     /// If the start does not stabilize the loop, search for one that does (minimizing the
-    /// spectral abscissa) instead of failing.
+    /// spectral abscissa) instead of failing. Default (`None`): `optimizer.find_stabilizing_start`
+    /// when that key is given, else on ([`StartSection::FIND_STABILIZING_DEFAULT`]); the
+    /// optimizer reports on standard error when it searched. `false` refuses such a start.
     #[serde(default)]
-    pub find_stabilizing: bool,
+    pub find_stabilizing: Option<bool>,
+}
+
+impl StartSection {
+    /// The CLI's default for `start.find_stabilizing`: search a stabilizing start when the
+    /// given one does not stabilize the loop (a start that does is used as it is, so the
+    /// paper's runs are unchanged).
+    pub const FIND_STABILIZING_DEFAULT: bool = true;
 }
 
 /// `[[designs]]`: a named set of parameter values to evaluate.
@@ -177,7 +189,9 @@ pub struct DesignSection {
 #[serde(deny_unknown_fields)]
 pub struct SweepSection {
     /// Speeds `"start:stop:step"` (m/s), overridden by `--speeds`. Default `"5:40:1"`.
-    #[serde(default = "default_speeds")]
+    /// Validated when the file is read ([`parse_speeds_in`]), so an error names the file, the
+    /// line and `[sweep] speeds`.
+    #[serde(default = "default_speeds", deserialize_with = "speeds_field")]
     pub speeds: String,
     /// Speed whose optimum is the fixed design compared across speeds (default
     /// `RoadSpec::DEFAULT_SPEED`, 30).
@@ -187,6 +201,66 @@ pub struct SweepSection {
 
 fn default_speed() -> f64 {
     RoadSpec::DEFAULT_SPEED
+}
+
+/// `[sweep] speeds`, checked with [`parse_speeds_in`] as the file is read.
+fn speeds_field<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<String, D::Error> {
+    use serde::de::Error;
+    let s = String::deserialize(d)?;
+    parse_speeds_in(&s, "[sweep] speeds").map_err(|e| D::Error::custom(format!("{e:#}")))?;
+    Ok(s)
+}
+
+/// `entries = [[row, col, coefficient], ...]`: exactly three numbers each, `row` and `col`
+/// nonnegative integers (a tuple would ignore a fourth number).
+fn entries_field<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Vec<(usize, usize, f64)>, D::Error> {
+    use serde::de::Error;
+    let v = Vec::<Vec<f64>>::deserialize(d)?;
+    v.into_iter()
+        .enumerate()
+        .map(|(k, e)| match e[..] {
+            [r, c, coef]
+                if r >= 0.0
+                    && c >= 0.0
+                    && r.fract() == 0.0
+                    && c.fract() == 0.0
+                    && r < 1e9
+                    && c < 1e9 =>
+            {
+                Ok((r as usize, c as usize, coef))
+            }
+            [r, c, _] => Err(D::Error::custom(format!(
+                "entries[{k}] = [{}, {}, ..]: row and column must be integers >= 0",
+                short(r),
+                short(c)
+            ))),
+            _ => Err(D::Error::custom(format!(
+                "entries[{k}] has {} numbers: give exactly three, [row, col, coefficient]",
+                e.len()
+            ))),
+        })
+        .collect()
+}
+
+/// `[structure.bounds]`: exactly `[lo, hi]` per name (a fixed-size array would ignore a
+/// third number).
+fn bounds_field<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<BTreeMap<String, [f64; 2]>, D::Error> {
+    use serde::de::Error;
+    let m = BTreeMap::<String, Vec<f64>>::deserialize(d)?;
+    m.into_iter()
+        .map(|(k, v)| match v[..] {
+            [lo, hi] => Ok((k, [lo, hi])),
+            _ => Err(D::Error::custom(format!(
+                "`structure.bounds.{}` has {} numbers: give exactly two, [lo, hi]",
+                clip(&k),
+                v.len()
+            ))),
+        })
+        .collect()
 }
 
 fn default_speeds() -> String {
@@ -253,8 +327,14 @@ pub fn load(path: &Path) -> Result<Loaded> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read config file {}", path.display()))?;
     crate::output::register_input(path);
-    let config: Config = toml::from_str(&text)
-        .map_err(|e| anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
+    let mut config: Config = toml::from_str(&text).map_err(|e| {
+        anyhow!(
+            "{}: {}",
+            path.display(),
+            clip_message(e.to_string().trim_end())
+        )
+    })?;
+    check_find_stabilizing(&mut config, &text, &path.display().to_string())?;
     Ok(Loaded {
         config,
         source: path.display().to_string(),
@@ -264,13 +344,46 @@ pub fn load(path: &Path) -> Result<Loaded> {
 
 /// Parses a configuration from text (`source` names it in errors).
 pub fn parse(text: &str, source: &str) -> Result<Loaded> {
-    let config: Config =
-        toml::from_str(text).map_err(|e| anyhow!("{source}: {}", e.to_string().trim_end()))?;
+    let mut config: Config = toml::from_str(text)
+        .map_err(|e| anyhow!("{source}: {}", clip_message(e.to_string().trim_end())))?;
+    check_find_stabilizing(&mut config, text, source)?;
     Ok(Loaded {
         config,
         source: source.into(),
         dir: PathBuf::from("."),
     })
+}
+
+/// `start.find_stabilizing` and `optimizer.find_stabilizing_start` (the library's key) say the
+/// same thing: both given and different is an error; `optimizer.find_stabilizing_start` alone
+/// is kept in `start.find_stabilizing`.
+fn check_find_stabilizing(config: &mut Config, text: &str, source: &str) -> Result<()> {
+    let given = text
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|t| t.get("optimizer")?.get("find_stabilizing_start")?.as_bool());
+    match (config.start.find_stabilizing, given) {
+        (Some(a), Some(b)) if a != b => bail!(
+            "{source}: `start.find_stabilizing = {a}` contradicts \
+             `optimizer.find_stabilizing_start = {b}`: give one of them"
+        ),
+        (None, Some(b)) => {
+            config.start.find_stabilizing = Some(b);
+            Ok(())
+        }
+        _ => Ok(()),
+    }
+}
+
+impl Config {
+    /// Whether the driver searches a stabilizing start when the given one does not stabilize
+    /// the loop: `start.find_stabilizing` (or `optimizer.find_stabilizing_start`, copied into
+    /// it when the file is read), else [`StartSection::FIND_STABILIZING_DEFAULT`].
+    pub fn find_stabilizing(&self) -> bool {
+        self.start
+            .find_stabilizing
+            .unwrap_or(StartSection::FIND_STABILIZING_DEFAULT)
+    }
 }
 
 fn merge(base: &mut toml::Value, over: toml::Value) {
@@ -324,18 +437,30 @@ impl Loaded {
                 } else {
                     VehicleDescription::from_toml_str(&text)
                 }
-                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+                .map_err(|e| anyhow!("{}: {}", path.display(), clip_message(&e.to_string())))?;
                 toml::Value::try_from(&d).context("serializing vehicle")?
             }
             (None, None) => toml::Value::Table(toml::Table::new()),
         };
         merge(&mut base, toml::Value::Table(table));
         let d: VehicleDescription = base.try_into().map_err(|e: toml::de::Error| {
-            anyhow!("{src}: in [vehicle]: {}", e.to_string().trim_end())
+            let m = clip_message(e.to_string().trim_end());
+            if m.contains("missing field `name`") {
+                // `[vehicle.body]` etc. without `preset` or `file` is an inline description.
+                anyhow!(
+                    "{src}: in [vehicle]: {m} (a [vehicle] without `preset` or `file` is a full \
+                     description; to change a preset, add e.g. `preset = \"full-car-8dof\"`)"
+                )
+            } else {
+                anyhow!("{src}: in [vehicle]: {m}")
+            }
         })?;
         d.validate().map_err(|e| match e {
             vehicle_models::VehicleError::InvalidField { field, reason } => {
-                anyhow!("{src}: invalid `vehicle.{field}`: {reason}")
+                anyhow!(
+                    "{src}: invalid `vehicle.{field}`: {}",
+                    clip_message(&reason)
+                )
             }
             e => anyhow::Error::new(e).context(format!("{src}: [vehicle]")),
         })?;
@@ -346,28 +471,129 @@ impl Loaded {
 /// Largest number of speeds [`parse_speeds`] accepts.
 pub const MAX_SPEEDS: usize = 100_000;
 
-/// Parses `"start:stop:step"` (inclusive of `stop` up to rounding) or a comma list.
+/// A number as the user would write it (`30`, `12.5`, `1e-300`), never 300 digits.
+pub fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A computed number for a message: 4 significant digits, plain for `1e-3 <= |v| < 1e6`
+/// (`-2192.61` → `-2193`, `0.2287`), else scientific (`-2.287e-9`); never binary noise such as
+/// `-2192.6099999999997`.
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let a = v.abs();
+    if (1e-3..1e6).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// Longest piece of the user's input echoed in a message (`clip`).
+pub const MAX_ECHO: usize = 60;
+
+/// `text` cut to [`MAX_ECHO`] characters, with how much was left out.
+pub fn clip(text: &str) -> String {
+    let n = text.chars().count();
+    // Already clipped (a message clipped twice keeps its first count).
+    let clipped = text.ends_with(" characters)") && text.contains("… (");
+    if n <= MAX_ECHO || clipped {
+        text.to_string()
+    } else {
+        let head: String = text.chars().take(MAX_ECHO).collect();
+        format!("{head}… ({n} characters)")
+    }
+}
+
+/// `msg` with every span between backticks cut to [`MAX_ECHO`] characters (the quoted input
+/// of an error message), the rest unchanged.
+pub fn clip_quoted(msg: &str) -> String {
+    msg.split('`')
+        .enumerate()
+        .map(|(i, p)| if i % 2 == 1 { clip(p) } else { p.to_string() })
+        .collect::<Vec<_>>()
+        .join("`")
+}
+
+/// A parser's message with every echoed piece of input cut to [`MAX_ECHO`] characters: the
+/// spans between backticks and every line (TOML errors quote the offending line, underline it
+/// and name the key: a 1 MB key made a 3 MB message).
+pub fn clip_message(msg: &str) -> String {
+    msg.lines()
+        .map(|line| {
+            let line = clip_quoted(line);
+            if line.chars().count() > 4 * MAX_ECHO {
+                clip(&line)
+            } else {
+                line
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Parses `"start:stop:step"` (inclusive of `stop` up to rounding) or a comma list, as given
+/// on the command line (messages name `--speeds`); see [`parse_speeds_in`].
 pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
+    parse_speeds_in(s, "--speeds")
+}
+
+/// Parses `"start:stop:step"` (inclusive of `stop` up to rounding) or a comma list; `origin`
+/// names where the text came from in errors (`--speeds`, or `[sweep] speeds` in FILE).
+///
+/// Every speed must lie in `RoadSpec::MIN_SPEED..=RoadSpec::MAX_SPEED` (0.1-200 m/s); a list
+/// must not repeat a speed (each speed is one row of the tables and one point of the plots);
+/// at most [`MAX_SPEEDS`].
+pub fn parse_speeds_in(s: &str, origin: &str) -> Result<Vec<f64>> {
     let bad = |why: &str| {
-        anyhow!("--speeds `{s}`: {why} (use start:stop:step, e.g. 5:40:1, or a list 10,20,30)")
+        anyhow!(
+            "{origin} `{}`: {why} (use start:stop:step, e.g. 5:40:1, or a list 10,20,30)",
+            clip(s)
+        )
+    };
+    let number = |p: &str| {
+        p.trim()
+            .parse::<f64>()
+            .map_err(|_| bad(&format!("`{}` is not a number", clip(p.trim()))))
     };
     if s.trim().is_empty() {
         return Err(bad("empty sweep"));
     }
+    let (lo, hi) = (RoadSpec::MIN_SPEED, RoadSpec::MAX_SPEED);
     let speeds: Vec<f64> = if s.contains(':') {
-        let parts: Vec<f64> = s
-            .split(':')
-            .map(|p| p.trim().parse::<f64>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| bad("not a number"))?;
+        let parts: Vec<f64> = s.split(':').map(number).collect::<Result<_>>()?;
         let [a, b, h] = parts[..] else {
             return Err(bad("need three numbers"));
         };
         if !(h.is_finite() && h > 0.0) {
-            return Err(bad("step must be > 0"));
+            return Err(bad(&format!(
+                "step must be finite and > 0, got {}",
+                short(h)
+            )));
         }
-        if !(a.is_finite() && b.is_finite() && b >= a) {
-            return Err(bad("need start <= stop"));
+        for (what, v) in [("start", a), ("stop", b)] {
+            if !v.is_finite() {
+                return Err(bad(&format!("{what} must be finite, got {v}")));
+            }
+        }
+        if b < a {
+            return Err(bad(&format!(
+                "need start <= stop, got start {} > stop {}",
+                short(a),
+                short(b)
+            )));
         }
         // Count in floating point first: `(b - a) / h` may be huge or infinite.
         let count = ((b - a) / h + 1e-9).floor() + 1.0;
@@ -377,10 +603,7 @@ pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
         let n = count as usize;
         (0..n).map(|i| a + i as f64 * h).collect()
     } else {
-        s.split(',')
-            .map(|p| p.trim().parse::<f64>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| bad("not a number"))?
+        s.split(',').map(number).collect::<Result<_>>()?
     };
     if speeds.is_empty() {
         return Err(bad("empty sweep"));
@@ -389,7 +612,25 @@ pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
         return Err(bad("more than 100000 speeds"));
     }
     if let Some(v) = speeds.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-        return Err(bad(&format!("speed {v} must be > 0")));
+        return Err(bad(&format!("speed {} must be > 0", short(*v))));
+    }
+    if let Some(v) = speeds.iter().find(|v| !(lo..=hi).contains(*v)) {
+        return Err(bad(&format!(
+            "speed {} m/s is outside the plausible range {lo} to {hi} m/s",
+            short(*v)
+        )));
+    }
+    // Repeated speeds (sorted, so 100 000 speeds stay fast; a step below the rounding of
+    // the start also repeats them).
+    let mut order: Vec<usize> = (0..speeds.len()).collect();
+    order.sort_by(|&i, &j| speeds[i].total_cmp(&speeds[j]).then(i.cmp(&j)));
+    if let Some(w) = order.windows(2).find(|w| speeds[w[0]] == speeds[w[1]]) {
+        return Err(bad(&format!(
+            "speed {} appears twice (entries {} and {}): each speed is one row of the results",
+            short(speeds[w[0]]),
+            w[0] + 1,
+            w[1] + 1
+        )));
     }
     Ok(speeds)
 }

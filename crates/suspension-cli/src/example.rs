@@ -79,7 +79,7 @@ kind = "passive"           # "passive" (left = right per axle), "passive-per-whe
 # kf = [5000.0, 60000.0]
 
 [start]
-find_stabilizing = {fs}   # search a stabilizing start if the given one is not
+find_stabilizing = {fs}    # search a stabilizing start if the given one is not (false: refuse it)
 # [start.values]           # start values by parameter name (default: the vehicle's nominal values)
 # kf = 20000.0
 
@@ -116,7 +116,9 @@ seed = {seed}
         pr = w.pitch_rate,
         df = w.deflection,
         tf = w.tyre_force,
-        fs = start.find_stabilizing,
+        fs = start
+            .find_stabilizing
+            .unwrap_or(StartSection::FIND_STABILIZING_DEFAULT),
         gtol = opt.gradient_tolerance,
         max_it = opt.max_iterations,
         max_ev = opt.max_evaluations,

@@ -145,14 +145,27 @@ pub fn physical_loop(plant: &VehiclePlant, f: &DMatrix<f64>, idx: &[usize]) -> R
     Ok(StateSpace::new(a, b, c, d)?)
 }
 
+/// Frequencies `--wmin`/`--wmax` accept, Hz: far beyond the 0.1-400 Hz of vehicle dynamics
+/// and the ISO 2631 weightings; `--wmax 1e300` used to be accepted silently.
+pub const FREQUENCY_RANGE: (f64, f64) = (1e-4, 1e5);
+
 /// Runs `suspension freqresp`.
 pub fn run(args: &Args) -> Result<()> {
     if !(args.fmin.is_finite() && args.fmin > 0.0 && args.fmax.is_finite() && args.fmax > args.fmin)
     {
         bail!(
             "--wmin/--wmax: need 0 < wmin < wmax (Hz), got {} and {}",
-            args.fmin,
-            args.fmax
+            crate::config::short(args.fmin),
+            crate::config::short(args.fmax)
+        );
+    }
+    let (lo, hi) = FREQUENCY_RANGE;
+    if args.fmin < lo || args.fmax > hi {
+        bail!(
+            "--wmin/--wmax: the frequencies must lie in {lo:e}..{hi:e} Hz (vehicle dynamics and \
+             ISO 2631 weighting live in 0.1-400 Hz), got {} and {} Hz",
+            crate::config::short(args.fmin),
+            crate::config::short(args.fmax)
         );
     }
     if !(2..=100_000).contains(&args.points) {

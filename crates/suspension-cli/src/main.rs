@@ -81,9 +81,12 @@ enum Command {
         #[arg(long)]
         paper_stop: bool,
         /// If the start does not stabilize the loop, search one that does (minimizing the
-        /// spectral abscissa) instead of failing.
-        #[arg(long)]
+        /// spectral abscissa; the default, reported on stderr and in the JSON).
+        #[arg(long, overrides_with = "no_find_stabilizing")]
         find_stabilizing: bool,
+        /// Refuse a start that does not stabilize the loop instead of searching one.
+        #[arg(long, overrides_with = "find_stabilizing")]
+        no_find_stabilizing: bool,
         /// Write the result as JSON (`-` for standard output).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
@@ -121,7 +124,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<output::StdoutClosed>().is_some() => ExitCode::from(141),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // Every piece of input quoted in backticks is cut to 60 characters (a 1 MB key or
+            // preset name would otherwise be echoed whole).
+            eprintln!("error: {}", config::clip_quoted(&format!("{e:#}")));
             ExitCode::from(2)
         }
     }
@@ -214,7 +219,8 @@ fn run(cli: Cli) -> Result<()> {
             structure,
             evaluate,
             paper_stop,
-            find_stabilizing,
+            find_stabilizing: _,
+            no_find_stabilizing,
             json,
         } => {
             let mut settings = if paper_stop {
@@ -222,7 +228,7 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 structured_h2::Settings::default()
             };
-            settings.find_stabilizing_start = find_stabilizing;
+            settings.find_stabilizing_start = !no_find_stabilizing;
             let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings)?;
             if !is_stdout(&json) {
                 output::print(&table)?;

@@ -85,6 +85,15 @@ fn mat(file: &str, what: &str, rows: &[Vec<f64>], nr: usize, nc: usize) -> Resul
         return Ok(DMatrix::zeros(nr, nc));
     }
     let m = matrix_from_rows(what, rows).with_context(|| file.to_string())?;
+    if let Some(k) = m.iter().position(|v| v.abs() > MAX_PLANT_ENTRY) {
+        let (i, j) = (k % m.nrows(), k / m.nrows());
+        bail!(
+            "{file}: `{what}` entry ({i}, {j}) = {} is above {MAX_PLANT_ENTRY:e} in magnitude: \
+             rescale the plant's states, inputs or outputs (the H2 cost and its gradient would \
+             overflow)",
+            crate::config::short(m[(i, j)])
+        );
+    }
     if m.shape() != (nr, nc) {
         bail!(
             "{file}: `{what}` is {}x{}, expected {nr}x{nc}",
@@ -111,7 +120,8 @@ fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
 /// matrix.
 pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
     let file = source.to_string();
-    let pf: PlantFile = serde_json::from_str(text).with_context(|| file.to_string())?;
+    let pf: PlantFile = serde_json::from_str(text)
+        .map_err(|e| anyhow!("{file}: {}", crate::config::clip_message(&e.to_string())))?;
     let n = pf.a.len();
     let nw = pf.b1.first().map_or(0, Vec::len);
     let nu = pf.b2.first().map_or(0, Vec::len);
@@ -146,6 +156,11 @@ pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPla
         .with_context(|| file.to_string())?;
     Ok((plant, pf))
 }
+
+/// Largest magnitude of a plant JSON entry (and of `start_gain`, `offset`). `B1 = 1e100`
+/// overflowed the gradient and `A = 1e200` left nothing but marginal loops; a plant this far
+/// from unit scale should be rescaled.
+pub const MAX_PLANT_ENTRY: f64 = 1e30;
 
 /// Largest plant accepted from JSON (dense O(n³) factorizations per evaluation).
 pub const MAX_PLANT_STATES: usize = 2000;
@@ -202,7 +217,8 @@ pub fn parse_structure(
 ) -> Result<(LinearStructure, Vec<f64>)> {
     let (nu, ny) = (plant.n_controls(), plant.n_measurements());
     let file = source.to_string();
-    let sf: StructureFile = serde_json::from_str(text).with_context(|| file.to_string())?;
+    let sf: StructureFile = serde_json::from_str(text)
+        .map_err(|e| anyhow!("{file}: {}", crate::config::clip_message(&e.to_string())))?;
     if sf.parameters.is_empty() {
         bail!("{file}: `parameters` is empty: the structure needs at least one parameter");
     }
@@ -270,7 +286,7 @@ pub fn run(
     let dc = &plant.d11 + &plant.d12 * &f0 * &plant.d21;
     if dc.iter().any(|&v| v != 0.0) {
         bail!(
-            "the closed loop has a direct feedthrough D11 + D12 F D21 != 0 from w to z: its H2 norm is infinite \
+            "{plant_file}: the closed loop has a direct feedthrough D11 + D12 F D21 != 0 from w to z: its H2 norm is infinite \
              (make the plant strictly proper from w to z, e.g. D11 = 0 and D12 F D21 = 0)"
         );
     }
@@ -279,13 +295,53 @@ pub fn run(
         None
     } else {
         match structured_h2::optimize(&mut ev, &theta0, settings) {
-            Err(structured_h2::H2Error::NotStabilizing { abscissa }) => bail!(
-                "{plant_file}: the start does not stabilize the closed loop (spectral abscissa \
-                 {abscissa:.3e} is not safely below 0); change the start or pass \
-                 --find-stabilizing"
+            Err(structured_h2::H2Error::NotStabilizing { abscissa }) => {
+                let why = match ev.stability(&theta0) {
+                    Ok(st) => crate::problem::not_stabilizing_message(&st, plant.n_states()),
+                    Err(_) => format!(
+                        "the start does not stabilize the closed loop (spectral abscissa {})",
+                        crate::config::num(abscissa)
+                    ),
+                };
+                bail!(
+                    "{plant_file}: {why}; change the start, or drop --no-find-stabilizing to \
+                     search a stabilizing start"
+                )
+            }
+            Err(structured_h2::H2Error::InfiniteStartCost) => bail!(
+                "{plant_file}: the cost is infinite at the start although the closed loop is \
+                 stable: the H2 norm overflows f64 (rescale B1, C1 or D12)"
             ),
-            other => Some(other?),
+            Err(e @ structured_h2::H2Error::NoStabilizingStart { .. }) => {
+                let why = match ev.stability(&theta0) {
+                    Ok(st) => crate::problem::not_stabilizing_message(&st, plant.n_states()),
+                    Err(_) => "the start does not stabilize the closed loop".into(),
+                };
+                return Err(anyhow::Error::new(e).context(format!(
+                    "{plant_file}: {why}; searching a stabilizing start failed (change the start)"
+                )));
+            }
+            other => Some(other.with_context(|| plant_file.clone())?),
         }
+    };
+    // What the start search did, on standard error and in the JSON below.
+    let start_abscissa = match outcome.as_ref().and_then(|o| o.start_search.as_ref()) {
+        Some(found) => {
+            let before = ev.stability(&theta0).map(|st| st.abscissa).ok();
+            eprintln!(
+                "note: {plant_file}: the start{} does not stabilize the closed loop; searched a \
+                 stabilizing start in {} evaluations (spectral abscissa {} 1/s) and optimized \
+                 from it (--no-find-stabilizing refuses such a start instead)",
+                before.map_or(String::new(), |a| format!(
+                    " (spectral abscissa {} 1/s)",
+                    crate::config::num(a)
+                )),
+                found.evaluations,
+                crate::config::num(found.abscissa)
+            );
+            before
+        }
+        None => None,
     };
     let theta = outcome.as_ref().map_or(theta0.clone(), |o| o.theta.clone());
     let rep = ev.report(&theta)?;
@@ -367,6 +423,19 @@ pub fn run(
         doc["converged"] = json!(o.termination.is_converged());
         doc["restarts"] = json!(o.restarts);
         doc["start_searched"] = json!(o.start_search.is_some());
+        if let Some(found) = &o.start_search {
+            let start: Map<String, Value> = names
+                .iter()
+                .zip(s.physical_values(&found.theta))
+                .map(|(n, v)| (n.clone(), num(v)))
+                .collect();
+            doc["start_search"] = json!({
+                "start_abscissa": start_abscissa.map(num),
+                "evaluations": found.evaluations,
+                "abscissa": num(found.abscissa),
+                "start": start,
+            });
+        }
     }
     Ok((t, doc))
 }

@@ -17,6 +17,39 @@ use vehicle_models::{
 /// (`shaping_filters::delay::MAX_PADE_ORDER`).
 pub const MAX_PADE_ORDER: usize = shaping_filters::delay::MAX_PADE_ORDER;
 
+/// Largest weight of an operating point (`road.points[].weight`); only ratios matter.
+pub const MAX_POINT_WEIGHT: f64 = 1e6;
+
+/// The message for a start the stability rule rejects: the abscissa, the margin it must stay
+/// below and what that usually means. `n` states, `stability` at the start.
+pub fn not_stabilizing_message(stability: &structured_h2::Stability, n: usize) -> String {
+    use crate::config::num;
+    let (a, m) = (stability.abscissa, stability.margin);
+    let what = if a > m {
+        "it is unstable (a mode grows)".to_string()
+    } else if a >= 0.0 {
+        "it is marginal (abscissa within rounding of 0: an undamped or rigid-body mode, e.g. a \
+         zero spring or damper)"
+            .to_string()
+    } else {
+        format!(
+            "it is stable only by {} 1/s, less than the stability rule's margin {} 1/s \
+             (1e3·n·ε·‖Ac‖_F with n = {n}, ‖Ac‖_F = {}), so its cost cannot be computed reliably; \
+             this usually means badly scaled input (a value orders of magnitude outside the \
+             others')",
+            num(-a),
+            num(m),
+            num(m / (structured_h2::stability::NUMERICAL_MARGIN * n as f64 * f64::EPSILON))
+        )
+    };
+    format!(
+        "the start does not stabilize the closed loop: spectral abscissa {} 1/s, a stable loop \
+         needs < -{} 1/s; {what}",
+        num(a),
+        num(m)
+    )
+}
+
 /// The gain structure of a problem.
 #[derive(Debug, Clone)]
 pub enum Structure {
@@ -127,6 +160,15 @@ impl Problem {
                 );
             }
         }
+        for w in vehicle.warnings() {
+            eprintln!("warning: {src}: vehicle: {w}");
+        }
+        cfg.cost.weights.validate().map_err(|e| match e {
+            vehicle_models::VehicleError::InvalidField { field, reason } => {
+                anyhow!("{src}: invalid `cost.{field}`: {reason}")
+            }
+            e => anyhow::Error::new(e).context(src.clone()),
+        })?;
         let road = &cfg.road;
         let base = road.spec().with_context(|| src.clone())?;
         let spec = PlantSpec {
@@ -148,8 +190,21 @@ impl Problem {
                         p.weight
                     );
                 }
+                if p.weight > MAX_POINT_WEIGHT {
+                    bail!(
+                        "{src}: `road.points[{i}].weight` = {} is above {MAX_POINT_WEIGHT:e}: only \
+                         the ratios of the weights matter (scale them all down)",
+                        crate::config::short(p.weight)
+                    );
+                }
                 pts.push((at.speed, at.gr, p.weight));
             }
+        }
+        if pts.iter().all(|p| p.2 == 0.0) {
+            bail!(
+                "{src}: every `road.points[].weight` is 0: the objective is identically zero; \
+                 give at least one point a positive weight"
+            );
         }
         let mut points = Vec::with_capacity(pts.len());
         for (i, &(speed, gr, weight)) in pts.iter().enumerate() {
@@ -167,13 +222,26 @@ impl Problem {
                 plant,
             });
         }
+        // All weights zero (or only weights on outputs this vehicle lacks): J = 0 everywhere,
+        // and an "optimum" would be the start.
+        let p0 = &points[0].plant.plant;
+        if p0.n_costs() == 0
+            || (p0.c1.iter().all(|&v| v == 0.0) && p0.d12.iter().all(|&v| v == 0.0))
+        {
+            bail!(
+                "{src}: every cost weight in `[cost.weights]` that applies to vehicle `{}` is 0: \
+                 the cost is identically zero and there is nothing to optimize or compare; give \
+                 at least one output a positive weight",
+                vehicle.name
+            );
+        }
         let (structure, names, units, theta0, scales) =
             build_structure(loaded, &vehicle, &points[0].plant).with_context(|| src.clone())?;
         let mut settings = settings(loaded).with_context(|| src.clone())?;
         if let Some(sc) = scales {
             settings.scaling = structured_h2::Scaling::Custom(sc);
         }
-        settings.find_stabilizing_start = cfg.start.find_stabilizing;
+        settings.find_stabilizing_start = cfg.find_stabilizing();
         Ok(Problem {
             source: src,
             vehicle,
@@ -185,6 +253,23 @@ impl Problem {
             theta0,
             settings,
         })
+    }
+
+    /// The stability of the closed loop at `theta` by the one rule (the least stable point),
+    /// `None` if it cannot be computed.
+    pub fn start_stability(&self, theta: &[f64]) -> Option<structured_h2::Stability> {
+        let s = self.structure.as_dyn();
+        let mut worst: Option<structured_h2::Stability> = None;
+        for p in self.points.iter().filter(|p| p.weight > 0.0) {
+            let st = Evaluator::new(&p.plant.plant, s)
+                .ok()?
+                .stability(theta)
+                .ok()?;
+            if worst.is_none_or(|w| st.excess() > w.excess()) {
+                worst = Some(st);
+            }
+        }
+        worst
     }
 
     /// The plant of this problem's vehicle at another speed/roughness.
@@ -215,6 +300,7 @@ impl Problem {
             if !v.is_finite() {
                 bail!("parameter `{k}` = {v} is not finite");
             }
+            check_plausible(&format!("values.{k}"), *v, &self.units[i])?;
             phys[i] = *v;
         }
         Ok(s.theta_from_values(&phys)?)
@@ -279,21 +365,90 @@ impl Problem {
             structured_h2::optimize_with_observer(&mut mm, theta0, &self.settings, observer)
         };
         let outcome = match run {
-            Err(H2Error::NotStabilizing { abscissa }) => bail!(
-                "{}: the start point does not stabilize the closed loop (spectral abscissa \
-                 {abscissa:.3e} is not safely below 0); change [start] or set \
-                 `start.find_stabilizing = true`",
+            Err(H2Error::NotStabilizing { abscissa }) => {
+                let why = match self.start_stability(theta0) {
+                    Some(st) => not_stabilizing_message(&st, models[0].0.n_states()),
+                    None => format!(
+                        "the start does not stabilize the closed loop (spectral abscissa {})",
+                        crate::config::num(abscissa)
+                    ),
+                };
+                bail!(
+                    "{}: {why}; change [start], or let the optimizer search a stabilizing start \
+                     (remove `start.find_stabilizing = false`)",
+                    self.source
+                )
+            }
+            Err(H2Error::InfiniteStartCost) => bail!(
+                "{}: the cost is infinite at the start although the closed loop is stable: the \
+                 H2 norm overflows (check the scale of `[cost.weights]`, the road and the \
+                 vehicle's fields)",
                 self.source
             ),
             Err(e @ H2Error::NoStabilizingStart { .. }) => {
-                return Err(anyhow::Error::new(e).context("searching a stabilizing start"))
+                let why = match self.start_stability(theta0) {
+                    Some(st) => not_stabilizing_message(&st, models[0].0.n_states()),
+                    None => "the start does not stabilize the closed loop".into(),
+                };
+                return Err(anyhow::Error::new(e).context(format!(
+                    "{}: {why}; searching a stabilizing start failed (change [start])",
+                    self.source
+                )));
             }
-            other => other?,
+            other => other.with_context(|| self.source.clone())?,
         };
+        if let Some(found) = &outcome.start_search {
+            let s = self.structure.as_dyn();
+            let show = |theta: &[f64]| -> String {
+                self.names
+                    .iter()
+                    .zip(s.physical_values(theta))
+                    .take(8)
+                    .map(|(n, v)| format!("{n} = {}", crate::config::num(v)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let before = self.start_stability(theta0).map_or(String::new(), |st| {
+                format!(
+                    " (spectral abscissa {} 1/s)",
+                    crate::config::num(st.abscissa)
+                )
+            });
+            eprintln!(
+                "note: {}: `{name}`: the start{before} does not stabilize the closed loop; searched a \
+                 stabilizing start in {} evaluations (abscissa {} 1/s) and optimized from it: {}{} \
+                 (`start.find_stabilizing = false` refuses such a start instead)",
+                self.source,
+                found.evaluations,
+                crate::config::num(found.abscissa),
+                show(&found.theta),
+                if self.names.len() > 8 { ", …" } else { "" }
+            );
+        }
         let mut d = self.evaluate(name, &outcome.theta)?;
         d.outcome = Some(outcome);
         Ok(d)
     }
+}
+
+/// A spring (N/m) or damper (N s/m) value within the plausible ranges of a vehicle's own
+/// fields (`vehicle_models::limits`): `kf = 1e15` would otherwise surface as a closed loop too
+/// badly scaled for the stability rule, far from its cause.
+fn check_plausible(field: &str, v: f64, unit: &str) -> Result<()> {
+    let max = match unit {
+        "N/m" => vehicle_models::limits::MAX_STIFFNESS,
+        "N s/m" => vehicle_models::limits::MAX_DAMPING,
+        _ => return Ok(()),
+    };
+    if v.abs() > max {
+        bail!(
+            "`{field}` = {} {unit} is above the plausible range (at most {} {unit}, as for the \
+             vehicle's own springs and dampers; a typo?)",
+            crate::config::short(v),
+            crate::config::short(max)
+        );
+    }
+    Ok(())
 }
 
 fn plant_at(
@@ -370,6 +525,7 @@ fn build_structure(
                 if !v.is_finite() {
                     bail!("`start.values.{k}` = {v} is not finite");
                 }
+                check_plausible(&format!("start.values.{k}"), *v, &units[i])?;
                 values[i] = *v;
             }
             let mut s = LinearStructure::new(base.shape().0, base.shape().1)

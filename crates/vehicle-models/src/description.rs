@@ -100,19 +100,114 @@ pub struct Seat {
     pub y: f64,
 }
 
-fn finite(field: String, v: f64) -> Result<()> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(invalid(field, format!("must be finite, got {v}")))
+/// Plausible ranges of the physical fields of a [`VehicleDescription`], checked by
+/// [`VehicleDescription::validate`]. They are wide (one to three orders of magnitude beyond any
+/// road vehicle, from a bicycle wheel to a 1000 t mining truck) and exist so that a typo such as
+/// `mass = 1e300` or `spring = 1e9` is reported at its field instead of surfacing as a
+/// marginally stable or overflowing closed loop far away: with `m = 40 kg` and `k = 1e9 N/m`
+/// the closed loop's norm (~2.5e7) already puts the stability rule's margin above the slow
+/// body modes.
+pub mod limits {
+    /// Smallest mass (body, unsprung, seat), kg.
+    pub const MIN_MASS: f64 = 0.1;
+    /// Largest mass (body, unsprung, seat), kg.
+    pub const MAX_MASS: f64 = 1e6;
+    /// Smallest roll or pitch inertia, kg m².
+    pub const MIN_INERTIA: f64 = 1e-3;
+    /// Largest roll or pitch inertia, kg m².
+    pub const MAX_INERTIA: f64 = 1e8;
+    /// Largest stiffness (tyre, suspension spring, seat), N/m.
+    pub const MAX_STIFFNESS: f64 = 1e8;
+    /// Largest damping coefficient (tyre, suspension damper, seat), N s/m.
+    pub const MAX_DAMPING: f64 = 1e7;
+    /// Largest distance of a corner or seat from the body's centre of mass along `x` or `y`, m.
+    pub const MAX_POSITION: f64 = 100.0;
+}
+
+/// A number for a message: 6 significant digits, no binary noise (`-2192.61`, `1.5e-9`).
+pub(crate) fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
     }
+    let a = v.abs();
+    if (1e-3..1e6).contains(&a) {
+        let s = format!("{:.*}", (5 - a.log10().floor() as i32).max(0) as usize, v);
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        let s = format!("{v:.5e}");
+        match s.split_once('e') {
+            Some((m, e)) if m.contains('.') => {
+                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => s,
+        }
+    }
+}
+
+fn in_range(field: String, v: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
+    if !v.is_finite() {
+        return Err(invalid(field, format!("must be finite, got {v}")));
+    }
+    if v > hi {
+        return Err(invalid(
+            field,
+            format!(
+                "{} {unit} is above the plausible range (at most {} {unit}; a typo?)",
+                num(v),
+                num(hi)
+            ),
+        ));
+    }
+    if v < lo {
+        return Err(invalid(
+            field,
+            format!(
+                "{} {unit} is below the plausible range (at least {} {unit})",
+                num(v),
+                num(lo)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn finite(field: String, v: f64) -> Result<()> {
+    if !v.is_finite() {
+        return Err(invalid(field, format!("must be finite, got {v}")));
+    }
+    in_range(field, v, -limits::MAX_POSITION, limits::MAX_POSITION, "m")
+}
+
+fn mass(field: String, v: f64) -> Result<()> {
+    positive(field.clone(), v)?;
+    in_range(field, v, limits::MIN_MASS, limits::MAX_MASS, "kg")
+}
+
+fn inertia(field: String, v: f64) -> Result<()> {
+    positive(field.clone(), v)?;
+    in_range(field, v, limits::MIN_INERTIA, limits::MAX_INERTIA, "kg m²")
+}
+
+fn stiffness(field: String, v: f64) -> Result<()> {
+    in_range(field, v, 0.0, limits::MAX_STIFFNESS, "N/m")
+}
+
+fn damping(field: String, v: f64) -> Result<()> {
+    in_range(field, v, 0.0, limits::MAX_DAMPING, "N s/m")
 }
 
 fn positive(field: String, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, format!("must be finite and > 0, got {v}")))
+        Err(invalid(
+            field,
+            format!("must be finite and > 0, got {}", num(v)),
+        ))
     }
 }
 
@@ -120,7 +215,10 @@ fn nonnegative(field: String, v: f64) -> Result<()> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(invalid(field, format!("must be finite and >= 0, got {v}")))
+        Err(invalid(
+            field,
+            format!("must be finite and >= 0, got {}", num(v)),
+        ))
     }
 }
 
@@ -221,14 +319,24 @@ impl VehicleDescription {
         } else if given == n {
             self.corners.iter().map(|c| c.axle.unwrap_or(0)).collect()
         } else {
+            // Name the corner that has `axle` (where the user wrote it) and one that lacks it.
             let i = self
+                .corners
+                .iter()
+                .position(|c| c.axle.is_some())
+                .unwrap_or(0);
+            let j = self
                 .corners
                 .iter()
                 .position(|c| c.axle.is_none())
                 .unwrap_or(0);
             return Err(invalid(
                 self.corner_field(i, "axle"),
-                "give `axle` for every corner or for none",
+                format!(
+                    "given here but not for corners[{j}] ({}) ({given} of {n} corners have one): \
+                     give `axle` for every corner or for none",
+                    self.corners[j].name
+                ),
             ));
         };
         let na = axles.iter().max().map_or(0, |m| m + 1);
@@ -275,12 +383,12 @@ impl VehicleDescription {
         if self.name.trim().is_empty() {
             return Err(invalid("name", "must not be empty"));
         }
-        positive("body.mass".into(), self.body.mass)?;
+        mass("body.mass".into(), self.body.mass)?;
         if let Some(i) = self.body.roll_inertia {
-            positive("body.roll_inertia".into(), i)?;
+            inertia("body.roll_inertia".into(), i)?;
         }
         if let Some(i) = self.body.pitch_inertia {
-            positive("body.pitch_inertia".into(), i)?;
+            inertia("body.pitch_inertia".into(), i)?;
         }
         if self.corners.is_empty() {
             return Err(invalid("corners", "at least one corner is required"));
@@ -297,19 +405,40 @@ impl VehicleDescription {
             }
             finite(self.corner_field(i, "x"), c.x)?;
             finite(self.corner_field(i, "y"), c.y)?;
-            positive(self.corner_field(i, "unsprung_mass"), c.unsprung_mass)?;
+            mass(self.corner_field(i, "unsprung_mass"), c.unsprung_mass)?;
             if !(c.tyre_stiffness.is_finite() && c.tyre_stiffness > 0.0) {
                 return Err(invalid(
                     self.corner_field(i, "tyre_stiffness"),
                     format!(
                         "every corner needs a tyre: must be finite and > 0, got {}",
-                        c.tyre_stiffness
+                        num(c.tyre_stiffness)
                     ),
                 ));
             }
+            stiffness(self.corner_field(i, "tyre_stiffness"), c.tyre_stiffness)?;
             nonnegative(self.corner_field(i, "tyre_damping"), c.tyre_damping)?;
+            damping(self.corner_field(i, "tyre_damping"), c.tyre_damping)?;
             nonnegative(self.corner_field(i, "spring"), c.spring)?;
+            stiffness(self.corner_field(i, "spring"), c.spring)?;
             nonnegative(self.corner_field(i, "damper"), c.damper)?;
+            damping(self.corner_field(i, "damper"), c.damper)?;
+            let same = |d: &Corner| {
+                (d.x - c.x).abs() <= 1e-9 * (1.0 + c.x.abs())
+                    && (d.y - c.y).abs() <= 1e-9 * (1.0 + c.y.abs())
+            };
+            if let Some(j) = self.corners[..i].iter().position(same) {
+                // Two wheels on one spot would share one road point and one deflection.
+                return Err(invalid(
+                    self.corner_field(i, "x"),
+                    format!(
+                        "corner at (x, y) = ({}, {}) m, the same position as corners[{j}] ({}): \
+                         every corner needs its own position",
+                        num(c.x),
+                        num(c.y),
+                        self.corners[j].name
+                    ),
+                ));
+            }
         }
         for (i, s) in self.seats.iter().enumerate() {
             let f = |name: &str| format!("seats[{i}] ({}).{name}", s.name);
@@ -323,9 +452,11 @@ impl VehicleDescription {
                     format!("duplicate seat name `{}` (also seats[{j}])", s.name),
                 ));
             }
-            positive(f("mass"), s.mass)?;
+            mass(f("mass"), s.mass)?;
             positive(f("stiffness"), s.stiffness)?;
+            stiffness(f("stiffness"), s.stiffness)?;
             nonnegative(f("damping"), s.damping)?;
+            damping(f("damping"), s.damping)?;
             finite(f("x"), s.x)?;
             finite(f("y"), s.y)?;
         }
@@ -363,6 +494,35 @@ impl VehicleDescription {
         }
         self.corner_axles()?;
         Ok(())
+    }
+
+    /// Legal but almost surely mistaken inputs, as messages naming the field (the CLI prints
+    /// them on standard error): a seat heavier than the body it sits on, a corner's unsprung mass
+    /// heavier than the body.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (i, s) in self.seats.iter().enumerate() {
+            if s.mass > self.body.mass {
+                out.push(format!(
+                    "`seats[{i}] ({}).mass` = {} kg is heavier than the body (`body.mass` = {} kg): \
+                     a seat's mass is the seat plus its occupant, normally 50-150 kg",
+                    s.name,
+                    num(s.mass),
+                    num(self.body.mass)
+                ));
+            }
+        }
+        for (i, c) in self.corners.iter().enumerate() {
+            if c.unsprung_mass > self.body.mass {
+                out.push(format!(
+                    "`{}` = {} kg is heavier than the body (`body.mass` = {} kg)",
+                    self.corner_field(i, "unsprung_mass"),
+                    num(c.unsprung_mass),
+                    num(self.body.mass)
+                ));
+            }
+        }
+        out
     }
 
     /// Builds the second-order model (eq. 1). Generalized coordinates
@@ -566,28 +726,66 @@ impl VehicleDescription {
                 }
             }
         };
-        let mut axle_load = vec![0.0; na];
-        let mut add = |w: f64, xw: f64| {
-            for (l, s) in axle_load.iter_mut().zip(shares(xw)) {
-                *l += w * s;
-            }
+        // Per corner: the unsprung weight, the body's share and each seat's share.
+        let per_corner = |w: f64, xw: f64| -> Vec<f64> {
+            let sh = shares(xw);
+            axles.iter().map(|&a| w * sh[a] / ncor[a] as f64).collect()
         };
-        add(self.body.mass * GRAVITY, 0.0);
-        for s in &self.seats {
-            add(s.mass * GRAVITY, if na > 1 { s.x } else { 0.0 });
-        }
-        let loads: Vec<f64> = axles
+        let body = per_corner(self.body.mass * GRAVITY, 0.0);
+        let seats: Vec<Vec<f64>> = self
+            .seats
             .iter()
-            .enumerate()
-            .map(|(i, &a)| axle_load[a] / ncor[a] as f64 + self.corners[i].unsprung_mass * GRAVITY)
+            .map(|s| per_corner(s.mass * GRAVITY, if na > 1 { s.x } else { 0.0 }))
             .collect();
+        let loads: Vec<f64> = (0..axles.len())
+            .map(|i| {
+                self.corners[i].unsprung_mass * GRAVITY
+                    + body[i]
+                    + seats.iter().map(|s| s[i]).sum::<f64>()
+            })
+            .collect();
+        let (front, rear) = (ax[0], ax[na - 1]);
         for (i, &l) in loads.iter().enumerate() {
-            if !(l.is_finite() && l > 0.0) {
-                return Err(invalid(
-                    self.corner_field(i, "x"),
-                    format!("static wheel load {l} N is not positive: the sprung weight lies outside the axles"),
-                ));
+            if l.is_finite() && l > 0.0 {
+                continue;
             }
+            let corner = &self.corners[i].name;
+            // Blame what lifts the wheel: the seat pulling hardest on it, else the body.
+            let worst = seats
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1[i].total_cmp(&b.1[i]))
+                .filter(|(_, s)| {
+                    s[i] < 0.0 && body[i] + self.corners[i].unsprung_mass * GRAVITY > 0.0
+                });
+            return Err(match worst {
+                Some((k, _)) => {
+                    let s = &self.seats[k];
+                    invalid(
+                        format!("seats[{k}] ({}).x", s.name),
+                        format!(
+                            "the seat at x = {} m lies outside the axles (x from {} to {} m) and its \
+                             {} kg lift corner {corner} off the ground: static wheel load {} N",
+                            num(s.x),
+                            num(rear),
+                            num(front),
+                            num(s.mass),
+                            num(l)
+                        ),
+                    )
+                }
+                None => invalid(
+                    self.corner_field(i, "x"),
+                    format!(
+                        "static wheel load {} N is not positive: the body's centre of mass (x = 0) \
+                         lies outside the axles (x from {} to {} m); corner x is measured from the \
+                         centre of mass",
+                        num(l),
+                        num(rear),
+                        num(front)
+                    ),
+                ),
+            });
         }
         Ok(loads)
     }

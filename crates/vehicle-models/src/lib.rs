@@ -96,7 +96,7 @@ pub mod presets;
 pub mod report;
 pub mod structure;
 
-pub use description::{Body, Corner, Seat, VehicleDescription};
+pub use description::{limits, Body, Corner, Seat, VehicleDescription};
 pub use error::{Result, VehicleError};
 pub use model::{
     ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,

@@ -68,7 +68,13 @@ impl CostWeights {
             tyre_force: 8.3e-3,
         }
     }
-    /// Checks every weight is finite and ≥ 0.
+    /// Largest weight accepted by [`CostWeights::validate`]: 1e4 times the paper's largest
+    /// (120). A weight enters `J` squared, so 1e300 overflows the cost (it used to surface as
+    /// an "infinite cost at a stable start"); only the ratios of the weights matter for the
+    /// optimum.
+    pub const MAX: f64 = 1e6;
+
+    /// Checks every weight is finite, ≥ 0 and at most [`CostWeights::MAX`].
     pub fn validate(&self) -> Result<()> {
         for (f, v) in [
             ("weights.seat_acceleration", self.seat_acceleration),
@@ -80,6 +86,16 @@ impl CostWeights {
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(invalid(f, format!("must be finite and >= 0, got {v}")));
+            }
+            if v > Self::MAX {
+                return Err(invalid(
+                    f,
+                    format!(
+                        "{v:e} is above the largest accepted weight {:e} (only the ratios of the \
+                         weights matter: scale them all down)",
+                        Self::MAX
+                    ),
+                ));
             }
         }
         Ok(())
