@@ -80,8 +80,9 @@ fn unknown_preset_lists_valid_ones() {
 
 #[test]
 fn unstable_start_is_reported() {
+    // Searched by default (tests/it/messages.rs); refused on request.
     fails_naming(
-        "[start.values]\nkf = 0.0\nkr = 0.0\ncf = 0.0\ncr = 0.0\n",
+        "[start]\nfind_stabilizing = false\n[start.values]\nkf = 0.0\nkr = 0.0\ncf = 0.0\ncr = 0.0\n",
         "unstable-start",
         &["stabiliz"],
     );

@@ -224,3 +224,62 @@ fn paper_table_layout_snapshot() {
         "table layout changed; rerun with UPDATE_SNAPSHOTS=1 if intended"
     );
 }
+
+/// Issue 14, item 13: each example's weights suit its vehicle; no cost term takes more than
+/// 95 % of the optimum's cost (the truck with the car's weights: tyre force 99.97 %). The share
+/// of a term is `Σ (w · RMS)²` over its outputs, from the JSON's physical RMS values; the shares
+/// add up to the reported objective. The paper's configs keep the paper's weights and are not
+/// checked (the active design's tyre share is 95.8 %).
+#[test]
+fn example_cost_terms_are_balanced() {
+    for cfg in [
+        "examples/quarter_car.toml",
+        "examples/half_car_pitch.toml",
+        "examples/three_axle_truck.toml",
+    ] {
+        let text = std::fs::read_to_string(crate::support::root().join(cfg)).unwrap();
+        let w = suspension_cli::config::parse(&text, cfg)
+            .unwrap()
+            .config
+            .cost
+            .weights;
+        let weight = |group: &str| match group {
+            "seat_acceleration" => w.seat_acceleration,
+            "heave_velocity" => w.heave_velocity,
+            "roll_rate" => w.roll_rate,
+            "pitch_rate" => w.pitch_rate,
+            "deflection" => w.deflection,
+            "tyre_force" => w.tyre_force,
+            _ => 0.0,
+        };
+        let j = json_of(&["optimize", cfg, "--json", "-"]);
+        let points: Vec<&Value> = match j["points"].as_array() {
+            Some(p) if !p.is_empty() => p.iter().collect(),
+            _ => vec![&j],
+        };
+        for p in points {
+            let mut terms: std::collections::BTreeMap<&str, f64> = Default::default();
+            for (name, rms) in p["outputs"].as_object().unwrap() {
+                let group = name.split('[').next().unwrap();
+                *terms.entry(group).or_default() += (weight(group) * rms.as_f64().unwrap()).powi(2);
+            }
+            let total: f64 = terms.values().sum();
+            let h2 = p["h2_norm"].as_f64().unwrap();
+            assert!(
+                (total - h2 * h2).abs() <= 1e-6 * total,
+                "{cfg}: {total} vs J = {}",
+                h2 * h2
+            );
+            let (worst, share) = terms
+                .iter()
+                .map(|(k, v)| (*k, v / total))
+                .fold(("", 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            println!("{cfg}: {terms:?}, largest {worst} {:.1} %", 100.0 * share);
+            assert!(
+                share <= 0.95,
+                "{cfg}: {worst} is {:.1} % of J",
+                100.0 * share
+            );
+        }
+    }
+}

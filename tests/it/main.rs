@@ -9,6 +9,8 @@
 //! - `bad_input`: bad configs and plants exit with status 2 and name the field (the binary).
 //! - `validation`: every rejected configuration or plant field, through the library (file,
 //!   field, reason, line).
+//! - `messages`: issue 14's messages and limits (overflowing inputs, the start check's margin,
+//!   clipped echoes, implausible inputs rejected or warned about, the default start search).
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
@@ -17,6 +19,7 @@
 mod bad_input;
 mod cli;
 mod fuzz;
+mod messages;
 mod paper;
 mod start_search;
 mod support;

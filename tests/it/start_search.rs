@@ -2,7 +2,7 @@
 //! sits on a stationary point of the `θ²` parameterization (`∂J/∂θ_c = 2θ_c ∂J/∂c = 0`): before
 //! the fix in `Problem::run` BFGS never turned the dampers on and stopped with
 //! `LineSearchFailed` at J = 3629 (optimum 44.25). Zero springs and dampers give a marginal loop:
-//! refused without `start.find_stabilizing`, searched (abscissa ≤ −1 first, then the default
+//! refused with `start.find_stabilizing = false`, searched (the default) (abscissa ≤ −1 first, then the default
 //! target) with it. Both reach the optimum of eq. (39).
 
 use suspension_cli::config::parse;
@@ -38,9 +38,10 @@ fn zero_dampers_are_searched_and_optimized() {
             assert!((a - b).abs() / b < 1e-4, "{start}: {v:?} vs {v_ref:?}");
         }
     }
-    // Zero springs and dampers: rigid-body modes at 0, refused without the flag.
+    // Zero springs and dampers: rigid-body modes at 0, refused with `find_stabilizing = false`
+    // (the CLI's default searches, as above).
     let l = parse(
-        "[start.values]\nkf = 0.0\ncf = 0.0\nkr = 0.0\ncr = 0.0\n",
+        "[start]\nfind_stabilizing = false\n[start.values]\nkf = 0.0\ncf = 0.0\nkr = 0.0\ncr = 0.0\n",
         "start.toml",
     )
     .unwrap();
@@ -141,7 +142,7 @@ fn a_plant_json_started_from_zero_converges_like_the_config_run() {
     )
     .unwrap_err();
     assert!(
-        format!("{refused:#}").contains("--find-stabilizing"),
+        format!("{refused:#}").contains("--no-find-stabilizing"),
         "{refused:#}"
     );
     settings.find_stabilizing_start = true;

@@ -237,7 +237,16 @@ fn sweeps_empty_nonpositive_or_huge_are_rejected() {
         ("inf", "must be > 0"),
         ("1:1e300:1e-300", "more than 100000"),
         ("1:2:1e-10", "more than 100000"),
-        ("1:inf:1", "start <= stop"),
+        // Issue 14, item 10: the actual reason (it said "need start <= stop").
+        ("1:inf:1", "stop must be finite"),
+        ("5:inf:1", "stop must be finite"),
+        ("-inf:5:1", "start must be finite"),
+        ("10:5:1", "start 10 > stop 5"),
+        // Item 11: repeated and implausible speeds.
+        ("10,20,10", "speed 10 appears twice (entries 1 and 3)"),
+        ("100000", "outside the plausible range 0.1 to 200 m/s"),
+        ("0.01", "outside the plausible range"),
+        ("1e-300", "speed 1e-300 m/s"),
     ] {
         let m = parse_speeds(s).unwrap_err().to_string();
         assert!(m.contains("--speeds") && m.contains(why), "`{s}`: {m}");

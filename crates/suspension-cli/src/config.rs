@@ -579,7 +579,7 @@ pub fn parse_speeds_in(s: &str, origin: &str) -> Result<Vec<f64>> {
         };
         if !(h.is_finite() && h > 0.0) {
             return Err(bad(&format!(
-                "step must be finite and > 0, got {}",
+                "step must be > 0 and finite, got {}",
                 short(h)
             )));
         }

@@ -192,8 +192,9 @@ impl Problem {
                 }
                 if p.weight > MAX_POINT_WEIGHT {
                     bail!(
-                        "{src}: `road.points[{i}].weight` = {} is above {MAX_POINT_WEIGHT:e}: only \
-                         the ratios of the weights matter (scale them all down)",
+                        "{src}: `road.points[{i}].weight` = {} is above the plausible range (at \
+                         most {MAX_POINT_WEIGHT:e}; only the ratios of the weights matter: scale \
+                         them all down)",
                         crate::config::short(p.weight)
                     );
                 }

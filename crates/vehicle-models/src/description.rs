@@ -492,7 +492,10 @@ impl VehicleDescription {
             }
             _ => {}
         }
-        self.corner_axles()?;
+        // Every wheel must carry a positive static load (a seat far outside the axles would
+        // lift one off the ground).
+        let axles = self.corner_axles()?;
+        self.static_loads_with(&axles)?;
         Ok(())
     }
 

@@ -91,8 +91,8 @@ impl CostWeights {
                 return Err(invalid(
                     f,
                     format!(
-                        "{v:e} is above the largest accepted weight {:e} (only the ratios of the \
-                         weights matter: scale them all down)",
+                        "{v:e} is above the plausible range (at most {:e}; only the ratios of \
+                         the weights matter: scale them all down)",
                         Self::MAX
                     ),
                 ));

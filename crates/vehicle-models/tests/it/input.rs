@@ -83,9 +83,20 @@ fn axle_consistency() {
     d.corners[0].axle = Some(1);
     d.corners[2].axle = Some(0); // rear corner on the front axle: x differs
     assert!(err_field(&d).ends_with(".x"));
+    // `axle` on one corner only: the message names the corner where it was written (it used to
+    // name corners[1], which has none) and one that lacks it.
     let mut d = presets::full_car_8dof();
-    d.corners[0].axle = Some(0);
-    assert_eq!(err_field(&d), "corners[1] (fr).axle");
+    d.corners[2].axle = Some(1);
+    match d.build().unwrap_err() {
+        VehicleError::InvalidField { field, reason } => {
+            assert_eq!(field, "corners[2] (rl).axle");
+            assert!(
+                reason.contains("corners[0] (fl)") && reason.contains("1 of 4"),
+                "{reason}"
+            );
+        }
+        e => panic!("{e:?}"),
+    }
     let mut d = presets::full_car_8dof();
     d.corners[1].name = "fl".into();
     assert_eq!(err_field(&d), "corners[1] (fl).name");
@@ -249,4 +260,150 @@ fn description_files_by_extension() {
     let missing = VehicleDescription::from_file(dir.join("nope.toml")).unwrap_err();
     assert!(missing.to_string().contains("nope.toml"));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+fn reason_of(d: &VehicleDescription) -> (String, String) {
+    match d.build().unwrap_err() {
+        VehicleError::InvalidField { field, reason } => (field, reason),
+        other => panic!("expected InvalidField, got {other:?}"),
+    }
+}
+
+/// Issue 14, item 10: values far outside any vehicle (`mass = 1e300`, `spring = 1e9`) are
+/// rejected at their field with the plausible range, instead of surfacing as an unstable or
+/// overflowing closed loop; the presets are well inside the ranges.
+#[test]
+fn implausible_magnitudes_name_the_field_and_the_range() {
+    use vehicle_models::limits;
+    for name in PRESET_NAMES {
+        preset(name).unwrap().build().unwrap();
+    }
+    let base = presets::full_car_8dof();
+    let cases: Vec<(Box<dyn Fn(&mut VehicleDescription)>, &str, &str)> = vec![
+        (
+            Box::new(|d| d.body.mass = 1e300),
+            "body.mass",
+            "at most 1e6 kg",
+        ),
+        (
+            Box::new(|d| d.body.mass = 1e-3),
+            "body.mass",
+            "at least 0.1 kg",
+        ),
+        (
+            Box::new(|d| d.body.roll_inertia = Some(1e12)),
+            "body.roll_inertia",
+            "at most",
+        ),
+        (
+            Box::new(|d| d.corners[1].spring = 1e9),
+            "corners[1] (fr).spring",
+            "at most 1e8 N/m",
+        ),
+        (
+            Box::new(|d| d.corners[2].tyre_stiffness = 1e300),
+            "corners[2] (rl).tyre_stiffness",
+            "N/m",
+        ),
+        (
+            Box::new(|d| d.corners[3].damper = 1e9),
+            "corners[3] (rr).damper",
+            "at most 1e7 N s/m",
+        ),
+        (
+            Box::new(|d| d.corners[0].unsprung_mass = 1e7),
+            "corners[0] (fl).unsprung_mass",
+            "kg",
+        ),
+        (
+            Box::new(|d| d.seats[0].stiffness = 1e15),
+            "seats[0] (driver).stiffness",
+            "N/m",
+        ),
+        (
+            Box::new(|d| d.seats[0].y = 1e3),
+            "seats[0] (driver).y",
+            "at most 100 m",
+        ),
+    ];
+    for (change, field, needle) in cases {
+        let mut d = base.clone();
+        change(&mut d);
+        let (f, reason) = reason_of(&d);
+        assert_eq!(f, field, "{reason}");
+        assert!(reason.contains(needle), "{field}: {reason}");
+        assert!(
+            !reason.contains("00000000"),
+            "{field}: a long number in {reason}"
+        );
+    }
+    // The limits themselves are accepted.
+    let mut d = presets::quarter_car();
+    d.corners[0].spring = limits::MAX_STIFFNESS;
+    d.corners[0].damper = limits::MAX_DAMPING;
+    d.validate().unwrap();
+}
+
+/// Issue 14, item 10: a seat 50 m ahead of the axles lifts the rear wheels off the ground; the
+/// message names the seat and its `x` (it used to name corner `rl`). A body whose centre of
+/// mass lies outside the axles still names a corner's `x`. Loads print without binary noise.
+#[test]
+fn a_seat_outside_the_axles_is_blamed_on_the_seat() {
+    let mut d = presets::full_car_8dof();
+    d.seats[0].x = 50.0;
+    let (field, reason) = reason_of(&d);
+    assert_eq!(field, "seats[0] (driver).x", "{reason}");
+    assert!(
+        reason.contains("x = 50 m") && reason.contains("corner rl") && reason.contains("outside"),
+        "{reason}"
+    );
+    // The load printed has at most 6 significant digits.
+    let load = reason.rsplit("static wheel load ").next().unwrap();
+    let digits = load
+        .chars()
+        .take_while(|c| *c != ' ')
+        .filter(char::is_ascii_digit)
+        .count();
+    assert!(digits <= 6, "{reason}");
+    let mut d = presets::full_car_8dof();
+    for c in d.corners.iter_mut() {
+        c.x += 5.0;
+    }
+    let (field, reason) = reason_of(&d);
+    assert!(
+        field.starts_with("corners[") && field.ends_with(".x"),
+        "{field}: {reason}"
+    );
+    assert!(reason.contains("centre of mass"), "{reason}");
+}
+
+/// Issue 14, item 11: two corners at one position are rejected, naming both.
+#[test]
+fn two_corners_at_one_position_are_rejected() {
+    let mut d = presets::full_car_8dof();
+    d.corners[1].y = d.corners[0].y;
+    let (field, reason) = reason_of(&d);
+    assert_eq!(field, "corners[1] (fr).x");
+    assert!(
+        reason.contains("corners[0] (fl)") && reason.contains("same position"),
+        "{reason}"
+    );
+}
+
+/// Issue 14, item 11: a seat heavier than the body is legal but almost surely a mistake: a
+/// warning naming the field (the CLI prints it on standard error); the presets have none.
+#[test]
+fn a_seat_heavier_than_the_body_is_warned_about() {
+    for name in PRESET_NAMES {
+        assert!(preset(name).unwrap().warnings().is_empty(), "{name}");
+    }
+    let mut d = presets::full_car_8dof();
+    d.seats[0].mass = 2000.0;
+    d.build().unwrap();
+    let w = d.warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("seats[0] (driver).mass") && w[0].contains("heavier than the body"),
+        "{w:?}"
+    );
 }
