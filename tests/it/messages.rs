@@ -371,13 +371,16 @@ fn non_stabilizing_starts_are_searched_by_default_and_reported() {
 
     // Configs: zero springs and dampers on the full car.
     let zero = "[start.values]\nkf = 0.0\ncf = 0.0\nkr = 0.0\ncr = 0.0\n";
-    let (o, path) = run_cfg("search-config", zero, &["optimize", "CFG"]);
+    let (o, path) = run_cfg("search-config", zero, &["optimize", "CFG", "--json", "-"]);
     let e = stderr(&o);
     assert!(o.status.success(), "{e}");
     assert!(
         e.contains(&path) && e.contains("searched a stabilizing start"),
         "{e}"
     );
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["start_searched"], serde_json::json!(true), "{doc:#}");
+    assert_eq!(doc["converged"], serde_json::json!(true), "{doc:#}");
     let (o, path) = run_cfg(
         "search-config-off",
         &format!("[start]\nfind_stabilizing = false\n{zero}"),

@@ -279,7 +279,8 @@ fn implausible_magnitudes_name_the_field_and_the_range() {
         preset(name).unwrap().build().unwrap();
     }
     let base = presets::full_car_8dof();
-    let cases: Vec<(Box<dyn Fn(&mut VehicleDescription)>, &str, &str)> = vec![
+    type Change = Box<dyn Fn(&mut VehicleDescription)>;
+    let cases: Vec<(Change, &str, &str)> = vec![
         (
             Box::new(|d| d.body.mass = 1e300),
             "body.mass",
