@@ -12,6 +12,8 @@
 //! - `bad_input`: bad configs and plants exit with status 2 and name the field (the binary).
 //! - `validation`: every rejected configuration or plant field, through the library (file,
 //!   field, reason, line).
+//! - `messages`: issue 14's messages and limits (overflowing inputs, the start check's margin,
+//!   clipped echoes, implausible inputs rejected or warned about, the default start search).
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
 //! - `fuzz_cli`: the binary on random configurations, plants and output paths: no panic, no
 //!   data loss, no debris (`FUZZ_CASES`).
@@ -23,6 +25,7 @@ mod bad_input;
 mod cli;
 mod fuzz;
 mod fuzz_cli;
+mod messages;
 mod paper;
 mod reports;
 mod start_search;
