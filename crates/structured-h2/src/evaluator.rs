@@ -30,6 +30,8 @@ use lti_core::kernels::{gemm_into, gemm_nt_into, gemm_tn_into};
 use lti_core::{GeneralizedPlant, LyapunovWorkspace, RealSchur};
 use nalgebra::DMatrix;
 
+mod outputs;
+
 /// A differentiable objective over a parameter vector `θ`: all that BFGS
 /// ([`crate::optimizer::bfgs`]) sees.
 ///

@@ -18,6 +18,11 @@
 //! - [`stability`]: the one stability rule ([`Stability`]) used by the cost, the start checks
 //!   and every report.
 //! - [`MultiModel`]: `Σ_k w_k J_k(θ)` over several plants sharing one structure.
+//! - [`constrained`]: `minimize J s.t. σ_i ≤ b_i` on RMS values of extra outputs, by an
+//!   augmented Lagrangian over the driver ([`optimize_constrained`]), with multipliers, the
+//!   active set and a clear infeasible termination; variance gradients from one extra adjoint
+//!   solve on the cost's Schur factorization ([`Evaluator::weighted_output_variance_gradient`]).
+//!   [`active_bounds`] names the parameters sitting on a bound of their transform.
 //! - [`find_stabilizing_start`]: a stabilizing `θ` by minimizing the spectral abscissa.
 //! - Seams: [`Objective`] (cost, cost + gradient: what BFGS sees), [`ClosedLoopStability`]
 //!   (what the start search sees), [`Problem`] (both and the structure: what the driver sees).
@@ -80,6 +85,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod constrained;
 pub mod driver;
 pub mod error;
 pub mod evaluator;
@@ -91,6 +97,11 @@ pub mod stability;
 pub mod start;
 pub mod structure;
 
+pub use constrained::{
+    active_bounds, optimize_constrained, optimize_constrained_with_observer, ActiveBound,
+    BoundSide, ConstrainedOutcome, ConstrainedProblem, ConstrainedSettings, ConstrainedTermination,
+    ConstraintValue, RmsConstraint,
+};
 pub use driver::{optimize, optimize_with_observer, Problem};
 pub use error::{H2Error, Result};
 pub use evaluator::{Evaluator, H2Report, Objective};

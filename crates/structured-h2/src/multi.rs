@@ -81,6 +81,11 @@ impl<'a> MultiModel<'a> {
         self.evaluators.len()
     }
 
+    /// The plant of model `k` (panics when `k >= n_models()`).
+    pub fn plant(&self, k: usize) -> &'a GeneralizedPlant {
+        self.evaluators[k].plant()
+    }
+
     /// The weights `w_k`.
     pub fn weights(&self) -> &[f64] {
         &self.weights

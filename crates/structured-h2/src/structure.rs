@@ -74,6 +74,13 @@ pub enum Transform {
     },
     /// `g(θ) = θ`, but held fixed: zero derivative.
     Fixed,
+    /// `g(θ) = lo + θ²`: a one-sided bound `g ≥ lo` (e.g. a spring's static-deflection limit
+    /// `k ≥ W / s_max`). Like [`Transform::Square`], `θ = 0` (the bound) is stationary: the
+    /// optimizer stops there with a zero gradient when the bound is active.
+    AtLeast {
+        /// Lower bound.
+        lo: f64,
+    },
 }
 
 impl Transform {
@@ -82,6 +89,7 @@ impl Transform {
         match *self {
             Transform::Free | Transform::Fixed => theta,
             Transform::Square => theta * theta,
+            Transform::AtLeast { lo } => lo + theta * theta,
             Transform::Interval { lo, hi, alpha } => {
                 0.5 * (lo + hi) + 0.5 * (hi - lo) * (alpha * theta).sin()
             }
@@ -92,7 +100,7 @@ impl Transform {
         match *self {
             Transform::Free => 1.0,
             Transform::Fixed => 0.0,
-            Transform::Square => 2.0 * theta,
+            Transform::Square | Transform::AtLeast { .. } => 2.0 * theta,
             Transform::Interval { lo, hi, alpha } => {
                 0.5 * (hi - lo) * alpha * (alpha * theta).cos()
             }
@@ -105,6 +113,10 @@ impl Transform {
             Transform::Square if value >= 0.0 => Ok(value.sqrt()),
             Transform::Square => Err(H2Error::InvalidParameters(format!(
                 "value {value} is negative but the parameter is constrained nonnegative"
+            ))),
+            Transform::AtLeast { lo } if value >= lo => Ok((value - lo).sqrt()),
+            Transform::AtLeast { lo } => Err(H2Error::InvalidParameters(format!(
+                "value {value} is below the lower bound {lo}"
             ))),
             Transform::Interval { lo, hi, alpha } if value >= lo && value <= hi && hi > lo => {
                 let s = (2.0 * value - (lo + hi)) / (hi - lo);
@@ -186,6 +198,13 @@ impl LinearStructure {
                 return Err(H2Error::InvalidStructure(format!(
                     "parameter `{name}`: interval transform needs finite lo < hi and a finite \
                      nonzero alpha, got lo = {lo}, hi = {hi}, alpha = {alpha}"
+                )));
+            }
+        }
+        if let Transform::AtLeast { lo } = transform {
+            if !lo.is_finite() {
+                return Err(H2Error::InvalidStructure(format!(
+                    "parameter `{name}`: lower bound {lo} is not finite"
                 )));
             }
         }
@@ -284,7 +303,7 @@ impl GainStructure for LinearStructure {
     fn zero_is_stationary(&self, i: usize) -> bool {
         self.params
             .get(i)
-            .is_some_and(|p| p.transform == Transform::Square)
+            .is_some_and(|p| matches!(p.transform, Transform::Square | Transform::AtLeast { .. }))
     }
     fn physical_values(&self, theta: &[f64]) -> Vec<f64> {
         self.values(theta)

@@ -79,6 +79,9 @@ pub fn random_transform(r: &mut ChaCha8Rng, allow: &[u8]) -> Transform {
                 alpha: r.random_range(0.3..2.0),
             }
         }
+        4 => Transform::AtLeast {
+            lo: r.random_range(-2.0..2.0),
+        },
         _ => Transform::Fixed,
     }
 }

@@ -38,6 +38,12 @@ proptest! {
         check_structure_case(seed, &[0, 1, 2], false);
     }
 
+    /// One-sided bounds `g = lo + θ²` (static-deflection limits), mixed with free ones.
+    #[test]
+    fn gradient_matches_fd_lower_bounds(seed in any::<u64>()) {
+        check_structure_case(seed, &[0, 4], false);
+    }
+
     /// Plants with measurement noise `D21 ≠ 0` (extra term `2 B2ᵀ K Bc D21ᵀ`).
     #[test]
     fn gradient_matches_fd_with_d21(seed in any::<u64>()) {
@@ -73,7 +79,7 @@ proptest! {
     #[test]
     fn transform_derivatives(seed in any::<u64>(), theta in -3.0f64..3.0) {
         let mut r = rng(seed);
-        for t in [0u8, 1, 2, 3] {
+        for t in [0u8, 1, 2, 3, 4] {
             let tr = random_transform(&mut r, &[t]);
             let h = 1e-6;
             let fd = (tr.apply(theta + h) - tr.apply(theta - h)) / (2.0 * h);

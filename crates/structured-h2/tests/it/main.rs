@@ -6,12 +6,15 @@
 //! - `bad_input`: every rejected input and its error.
 //! - `optimizer`: convergence, termination reasons, the `+∞` line-search path, start search.
 //! - `multimodel`: weighted multi-plant objective.
+//! - `constrained`: hard RMS constraints (variance gradients, quarter car vs a brute-force grid,
+//!   KKT, infeasible limits) and lower bounds.
 //! - `robustness`: BFGS curvature safeguard, line-search cap, non-stabilizing and marginal
 //!   starts, overflowing trial steps.
 
 mod bad_input;
 mod closed_forms;
 mod common;
+mod constrained;
 mod gradient;
 mod multimodel;
 mod optimizer;
