@@ -90,6 +90,7 @@
 
 pub mod description;
 pub mod error;
+pub mod limits;
 pub mod model;
 pub mod plant;
 pub mod presets;
@@ -98,6 +99,7 @@ pub mod structure;
 
 pub use description::{Body, Corner, Seat, VehicleDescription};
 pub use error::{Result, VehicleError};
+pub use limits::{rms_constraint, sag_bounds, spring_loads, OutputLimit};
 pub use model::{
     ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,
 };
