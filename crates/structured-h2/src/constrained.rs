@@ -192,6 +192,8 @@ pub struct ConstrainedOutcome {
     pub iterations: usize,
     /// Cost evaluations (closed-loop factorizations) of all inner runs.
     pub evaluations: usize,
+    /// Gradient evaluations of all inner runs.
+    pub gradient_evaluations: usize,
     /// The last inner run of the driver (on the augmented Lagrangian; its `cost` and
     /// `gradient` are those of `Φ`).
     pub last_inner: Outcome,
@@ -462,7 +464,7 @@ pub fn optimize_constrained_with_observer(
     let mut rho = settings.initial_penalty;
     let mut theta = theta0.to_vec();
     let mut prev_measure = f64::INFINITY;
-    let (mut iterations, mut evaluations) = (0, 0);
+    let (mut iterations, mut evaluations, mut gradient_evaluations) = (0, 0, 0);
     // Least-violating design seen: (violation, cost, θ, λ at it).
     let mut best: Option<(f64, f64, Vec<f64>, Vec<f64>)> = None;
     let mut termination = ConstrainedTermination::MaxOuterIterations;
@@ -481,6 +483,7 @@ pub fn optimize_constrained_with_observer(
         })?;
         iterations += out.iterations;
         evaluations += out.evaluations;
+        gradient_evaluations += out.gradient_evaluations;
         theta.clone_from(&out.theta);
         let v = problem.variances(&theta)?;
         let j = problem.models.cost(&theta)?;
@@ -578,6 +581,7 @@ pub fn optimize_constrained_with_observer(
         penalty: rho,
         iterations,
         evaluations,
+        gradient_evaluations,
         last_inner,
         lagrangian_gradient,
     })

@@ -43,6 +43,36 @@ pub struct Config {
     /// Simulation options.
     #[serde(default)]
     pub simulate: SimulateSection,
+    /// `[[constraints]]`: hard limits on the RMS of named physical outputs, held at every
+    /// operating point (`optimize` then runs the augmented Lagrangian of
+    /// `structured_h2::constrained`).
+    #[serde(default)]
+    pub constraints: Vec<ConstraintSection>,
+}
+
+/// `[[constraints]]`: `RMS(output) ≤ max` (SI) or, for a tyre force, `≤ max_ratio` times the
+/// contact's static load; exactly one of the two.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSection {
+    /// A physical output of the plant: `deflection[fl]`, `tyre_force[rr]`,
+    /// `seat_acceleration[driver]`, `heave_velocity`, `roll_rate`, `pitch_rate`, ….
+    pub output: String,
+    /// Limit on the RMS in the output's SI unit (m, N, m/s², m/s, rad/s).
+    pub max: Option<f64>,
+    /// Limit on the RMS as a fraction of the static wheel load (tyre forces only).
+    pub max_ratio: Option<f64>,
+}
+
+/// `structure.max_sag`: one maximum static deflection for every axle, or one per axle (front
+/// first), m.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum MaxSag {
+    /// The same for every axle.
+    All(f64),
+    /// One per axle, front first.
+    PerAxle(Vec<f64>),
 }
 
 /// `[road]`: a [`shaping_filters::RoadTable`], the serialized form of the library's
@@ -120,8 +150,13 @@ pub struct StructureSection {
     /// Transform of every parameter (default: `square` for passive kinds, `free` otherwise).
     pub transform: Option<TransformKind>,
     /// Interval bounds `[lo, hi]` per parameter name (eq. 36); such parameters use the sine map.
+    /// `hi = inf` gives a one-sided bound `≥ lo` (the map `lo + θ²`).
     #[serde(default)]
     pub bounds: BTreeMap<String, [f64; 2]>,
+    /// Maximum static deflection (sag) of the springs under the static load, m: each spring
+    /// stiffness gets the lower bound `k ≥ W_s / s_max` (`W_s` the static load the corner's
+    /// spring carries). Passive structures only.
+    pub max_sag: Option<MaxSag>,
     /// Names of parameters held fixed at their start values.
     #[serde(default)]
     pub fixed: Vec<String>,

@@ -153,7 +153,17 @@ fn run(cli: Cli) -> Result<()> {
             let problem = problem::Problem::from_config(&loaded)?;
             let d = problem.optimize("optimized", &problem.theta0, &mut |_| {})?;
             if let Some(o) = &d.outcome {
-                if !o.termination.is_converged() {
+                if let Some(c) = &d.constrained {
+                    if !c.termination.is_converged() {
+                        eprintln!(
+                            "note: the constrained optimization ended {:?} (max violation {:.2e}); \
+                             the {} design found is reported",
+                            c.termination,
+                            c.max_violation,
+                            if c.max_violation > 0.0 { "least-violating" } else { "best" }
+                        );
+                    }
+                } else if !o.termination.is_converged() {
                     let g = o.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     eprintln!(
                         "note: the optimizer stopped on {:?} before meeting the gradient tolerance \

@@ -1,7 +1,7 @@
 //! From a configuration to an optimization problem (plants, structure, start, settings), and
 //! the results the subcommands print.
 
-use crate::config::{Loaded, StructureKind, TransformKind};
+use crate::config::{Loaded, MaxSag, StructureKind, TransformKind};
 use anyhow::{anyhow, bail, Context, Result};
 use nalgebra::DMatrix;
 use structured_h2::{
@@ -9,8 +9,8 @@ use structured_h2::{
     Outcome, Settings, Transform,
 };
 use vehicle_models::{
-    build_plant, passive_structure, report_at, PlantSpec, Report, Symmetry, VehicleDescription,
-    VehiclePlant,
+    build_plant, passive_structure, report_at, rms_constraint, sag_bounds, OutputLimit, PlantSpec,
+    Report, Symmetry, VehicleDescription, VehiclePlant,
 };
 
 /// Largest Padé order of the wheelbase delay a configuration may ask for
@@ -70,6 +70,68 @@ pub struct Problem {
     pub theta0: Vec<f64>,
     /// Optimizer settings (including the driver's start search and restarts).
     pub settings: Settings,
+    /// `[[constraints]]`: hard RMS limits, held at every point.
+    pub constraints: Vec<ConstraintSpec>,
+    /// Per parameter: where its bound comes from (`structure.bounds.<name>`, the sag limit),
+    /// `None` for parameters without an explicit bound.
+    pub bound_sources: Vec<Option<String>>,
+}
+
+/// One `[[constraints]]` entry, checked against the plant's outputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstraintSpec {
+    /// The physical output's name.
+    pub output: String,
+    /// Its limit.
+    pub limit: OutputLimit,
+    /// The config field (`constraints[i]`), for messages.
+    pub field: String,
+}
+
+/// One constraint at a design (per operating point).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstraintReport {
+    /// Output name.
+    pub output: String,
+    /// Index of the operating point.
+    pub point: usize,
+    /// SI unit of the output.
+    pub unit: &'static str,
+    /// RMS value at the design, SI.
+    pub value: f64,
+    /// Limit, SI (a ratio converted with the static load).
+    pub limit: f64,
+    /// On (or beyond) its limit.
+    pub active: bool,
+    /// KKT multiplier `μ ≥ 0` (`dJ*/d limit = −μ`), 0 when inactive.
+    pub multiplier: f64,
+}
+
+/// A parameter on a bound at a design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundReport {
+    /// Parameter name.
+    pub parameter: String,
+    /// `"lower"` or `"upper"`.
+    pub side: &'static str,
+    /// The bound (physical units).
+    pub bound: f64,
+    /// Where the bound comes from (`structure.bounds.kf`, `structure.max_sag (front: 0.12 m)`,
+    /// `nonnegative` for a `θ²` parameter at 0).
+    pub source: String,
+}
+
+/// The outer loop's summary for a constrained design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstrainedSummary {
+    /// Why it stopped.
+    pub termination: structured_h2::ConstrainedTermination,
+    /// Outer iterations.
+    pub outer_iterations: usize,
+    /// `max_i (σ_i / b_i − 1)⁺`.
+    pub max_violation: f64,
+    /// `max_k |θ_k (∇J + Σ μ_i ∇σ_i)_k|`: the Lagrangian's gradient in relative units.
+    pub lagrangian_gradient_inf: f64,
 }
 
 /// A design evaluated (and possibly optimized) on a problem's points.
@@ -90,8 +152,35 @@ pub struct Design {
     /// Reports per operating point.
     pub reports: Vec<Report>,
     /// The optimizer's outcome, when optimized (its `restarts` counts the driver's BFGS
-    /// restarts after a stall).
+    /// restarts after a stall). For a constrained run: the last inner run, with the
+    /// iterations and evaluations of all of them and the cost `J`.
     pub outcome: Option<Outcome>,
+    /// Constraint values per point (when the problem has `[[constraints]]`).
+    pub constraints: Vec<ConstraintReport>,
+    /// The outer loop's summary (constrained runs only).
+    pub constrained: Option<ConstrainedSummary>,
+    /// Parameters on a bound of their range (optimized designs).
+    pub active_bounds: Vec<BoundReport>,
+}
+
+impl Design {
+    /// Whether the optimizer converged (the outer loop's verdict for a constrained run).
+    pub fn converged(&self) -> bool {
+        match (&self.constrained, &self.outcome) {
+            (Some(c), _) => c.termination.is_converged(),
+            (None, Some(o)) => o.termination.is_converged(),
+            (None, None) => true,
+        }
+    }
+    /// The termination's name (`GradientTolerance`, …; `Converged`, `Infeasible`, … for a
+    /// constrained run).
+    pub fn termination(&self) -> String {
+        match (&self.constrained, &self.outcome) {
+            (Some(c), _) => format!("{:?}", c.termination),
+            (None, Some(o)) => format!("{:?}", o.termination),
+            (None, None) => "-".into(),
+        }
+    }
 }
 
 /// A road error of `road.points[i]` naming the point's field.
@@ -167,8 +256,26 @@ impl Problem {
                 plant,
             });
         }
-        let (structure, names, units, theta0, scales) =
+        let (structure, names, units, theta0, scales, bound_sources) =
             build_structure(loaded, &vehicle, &points[0].plant).with_context(|| src.clone())?;
+        let mut constraints = Vec::with_capacity(cfg.constraints.len());
+        for (i, c) in cfg.constraints.iter().enumerate() {
+            let field = format!("constraints[{i}]");
+            let limit = match (c.max, c.max_ratio) {
+                (Some(v), None) => OutputLimit::Max(v),
+                (None, Some(r)) => OutputLimit::MaxRatio(r),
+                _ => bail!("{src}: `{field}` needs exactly one of `max` and `max_ratio`"),
+            };
+            for p in &points {
+                rms_constraint(&p.plant, 0, &c.output, limit, &field)
+                    .map_err(|e| anyhow!("{src}: {e}"))?;
+            }
+            constraints.push(ConstraintSpec {
+                output: c.output.clone(),
+                limit,
+                field,
+            });
+        }
         let mut settings = settings(loaded).with_context(|| src.clone())?;
         if let Some(sc) = scales {
             settings.scaling = structured_h2::Scaling::Custom(sc);
@@ -184,6 +291,8 @@ impl Problem {
             units,
             theta0,
             settings,
+            constraints,
+            bound_sources,
         })
     }
 
@@ -254,7 +363,70 @@ impl Problem {
             cost,
             reports,
             outcome: None,
+            constraints: Vec::new(),
+            constrained: None,
+            active_bounds: Vec::new(),
         })
+    }
+
+    /// The constraints of every point, in `structured_h2`'s terms (point-major).
+    fn rms_constraints(&self) -> Result<Vec<(usize, structured_h2::RmsConstraint)>> {
+        let mut out = Vec::new();
+        for (k, p) in self.points.iter().enumerate() {
+            for c in &self.constraints {
+                let rc = rms_constraint(&p.plant, k, &c.output, c.limit, &c.field)?;
+                out.push((k, rc));
+            }
+        }
+        Ok(out)
+    }
+
+    /// The parameters of `theta` on a bound, with the bound's source.
+    pub fn active_bounds(&self, theta: &[f64]) -> Vec<BoundReport> {
+        let Structure::Linear(s) = &self.structure else {
+            return Vec::new();
+        };
+        structured_h2::active_bounds(s, theta, 1e-6)
+            .into_iter()
+            .map(|a| BoundReport {
+                parameter: a.name.clone(),
+                side: match a.side {
+                    structured_h2::BoundSide::Lower => "lower",
+                    structured_h2::BoundSide::Upper => "upper",
+                },
+                bound: a.bound,
+                source: self
+                    .bound_sources
+                    .get(a.index)
+                    .cloned()
+                    .flatten()
+                    .unwrap_or_else(|| "nonnegative".into()),
+            })
+            .collect()
+    }
+
+    /// The constraint values of `theta` (every point), without multipliers.
+    pub fn constraint_values(&self, theta: &[f64]) -> Result<Vec<ConstraintReport>> {
+        let s = self.structure.as_dyn();
+        let mut out = Vec::new();
+        for (k, c) in self.rms_constraints()? {
+            let p = &self.points[k].plant;
+            let mut ev = Evaluator::new(&p.plant, s)?;
+            let v = ev.output_variances(theta, &c.cp, &c.dp)?[0].sqrt();
+            let unit = p
+                .physical_index(&c.name)
+                .map_or("-", |i| p.physical[i].unit);
+            out.push(ConstraintReport {
+                output: c.name.clone(),
+                point: k,
+                unit,
+                value: v,
+                limit: c.max_rms,
+                active: v >= c.max_rms * (1.0 - 1e-6),
+                multiplier: 0.0,
+            });
+        }
+        Ok(out)
     }
 
     /// Optimizes from `theta0` with the library driver ([`structured_h2::optimize`]: start check
@@ -271,6 +443,9 @@ impl Problem {
             .iter()
             .map(|p| (&p.plant.plant, p.weight))
             .collect();
+        if !self.constraints.is_empty() {
+            return self.optimize_constrained(name, theta0, &models, observer);
+        }
         let run = if models.len() == 1 {
             let mut ev = Evaluator::new(models[0].0, s)?;
             structured_h2::optimize_with_observer(&mut ev, theta0, &self.settings, observer)
@@ -278,7 +453,16 @@ impl Problem {
             let mut mm = MultiModel::new(&models, s)?;
             structured_h2::optimize_with_observer(&mut mm, theta0, &self.settings, observer)
         };
-        let outcome = match run {
+        let outcome = self.driver_result(run)?;
+        let mut d = self.evaluate(name, &outcome.theta)?;
+        d.active_bounds = self.active_bounds(&outcome.theta);
+        d.outcome = Some(outcome);
+        Ok(d)
+    }
+
+    /// The driver's errors in the terms of the config.
+    fn driver_result<T>(&self, run: structured_h2::Result<T>) -> Result<T> {
+        match run {
             Err(H2Error::NotStabilizing { abscissa }) => bail!(
                 "{}: the start point does not stabilize the closed loop (spectral abscissa \
                  {abscissa:.3e} is not safely below 0); change [start] or set \
@@ -286,12 +470,75 @@ impl Problem {
                 self.source
             ),
             Err(e @ H2Error::NoStabilizingStart { .. }) => {
-                return Err(anyhow::Error::new(e).context("searching a stabilizing start"))
+                Err(anyhow::Error::new(e).context("searching a stabilizing start"))
             }
-            other => other?,
-        };
-        let mut d = self.evaluate(name, &outcome.theta)?;
-        d.outcome = Some(outcome);
+            other => Ok(other?),
+        }
+    }
+
+    /// [`Problem::optimize`] with `[[constraints]]`: the augmented Lagrangian of
+    /// `structured_h2::constrained` over every point.
+    fn optimize_constrained(
+        &self,
+        name: &str,
+        theta0: &[f64],
+        models: &[(&lti_core::GeneralizedPlant, f64)],
+        observer: &mut dyn FnMut(&structured_h2::IterationInfo),
+    ) -> Result<Design> {
+        let s = self.structure.as_dyn();
+        let cons = self.rms_constraints()?;
+        let mm = MultiModel::new(models, s)?;
+        let mut cp = structured_h2::ConstrainedProblem::new(
+            mm,
+            cons.iter().map(|(_, c)| c.clone()).collect(),
+        )?;
+        let settings = structured_h2::ConstrainedSettings::with_inner(self.settings.clone());
+        let run = structured_h2::optimize_constrained_with_observer(
+            &mut cp,
+            theta0,
+            &settings,
+            &mut |_, info| observer(info),
+        );
+        let out = self.driver_result(run)?;
+        let mut d = self.evaluate(name, &out.theta)?;
+        d.constraints = cons
+            .iter()
+            .zip(&out.constraints)
+            .map(|((k, _), c)| {
+                let p = &self.points[*k].plant;
+                ConstraintReport {
+                    output: c.name.clone(),
+                    point: *k,
+                    unit: p
+                        .physical_index(&c.name)
+                        .map_or("-", |i| p.physical[i].unit),
+                    value: c.value,
+                    limit: c.limit,
+                    active: c.active,
+                    multiplier: c.multiplier,
+                }
+            })
+            .collect();
+        d.constrained = Some(ConstrainedSummary {
+            termination: out.termination,
+            outer_iterations: out.outer_iterations,
+            max_violation: out.max_violation,
+            lagrangian_gradient_inf: out
+                .lagrangian_gradient
+                .iter()
+                .zip(&out.theta)
+                .fold(0.0f64, |m, (g, t)| m.max((g * t).abs())),
+        });
+        d.active_bounds = self.active_bounds(&out.theta);
+        let mut o = out.last_inner;
+        o.theta.clone_from(&out.theta);
+        o.cost = out.cost;
+        o.h2_norm = out.cost.sqrt();
+        o.gradient.clone_from(&out.lagrangian_gradient);
+        o.iterations = out.iterations;
+        o.evaluations = out.evaluations;
+        o.gradient_evaluations = out.gradient_evaluations;
+        d.outcome = Some(o);
         Ok(d)
     }
 }
@@ -340,6 +587,7 @@ type Built = (
     Vec<String>,
     Vec<f64>,
     Option<Vec<f64>>,
+    Vec<Option<String>>,
 );
 
 fn build_structure(
@@ -350,36 +598,42 @@ fn build_structure(
     let cfg = &loaded.config;
     let sec = &cfg.structure;
     let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
-    let linear_from =
-        |base: LinearStructure, starts: Vec<f64>, units: Vec<String>| -> Result<Built> {
-            // Re-apply transforms: bounds (eq. 36) and fixed parameters by name.
-            let names: Vec<String> = base.parameters().iter().map(|p| p.name.clone()).collect();
-            for k in sec
-                .bounds
-                .keys()
-                .chain(sec.fixed.iter())
-                .chain(cfg.start.values.keys())
-            {
-                if !names.contains(k) {
-                    bail!("unknown parameter `{k}` (parameters: {})", names.join(", "));
-                }
+    let linear_from = |base: LinearStructure,
+                       starts: Vec<f64>,
+                       units: Vec<String>,
+                       sag: Vec<Option<(f64, String)>>|
+     -> Result<Built> {
+        // Re-apply transforms: bounds (eq. 36) and fixed parameters by name.
+        let names: Vec<String> = base.parameters().iter().map(|p| p.name.clone()).collect();
+        for k in sec
+            .bounds
+            .keys()
+            .chain(sec.fixed.iter())
+            .chain(cfg.start.values.keys())
+        {
+            if !names.contains(k) {
+                bail!("unknown parameter `{k}` (parameters: {})", names.join(", "));
             }
-            let mut values = starts;
-            for (k, v) in &cfg.start.values {
-                let i = names.iter().position(|n| n == k).unwrap_or_default();
-                if !v.is_finite() {
-                    bail!("`start.values.{k}` = {v} is not finite");
-                }
-                values[i] = *v;
+        }
+        let mut values = starts;
+        for (k, v) in &cfg.start.values {
+            let i = names.iter().position(|n| n == k).unwrap_or_default();
+            if !v.is_finite() {
+                bail!("`start.values.{k}` = {v} is not finite");
             }
-            let mut s = LinearStructure::new(base.shape().0, base.shape().1)
-                .with_offset(base.offset().clone())?;
-            for (i, p) in base.parameters().iter().enumerate() {
-                let mut t = p.transform;
-                if let Some(&[lo, hi]) = sec.bounds.get(&p.name) {
-                    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            values[i] = *v;
+        }
+        let mut s = LinearStructure::new(base.shape().0, base.shape().1)
+            .with_offset(base.offset().clone())?;
+        let mut sources = vec![None; names.len()];
+        for (i, p) in base.parameters().iter().enumerate() {
+            let mut t = p.transform;
+            let user = match sec.bounds.get(&p.name) {
+                Some(&[lo, hi]) => {
+                    if !(lo.is_finite() && !hi.is_nan() && lo < hi) {
                         bail!(
-                            "`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi",
+                            "`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi \
+                                 (hi may be inf)",
                             p.name
                         );
                     }
@@ -390,16 +644,60 @@ fn build_structure(
                             p.name
                         );
                     }
-                    t = Transform::Interval { lo, hi, alpha: 1.0 };
+                    Some((lo, hi, format!("structure.bounds.{}", p.name)))
                 }
-                if sec.fixed.contains(&p.name) {
-                    t = Transform::Fixed;
+                None => None,
+            };
+            // The tighter lower bound of the user's and the sag limit's.
+            let bound = match (user, sag.get(i).cloned().flatten()) {
+                (None, None) => None,
+                (Some(u), None) => Some(u),
+                (None, Some((b, src))) => Some((b, f64::INFINITY, src)),
+                (Some((lo, hi, usrc)), Some((b, src))) => {
+                    Some(if b > lo { (b, hi, src) } else { (lo, hi, usrc) })
                 }
-                s.add(p.name.clone(), t, p.entries.clone())?;
+            };
+            if let Some((lo, hi, src)) = bound {
+                if lo >= hi {
+                    bail!(
+                        "`{}`: the lower bound {lo} ({src}) is not below the upper bound {hi} \
+                             of `structure.bounds.{}`",
+                        p.name,
+                        p.name
+                    );
+                }
+                if values[i] < lo {
+                    if cfg.start.values.contains_key(&p.name) {
+                        bail!(
+                            "`start.values.{}` = {} is below its lower bound {lo} ({src})",
+                            p.name,
+                            values[i]
+                        );
+                    }
+                    // The nominal start lifted inside the bound (10 % above it, or the
+                    // middle of a narrow interval): the sine map is stationary at its ends.
+                    values[i] = if hi.is_finite() {
+                        (1.1 * lo).min(0.5 * (lo + hi))
+                    } else {
+                        1.1 * lo
+                    };
+                }
+                t = if hi.is_finite() {
+                    Transform::Interval { lo, hi, alpha: 1.0 }
+                } else {
+                    Transform::AtLeast { lo }
+                };
+                sources[i] = Some(src);
             }
-            let theta0 = s.theta_from_values(&values).context("start values")?;
-            Ok((Structure::Linear(s), names, units, theta0, None))
-        };
+            if sec.fixed.contains(&p.name) {
+                t = Transform::Fixed;
+                sources[i] = None;
+            }
+            s.add(p.name.clone(), t, p.entries.clone())?;
+        }
+        let theta0 = s.theta_from_values(&values).context("start values")?;
+        Ok((Structure::Linear(s), names, units, theta0, None, sources))
+    };
     match sec.kind {
         StructureKind::Passive | StructureKind::PassivePerWheel => {
             let sym = if sec.kind == StructureKind::Passive {
@@ -424,7 +722,42 @@ fn build_structure(
                 bail!("`start.gain` is only for structure kind `active-sof`");
             }
             let _ = vehicle;
-            linear_from(ps.structure, ps.nominal_values, units)
+            let sag = match &sec.max_sag {
+                None => vec![None; ps.nominal_values.len()],
+                Some(m) => {
+                    let v = &plant.vehicle;
+                    let na = v.n_axles();
+                    let per_axle = match m {
+                        MaxSag::All(x) => vec![*x; na],
+                        MaxSag::PerAxle(xs) => xs.clone(),
+                    };
+                    let b = sag_bounds(v, &ps.structure, &per_axle, "structure.max_sag")?;
+                    b.into_iter()
+                        .zip(ps.structure.parameters())
+                        .map(|(b, p)| {
+                            b.map(|lo| {
+                                let axle =
+                                    p.entries.first().map_or(0, |&(r, _, _)| v.channels[r].axle);
+                                let label = match vehicle_models::axle_label(axle, na).as_str() {
+                                    "" => String::new(),
+                                    "f" => " front".into(),
+                                    "m" => " middle".into(),
+                                    "r" => " rear".into(),
+                                    l => format!(" axle {l}"),
+                                };
+                                (
+                                    lo,
+                                    format!(
+                                        "structure.max_sag{label}: {} m static deflection",
+                                        per_axle[axle]
+                                    ),
+                                )
+                            })
+                        })
+                        .collect()
+                }
+            };
+            linear_from(ps.structure, ps.nominal_values, units, sag)
         }
         StructureKind::Linear => {
             if sec.parameters.is_empty() {
@@ -440,12 +773,20 @@ fn build_structure(
                     .with_context(|| format!("`structure.parameters[{i}]`"))?;
                 starts.push(p.start);
             }
+            if sec.max_sag.is_some() {
+                bail!("`structure.max_sag` applies to the passive kinds only");
+            }
             let units = vec!["-".to_string(); starts.len()];
-            linear_from(s, starts, units)
+            let n = starts.len();
+            linear_from(s, starts, units, vec![None; n])
         }
         StructureKind::ActiveSof => {
-            if !sec.bounds.is_empty() || !sec.fixed.is_empty() || !cfg.start.values.is_empty() {
-                bail!("`structure.bounds`, `structure.fixed` and `start.values` do not apply to `active-sof`; give `start.gain`");
+            if !sec.bounds.is_empty()
+                || !sec.fixed.is_empty()
+                || !cfg.start.values.is_empty()
+                || sec.max_sag.is_some()
+            {
+                bail!("`structure.bounds`, `structure.max_sag`, `structure.fixed` and `start.values` do not apply to `active-sof`; give `start.gain`");
             }
             let s = FullStaticOutputFeedback::new(nu, ny);
             let f0 = match &cfg.start.gain {
@@ -455,7 +796,7 @@ fn build_structure(
             let theta0 = s.theta_from_gain(&f0).context("`start.gain`")?;
             // Each entry scaled by the largest start entry of its column (zero entries included).
             let scales = s.column_scales(&f0).context("`start.gain`")?;
-            let names = (0..s.n_params()).map(|i| s.param_name(i)).collect();
+            let names: Vec<String> = (0..s.n_params()).map(|i| s.param_name(i)).collect();
             let units = (0..nu)
                 .flat_map(|_| {
                     plant
@@ -464,7 +805,15 @@ fn build_structure(
                         .map(|m| unit_of_measurement(m).to_string())
                 })
                 .collect();
-            Ok((Structure::Full(s), names, units, theta0, Some(scales)))
+            let n = names.len();
+            Ok((
+                Structure::Full(s),
+                names,
+                units,
+                theta0,
+                Some(scales),
+                vec![None; n],
+            ))
         }
     }
 }

@@ -65,6 +65,7 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
             let _ = writeln!(s, "  {}", row.join(" "));
         }
     }
+    constraints_table(&mut s, problem, d);
     for (p, r) in problem.points.iter().zip(&d.reports) {
         let _ = writeln!(s);
         let _ = writeln!(
@@ -97,6 +98,79 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
         let _ = writeln!(s, "\nWeighted objective sum w_k J_k = {}", fmt_num(d.cost));
     }
     s
+}
+
+/// The constraints (values, limits, multipliers) and the parameters on a bound.
+fn constraints_table(s: &mut String, problem: &Problem, d: &Design) {
+    if let Some(c) = &d.constrained {
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "Constraints: {:?} after {} outer iterations (augmented Lagrangian), max violation \
+             {:.3e}, max |θ ∂L/∂θ| = {:.3e}",
+            c.termination, c.outer_iterations, c.max_violation, c.lagrangian_gradient_inf
+        );
+    }
+    if !d.constraints.is_empty() {
+        if d.constrained.is_none() {
+            let _ = writeln!(s);
+        }
+        let multi = problem.points.len() > 1;
+        let _ = writeln!(
+            s,
+            "{:<28} {:>8} {:>12} {:>12}  {:<6} {:>6} {:>12}",
+            "constraint (RMS)", "at V", "value", "limit", "unit", "active", "multiplier"
+        );
+        for c in &d.constraints {
+            let at = if multi {
+                fmt_num(problem.points[c.point].speed)
+            } else {
+                "-".into()
+            };
+            let _ = writeln!(
+                s,
+                "{:<28} {:>8} {:>12} {:>12}  {:<6} {:>6} {:>12}",
+                c.output,
+                at,
+                fmt_num(c.value),
+                fmt_num(c.limit),
+                c.unit,
+                if c.active { "yes" } else { "no" },
+                fmt_num(c.multiplier)
+            );
+        }
+        if d.constrained.is_some() {
+            let _ = writeln!(
+                s,
+                "(multiplier: dJ/d(limit) = -multiplier, cost per unit of the output)"
+            );
+        }
+    }
+    if !d.active_bounds.is_empty() {
+        let _ = writeln!(s);
+        let _ = writeln!(s, "Parameters on a bound:");
+        for b in &d.active_bounds {
+            let unit = d
+                .names
+                .iter()
+                .position(|n| *n == b.parameter)
+                .map_or("", |i| d.units[i].as_str());
+            let _ = writeln!(
+                s,
+                "  {} = {} {unit}: at its {} bound {} ({})",
+                b.parameter,
+                fmt_num(
+                    d.names
+                        .iter()
+                        .position(|n| *n == b.parameter)
+                        .map_or(b.bound, |i| d.values[i])
+                ),
+                b.side,
+                fmt_num(b.bound),
+                b.source
+            );
+        }
+    }
 }
 
 fn num(v: f64) -> Value {
@@ -154,8 +228,8 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
     if let Some(o) = &d.outcome {
         doc["iterations"] = json!(o.iterations);
         doc["evaluations"] = json!(o.evaluations);
-        doc["termination"] = json!(format!("{:?}", o.termination));
-        doc["converged"] = json!(o.termination.is_converged());
+        doc["termination"] = json!(d.termination());
+        doc["converged"] = json!(d.converged());
         doc["restarts"] = json!(o.restarts);
         let g: Map<String, Value> = d
             .names
@@ -164,6 +238,47 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
             .map(|(n, v)| (n.clone(), num(*v)))
             .collect();
         doc["gradient"] = Value::Object(g);
+    }
+    if !d.constraints.is_empty() {
+        doc["constraints"] = Value::Array(
+            d.constraints
+                .iter()
+                .map(|c| {
+                    json!({
+                        "output": c.output,
+                        "point": c.point,
+                        "unit": c.unit,
+                        "value": num(c.value),
+                        "limit": num(c.limit),
+                        "active": c.active,
+                        "multiplier": num(c.multiplier),
+                    })
+                })
+                .collect(),
+        );
+    }
+    if let Some(c) = &d.constrained {
+        doc["constrained"] = json!({
+            "termination": format!("{:?}", c.termination),
+            "outer_iterations": c.outer_iterations,
+            "max_violation": num(c.max_violation),
+            "lagrangian_gradient_inf": num(c.lagrangian_gradient_inf),
+        });
+    }
+    if !d.active_bounds.is_empty() {
+        doc["active_bounds"] = Value::Array(
+            d.active_bounds
+                .iter()
+                .map(|b| {
+                    json!({
+                        "parameter": b.parameter,
+                        "side": b.side,
+                        "bound": num(b.bound),
+                        "source": b.source,
+                    })
+                })
+                .collect(),
+        );
     }
     doc
 }
