@@ -5,6 +5,7 @@
 //!   project), through the binary and through the libraries.
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
+//! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
 //! - `bad_input`: bad configs and plants exit with status 2 and name the field (the binary).
 //! - `validation`: every rejected configuration or plant field, through the library (file,
@@ -18,6 +19,7 @@
 
 mod bad_input;
 mod cli;
+mod constraints;
 mod fuzz;
 mod fuzz_cli;
 mod paper;

@@ -1,0 +1,233 @@
+//! Designing to limits from the command line (issue 16, parts 2-3): `[[constraints]]` on named
+//! outputs (values, limits, activity and multipliers in the table and the JSON), an infeasible
+//! pair of limits, and the sag bound that turns the low-speed half car's stall into a converged
+//! run on named bounds.
+
+use crate::support::{run, stderr, stdout, tempdir, write};
+use serde_json::Value;
+
+fn json_ok(args: &[&str]) -> (Value, String) {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    let v = serde_json::from_str(&stdout(&o))
+        .unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {}", stdout(&o)));
+    (v, stderr(&o))
+}
+
+fn output_rms(j: &Value, name: &str) -> f64 {
+    j["outputs"][name].as_f64().unwrap()
+}
+
+/// The shipped constraints example: without its `[[constraints]]` the optimum's front-left
+/// travel exceeds 4.5 mm; with them it sits on the limit (active, positive multiplier), the
+/// tyre-load constraint holds with multiplier 0, every JSON entry has `output`, `value`,
+/// `limit`, `active`, `multiplier`, the values agree with the design's own RMS outputs, and the
+/// table prints them.
+#[test]
+fn constraints_example_binds_the_travel_limit() {
+    let cfg = "examples/full_car_constraints.toml";
+    let text = std::fs::read_to_string(crate::support::root().join(cfg)).unwrap();
+    let dir = tempdir("constraints-free");
+    let free_text = text.split("[[constraints]]").next().unwrap().to_string();
+    let free = write(&dir, "free.toml", &free_text);
+    let (jf, _) = json_ok(&["optimize", &free, "--json", "-"]);
+    assert!(jf.get("constraints").is_none());
+    assert!(output_rms(&jf, "deflection[fl]") > 0.0045 * 1.05);
+
+    let (j, _) = json_ok(&["optimize", cfg, "--json", "-"]);
+    assert_eq!(j["termination"], "Converged");
+    assert_eq!(j["converged"], true);
+    let cons = j["constraints"].as_array().unwrap();
+    assert_eq!(cons.len(), 2);
+    for c in cons {
+        for key in ["output", "value", "limit", "active", "multiplier"] {
+            assert!(c.get(key).is_some(), "missing {key} in {c}");
+        }
+        let name = c["output"].as_str().unwrap();
+        let v = c["value"].as_f64().unwrap();
+        assert!((v / output_rms(&j, name) - 1.0).abs() < 1e-9, "{c}");
+        assert!(v <= c["limit"].as_f64().unwrap() * (1.0 + 1e-6), "{c}");
+    }
+    let travel = &cons[0];
+    assert_eq!(travel["output"], "deflection[fl]");
+    assert_eq!(travel["active"], true);
+    assert!((travel["value"].as_f64().unwrap() / 0.0045 - 1.0).abs() < 1e-6);
+    assert!(travel["multiplier"].as_f64().unwrap() > 0.0);
+    let tyre = &cons[1];
+    assert_eq!(
+        (tyre["active"].clone(), tyre["multiplier"].as_f64()),
+        (Value::Bool(false), Some(0.0))
+    );
+    // The ratio limit is 12 % of the rear static wheel load (Table 2: 3368.0 N).
+    assert!((tyre["limit"].as_f64().unwrap() / (0.12 * 3368.0) - 1.0).abs() < 1e-3);
+    // A tighter design costs more than the free one.
+    assert!(j["objective"].as_f64().unwrap() > jf["objective"].as_f64().unwrap());
+
+    let o = run(&["optimize", cfg]);
+    assert!(o.status.success());
+    let t = stdout(&o);
+    assert!(t.contains("Constraints: Converged"), "{t}");
+    for word in [
+        "constraint (RMS)",
+        "limit",
+        "active",
+        "multiplier",
+        "deflection[fl]",
+        "tyre_force[rl]",
+    ] {
+        assert!(t.contains(word), "table lacks {word}: {t}");
+    }
+}
+
+/// Limits that no design meets (1 mm of travel and 0.1 m/s² of weighted seat acceleration on
+/// the full car): a successful run that says so, `Infeasible`, not converged, with the
+/// least-violating design and a note on stderr.
+#[test]
+fn infeasible_constraints_are_reported() {
+    let dir = tempdir("constraints-infeasible");
+    let cfg = write(
+        &dir,
+        "c.toml",
+        "[vehicle]\npreset = \"full-car-8dof\"\n\
+         [[constraints]]\noutput = \"deflection[fl]\"\nmax = 0.001\n\
+         [[constraints]]\noutput = \"seat_acceleration[driver]\"\nmax = 0.1\n",
+    );
+    let (j, err) = json_ok(&["optimize", &cfg, "--json", "-"]);
+    assert_eq!(j["termination"], "Infeasible", "{j}");
+    assert_eq!(j["converged"], false);
+    assert!(j["constrained"]["max_violation"].as_f64().unwrap() > 0.0);
+    assert!(
+        err.contains("Infeasible") && err.contains("least-violating"),
+        "{err}"
+    );
+}
+
+/// The low-speed half car: without a sag limit the springs run to 0 and the run stalls
+/// (LineSearchFailed, the issue's report); the shipped example with `max_sag` converges and
+/// names the springs on their sag bounds and the front damper on its user bound.
+#[test]
+fn sag_limit_turns_the_half_car_stall_into_named_bounds() {
+    let cfg = "examples/half_car_sag.toml";
+    let text = std::fs::read_to_string(crate::support::root().join(cfg)).unwrap();
+    let dir = tempdir("sag-free");
+    let free_text: String = text
+        .lines()
+        .take_while(|l| !l.starts_with("max_sag") && !l.starts_with("[structure.bounds]"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert!(free_text.contains("[structure]") && !free_text.contains("max_sag"));
+    let free = write(&dir, "free.toml", &free_text);
+    let (jf, err) = json_ok(&["optimize", &free, "--json", "-"]);
+    assert_eq!(jf["termination"], "LineSearchFailed", "{jf}");
+    assert!(err.contains("LineSearchFailed"));
+    assert!(jf["parameters"]["kf"].as_f64().unwrap() < 1.0);
+
+    let (j, err) = json_ok(&["optimize", cfg, "--json", "-"]);
+    assert_eq!(j["termination"], "GradientTolerance", "{j} {err}");
+    assert!(err.is_empty(), "{err}");
+    let bounds = j["active_bounds"].as_array().unwrap();
+    let named: Vec<(&str, &str)> = bounds
+        .iter()
+        .map(|b| {
+            (
+                b["parameter"].as_str().unwrap(),
+                b["side"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert!(
+        named.contains(&("kf", "lower")) && named.contains(&("kr", "lower")),
+        "{named:?}"
+    );
+    for b in bounds {
+        let p = b["parameter"].as_str().unwrap();
+        let v = j["parameters"][p].as_f64().unwrap();
+        assert!((v / b["bound"].as_f64().unwrap() - 1.0).abs() < 1e-6, "{b}");
+        let src = b["source"].as_str().unwrap();
+        match p {
+            "kf" | "kr" => assert!(
+                src.contains("structure.max_sag") && src.contains("0.15 m"),
+                "{src}"
+            ),
+            "cf" => assert_eq!(
+                (src, b["side"].as_str().unwrap()),
+                ("structure.bounds.cf", "upper")
+            ),
+            _ => panic!("unexpected bound {b}"),
+        }
+    }
+    // k ≥ W_s / s_max holds: the static deflection of each spring is at most 0.15 m.
+    let loads = vehicle_models::spring_loads(
+        &vehicle_models::build_plant(
+            &vehicle_models::preset("half-car-pitch").unwrap(),
+            &vehicle_models::PlantSpec::default(),
+        )
+        .unwrap()
+        .vehicle,
+    );
+    for (k, w) in [("kf", loads[0]), ("kr", loads[1])] {
+        let sag = w / j["parameters"][k].as_f64().unwrap();
+        assert!(
+            sag <= 0.15 * (1.0 + 1e-9) && sag >= 0.15 * (1.0 - 1e-6),
+            "{k}: sag {sag}"
+        );
+    }
+}
+
+/// Bad limits exit 2 naming the field: an unknown output (listing the outputs), both or none
+/// of `max` and `max_ratio`, a ratio on a travel, a non-positive limit, `max_sag` with the
+/// wrong number of axles or on an active structure, an unknown key.
+#[test]
+fn bad_limits_name_the_field() {
+    let dir = tempdir("constraints-bad");
+    let car = "[vehicle]\npreset = \"full-car-8dof\"\n";
+    for (body, expect) in [
+        (
+            "[[constraints]]\noutput = \"deflection[xx]\"\nmax = 0.01\n",
+            "constraints[0]",
+        ),
+        (
+            "[[constraints]]\noutput = \"deflection[xx]\"\nmax = 0.01\n",
+            "deflection[fl]",
+        ),
+        (
+            "[[constraints]]\noutput = \"deflection[fl]\"\nmax = 0.01\nmax_ratio = 0.1\n",
+            "exactly one of",
+        ),
+        (
+            "[[constraints]]\noutput = \"deflection[fl]\"\n",
+            "exactly one of",
+        ),
+        (
+            "[[constraints]]\noutput = \"deflection[fl]\"\nmax_ratio = 0.1\n",
+            "tyre forces only",
+        ),
+        (
+            "[[constraints]]\noutput = \"tyre_force[fl]\"\nmax = -1.0\n",
+            "> 0",
+        ),
+        (
+            "[[constraints]]\noutput = \"tyre_force[fl]\"\nmaximum = 1.0\n",
+            "maximum",
+        ),
+        (
+            "[structure]\nmax_sag = [0.1, 0.1, 0.1]\n",
+            "structure.max_sag",
+        ),
+        ("[structure]\nmax_sag = -0.1\n", "structure.max_sag"),
+        (
+            "[structure]\nkind = \"active-sof\"\nmax_sag = 0.1\n",
+            "max_sag",
+        ),
+        (
+            "[structure]\nmax_sag = 0.1\n[start.values]\nkf = 100.0\n",
+            "start.values.kf",
+        ),
+    ] {
+        let cfg = write(&dir, "bad.toml", &format!("{car}{body}"));
+        let o = run(&["optimize", &cfg]);
+        assert_eq!(o.status.code(), Some(2), "{body}: {}", stdout(&o));
+        let e = stderr(&o);
+        assert!(e.contains(expect), "{body}: expected `{expect}` in: {e}");
+    }
+}
