@@ -231,3 +231,111 @@ fn bad_limits_name_the_field() {
         assert!(e.contains(expect), "{body}: expected `{expect}` in: {e}");
     }
 }
+
+/// Load cases (part 4): the shipped example designs one suspension for curb and gross weight.
+/// Each point's RMS outputs equal an independent report of the gross vehicle built by the
+/// library (body mass, pitch inertia and seat mass overridden by hand) at the design's
+/// parameters; the constraints are listed per point, hold at both, the travel limit binds at
+/// the gross load, and the tyre-load ratio uses each point's own static load.
+#[test]
+fn load_cases_share_one_design_and_hold_the_constraints_at_every_point() {
+    let cfg = "examples/load_cases.toml";
+    let (j, err) = json_ok(&["optimize", cfg, "--json", "-"]);
+    assert_eq!(j["termination"], "Converged", "{j} {err}");
+    let pts = j["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 2);
+    assert_eq!(
+        (pts[0]["name"].as_str(), pts[1]["name"].as_str()),
+        (Some("curb"), Some("gross"))
+    );
+    // The gross vehicle, independently.
+    let mut gross = vehicle_models::preset("full-car-8dof").unwrap();
+    gross.body.mass = 1675.9;
+    gross.body.pitch_inertia = Some(2744.4);
+    gross.seats[0].mass = 100.0;
+    let mut spec = vehicle_models::PlantSpec::default();
+    spec.road.speed = 30.0;
+    let vp = vehicle_models::build_plant(&gross, &spec).unwrap();
+    let ps =
+        vehicle_models::passive_structure_default(&vp.vehicle, vehicle_models::Symmetry::LeftRight)
+            .unwrap();
+    let values: Vec<f64> = ps
+        .names()
+        .iter()
+        .map(|n| j["parameters"][n.as_str()].as_f64().unwrap())
+        .collect();
+    use structured_h2::GainStructure as _;
+    let f = ps
+        .structure
+        .gain(&ps.structure.theta_from_values(&values).unwrap())
+        .unwrap();
+    let r = vehicle_models::report(&vp, &f).unwrap();
+    for o in &r.outputs {
+        let cli = pts[1]["outputs"][o.name.as_str()].as_f64().unwrap();
+        assert!(
+            (cli / o.rms - 1.0).abs() < 1e-9,
+            "{}: {cli} vs {}",
+            o.name,
+            o.rms
+        );
+    }
+    // The curb point is the preset itself, whose outputs differ.
+    let d_curb = pts[0]["outputs"]["deflection[fl]"].as_f64().unwrap();
+    let d_gross = pts[1]["outputs"]["deflection[fl]"].as_f64().unwrap();
+    assert!(d_gross > d_curb * 1.01, "{d_curb} vs {d_gross}");
+    let cons = j["constraints"].as_array().unwrap();
+    assert_eq!(cons.len(), 4);
+    for c in cons {
+        let k = c["point"].as_u64().unwrap() as usize;
+        let name = c["output"].as_str().unwrap();
+        let v = c["value"].as_f64().unwrap();
+        assert!(v <= c["limit"].as_f64().unwrap() * (1.0 + 1e-6), "{c}");
+        assert!(
+            (v / pts[k]["outputs"][name].as_f64().unwrap() - 1.0).abs() < 1e-9,
+            "{c}"
+        );
+    }
+    let at = |k: u64, name: &str| {
+        cons.iter()
+            .find(|c| c["point"] == k && c["output"] == name)
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(at(1, "deflection[fl]")["active"], true);
+    assert!(at(1, "deflection[fl]")["multiplier"].as_f64().unwrap() > 0.0);
+    let w_rr_gross = gross.static_loads().unwrap()[3];
+    let w_rr_curb = vehicle_models::preset("full-car-8dof")
+        .unwrap()
+        .static_loads()
+        .unwrap()[3];
+    assert!(
+        (at(1, "tyre_force[rr]")["limit"].as_f64().unwrap() / (0.15 * w_rr_gross) - 1.0).abs()
+            < 1e-12
+    );
+    assert!(
+        (at(0, "tyre_force[rr]")["limit"].as_f64().unwrap() / (0.15 * w_rr_curb) - 1.0).abs()
+            < 1e-12
+    );
+    // The sag bound is the gross load's (the larger).
+    let loads = vehicle_models::spring_loads(&vp.vehicle);
+    let kf = j["parameters"]["kf"].as_f64().unwrap();
+    assert!(
+        kf >= loads[0].max(loads[1]) / 0.15 * (1.0 - 1e-9),
+        "kf {kf}"
+    );
+}
+
+/// A bad load-case override names its field.
+#[test]
+fn bad_load_case_names_the_field() {
+    let dir = tempdir("load-case-bad");
+    let cfg = write(
+        &dir,
+        "c.toml",
+        "[[road.points]]\nspeed = 30.0\n[road.points.vehicle.body]\nmass = -1.0\n",
+    );
+    let o = run(&["optimize", &cfg]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("road.points[0].vehicle.body.mass"), "{e}");
+}

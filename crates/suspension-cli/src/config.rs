@@ -95,6 +95,13 @@ pub struct OperatingPoint {
     /// Weight `w_k` of this point in `Σ w_k J_k` (default 1).
     #[serde(default = "one")]
     pub weight: f64,
+    /// Name shown in tables and JSON (e.g. `"gross"`), for load cases.
+    pub name: Option<String>,
+    /// A load case: overrides of the vehicle description at this point (`[road.points.vehicle]`,
+    /// e.g. `body.mass`, `body.pitch_inertia`, `seats = [{ mass = 95.0 }]`), merged over the
+    /// config's vehicle: tables merge, an array of tables merges element by element when it has
+    /// as many elements as the vehicle's (seats, corners), other values replace.
+    pub vehicle: Option<toml::Table>,
 }
 
 fn one() -> f64 {
@@ -373,6 +380,55 @@ impl Loaded {
                 anyhow!("{src}: invalid `vehicle.{field}`: {reason}")
             }
             e => anyhow::Error::new(e).context(format!("{src}: [vehicle]")),
+        })?;
+        Ok(d)
+    }
+}
+
+/// [`merge`], but arrays of tables of equal length merge element by element.
+fn merge_elementwise(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(bv) => merge_elementwise(bv, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (toml::Value::Array(b), toml::Value::Array(o))
+            if b.len() == o.len() && o.iter().all(toml::Value::is_table) =>
+        {
+            for (bv, ov) in b.iter_mut().zip(o) {
+                merge_elementwise(bv, ov);
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+impl Loaded {
+    /// A load case: `base` with the overrides `over` of `field` (`road.points[i].vehicle`)
+    /// merged in (see [`OperatingPoint::vehicle`]), validated. Errors name the file and field.
+    pub fn vehicle_variant(
+        &self,
+        base: &VehicleDescription,
+        over: &toml::Table,
+        field: &str,
+    ) -> Result<VehicleDescription> {
+        let src = &self.source;
+        let mut v = toml::Value::try_from(base).context("serializing vehicle")?;
+        merge_elementwise(&mut v, toml::Value::Table(over.clone()));
+        let d: VehicleDescription = v.try_into().map_err(|e: toml::de::Error| {
+            anyhow!("{src}: in [{field}]: {}", e.to_string().trim_end())
+        })?;
+        d.validate().map_err(|e| match e {
+            vehicle_models::VehicleError::InvalidField { field: f, reason } => {
+                anyhow!("{src}: invalid `{field}.{f}`: {reason}")
+            }
+            e => anyhow::Error::new(e).context(format!("{src}: [{field}]")),
         })?;
         Ok(d)
     }

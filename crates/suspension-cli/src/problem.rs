@@ -47,6 +47,8 @@ pub struct Point {
     pub weight: f64,
     /// The generalized plant.
     pub plant: VehiclePlant,
+    /// Name of a load case (`road.points[i].name`).
+    pub name: Option<String>,
 }
 
 /// A design problem.
@@ -224,8 +226,10 @@ impl Problem {
             weights: cfg.cost.weights.clone(),
         };
         let mut pts: Vec<(f64, f64, f64)> = Vec::new();
+        let mut variants: Vec<(Option<String>, Option<VehicleDescription>)> = Vec::new();
         if road.points.is_empty() {
             pts.push((base.speed, base.gr, 1.0));
+            variants.push((None, None));
         } else {
             for (i, p) in road.points.iter().enumerate() {
                 let at = base
@@ -238,26 +242,37 @@ impl Problem {
                     );
                 }
                 pts.push((at.speed, at.gr, p.weight));
+                let v = match &p.vehicle {
+                    Some(t) => Some(loaded.vehicle_variant(
+                        &vehicle,
+                        t,
+                        &format!("road.points[{i}].vehicle"),
+                    )?),
+                    None => None,
+                };
+                variants.push((p.name.clone(), v));
             }
         }
         let mut points = Vec::with_capacity(pts.len());
-        for (i, &(speed, gr, weight)) in pts.iter().enumerate() {
-            let plant = plant_at(&vehicle, &spec, speed, gr).with_context(|| {
-                if road.points.is_empty() {
-                    src.clone()
-                } else {
-                    format!("{src}: road.points[{i}]")
-                }
-            })?;
+        for (i, (&(speed, gr, weight), (name, variant))) in pts.iter().zip(variants).enumerate() {
+            let plant = plant_at(variant.as_ref().unwrap_or(&vehicle), &spec, speed, gr)
+                .with_context(|| {
+                    if road.points.is_empty() {
+                        src.clone()
+                    } else {
+                        format!("{src}: road.points[{i}]")
+                    }
+                })?;
             points.push(Point {
                 speed,
                 gr,
                 weight,
                 plant,
+                name,
             });
         }
         let (structure, names, units, theta0, scales, bound_sources) =
-            build_structure(loaded, &vehicle, &points[0].plant).with_context(|| src.clone())?;
+            build_structure(loaded, &vehicle, &points).with_context(|| src.clone())?;
         let mut constraints = Vec::with_capacity(cfg.constraints.len());
         for (i, c) in cfg.constraints.iter().enumerate() {
             let field = format!("constraints[{i}]");
@@ -593,8 +608,9 @@ type Built = (
 fn build_structure(
     loaded: &Loaded,
     vehicle: &VehicleDescription,
-    plant: &VehiclePlant,
+    points: &[Point],
 ) -> Result<Built> {
+    let plant = &points[0].plant;
     let cfg = &loaded.config;
     let sec = &cfg.structure;
     let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
@@ -731,7 +747,21 @@ fn build_structure(
                         MaxSag::All(x) => vec![*x; na],
                         MaxSag::PerAxle(xs) => xs.clone(),
                     };
-                    let b = sag_bounds(v, &ps.structure, &per_axle, "structure.max_sag")?;
+                    // The heaviest load case decides: the largest bound over the points.
+                    let mut b = sag_bounds(v, &ps.structure, &per_axle, "structure.max_sag")?;
+                    for p in &points[1..] {
+                        let bk = sag_bounds(
+                            &p.plant.vehicle,
+                            &ps.structure,
+                            &per_axle,
+                            "structure.max_sag",
+                        )?;
+                        for (x, y) in b.iter_mut().zip(bk) {
+                            if let (Some(x), Some(y)) = (x.as_mut(), y) {
+                                *x = x.max(y);
+                            }
+                        }
+                    }
                     b.into_iter()
                         .zip(ps.structure.parameters())
                         .map(|(b, p)| {

@@ -70,7 +70,10 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
         let _ = writeln!(s);
         let _ = writeln!(
             s,
-            "At V = {} m/s, Gr = {:.3e} m^2/(cycle/m){}:",
+            "At {}V = {} m/s, Gr = {:.3e} m^2/(cycle/m){}:",
+            p.name
+                .as_ref()
+                .map_or(String::new(), |n| format!("`{n}`, ")),
             fmt_num(p.speed),
             p.gr,
             if problem.points.len() > 1 {
@@ -119,11 +122,12 @@ fn constraints_table(s: &mut String, problem: &Problem, d: &Design) {
         let _ = writeln!(
             s,
             "{:<28} {:>8} {:>12} {:>12}  {:<6} {:>6} {:>12}",
-            "constraint (RMS)", "at V", "value", "limit", "unit", "active", "multiplier"
+            "constraint (RMS)", "at", "value", "limit", "unit", "active", "multiplier"
         );
         for c in &d.constraints {
             let at = if multi {
-                fmt_num(problem.points[c.point].speed)
+                let p = &problem.points[c.point];
+                p.name.clone().unwrap_or_else(|| fmt_num(p.speed))
             } else {
                 "-".into()
             };
@@ -204,14 +208,18 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
             .iter()
             .map(|o| (o.name.clone(), num(o.rms)))
             .collect();
-        json!({
+        let mut pj = json!({
             "speed": problem.points[i].speed,
             "gr": problem.points[i].gr,
             "weight": problem.points[i].weight,
             "h2_norm": num(r.h2_norm),
             "rms": rms,
             "outputs": outputs,
-        })
+        });
+        if let Some(n) = &problem.points[i].name {
+            pj["name"] = json!(n);
+        }
+        pj
     };
     let first = point_json(0);
     let mut doc = json!({

@@ -134,6 +134,7 @@ pub fn run(args: &Args) -> Result<()> {
             gr,
             weight: 1.0,
             plant,
+            name: None,
         }];
         Ok(p)
     };
