@@ -168,7 +168,7 @@ fn sag_limit_turns_the_half_car_stall_into_named_bounds() {
     for (k, w) in [("kf", loads[0]), ("kr", loads[1])] {
         let sag = w / j["parameters"][k].as_f64().unwrap();
         assert!(
-            sag <= 0.15 * (1.0 + 1e-9) && sag >= 0.15 * (1.0 - 1e-6),
+            (0.15 * (1.0 - 1e-6)..=0.15 * (1.0 + 1e-9)).contains(&sag),
             "{k}: sag {sag}"
         );
     }

@@ -5,7 +5,7 @@
 //! RMS `σ_i = √v_i` of one extra output `z_p = Cp_i x + Dp_i u` of one model `k(i)` under unit
 //! white noise (a suspension travel, a tyre force, a seat acceleration: any row combination of
 //! the closed-loop state and control). Variances and their gradients come from
-//! [`Evaluator::output_variances`] and [`Evaluator::weighted_output_variance_gradient`], on the
+//! [`crate::Evaluator::output_variances`] and [`crate::Evaluator::weighted_output_variance_gradient`], on the
 //! Schur factorization of the cost (one extra adjoint Lyapunov solve per model and gradient:
 //! the Lagrange-multiplier argument of eqs. 22-27 with `C1` replaced by the output's row).
 //!
