@@ -339,3 +339,27 @@ fn bad_load_case_names_the_field() {
     let e = stderr(&o);
     assert!(e.contains("road.points[0].vehicle.body.mass"), "{e}");
 }
+
+/// `evaluate` shows each design's constraint values and limits (no multipliers: the designs
+/// were not optimized with them); the values are the design's own RMS outputs.
+#[test]
+fn evaluate_reports_constraint_values() {
+    let dir = tempdir("constraints-evaluate");
+    let cfg = write(
+        &dir,
+        "c.toml",
+        "[[constraints]]\noutput = \"deflection[fl]\"\nmax = 0.005\n\
+         [[designs]]\nname = \"eq39\"\nvalues = { kf = 17358.0, cf = 2380.0, kr = 19181.0, cr = 2429.0 }\n",
+    );
+    let (j, _) = json_ok(&["evaluate", &cfg, "--json", "-"]);
+    let c = &j["constraints"][0];
+    assert_eq!(c["output"], "deflection[fl]");
+    assert!(c["multiplier"].is_null(), "{c}");
+    let v = c["value"].as_f64().unwrap();
+    assert!((v / output_rms(&j, "deflection[fl]") - 1.0).abs() < 1e-9);
+    // eq. (39) travels 5.08 mm at the front (Table 3): over the 5 mm limit.
+    assert_eq!(c["active"], true);
+    assert!(v > 0.005);
+    let o = run(&["evaluate", &cfg]);
+    assert!(stdout(&o).contains("constraint (RMS)"), "{}", stdout(&o));
+}

@@ -105,7 +105,8 @@ pub struct ConstraintReport {
     pub limit: f64,
     /// On (or beyond) its limit.
     pub active: bool,
-    /// KKT multiplier `μ ≥ 0` (`dJ*/d limit = −μ`), 0 when inactive.
+    /// KKT multiplier `μ ≥ 0` (`dJ*/d limit = −μ`), 0 when inactive; NaN for a design
+    /// that was not optimized with the constraints (`evaluate`).
     pub multiplier: f64,
 }
 
@@ -155,7 +156,8 @@ pub struct Design {
     pub reports: Vec<Report>,
     /// The optimizer's outcome, when optimized (its `restarts` counts the driver's BFGS
     /// restarts after a stall). For a constrained run: the last inner run, with the
-    /// iterations and evaluations of all of them and the cost `J`.
+    /// iterations and evaluations of all of them, the cost `J` and, as `gradient`, the
+    /// Lagrangian's `∇J + Σ μ_i ∇σ_i`.
     pub outcome: Option<Outcome>,
     /// Constraint values per point (when the problem has `[[constraints]]`).
     pub constraints: Vec<ConstraintReport>,
@@ -378,7 +380,12 @@ impl Problem {
             cost,
             reports,
             outcome: None,
-            constraints: Vec::new(),
+            constraints: if self.constraints.is_empty() {
+                Vec::new()
+            } else {
+                self.constraint_values(theta)
+                    .with_context(|| format!("constraints of design `{name}`"))?
+            },
             constrained: None,
             active_bounds: Vec::new(),
         })
@@ -438,7 +445,7 @@ impl Problem {
                 value: v,
                 limit: c.max_rms,
                 active: v >= c.max_rms * (1.0 - 1e-6),
-                multiplier: 0.0,
+                multiplier: f64::NAN,
             });
         }
         Ok(out)

@@ -140,7 +140,11 @@ fn constraints_table(s: &mut String, problem: &Problem, d: &Design) {
                 fmt_num(c.limit),
                 c.unit,
                 if c.active { "yes" } else { "no" },
-                fmt_num(c.multiplier)
+                if c.multiplier.is_nan() {
+                    "-".to_string()
+                } else {
+                    fmt_num(c.multiplier)
+                }
             );
         }
         if d.constrained.is_some() {
@@ -259,7 +263,7 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
                         "value": num(c.value),
                         "limit": num(c.limit),
                         "active": c.active,
-                        "multiplier": num(c.multiplier),
+                        "multiplier": if c.multiplier.is_nan() { Value::Null } else { num(c.multiplier) },
                     })
                 })
                 .collect(),
