@@ -5,6 +5,7 @@
 //!   project), through the binary and through the libraries.
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
+//! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
 //! - `reports`: honest reports: non-converged sweep points flagged, one JSON block per
 //!   operating point, `null` + reason, physical gradients against central differences, table
@@ -23,6 +24,7 @@
 
 mod bad_input;
 mod cli;
+mod constraints;
 mod fuzz;
 mod fuzz_cli;
 mod messages;

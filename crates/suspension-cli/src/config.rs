@@ -43,6 +43,36 @@ pub struct Config {
     /// Simulation options.
     #[serde(default)]
     pub simulate: SimulateSection,
+    /// `[[constraints]]`: hard limits on the RMS of named physical outputs, held at every
+    /// operating point (`optimize` then runs the augmented Lagrangian of
+    /// `structured_h2::constrained`).
+    #[serde(default)]
+    pub constraints: Vec<ConstraintSection>,
+}
+
+/// `[[constraints]]`: `RMS(output) ≤ max` (SI) or, for a tyre force, `≤ max_ratio` times the
+/// contact's static load; exactly one of the two.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSection {
+    /// A physical output of the plant: `deflection[fl]`, `tyre_force[rr]`,
+    /// `seat_acceleration[driver]`, `heave_velocity`, `roll_rate`, `pitch_rate`, ….
+    pub output: String,
+    /// Limit on the RMS in the output's SI unit (m, N, m/s², m/s, rad/s).
+    pub max: Option<f64>,
+    /// Limit on the RMS as a fraction of the static wheel load (tyre forces only).
+    pub max_ratio: Option<f64>,
+}
+
+/// `structure.max_sag`: one maximum static deflection for every axle, or one per axle (front
+/// first), m.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum MaxSag {
+    /// The same for every axle.
+    All(f64),
+    /// One per axle, front first.
+    PerAxle(Vec<f64>),
 }
 
 /// `[road]`: a [`shaping_filters::RoadTable`], the serialized form of the library's
@@ -65,6 +95,13 @@ pub struct OperatingPoint {
     /// Weight `w_k` of this point in `Σ w_k J_k` (default 1).
     #[serde(default = "one")]
     pub weight: f64,
+    /// Name shown in tables and JSON (e.g. `"gross"`), for load cases.
+    pub name: Option<String>,
+    /// A load case: overrides of the vehicle description at this point (`[road.points.vehicle]`,
+    /// e.g. `body.mass`, `body.pitch_inertia`, `seats = [{ mass = 95.0 }]`), merged over the
+    /// config's vehicle: tables merge, an array of tables merges element by element when it has
+    /// as many elements as the vehicle's (seats, corners), other values replace.
+    pub vehicle: Option<toml::Table>,
 }
 
 fn one() -> f64 {
@@ -120,9 +157,14 @@ pub struct StructureSection {
     /// Transform of every parameter (default: `square` for passive kinds, `free` otherwise).
     pub transform: Option<TransformKind>,
     /// Interval bounds `[lo, hi]` per parameter name (eq. 36); such parameters use the sine map.
+    /// `hi = inf` gives a one-sided bound `≥ lo` (the map `lo + θ²`).
     /// Exactly two numbers each (a third is an error, not ignored).
     #[serde(default, deserialize_with = "bounds_field")]
     pub bounds: BTreeMap<String, [f64; 2]>,
+    /// Maximum static deflection (sag) of the springs under the static load, m: each spring
+    /// stiffness gets the lower bound `k ≥ W_s / s_max` (`W_s` the static load the corner's
+    /// spring carries). Passive structures only.
+    pub max_sag: Option<MaxSag>,
     /// Names of parameters held fixed at their start values.
     #[serde(default)]
     pub fixed: Vec<String>,
@@ -463,6 +505,55 @@ impl Loaded {
                 )
             }
             e => anyhow::Error::new(e).context(format!("{src}: [vehicle]")),
+        })?;
+        Ok(d)
+    }
+}
+
+/// [`merge`], but arrays of tables of equal length merge element by element.
+fn merge_elementwise(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(bv) => merge_elementwise(bv, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (toml::Value::Array(b), toml::Value::Array(o))
+            if b.len() == o.len() && o.iter().all(toml::Value::is_table) =>
+        {
+            for (bv, ov) in b.iter_mut().zip(o) {
+                merge_elementwise(bv, ov);
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+impl Loaded {
+    /// A load case: `base` with the overrides `over` of `field` (`road.points[i].vehicle`)
+    /// merged in (see [`OperatingPoint::vehicle`]), validated. Errors name the file and field.
+    pub fn vehicle_variant(
+        &self,
+        base: &VehicleDescription,
+        over: &toml::Table,
+        field: &str,
+    ) -> Result<VehicleDescription> {
+        let src = &self.source;
+        let mut v = toml::Value::try_from(base).context("serializing vehicle")?;
+        merge_elementwise(&mut v, toml::Value::Table(over.clone()));
+        let d: VehicleDescription = v.try_into().map_err(|e: toml::de::Error| {
+            anyhow!("{src}: in [{field}]: {}", e.to_string().trim_end())
+        })?;
+        d.validate().map_err(|e| match e {
+            vehicle_models::VehicleError::InvalidField { field: f, reason } => {
+                anyhow!("{src}: invalid `{field}.{f}`: {reason}")
+            }
+            e => anyhow::Error::new(e).context(format!("{src}: [{field}]")),
         })?;
         Ok(d)
     }

@@ -229,11 +229,15 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
             let _ = writeln!(s, "max |dJ/dF| = {:.3e}", max_abs(g));
         }
     }
+    constraints_table(&mut s, problem, d);
     for (k, (p, r)) in problem.points.iter().zip(&d.reports).enumerate() {
         let _ = writeln!(s);
         let _ = writeln!(
             s,
-            "At V = {} m/s, Gr = {:.3e} m^2/(cycle/m){}:",
+            "At {}V = {} m/s, Gr = {:.3e} m^2/(cycle/m){}:",
+            p.name
+                .as_ref()
+                .map_or(String::new(), |n| format!("`{n}`, ")),
             fmt_num(p.speed),
             p.gr,
             if problem.points.len() > 1 {
@@ -288,6 +292,84 @@ fn named(names: &[String], values: &[f64]) -> Value {
     )
 }
 
+/// The constraints (values, limits, multipliers) and the parameters on a bound.
+fn constraints_table(s: &mut String, problem: &Problem, d: &Design) {
+    if let Some(c) = &d.constrained {
+        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "Constraints: {:?} after {} outer iterations (augmented Lagrangian), max violation \
+             {:.3e}, max |θ ∂L/∂θ| = {:.3e}",
+            c.termination, c.outer_iterations, c.max_violation, c.lagrangian_gradient_inf
+        );
+    }
+    if !d.constraints.is_empty() {
+        if d.constrained.is_none() {
+            let _ = writeln!(s);
+        }
+        let multi = problem.points.len() > 1;
+        let _ = writeln!(
+            s,
+            "{:<28} {:>8} {:>12} {:>12}  {:<6} {:>6} {:>12}",
+            "constraint (RMS)", "at", "value", "limit", "unit", "active", "multiplier"
+        );
+        for c in &d.constraints {
+            let at = if multi {
+                let p = &problem.points[c.point];
+                p.name.clone().unwrap_or_else(|| fmt_num(p.speed))
+            } else {
+                "-".into()
+            };
+            let _ = writeln!(
+                s,
+                "{:<28} {:>8} {:>12} {:>12}  {:<6} {:>6} {:>12}",
+                c.output,
+                at,
+                fmt_num(c.value),
+                fmt_num(c.limit),
+                c.unit,
+                if c.active { "yes" } else { "no" },
+                if c.multiplier.is_nan() {
+                    "-".to_string()
+                } else {
+                    fmt_num(c.multiplier)
+                }
+            );
+        }
+        if d.constrained.is_some() {
+            let _ = writeln!(
+                s,
+                "(multiplier: dJ/d(limit) = -multiplier, cost per unit of the output)"
+            );
+        }
+    }
+    if !d.active_bounds.is_empty() {
+        let _ = writeln!(s);
+        let _ = writeln!(s, "Parameters on a bound:");
+        for b in &d.active_bounds {
+            let unit = d
+                .names
+                .iter()
+                .position(|n| *n == b.parameter)
+                .map_or("", |i| d.units[i].as_str());
+            let _ = writeln!(
+                s,
+                "  {} = {} {unit}: at its {} bound {} ({})",
+                b.parameter,
+                fmt_num(
+                    d.names
+                        .iter()
+                        .position(|n| *n == b.parameter)
+                        .map_or(b.bound, |i| d.values[i])
+                ),
+                b.side,
+                fmt_num(b.bound),
+                b.source
+            );
+        }
+    }
+}
+
 /// The JSON block of operating point `k` of a design: `speed`, `gr`, `weight`, `cost`,
 /// `h2_norm` (and `h2_norm_reason` when it is `null`), `rms`, `outputs`, `stability`.
 fn point_json(problem: &Problem, d: &Design, k: usize) -> Value {
@@ -313,6 +395,9 @@ fn point_json(problem: &Problem, d: &Design, k: usize) -> Value {
         "rms": rms,
         "outputs": outputs,
     });
+    if let Some(n) = &p.name {
+        v["name"] = json!(n);
+    }
     if let Some(st) = d.stability.get(k) {
         if let Some(why) = h2_reason(st, r.h2_norm) {
             v["h2_norm_reason"] = json!(why);
@@ -397,9 +482,50 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
     if let Some(o) = &d.outcome {
         doc["iterations"] = json!(o.iterations);
         doc["evaluations"] = json!(o.evaluations);
-        doc["termination"] = json!(termination_name(&o.termination));
-        doc["converged"] = json!(o.termination.is_converged());
+        doc["termination"] = json!(d.termination());
+        doc["converged"] = json!(d.converged());
         doc["restarts"] = json!(o.restarts);
+    }
+    if !d.constraints.is_empty() {
+        doc["constraints"] = Value::Array(
+            d.constraints
+                .iter()
+                .map(|c| {
+                    json!({
+                        "output": c.output,
+                        "point": c.point,
+                        "unit": c.unit,
+                        "value": num_or_null(c.value),
+                        "limit": num_or_null(c.limit),
+                        "active": c.active,
+                        "multiplier": if c.multiplier.is_nan() { Value::Null } else { num_or_null(c.multiplier) },
+                    })
+                })
+                .collect(),
+        );
+    }
+    if let Some(c) = &d.constrained {
+        doc["constrained"] = json!({
+            "termination": format!("{:?}", c.termination),
+            "outer_iterations": c.outer_iterations,
+            "max_violation": num_or_null(c.max_violation),
+            "lagrangian_gradient_inf": num_or_null(c.lagrangian_gradient_inf),
+        });
+    }
+    if !d.active_bounds.is_empty() {
+        doc["active_bounds"] = Value::Array(
+            d.active_bounds
+                .iter()
+                .map(|b| {
+                    json!({
+                        "parameter": b.parameter,
+                        "side": b.side,
+                        "bound": num_or_null(b.bound),
+                        "source": b.source,
+                    })
+                })
+                .collect(),
+        );
     }
     doc
 }

@@ -107,7 +107,7 @@ pub struct Seat {
 /// marginally stable or overflowing closed loop far away: with `m = 40 kg` and `k = 1e9 N/m`
 /// the closed loop's norm (~2.5e7) already puts the stability rule's margin above the slow
 /// body modes.
-pub mod limits {
+pub mod ranges {
     /// Smallest mass (body, unsprung, seat), kg.
     pub const MIN_MASS: f64 = 0.1;
     /// Largest mass (body, unsprung, seat), kg.
@@ -179,25 +179,25 @@ fn finite(field: String, v: f64) -> Result<()> {
     if !v.is_finite() {
         return Err(invalid(field, format!("must be finite, got {v}")));
     }
-    in_range(field, v, -limits::MAX_POSITION, limits::MAX_POSITION, "m")
+    in_range(field, v, -ranges::MAX_POSITION, ranges::MAX_POSITION, "m")
 }
 
 fn mass(field: String, v: f64) -> Result<()> {
     positive(field.clone(), v)?;
-    in_range(field, v, limits::MIN_MASS, limits::MAX_MASS, "kg")
+    in_range(field, v, ranges::MIN_MASS, ranges::MAX_MASS, "kg")
 }
 
 fn inertia(field: String, v: f64) -> Result<()> {
     positive(field.clone(), v)?;
-    in_range(field, v, limits::MIN_INERTIA, limits::MAX_INERTIA, "kg m²")
+    in_range(field, v, ranges::MIN_INERTIA, ranges::MAX_INERTIA, "kg m²")
 }
 
 fn stiffness(field: String, v: f64) -> Result<()> {
-    in_range(field, v, 0.0, limits::MAX_STIFFNESS, "N/m")
+    in_range(field, v, 0.0, ranges::MAX_STIFFNESS, "N/m")
 }
 
 fn damping(field: String, v: f64) -> Result<()> {
-    in_range(field, v, 0.0, limits::MAX_DAMPING, "N s/m")
+    in_range(field, v, 0.0, ranges::MAX_DAMPING, "N s/m")
 }
 
 fn positive(field: String, v: f64) -> Result<()> {

@@ -90,14 +90,16 @@
 
 pub mod description;
 pub mod error;
+pub mod limits;
 pub mod model;
 pub mod plant;
 pub mod presets;
 pub mod report;
 pub mod structure;
 
-pub use description::{limits, Body, Corner, Seat, VehicleDescription};
+pub use description::{ranges, Body, Corner, Seat, VehicleDescription};
 pub use error::{Result, VehicleError};
+pub use limits::{rms_constraint, sag_bounds, spring_loads, OutputLimit};
 pub use model::{
     ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,
 };

@@ -274,7 +274,7 @@ fn reason_of(d: &VehicleDescription) -> (String, String) {
 /// overflowing closed loop; the presets are well inside the ranges.
 #[test]
 fn implausible_magnitudes_name_the_field_and_the_range() {
-    use vehicle_models::limits;
+    use vehicle_models::ranges;
     for name in PRESET_NAMES {
         preset(name).unwrap().build().unwrap();
     }
@@ -340,8 +340,8 @@ fn implausible_magnitudes_name_the_field_and_the_range() {
     }
     // The limits themselves are accepted.
     let mut d = presets::quarter_car();
-    d.corners[0].spring = limits::MAX_STIFFNESS;
-    d.corners[0].damper = limits::MAX_DAMPING;
+    d.corners[0].spring = ranges::MAX_STIFFNESS;
+    d.corners[0].damper = ranges::MAX_DAMPING;
     d.validate().unwrap();
 }
 
