@@ -5,7 +5,8 @@
 //! problem assembly from a configuration ([`problem`]), the paper's main job ([`paper`]), user
 //! plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7), frequency responses
 //! ([`freqresp`], Figure 8), time-domain runs ([`simulate`]), tables and JSON documents
-//! ([`report`]), atomic output files ([`output`]) and plots ([`plot`]). The binary
+//! ([`report`]), atomic output files ([`output`]), plots ([`plot`]), Ctrl-C
+//! ([`interrupt`]) and progress on standard error ([`progress`]). The binary
 //! (`src/main.rs`) only parses flags and dispatches; everything it does can be called (and
 //! fuzzed) from here. Optimization goes through the library driver
 //! [`structured_h2::optimize`], evaluation through [`structured_h2::Evaluator`].
@@ -22,11 +23,13 @@
 pub mod config;
 pub mod example;
 pub mod freqresp;
+pub mod interrupt;
 pub mod output;
 pub mod paper;
 pub mod plantcmd;
 pub mod plot;
 pub mod problem;
+pub mod progress;
 pub mod report;
 pub mod simulate;
 pub mod sweep;

@@ -4,7 +4,8 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 use suspension_cli::{
-    config, example, freqresp, output, paper, plantcmd, problem, report, simulate, sweep,
+    config, example, freqresp, interrupt, output, paper, plantcmd, problem, progress, report,
+    simulate, sweep,
 };
 
 use anyhow::{anyhow, Context, Result};
@@ -84,6 +85,14 @@ enum Command {
         /// spectral abscissa) instead of failing.
         #[arg(long)]
         find_stabilizing: bool,
+        /// Stop after N BFGS iterations (all restarts together; default 500), reporting the
+        /// best point (termination `MaxIterations`).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        max_iterations: Option<u64>,
+        /// Stop after about this many seconds of optimization (checked once per iteration),
+        /// reporting the best point (termination `TimeLimit`).
+        #[arg(long, value_name = "SECONDS")]
+        time_limit: Option<f64>,
         /// Write the result as JSON (`-` for standard output).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
@@ -107,7 +116,9 @@ enum Command {
 /// Errors that are the user's (bad input, unwritable output): exit status 2. A standard output
 /// closed early by its reader (`suspension sweep … | head`) exits quietly with status 141, as a
 /// shell does for SIGPIPE: every table goes through [`output::print`], which reports the
-/// closed pipe by its `io::ErrorKind` instead of panicking like `print!`.
+/// closed pipe by its `io::ErrorKind` instead of panicking like `print!`. A run cut short by
+/// Ctrl-C (see [`interrupt`]) reports its best point, says `interrupted` on standard error and
+/// exits with status 130.
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -117,14 +128,42 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+    let result = run(cli);
+    let interrupted = interrupt::is_triggered();
+    match result {
         Err(e) if e.downcast_ref::<output::StdoutClosed>().is_some() => ExitCode::from(141),
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            if interrupted {
+                eprintln!("interrupted");
+                ExitCode::from(interrupt::EXIT_INTERRUPTED)
+            } else {
+                ExitCode::from(2)
+            }
         }
+        Ok(()) if interrupted => {
+            eprintln!(
+                "interrupted: the results reported are the best found before Ctrl-C \
+                 (termination `Interrupted`); exit status {}",
+                interrupt::EXIT_INTERRUPTED
+            );
+            ExitCode::from(interrupt::EXIT_INTERRUPTED)
+        }
+        Ok(()) => ExitCode::SUCCESS,
     }
+}
+
+/// Installs the Ctrl-C handler for a command that optimizes (the others keep the default:
+/// Ctrl-C ends them at once, and their outputs are atomic).
+fn catch_ctrl_c() {
+    if let Err(e) = interrupt::install() {
+        eprintln!("warning: {e:#}; Ctrl-C will end the run at once");
+    }
+}
+
+/// Progress on standard error for a command (see [`progress`]).
+fn progress_for(label: &str) -> progress::Progress {
+    progress::Progress::new(label, None, true)
 }
 
 fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
@@ -140,7 +179,10 @@ fn is_stdout(p: &Option<PathBuf>) -> bool {
 fn run(cli: Cli) -> Result<()> {
     match cli.command.unwrap_or(Command::Paper { json: None }) {
         Command::Paper { json } => {
-            let run = paper::run()?;
+            catch_ctrl_c();
+            let bar = progress_for("paper");
+            let run = paper::run_with_observer(&mut bar.observer(""))?;
+            bar.finish();
             if !is_stdout(&json) {
                 output::print(&paper::render(&run))?;
             }
@@ -151,7 +193,10 @@ fn run(cli: Cli) -> Result<()> {
         Command::Optimize { config, json } => {
             let loaded = config::load(&config)?;
             let problem = problem::Problem::from_config(&loaded)?;
-            let d = problem.optimize("optimized", &problem.theta0, &mut |_| {})?;
+            catch_ctrl_c();
+            let bar = progress_for("optimize");
+            let d = problem.optimize("optimized", &problem.theta0, &mut bar.observer(""))?;
+            bar.finish();
             if let Some(o) = &d.outcome {
                 if !o.termination.is_converged() {
                     let g = o.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -174,6 +219,7 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Evaluate { config, json } => {
+            let _bar = progress_for("evaluate");
             let loaded = config::load(&config)?;
             let problem = problem::Problem::from_config(&loaded)?;
             let mut designs = Vec::new();
@@ -215,6 +261,8 @@ fn run(cli: Cli) -> Result<()> {
             evaluate,
             paper_stop,
             find_stabilizing,
+            max_iterations,
+            time_limit,
             json,
         } => {
             let mut settings = if paper_stop {
@@ -223,7 +271,30 @@ fn run(cli: Cli) -> Result<()> {
                 structured_h2::Settings::default()
             };
             settings.find_stabilizing_start = find_stabilizing;
-            let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings)?;
+            if let Some(n) = max_iterations {
+                settings.max_iterations = usize::try_from(n).unwrap_or(usize::MAX);
+            }
+            if let Some(t) = time_limit {
+                settings.time_limit = Some(
+                    std::time::Duration::try_from_secs_f64(t)
+                        .ok()
+                        .filter(|d| !d.is_zero())
+                        .ok_or_else(|| {
+                            anyhow!("--time-limit {t}: need a finite number of seconds > 0")
+                        })?,
+                );
+            }
+            settings.interrupt = Some(interrupt::global());
+            catch_ctrl_c();
+            let bar = progress_for("plant");
+            let (table, doc) = plantcmd::run_with_observer(
+                &plant,
+                &structure,
+                evaluate,
+                &settings,
+                &mut bar.observer(""),
+            )?;
+            bar.finish();
             if !is_stdout(&json) {
                 output::print(&table)?;
             }
@@ -231,9 +302,18 @@ fn run(cli: Cli) -> Result<()> {
                 write_json(&p, &doc)?;
             }
         }
-        Command::Sweep(args) => sweep::run(&args)?,
-        Command::Freqresp(args) => freqresp::run(&args)?,
-        Command::Simulate(args) => simulate::run(&args)?,
+        Command::Sweep(args) => {
+            catch_ctrl_c();
+            sweep::run(&args)?
+        }
+        Command::Freqresp(args) => {
+            let _bar = progress_for("freqresp");
+            freqresp::run(&args)?
+        }
+        Command::Simulate(args) => {
+            let _bar = progress_for("simulate");
+            simulate::run(&args)?
+        }
         Command::Presets => {
             let list: String = vehicle_models::preset_list()
                 .into_iter()

@@ -80,11 +80,17 @@ pub struct PaperRun {
 
 /// Runs the paper's example.
 pub fn run() -> Result<PaperRun> {
+    run_with_observer(&mut |_| {})
+}
+
+/// [`run`], calling `observer` at every accepted iterate of both optimizations (progress).
+pub fn run_with_observer(
+    observer: &mut dyn FnMut(&structured_h2::IterationInfo),
+) -> Result<PaperRun> {
     let loaded = config::parse("", "<built-in paper problem>")?;
     let passive_problem = Problem::from_config(&loaded)?;
     let nominal = passive_problem.evaluate("nominal passive", &passive_problem.theta0)?;
-    let passive =
-        passive_problem.optimize("optimal passive", &passive_problem.theta0, &mut |_| {})?;
+    let passive = passive_problem.optimize("optimal passive", &passive_problem.theta0, observer)?;
     let mut active_cfg = loaded.clone();
     active_cfg.config.structure.kind = StructureKind::ActiveSof;
     let rows: Vec<Vec<f64>> = (0..passive.gain.nrows())
@@ -92,7 +98,7 @@ pub fn run() -> Result<PaperRun> {
         .collect();
     active_cfg.config.start.gain = Some(rows);
     let active_problem = Problem::from_config(&active_cfg)?;
-    let active = active_problem.optimize("optimal active", &active_problem.theta0, &mut |_| {})?;
+    let active = active_problem.optimize("optimal active", &active_problem.theta0, observer)?;
     Ok(PaperRun {
         passive_problem,
         active_problem,

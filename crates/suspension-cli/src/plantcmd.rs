@@ -262,6 +262,19 @@ pub fn run(
     evaluate_only: bool,
     settings: &Settings,
 ) -> Result<(String, Value)> {
+    run_with_observer(plant_path, structure, evaluate_only, settings, &mut |_| {})
+}
+
+/// [`run`], calling `observer` at every accepted iterate (progress). With
+/// `settings.interrupt` triggered the run ends at the best point so far, reported with
+/// termination `Interrupted`.
+pub fn run_with_observer(
+    plant_path: &Path,
+    structure: &str,
+    evaluate_only: bool,
+    settings: &Settings,
+    observer: &mut dyn FnMut(&structured_h2::IterationInfo),
+) -> Result<(String, Value)> {
     let plant_file = plant_path.display().to_string();
     let (plant, pf) = load_plant(plant_path)?;
     let (built, theta0) = load_structure(structure, &plant, &pf, &plant_file)?;
@@ -278,7 +291,7 @@ pub fn run(
     let outcome = if evaluate_only {
         None
     } else {
-        match structured_h2::optimize(&mut ev, &theta0, settings) {
+        match structured_h2::optimize_with_observer(&mut ev, &theta0, settings, observer) {
             Err(structured_h2::H2Error::NotStabilizing { abscissa }) => bail!(
                 "{plant_file}: the start does not stabilize the closed loop (spectral abscissa \
                  {abscissa:.3e} is not safely below 0); change the start or pass \

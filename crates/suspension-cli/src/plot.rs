@@ -86,28 +86,43 @@ impl Figure {
         (520 * cols as u32, 380 * rows as u32)
     }
 
-    /// Writes the figure as SVG.
-    pub fn write_svg(&self, path: &Path) -> Result<()> {
+    /// The figure as an SVG document.
+    pub fn svg(&self) -> Result<Vec<u8>> {
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, self.size()).into_drawing_area();
             self.draw(&root)?;
             root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
         }
-        crate::output::write_atomic(path, svg.as_bytes())
+        Ok(svg.into_bytes())
     }
 
-    /// Writes the figure as PNG (to a temporary file, then renamed into place).
-    pub fn write_png(&self, path: &Path) -> Result<()> {
-        let tmp = crate::output::temp_path(path)?;
+    /// The figure as a PNG image (rendered and encoded in memory).
+    pub fn png(&self) -> Result<Vec<u8>> {
+        use image::ImageEncoder;
+        let (w, h) = self.size();
+        let mut rgb = vec![0u8; 3 * w as usize * h as usize];
         {
-            let root = BitMapBackend::new(&tmp, self.size()).into_drawing_area();
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
             self.draw(&root)?;
-            root.present()
-                .map_err(|e| anyhow::anyhow!("writing {}: {e}", tmp.display()))?;
+            root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
         }
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+        let mut png = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut png)
+            .write_image(&rgb, w, h, image::ColorType::Rgb8)
+            .context("encoding PNG")?;
+        Ok(png)
+    }
+
+    /// Writes the figure as SVG through [`crate::output::write_atomic`] (atomic for regular
+    /// files; symbolic links followed, special files written in place, inputs refused).
+    pub fn write_svg(&self, path: &Path) -> Result<()> {
+        crate::output::write_atomic(path, &self.svg()?)
+    }
+
+    /// Writes the figure as PNG through [`crate::output::write_atomic`] (as [`Figure::write_svg`]).
+    pub fn write_png(&self, path: &Path) -> Result<()> {
+        crate::output::write_atomic(path, &self.png()?)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>

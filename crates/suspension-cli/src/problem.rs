@@ -68,7 +68,8 @@ pub struct Problem {
     pub units: Vec<String>,
     /// Start `θ`.
     pub theta0: Vec<f64>,
-    /// Optimizer settings (including the driver's start search and restarts).
+    /// Optimizer settings (including the driver's start search and restarts; `interrupt` is
+    /// the process-wide Ctrl-C flag, [`crate::interrupt::global`]).
     pub settings: Settings,
 }
 
@@ -174,6 +175,8 @@ impl Problem {
             settings.scaling = structured_h2::Scaling::Custom(sc);
         }
         settings.find_stabilizing_start = cfg.start.find_stabilizing;
+        // Ctrl-C ends every optimization of the run at its best point (`crate::interrupt`).
+        settings.interrupt = Some(crate::interrupt::global());
         Ok(Problem {
             source: src,
             vehicle,

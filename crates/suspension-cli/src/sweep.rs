@@ -9,20 +9,43 @@
 //! Parallelism: the speed list is split into as many contiguous chunks as threads; each chunk
 //! runs sequentially with warm starts inside it, its first speed starting from the fixed
 //! design. Plants are built per speed and dropped once the speed's row is computed.
+//!
+//! Output: the files of a run ([`SET`]) are one [`ResultSet`], staged and committed to
+//! `--out` as a whole, so the folder always holds one consistent set. A complete run replaces
+//! the earlier set (and removes a superseded `partial/` set); a run cut short by Ctrl-C
+//! ([`crate::interrupt`]) or by an error after some speeds writes its finished speeds as a set
+//! of its own in `OUT/partial/` (`complete: false`) and leaves `OUT`'s set untouched; a run
+//! with no finished speed writes nothing.
 
 use crate::config;
-use crate::output::{write_atomic, write_csv};
+use crate::output::{csv_text, write_atomic, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::{Point, Problem};
+use crate::progress::Progress;
 use anyhow::{anyhow, bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
-use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
+
+/// Every file a sweep may write into its folder; `sweep.json` (the manifest, with `complete`)
+/// is committed last.
+pub const SET: [&str; 10] = [
+    "sweep.csv",
+    "sweep.json",
+    "fig4.svg",
+    "fig4.png",
+    "fig5.svg",
+    "fig5.png",
+    "fig6.svg",
+    "fig6.png",
+    "fig7.svg",
+    "fig7.png",
+];
+
+/// The subfolder of `--out` that receives the finished speeds of an interrupted or failed run.
+pub const PARTIAL: &str = "partial";
 
 /// Command-line options of `suspension sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -40,10 +63,12 @@ pub struct Args {
     /// Speed whose optimum is the fixed design, m/s (default: `sweep.fixed_at`, 30).
     #[arg(long, value_name = "SPEED")]
     pub fixed_at: Option<f64>,
-    /// Output folder.
+    /// Output folder (an interrupted or failed run writes its finished speeds to OUT/partial/
+    /// and leaves OUT's files as they were).
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,
-    /// No progress bar (it is also off when stderr is not a terminal).
+    /// No progress on stderr (a live bar on a terminal, else a plain line every 5 s after the
+    /// first second).
     #[arg(long)]
     pub quiet: bool,
     /// Also write the JSON to FILE (`-` for standard output, then no table is printed).
@@ -91,16 +116,11 @@ fn perf(problem: &Problem, name: &str, theta: &[f64], keys: &[String]) -> Result
     Ok(Perf { rows })
 }
 
-/// Runs the sweep and writes the files; `interrupted` is set by the Ctrl-C handler.
+/// Runs the sweep and writes the files (module docs). Ctrl-C ([`crate::interrupt::global`],
+/// the handler is the binary's) ends the optimizations in progress at once and starts no
+/// further speed; the finished speeds are written to `OUT/partial/`.
 pub fn run(args: &Args) -> Result<()> {
-    // Ctrl-C: finish the speeds in progress, write what is done, exit 130. Installed first so
-    // that an interrupt during the fixed-design optimization is handled the same way.
-    let interrupted = Arc::new(AtomicBool::new(false));
-    {
-        let flag = interrupted.clone();
-        // A second handler cannot be installed (e.g. in tests running twice); ignore then.
-        let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    }
+    let interrupt = crate::interrupt::global();
     let loaded = config::load(&args.config)?;
     let src = loaded.source.clone();
     let speeds = config::parse_speeds(
@@ -139,10 +159,12 @@ pub fn run(args: &Args) -> Result<()> {
     };
 
     let t0 = Instant::now();
+    let bar = Progress::new("sweep", Some(speeds.len() as u64), !args.quiet);
     // The fixed design: the optimum at `fixed_at`, from the config's start point.
     let pf = at(fixed_at)?;
+    let what = format!("fixed design at {fixed_at} m/s");
     let fixed = pf
-        .optimize("fixed", &template.theta0, &mut |_| {})
+        .optimize("fixed", &template.theta0, &mut bar.observer(&what))
         .with_context(|| format!("optimizing at the fixed-design speed {fixed_at} m/s"))?;
     let theta_fixed = fixed
         .outcome
@@ -168,19 +190,6 @@ pub fn run(args: &Args) -> Result<()> {
     let chunk_len = speeds.len().div_ceil(threads);
     let chunks: Vec<&[f64]> = speeds.chunks(chunk_len).collect();
 
-    let show = !args.quiet && std::io::stderr().is_terminal();
-    let bar = if show {
-        let b = ProgressBar::new(speeds.len() as u64);
-        b.set_style(
-            ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} speeds {msg}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-
     let rows: Mutex<Vec<Row>> = Mutex::new(Vec::with_capacity(speeds.len()));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -190,21 +199,26 @@ pub fn run(args: &Args) -> Result<()> {
         chunks.par_iter().try_for_each(|chunk| -> Result<()> {
             let mut warm = theta_fixed.clone();
             for &speed in chunk.iter() {
-                if interrupted.load(Ordering::SeqCst) {
+                if interrupt.is_triggered() {
                     return Ok(());
                 }
                 let p = at(speed)?;
+                let what = format!("at {speed} m/s");
                 // Warm start; fall back to the config's start point if it is not stabilizing.
-                let d = match p.optimize("optimal", &warm, &mut |_| {}) {
+                let d = match p.optimize("optimal", &warm, &mut bar.observer(&what)) {
                     Ok(d) => d,
                     Err(_) => p
-                        .optimize("optimal", &template.theta0, &mut |_| {})
+                        .optimize("optimal", &template.theta0, &mut bar.observer(&what))
                         .with_context(|| format!("optimizing at {speed} m/s"))?,
                 };
                 let o = d
                     .outcome
                     .as_ref()
                     .ok_or_else(|| anyhow!("no optimizer outcome"))?;
+                if o.termination == structured_h2::Termination::Interrupted {
+                    // Cut short by Ctrl-C: not a finished speed.
+                    return Ok(());
+                }
                 warm = o.theta.clone();
                 let optimal = Perf {
                     rows: meta
@@ -227,20 +241,24 @@ pub fn run(args: &Args) -> Result<()> {
                 rows.lock()
                     .map_err(|_| anyhow!("worker panicked"))?
                     .push(row);
-                bar.inc(1);
+                bar.inc();
             }
             Ok(())
         })
     });
-    bar.finish_and_clear();
+    bar.finish();
     let elapsed = t0.elapsed().as_secs_f64();
     let mut rows = rows.into_inner().map_err(|_| anyhow!("worker panicked"))?;
     rows.sort_by(|a, b| a.speed.total_cmp(&b.speed));
-    let was_interrupted = interrupted.load(Ordering::SeqCst);
-    // Partial or complete, the same files are written (`complete` is recorded in the JSON).
-    let write = |complete: bool| {
-        write_all(
-            args,
+    let was_interrupted = interrupt.is_triggered();
+    let complete = result.is_ok() && !was_interrupted && rows.len() == speeds.len();
+    // A complete set replaces OUT's; an incomplete one goes to OUT/partial/ (module docs).
+    let partial_dir = args.out.join(PARTIAL);
+    let dir = if complete { &args.out } else { &partial_dir };
+    let write = || -> Result<String> {
+        let mut set = ResultSet::new(dir, "sweep", &SET, "sweep.json")?;
+        let text = write_all(
+            &mut set,
             &meta,
             &rows,
             fixed_at,
@@ -249,21 +267,41 @@ pub fn run(args: &Args) -> Result<()> {
             threads,
             elapsed,
             complete,
-        )
+        )?;
+        set.commit()?;
+        Ok(text)
     };
+    if rows.is_empty() {
+        result?;
+        eprintln!(
+            "sweep: interrupted before the first speed was finished: nothing written, {} left as it was",
+            args.out.display()
+        );
+        return Ok(());
+    }
     if let Err(e) = result {
-        if !rows.is_empty() {
-            write(false)?;
-            eprintln!(
-                "error during the sweep; {} finished speeds written to {}",
-                rows.len(),
-                args.out.display()
-            );
-        }
+        write()?;
+        eprintln!(
+            "error during the sweep; the {} finished speeds were written to {} (complete: false), {} left as it was",
+            rows.len(),
+            partial_dir.display(),
+            args.out.display()
+        );
         return Err(e);
     }
-    let complete = !was_interrupted && rows.len() == speeds.len();
-    write(complete)?;
+    let text = write()?;
+    if complete {
+        crate::output::remove_set(&partial_dir, &SET);
+    }
+    match &args.json {
+        Some(p) if complete || p.as_os_str() == "-" => write_atomic(p, text.as_bytes())?,
+        Some(p) => eprintln!(
+            "note: {} not written: the sweep is incomplete (its JSON is in {})",
+            p.display(),
+            partial_dir.display()
+        ),
+        None => {}
+    }
     if args.json.as_ref().is_none_or(|p| p.as_os_str() != "-") {
         crate::output::print(&summary(&meta, &rows))?;
     }
@@ -271,14 +309,15 @@ pub fn run(args: &Args) -> Result<()> {
         "sweep: {} of {} speeds in {elapsed:.2} s on {threads} thread(s); files in {}",
         rows.len(),
         speeds.len(),
-        args.out.display()
+        dir.display()
     );
     if was_interrupted {
         eprintln!(
-            "interrupted: the {} speeds finished so far were written",
-            rows.len()
+            "interrupted: the {} speeds finished so far were written to {} (complete: false); {} left as it was",
+            rows.len(),
+            partial_dir.display(),
+            args.out.display()
         );
-        std::process::exit(130);
     }
     Ok(())
 }
@@ -305,9 +344,10 @@ fn summary(meta: &Meta, rows: &[Row]) -> String {
     s
 }
 
+/// Stages the set's files in `set`; returns the JSON text (also for `--json`).
 #[allow(clippy::too_many_arguments)]
 fn write_all(
-    args: &Args,
+    set: &mut ResultSet,
     meta: &Meta,
     rows: &[Row],
     fixed_at: f64,
@@ -316,10 +356,7 @@ fn write_all(
     threads: usize,
     elapsed: f64,
     complete: bool,
-) -> Result<()> {
-    let out = &args.out;
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("creating output folder {}", out.display()))?;
+) -> Result<String> {
     // CSV.
     let mut header = vec!["speed [m/s]".to_string()];
     for (n, u) in meta.names.iter().zip(&meta.units) {
@@ -343,7 +380,7 @@ fn write_all(
             v
         })
         .collect();
-    write_csv(&out.join("sweep.csv"), &header, &table)?;
+    set.write("sweep.csv", csv_text(&header, &table).as_bytes())?;
     // JSON.
     let named = |vals: &[f64]| -> Value {
         let mut m = Map::new();
@@ -403,18 +440,15 @@ fn write_all(
     });
     let mut text = serde_json::to_string_pretty(&doc).context("serializing JSON")?;
     text.push('\n');
-    write_atomic(&out.join("sweep.json"), text.as_bytes())?;
-    if let Some(p) = &args.json {
-        write_atomic(p, text.as_bytes())?;
-    }
+    set.write("sweep.json", text.as_bytes())?;
     // Figures.
     if rows.len() >= 2 {
         for (name, fig) in figures(meta, rows, fixed_at) {
-            fig.write_svg(&out.join(format!("{name}.svg")))?;
-            fig.write_png(&out.join(format!("{name}.png")))?;
+            set.write(&format!("{name}.svg"), &fig.svg()?)?;
+            set.write(&format!("{name}.png"), &fig.png()?)?;
         }
     }
-    Ok(())
+    Ok(text)
 }
 
 fn num(v: f64) -> Value {
