@@ -10,6 +10,9 @@
 //! - `validation`: every rejected configuration or plant field, through the library (file,
 //!   field, reason, line).
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
+//! - `interruption`: Ctrl-C (SIGINT) during long `plant`, `optimize` and `sweep` runs, the
+//!   `plant` budgets, progress lines.
+//! - `output_files`: full disk, stale temporary files, sweep result sets, plot output rules.
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
 //! - `workflow`: the libraries used as a user would (own vehicle, own gain structure).
@@ -17,6 +20,8 @@
 mod bad_input;
 mod cli;
 mod fuzz;
+mod interruption;
+mod output_files;
 mod paper;
 mod start_search;
 mod support;

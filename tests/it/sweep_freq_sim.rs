@@ -491,8 +491,9 @@ fn simulate_named_design_and_bad_input() {
     }
 }
 
-/// Ctrl-C (SIGINT) during a long sweep: exit status 130 and the finished speeds written, the
-/// JSON marked incomplete, CSV and JSON consistent (atomic writes, no truncated file).
+/// Ctrl-C (SIGINT) during a long sweep: exit status 130 and the finished speeds written as a
+/// set of their own in `OUT/partial/` (JSON marked incomplete, CSV and JSON consistent, no
+/// truncated or temporary file), nothing else in `OUT`.
 #[cfg(unix)]
 #[test]
 fn sweep_interrupted_keeps_finished_speeds() {
@@ -528,6 +529,12 @@ fn sweep_interrupted_keeps_finished_speeds() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("interrupted"));
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["partial".to_string()]);
+    let out = out.join("partial");
     let j: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     assert_eq!(j["complete"], Value::Bool(false));
@@ -538,6 +545,6 @@ fn sweep_interrupted_keeps_finished_speeds() {
     // No temporary files left behind.
     for e in std::fs::read_dir(&out).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().into_owned();
-        assert!(!name.contains(".tmp."), "left-over {name}");
+        assert!(!name.contains("suspension-tmp"), "left-over {name}");
     }
 }

@@ -114,12 +114,11 @@ impl Drop for Progress {
 }
 
 fn line(s: &Shared, st: &State) -> String {
-    let mut out = String::new();
-    if let Some(n) = s.total {
-        out.push_str(&format!("{}/{n} ", st.position));
+    match s.total {
+        Some(n) if st.message.is_empty() => format!("{}/{n}", st.position),
+        Some(n) => format!("{}/{n} {}", st.position, st.message),
+        None => st.message.clone(),
     }
-    out.push_str(&st.message);
-    out
 }
 
 /// The ticker thread: waits for [`FIRST`], then draws (terminal) or prints plain lines.

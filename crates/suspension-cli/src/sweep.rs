@@ -161,8 +161,9 @@ pub fn run(args: &Args) -> Result<()> {
     let t0 = Instant::now();
     let bar = Progress::new("sweep", Some(speeds.len() as u64), !args.quiet);
     // The fixed design: the optimum at `fixed_at`, from the config's start point.
-    let pf = at(fixed_at)?;
     let what = format!("fixed design at {fixed_at} m/s");
+    bar.message(format!("{what}: building the plant, evaluating the start"));
+    let pf = at(fixed_at)?;
     let fixed = pf
         .optimize("fixed", &template.theta0, &mut bar.observer(&what))
         .with_context(|| format!("optimizing at the fixed-design speed {fixed_at} m/s"))?;
