@@ -50,7 +50,9 @@ pub const PARTIAL: &str = "partial";
 /// Command-line options of `suspension sweep`.
 #[derive(Debug, Clone, clap::Args)]
 #[command(
-    after_help = "Writes sweep.csv, sweep.json and fig4..fig7 (.svg, .png) into --out.\n\
+    after_help = "Writes sweep.csv, sweep.json and fig4..fig7 (.svg, .png) into --out, as one set (the earlier\n\
+                  run's files are replaced together). Ctrl-C stops the optimizations in progress; the finished\n\
+                  speeds go to OUT/partial/ (complete: false), OUT is left as it was; exit status 130.\n\
                   A summary table (speed, optimal parameters, H2 of the three designs) goes to stdout.\n\
                   Example:\n  suspension sweep examples/paper_full_car.toml --speeds 5:40:1 --out sweep/"
 )]
