@@ -394,3 +394,47 @@ fn plant_budgets() {
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// A second Ctrl-C exits at once: status 130, `exiting at once` on stderr, no JSON written
+/// (the first Ctrl-C alone writes it, above) and no temporary file left in the folder.
+#[test]
+fn a_second_ctrl_c_exits_at_once() {
+    let d = tempdir("int-twice");
+    let cfg = slow_config(&d);
+    let out = d.join("r.json");
+    let mut r = spawn(&[
+        os("optimize"),
+        cfg.as_os_str(),
+        os("--json"),
+        out.as_os_str(),
+    ]);
+    r.wait_for("optimize: ");
+    let pid = r.child.id().to_string();
+    let int = || {
+        let k = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+        assert!(k.success());
+    };
+    int();
+    // The first Ctrl-C's message proves its handler ran; the run then still needs the
+    // evaluation in flight and the report at the best point (~0.2 s of CPU time each).
+    let seen = r.wait_for("interrupted: stopping");
+    int();
+    let status = r.child.wait().unwrap();
+    r.reader.join().unwrap();
+    let mut err: Vec<String> = seen;
+    err.extend(r.lines.try_iter());
+    let err = err.join("\n");
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(err.contains("exiting at once"), "{err}");
+    assert!(
+        !out.exists(),
+        "the JSON was written: the run did not exit at once\n{err}"
+    );
+    let left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("suspension-tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    std::fs::remove_dir_all(&d).ok();
+}
