@@ -183,7 +183,7 @@ pub fn temp_owner(file_name: &str) -> Option<u32> {
 
 /// Removes debris of earlier runs from `dir`: entries whose name is a temporary name of this
 /// crate ([`temp_owner`]) and whose process is no longer running, or that are older than
-/// [`STALE_AFTER`]. Nothing else is touched; a symbolic link is removed, not followed.
+/// [`STALE_AFTER`] (or that carry this process's id but were not created by it: a reused id). Nothing else is touched; a symbolic link is removed, not followed.
 /// Returns the number of entries removed.
 pub fn clean_stale(dir: &Path) -> usize {
     let Ok(entries) = std::fs::read_dir(dir) else {
@@ -201,7 +201,15 @@ pub fn clean_stale(dir: &Path) -> usize {
             .and_then(|m| m.modified().ok())
             .and_then(|t| t.elapsed().ok())
             .is_some_and(|age| age > STALE_AFTER);
-        if pid != std::process::id() && (old || !process_alive(pid)) {
+        // Our own id on an entry this process did not create: left by an earlier process
+        // that had the same id.
+        let ours = pid == std::process::id();
+        let in_flight = ours
+            && PENDING
+                .lock()
+                .map(|v| v.iter().any(|p| p == &e.path()))
+                .unwrap_or(true);
+        if !in_flight && (old || ours || !process_alive(pid)) {
             remove_entry(&e.path());
             removed += 1;
         }
