@@ -18,6 +18,9 @@
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
 //! - `fuzz_cli`: the binary on random configurations, plants and output paths: no panic, no
 //!   data loss, no debris (`FUZZ_CASES`).
+//! - `interruption`: Ctrl-C (SIGINT) during long `plant`, `optimize` and `sweep` runs, the
+//!   `plant` budgets, progress lines.
+//! - `output_files`: full disk, stale temporary files, sweep result sets, plot output rules.
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
 //! - `workflow`: the libraries used as a user would (own vehicle, own gain structure).
@@ -27,7 +30,9 @@ mod cli;
 mod constraints;
 mod fuzz;
 mod fuzz_cli;
+mod interruption;
 mod messages;
+mod output_files;
 mod paper;
 mod reports;
 mod start_search;
