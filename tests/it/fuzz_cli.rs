@@ -1,7 +1,9 @@
 //! Fuzzing the `suspension` binary end to end (issue 14, "Done when"): random configurations
 //! and plant JSONs, run by `optimize`, `evaluate`, `plant` and `sweep`, each writing to a random
 //! kind of output path (a new file, an existing file, a symbolic link, a dangling link, a
-//! folder, the run's own input file, `/dev/null`, a missing folder, `-`). Every case checks:
+//! folder, the run's own input file, `/dev/null`, a missing folder, `-`), and in two of five
+//! cases interrupted by SIGINT (Ctrl-C) or killed by SIGKILL 0-200 ms after the start. Every
+//! case checks:
 //!
 //! - **no panic**: the exit status is 0, 2 or the interruption code, never 101 or a signal,
 //!   and standard error has no `panicked at`;
@@ -9,7 +11,8 @@
 //!   byte-identical afterwards (the inputs above all); an output target holds either its old
 //!   content or a complete, parseable result (never a truncated one), a symbolic link is still
 //!   a link, `/dev/null` is still a character device;
-//! - **no debris**: no hidden temporary file is left in the case folder.
+//! - **no debris**: no hidden temporary file is left in the case folder (after a SIGKILL, once
+//!   the same command has run again: the next run removes a killed run's temporaries).
 //!
 //! Cases: `FUZZ_CASES` (default 24, each one process start; the long run recorded in
 //! docs/reliability.md is `FUZZ_CASES=2000 cargo test -p suspension-cli --test it fuzz_cli::`).
@@ -58,6 +61,24 @@ enum Run {
     Evaluate(String),
     Sweep(String),
     Plant { plant: String, structure: String },
+}
+
+/// A signal sent to the run after a delay.
+#[derive(Debug, Clone, Copy)]
+enum Signal {
+    /// Ctrl-C: the run must end cleanly (exit 130 or its normal status), no debris.
+    Int,
+    /// `kill -9`: nothing can be cleaned up, but nothing may be lost; the next run removes the
+    /// debris.
+    Kill,
+}
+
+fn signal() -> impl Strategy<Value = Option<(Signal, u64)>> {
+    prop_oneof![
+        3 => Just(None),
+        1 => (30u64..200).prop_map(|ms| Some((Signal::Int, ms))),
+        1 => (0u64..150).prop_map(|ms| Some((Signal::Kill, ms))),
+    ]
 }
 
 const SENTINEL: &str = "precious data that no run may destroy\n";
@@ -154,7 +175,7 @@ fn complete_json(bytes: &[u8]) -> bool {
 
 static CASE: AtomicUsize = AtomicUsize::new(0);
 
-fn one_case(run: &Run, target: Target) -> Result<(), TestCaseError> {
+fn one_case(run: &Run, target: Target, signal: Option<(Signal, u64)>) -> Result<(), TestCaseError> {
     let n = CASE.fetch_add(1, Ordering::SeqCst);
     let dir = crate::support::tempdir(&format!("fuzz-cli-{n}"));
     // Inputs.
@@ -230,14 +251,28 @@ fn one_case(run: &Run, target: Target) -> Result<(), TestCaseError> {
     let before = snapshot(&dir);
 
     let started = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_suspension"))
-        .args(&args)
-        .current_dir(&dir)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the suspension binary runs");
+    let spawn = || {
+        Command::new(env!("CARGO_BIN_EXE_suspension"))
+            .args(&args)
+            .current_dir(&dir)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the suspension binary runs")
+    };
+    let mut child = spawn();
+    if let Some((sig, ms)) = signal {
+        std::thread::sleep(Duration::from_millis(ms));
+        let name = match sig {
+            Signal::Int => "-INT",
+            Signal::Kill => "-KILL",
+        };
+        let _ = Command::new("kill")
+            .args([name, &child.id().to_string()])
+            .status();
+    }
+    let killed = matches!(signal, Some((Signal::Kill, _)));
     // A case that hangs is a failure; give it 120 s (debug build, loaded machine).
     let status = loop {
         if let Some(s) = child.try_wait().unwrap() {
@@ -253,13 +288,16 @@ fn one_case(run: &Run, target: Target) -> Result<(), TestCaseError> {
     let output = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     let code = status.code();
-    prop_assert!(code.is_some(), "killed by a signal: {args:?}\n{stderr}");
+    prop_assert!(
+        code.is_some() || killed,
+        "killed by a signal: {args:?}\n{stderr}"
+    );
     prop_assert!(
         !stderr.contains("panicked at") && code != Some(101),
         "panic: {args:?}\n{stderr}"
     );
     prop_assert!(
-        matches!(code, Some(0) | Some(1) | Some(2) | Some(130)),
+        matches!(code, Some(0) | Some(1) | Some(2) | Some(130)) || code.is_none(),
         "unexpected exit status {code:?}: {args:?}\n{stderr}"
     );
     let ok = code == Some(0);
@@ -337,7 +375,15 @@ fn one_case(run: &Run, target: Target) -> Result<(), TestCaseError> {
     }
     let dev_null = fs::metadata("/dev/null").unwrap().file_type();
     prop_assert!(dev_null.is_char_device(), "/dev/null is no longer a device");
-    // No debris: hidden temporary files.
+    // No debris: hidden temporary files. A killed run cannot clean up; the next run of the same
+    // command must remove what it left.
+    let after = if code.is_none() {
+        let rerun = spawn().wait_with_output().unwrap();
+        prop_assert!(rerun.status.code().is_some(), "rerun: {args:?}");
+        snapshot(&dir)
+    } else {
+        after
+    };
     for path in after.keys() {
         let name = path.file_name().unwrap_or_default().to_string_lossy();
         prop_assert!(
@@ -354,7 +400,9 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(cases()))]
 
     #[test]
-    fn the_binary_neither_panics_nor_loses_data(run in run_strategy(), target in target()) {
-        one_case(&run, target)?;
+    fn the_binary_neither_panics_nor_loses_data(
+        run in run_strategy(), target in target(), signal in signal()
+    ) {
+        one_case(&run, target, signal)?;
     }
 }
