@@ -59,6 +59,33 @@ pub enum FilterError {
         /// Why it was rejected (includes the value).
         reason: String,
     },
+    /// A road spectrum or its fit options are invalid (the reason names the field).
+    #[error("invalid road spectrum: {reason}")]
+    InvalidSpectrum {
+        /// Why it was rejected (names the field and value).
+        reason: String,
+    },
+    /// A bad row of a road profile file.
+    #[error("{file}:{line}: column {column}: {reason}")]
+    ProfileRow {
+        /// The file (as given).
+        file: String,
+        /// Line number, 1-based.
+        line: usize,
+        /// Column number, 1-based.
+        column: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A road profile that cannot be read or analysed as a whole (unreadable file, too short,
+    /// no data).
+    #[error("{file}: {reason}")]
+    Profile {
+        /// The file (as given), or `"profile"` for data not from a file.
+        file: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// Building the state space failed.
     #[error(transparent)]
     Lti(#[from] lti_core::LtiError),

@@ -66,6 +66,7 @@ mod interconnect;
 pub mod iso2631;
 pub mod road;
 pub mod spec;
+pub mod spectrum;
 #[cfg(test)]
 mod testutil;
 pub mod two_track;
@@ -75,6 +76,7 @@ pub use error::{FilterError, Result};
 pub use iso2631::{iso2631_paper, iso2631_wd, iso2631_wk, ComfortFilter};
 pub use road::{axle_delays, road_filter, track_excitation, RoadClass, Roughness};
 pub use spec::{NoPoint, RoadSpec, RoadTable};
+pub use spectrum::{fit_filter, iso_class_of, iso_gd_n0, FitOptions, FittedFilter, RoadSpectrum};
 pub use two_track::{RoadExcitation, TrackLayout, TwoTrackRoad};
 
 // The README example, compiled and run as a doc test.
