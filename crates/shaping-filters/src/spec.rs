@@ -5,7 +5,9 @@
 use crate::delay::MAX_PADE_ORDER;
 use crate::error::{FilterError, Result};
 use crate::road::{gr_of, RoadClass, Roughness};
+use crate::spectrum::{fit_filter, FitOptions, FittedFilter, RoadSpectrum};
 use crate::two_track::{RoadExcitation, TrackLayout, TwoTrackRoad};
+use lti_core::StateSpace;
 
 /// Road and speed (section 2.2): roughness `Gr` (eq. 9, from a class of Table 1 or given),
 /// spatial cutoff `Ω0` (eqs. 10-12), speed `V`, Padé order of the wheelbase delays and the
@@ -32,6 +34,13 @@ pub struct RoadSpec {
     pub pade_order: usize,
     /// How the tracks are generated (default [`TwoTrackRoad::Independent`], the paper's).
     pub model: TwoTrackRoad,
+    /// A general spectrum for every track instead of eq. (9)'s `Gr/(Ω0² + Ω²)` (then `gr` is
+    /// not used; `cutoff` regularizes the spectrum, [`crate::spectrum`]): the tracks are shaped
+    /// by the filter [`fit_filter`] fits with [`RoadSpec::fit`]. `None` (the default): the
+    /// paper's first-order filter (eq. 12).
+    pub spectrum: Option<RoadSpectrum>,
+    /// Order and band of the fitted filter (used with `spectrum` only).
+    pub fit: FitOptions,
 }
 
 impl RoadSpec {
@@ -53,6 +62,8 @@ impl RoadSpec {
             speed: Self::DEFAULT_SPEED,
             pade_order: Self::DEFAULT_PADE_ORDER,
             model: TwoTrackRoad::Independent,
+            spectrum: None,
+            fit: FitOptions::default(),
         }
     }
 
@@ -90,15 +101,35 @@ impl RoadSpec {
                 ),
             });
         }
-        self.model.validate().map_err(|e| FilterError::InvalidRoad {
-            field: "model",
-            reason: e.to_string(),
-        })
+        self.model
+            .validate()
+            .map_err(|e| FilterError::InvalidRoad {
+                field: "model",
+                reason: e.to_string(),
+            })?;
+        if let Some(sp) = &self.spectrum {
+            sp.validate().map_err(|e| FilterError::InvalidRoad {
+                field: "spectrum",
+                reason: e.to_string(),
+            })?;
+            self.fit.validate().map_err(|e| FilterError::InvalidRoad {
+                field: "fit",
+                reason: e.to_string(),
+            })?;
+        }
+        Ok(())
     }
 
     /// The same road at another operating point: speed `speed` and, if given, the class or
-    /// `Gr` of that point (not both); validated.
+    /// `Gr` of that point (not both; not for a road with a `spectrum`, whose roughness is the
+    /// spectrum's); validated.
     pub fn at(&self, speed: f64, class: Option<RoadClass>, gr: Option<f64>) -> Result<Self> {
+        if self.spectrum.is_some() && (class.is_some() || gr.is_some()) {
+            return Err(FilterError::InvalidRoad {
+                field: "gr",
+                reason: "a road given by a spectrum or a profile takes no `class` or `gr`".into(),
+            });
+        }
         let gr = gr_of(class, gr)
             .map_err(|reason| FilterError::InvalidRoad {
                 field: "gr",
@@ -119,12 +150,42 @@ impl RoadSpec {
         Roughness::new(self.gr, self.cutoff)
     }
 
-    /// The road under every axle of `tracks` ([`TwoTrackRoad::excitation`] with this road's
-    /// roughness, speed, Padé order and model), after [`RoadSpec::validate`].
+    /// The fitted shaping filter of this road's `spectrum` at its speed, `None` for the
+    /// paper's road (no spectrum); validated.
+    pub fn fitted_filter(&self) -> Result<Option<FittedFilter>> {
+        self.validate()?;
+        match &self.spectrum {
+            None => Ok(None),
+            Some(sp) => Ok(Some(fit_filter(sp, self.cutoff, self.speed, &self.fit)?)),
+        }
+    }
+
+    /// One track's shaping filter at this road's speed (unit white noise to displacement, m):
+    /// eq. (12) without a spectrum, else [`RoadSpec::fitted_filter`]'s; validated.
+    pub fn track_filter(&self) -> Result<StateSpace> {
+        match self.fitted_filter()? {
+            Some(f) => Ok(f.system),
+            None => self.roughness()?.filter(self.speed),
+        }
+    }
+
+    /// The road under every axle of `tracks` ([`TwoTrackRoad::excitation_with_filter`] with
+    /// this road's [`track_filter`](RoadSpec::track_filter), speed, Padé order and model),
+    /// after [`RoadSpec::validate`]. Without a spectrum this is
+    /// [`TwoTrackRoad::excitation`] with the road's roughness, as in the paper.
     pub fn excitation(&self, tracks: &[TrackLayout]) -> Result<RoadExcitation> {
         self.validate()?;
-        self.model
-            .excitation(&self.roughness()?, self.speed, tracks, self.pade_order)
+        if self.spectrum.is_none() {
+            return self
+                .model
+                .excitation(&self.roughness()?, self.speed, tracks, self.pade_order);
+        }
+        self.model.excitation_with_filter(
+            &self.track_filter()?,
+            self.speed,
+            tracks,
+            self.pade_order,
+        )
     }
 }
 
@@ -181,6 +242,30 @@ pub struct RoadTable<P = NoPoint> {
         serde(default, skip_serializing_if = "TwoTrackRoad::is_independent")
     )]
     pub model: TwoTrackRoad,
+    /// A general spectrum instead of `class`/`gr` (see [`RoadSpec::spectrum`]): `{ gd_n0 =
+    /// 256e-6, waviness = 2.5 }`, `{ class = "c", waviness = 2.5 }` (ISO 8608 class means),
+    /// a two-slope `{ gd_n0 = …, waviness = 2.0, waviness_high = 1.5 }` or a table `{ n = […],
+    /// gd = […] }` (cycle/m, m³).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub spectrum: Option<RoadSpectrum>,
+    /// A measured profile (CSV, [`crate::profile`]) to design for: its ISO 8608 fit
+    /// (`Gd(n0)`, `w`, [`Profile::analyze`](crate::Profile::analyze)) becomes the spectrum.
+    /// A relative path is taken from the folder given to [`RoadTable::spec_in`].
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub profile: Option<std::path::PathBuf>,
+    /// Order and band of the fitted filter, `{ order = 6, band_hz = [0.5, 80.0] }` (with
+    /// `spectrum` or `profile`).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "is_default_fit")
+    )]
+    pub fit: FitOptions,
     /// Operating points (`[[road.points]]`), for front ends that optimize over several.
     #[cfg_attr(
         feature = "serde",
@@ -203,15 +288,67 @@ impl<P> Default for RoadTable<P> {
             speed: RoadSpec::DEFAULT_SPEED,
             pade_order: RoadSpec::DEFAULT_PADE_ORDER,
             model: TwoTrackRoad::default(),
+            spectrum: None,
+            profile: None,
+            fit: FitOptions::default(),
             points: Vec::new(),
         }
     }
 }
 
+#[cfg(feature = "serde")]
+fn is_default_fit(f: &FitOptions) -> bool {
+    *f == FitOptions::default()
+}
+
 impl<P> RoadTable<P> {
-    /// The road this table describes (class or `Gr`, not both; neither: the default class),
-    /// validated ([`RoadSpec::validate`]).
+    /// The road this table describes (class or `Gr`, not both; neither: the default class;
+    /// or a `spectrum`, or a `profile` read relative to the current folder), validated
+    /// ([`RoadSpec::validate`]).
     pub fn spec(&self) -> Result<RoadSpec> {
+        self.spec_in(std::path::Path::new(""))
+    }
+
+    /// [`RoadTable::spec`] with a relative `profile` path taken from the folder `dir` (e.g.
+    /// the configuration file's). Errors name `road.profile` (with the file, line and column
+    /// of a bad row) or `road.spectrum`.
+    pub fn spec_in(&self, dir: &std::path::Path) -> Result<RoadSpec> {
+        let given = |field| FilterError::InvalidRoad {
+            field,
+            reason: "give one of `class`/`gr`, `spectrum` and `profile`".into(),
+        };
+        let has_gr = self.class.is_some() || self.gr.is_some();
+        let spectrum =
+            match (&self.spectrum, &self.profile) {
+                (Some(_), Some(_)) => return Err(given("profile")),
+                (Some(_), None) if has_gr => return Err(given("spectrum")),
+                (None, Some(_)) if has_gr => return Err(given("profile")),
+                (Some(s), None) => Some(s.clone()),
+                (None, Some(p)) => {
+                    let path = dir.join(p);
+                    let analysis = crate::Profile::read_csv(&path)
+                        .and_then(|prof| prof.analyze())
+                        .map_err(|e| FilterError::InvalidRoad {
+                            field: "profile",
+                            reason: e.to_string(),
+                        })?;
+                    Some(analysis.classification.spectrum().map_err(|e| {
+                        FilterError::InvalidRoad {
+                            field: "profile",
+                            reason: format!("{}: fitted {e}", path.display()),
+                        }
+                    })?)
+                }
+                (None, None) => None,
+            };
+        let mut spec = self.paper_spec()?;
+        spec.spectrum = spectrum;
+        spec.fit = self.fit;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    fn paper_spec(&self) -> Result<RoadSpec> {
         let gr = gr_of(self.class, self.gr)
             .map_err(|reason| FilterError::InvalidRoad {
                 field: "gr",
@@ -224,8 +361,9 @@ impl<P> RoadTable<P> {
             speed: self.speed,
             pade_order: self.pade_order,
             model: self.model,
+            spectrum: None,
+            fit: FitOptions::default(),
         };
-        spec.validate()?;
         Ok(spec)
     }
 }
@@ -234,11 +372,14 @@ impl From<RoadSpec> for RoadTable {
     fn from(s: RoadSpec) -> Self {
         Self {
             class: None,
-            gr: Some(s.gr),
+            gr: s.spectrum.is_none().then_some(s.gr),
             cutoff: s.cutoff,
             speed: s.speed,
             pade_order: s.pade_order,
             model: s.model,
+            spectrum: s.spectrum,
+            profile: None,
+            fit: s.fit,
             points: Vec::new(),
         }
     }
@@ -382,5 +523,192 @@ mod tests {
         assert_eq!(serde_json::from_str::<RoadSpec>(&text).unwrap(), corr);
         let text = serde_json::to_string(&RoadSpec::paper()).unwrap();
         assert!(!text.contains("model"), "{text}");
+    }
+
+    fn car_tracks() -> Vec<TrackLayout> {
+        ["left", "right"]
+            .iter()
+            .map(|n| TrackLayout::from_positions(*n, (0, 1.2), &[(1, -1.436)]).unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn a_spectrum_road_is_shaped_by_its_fitted_filter_on_every_track() {
+        use crate::testutil::eval;
+        use lti_core::Complex64;
+        let spec = RoadSpec {
+            spectrum: Some(RoadSpectrum::iso(256e-6, 2.5).unwrap()),
+            ..RoadSpec::paper()
+        };
+        let fitted = spec.fitted_filter().unwrap().unwrap();
+        let n = fitted.system.n_states();
+        for model in [
+            TwoTrackRoad::Independent,
+            TwoTrackRoad::Correlated {
+                coherence_cutoff: 0.2,
+            },
+        ] {
+            let ex = RoadSpec {
+                model,
+                ..spec.clone()
+            }
+            .excitation(&car_tracks())
+            .unwrap();
+            let extra = if model.is_independent() { 0 } else { 2 };
+            assert_eq!(ex.system.n_states(), 2 * n + extra + 2 * 4);
+            assert_eq!(ex.state_names.len(), ex.system.n_states());
+            for w in [0.3, 2.0, 10.0, 60.0] {
+                let s = Complex64::new(0.0, w);
+                let h = eval(&ex.system, s);
+                let g2 = eval(&fitted.system, s)[(0, 0)].norm_sqr();
+                // Each lead axle: the fitted PSD; cross-spectrum: coherence · PSD.
+                let (l, r) = (
+                    ex.output_index(0, 0).unwrap(),
+                    ex.output_index(1, 0).unwrap(),
+                );
+                let sll: f64 = (0..h.ncols()).map(|k| h[(l, k)].norm_sqr()).sum();
+                let slr: Complex64 = (0..h.ncols()).map(|k| h[(l, k)] * h[(r, k)].conj()).sum();
+                assert!((sll / g2 - 1.0).abs() < 1e-9, "{model:?} at {w}");
+                let gamma = model.coherence(w / (2.0 * std::f64::consts::PI * 30.0));
+                assert!((slr.re / g2 - gamma).abs() < 1e-9 && slr.im.abs() / g2 < 1e-9);
+            }
+        }
+        // The paper's road keeps eq. (12)'s filter and its excitation exactly.
+        let paper = RoadSpec::paper();
+        assert!(paper.fitted_filter().unwrap().is_none());
+        let direct = TwoTrackRoad::Independent
+            .excitation(&paper.roughness().unwrap(), 30.0, &car_tracks(), 4)
+            .unwrap();
+        assert_eq!(paper.excitation(&car_tracks()).unwrap(), direct);
+        // A w = 2 spectrum with Gd(n0) = Gr/(π n0²) builds the paper's excitation (to rounding).
+        let w2 = RoadSpec {
+            spectrum: Some(RoadSpectrum::iso(16e-7 / (std::f64::consts::PI * 0.01), 2.0).unwrap()),
+            ..RoadSpec::paper()
+        };
+        let e2 = w2.excitation(&car_tracks()).unwrap();
+        assert_eq!(e2.state_names, direct.state_names);
+        assert!((e2.system.a() - direct.system.a()).abs().max() < 1e-12);
+        assert!((e2.system.b() - direct.system.b()).abs().max() < 1e-15);
+    }
+
+    #[test]
+    fn spectrum_road_errors_name_the_field() {
+        let bad = RoadSpec {
+            spectrum: Some(RoadSpectrum::Iso {
+                gd_n0: 1e-4,
+                waviness: 5.0,
+            }),
+            ..RoadSpec::paper()
+        };
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("invalid `road.spectrum`"));
+        let bad_fit = RoadSpec {
+            spectrum: Some(RoadSpectrum::iso(1e-4, 2.5).unwrap()),
+            fit: FitOptions {
+                order: 0,
+                ..FitOptions::default()
+            },
+            ..RoadSpec::paper()
+        };
+        assert!(bad_fit
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("invalid `road.fit`"));
+        let sp = RoadSpec {
+            spectrum: Some(RoadSpectrum::iso(1e-4, 2.5).unwrap()),
+            ..RoadSpec::paper()
+        };
+        assert!(sp.at(20.0, Some(RoadClass::C), None).is_err());
+        assert_eq!(sp.at(20.0, None, None).unwrap().speed, 20.0);
+        let t = RoadTable::<NoPoint> {
+            spectrum: sp.spectrum.clone(),
+            class: Some(RoadClass::B),
+            ..RoadTable::default()
+        };
+        assert!(t.spec().unwrap_err().to_string().contains("road.spectrum"));
+        let t = RoadTable::<NoPoint> {
+            spectrum: sp.spectrum.clone(),
+            profile: Some("x.csv".into()),
+            ..RoadTable::default()
+        };
+        assert!(t.spec().unwrap_err().to_string().contains("road.profile"));
+    }
+
+    #[test]
+    fn a_profile_table_designs_for_the_profiles_iso_fit() {
+        use rand::{Rng, SeedableRng};
+        let mut r = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut u = move || r.random::<f64>();
+        let truth = RoadSpectrum::iso(256e-6, 2.5).unwrap();
+        let p = crate::synthesize(&truth, 0.001, 1 << 15, 0.1, None, &mut u).unwrap();
+        let dir = std::env::temp_dir().join(format!("sf-profile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("road.csv"), p.to_csv()).unwrap();
+        let t = RoadTable::<NoPoint> {
+            profile: Some("road.csv".into()),
+            speed: 20.0,
+            ..RoadTable::default()
+        };
+        let spec = t.spec_in(&dir).unwrap();
+        let read = crate::Profile::read_csv(&dir.join("road.csv")).unwrap();
+        let c = read.analyze().unwrap().classification;
+        assert_eq!(
+            spec.spectrum,
+            Some(RoadSpectrum::iso(c.gd_n0, c.waviness).unwrap())
+        );
+        assert!((c.waviness - 2.5).abs() < 0.1, "{c:?}");
+        assert_eq!(spec.speed, 20.0);
+        // A bad row surfaces with file, line and column under `road.profile`.
+        std::fs::write(dir.join("bad.csv"), "0,0\n0.1,x\n").unwrap();
+        let t = RoadTable::<NoPoint> {
+            profile: Some("bad.csv".into()),
+            ..RoadTable::default()
+        };
+        let e = t.spec_in(&dir).unwrap_err().to_string();
+        assert!(
+            e.starts_with("invalid `road.profile`: ")
+                && e.ends_with("bad.csv:2: column 2: `x` is not a number"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn serde_reads_spectra() {
+        let s: RoadSpec = serde_json::from_str(
+            r#"{"spectrum":{"gd_n0":2.56e-4,"waviness":2.5},"fit":{"order":4}}"#,
+        )
+        .unwrap();
+        assert_eq!(s.spectrum, Some(RoadSpectrum::iso(2.56e-4, 2.5).unwrap()));
+        assert_eq!(s.fit.order, 4);
+        assert_eq!(s.fit.band_hz, FitOptions::DEFAULT_BAND_HZ);
+        let s: RoadSpec = serde_json::from_str(r#"{"spectrum":{"class":"c"}}"#).unwrap();
+        assert_eq!(s.spectrum, Some(RoadSpectrum::iso(256e-6, 2.0).unwrap()));
+        let s: RoadSpec = serde_json::from_str(
+            r#"{"spectrum":{"gd_n0":1e-4,"waviness":2.0,"waviness_high":1.5}}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            s.spectrum,
+            Some(RoadSpectrum::two_slope(1e-4, 2.0, 1.5).unwrap())
+        );
+        let s: RoadSpec =
+            serde_json::from_str(r#"{"spectrum":{"n":[0.01,1.0],"gd":[1e-2,1e-6]}}"#).unwrap();
+        let text = serde_json::to_string(&s).unwrap();
+        assert_eq!(serde_json::from_str::<RoadSpec>(&text).unwrap(), s);
+        for bad in [
+            r#"{"spectrum":{"gd_n0":1e-4,"waviness":7}}"#,
+            r#"{"spectrum":{"class":"c","gd_n0":1e-4}}"#,
+            r#"{"spectrum":{"n":[0.1,1.0]}}"#,
+            r#"{"spectrum":{"gd_n0":1e-4,"wavines":2}}"#,
+            r#"{"spectrum":{"gd_n0":1e-4},"class":"b"}"#,
+        ] {
+            assert!(serde_json::from_str::<RoadSpec>(bad).is_err(), "{bad}");
+        }
     }
 }

@@ -72,7 +72,17 @@ pub const WAVINESS_RANGE: (f64, f64) = (1.0, 4.0);
 
 /// A road displacement spectrum `Gd(n)` (ISO 8608, one-sided, m³; see the [module
 /// docs](self)).
+///
+/// With the `serde` feature: `{ gd_n0 = 256e-6, waviness = 2.5 }`, `{ class = "c" }` (ISO
+/// class mean, `waviness` default 2), two slopes `{ gd_n0 = …, waviness = 2.0, waviness_high
+/// = 1.5 }` (`waviness` below `n0`, `waviness_high` above), or `{ n = […], gd = […] }`;
+/// validated on deserialization.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(try_from = "SpectrumRepr", into = "SpectrumRepr")
+)]
 pub enum RoadSpectrum {
     /// `Gd(n) = gd_n0 (n/n0)^(−waviness)`.
     Iso {
@@ -267,6 +277,96 @@ impl RoadSpectrum {
         let low = self.gd(nl, cutoff) * nl;
         let high = self.gd(nh, cutoff) * nh / (self.high_slope() - 1.0);
         body + low + high
+    }
+}
+
+/// Serialized form of [`RoadSpectrum`].
+#[cfg(feature = "serde")]
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpectrumRepr {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    class: Option<RoadClass>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    gd_n0: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    waviness: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    waviness_high: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    n: Option<Vec<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    gd: Option<Vec<f64>>,
+}
+
+#[cfg(feature = "serde")]
+impl TryFrom<SpectrumRepr> for RoadSpectrum {
+    type Error = FilterError;
+    fn try_from(r: SpectrumRepr) -> Result<Self> {
+        let parametric = r.class.is_some()
+            || r.gd_n0.is_some()
+            || r.waviness.is_some()
+            || r.waviness_high.is_some();
+        match (r.n, r.gd) {
+            (Some(n), Some(gd)) if !parametric => return RoadSpectrum::table(n, gd),
+            (None, None) => {}
+            _ => {
+                return Err(spectrum_err(
+                    "a table needs both `n` and `gd` and nothing else".into(),
+                ))
+            }
+        }
+        let gd_n0 = match (r.class, r.gd_n0) {
+            (Some(c), None) => iso_gd_n0(c),
+            (None, Some(g)) => g,
+            (Some(_), Some(_)) => {
+                return Err(spectrum_err(
+                    "give either `class` or `gd_n0`, not both".into(),
+                ))
+            }
+            (None, None) => {
+                return Err(spectrum_err(
+                    "give `gd_n0` (m³ at n0 = 0.1 cycle/m) or `class`, or a table `n`, `gd`".into(),
+                ))
+            }
+        };
+        let w = r.waviness.unwrap_or(2.0);
+        match r.waviness_high {
+            None => RoadSpectrum::iso(gd_n0, w),
+            Some(w2) => RoadSpectrum::two_slope(gd_n0, w, w2),
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+impl From<RoadSpectrum> for SpectrumRepr {
+    fn from(s: RoadSpectrum) -> Self {
+        let none = SpectrumRepr {
+            class: None,
+            gd_n0: None,
+            waviness: None,
+            waviness_high: None,
+            n: None,
+            gd: None,
+        };
+        match s {
+            RoadSpectrum::Iso { gd_n0, waviness } => SpectrumRepr {
+                gd_n0: Some(gd_n0),
+                waviness: Some(waviness),
+                ..none
+            },
+            RoadSpectrum::TwoSlope { gd_n0, w1, w2 } => SpectrumRepr {
+                gd_n0: Some(gd_n0),
+                waviness: Some(w1),
+                waviness_high: Some(w2),
+                ..none
+            },
+            RoadSpectrum::Table { n, gd } => SpectrumRepr {
+                n: Some(n),
+                gd: Some(gd),
+                ..none
+            },
+        }
     }
 }
 

@@ -233,6 +233,23 @@ impl TwoTrackRoad {
         tracks: &[TrackLayout],
         pade_order: usize,
     ) -> Result<RoadExcitation> {
+        positive("speed", speed)?;
+        self.excitation_with_filter(&roughness.filter(speed)?, speed, tracks, pade_order)
+    }
+
+    /// [`TwoTrackRoad::excitation`] with any track shaping filter `filter` (SISO, strictly
+    /// proper: unit white noise to one track's displacement, e.g. a
+    /// [`fit_filter`](crate::fit_filter) result) in place of eq. (12)'s: each track keeps the
+    /// PSD `|filter(jω)|²` and the model's coherence. With the first-order filter of eq. (12)
+    /// this is exactly [`TwoTrackRoad::excitation`]. A filter of `n > 1` states numbers its
+    /// states `"road <track> <k>"` (`"road common <k>"`, …).
+    pub fn excitation_with_filter(
+        &self,
+        filter: &StateSpace,
+        speed: f64,
+        tracks: &[TrackLayout],
+        pade_order: usize,
+    ) -> Result<RoadExcitation> {
         if tracks.is_empty() {
             return Err(FilterError::InvalidParameter {
                 what: "tracks",
@@ -240,14 +257,26 @@ impl TwoTrackRoad {
                 reason: "a road needs at least one track",
             });
         }
+        if filter.n_inputs() != 1
+            || filter.n_outputs() != 1
+            || filter.n_states() == 0
+            || filter.d()[(0, 0)] != 0.0
+        {
+            return Err(FilterError::InvalidParameter {
+                what: "filter",
+                value: filter.n_states() as f64,
+                reason: "the track filter must be SISO and strictly proper with at least one state",
+            });
+        }
         self.validate()?;
+        positive("speed", speed)?;
         let sources = match *self {
-            TwoTrackRoad::Independent => independent(roughness, speed, tracks)?,
+            TwoTrackRoad::Independent => independent(filter, tracks)?,
             TwoTrackRoad::Correlated { coherence_cutoff } => {
                 if tracks.len() == 1 {
-                    independent(roughness, speed, tracks)?
+                    independent(filter, tracks)?
                 } else {
-                    correlated(roughness, speed, tracks, coherence_cutoff)?
+                    correlated(filter, speed, tracks, coherence_cutoff)?
                 }
             }
         };
@@ -264,32 +293,45 @@ struct LeadRoad {
     state_names: Vec<String>,
 }
 
-/// Independent tracks: the road filter of eq. (12) once per track.
-fn independent(roughness: &Roughness, speed: f64, tracks: &[TrackLayout]) -> Result<LeadRoad> {
-    let filt = roughness.filter(speed)?;
-    let (af, bf, cf) = (filt.a()[(0, 0)], filt.b()[(0, 0)], filt.c()[(0, 0)]);
+/// State names of a filter called `base`: `base` for one state, `base k` for more.
+fn filter_state_names(base: &str, n: usize) -> Vec<String> {
+    if n == 1 {
+        vec![base.to_string()]
+    } else {
+        (0..n).map(|k| format!("{base} {k}")).collect()
+    }
+}
+
+/// Independent tracks: the track filter (eq. 12 or a fitted one) once per track.
+fn independent(filt: &StateSpace, tracks: &[TrackLayout]) -> Result<LeadRoad> {
+    let nf = filt.n_states();
     let nt = tracks.len();
-    let mut a = DMatrix::zeros(nt, nt);
-    let mut b = DMatrix::zeros(nt, nt);
-    let mut c = DMatrix::zeros(nt, nt);
+    let mut a = DMatrix::zeros(nt * nf, nt * nf);
+    let mut b = DMatrix::zeros(nt * nf, nt);
+    let mut c = DMatrix::zeros(nt, nt * nf);
     for t in 0..nt {
-        a[(t, t)] = af;
-        b[(t, t)] = bf;
-        c[(t, t)] = cf;
+        a.view_mut((t * nf, t * nf), (nf, nf)).copy_from(filt.a());
+        b.view_mut((t * nf, t), (nf, 1)).copy_from(filt.b());
+        c.view_mut((t, t * nf), (1, nf)).copy_from(filt.c());
     }
     let names: Vec<String> = tracks.iter().map(|t| format!("road {}", t.name)).collect();
+    let state_names = names
+        .iter()
+        .flat_map(|n| filter_state_names(n, nf))
+        .collect();
     Ok(LeadRoad {
         a,
         b,
         c,
-        input_names: names.clone(),
-        state_names: names,
+        input_names: names,
+        state_names,
     })
 }
 
-/// Two correlated tracks (see [`TwoTrackRoad::Correlated`]).
+/// Two correlated tracks (see [`TwoTrackRoad::Correlated`]): per part (common, difference)
+/// the coherence filter `F` in series with the track filter `G`.
 fn correlated(
-    roughness: &Roughness,
+    filt: &StateSpace,
     speed: f64,
     tracks: &[TrackLayout],
     coherence_cutoff: f64,
@@ -301,37 +343,42 @@ fn correlated(
             reason: "the correlated two-track road takes one or two tracks",
         });
     }
-    let filt = roughness.filter(speed)?;
-    let (af, bf, cf) = (filt.a()[(0, 0)], filt.b()[(0, 0)], filt.c()[(0, 0)]);
+    let nf = filt.n_states();
     let wc = 2.0 * PI * speed * coherence_cutoff;
     // F = D + C/(s + a): common C = a (1 − 1/√2), difference C = −a/√2, both D = 1/√2.
     let parts = [wc * (1.0 - FRAC_1_SQRT_2), -wc * FRAC_1_SQRT_2];
-    let mut a = DMatrix::zeros(4, 4);
-    let mut b = DMatrix::zeros(4, 2);
+    let np = 1 + nf;
+    let mut a = DMatrix::zeros(2 * np, 2 * np);
+    let mut b = DMatrix::zeros(2 * np, 2);
+    let mut c = DMatrix::zeros(2, 2 * np);
     for (p, &cp) in parts.iter().enumerate() {
-        let (f, r) = (2 * p, 2 * p + 1);
-        a[(f, f)] = -wc;
-        b[(f, p)] = 1.0;
-        a[(r, r)] = af;
-        a[(r, f)] = bf * cp;
-        b[(r, p)] = bf * FRAC_1_SQRT_2;
+        let f = StateSpace::new(
+            nalgebra::dmatrix![-wc],
+            nalgebra::dmatrix![1.0],
+            nalgebra::dmatrix![cp],
+            nalgebra::dmatrix![FRAC_1_SQRT_2],
+        )?;
+        // States [x_F; x_G], output G's.
+        let part = crate::interconnect::series(&f, filt)?;
+        let o = p * np;
+        a.view_mut((o, o), (np, np)).copy_from(part.a());
+        b.view_mut((o, p), (np, 1)).copy_from(part.b());
+        let sign = if p == 0 { 1.0 } else { -1.0 };
+        for k in 0..np {
+            c[(0, o + k)] = part.c()[(0, k)];
+            c[(1, o + k)] = sign * part.c()[(0, k)];
+        }
     }
-    let mut c = DMatrix::zeros(2, 4);
-    c[(0, 1)] = cf;
-    c[(0, 3)] = cf;
-    c[(1, 1)] = cf;
-    c[(1, 3)] = -cf;
+    let mut state_names = vec!["coherence common".to_string()];
+    state_names.extend(filter_state_names("road common", nf));
+    state_names.push("coherence difference".into());
+    state_names.extend(filter_state_names("road difference", nf));
     Ok(LeadRoad {
         a,
         b,
         c,
         input_names: vec!["road common".into(), "road difference".into()],
-        state_names: vec![
-            "coherence common".into(),
-            "road common".into(),
-            "coherence difference".into(),
-            "road difference".into(),
-        ],
+        state_names,
     })
 }
 
