@@ -21,6 +21,7 @@ mod cli;
 mod fuzz;
 mod fuzz_cli;
 mod paper;
+mod road;
 mod start_search;
 mod support;
 mod sweep_freq_sim;

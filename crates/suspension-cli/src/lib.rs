@@ -28,5 +28,6 @@ pub mod plantcmd;
 pub mod plot;
 pub mod problem;
 pub mod report;
+pub mod roadcmd;
 pub mod simulate;
 pub mod sweep;

@@ -4,7 +4,7 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 use suspension_cli::{
-    config, example, freqresp, output, paper, plantcmd, problem, report, simulate, sweep,
+    config, example, freqresp, output, paper, plantcmd, problem, report, roadcmd, simulate, sweep,
 };
 
 use anyhow::{anyhow, Context, Result};
@@ -94,6 +94,8 @@ enum Command {
     Freqresp(freqresp::Args),
     /// Time-domain run over a random road from the same spectrum; sample RMS vs the H2 prediction.
     Simulate(simulate::Args),
+    /// Measured road profiles: ISO 8608 class, waviness, coherence and the fitted shaping filter.
+    Road(roadcmd::Args),
     /// List the built-in vehicle presets.
     Presets,
     /// Print a complete, commented configuration for a preset.
@@ -234,6 +236,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Sweep(args) => sweep::run(&args)?,
         Command::Freqresp(args) => freqresp::run(&args)?,
         Command::Simulate(args) => simulate::run(&args)?,
+        Command::Road(args) => roadcmd::run(&args)?,
         Command::Presets => {
             let list: String = vehicle_models::preset_list()
                 .into_iter()

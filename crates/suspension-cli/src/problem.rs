@@ -128,7 +128,10 @@ impl Problem {
             }
         }
         let road = &cfg.road;
-        let base = road.spec().with_context(|| src.clone())?;
+        let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
+        if let Some(p) = &road.profile {
+            crate::output::register_input(&loaded.dir.join(p));
+        }
         let spec = PlantSpec {
             road: base.clone(),
             comfort_filter: cfg.cost.comfort_filter,

@@ -1,0 +1,191 @@
+//! `suspension road analyze` and `[road] profile` / `[road] spectrum` end to end (issue 17).
+
+use crate::support::{root, run, stderr, stdout, tempdir, write};
+
+fn json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn analyze_recovers_the_example_profiles_spectrum_and_writes_its_outputs() {
+    let d = tempdir("road-analyze");
+    let out = d.join("out");
+    let j = d.join("road.json");
+    let o = run(&[
+        "road",
+        "analyze",
+        "examples/measured_road.csv",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        j.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("ISO 8608 class C"), "{text}");
+    let v = json(&j);
+    // The generator's truth (crates/shaping-filters/examples/measured_road.rs): Gd(n0) =
+    // 200e-6 m³, w = 2.4, coherence cutoff 0.15 cycle/m; recovered within the reported
+    // statistical error (4 standard errors, plus 0.02 for the band averaging).
+    assert_eq!(v["class"], "C");
+    let (gd, se_gd) = (
+        v["gd_n0"].as_f64().unwrap(),
+        v["ln_gd_n0_stderr"].as_f64().unwrap(),
+    );
+    assert!(
+        (gd / 200e-6).ln().abs() < 4.0 * se_gd + 0.02,
+        "{gd} ± {se_gd}"
+    );
+    let (w, se_w) = (
+        v["waviness"].as_f64().unwrap(),
+        v["waviness_stderr"].as_f64().unwrap(),
+    );
+    assert!((w - 2.4).abs() < 4.0 * se_w + 0.02, "{w} ± {se_w}");
+    let oc = v["coherence"]["cutoff_cycle_per_m"].as_f64().unwrap();
+    assert!((oc / 0.15 - 1.0).abs() < 0.15, "{oc}");
+    assert_eq!(v["n0"], 0.1);
+    let f = &v["filter"];
+    assert_eq!(f["order"], 6);
+    assert!(f["max_db_error"].as_f64().unwrap() < 0.1);
+    assert!(f["variance_error"].as_f64().unwrap().abs() < 0.05);
+    // fit.csv holds the fitted filter's error, within the reported maximum.
+    let fit = std::fs::read_to_string(out.join("fit.csv")).unwrap();
+    let max = f["max_db_error"].as_f64().unwrap();
+    for line in fit.lines().skip(1) {
+        let e: f64 = line.rsplit(',').next().unwrap().parse().unwrap();
+        assert!(e.abs() <= max + 1e-9, "{line}");
+    }
+    let psd = std::fs::read_to_string(out.join("psd.csv")).unwrap();
+    assert!(psd.starts_with("n_cycle_per_m,gd_left_m_m3,gd_right_m_m3,gd_iso_fit_m3,coherence,"));
+    for name in ["road.svg", "road.png"] {
+        assert!(out.join(name).metadata().unwrap().len() > 1000, "{name}");
+    }
+    // `--json -`: the document alone on standard output.
+    let o = run(&[
+        "road",
+        "analyze",
+        "examples/measured_road.csv",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    let v2: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v2["gd_n0"], v["gd_n0"]);
+}
+
+#[test]
+fn analyze_names_file_line_and_column_of_a_bad_row() {
+    let d = tempdir("road-bad");
+    let mut text = String::from("distance_m,left_m\n");
+    for i in 0..100 {
+        if i == 41 {
+            text.push_str("10.25,1e-3;\n");
+        } else {
+            text.push_str(&format!("{},0.001\n", i as f64 * 0.25));
+        }
+    }
+    let p = write(&d, "bad.csv", &text);
+    let o = run(&[
+        "road",
+        "analyze",
+        &p,
+        "--out",
+        d.join("o").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains(&format!("{p}:43: column 2: `1e-3;` is not a number")),
+        "{e}"
+    );
+    assert!(!d.join("o").exists(), "no output for a failed analysis");
+    // A profile as its own JSON output is refused.
+    let good = root().join("examples/measured_road.csv");
+    let copy = d.join("copy.csv");
+    std::fs::copy(&good, &copy).unwrap();
+    let o = run(&[
+        "road",
+        "analyze",
+        copy.to_str().unwrap(),
+        "--out",
+        d.join("o").to_str().unwrap(),
+        "--json",
+        copy.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("input file"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(&copy).unwrap(), std::fs::read(&good).unwrap());
+}
+
+fn h2(config: &str) -> f64 {
+    let o = run(&["evaluate", config, "--json", "-"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    v["h2_norm"].as_f64().unwrap()
+}
+
+#[test]
+fn road_profile_designs_for_its_iso_fit_and_w2_spectrum_is_the_papers_road() {
+    let d = tempdir("road-profile");
+    std::fs::copy(root().join("examples/measured_road.csv"), d.join("m.csv")).unwrap();
+    // Relative to the config's folder.
+    let by_profile = write(&d, "p.toml", "[road]\nprofile = \"m.csv\"\n");
+    let o = run(&[
+        "road",
+        "analyze",
+        d.join("m.csv").to_str().unwrap(),
+        "--out",
+        d.join("o").to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let (gd, w) = (
+        v["gd_n0"].as_f64().unwrap(),
+        v["waviness"].as_f64().unwrap(),
+    );
+    let by_spectrum = write(
+        &d,
+        "s.toml",
+        &format!("[road]\nspectrum = {{ gd_n0 = {gd:e}, waviness = {w:e} }}\n"),
+    );
+    let (hp, hs) = (h2(&by_profile), h2(&by_spectrum));
+    // The JSON numbers round-trip to within an ulp (serde_json's default float parsing), which
+    // the iterative fit turns into ~1e-10 of the norm.
+    assert!((hp / hs - 1.0).abs() < 1e-8, "{hp} vs {hs}");
+    // Rougher than the paper's class B road (class C, and w > 2 adds long-wave content).
+    let paper = h2(&write(&d, "paper.toml", ""));
+    assert!(hp > paper, "{hp} vs {paper}");
+    // w = 2 with Gd(n0) = Gr/(π n0²) of the paper's class B: the paper's nominal norm.
+    let gd_b = 16e-7 / (std::f64::consts::PI * 0.01);
+    let w2 = write(
+        &d,
+        "w2.toml",
+        &format!("[road]\nspectrum = {{ gd_n0 = {gd_b:e}, waviness = 2.0 }}\n"),
+    );
+    assert!(
+        (h2(&w2) / paper - 1.0).abs() < 1e-10,
+        "{} vs {paper}",
+        h2(&w2)
+    );
+    // Errors name the field.
+    let missing = write(&d, "x.toml", "[road]\nprofile = \"nope.csv\"\n");
+    let o = run(&["evaluate", &missing]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("invalid `road.profile`") && stderr(&o).contains("nope.csv"),
+        "{}",
+        stderr(&o)
+    );
+    let both = write(&d, "y.toml", "[road]\nprofile = \"m.csv\"\nclass = \"B\"\n");
+    let o = run(&["evaluate", &both]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("road.profile"),
+        "{}",
+        stderr(&o)
+    );
+}
