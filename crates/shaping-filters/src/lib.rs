@@ -14,8 +14,20 @@
 //!   the road white noises to the displacement under each axle, with input, state and output
 //!   names). Variants: [`TwoTrackRoad::Independent`] (the paper's, one noise and one filter per
 //!   track) and [`TwoTrackRoad::Correlated`] (a coherence `γ(Ω)` between the tracks, each
-//!   track's PSD unchanged). A new road model is a new variant here and nothing else.
-//! - [`spec`]: [`RoadSpec`] (class or `Gr`, cutoff, speed, Padé order, track model), the one
+//!   track's PSD unchanged). A new road model is a new variant here and nothing else;
+//!   [`excitation_with_filter`](TwoTrackRoad::excitation_with_filter) takes any track filter
+//!   (a fitted one) in place of eq. (12)'s.
+//! - [`spectrum`]: general road spectra ([`RoadSpectrum`]: ISO 8608 `Gd(n0)(n/n0)^(−w)` with
+//!   any waviness, the ISO classes by `Gd(n0)`, two slopes split at `n0`, a user table) and
+//!   [`fit_filter`], a stable minimum-phase rational shaping filter of chosen order fitted to
+//!   one at a design speed (log-frequency least squares on `|G|²` from a pole-zero staircase),
+//!   with its error reported ([`FittedFilter`]); exactly eq. (12) for `w = 2`.
+//! - [`profile`]: measured road profiles ([`Profile`]: CSV reader with per-row errors,
+//!   detrending, Welch PSD and two-track coherence on a real FFT, ISO 8608 classification,
+//!   coherence-cutoff fit) and [`synthesize`] (seeded spectral synthesis from a spectrum and
+//!   a coherence).
+//! - [`spec`]: [`RoadSpec`] (class or `Gr`, cutoff, speed, Padé order, track model, optional
+//!   spectrum and fit options), the one
 //!   place of the road defaults (`RoadSpec::DEFAULT_*`), and [`RoadTable`], its serialized form
 //!   (the `[road]` table of a configuration; (de)serialization with the `serde` feature).
 //! - [`delay`]: the `[N/N]` Padé approximation of the wheelbase delay, [`pade_delay`], in a

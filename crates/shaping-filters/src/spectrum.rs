@@ -510,7 +510,10 @@ pub fn fit_filter(
     let fit_hi = 2.0 * PI * hi;
 
     let (system, poles, zeros, gain, exact) = match *spectrum {
-        RoadSpectrum::Iso { gd_n0, waviness } if waviness == 2.0 => {
+        RoadSpectrum::Iso {
+            gd_n0,
+            waviness: 2.0,
+        } => {
             let gr = PI * gd_n0 * N0 * N0;
             let sys = road_filter(gr, cutoff, speed)?;
             let g = sys.b()[(0, 0)];
