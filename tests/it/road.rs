@@ -189,3 +189,39 @@ fn road_profile_designs_for_its_iso_fit_and_w2_spectrum_is_the_papers_road() {
         stderr(&o)
     );
 }
+
+fn optimize(config: &str) -> serde_json::Value {
+    let o = run(&["optimize", config, "--json", "-"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).unwrap()
+}
+
+/// Part 3 of issue 17: correlated left and right tracks (coherence 1/(1 + (n/0.15)²), the
+/// example profile's) against the paper's independent tracks, side by side. The common part
+/// `(z_L + z_R)/2` has the PSD `S (1 + γ)/2` and the difference part `S (1 − γ)/2`, so the car
+/// sees less roll input and more heave input: roll rate RMS falls, heave rises, and the optimum
+/// moves (softer springs, a different front/rear balance).
+#[test]
+fn correlated_tracks_move_the_full_car_optimum_as_expected() {
+    let d = tempdir("road-corr");
+    let ind = optimize(&write(&d, "ind.toml", ""));
+    let corr = optimize(&write(
+        &d,
+        "corr.toml",
+        "[road]\nmodel = { correlated = { coherence_cutoff = 0.15 } }\n",
+    ));
+    let rms = |v: &serde_json::Value, k: &str| v["rms"][k].as_f64().unwrap();
+    let par = |v: &serde_json::Value, k: &str| v["parameters"][k].as_f64().unwrap();
+    assert!(rms(&corr, "roll") < 0.5 * rms(&ind, "roll"));
+    assert!(rms(&corr, "heave") > 1.1 * rms(&ind, "heave"));
+    let balance = |v: &serde_json::Value| par(v, "kr") / par(v, "kf");
+    assert!((balance(&corr) / balance(&ind) - 1.0).abs() > 0.05);
+    assert!(par(&corr, "kf") < par(&ind, "kf") && par(&corr, "kr") < par(&ind, "kr"));
+    // A fitted (w = 2.5) spectrum road with correlated tracks evaluates too.
+    let both = write(
+        &d,
+        "both.toml",
+        "[road]\nspectrum = { gd_n0 = 64e-6, waviness = 2.5 }\nmodel = { correlated = { coherence_cutoff = 0.15 } }\n",
+    );
+    assert!(h2(&both).is_finite());
+}
