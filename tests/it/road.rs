@@ -225,3 +225,39 @@ fn correlated_tracks_move_the_full_car_optimum_as_expected() {
     );
     assert!(h2(&both).is_finite());
 }
+
+#[test]
+fn analyze_one_track_has_no_coherence_and_bad_options_are_errors() {
+    let d = tempdir("road-one");
+    let text = std::fs::read_to_string(root().join("examples/measured_road.csv")).unwrap();
+    let one: String = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split(',').take(2).collect::<Vec<_>>().join(",") + "\n")
+        .collect();
+    let p = write(&d, "one.csv", &one);
+    let out = d.join("o");
+    let o = run(&[
+        "road",
+        "analyze",
+        &p,
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["class"], "C");
+    assert!(v.get("coherence").is_none());
+    assert_eq!(v["tracks"], serde_json::json!(["left_m"]));
+    for (flag, msg) in [
+        ("--order=0", "fit.order"),
+        ("--speed=-1", "speed"),
+        ("--cutoff=0", "cutoff"),
+    ] {
+        let o = run(&["road", "analyze", &p, "--out", out.to_str().unwrap(), flag]);
+        assert_eq!(o.status.code(), Some(2), "{flag}");
+        assert!(stderr(&o).contains(msg), "{flag}: {}", stderr(&o));
+    }
+}
