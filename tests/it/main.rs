@@ -35,6 +35,7 @@ mod messages;
 mod output_files;
 mod paper;
 mod reports;
+mod road;
 mod start_search;
 mod support;
 mod sweep_freq_sim;

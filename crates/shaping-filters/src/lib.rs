@@ -14,8 +14,20 @@
 //!   the road white noises to the displacement under each axle, with input, state and output
 //!   names). Variants: [`TwoTrackRoad::Independent`] (the paper's, one noise and one filter per
 //!   track) and [`TwoTrackRoad::Correlated`] (a coherence `γ(Ω)` between the tracks, each
-//!   track's PSD unchanged). A new road model is a new variant here and nothing else.
-//! - [`spec`]: [`RoadSpec`] (class or `Gr`, cutoff, speed, Padé order, track model), the one
+//!   track's PSD unchanged). A new road model is a new variant here and nothing else;
+//!   [`excitation_with_filter`](TwoTrackRoad::excitation_with_filter) takes any track filter
+//!   (a fitted one) in place of eq. (12)'s.
+//! - [`spectrum`]: general road spectra ([`RoadSpectrum`]: ISO 8608 `Gd(n0)(n/n0)^(−w)` with
+//!   any waviness, the ISO classes by `Gd(n0)`, two slopes split at `n0`, a user table) and
+//!   [`fit_filter`], a stable minimum-phase rational shaping filter of chosen order fitted to
+//!   one at a design speed (log-frequency least squares on `|G|²` from a pole-zero staircase),
+//!   with its error reported ([`FittedFilter`]); exactly eq. (12) for `w = 2`.
+//! - [`profile`]: measured road profiles ([`Profile`]: CSV reader with per-row errors,
+//!   detrending, Welch PSD and two-track coherence on a real FFT, ISO 8608 classification,
+//!   coherence-cutoff fit) and [`synthesize`] (seeded spectral synthesis from a spectrum and
+//!   a coherence).
+//! - [`spec`]: [`RoadSpec`] (class or `Gr`, cutoff, speed, Padé order, track model, optional
+//!   spectrum and fit options), the one
 //!   place of the road defaults (`RoadSpec::DEFAULT_*`), and [`RoadTable`], its serialized form
 //!   (the `[road]` table of a configuration; (de)serialization with the `serde` feature).
 //! - [`delay`]: the `[N/N]` Padé approximation of the wheelbase delay, [`pade_delay`], in a
@@ -64,8 +76,10 @@ pub mod delay;
 pub mod error;
 mod interconnect;
 pub mod iso2631;
+pub mod profile;
 pub mod road;
 pub mod spec;
+pub mod spectrum;
 #[cfg(test)]
 mod testutil;
 pub mod two_track;
@@ -73,8 +87,10 @@ pub mod two_track;
 pub use delay::{pade_coefficients, pade_delay, MAX_PADE_ORDER};
 pub use error::{FilterError, Result};
 pub use iso2631::{iso2631_paper, iso2631_wd, iso2631_wk, ComfortFilter};
+pub use profile::{synthesize, Profile, ProfileAnalysis};
 pub use road::{axle_delays, road_filter, track_excitation, RoadClass, Roughness};
 pub use spec::{NoPoint, RoadSpec, RoadTable};
+pub use spectrum::{fit_filter, iso_class_of, iso_gd_n0, FitOptions, FittedFilter, RoadSpectrum};
 pub use two_track::{RoadExcitation, TrackLayout, TwoTrackRoad};
 
 // The README example, compiled and run as a doc test.

@@ -31,5 +31,6 @@ pub mod plot;
 pub mod problem;
 pub mod progress;
 pub mod report;
+pub mod roadcmd;
 pub mod simulate;
 pub mod sweep;

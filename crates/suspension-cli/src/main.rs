@@ -5,7 +5,7 @@
 
 use suspension_cli::{
     config, example, freqresp, interrupt, output, paper, plantcmd, problem, progress, report,
-    simulate, sweep,
+    roadcmd, simulate, sweep,
 };
 
 use anyhow::{anyhow, Context, Result};
@@ -106,6 +106,8 @@ enum Command {
     Freqresp(freqresp::Args),
     /// Time-domain run over a random road from the same spectrum; sample RMS vs the H2 prediction.
     Simulate(simulate::Args),
+    /// Measured road profiles: ISO 8608 class, waviness, coherence and the fitted shaping filter.
+    Road(roadcmd::Args),
     /// List the built-in vehicle presets.
     Presets,
     /// Print a complete, commented configuration for a preset.
@@ -345,6 +347,7 @@ fn run(cli: Cli) -> Result<()> {
             let _bar = progress_for("simulate");
             simulate::run(&args)?
         }
+        Command::Road(args) => roadcmd::run(&args)?,
         Command::Presets => {
             let list: String = vehicle_models::preset_list()
                 .into_iter()
