@@ -8,6 +8,11 @@
 //!   end-to-end pipeline, then the scipy reference scripts (which create `benches/.venv`), so
 //!   that the Rust/scipy ratios of docs/performance.md come from one run.
 //!
+//! - `test`: the README's one test command: `cargo test --workspace`, then the Python package
+//!   (`crates/python`) installed with its test extras into a virtual environment under
+//!   `target/python-venv` (created once, reused) and its pytest suite run against the
+//!   `suspension` binary the Rust tests built.
+//!
 //! The numerics are in the `suspension` binary; this program only runs it and writes files.
 
 use serde_json::Value;
@@ -20,10 +25,12 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("reproduce") => reproduce(args.iter().any(|a| a == "--check")),
         Some("bench") => bench(args.iter().any(|a| a == "--dry-run")),
+        Some("test") => test(&args[1..]),
         _ => {
             eprintln!(
                 "usage: cargo xtask <task>\n\ntasks:\n  reproduce [--check]   regenerate docs/reproduction.md and docs/figures (or check they are current)\n  \
-                 bench [--dry-run]     criterion benches, then the scipy reference (same machine, one run)"
+                 bench [--dry-run]     criterion benches, then the scipy reference (same machine, one run)\n  \
+                 test [PYTEST ARGS]    cargo test --workspace, then the Python package's pytest suite in target/python-venv"
             );
             return ExitCode::from(2);
         }
@@ -350,5 +357,57 @@ fn bench(dry_run: bool) -> Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+/// Runs a command with inherited output; fails naming it.
+fn step(cmd: &mut Command) -> Result<()> {
+    println!("$ {cmd:?}");
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot run {cmd:?}: {e}"))?;
+    if !status.success() {
+        return Err(format!("{cmd:?} failed ({status})"));
+    }
+    Ok(())
+}
+
+/// `cargo xtask test`: every Rust test, then the Python package's tests (arguments after
+/// `test` go to pytest).
+fn test(pytest_args: &[String]) -> Result<()> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let root = root();
+    step(Command::new(&cargo).current_dir(&root).args(["test", "--workspace"]))?;
+    let started = std::time::Instant::now();
+    let venv = root.join("target").join("python-venv");
+    let bin = venv.join("bin");
+    if !bin.join("python").exists() {
+        let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".into());
+        step(Command::new(python).args(["-m", "venv"]).arg(&venv))?;
+    }
+    let pip = |args: &[&str]| -> Result<()> {
+        step(
+            Command::new(bin.join("python"))
+                .current_dir(&root)
+                .args(["-m", "pip", "--disable-pip-version-check", "-q"])
+                .args(args),
+        )
+    };
+    // Installs (or updates) the package from source, building the extension with maturin
+    // (release profile, `extension-module` feature), plus the test extras from the index.
+    pip(&["install", "./crates/python[test]"])?;
+    let suspension = root.join("target").join("debug").join("suspension");
+    step(
+        Command::new(bin.join("python"))
+            .current_dir(&root)
+            .env("SUSPENSION_BIN", &suspension)
+            .env("MPLBACKEND", "Agg")
+            .args(["-m", "pytest", "crates/python/tests", "-q"])
+            .args(pytest_args),
+    )?;
+    println!(
+        "xtask test: Python part (venv, install, pytest) took {:.0} s",
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }

@@ -1,0 +1,334 @@
+"""Vehicles and configurations: ``vehicle-models`` and the ``suspension`` command's library.
+
+A :class:`Config` is the command's TOML configuration (the user guide's format), parsed and
+validated by the command's own parser, from a file, a string or a dict. :func:`optimize`,
+:func:`evaluate`, :func:`sweep`, :func:`freqresp` and :func:`simulate` run what the
+subcommands of the same names run and return result objects whose fields are numpy arrays and
+plain dicts (``to_dataframe()`` when pandas is installed).
+
+Units are SI throughout (N/m, N s/m, m/s, m, s); the passive parameters ``kf, cf, kr, cr``
+are per wheel (left = right on each axle); the Table 3 rows (``Design.rows``) are in the
+paper's display units (mm, %, cm/s, 1e-2 rad/s; ``Design.row_units``).
+
+Example: the paper's optimal passive design (eq. 39)::
+
+    >>> from structured_h2 import vehicles
+    >>> d = vehicles.optimize(vehicles.Config.paper())
+    >>> sorted(d.parameters)
+    ['cf', 'cr', 'kf', 'kr']
+    >>> round(d.h2_norm, 4)
+    6.6524
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+from ._native import Config as _NativeConfig
+from .h2 import OptimizeResult, Plant, LinearStructure
+
+__all__ = [
+    "Config",
+    "Design",
+    "presets",
+    "preset",
+    "build_plant",
+    "VehiclePlant",
+    "problem",
+    "optimize",
+    "evaluate",
+    "sweep",
+    "SweepResult",
+    "freqresp",
+    "FrequencyResponse",
+    "simulate",
+    "Simulation",
+]
+
+#: A validated configuration: ``Config.from_toml(text)``, ``Config.from_file(path)``,
+#: ``Config.from_dict(d)`` (the TOML tables as dicts), ``Config.paper()``. Picklable.
+Config = _NativeConfig
+
+
+def _load(cfg: Union[Config, str, os.PathLike, Mapping]) -> Config:
+    """A Config from a Config, a dict, a TOML file path or TOML text."""
+    if isinstance(cfg, _NativeConfig):
+        return cfg
+    if isinstance(cfg, Mapping):
+        return _NativeConfig.from_dict(dict(cfg))
+    if isinstance(cfg, os.PathLike) or (isinstance(cfg, str) and cfg.endswith(".toml") and "\n" not in cfg):
+        return _NativeConfig.from_file(os.fspath(cfg))
+    if isinstance(cfg, str):
+        return _NativeConfig.from_toml(cfg)
+    raise ValueError(
+        f"`config` must be a Config, a dict, a TOML path or TOML text, got {type(cfg).__name__}"
+    )
+
+
+@dataclass
+class Design:
+    """One design evaluated (and possibly optimized) on a configuration's operating points."""
+
+    name: str
+    names: list
+    """Parameter names (``kf, cf, kr, cr`` for the paper's car)."""
+    units: list
+    """Parameter units."""
+    values: np.ndarray
+    """Physical parameter values (SI, per wheel)."""
+    gain: np.ndarray
+    """The gain ``F`` (``n_controls x n_measurements``)."""
+    objective: float
+    """``sum_k w_k J_k`` over the operating points."""
+    h2_norm: float
+    """Closed-loop H2 norm (one point), or ``sqrt(objective)`` (several)."""
+    points: list = field(repr=False)
+    """Per operating point: ``speed``, ``gr``, ``weight``, ``cost``, ``h2_norm``, ``rows``
+    (Table 3 rows by key), ``row_units``, ``row_labels``, ``outputs`` (RMS of every physical
+    output, SI)."""
+    outcome: Optional[OptimizeResult] = field(default=None, repr=False)
+    """The optimizer's outcome when optimized."""
+    json: dict = field(default_factory=dict, repr=False)
+    """The document ``suspension optimize/evaluate --json`` writes, key for key."""
+
+    @classmethod
+    def _from_native(cls, d: dict) -> "Design":
+        d = dict(d)
+        o = d.pop("outcome")
+        doc = json.loads(d.pop("json"))
+        return cls(outcome=None if o is None else OptimizeResult(**o), json=doc, **d)
+
+    @property
+    def parameters(self) -> dict:
+        """``{name: value}``."""
+        return dict(zip(self.names, (float(v) for v in self.values)))
+
+    @property
+    def rows(self) -> dict:
+        """Table 3 rows of the first operating point, ``{key: value}`` in display units."""
+        return dict(self.points[0]["rows"])
+
+    @property
+    def row_units(self) -> dict:
+        """Display units of :attr:`rows`."""
+        return dict(self.points[0]["row_units"])
+
+    @property
+    def outputs(self) -> dict:
+        """RMS (SI) of every physical output at the first operating point."""
+        return dict(self.points[0]["outputs"])
+
+    def to_dataframe(self):
+        """Table 3 rows per operating point as a pandas DataFrame (pandas is optional)."""
+        from ._util import require_pandas
+
+        pd = require_pandas()
+        recs = []
+        for p in self.points:
+            for k, v in p["rows"].items():
+                recs.append(
+                    {
+                        "speed": p["speed"],
+                        "key": k,
+                        "label": p["row_labels"][k],
+                        "unit": p["row_units"][k],
+                        "value": v,
+                    }
+                )
+        return pd.DataFrame(recs)
+
+
+def presets() -> dict:
+    """The built-in vehicles: ``{name: summary}``."""
+    return dict(_native.presets())
+
+
+def preset(name: str) -> dict:
+    """A built-in vehicle description as a dict (edit it and pass it to :func:`build_plant`
+    or as ``{"vehicle": ...}`` of a config dict)."""
+    return json.loads(_native.preset_json(name))
+
+
+@dataclass
+class VehiclePlant:
+    """A vehicle's generalized plant with its passive structure and names."""
+
+    plant: Plant
+    structure: LinearStructure
+    """Passive structure, left = right per axle, ``k = theta^2``, ``c = theta^2``."""
+    theta0: np.ndarray
+    """``theta`` of the description's nominal springs and dampers."""
+    names: list
+    nominal_values: np.ndarray
+    state_names: list
+    disturbance_names: list
+    control_names: list
+    measurement_names: list
+    cost_names: list
+    output_names: list
+    output_units: list
+    Cp: np.ndarray = field(repr=False)
+    """Unweighted physical outputs ``Cp x + Dp u`` (rows: ``output_names``)."""
+    Dp: np.ndarray = field(repr=False)
+
+
+def build_plant(vehicle: Union[str, Mapping], spec: Optional[Mapping] = None) -> VehiclePlant:
+    """The generalized plant (eq. 14) of a vehicle (a preset name, or a description dict as
+    :func:`preset` returns) with plant options ``spec`` (``{"road": {"speed": 30.0, "class":
+    "B", ...}, "comfort_filter": "paper", "weights": {...}}``, every key optional).
+
+    >>> vp = build_plant("full-car-8dof", {"road": {"speed": 30.0}})
+    >>> vp.plant.n_states, vp.names
+    (28, ['kf', 'cf', 'kr', 'cr'])
+    """
+    desc = preset(vehicle) if isinstance(vehicle, str) else vehicle
+    d = _native.build_plant(json.dumps(desc), None if spec is None else json.dumps(spec))
+    return VehiclePlant(**d)
+
+
+def problem(config) -> dict:
+    """The problem a configuration describes, for :mod:`structured_h2.h2`: a dict with
+    ``plants`` (``(Plant, weight)`` per operating point), ``structure``, ``theta0``,
+    ``names``, ``units``, ``speeds``."""
+    return _native.config_problem(_load(config))
+
+
+def optimize(config, callback: Optional[Callable[[dict], Optional[bool]]] = None) -> Design:
+    """Optimize a configuration (``suspension optimize CONFIG``): the optimizer settings are
+    the config's ``[optimizer]``. ``callback`` as in :func:`structured_h2.h2.optimize`.
+    The GIL is released; Ctrl-C raises ``KeyboardInterrupt``."""
+    return Design._from_native(_native.optimize_config(_load(config), callback))
+
+
+def evaluate(config, values: Optional[Mapping[str, float]] = None) -> Union[Design, list]:
+    """Evaluate a design (``suspension evaluate CONFIG``): with ``values`` (``{name:
+    value}``, missing names keep the start) one :class:`Design`; without, the config's
+    ``[[designs]]`` as a list (the start design alone when there are none, returned as one
+    :class:`Design`)."""
+    ds = [
+        Design._from_native(d)
+        for d in _native.evaluate_config(_load(config), None if values is None else dict(values))
+    ]
+    return ds[0] if len(ds) == 1 else ds
+
+
+@dataclass
+class SweepResult:
+    """Designs over speeds (the paper's Figures 4-7)."""
+
+    speeds: np.ndarray
+    names: list
+    values: np.ndarray
+    """``(n_speeds, n_params)`` physical parameter values."""
+    h2_norm: np.ndarray
+    designs: list = field(repr=False)
+
+    def to_dataframe(self):
+        """One row per speed: the parameters, the H2 norm and every Table 3 row."""
+        from ._util import require_pandas
+
+        pd = require_pandas()
+        recs = []
+        for v, d in zip(self.speeds, self.designs):
+            r = {"speed": float(v), "h2_norm": d.h2_norm}
+            r.update(d.parameters)
+            r.update(d.rows)
+            recs.append(r)
+        return pd.DataFrame(recs)
+
+
+def sweep(config, speeds, optimize: bool = True) -> SweepResult:
+    """Re-optimize (or evaluate the start with ``optimize=False``) at each speed (m/s)."""
+    speeds = np.asarray(speeds, dtype=float)
+    ds = [Design._from_native(d) for d in _native.sweep_config(_load(config), speeds, optimize)]
+    return SweepResult(
+        speeds=speeds,
+        names=ds[0].names if ds else [],
+        values=np.array([d.values for d in ds]),
+        h2_norm=np.array([d.h2_norm for d in ds]),
+        designs=ds,
+    )
+
+
+@dataclass
+class FrequencyResponse:
+    """|H(j 2 pi f)| from each road input to each physical output (Figure 8)."""
+
+    frequency: np.ndarray
+    """Hz."""
+    outputs: list
+    units: list
+    inputs: list
+    magnitude: np.ndarray
+    """``(n_frequencies, n_outputs, n_inputs)``, SI per unit white-noise input."""
+
+    def to_dataframe(self):
+        """Long format: frequency, output, input, magnitude."""
+        from ._util import require_pandas
+
+        pd = require_pandas()
+        f, o, i = np.meshgrid(
+            np.arange(len(self.frequency)), np.arange(len(self.outputs)), np.arange(len(self.inputs)),
+            indexing="ij",
+        )
+        return pd.DataFrame(
+            {
+                "frequency": self.frequency[f.ravel()],
+                "output": np.array(self.outputs, dtype=object)[o.ravel()],
+                "input": np.array(self.inputs, dtype=object)[i.ravel()],
+                "magnitude": self.magnitude.ravel(),
+            }
+        )
+
+
+def freqresp(config, frequencies, values: Optional[Mapping[str, float]] = None) -> FrequencyResponse:
+    """Frequency response of a design (``values`` by name; default: the start)."""
+    d = _native.freqresp_config(
+        _load(config), np.asarray(frequencies, dtype=float), None if values is None else dict(values)
+    )
+    return FrequencyResponse(**d)
+
+
+@dataclass
+class Simulation:
+    """A time-domain run under the road noise."""
+
+    time: np.ndarray
+    outputs: list
+    units: list
+    y: np.ndarray = field(repr=False)
+    """``(n_steps + 1, n_outputs)``, SI."""
+    rms: np.ndarray
+    """Measured RMS of each output."""
+    predicted_rms: np.ndarray
+    """RMS from the Lyapunov equation (what the run should approach)."""
+
+    def to_dataframe(self):
+        """Time and every output as columns."""
+        from ._util import require_pandas
+
+        pd = require_pandas()
+        df = pd.DataFrame(self.y, columns=self.outputs)
+        df.insert(0, "time", self.time)
+        return df
+
+
+def simulate(
+    config,
+    duration: Optional[float] = None,
+    dt: Optional[float] = None,
+    seed: Optional[int] = None,
+    values: Optional[Mapping[str, float]] = None,
+) -> Simulation:
+    """Simulate a design (default: the start) for ``duration`` s with step ``dt`` s (defaults:
+    the config's ``[simulate]``), exact discretization, stationary start."""
+    d = _native.simulate_config(
+        _load(config), duration, dt, seed, None if values is None else dict(values)
+    )
+    return Simulation(**d)

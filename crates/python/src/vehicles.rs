@@ -1,0 +1,551 @@
+//! Vehicles and configurations for Python: presets, `build_plant`, the CLI's `Config` and its
+//! `optimize`/`evaluate`/`sweep`/`freqresp`/`simulate`, all through the `suspension-cli`
+//! library (one configuration parser and one problem assembly for the command and Python).
+
+use crate::convert::{rows_to_py2, to_py1, to_py2, vector};
+use crate::h2::{finish, observer, outcome_dict, settings_from_json, PyFull, PyLinearStructure, PyPlant, Stop};
+use crate::any_err;
+use numpy::IntoPyArray;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use structured_h2::Interrupt;
+use suspension_cli::config::{self, Loaded};
+use suspension_cli::problem::{Design, Problem, Structure};
+use vehicle_models::{PlantSpec, VehicleDescription, VehiclePlant};
+
+/// A configuration of the `suspension` command (the TOML format of the user guide), parsed
+/// and validated by the command's own parser.
+#[pyclass(name = "Config", module = "structured_h2._native", frozen)]
+#[derive(Clone)]
+pub struct PyConfig {
+    text: String,
+    source: String,
+    dir: PathBuf,
+    loaded: Arc<Loaded>,
+}
+
+impl PyConfig {
+    fn parse(text: String, source: String, dir: PathBuf) -> PyResult<Self> {
+        let mut loaded = config::parse(&text, &source).map_err(any_err)?;
+        loaded.dir = dir.clone();
+        // Vehicle descriptions and problems are validated on use; check them now so that a
+        // bad configuration fails where it is made.
+        Problem::from_config(&loaded).map_err(any_err)?;
+        Ok(Self {
+            text,
+            source,
+            dir,
+            loaded: Arc::new(loaded),
+        })
+    }
+}
+
+#[pymethods]
+impl PyConfig {
+    /// Parses TOML text; `source` names it in error messages, `dir` resolves relative
+    /// `vehicle.file` paths.
+    #[staticmethod]
+    #[pyo3(signature = (text, source="<string>".to_string(), dir=None))]
+    fn from_toml(text: String, source: String, dir: Option<PathBuf>) -> PyResult<Self> {
+        Self::parse(text, source, dir.unwrap_or_else(|| PathBuf::from(".")))
+    }
+
+    /// Reads and parses a TOML file.
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            PyValueError::new_err(format!("cannot read config file {}: {e}", path.display()))
+        })?;
+        let dir = path.parent().map(PathBuf::from).unwrap_or_default();
+        Self::parse(text, path.display().to_string(), dir)
+    }
+
+    /// Parses the JSON text of a dict with the TOML file's tables and keys (converted to TOML
+    /// and parsed by the same parser, so the same fields are accepted and rejected).
+    #[staticmethod]
+    #[pyo3(signature = (json, source="<dict>".to_string(), dir=None))]
+    fn from_json(json: &str, source: String, dir: Option<PathBuf>) -> PyResult<Self> {
+        let v: serde_json::Value = serde_json::from_str(json)
+            .map_err(|e| PyValueError::new_err(format!("{source}: {e}")))?;
+        let t = toml::Value::try_from(v).map_err(|e| {
+            PyValueError::new_err(format!("{source}: not representable as TOML (None values are not allowed): {e}"))
+        })?;
+        let text = toml::to_string(&t).map_err(|e| PyValueError::new_err(format!("{source}: {e}")))?;
+        Self::parse(text, source, dir.unwrap_or_else(|| PathBuf::from(".")))
+    }
+
+    /// A configuration from a dict with the TOML file's tables and keys (through JSON to
+    /// TOML, then the same parser: the same fields are accepted and rejected).
+    #[staticmethod]
+    #[pyo3(signature = (d, source="<dict>".to_string(), dir=None))]
+    fn from_dict(d: &Bound<'_, PyAny>, source: String, dir: Option<PathBuf>) -> PyResult<Self> {
+        if !d.is_instance_of::<PyDict>() {
+            return Err(PyValueError::new_err("`Config.from_dict` needs a dict"));
+        }
+        let json: String = d
+            .py()
+            .import("json")?
+            .getattr("dumps")?
+            .call1((d,))
+            .map_err(|e| PyValueError::new_err(format!("{source}: not JSON-serializable: {e}")))?
+            .extract()?;
+        Self::from_json(&json, source, dir)
+    }
+
+    /// The paper's problem (Table 2 full car, 30 m/s, class B road, passive left = right):
+    /// the empty configuration.
+    #[staticmethod]
+    fn paper() -> PyResult<Self> {
+        Self::parse(String::new(), "<built-in paper problem>".into(), PathBuf::from("."))
+    }
+
+    /// The TOML text.
+    #[getter]
+    fn text(&self) -> &str {
+        &self.text
+    }
+    /// Where it came from.
+    #[getter]
+    fn source(&self) -> &str {
+        &self.source
+    }
+    /// Folder for relative paths.
+    #[getter]
+    fn dir(&self) -> PathBuf {
+        self.dir.clone()
+    }
+    /// Pickling (Dask, multiprocessing): rebuilt from its text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, String, PathBuf))> {
+        let c = slf.get();
+        let ctor = slf.get_type().getattr("from_toml")?;
+        Ok((ctor, (c.text.clone(), c.source.clone(), c.dir.clone())))
+    }
+    fn __repr__(&self) -> String {
+        format!("Config(source={:?})", self.source)
+    }
+}
+
+fn problem_of(cfg: &PyConfig) -> PyResult<Problem> {
+    Problem::from_config(&cfg.loaded).map_err(any_err)
+}
+
+fn design_dict<'py>(py: Python<'py>, problem: &Problem, d: &Design) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item("name", &d.name)?;
+    out.set_item("names", d.names.clone())?;
+    out.set_item("units", d.units.clone())?;
+    out.set_item("values", to_py1(py, &d.values))?;
+    out.set_item("gain", to_py2(py, &d.gain))?;
+    out.set_item("objective", d.cost)?;
+    let points = PyList::empty(py);
+    for (p, r) in problem.points.iter().zip(&d.reports) {
+        let pd = PyDict::new(py);
+        pd.set_item("speed", p.speed)?;
+        pd.set_item("gr", p.gr)?;
+        pd.set_item("weight", p.weight)?;
+        pd.set_item("cost", r.cost)?;
+        pd.set_item("h2_norm", r.h2_norm)?;
+        let rows = PyDict::new(py);
+        let units = PyDict::new(py);
+        let labels = PyDict::new(py);
+        for row in &r.rows {
+            rows.set_item(&row.key, row.value)?;
+            units.set_item(&row.key, row.unit)?;
+            labels.set_item(&row.key, &row.label)?;
+        }
+        pd.set_item("rows", rows)?;
+        pd.set_item("row_units", units)?;
+        pd.set_item("row_labels", labels)?;
+        let outputs = PyDict::new(py);
+        for o in &r.outputs {
+            outputs.set_item(&o.name, o.rms)?;
+        }
+        pd.set_item("outputs", outputs)?;
+        points.append(pd)?;
+    }
+    out.set_item("points", points)?;
+    out.set_item(
+        "h2_norm",
+        if d.reports.len() == 1 {
+            d.reports[0].h2_norm
+        } else {
+            d.cost.sqrt()
+        },
+    )?;
+    match &d.outcome {
+        Some(o) => out.set_item("outcome", outcome_dict(py, o, problem.structure.as_dyn())?)?,
+        None => out.set_item("outcome", py.None())?,
+    }
+    // The document of `suspension optimize/evaluate --json`, as JSON text.
+    let json = serde_json::to_string(&suspension_cli::report::design_json(problem, d))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    out.set_item("json", json)?;
+    Ok(out)
+}
+
+/// Optimizes a configuration with the library driver (the `suspension optimize` run);
+/// returns the design as a dict.
+#[pyfunction]
+#[pyo3(name = "optimize_config", signature = (config, callback=None))]
+fn py_optimize_config<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut problem = problem_of(config.get())?;
+    let interrupt = Interrupt::new();
+    problem.settings.interrupt = Some(interrupt.clone());
+    let stop = Mutex::new(Stop::default());
+    let run = py.detach(|| {
+        let mut obs = observer(callback.as_ref(), &interrupt, &stop);
+        problem.optimize("optimized", &problem.theta0, &mut obs)
+    });
+    finish(stop)?;
+    let d = run.map_err(any_err)?;
+    design_dict(py, &problem, &d)
+}
+
+fn theta_for(problem: &Problem, values: Option<BTreeMap<String, f64>>) -> PyResult<Vec<f64>> {
+    match values {
+        None => Ok(problem.theta0.clone()),
+        Some(v) => problem.theta_from_named(&problem.theta0, &v).map_err(any_err),
+    }
+}
+
+/// Evaluates designs of a configuration (the `suspension evaluate` run): the given parameter
+/// values by name (missing ones keep the start), or, without `values`, the `[[designs]]` of
+/// the configuration (the start point when there are none). Returns a list of design dicts.
+#[pyfunction]
+#[pyo3(name = "evaluate_config", signature = (config, values=None))]
+fn py_evaluate_config<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+    values: Option<BTreeMap<String, f64>>,
+) -> PyResult<Bound<'py, PyList>> {
+    let cfg = config.get();
+    let problem = problem_of(cfg)?;
+    let mut todo: Vec<(String, Vec<f64>)> = Vec::new();
+    if values.is_some() || cfg.loaded.config.designs.is_empty() {
+        let name = if values.is_some() { "given" } else { "start" };
+        todo.push((name.into(), theta_for(&problem, values)?));
+    } else {
+        for (i, ds) in cfg.loaded.config.designs.iter().enumerate() {
+            let theta = match &ds.gain {
+                Some(rows) => problem.theta_from_gain_rows(rows),
+                None => problem.theta_from_named(&problem.theta0, &ds.values),
+            }
+            .map_err(|e| PyValueError::new_err(format!("{}: designs[{i}] ({}): {e:#}", cfg.source, ds.name)))?;
+            todo.push((ds.name.clone(), theta));
+        }
+    }
+    let designs = py.detach(|| {
+        todo.iter()
+            .map(|(n, t)| problem.evaluate(n, t))
+            .collect::<anyhow::Result<Vec<Design>>>()
+    });
+    let designs = designs.map_err(any_err)?;
+    let out = PyList::empty(py);
+    for d in &designs {
+        out.append(design_dict(py, &problem, d)?)?;
+    }
+    Ok(out)
+}
+
+/// Re-optimizes (or, with `optimize=False`, evaluates the start design) at each speed (m/s)
+/// of a single-point configuration: the paper's Figures 4-7. Returns a list of design dicts.
+#[pyfunction]
+#[pyo3(name = "sweep_config", signature = (config, speeds, optimize=true))]
+fn py_sweep_config<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+    speeds: &Bound<'py, PyAny>,
+    optimize: bool,
+) -> PyResult<Bound<'py, PyList>> {
+    let cfg = config.get();
+    let speeds = vector("speeds", speeds)?;
+    if !cfg.loaded.config.road.points.is_empty() {
+        return Err(PyValueError::new_err(format!(
+            "{}: sweep needs a single operating point; remove [[road.points]]",
+            cfg.source
+        )));
+    }
+    let mut problems = Vec::with_capacity(speeds.len());
+    for (i, &v) in speeds.iter().enumerate() {
+        let mut l = (*cfg.loaded).clone();
+        l.config.road.speed = v;
+        let p = Problem::from_config(&l)
+            .map_err(|e| any_err(e.context(format!("speeds[{i}] = {v} m/s"))))?;
+        problems.push(p);
+    }
+    let interrupt = Interrupt::new();
+    let stop = Mutex::new(Stop::default());
+    let run = py.detach(|| {
+        let mut obs = observer(None, &interrupt, &stop);
+        let mut out = Vec::with_capacity(problems.len());
+        for p in &mut problems {
+            if interrupt.is_triggered() {
+                break;
+            }
+            p.settings.interrupt = Some(interrupt.clone());
+            let d = if optimize {
+                p.optimize("optimized", &p.theta0, &mut obs)
+            } else {
+                p.evaluate("start", &p.theta0)
+            };
+            out.push(d?);
+        }
+        anyhow::Ok(out)
+    });
+    finish(stop)?;
+    let designs = run.map_err(any_err)?;
+    let out = PyList::empty(py);
+    for (p, d) in problems.iter().zip(&designs) {
+        out.append(design_dict(py, p, d)?)?;
+    }
+    Ok(out)
+}
+
+/// The physical outputs' frequency response from the road inputs (Figure 8) of a design:
+/// a dict with `frequency` (Hz), `outputs` (names), `units`, `inputs` (road input names) and
+/// `magnitude`, an array `(n_frequencies, n_outputs, n_inputs)` of |H| in SI units per unit
+/// white-noise input.
+#[pyfunction]
+#[pyo3(name = "freqresp_config", signature = (config, frequencies, values=None))]
+fn py_freqresp_config<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+    frequencies: &Bound<'py, PyAny>,
+    values: Option<BTreeMap<String, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let problem = problem_of(config.get())?;
+    let hz = vector("frequencies", frequencies)?;
+    if let Some(i) = hz.iter().position(|f| !(f.is_finite() && *f > 0.0)) {
+        return Err(PyValueError::new_err(format!(
+            "`frequencies[{i}]` = {} must be finite and > 0 (Hz)",
+            hz[i]
+        )));
+    }
+    let theta = theta_for(&problem, values)?;
+    let plant = &problem.points[0].plant;
+    let f = problem.structure.as_dyn().gain(&theta).map_err(crate::h2_err)?;
+    let idx: Vec<usize> = (0..plant.physical.len()).collect();
+    let omegas: Vec<f64> = hz.iter().map(|f| 2.0 * std::f64::consts::PI * f).collect();
+    let h = py.detach(|| -> anyhow::Result<_> {
+        let sys = suspension_cli::freqresp::physical_loop(plant, &f, &idx)?;
+        Ok(lti_core::freqresp(&sys, &omegas)?)
+    });
+    let h = h.map_err(any_err)?;
+    let nw = plant.plant.n_disturbances();
+    let mag = numpy::ndarray::Array3::from_shape_fn((h.len(), idx.len(), nw), |(k, i, j)| h[k][(i, j)].norm());
+    let d = PyDict::new(py);
+    d.set_item("frequency", to_py1(py, &hz))?;
+    d.set_item("outputs", plant.physical.iter().map(|o| o.name.clone()).collect::<Vec<_>>())?;
+    d.set_item("units", plant.physical.iter().map(|o| o.unit).collect::<Vec<_>>())?;
+    d.set_item("inputs", plant.disturbance_names.clone())?;
+    d.set_item("magnitude", mag.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// A time-domain run of a design under the road noise (exact discretization of the closed
+/// loop, started in its stationary distribution): a dict with `time` (s), `outputs` (names),
+/// `units`, `y` (`(n_steps + 1, n_outputs)`, SI), `rms` (measured) and `predicted_rms` (from
+/// the Lyapunov equation).
+#[pyfunction]
+#[pyo3(name = "simulate_config", signature = (config, duration=None, dt=None, seed=None, values=None))]
+fn py_simulate_config<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+    duration: Option<f64>,
+    dt: Option<f64>,
+    seed: Option<u64>,
+    values: Option<BTreeMap<String, f64>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = config.get();
+    let sec = &cfg.loaded.config.simulate;
+    let duration = duration.unwrap_or(sec.duration);
+    let dt = dt.unwrap_or(sec.dt);
+    let seed = seed.unwrap_or(sec.seed);
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(PyValueError::new_err(format!("`duration` must be > 0 s, got {duration}")));
+    }
+    if !(dt.is_finite() && dt > 0.0 && dt <= duration) {
+        return Err(PyValueError::new_err(format!("`dt` must be > 0 and <= duration, got {dt}")));
+    }
+    let steps = (duration / dt).round() as usize;
+    if steps > 50_000_000 {
+        return Err(PyValueError::new_err(format!("{steps} steps (duration/dt) is too many; use a larger dt")));
+    }
+    let problem = problem_of(cfg)?;
+    let theta = theta_for(&problem, values)?;
+    let plant = &problem.points[0].plant;
+    let f = problem.structure.as_dyn().gain(&theta).map_err(crate::h2_err)?;
+    let np = plant.physical.len();
+    let run = py.detach(|| -> anyhow::Result<(Vec<Vec<f64>>, Vec<f64>)> {
+        simulate(plant, &f, dt, steps, seed)
+    });
+    let (ys, predicted) = run.map_err(any_err)?;
+    let mut rms = vec![0.0; np];
+    for row in &ys {
+        for (s, v) in rms.iter_mut().zip(row) {
+            *s += v * v;
+        }
+    }
+    rms.iter_mut().for_each(|s| *s = (*s / ys.len() as f64).sqrt());
+    let time: Vec<f64> = (0..=steps).map(|k| k as f64 * dt).collect();
+    let d = PyDict::new(py);
+    d.set_item("time", to_py1(py, &time))?;
+    d.set_item("outputs", plant.physical.iter().map(|o| o.name.clone()).collect::<Vec<_>>())?;
+    d.set_item("units", plant.physical.iter().map(|o| o.unit).collect::<Vec<_>>())?;
+    d.set_item("y", rows_to_py2(py, &ys, np))?;
+    d.set_item("rms", to_py1(py, &rms))?;
+    d.set_item("predicted_rms", to_py1(py, &predicted))?;
+    Ok(d)
+}
+
+fn simulate(
+    plant: &VehiclePlant,
+    f: &nalgebra::DMatrix<f64>,
+    dt: f64,
+    steps: usize,
+    seed: u64,
+) -> anyhow::Result<(Vec<Vec<f64>>, Vec<f64>)> {
+    use nalgebra::{DMatrix, DVector};
+    let cl = plant.plant.close_static(f)?;
+    if (&plant.dp * f * &plant.plant.d21).iter().any(|&v| v != 0.0) {
+        anyhow::bail!("a physical output has a direct feedthrough from the road noise (infinite variance); cannot simulate");
+    }
+    let cpc: DMatrix<f64> = &plant.cp + &plant.dp * f * &plant.plant.c2;
+    let disc = lti_core::discretize(cl.a(), cl.b(), dt)?;
+    let p = vehicle_models::closed_loop_gramian(plant, f)?;
+    let lp = lti_core::psd_factor(&((&p + p.transpose()) * 0.5))?;
+    let predicted: Vec<f64> = (0..cpc.nrows())
+        .map(|i| {
+            let c = cpc.row(i);
+            (c * &p * c.transpose())[(0, 0)].max(0.0).sqrt()
+        })
+        .collect();
+    let n = cl.n_states();
+    let mut rng = suspension_cli::simulate::Normal::new(seed);
+    let xi = DVector::from_fn(n, |_, _| rng.sample());
+    let mut x = &lp * xi;
+    let mut out = Vec::with_capacity(steps + 1);
+    let mut noise = DVector::zeros(n);
+    for _ in 0..=steps {
+        out.push((&cpc * &x).iter().copied().collect());
+        noise.iter_mut().for_each(|v| *v = rng.sample());
+        x = &disc.ad * &x + &disc.lq * &noise;
+    }
+    Ok((out, predicted))
+}
+
+/// The names of the built-in vehicles with a one-line summary each.
+#[pyfunction]
+#[pyo3(name = "presets")]
+fn py_presets() -> Vec<(&'static str, &'static str)> {
+    vehicle_models::preset_list()
+}
+
+/// A built-in vehicle description as JSON text.
+#[pyfunction]
+#[pyo3(name = "preset_json")]
+fn py_preset_json(name: &str) -> PyResult<String> {
+    let d = vehicle_models::preset(name).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    serde_json::to_string(&d).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// Builds the generalized plant (eq. 14) of a vehicle description (JSON text) with plant
+/// options (JSON text of `{"road": {...}, "comfort_filter": ..., "weights": {...}}`, every key
+/// optional); returns a dict with `plant`, the passive `structure` (left = right per axle,
+/// θ² transforms), `theta0` (its nominal values), `names`, and the state/input/output names,
+/// `Cp`, `Dp` (unweighted physical outputs).
+#[pyfunction]
+#[pyo3(name = "build_plant", signature = (vehicle_json, spec_json=None))]
+fn py_build_plant<'py>(
+    py: Python<'py>,
+    vehicle_json: &str,
+    spec_json: Option<&str>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let vehicle: VehicleDescription = serde_json::from_str(vehicle_json)
+        .map_err(|e| PyValueError::new_err(format!("invalid vehicle description: {e}")))?;
+    let spec: PlantSpec = match spec_json {
+        Some(s) => serde_json::from_str(s)
+            .map_err(|e| PyValueError::new_err(format!("invalid plant options: {e}")))?,
+        None => PlantSpec::default(),
+    };
+    let vp = py
+        .detach(|| vehicle_models::build_plant(&vehicle, &spec))
+        .map_err(|e| any_err(e.into()))?;
+    let ps = vp
+        .passive_structure(vehicle_models::Symmetry::LeftRight)
+        .map_err(|e| any_err(e.into()))?;
+    let theta0 = ps
+        .structure
+        .theta_from_values(&ps.nominal_values)
+        .map_err(crate::h2_err)?;
+    let d = PyDict::new(py);
+    d.set_item("plant", PyPlant { inner: Arc::new(vp.plant.clone()) })?;
+    d.set_item("structure", PyLinearStructure { inner: Arc::new(ps.structure.clone()) })?;
+    d.set_item("theta0", to_py1(py, &theta0))?;
+    d.set_item("names", ps.names())?;
+    d.set_item("nominal_values", to_py1(py, &ps.nominal_values))?;
+    d.set_item("state_names", vp.state_names.clone())?;
+    d.set_item("disturbance_names", vp.disturbance_names.clone())?;
+    d.set_item("control_names", vp.control_names.clone())?;
+    d.set_item("measurement_names", vp.measurement_names.clone())?;
+    d.set_item("cost_names", vp.cost_names.clone())?;
+    d.set_item("output_names", vp.physical.iter().map(|o| o.name.clone()).collect::<Vec<_>>())?;
+    d.set_item("output_units", vp.physical.iter().map(|o| o.unit).collect::<Vec<_>>())?;
+    d.set_item("Cp", to_py2(py, &vp.cp))?;
+    d.set_item("Dp", to_py2(py, &vp.dp))?;
+    Ok(d)
+}
+
+/// The problem a configuration describes, for the `h2` layer: a dict with `plants` (one
+/// `(Plant, weight)` per operating point), `structure`, `theta0`, `names`, `units`,
+/// `settings` is not included (pass your own to `h2.optimize`).
+#[pyfunction]
+#[pyo3(name = "config_problem")]
+fn py_config_problem<'py>(py: Python<'py>, config: &Bound<'py, PyConfig>) -> PyResult<Bound<'py, PyDict>> {
+    let problem = problem_of(config.get())?;
+    let d = PyDict::new(py);
+    let plants = PyList::empty(py);
+    for p in &problem.points {
+        plants.append((PyPlant { inner: Arc::new(p.plant.plant.clone()) }, p.weight))?;
+    }
+    d.set_item("plants", plants)?;
+    match &problem.structure {
+        Structure::Linear(s) => d.set_item("structure", PyLinearStructure { inner: Arc::new(s.clone()) })?,
+        Structure::Full(s) => d.set_item("structure", PyFull { inner: Arc::new(s.clone()) })?,
+    }
+    d.set_item("theta0", to_py1(py, &problem.theta0))?;
+    d.set_item("names", problem.names.clone())?;
+    d.set_item("units", problem.units.clone())?;
+    d.set_item("speeds", problem.points.iter().map(|p| p.speed).collect::<Vec<_>>())?;
+    Ok(d)
+}
+
+/// Validates settings given as JSON (the CLI's `[optimizer]` keys); `ValueError` naming the key.
+#[pyfunction]
+#[pyo3(name = "check_settings")]
+fn py_check_settings(json: &str) -> PyResult<()> {
+    settings_from_json(Some(json)).map(|_| ())
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyConfig>()?;
+    m.add_function(wrap_pyfunction!(py_optimize_config, m)?)?;
+    m.add_function(wrap_pyfunction!(py_evaluate_config, m)?)?;
+    m.add_function(wrap_pyfunction!(py_sweep_config, m)?)?;
+    m.add_function(wrap_pyfunction!(py_freqresp_config, m)?)?;
+    m.add_function(wrap_pyfunction!(py_simulate_config, m)?)?;
+    m.add_function(wrap_pyfunction!(py_presets, m)?)?;
+    m.add_function(wrap_pyfunction!(py_preset_json, m)?)?;
+    m.add_function(wrap_pyfunction!(py_build_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(py_config_problem, m)?)?;
+    m.add_function(wrap_pyfunction!(py_check_settings, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,28 @@
+"""examples/python/design_study.py --small runs end to end on a local Dask cluster, writes its
+figure, and its records are the serial optimizations of the same variants."""
+
+import importlib.util
+
+import pytest
+
+from structured_h2 import study, vehicles
+
+
+def test_design_study_small(root, tmp_path):
+    pytest.importorskip("distributed")
+    pytest.importorskip("matplotlib")
+    spec = importlib.util.spec_from_file_location("design_study", root / "examples" / "python" / "design_study.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = tmp_path / "study.png"
+    records = mod.main(["--small", "--out", str(out)])
+    assert out.stat().st_size > 10_000
+    assert len(records) == 4
+    variants = study.grid({}, mod.axes(True), transform=mod.variant_config)
+    for v, r in zip(variants, records):
+        d = vehicles.optimize(vehicles.Config.from_dict(v.config))
+        assert {k: r[k] for k in d.names} == d.parameters
+    # heavier body -> stiffer optimal springs at the same speed (a physical sanity check)
+    light = [r for r in records if r["mass_scale"] == 0.8 and r["speed"] == 10.0][0]
+    heavy = [r for r in records if r["mass_scale"] == 1.2 and r["speed"] == 10.0][0]
+    assert heavy["kf"] > light["kf"]
