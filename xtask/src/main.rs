@@ -377,7 +377,11 @@ fn step(cmd: &mut Command) -> Result<()> {
 fn test(pytest_args: &[String]) -> Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let root = root();
-    step(Command::new(&cargo).current_dir(&root).args(["test", "--workspace"]))?;
+    step(
+        Command::new(&cargo)
+            .current_dir(&root)
+            .args(["test", "--workspace"]),
+    )?;
     let started = std::time::Instant::now();
     let venv = root.join("target").join("python-venv");
     let bin = venv.join("bin");

@@ -70,7 +70,10 @@ pub(crate) fn matrix(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<DMatrix<f64
 }
 
 /// An optional matrix (`None` → `None`).
-pub(crate) fn opt_matrix(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<DMatrix<f64>>> {
+pub(crate) fn opt_matrix(
+    name: &str,
+    obj: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<DMatrix<f64>>> {
     match obj {
         Some(o) if !o.is_none() => Ok(Some(matrix(name, o)?)),
         _ => Ok(None),
@@ -101,6 +104,10 @@ pub(crate) fn to_py1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64
 }
 
 /// Rows of equal length as a 2-D float64 array.
-pub(crate) fn rows_to_py2<'py>(py: Python<'py>, rows: &[Vec<f64>], ncols: usize) -> Bound<'py, PyArray2<f64>> {
+pub(crate) fn rows_to_py2<'py>(
+    py: Python<'py>,
+    rows: &[Vec<f64>],
+    ncols: usize,
+) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((rows.len(), ncols), |(i, j)| rows[i][j]).into_pyarray(py)
 }

@@ -10,8 +10,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::{Arc, Mutex};
 use structured_h2::{
-    Evaluator, FullStaticOutputFeedback, GainStructure, Interrupt, IterationInfo,
-    LinearStructure, MultiModel, Outcome, Settings, Transform,
+    Evaluator, FullStaticOutputFeedback, GainStructure, Interrupt, IterationInfo, LinearStructure,
+    MultiModel, Outcome, Settings, Transform,
 };
 
 /// A generalized plant (eq. 14): `ẋ = A x + B1 w + B2 u`, `z = C1 x + D11 w + D12 u`,
@@ -185,7 +185,11 @@ pub struct PyLinearStructure {
 impl PyLinearStructure {
     #[new]
     #[pyo3(signature = (n_controls, n_measurements, offset=None))]
-    fn new(n_controls: usize, n_measurements: usize, offset: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn new(
+        n_controls: usize,
+        n_measurements: usize,
+        offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let mut s = LinearStructure::new(n_controls, n_measurements);
         if let Some(f0) = opt_matrix("offset", offset)? {
             s = s.with_offset(f0).map_err(h2_err)?;
@@ -221,7 +225,11 @@ impl PyLinearStructure {
     /// Parameter names, in `θ` order.
     #[getter]
     fn names(&self) -> Vec<String> {
-        self.inner.parameters().iter().map(|p| p.name.clone()).collect()
+        self.inner
+            .parameters()
+            .iter()
+            .map(|p| p.name.clone())
+            .collect()
     }
     /// Transform names, in `θ` order.
     #[getter]
@@ -242,20 +250,35 @@ impl PyLinearStructure {
         self.inner.n_params()
     }
     /// `F(θ)`.
-    fn gain<'py>(&self, py: Python<'py>, theta: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn gain<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let th = vector("theta", theta)?;
         Ok(to_py2(py, &self.inner.gain(&th).map_err(h2_err)?))
     }
     /// Physical values `g_i(θ_i)`.
-    fn values<'py>(&self, py: Python<'py>, theta: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    fn values<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let th = vector("theta", theta)?;
         check_len(&*self.inner, &th)?;
         Ok(to_py1(py, &self.inner.values(&th)))
     }
     /// `θ` for physical values (inverse transforms).
-    fn theta_from_values<'py>(&self, py: Python<'py>, values: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    fn theta_from_values<'py>(
+        &self,
+        py: Python<'py>,
+        values: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let v = vector("values", values)?;
-        Ok(to_py1(py, &self.inner.theta_from_values(&v).map_err(h2_err)?))
+        Ok(to_py1(
+            py,
+            &self.inner.theta_from_values(&v).map_err(h2_err)?,
+        ))
     }
     fn __repr__(&self) -> String {
         format!(
@@ -268,7 +291,11 @@ impl PyLinearStructure {
 }
 
 /// Every entry of the `m × p` gain free, `θ` = `F` in column-major order.
-#[pyclass(name = "FullStaticOutputFeedback", module = "structured_h2._native", frozen)]
+#[pyclass(
+    name = "FullStaticOutputFeedback",
+    module = "structured_h2._native",
+    frozen
+)]
 #[derive(Clone)]
 pub struct PyFull {
     pub(crate) inner: Arc<FullStaticOutputFeedback>,
@@ -290,24 +317,38 @@ impl PyFull {
     /// Parameter names (`F[i,j]`), in `θ` order.
     #[getter]
     fn names(&self) -> Vec<String> {
-        (0..self.inner.n_params()).map(|i| self.inner.param_name(i)).collect()
+        (0..self.inner.n_params())
+            .map(|i| self.inner.param_name(i))
+            .collect()
     }
     /// Number of parameters.
     fn __len__(&self) -> usize {
         self.inner.n_params()
     }
     /// `F(θ)`.
-    fn gain<'py>(&self, py: Python<'py>, theta: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn gain<'py>(
+        &self,
+        py: Python<'py>,
+        theta: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let th = vector("theta", theta)?;
         Ok(to_py2(py, &self.inner.gain(&th).map_err(h2_err)?))
     }
     /// `θ` of a gain matrix.
-    fn theta_from_gain<'py>(&self, py: Python<'py>, gain: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
+    fn theta_from_gain<'py>(
+        &self,
+        py: Python<'py>,
+        gain: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let f = matrix("gain", gain)?;
         Ok(to_py1(py, &self.inner.theta_from_gain(&f).map_err(h2_err)?))
     }
     fn __repr__(&self) -> String {
-        format!("FullStaticOutputFeedback({}x{})", self.inner.shape().0, self.inner.shape().1)
+        format!(
+            "FullStaticOutputFeedback({}x{})",
+            self.inner.shape().0,
+            self.inner.shape().1
+        )
     }
 }
 
@@ -432,7 +473,8 @@ fn py_cost_and_gradient<'py>(
             match &models {
                 Models::One(p) => Evaluator::new(p, s.as_dyn())?.cost_and_gradient(&th, &mut g),
                 Models::Many(v) => {
-                    let refs: Vec<(&GeneralizedPlant, f64)> = v.iter().map(|(p, w)| (&**p, *w)).collect();
+                    let refs: Vec<(&GeneralizedPlant, f64)> =
+                        v.iter().map(|(p, w)| (&**p, *w)).collect();
                     let mut mm = MultiModel::new(&refs, s.as_dyn())?;
                     mm.cost_and_gradient(&th, &mut g)
                 }
@@ -575,7 +617,8 @@ fn py_optimize<'py>(
                 structured_h2::optimize_with_observer(&mut ev, &th, &settings, &mut obs)
             }
             Models::Many(v) => {
-                let refs: Vec<(&GeneralizedPlant, f64)> = v.iter().map(|(p, w)| (&**p, *w)).collect();
+                let refs: Vec<(&GeneralizedPlant, f64)> =
+                    v.iter().map(|(p, w)| (&**p, *w)).collect();
                 let mut mm = MultiModel::new(&refs, s.as_dyn())?;
                 structured_h2::optimize_with_observer(&mut mm, &th, &settings, &mut obs)
             }

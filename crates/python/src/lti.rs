@@ -9,6 +9,9 @@ use numpy::{IntoPyArray, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// Two matrices (`(K, P)` of `lqr`).
+type Pair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 fn state_space(
     a: DMatrix<f64>,
     b: DMatrix<f64>,
@@ -171,14 +174,16 @@ fn py_lqr<'py>(
     b: &Bound<'py, PyAny>,
     q: &Bound<'py, PyAny>,
     r: &Bound<'py, PyAny>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<Pair<'py>> {
     let (a, b, q, r) = (
         matrix("A", a)?,
         matrix("B", b)?,
         matrix("Q", q)?,
         matrix("R", r)?,
     );
-    let (k, p) = py.detach(|| lti_core::lqr(&a, &b, &q, &r)).map_err(lti_err)?;
+    let (k, p) = py
+        .detach(|| lti_core::lqr(&a, &b, &q, &r))
+        .map_err(lti_err)?;
     Ok((to_py2(py, &k), to_py2(py, &p)))
 }
 
@@ -201,7 +206,9 @@ fn py_freqresp<'py>(
         opt_matrix("D", d)?,
     )?;
     let w = vector("omega", omega)?;
-    let h = py.detach(|| lti_core::freqresp(&sys, &w)).map_err(lti_err)?;
+    let h = py
+        .detach(|| lti_core::freqresp(&sys, &w))
+        .map_err(lti_err)?;
     Ok(freq_array(&h, sys.n_outputs(), sys.n_inputs()).into_pyarray(py))
 }
 

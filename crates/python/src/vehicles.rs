@@ -2,9 +2,11 @@
 //! `optimize`/`evaluate`/`sweep`/`freqresp`/`simulate`, all through the `suspension-cli`
 //! library (one configuration parser and one problem assembly for the command and Python).
 
-use crate::convert::{rows_to_py2, to_py1, to_py2, vector};
-use crate::h2::{finish, observer, outcome_dict, settings_from_json, PyFull, PyLinearStructure, PyPlant, Stop};
 use crate::any_err;
+use crate::convert::{rows_to_py2, to_py1, to_py2, vector};
+use crate::h2::{
+    finish, observer, outcome_dict, settings_from_json, PyFull, PyLinearStructure, PyPlant, Stop,
+};
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -72,9 +74,12 @@ impl PyConfig {
         let v: serde_json::Value = serde_json::from_str(json)
             .map_err(|e| PyValueError::new_err(format!("{source}: {e}")))?;
         let t = toml::Value::try_from(v).map_err(|e| {
-            PyValueError::new_err(format!("{source}: not representable as TOML (None values are not allowed): {e}"))
+            PyValueError::new_err(format!(
+                "{source}: not representable as TOML (None values are not allowed): {e}"
+            ))
         })?;
-        let text = toml::to_string(&t).map_err(|e| PyValueError::new_err(format!("{source}: {e}")))?;
+        let text =
+            toml::to_string(&t).map_err(|e| PyValueError::new_err(format!("{source}: {e}")))?;
         Self::parse(text, source, dir.unwrap_or_else(|| PathBuf::from(".")))
     }
 
@@ -100,7 +105,11 @@ impl PyConfig {
     /// the empty configuration.
     #[staticmethod]
     fn paper() -> PyResult<Self> {
-        Self::parse(String::new(), "<built-in paper problem>".into(), PathBuf::from("."))
+        Self::parse(
+            String::new(),
+            "<built-in paper problem>".into(),
+            PathBuf::from("."),
+        )
     }
 
     /// The TOML text.
@@ -119,7 +128,9 @@ impl PyConfig {
         self.dir.clone()
     }
     /// Pickling (Dask, multiprocessing): rebuilt from its text.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, String, PathBuf))> {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, String, PathBuf))> {
         let c = slf.get();
         let ctor = slf.get_type().getattr("from_toml")?;
         Ok((ctor, (c.text.clone(), c.source.clone(), c.dir.clone())))
@@ -133,7 +144,11 @@ fn problem_of(cfg: &PyConfig) -> PyResult<Problem> {
     Problem::from_config(&cfg.loaded).map_err(any_err)
 }
 
-fn design_dict<'py>(py: Python<'py>, problem: &Problem, d: &Design) -> PyResult<Bound<'py, PyDict>> {
+fn design_dict<'py>(
+    py: Python<'py>,
+    problem: &Problem,
+    d: &Design,
+) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     out.set_item("name", &d.name)?;
     out.set_item("names", d.names.clone())?;
@@ -212,7 +227,9 @@ fn py_optimize_config<'py>(
 fn theta_for(problem: &Problem, values: Option<BTreeMap<String, f64>>) -> PyResult<Vec<f64>> {
     match values {
         None => Ok(problem.theta0.clone()),
-        Some(v) => problem.theta_from_named(&problem.theta0, &v).map_err(any_err),
+        Some(v) => problem
+            .theta_from_named(&problem.theta0, &v)
+            .map_err(any_err),
     }
 }
 
@@ -238,7 +255,9 @@ fn py_evaluate_config<'py>(
                 Some(rows) => problem.theta_from_gain_rows(rows),
                 None => problem.theta_from_named(&problem.theta0, &ds.values),
             }
-            .map_err(|e| PyValueError::new_err(format!("{}: designs[{i}] ({}): {e:#}", cfg.source, ds.name)))?;
+            .map_err(|e| {
+                PyValueError::new_err(format!("{}: designs[{i}] ({}): {e:#}", cfg.source, ds.name))
+            })?;
             todo.push((ds.name.clone(), theta));
         }
     }
@@ -331,7 +350,11 @@ fn py_freqresp_config<'py>(
     }
     let theta = theta_for(&problem, values)?;
     let plant = &problem.points[0].plant;
-    let f = problem.structure.as_dyn().gain(&theta).map_err(crate::h2_err)?;
+    let f = problem
+        .structure
+        .as_dyn()
+        .gain(&theta)
+        .map_err(crate::h2_err)?;
     let idx: Vec<usize> = (0..plant.physical.len()).collect();
     let omegas: Vec<f64> = hz.iter().map(|f| 2.0 * std::f64::consts::PI * f).collect();
     let h = py.detach(|| -> anyhow::Result<_> {
@@ -340,11 +363,23 @@ fn py_freqresp_config<'py>(
     });
     let h = h.map_err(any_err)?;
     let nw = plant.plant.n_disturbances();
-    let mag = numpy::ndarray::Array3::from_shape_fn((h.len(), idx.len(), nw), |(k, i, j)| h[k][(i, j)].norm());
+    let mag = numpy::ndarray::Array3::from_shape_fn((h.len(), idx.len(), nw), |(k, i, j)| {
+        h[k][(i, j)].norm()
+    });
     let d = PyDict::new(py);
     d.set_item("frequency", to_py1(py, &hz))?;
-    d.set_item("outputs", plant.physical.iter().map(|o| o.name.clone()).collect::<Vec<_>>())?;
-    d.set_item("units", plant.physical.iter().map(|o| o.unit).collect::<Vec<_>>())?;
+    d.set_item(
+        "outputs",
+        plant
+            .physical
+            .iter()
+            .map(|o| o.name.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "units",
+        plant.physical.iter().map(|o| o.unit).collect::<Vec<_>>(),
+    )?;
     d.set_item("inputs", plant.disturbance_names.clone())?;
     d.set_item("magnitude", mag.into_pyarray(py))?;
     Ok(d)
@@ -370,19 +405,29 @@ fn py_simulate_config<'py>(
     let dt = dt.unwrap_or(sec.dt);
     let seed = seed.unwrap_or(sec.seed);
     if !(duration.is_finite() && duration > 0.0) {
-        return Err(PyValueError::new_err(format!("`duration` must be > 0 s, got {duration}")));
+        return Err(PyValueError::new_err(format!(
+            "`duration` must be > 0 s, got {duration}"
+        )));
     }
     if !(dt.is_finite() && dt > 0.0 && dt <= duration) {
-        return Err(PyValueError::new_err(format!("`dt` must be > 0 and <= duration, got {dt}")));
+        return Err(PyValueError::new_err(format!(
+            "`dt` must be > 0 and <= duration, got {dt}"
+        )));
     }
     let steps = (duration / dt).round() as usize;
     if steps > 50_000_000 {
-        return Err(PyValueError::new_err(format!("{steps} steps (duration/dt) is too many; use a larger dt")));
+        return Err(PyValueError::new_err(format!(
+            "{steps} steps (duration/dt) is too many; use a larger dt"
+        )));
     }
     let problem = problem_of(cfg)?;
     let theta = theta_for(&problem, values)?;
     let plant = &problem.points[0].plant;
-    let f = problem.structure.as_dyn().gain(&theta).map_err(crate::h2_err)?;
+    let f = problem
+        .structure
+        .as_dyn()
+        .gain(&theta)
+        .map_err(crate::h2_err)?;
     let np = plant.physical.len();
     let run = py.detach(|| -> anyhow::Result<(Vec<Vec<f64>>, Vec<f64>)> {
         simulate(plant, &f, dt, steps, seed)
@@ -394,12 +439,23 @@ fn py_simulate_config<'py>(
             *s += v * v;
         }
     }
-    rms.iter_mut().for_each(|s| *s = (*s / ys.len() as f64).sqrt());
+    rms.iter_mut()
+        .for_each(|s| *s = (*s / ys.len() as f64).sqrt());
     let time: Vec<f64> = (0..=steps).map(|k| k as f64 * dt).collect();
     let d = PyDict::new(py);
     d.set_item("time", to_py1(py, &time))?;
-    d.set_item("outputs", plant.physical.iter().map(|o| o.name.clone()).collect::<Vec<_>>())?;
-    d.set_item("units", plant.physical.iter().map(|o| o.unit).collect::<Vec<_>>())?;
+    d.set_item(
+        "outputs",
+        plant
+            .physical
+            .iter()
+            .map(|o| o.name.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "units",
+        plant.physical.iter().map(|o| o.unit).collect::<Vec<_>>(),
+    )?;
     d.set_item("y", rows_to_py2(py, &ys, np))?;
     d.set_item("rms", to_py1(py, &rms))?;
     d.set_item("predicted_rms", to_py1(py, &predicted))?;
@@ -487,8 +543,18 @@ fn py_build_plant<'py>(
         .theta_from_values(&ps.nominal_values)
         .map_err(crate::h2_err)?;
     let d = PyDict::new(py);
-    d.set_item("plant", PyPlant { inner: Arc::new(vp.plant.clone()) })?;
-    d.set_item("structure", PyLinearStructure { inner: Arc::new(ps.structure.clone()) })?;
+    d.set_item(
+        "plant",
+        PyPlant {
+            inner: Arc::new(vp.plant.clone()),
+        },
+    )?;
+    d.set_item(
+        "structure",
+        PyLinearStructure {
+            inner: Arc::new(ps.structure.clone()),
+        },
+    )?;
     d.set_item("theta0", to_py1(py, &theta0))?;
     d.set_item("names", ps.names())?;
     d.set_item("nominal_values", to_py1(py, &ps.nominal_values))?;
@@ -497,8 +563,17 @@ fn py_build_plant<'py>(
     d.set_item("control_names", vp.control_names.clone())?;
     d.set_item("measurement_names", vp.measurement_names.clone())?;
     d.set_item("cost_names", vp.cost_names.clone())?;
-    d.set_item("output_names", vp.physical.iter().map(|o| o.name.clone()).collect::<Vec<_>>())?;
-    d.set_item("output_units", vp.physical.iter().map(|o| o.unit).collect::<Vec<_>>())?;
+    d.set_item(
+        "output_names",
+        vp.physical
+            .iter()
+            .map(|o| o.name.clone())
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "output_units",
+        vp.physical.iter().map(|o| o.unit).collect::<Vec<_>>(),
+    )?;
     d.set_item("Cp", to_py2(py, &vp.cp))?;
     d.set_item("Dp", to_py2(py, &vp.dp))?;
     Ok(d)
@@ -509,22 +584,43 @@ fn py_build_plant<'py>(
 /// `settings` is not included (pass your own to `h2.optimize`).
 #[pyfunction]
 #[pyo3(name = "config_problem")]
-fn py_config_problem<'py>(py: Python<'py>, config: &Bound<'py, PyConfig>) -> PyResult<Bound<'py, PyDict>> {
+fn py_config_problem<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+) -> PyResult<Bound<'py, PyDict>> {
     let problem = problem_of(config.get())?;
     let d = PyDict::new(py);
     let plants = PyList::empty(py);
     for p in &problem.points {
-        plants.append((PyPlant { inner: Arc::new(p.plant.plant.clone()) }, p.weight))?;
+        plants.append((
+            PyPlant {
+                inner: Arc::new(p.plant.plant.clone()),
+            },
+            p.weight,
+        ))?;
     }
     d.set_item("plants", plants)?;
     match &problem.structure {
-        Structure::Linear(s) => d.set_item("structure", PyLinearStructure { inner: Arc::new(s.clone()) })?,
-        Structure::Full(s) => d.set_item("structure", PyFull { inner: Arc::new(s.clone()) })?,
+        Structure::Linear(s) => d.set_item(
+            "structure",
+            PyLinearStructure {
+                inner: Arc::new(s.clone()),
+            },
+        )?,
+        Structure::Full(s) => d.set_item(
+            "structure",
+            PyFull {
+                inner: Arc::new(*s),
+            },
+        )?,
     }
     d.set_item("theta0", to_py1(py, &problem.theta0))?;
     d.set_item("names", problem.names.clone())?;
     d.set_item("units", problem.units.clone())?;
-    d.set_item("speeds", problem.points.iter().map(|p| p.speed).collect::<Vec<_>>())?;
+    d.set_item(
+        "speeds",
+        problem.points.iter().map(|p| p.speed).collect::<Vec<_>>(),
+    )?;
     Ok(d)
 }
 
