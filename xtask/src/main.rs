@@ -406,7 +406,9 @@ fn test(pytest_args: &[String]) -> Result<()> {
             .current_dir(&root)
             .env("SUSPENSION_BIN", &suspension)
             .env("MPLBACKEND", "Agg")
-            .args(["-m", "pytest", "crates/python/tests", "-q"])
+            // The suite and the docstring examples of the installed package.
+            .args(["-m", "pytest", "-q", "--doctest-modules", "--pyargs", "structured_h2"])
+            .arg("crates/python/tests")
             .args(pytest_args),
     )?;
     println!(

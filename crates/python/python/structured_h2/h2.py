@@ -15,7 +15,7 @@ Example (a one-state plant, gain ``u = -k y`` with ``k = theta^2``)::
     >>> s.add("k", [(0, 0, -1.0)], transform="square")
     0
     >>> res = h2.optimize(plant, s, theta0=[2.0])
-    >>> res.converged, round(res.values[0], 6)   # k* = 1 + sqrt(2)
+    >>> res.converged, round(float(res.values[0]), 6)   # k* = 1 + sqrt(2)
     (True, 2.414214)
 """
 
