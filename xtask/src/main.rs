@@ -407,7 +407,14 @@ fn test(pytest_args: &[String]) -> Result<()> {
             .env("SUSPENSION_BIN", &suspension)
             .env("MPLBACKEND", "Agg")
             // The suite and the docstring examples of the installed package.
-            .args(["-m", "pytest", "-q", "--doctest-modules", "--pyargs", "structured_h2"])
+            .args([
+                "-m",
+                "pytest",
+                "-q",
+                "--doctest-modules",
+                "--pyargs",
+                "structured_h2",
+            ])
             .arg("crates/python/tests")
             .args(pytest_args),
     )?;
