@@ -513,6 +513,16 @@ fn py_preset_json(name: &str) -> PyResult<String> {
     serde_json::to_string(&d).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
+/// A vehicle description file (TOML or JSON, by extension) as JSON text, validated.
+#[pyfunction]
+#[pyo3(name = "vehicle_file_json")]
+fn py_vehicle_file_json(path: PathBuf) -> PyResult<String> {
+    let d = VehicleDescription::from_file(&path)
+        .and_then(|d| d.validate().map(|_| d))
+        .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+    serde_json::to_string(&d).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
 /// Builds the generalized plant (eq. 14) of a vehicle description (JSON text) with plant
 /// options (JSON text of `{"road": {...}, "comfort_filter": ..., "weights": {...}}`, every key
 /// optional); returns a dict with `plant`, the passive `structure` (left = right per axle,
@@ -641,6 +651,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_presets, m)?)?;
     m.add_function(wrap_pyfunction!(py_preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(py_build_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(py_vehicle_file_json, m)?)?;
     m.add_function(wrap_pyfunction!(py_config_problem, m)?)?;
     m.add_function(wrap_pyfunction!(py_check_settings, m)?)?;
     Ok(())

@@ -108,6 +108,32 @@ def test_presets_and_build_plant_match_config_problem():
         vehicles.build_plant({"name": "x"})
 
 
+def test_vehicle_files_toml_and_json(tmp_path):
+    desc = vehicles.preset("half-car-pitch")
+    jp = tmp_path / "car.json"
+    jp.write_text(json.dumps(desc))
+    assert vehicles.load_vehicle(jp) == desc
+    a = vehicles.build_plant(str(jp)).plant.A
+    np.testing.assert_array_equal(a, vehicles.build_plant("half-car-pitch").plant.A)
+    bad = dict(desc, body=dict(desc["body"], mass=-1.0))
+    bp = tmp_path / "bad.json"
+    bp.write_text(json.dumps(bad))
+    with pytest.raises(ValueError, match=r"bad.json.*mass"):
+        vehicles.load_vehicle(bp)
+    q = vehicles.preset("quarter-car")
+    c = q["corners"][0]
+    tp = tmp_path / "quarter.toml"
+    tp.write_text(
+        f'name = "q"\n[body]\nmass = {q["body"]["mass"]!r}\n[[corners]]\nname = "{c["name"]}"\n'
+        f'x = {c["x"]!r}\ny = {c["y"]!r}\nunsprung_mass = {c["unsprung_mass"]!r}\n'
+        f'tyre_stiffness = {c["tyre_stiffness"]!r}\nspring = {c["spring"]!r}\ndamper = {c["damper"]!r}\n'
+    )
+    np.testing.assert_array_equal(vehicles.build_plant(tp).plant.A, vehicles.build_plant("quarter-car").plant.A)
+    tp.write_text('name = "x"\n[body]\nmass = 300.0\n')
+    with pytest.raises(ValueError, match="quarter.toml"):
+        vehicles.load_vehicle(tp)
+
+
 def test_sweep_matches_single_optimizations():
     sw = vehicles.sweep(vehicles.Config.paper(), [15.0, 30.0])
     assert sw.values.shape == (2, 4)

@@ -38,6 +38,7 @@ __all__ = [
     "Design",
     "presets",
     "preset",
+    "load_vehicle",
     "build_plant",
     "VehiclePlant",
     "problem",
@@ -178,16 +179,30 @@ class VehiclePlant:
     Dp: np.ndarray = field(repr=False)
 
 
-def build_plant(vehicle: Union[str, Mapping], spec: Optional[Mapping] = None) -> VehiclePlant:
-    """The generalized plant (eq. 14) of a vehicle (a preset name, or a description dict as
-    :func:`preset` returns) with plant options ``spec`` (``{"road": {"speed": 30.0, "class":
+def load_vehicle(path: Union[str, os.PathLike]) -> dict:
+    """A vehicle description file (TOML or JSON, the user guide's format) as a dict, validated
+    (``ValueError`` naming the file and the field otherwise)."""
+    return json.loads(_native.vehicle_file_json(os.fspath(path)))
+
+
+def build_plant(vehicle: Union[str, os.PathLike, Mapping], spec: Optional[Mapping] = None) -> VehiclePlant:
+    """The generalized plant (eq. 14) of a vehicle (a preset name, a description file path
+    ending in ``.toml``/``.json``, or a description dict as :func:`preset` returns) with plant
+    options ``spec`` (``{"road": {"speed": 30.0, "class":
     "B", ...}, "comfort_filter": "paper", "weights": {...}}``, every key optional).
 
     >>> vp = build_plant("full-car-8dof", {"road": {"speed": 30.0}})
     >>> vp.plant.n_states, vp.names
     (28, ['kf', 'cf', 'kr', 'cr'])
     """
-    desc = preset(vehicle) if isinstance(vehicle, str) else vehicle
+    if isinstance(vehicle, os.PathLike) or (
+        isinstance(vehicle, str) and vehicle.endswith((".toml", ".json"))
+    ):
+        desc = load_vehicle(vehicle)
+    elif isinstance(vehicle, str):
+        desc = preset(vehicle)
+    else:
+        desc = vehicle
     d = _native.build_plant(json.dumps(desc), None if spec is None else json.dumps(spec))
     return VehiclePlant(**d)
 
