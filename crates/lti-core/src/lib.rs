@@ -101,7 +101,7 @@ pub use interconnect::{append, feedback, parallel, series, FeedbackSign};
 pub use lyapunov::{solve_lyapunov, solve_lyapunov_adjoint, LyapunovWorkspace};
 pub use plant::GeneralizedPlant;
 pub use riccati::{care, care_with_cross, care_with_options, lqr, CareOptions, CareSolution};
-pub use schur::{RealSchur, SchurOptions};
+pub use schur::{balancing_diagonal, RealSchur, SchurOptions};
 pub use statespace::StateSpace;
 
 pub use nalgebra;

@@ -29,6 +29,7 @@ use crate::{H2Error, Result};
 use lti_core::kernels::{gemm_into, gemm_nt_into, gemm_tn_into};
 use lti_core::{GeneralizedPlant, LyapunovWorkspace, RealSchur};
 use nalgebra::DMatrix;
+use std::borrow::Cow;
 
 /// A differentiable objective over a parameter vector `θ`: all that BFGS
 /// ([`crate::optimizer::bfgs`]) sees.
@@ -79,6 +80,12 @@ enum Cached {
 /// ```
 pub struct Evaluator<'a> {
     plant: &'a GeneralizedPlant,
+    /// The plant in the coordinates the evaluator works in: `plant` itself, or its balanced
+    /// copy `(D⁻¹AD, D⁻¹B1, D⁻¹B2, C1 D, C2 D)` ([`Balancing`], decided in [`Evaluator::new`]).
+    work: Cow<'a, GeneralizedPlant>,
+    scaling: StateScaling,
+    /// The balancing `D` (`x = D x_b`) when applied.
+    balance_d: Option<Vec<f64>>,
     structure: &'a dyn GainStructure,
     has_d21: bool,
     /// `D11 ≠ 0` or (`D12 ≠ 0` and `D21 ≠ 0`): `Dc` must be checked at every `θ`.
@@ -154,6 +161,159 @@ pub struct H2Report {
     pub gain: DMatrix<f64>,
     /// Physical parameter values ([`GainStructure::physical_values`]).
     pub values: Vec<f64>,
+    /// How far `cost` can be trusted ([`Conditioning`]).
+    pub conditioning: Conditioning,
+}
+
+/// Whether an [`Evaluator`] works in balanced state coordinates (decided once per plant, when
+/// it is built; nothing is added per evaluation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum Balancing {
+    /// Balance when the plant needs it (the default): when the power-of-two balancing of the
+    /// closed-loop pattern `|A| + |B2| 𝟙 |C2|` (`𝟙` the all-ones gain) reduces its Frobenius
+    /// norm by more than [`BALANCING_THRESHOLD`]. The paper's vehicles are below it, so they
+    /// are evaluated in their own coordinates, bit for bit as before.
+    #[default]
+    Auto,
+    /// Always apply the balancing similarity (a no-op when it is the identity).
+    Always,
+    /// Never: the plant's own coordinates (for comparisons).
+    Never,
+}
+
+/// [`Balancing::Auto`] balances a plant when balancing reduces `‖|A| + |B2| 𝟙 |C2|‖_F` by more
+/// than this factor (2⁹). Measured on random 12- and 28-state plants rescaled by
+/// `T = diag(logspace(−s, s, n))` and evaluated unbalanced (`tests/it/scaling.rs`,
+/// `scaling_range_report`): norm ratio 5e1..1.7e2 (s = 1.5) gives `J` errors up to 1.2e-12,
+/// 3.9e2..1.4e3 (s = 2) up to 1.1e-10, 2e6..1.2e7 (s = 4) up to 1.2e-2; balanced, every span
+/// up to 1e±12 is within 4e-14. The preset vehicles are at 46..300 (5-40 m/s, Padé 1-8,
+/// `vehicle-models/tests/it/plant.rs::vehicle_plants_are_not_rebalanced`) and agree with the
+/// balanced H2 norm to 2.6e-13 in their own coordinates, so they stay unbalanced.
+pub const BALANCING_THRESHOLD: f64 = 512.0;
+
+/// The state scaling an [`Evaluator`] applied to its plant (see [`Balancing`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateScaling {
+    /// `true` when the evaluator works in the balanced coordinates `x = D x_b`.
+    pub applied: bool,
+    /// `max dᵢ / min dᵢ` of the balancing `D` (a power of two; 1 when not applied).
+    pub span: f64,
+    /// `‖M‖_F / ‖D⁻¹ M D‖_F` for `M = |A| + |B2| 𝟙 |C2|`: how much balancing reduces the
+    /// pattern's norm (1 for a balanced plant), whether applied or not.
+    pub imbalance: f64,
+}
+
+/// How far a reported cost can be trusted (see [`H2Report::conditioning`]): the state scaling
+/// of the evaluator and two cheap estimates at the reported `θ`.
+///
+/// The relative error of `J` grows with the imbalance of the factored closed loop (measured: a
+/// closed loop `‖Ac‖_F / ‖D⁻¹ Ac D‖_F ≈ 1e8` times too large gave 3e-4) and with the
+/// conditioning of the Lyapunov equation `Ac L + L Acᵀ + Bc Bcᵀ = 0` (near the stability
+/// boundary). Neither is a bound; [`Conditioning::relative_error_estimate`] combines them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Conditioning {
+    /// The state scaling of the evaluator ([`Evaluator::state_scaling`]).
+    pub scaling: StateScaling,
+    /// `‖Ac‖_F / ‖D⁻¹ Ac D‖_F` of the closed loop at `θ` in the evaluator's coordinates, `D` its
+    /// own balancing: ≈ 1 when those coordinates suit this gain, large when they do not.
+    pub closed_loop_imbalance: f64,
+    /// `2 ‖Ac‖_F ‖L‖_F / ‖Bc Bcᵀ‖_F` (a lower bound of the Lyapunov operator's condition
+    /// number in the evaluator's coordinates; `+∞` for an unstable loop).
+    pub lyapunov_condition: f64,
+    /// `n ε · lyapunov_condition · closed_loop_imbalance`: an order-of-magnitude estimate of the
+    /// relative error of `J` (not a bound; `+∞` for an unstable loop).
+    pub relative_error_estimate: f64,
+}
+
+impl Conditioning {
+    /// Estimates above this ([`Conditioning::is_reliable`] is `false`) are reported as "accuracy
+    /// not guaranteed" by the CLI.
+    pub const RELIABLE_ESTIMATE: f64 = 1e-6;
+
+    /// `true` when the estimated relative error of `J` is at most
+    /// [`Conditioning::RELIABLE_ESTIMATE`].
+    pub fn is_reliable(&self) -> bool {
+        self.relative_error_estimate <= Self::RELIABLE_ESTIMATE
+    }
+}
+
+/// `‖m‖_F / ‖D⁻¹ m D‖_F` for the balancing `D` of `m` (1 for a zero matrix).
+fn imbalance_of(m: &DMatrix<f64>, d: &[f64]) -> f64 {
+    let n = m.nrows();
+    let bal = DMatrix::from_fn(n, n, |i, j| m[(i, j)] * d[j] / d[i]);
+    let (a, b) = (m.norm(), bal.norm());
+    if b > 0.0 && a.is_finite() {
+        a / b
+    } else {
+        1.0
+    }
+}
+
+/// The balancing of `plant` by the [`Balancing`] policy: `Some(d)` when it is applied.
+fn plant_balancing(
+    plant: &GeneralizedPlant,
+    policy: Balancing,
+) -> Result<(Option<Vec<f64>>, StateScaling)> {
+    let none = StateScaling {
+        applied: false,
+        span: 1.0,
+        imbalance: 1.0,
+    };
+    if policy == Balancing::Never {
+        return Ok((None, none));
+    }
+    let abs = |m: &DMatrix<f64>| m.map(f64::abs);
+    let mut pattern = abs(&plant.a);
+    // |B2| 𝟙 |C2| (𝟙 the all-ones nu x ny gain): the pattern of B2 F C2 for every gain, the
+    // outer product of the row sums of |B2| and the column sums of |C2|.
+    let rb: Vec<f64> = (0..plant.n_states())
+        .map(|i| plant.b2.row(i).iter().map(|v| v.abs()).sum())
+        .collect();
+    let cc: Vec<f64> = (0..plant.n_states())
+        .map(|j| plant.c2.column(j).iter().map(|v| v.abs()).sum())
+        .collect();
+    for j in 0..plant.n_states() {
+        for i in 0..plant.n_states() {
+            pattern[(i, j)] += rb[i] * cc[j];
+        }
+    }
+    if !all_finite(&pattern) {
+        // |B2| 𝟙 |C2| overflowed: balance the open loop alone.
+        pattern = abs(&plant.a);
+    }
+    let d = lti_core::balancing_diagonal("A", &pattern)?;
+    let imbalance = imbalance_of(&pattern, &d);
+    let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &v| {
+        (lo.min(v), hi.max(v))
+    });
+    let identity = d.iter().all(|&v| v == 1.0);
+    if identity || (policy == Balancing::Auto && imbalance <= BALANCING_THRESHOLD) {
+        return Ok((None, StateScaling { imbalance, ..none }));
+    }
+    Ok((
+        Some(d),
+        StateScaling {
+            applied: true,
+            span: hi / lo,
+            imbalance,
+        },
+    ))
+}
+
+/// `(D⁻¹AD, D⁻¹B1, D⁻¹B2, C1 D, C2 D)` with the `D` blocks unchanged (exact: powers of two).
+fn balanced_plant(p: &GeneralizedPlant, d: &[f64]) -> GeneralizedPlant {
+    let n = p.n_states();
+    let rows = |m: &DMatrix<f64>| DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / d[i]);
+    let cols = |m: &DMatrix<f64>| DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * d[j]);
+    GeneralizedPlant {
+        a: DMatrix::from_fn(n, n, |i, j| p.a[(i, j)] * d[j] / d[i]),
+        b1: rows(&p.b1),
+        b2: rows(&p.b2),
+        c1: cols(&p.c1),
+        c2: cols(&p.c2),
+        ..p.clone()
+    }
 }
 
 fn is_zero(m: &DMatrix<f64>) -> bool {
@@ -181,7 +341,23 @@ impl<'a> Evaluator<'a> {
     /// Builds an evaluator. Errors: empty structure ([`H2Error::EmptyStructure`]), structure
     /// shape ≠ `(n_controls, n_measurements)` ([`H2Error::DimensionMismatch`]), `D22 ≠ 0`
     /// ([`H2Error::UnsupportedPlant`]), a plant with no states.
+    ///
+    /// The plant's states are balanced when it needs it ([`Balancing::Auto`]); see
+    /// [`Evaluator::with_balancing`].
     pub fn new(plant: &'a GeneralizedPlant, structure: &'a dyn GainStructure) -> Result<Self> {
+        Self::with_balancing(plant, structure, Balancing::Auto)
+    }
+
+    /// Builds an evaluator with the given state-balancing policy ([`Balancing`]). Costs,
+    /// gradients, stability, RMS values and the Gramian do not depend on the coordinates in
+    /// exact arithmetic (`D` is a diagonal of powers of two, so the transformed plant is exact
+    /// too); balancing only makes them accurate for badly scaled plants. Errors as
+    /// [`Evaluator::new`].
+    pub fn with_balancing(
+        plant: &'a GeneralizedPlant,
+        structure: &'a dyn GainStructure,
+        balancing: Balancing,
+    ) -> Result<Self> {
         if structure.n_params() == 0 {
             return Err(H2Error::EmptyStructure);
         }
@@ -207,8 +383,16 @@ impl<'a> Evaluator<'a> {
         let (nw, nz) = (plant.n_disturbances(), plant.n_costs());
         let has_d21 = !is_zero(&plant.d21);
         let check_dc = !is_zero(&plant.d11) || (has_d21 && !is_zero(&plant.d12));
+        let (d, scaling) = plant_balancing(plant, balancing)?;
+        let work = match &d {
+            Some(d) => Cow::Owned(balanced_plant(plant, d)),
+            None => Cow::Borrowed(plant),
+        };
         Ok(Self {
             plant,
+            work,
+            scaling,
+            balance_d: d,
             structure,
             has_d21,
             check_dc,
@@ -216,7 +400,7 @@ impl<'a> Evaluator<'a> {
             b2f: DMatrix::zeros(n, p),
             d12f: DMatrix::zeros(nz, p),
             ac: DMatrix::zeros(n, n),
-            bc: plant.b1.clone(),
+            bc: DMatrix::zeros(n, nw),
             cc: DMatrix::zeros(nz, n),
             dc: DMatrix::zeros(nz, nw),
             d21t: plant.d21.transpose(),
@@ -257,6 +441,11 @@ impl<'a> Evaluator<'a> {
         self.plant
     }
 
+    /// The state scaling this evaluator applied to the plant ([`Balancing`]).
+    pub fn state_scaling(&self) -> StateScaling {
+        self.scaling
+    }
+
     /// The gain structure.
     pub fn gain_structure(&self) -> &'a dyn GainStructure {
         self.structure
@@ -288,7 +477,7 @@ impl<'a> Evaluator<'a> {
     /// Forms `F`, `Ac`, `Bc`, `Cc`, `Dc` (allocation-free kernels of `lti_core::kernels`).
     /// Returns `false` when `Dc ≠ 0` (infinite cost).
     fn form_closed_loop(&mut self, theta: &[f64]) -> Result<bool> {
-        let pl = self.plant;
+        let pl = &*self.work;
         self.structure.gain_into(theta, &mut self.f);
         gemm_into(&mut self.b2f, 1.0, &pl.b2, &self.f, 0.0)?;
         gemm_into(&mut self.d12f, 1.0, &pl.d12, &self.f, 0.0)?;
@@ -351,7 +540,7 @@ impl<'a> Evaluator<'a> {
         // G = V⁻¹ Bc and H = Cc V, L = V Yl Vᵀ where T Yl + Yl Tᵀ + G Gᵀ = 0 (eq. 27), and
         // J = trace(Cc L Ccᵀ) = trace(H Yl Hᵀ) (eq. 19).
         let schur = self.schur.as_ref().expect("factored");
-        let pl = self.plant;
+        let pl = &*self.work;
         let b = if self.has_d21 { &self.bc } else { &pl.b1 };
         schur.schur_basis_left(b, &mut self.g, &mut self.lyap_ws)?;
         schur.schur_basis_right(&self.cc, &mut self.h, &mut self.lyap_ws)?;
@@ -418,7 +607,7 @@ impl<'a> Evaluator<'a> {
 
     /// `∂J/∂F` at the cached stable point, into `self.djdf`; `false` when `Ccᵀ Cc` overflows.
     fn gradient_f(&mut self) -> Result<bool> {
-        let pl = self.plant;
+        let pl = &*self.work;
         // K = V⁻ᵀ Yk V⁻¹ with Tᵀ Yk + Yk T + Hᵀ H = 0 (eq. 22), so that with L = V Yl Vᵀ
         //   B2ᵀ K L C2ᵀ = (V⁻¹B2)ᵀ Yk Yl (C2 V)ᵀ,   D12ᵀ Cc L C2ᵀ = D12ᵀ H Yl (C2 V)ᵀ,
         //   B2ᵀ K Bc D21ᵀ = (V⁻¹B2)ᵀ Yk G D21ᵀ.
@@ -491,7 +680,43 @@ impl<'a> Evaluator<'a> {
             return Ok(None);
         }
         self.ensure_l()?;
-        Ok(Some(self.l.clone()))
+        let mut l = self.l.clone();
+        if let Some(d) = &self.balance_d {
+            // x = D x_b: L = D L_b D.
+            let n = l.nrows();
+            for j in 0..n {
+                for i in 0..n {
+                    l[(i, j)] *= d[i] * d[j];
+                }
+            }
+        }
+        Ok(Some(l))
+    }
+
+    /// The conditioning estimates at the current (factored) point; `finite` when its cost is.
+    fn conditioning(&self, finite: bool) -> Result<Conditioning> {
+        let d = lti_core::balancing_diagonal("Ac", &self.ac)?;
+        let closed_loop_imbalance = imbalance_of(&self.ac, &d);
+        let lyapunov_condition = if finite {
+            // ‖L‖_F = ‖Yl‖_F (orthogonal basis change; the Schur factorization is unbalanced)
+            // and ‖Bc Bcᵀ‖_F = ‖G Gᵀ‖_F.
+            let ggt = &self.g * self.g.transpose();
+            let q = ggt.norm();
+            if q > 0.0 {
+                2.0 * self.ac.norm() * self.yl.norm() / q
+            } else {
+                1.0
+            }
+        } else {
+            f64::INFINITY
+        };
+        let n = self.ac.nrows() as f64;
+        Ok(Conditioning {
+            scaling: self.scaling,
+            closed_loop_imbalance,
+            lyapunov_condition,
+            relative_error_estimate: n * f64::EPSILON * lyapunov_condition * closed_loop_imbalance,
+        })
     }
 
     /// J, ‖H‖₂ and the RMS of every cost output at `θ` (Table 3 reports these). With an
@@ -511,7 +736,19 @@ impl<'a> Evaluator<'a> {
             vec![f64::INFINITY; nz]
         };
         let gain = self.structure.gain(theta)?;
+        let conditioning = if all_finite(&self.ac) {
+            self.conditioning(j.is_finite())?
+        } else {
+            // Ac overflowed at θ.
+            Conditioning {
+                scaling: self.scaling,
+                closed_loop_imbalance: f64::INFINITY,
+                lyapunov_condition: f64::INFINITY,
+                relative_error_estimate: f64::INFINITY,
+            }
+        };
         Ok(H2Report {
+            conditioning,
             cost: j,
             h2_norm: j.sqrt(),
             output_rms,
@@ -557,8 +794,12 @@ impl<'a> Evaluator<'a> {
         }
         self.ensure_l()?;
         let dpf = dp * &self.f;
-        let cpc = cp + &dpf * &self.plant.c2;
-        let feed = &dpf * &self.plant.d21;
+        // In the evaluator's coordinates (x = D x_b): Cp → Cp D.
+        let cpc = match &self.balance_d {
+            Some(d) => DMatrix::from_fn(cp.nrows(), n, |i, j| cp[(i, j)] * d[j]),
+            None => cp.clone_owned(),
+        } + &dpf * &self.work.c2;
+        let feed = &dpf * &self.work.d21;
         let cpl = &cpc * &self.l;
         Ok((0..cp.nrows())
             .map(|i| {

@@ -93,7 +93,9 @@ pub mod structure;
 
 pub use driver::{optimize, optimize_with_observer, Problem};
 pub use error::{H2Error, Result};
-pub use evaluator::{Evaluator, H2Report, Objective};
+pub use evaluator::{
+    Balancing, Conditioning, Evaluator, H2Report, Objective, StateScaling, BALANCING_THRESHOLD,
+};
 pub use multi::MultiModel;
 pub use optimizer::{bfgs, Interrupt, IterationInfo, Outcome, Scaling, Settings, Termination};
 pub use stability::{ClosedLoopStability, Stability, NUMERICAL_MARGIN};

@@ -427,6 +427,37 @@ impl RealSchur {
     }
 }
 
+/// The diagonal of a balancing similarity of `m` (square): powers of two `d` such that
+/// `D⁻¹ m D` (`D = diag(d)`) has comparable off-diagonal row and column norms at every index
+/// (EISPACK `balanc` / LAPACK `dgebal` with `JOB = 'S'`, the same routine as
+/// [`SchurOptions::balance`]; at most 200 sweeps). Powers of two make the similarity exact in
+/// floating point. All ones for a matrix that is already balanced (or has no off-diagonal
+/// coupling); entries stay within `[1e-250, 1e250]`.
+///
+/// Callers that factor many matrices sharing one pattern (an optimizer's closed loops
+/// `A + B2 F C2`) balance once with this and transform their data, instead of balancing each
+/// factorization.
+///
+/// Errors: [`LtiError::NotSquare`], [`LtiError::NonFinite`] naming `what`.
+///
+/// ```
+/// use lti_core::schur::balancing_diagonal;
+/// use nalgebra::dmatrix;
+/// let a = dmatrix![-1.0, 1e6; 1e-6, -2.0];
+/// let d = balancing_diagonal("A", &a)?;
+/// let b = dmatrix![-1.0, 1e6 * d[1] / d[0]; 1e-6 * d[0] / d[1], -2.0];
+/// assert!(b[(0, 1)] < 2.0 && b[(1, 0)] > 0.5);
+/// # Ok::<(), lti_core::LtiError>(())
+/// ```
+pub fn balancing_diagonal(what: &'static str, m: &DMatrix<f64>) -> Result<Vec<f64>> {
+    let n = check::square(what, m)?;
+    check::finite(what, m)?;
+    let mut h = m.as_slice().to_vec();
+    let mut d = vec![1.0; n];
+    balance(&mut h, n, &mut d);
+    Ok(d)
+}
+
 /// Hessenberg reduction + Francis QR of one dense block, as a [`Kernel`] for the dispatch.
 struct DenseKernel<'a> {
     h: &'a mut [f64],

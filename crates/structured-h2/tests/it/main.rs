@@ -16,3 +16,4 @@ mod gradient;
 mod multimodel;
 mod optimizer;
 mod robustness;
+mod scaling;

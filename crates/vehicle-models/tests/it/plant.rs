@@ -327,3 +327,40 @@ fn wk_comfort_filter_plant() {
     let spec: PlantSpec = toml::from_str("comfort_filter = \"wk\"").unwrap();
     assert_eq!(spec.comfort_filter, vehicle_models::ComfortFilter::Wk);
 }
+
+/// The evaluator balances a plant's states only when it needs it
+/// (`structured_h2::Balancing::Auto`, `BALANCING_THRESHOLD`): every preset vehicle, at speeds
+/// 5-40 m/s and Padé orders 1-8, stays in its own coordinates (so the paper's numbers are
+/// unchanged bit for bit), with a wide margin below the threshold.
+#[test]
+fn vehicle_plants_are_not_rebalanced() {
+    let mut worst = 0.0f64;
+    for (name, _) in vehicle_models::preset_list() {
+        for speed in [5.0, 30.0, 40.0] {
+            for pade_order in [1, 4, 8] {
+                let spec = PlantSpec {
+                    road: RoadSpec {
+                        speed,
+                        pade_order,
+                        ..RoadSpec::paper()
+                    },
+                    ..PlantSpec::default()
+                };
+                let p = build_plant(&preset(name).unwrap(), &spec).unwrap();
+                let s = structured_h2::FullStaticOutputFeedback::new(
+                    p.plant.n_controls(),
+                    p.plant.n_measurements(),
+                );
+                let ev = structured_h2::Evaluator::new(&p.plant, &s).unwrap();
+                let sc = ev.state_scaling();
+                worst = worst.max(sc.imbalance);
+                assert!(
+                    !sc.applied,
+                    "{name} at {speed} m/s, Padé {pade_order}: {sc:?}"
+                );
+            }
+        }
+    }
+    println!("largest imbalance of a vehicle plant: {worst:.3}");
+    assert!(worst < structured_h2::BALANCING_THRESHOLD / 1.5, "{worst}");
+}
