@@ -10,6 +10,8 @@
 //! - `validation`: every rejected configuration or plant field, through the library (file,
 //!   field, reason, line).
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
+//! - `numerics`: badly scaled plants, `D21 ≠ 0` with `--structure full`, round-off feedthrough,
+//!   the stability-boundary termination (issue 14).
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
 //! - `workflow`: the libraries used as a user would (own vehicle, own gain structure).
@@ -17,6 +19,7 @@
 mod bad_input;
 mod cli;
 mod fuzz;
+mod numerics;
 mod paper;
 mod start_search;
 mod support;

@@ -99,6 +99,14 @@ pub struct Evaluator<'a> {
     bc: DMatrix<f64>,
     cc: DMatrix<f64>,
     dc: DMatrix<f64>,
+    /// `|D11|`, `|D12|`, `|D21|`, `|F|`, `|D12| |F|` and the round-off tolerance of `Dc` (only sized when
+    /// `check_dc`).
+    abs_d11: DMatrix<f64>,
+    abs_d12: DMatrix<f64>,
+    abs_d21: DMatrix<f64>,
+    abs_f: DMatrix<f64>,
+    abs_d12f: DMatrix<f64>,
+    dc_tol: DMatrix<f64>,
     /// `D21ᵀ` (nw x p).
     d21t: DMatrix<f64>,
     schur: Option<RealSchur>,
@@ -316,6 +324,12 @@ fn balanced_plant(p: &GeneralizedPlant, d: &[f64]) -> GeneralizedPlant {
     }
 }
 
+/// Round-off allowance of the feedthrough test: `Dc = D11 + D12 F D21` counts as zero when
+/// `|Dc_ij| ≤ FEEDTHROUGH_ROUNDOFF · (m + p + 1) ε (|D11|_ij + max_kl (|D12| |F| |D21|)_kl)`
+/// (`m x p` the gain), i.e. within a few times the error bound of the products relative to
+/// their largest entry.
+pub const FEEDTHROUGH_ROUNDOFF: f64 = 4.0;
+
 fn is_zero(m: &DMatrix<f64>) -> bool {
     m.as_slice().iter().all(|&v| v == 0.0)
 }
@@ -403,6 +417,20 @@ impl<'a> Evaluator<'a> {
             bc: DMatrix::zeros(n, nw),
             cc: DMatrix::zeros(nz, n),
             dc: DMatrix::zeros(nz, nw),
+            abs_d11: plant.d11.abs(),
+            abs_d12: if check_dc {
+                plant.d12.abs()
+            } else {
+                DMatrix::zeros(0, 0)
+            },
+            abs_d21: if check_dc {
+                plant.d21.abs()
+            } else {
+                DMatrix::zeros(0, 0)
+            },
+            abs_f: DMatrix::zeros(m, p),
+            abs_d12f: DMatrix::zeros(nz, p),
+            dc_tol: DMatrix::zeros(nz, nw),
             d21t: plant.d21.transpose(),
             schur: None,
             lyap_ws: LyapunovWorkspace::new(n),
@@ -492,11 +520,42 @@ impl<'a> Evaluator<'a> {
         if self.check_dc {
             self.dc.copy_from(&pl.d11);
             gemm_into(&mut self.dc, 1.0, &self.d12f, &pl.d21, 1.0)?;
-            if !is_zero(&self.dc) {
+            if !is_zero(&self.dc) && !self.dc_is_roundoff()? {
                 return Ok(false);
             }
         }
         Ok(true)
+    }
+
+    /// `true` when every entry of the computed `Dc = D11 + D12 F D21` is within the round-off of
+    /// its terms, `|Dc_ij| ≤ FEEDTHROUGH_ROUNDOFF · (m + p + 1) ε (|D11|_ij + max(|D12| |F| |D21|))`
+    /// (the error bound of the products, relative to their largest entry: a gain that lies in
+    /// the subspace `D12 F D21 = 0` only to round-off, e.g. from an SVD, has a `D12 F D21` of that
+    /// size): such a `Dc` is zero up to rounding and is treated as zero (issue 14, item 17:
+    /// `|D12 F D21| ≈ 2e-17` from a gain with `D12 F D21 = 0` in exact arithmetic).
+    fn dc_is_roundoff(&mut self) -> Result<bool> {
+        let (m, p) = self.f.shape();
+        for (a, &v) in self.abs_f.iter_mut().zip(self.f.iter()) {
+            *a = v.abs();
+        }
+        gemm_into(&mut self.abs_d12f, 1.0, &self.abs_d12, &self.abs_f, 0.0)?;
+        gemm_into(&mut self.dc_tol, 1.0, &self.abs_d12f, &self.abs_d21, 0.0)?;
+        let product = self.dc_tol.amax();
+        let gamma = FEEDTHROUGH_ROUNDOFF * (m + p + 1) as f64 * f64::EPSILON;
+        Ok(self
+            .dc
+            .iter()
+            .zip(self.abs_d11.iter())
+            .all(|(&d, &t)| d.abs() <= gamma * (t + product)))
+    }
+
+    /// `true` when the closed loop at `θ` has a white-noise feedthrough
+    /// `Dc = D11 + D12 F(θ) D21 ≠ 0` beyond round-off (then `J = +∞` whatever the stability).
+    /// Entries within the round-off of their terms count as zero (see the module docs).
+    pub fn has_feedthrough(&mut self, theta: &[f64]) -> Result<bool> {
+        self.check_theta(theta)?;
+        self.cached = Cached::Nothing;
+        Ok(!self.form_closed_loop(theta)?)
     }
 
     /// `false` when a gain so large that `Ac`, `Bc` or `Cc` overflowed: the cost is then `+∞`.

@@ -95,6 +95,7 @@ pub use driver::{optimize, optimize_with_observer, Problem};
 pub use error::{H2Error, Result};
 pub use evaluator::{
     Balancing, Conditioning, Evaluator, H2Report, Objective, StateScaling, BALANCING_THRESHOLD,
+    FEEDTHROUGH_ROUNDOFF,
 };
 pub use multi::MultiModel;
 pub use optimizer::{bfgs, Interrupt, IterationInfo, Outcome, Scaling, Settings, Termination};

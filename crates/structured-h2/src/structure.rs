@@ -336,6 +336,94 @@ impl FullStaticOutputFeedback {
         })
     }
 
+    /// The full gains that keep `D12 F D21` unchanged: `F = F0 + Σ θ_k N_k` with `N_k` an
+    /// orthogonal basis (scaled by `max(max|F0_ij|, 1)`) of the gains with `D12 N D21 = 0`, as a
+    /// [`LinearStructure`] with offset `f0` and free parameters `"N[k]"` (start `θ = 0`).
+    ///
+    /// With `D21 ≠ 0` and `D12 ≠ 0`, every change of a full gain outside this subspace gives the
+    /// closed loop a white-noise feedthrough `D11 + D12 F D21 ≠ 0` and `J = +∞`, so a search over
+    /// all `m·p` entries cannot move (issue 14, item 16); in this subspace it can. The subspace
+    /// is the null space of `vec(F) ↦ vec(D12 F D21) = (D21ᵀ ⊗ D12) vec(F)`, from an SVD
+    /// (singular values below `max(nz·nw, m·p) · ε · σ_max` count as zero). It is the whole
+    /// gain space when `D12 = 0` or `D21 = 0`.
+    ///
+    /// Errors: shapes of `d12` (`nz x m`), `d21` (`p x nw`) or `f0` (`m x p`) that do not fit,
+    /// non-finite entries, and [`H2Error::InvalidStructure`] when the subspace is `{0}` (no
+    /// gain direction keeps the loop strictly proper).
+    pub fn without_feedthrough(
+        &self,
+        d12: &DMatrix<f64>,
+        d21: &DMatrix<f64>,
+        f0: &DMatrix<f64>,
+    ) -> Result<LinearStructure> {
+        let (m, p) = (self.m, self.p);
+        self.check_gain_shape("F0 (start gain)", f0)?;
+        if d12.ncols() != m || d21.nrows() != p {
+            return Err(H2Error::DimensionMismatch {
+                what: "D12 (nz x m) and D21 (p x nw) vs the gain",
+                expected: format!("nz x {m} and {p} x nw"),
+                got: format!(
+                    "{}x{} and {}x{}",
+                    d12.nrows(),
+                    d12.ncols(),
+                    d21.nrows(),
+                    d21.ncols()
+                ),
+            });
+        }
+        for (what, mat) in [("D12", d12), ("D21", d21), ("F0", f0)] {
+            if let Some(v) = mat.iter().find(|v| !v.is_finite()) {
+                return Err(H2Error::InvalidStructure(format!(
+                    "{what} has a non-finite entry {v}"
+                )));
+            }
+        }
+        let (nz, nw) = (d12.nrows(), d21.ncols());
+        // K = D21ᵀ ⊗ D12 acting on vec(F) (column-major): (D12 F D21)_(a,b) =
+        // Σ_(i,j) D12[a,i] F[i,j] D21[j,b]; row a + nz·b, column i + m·j. Zero rows pad it to at
+        // least m·p rows, so that the SVD's Vᵀ is square.
+        let rows = (nz * nw).max(m * p);
+        let mut k = DMatrix::zeros(rows, m * p);
+        for b in 0..nw {
+            for a in 0..nz {
+                for j in 0..p {
+                    for i in 0..m {
+                        k[(a + nz * b, i + m * j)] = d12[(a, i)] * d21[(j, b)];
+                    }
+                }
+            }
+        }
+        let svd = k.svd(false, true);
+        let vt = svd.v_t.as_ref().expect("requested V");
+        let smax = svd.singular_values.iter().fold(0.0f64, |a, &v| a.max(v));
+        let tol = rows as f64 * f64::EPSILON * smax;
+        let scale = f0.iter().fold(1.0f64, |a, &v| a.max(v.abs()));
+        let mut s = LinearStructure::new(m, p).with_offset(f0.clone())?;
+        for (r, &sv) in svd.singular_values.iter().enumerate() {
+            if smax > 0.0 && sv > tol {
+                continue;
+            }
+            // Entries at round-off level (≤ m·p·ε of the unit basis vector) are exact zeros of
+            // the subspace blurred by the SVD: drop them.
+            let cut = (m * p) as f64 * f64::EPSILON;
+            let entries: Vec<(usize, usize, f64)> = (0..m * p)
+                .filter(|&c| vt[(r, c)].abs() > cut)
+                .map(|c| (c % m, c / m, scale * vt[(r, c)]))
+                .collect();
+            if entries.is_empty() {
+                continue;
+            }
+            s.add(format!("N[{}]", s.n_params()), Transform::Free, entries)?;
+        }
+        if s.n_params() == 0 {
+            return Err(H2Error::InvalidStructure(format!(
+                "no {m}x{p} gain direction keeps D12 F D21 unchanged (D21ᵀ ⊗ D12 has full column                  rank {}): every change of F gives the closed loop a direct feedthrough from w                  to z and an infinite H2 norm",
+                m * p
+            )));
+        }
+        Ok(s)
+    }
+
     /// `θ` of a given gain (row-major). Errors on a shape mismatch or non-finite entries.
     pub fn theta_from_gain(&self, f: &DMatrix<f64>) -> Result<Vec<f64>> {
         self.check_gain_shape("F (full static output feedback)", f)?;

@@ -147,12 +147,33 @@ pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPla
     Ok((plant, pf))
 }
 
+/// The `conditioning` block of the JSON documents ([`structured_h2::Conditioning`]):
+/// `balanced` and `balancing_span` (the evaluator's state scaling, decided once per plant),
+/// `imbalance` (how much balancing reduces the plant's pattern `|A| + |B2| 1 |C2|`),
+/// `closed_loop_imbalance`, `lyapunov_condition`, `relative_error_estimate` (at the reported
+/// point; `null` when infinite) and `reliable` (estimate ≤ 1e-6).
+pub fn conditioning_json(c: &structured_h2::Conditioning) -> Value {
+    let num = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+    json!({
+        "balanced": c.scaling.applied,
+        "balancing_span": num(c.scaling.span),
+        "imbalance": num(c.scaling.imbalance),
+        "closed_loop_imbalance": num(c.closed_loop_imbalance),
+        "lyapunov_condition": num(c.lyapunov_condition),
+        "relative_error_estimate": num(c.relative_error_estimate),
+        "reliable": c.is_reliable(),
+    })
+}
+
 /// Largest plant accepted from JSON (dense O(n³) factorizations per evaluation).
 pub const MAX_PLANT_STATES: usize = 2000;
 
 enum Built {
     Linear(LinearStructure),
     Full(FullStaticOutputFeedback),
+    /// `--structure full` on a plant with `D12 ≠ 0` and `D21 ≠ 0`: the full gains with
+    /// `D12 F D21` unchanged ([`FullStaticOutputFeedback::without_feedthrough`]).
+    Restricted(LinearStructure),
 }
 
 impl Built {
@@ -160,6 +181,7 @@ impl Built {
         match self {
             Built::Linear(s) => s,
             Built::Full(s) => s,
+            Built::Restricted(s) => s,
         }
     }
 }
@@ -178,6 +200,25 @@ fn load_structure(
             .as_ref()
             .ok_or_else(|| anyhow!("{plant_file}: `--structure full` needs a `start_gain` ({nu}x{ny}) in the plant file"))?;
         let f0 = mat(plant_file, "start_gain", rows, nu, ny)?;
+        let nonzero = |m: &DMatrix<f64>| m.iter().any(|&v| v != 0.0);
+        if nonzero(&plant.d12) && nonzero(&plant.d21) {
+            // Every change of F outside D12 ΔF D21 = 0 gives the loop a direct feedthrough
+            // (J = +∞): search in that subspace only, and say so.
+            let r = s
+                .without_feedthrough(&plant.d12, &plant.d21, &f0)
+                .with_context(|| {
+                    format!("{plant_file}: `--structure full` with D12 != 0 and D21 != 0")
+                })?;
+            let k = r.n_params();
+            eprintln!(
+                "note: {plant_file} has D12 != 0 and D21 != 0: the full gain is searched in the \
+                 {k}-dimensional subspace (of {}) where D12 F D21 stays as in `start_gain` \
+                 (parameters N[0..{k}] are coordinates in it; the table lists the gain F)",
+                nu * ny
+            );
+            let theta = vec![0.0; k];
+            return Ok((Built::Restricted(r), theta));
+        }
         let theta = s
             .theta_from_gain(&f0)
             .with_context(|| plant_file.to_string())?;
@@ -266,15 +307,15 @@ pub fn run(
     let (plant, pf) = load_plant(plant_path)?;
     let (built, theta0) = load_structure(structure, &plant, &pf, &plant_file)?;
     let s = built.as_dyn();
-    let f0 = s.gain(&theta0)?;
-    let dc = &plant.d11 + &plant.d12 * &f0 * &plant.d21;
-    if dc.iter().any(|&v| v != 0.0) {
+    let mut ev = Evaluator::new(&plant, s).with_context(|| plant_file.clone())?;
+    // D11 + D12 F D21 beyond round-off (relative to the sizes of its terms, the evaluator's
+    // rule): a genuine feedthrough makes the H2 norm infinite.
+    if ev.has_feedthrough(&theta0)? {
         bail!(
-            "the closed loop has a direct feedthrough D11 + D12 F D21 != 0 from w to z: its H2 norm is infinite \
+            "{plant_file}: the closed loop at the start has a direct feedthrough D11 + D12 F D21 != 0 from w to z: its H2 norm is infinite \
              (make the plant strictly proper from w to z, e.g. D11 = 0 and D12 F D21 = 0)"
         );
     }
-    let mut ev = Evaluator::new(&plant, s).with_context(|| plant_file.clone())?;
     let outcome = if evaluate_only {
         None
     } else {
@@ -333,6 +374,30 @@ pub fn run(
             n, start_vals[i], rep.values[i]
         );
     }
+    let restricted = matches!(built, Built::Restricted(_));
+    if restricted {
+        let _ = writeln!(
+            t,
+            "\nD12 != 0 and D21 != 0: searched in the {}-dimensional subspace of the {}x{} gains \
+             with D12 F D21 as at the start; gain F:",
+            s.n_params(),
+            rep.gain.nrows(),
+            rep.gain.ncols()
+        );
+        for row in rep.gain.row_iter() {
+            let cells: Vec<String> = row.iter().map(|v| format!("{v:>14.6e}")).collect();
+            let _ = writeln!(t, "  {}", cells.join(" "));
+        }
+    }
+    let c = &rep.conditioning;
+    if !c.is_reliable() {
+        let _ = writeln!(
+            t,
+            "\nwarning: accuracy not guaranteed: estimated relative error of J {:.1e} \
+             (closed-loop imbalance {:.1e}, Lyapunov condition {:.1e}); rescale the plant's states",
+            c.relative_error_estimate, c.closed_loop_imbalance, c.lyapunov_condition
+        );
+    }
     let _ = writeln!(
         t,
         "\nH2 norm: {:.6}   (J = {:.6e}, spectral abscissa {:.4e})",
@@ -360,6 +425,16 @@ pub fn run(
         .map(|(n, v)| (n.clone(), num(*v)))
         .collect();
     let mut doc = json!({ "h2_norm": num(rep.h2_norm), "parameters": params, "rms": rms, "abscissa": num(rep.abscissa) });
+    doc["conditioning"] = conditioning_json(c);
+    if restricted {
+        let rows: Vec<Vec<Value>> = rep
+            .gain
+            .row_iter()
+            .map(|r| r.iter().map(|&v| num(v)).collect())
+            .collect();
+        doc["gain"] = json!(rows);
+        doc["feedthrough_free_subspace"] = json!(s.n_params());
+    }
     if let Some(o) = &outcome {
         doc["iterations"] = json!(o.iterations);
         doc["evaluations"] = json!(o.evaluations);

@@ -12,6 +12,7 @@
 mod bad_input;
 mod closed_forms;
 mod common;
+mod feedthrough;
 mod gradient;
 mod multimodel;
 mod optimizer;
