@@ -21,6 +21,12 @@
 //!    1e4: the run restarts from where it stopped, rescaled to that point, with a fresh inverse
 //!    Hessian, at most [`Settings::max_restarts`] times, within the original budgets
 //!    (iterations, evaluations, time). Counts and history are merged into one [`Outcome`].
+//! 4. **Gradient stops confirmed at the end point.** The gradient test runs in the variables
+//!    scaled at the start; a parameter whose start scale was far too small could pass it
+//!    without being optimal (issue 14, item 14). A [`Termination::GradientTolerance`] stop is
+//!    accepted only when `max_i |s'_i ∂J/∂θ_i| ≤ CONFIRM_SLACK · tol · max(1, |J|)` also holds
+//!    with the scales `s' = start_scales(θ)` of the end point ([`CONFIRM_SLACK`] = 100);
+//!    otherwise the run restarts there with those scales, like a stall (same budgets).
 
 use crate::evaluator::{Evaluator, Objective};
 use crate::multi::MultiModel;
@@ -32,6 +38,26 @@ use crate::start::{find_stabilizing_start, StartSearch};
 use crate::structure::GainStructure;
 use crate::{H2Error, Result};
 use std::time::Instant;
+
+/// Slack of the end-point confirmation of a gradient stop (module docs, step 4): the test with
+/// the end point's scales may exceed the tolerance by this factor (the scales of the start and
+/// of the end differ by ~10 % on the suspension problems; a frozen parameter misses it by
+/// orders of magnitude).
+pub const CONFIRM_SLACK: f64 = 100.0;
+
+/// `true` when `out` ended on the gradient test but fails it with the end point's scales.
+fn gradient_stop_unconfirmed(out: &Outcome, settings: &Settings) -> bool {
+    if out.termination != Termination::GradientTolerance || settings.gradient_tolerance == 0.0 {
+        return false;
+    }
+    let scales = start_scales(&out.theta);
+    let g = out
+        .gradient
+        .iter()
+        .zip(&scales)
+        .fold(0.0f64, |m, (g, s)| m.max((g * s).abs()));
+    g > CONFIRM_SLACK * settings.gradient_tolerance * out.cost.abs().max(1.0)
+}
 
 /// What the driver needs of a problem: the cost and gradient (BFGS), the closed loop's
 /// stability (start check and search) and the gain structure (zero-start lift). Implemented by
@@ -130,12 +156,14 @@ pub fn optimize_with_observer(
         }
         other => other?,
     };
-    // 3. Stall restarts.
+    // 3. Stall restarts (and 4. unconfirmed gradient stops).
     for _ in 0..settings.max_restarts {
-        if !matches!(
+        let stalled = matches!(
             out.termination,
             Termination::StepTolerance | Termination::LineSearchFailed
-        ) || out.iterations >= settings.max_iterations
+        );
+        if !(stalled || gradient_stop_unconfirmed(&out, &settings))
+            || out.iterations >= settings.max_iterations
             || out.evaluations >= settings.max_evaluations
         {
             break;

@@ -119,7 +119,8 @@ pub enum Scaling {
 #[non_exhaustive]
 pub struct Settings {
     /// Scale-aware gradient tolerance: stop when `max_i |∂J/∂ξ_i| ≤ tol · max(1, |J|)` in the
-    /// scaled variables. Default `1e-8`. `0` disables it.
+    /// scaled variables. Default `1e-8`. `0` disables it. The driver ([`crate::optimize`])
+    /// also confirms such a stop with the scales of the end point (see [`crate::driver`]).
     pub gradient_tolerance: f64,
     /// The paper's rule: stop when every `|∂J/∂θ_i| < tol` (`θ` unscaled). Default `None`;
     /// the paper uses `Some(1e-4)`.
@@ -396,8 +397,16 @@ impl Outcome {
     }
 }
 
+/// Floor of the [`Scaling::Start`] scales relative to the largest start magnitude: no scale is
+/// below `SCALE_FLOOR · max_j |θ0_j|`. A start entry of 1e-11 beside entries of order 1 would
+/// otherwise get the scale 1e-11 and be frozen (`∂J/∂ξ_i = s_i ∂J/∂θ_i ≈ 0` passes the gradient
+/// test at any `θ`; issue 14, item 14). The suspension problems (scales within a factor 20 of
+/// each other) are not affected.
+pub const SCALE_FLOOR: f64 = 1e-3;
+
 /// The default scales of [`Scaling::Start`]: `|θ0_i|`, and for zero entries the median of the
-/// nonzero `|θ0_j|` (1 when all are zero).
+/// nonzero `|θ0_j|` (1 when all are zero); every scale at least [`SCALE_FLOOR`] times the
+/// largest `|θ0_j|`.
 pub fn start_scales(theta0: &[f64]) -> Vec<f64> {
     let mut nz: Vec<f64> = theta0
         .iter()
@@ -406,9 +415,10 @@ pub fn start_scales(theta0: &[f64]) -> Vec<f64> {
         .collect();
     nz.sort_by(f64::total_cmp);
     let fill = if nz.is_empty() { 1.0 } else { nz[nz.len() / 2] };
+    let floor = SCALE_FLOOR * nz.last().copied().unwrap_or(0.0);
     theta0
         .iter()
-        .map(|t| if *t == 0.0 { fill } else { t.abs() })
+        .map(|t| if *t == 0.0 { fill } else { t.abs().max(floor) })
         .collect()
 }
 

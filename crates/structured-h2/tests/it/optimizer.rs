@@ -7,9 +7,9 @@ use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::GeneralizedPlant;
 use std::time::Duration;
 use structured_h2::{
-    find_stabilizing_start, optimize, optimize_with_observer, ClosedLoopStability, Evaluator,
-    FullStaticOutputFeedback, GainStructure, LinearStructure, Objective, Problem, Settings,
-    Stability, StartSearch, Termination, Transform,
+    bfgs, find_stabilizing_start, optimize, optimize_with_observer, ClosedLoopStability, Evaluator,
+    FullStaticOutputFeedback, GainStructure, LinearStructure, Objective, Problem, Scaling,
+    Settings, Stability, StartSearch, Termination, Transform,
 };
 
 /// Wraps an objective and counts the trial points where the cost was infinite.
@@ -464,4 +464,64 @@ fn full_sof_column_scales() {
         vec![2e4, 3e4, 1.5e3, 1.0, 2e4, 3e4, 1.5e3, 1.0]
     );
     assert!(s.column_scales(&DMatrix::zeros(4, 2)).is_err());
+}
+
+/// Issue 14, item 14: start entries of ≈ 1e-11 (nonzero) used to get scales of 1e-11, which
+/// froze them (`∂J/∂ξ_i = s_i ∂J/∂θ_i ≈ 0`): the run reported `GradientTolerance` far above the
+/// optimum. Scales are now floored at 1e-3 of the largest start magnitude and the driver
+/// confirms a gradient stop with the scales of the end point (restarting when it fails), so the
+/// tiny start reaches the optimum found from a zero start for those entries.
+#[test]
+fn tiny_nonzero_start_entries_do_not_freeze() {
+    let mut r = rng(1414);
+    let dims = Dims {
+        n: 5,
+        nw: 2,
+        nu: 2,
+        nz: 4,
+        ny: 2,
+    };
+    let mut plant = random_plant(&mut r, dims, false);
+    let s = FullStaticOutputFeedback::new(2, 2);
+    let big = dmatrix![0.0, 0.0; 0.0, 0.5];
+    make_stabilizing(&mut plant, &dmatrix![1.0, 1.0; 1.0, 1.0]);
+    let zero_start = s.theta_from_gain(&big).unwrap();
+    let mut tiny = big.clone();
+    tiny[(0, 0)] = 1e-11;
+    tiny[(0, 1)] = -2e-11;
+    tiny[(1, 0)] = 1.5e-11;
+    let tiny_start = s.theta_from_gain(&tiny).unwrap();
+    let settings = Settings::default();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    let reference = optimize(&mut ev, &zero_start, &settings).unwrap();
+    assert!(reference.termination.is_converged());
+    let f_ref = s.gain(&reference.theta).unwrap();
+    assert!(
+        f_ref[(0, 0)].abs().min(f_ref[(0, 1)].abs()) > 1e-2,
+        "the optimum must move the tiny entries: {f_ref}"
+    );
+    let out = optimize(&mut ev, &tiny_start, &settings).unwrap();
+    assert!(out.termination.is_converged(), "{:?}", out.termination);
+    assert!(
+        (out.cost - reference.cost).abs() <= 1e-9 * reference.cost,
+        "tiny start: J = {} vs {} from the zero start ({:?}, {} restarts)",
+        out.cost,
+        reference.cost,
+        out.termination,
+        out.restarts
+    );
+    // The bare loop with the start's own scales (the old default) freezes them.
+    let mut old = Settings::default();
+    old.scaling = Scaling::Custom(tiny_start.iter().map(|v| v.abs()).collect());
+    let frozen = bfgs(&mut ev, &tiny_start, &old, &mut |_| {}).unwrap();
+    println!(
+        "old scaling: {:?} at J = {} (optimum {})",
+        frozen.termination, frozen.cost, reference.cost
+    );
+    assert!(
+        frozen.cost > reference.cost * (1.0 + 1e-6),
+        "the old scaling did not freeze: {} vs {}",
+        frozen.cost,
+        reference.cost
+    );
 }
