@@ -204,3 +204,61 @@ fn round_off_feedthrough_at_the_start_is_accepted() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("feedthrough"), "{}", stderr(&o));
 }
+
+/// All `termination` strings anywhere in a JSON document.
+fn terminations(v: &Value, out: &mut Vec<String>) {
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                if k == "termination" {
+                    if let Some(s) = x.as_str() {
+                        out.push(s.to_string());
+                    }
+                }
+                terminations(x, out);
+            }
+        }
+        Value::Array(a) => a.iter().for_each(|x| terminations(x, out)),
+        _ => {}
+    }
+}
+
+/// Issue 14, item 7: `examples/half_car_pitch.toml` at low speeds, where the optimum drives the
+/// rear spring (at 5 m/s both springs) to zero and the body mode becomes marginal, ended
+/// `LineSearchFailed`; it now ends `StabilityBoundary`, through `optimize` (the example's
+/// `[[road.points]]` replaced by one speed) and through `sweep` at two speeds.
+#[test]
+fn half_car_pitch_at_low_speed_ends_on_the_stability_boundary() {
+    let dir = tempdir("half-car-boundary");
+    let text =
+        std::fs::read_to_string(crate::support::root().join("examples/half_car_pitch.toml"))
+            .unwrap();
+    let head = &text[..text.find("[[road.points]]").unwrap()];
+    let cfg = format!("{head}speed = 10.0\n\n[structure]\nkind = \"passive\"\n");
+    let cfg = write(&dir, "half10.toml", &cfg);
+    let o = run(&["optimize", &cfg, "--json", "-"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let mut t = Vec::new();
+    terminations(&j, &mut t);
+    assert_eq!(t, ["StabilityBoundary"], "{j}");
+
+    let out = dir.join("sweep");
+    let o = run(&[
+        "sweep",
+        "examples/half_car_pitch.toml",
+        "--speeds",
+        "5,10",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    let mut t = Vec::new();
+    terminations(&j, &mut t);
+    assert!(
+        !t.is_empty() && t.iter().all(|s| s == "StabilityBoundary"),
+        "{t:?}"
+    );
+}

@@ -18,15 +18,23 @@
 //! 3. **Stall restarts.** A stall short of a stationary point ([`Termination::StepTolerance`]
 //!    or [`Termination::LineSearchFailed`]) is typically stale BFGS curvature in badly matched
 //!    units, e.g. after a start from zero whose scales are 1 while the optimum has springs of
-//!    1e4: the run restarts from where it stopped, rescaled to that point, with a fresh inverse
+//!    1e4: the run restarts from where it stopped, rescaled to that point (no scale below 1e-3 of the previous one), with a fresh inverse
 //!    Hessian, at most [`Settings::max_restarts`] times, within the original budgets
 //!    (iterations, evaluations, time). Counts and history are merged into one [`Outcome`].
 //! 4. **Gradient stops confirmed at the end point.** The gradient test runs in the variables
 //!    scaled at the start; a parameter whose start scale was far too small could pass it
 //!    without being optimal (issue 14, item 14). A [`Termination::GradientTolerance`] stop is
 //!    accepted only when `max_i |s'_i ∂J/∂θ_i| ≤ CONFIRM_SLACK · tol · max(1, |J|)` also holds
-//!    with the scales `s' = start_scales(θ)` of the end point ([`CONFIRM_SLACK`] = 100);
+//!    with the scales `s'` a restart there would use ([`CONFIRM_SLACK`] = 100; `s'` are
+//!    `start_scales(θ)` of the end point, none below 1e-3 of the run's own scales);
 //!    otherwise the run restarts there with those scales, like a stall (same budgets).
+//! 5. **Stability boundary.** When the run still stalls ([`Termination::LineSearchFailed`] or
+//!    [`Termination::StepTolerance`]) after its restarts and its best point is stable but within
+//!    [`BOUNDARY_BAND`] margins of the stability rule's threshold, the infimum lies on the
+//!    boundary of the stable set (e.g. a spring driven to zero leaves a rigid-body mode whose
+//!    eigenvalue goes to 0 with it, while its contribution to `J` stays finite: every step
+//!    further is unstable, so no line search can succeed): the outcome is
+//!    [`Termination::StabilityBoundary`], with the best stable point found.
 
 use crate::evaluator::{Evaluator, Objective};
 use crate::multi::MultiModel;
@@ -50,13 +58,24 @@ fn gradient_stop_unconfirmed(out: &Outcome, settings: &Settings) -> bool {
     if out.termination != Termination::GradientTolerance || settings.gradient_tolerance == 0.0 {
         return false;
     }
-    let scales = start_scales(&out.theta);
+    let scales = restart_scales(out);
     let g = out
         .gradient
         .iter()
         .zip(&scales)
         .fold(0.0f64, |m, (g, s)| m.max((g * s).abs()));
     g > CONFIRM_SLACK * settings.gradient_tolerance * out.cost.abs().max(1.0)
+}
+
+/// The scales of a restart from `out.theta`: [`start_scales`] there, but none below
+/// [`crate::optimizer::SCALE_FLOOR`] times the scale the run used (a parameter that went to
+/// zero would otherwise get a vanishing scale and be frozen by the restart).
+fn restart_scales(out: &Outcome) -> Vec<f64> {
+    start_scales(&out.theta)
+        .into_iter()
+        .zip(&out.scales)
+        .map(|(s, &old)| s.max(crate::optimizer::SCALE_FLOOR * old))
+        .collect()
 }
 
 /// What the driver needs of a problem: the cost and gradient (BFGS), the closed loop's
@@ -169,7 +188,7 @@ pub fn optimize_with_observer(
             break;
         }
         let mut again = settings.clone();
-        again.scaling = Scaling::Custom(start_scales(&out.theta));
+        again.scaling = Scaling::Custom(restart_scales(&out));
         again.initial_inverse_hessian = None;
         again.max_iterations = settings.max_iterations - out.iterations;
         again.max_evaluations = settings.max_evaluations - out.evaluations;
@@ -192,6 +211,30 @@ pub fn optimize_with_observer(
         history.append(&mut out.history);
         out.history = history;
     }
+    // 5. A stall at the stability boundary is that, not a failure.
+    if matches!(
+        out.termination,
+        Termination::StepTolerance | Termination::LineSearchFailed
+    ) && at_stability_boundary(problem, &out.theta)?
+    {
+        out.termination = Termination::StabilityBoundary;
+    }
     out.start_search = start_search;
     Ok(out)
+}
+
+/// How close to the stability rule's threshold a stalled run must end to be reported as
+/// [`Termination::StabilityBoundary`]: `α ≥ −BOUNDARY_BAND · margin`, `margin` the rule's
+/// `NUMERICAL_MARGIN · n · ε · ‖Ac‖_F` ([`crate::stability`]), i.e. `α ≥ −1e6 · n · ε · ‖Ac‖_F`.
+/// Measured on the half car (pitch) at 10 m/s (15 states, margin 1.9e-7 1/s): the rear-spring
+/// mode has `α ≈ −4.9e-4 kr` (1/s, kr in N/m), so the band is a rear spring below ~0.4 N/m; the
+/// run ends at kr = 4.3e-4 N/m, `α` = 1.1 margins
+/// (`vehicle-models/tests/it/convergence.rs::boundary_optimum_reports_an_accurate_cost`).
+pub const BOUNDARY_BAND: f64 = 1e3;
+
+/// `true` when the closed loop at `theta` is stable but within [`BOUNDARY_BAND`] margins of the
+/// rule's threshold.
+fn at_stability_boundary(problem: &mut dyn Problem, theta: &[f64]) -> Result<bool> {
+    let s = problem.stability(theta)?;
+    Ok(s.is_stable() && s.abscissa >= -BOUNDARY_BAND * s.margin)
 }

@@ -228,3 +228,56 @@ fn overflowing_trial_steps_are_rejected() {
         assert!(out.cost <= ev.cost(&theta0).unwrap());
     }
 }
+
+/// Issue 14, item 7: a problem whose infimum lies on the stability boundary. `ẋ1 = f x1 + f w1`
+/// (the gain `u = f y` with `y = x1 + w1`, `B2 = 1`, `D21 = [1 0]`), `ẋ2 = −x2 + w2`,
+/// `z = [x1; x2]`: for `f < 0`, `J(f) = |f|/2 + 1/2` (closed form: `c² b² / (2|a|)` per mode), so
+/// `J` decreases all the way to the marginal loop `f = 0` (abscissa `f`), where it is not
+/// stable. The run ends with `Termination::StabilityBoundary` (not `LineSearchFailed`), at a
+/// stable point within the boundary band, with `J` within that band of the infimum 1/2.
+#[test]
+fn infimum_on_the_stability_boundary_ends_on_stability_boundary() {
+    let plant = GeneralizedPlant::new(
+        dmatrix![0.0, 0.0; 0.0, -1.0],
+        dmatrix![0.0, 0.0; 0.0, 1.0],
+        dmatrix![1.0; 0.0],
+        dmatrix![1.0, 0.0; 0.0, 1.0],
+        dmatrix![0.0, 0.0; 0.0, 0.0],
+        dmatrix![0.0; 0.0],
+        dmatrix![1.0, 0.0],
+        dmatrix![1.0, 0.0],
+        dmatrix![0.0],
+    )
+    .unwrap();
+    let mut s = LinearStructure::new(1, 1);
+    s.add("f", Transform::Free, vec![(0, 0, 1.0)]).unwrap();
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    for f in [-1.0, -0.25] {
+        let j = ev.cost(&[f]).unwrap();
+        assert!(
+            (j - (f.abs() / 2.0 + 0.5)).abs() < 1e-14,
+            "closed form at {f}: {j}"
+        );
+    }
+    let out = optimize(&mut ev, &[-1.0], &Settings::default()).unwrap();
+    let st = ev.stability(&out.theta).unwrap();
+    println!(
+        "{:?} after {} iterations, {} evaluations: f = {:e}, J − 1/2 = {:e}, margin {:e}",
+        out.termination,
+        out.iterations,
+        out.evaluations,
+        out.theta[0],
+        out.cost - 0.5,
+        st.margin
+    );
+    assert_eq!(out.termination, Termination::StabilityBoundary);
+    assert!(!out.termination.is_converged());
+    assert!(st.is_stable());
+    let band = structured_h2::driver::BOUNDARY_BAND * st.margin;
+    assert!(
+        out.theta[0] < 0.0 && out.theta[0] >= -band,
+        "f = {}",
+        out.theta[0]
+    );
+    assert!(out.cost - 0.5 <= band, "J = {}", out.cost);
+}

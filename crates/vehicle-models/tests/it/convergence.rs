@@ -84,4 +84,36 @@ fn boundary_optimum_reports_an_accurate_cost() {
     let values = out.values(&ps.structure);
     assert!(values[2] < 1.0, "kr = {} N/m", values[2]);
     assert!(out.cost < ev.cost(&theta0).unwrap());
+    // Issue 14, item 7: the run ends on the boundary, reported as such (was LineSearchFailed).
+    assert_eq!(out.termination, Termination::StabilityBoundary);
+    let st = structured_h2::ClosedLoopStability::stability(&mut ev, &out.theta).unwrap();
+    println!(
+        "end: kr = {:.3e} N/m, abscissa {:.3e}, margin {:.3e} 1/s, n = {}",
+        values[2],
+        st.abscissa,
+        st.margin,
+        vp.plant.n_states()
+    );
+    assert!(st.is_stable() && st.abscissa >= -structured_h2::driver::BOUNDARY_BAND * st.margin);
+    // Why: with kf, cf, cr at the optimum, J decreases all the way as kr → 0 while the
+    // closed loop's abscissa goes to 0 in proportion to kr (the pitch mode about the front
+    // axle loses its spring): the infimum is at kr = 0, where the loop is marginal.
+    let theta_of = |kr: f64| {
+        let mut v = values.clone();
+        v[2] = kr;
+        ps.structure.theta_from_values(&v).unwrap()
+    };
+    let mut prev = (f64::INFINITY, f64::NEG_INFINITY);
+    for kr in [1000.0, 100.0, 10.0, 1.0, 0.1, 0.01] {
+        let t = theta_of(kr);
+        let j = ev.cost(&t).unwrap();
+        let a = ev.spectral_abscissa(&t).unwrap();
+        println!(
+            "kr = {kr:7} N/m: J = {j:.12}, abscissa {a:.3e} 1/s, abscissa / kr {:.3e}",
+            a / kr
+        );
+        assert!(j < prev.0, "J must decrease as kr → 0: {j} at kr = {kr}");
+        assert!(a < 0.0 && a > prev.1, "abscissa {a} at kr = {kr}");
+        prev = (j, a);
+    }
 }
