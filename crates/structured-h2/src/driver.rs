@@ -28,8 +28,8 @@
 //!    with the scales `s'` a restart there would use ([`CONFIRM_SLACK`] = 100; `s'` are
 //!    `start_scales(θ)` of the end point, none below 1e-3 of the run's own scales);
 //!    otherwise the run restarts there with those scales, like a stall (same budgets).
-//! 5. **Stability boundary.** When the run still stalls ([`Termination::LineSearchFailed`] or
-//!    [`Termination::StepTolerance`]) after its restarts and its best point is stable but within
+//! 5. **Stability boundary.** When the run still stalls ([`Termination::LineSearchFailed`],
+//!    [`Termination::StepTolerance`] or [`Termination::RelativeDecrease`]) after its restarts and its best point is stable but within
 //!    [`BOUNDARY_BAND`] margins of the stability rule's threshold, the infimum lies on the
 //!    boundary of the stable set (e.g. a spring driven to zero leaves a rigid-body mode whose
 //!    eigenvalue goes to 0 with it, while its contribution to `J` stays finite: every step
@@ -214,7 +214,7 @@ pub fn optimize_with_observer(
     // 5. A stall at the stability boundary is that, not a failure.
     if matches!(
         out.termination,
-        Termination::StepTolerance | Termination::LineSearchFailed
+        Termination::StepTolerance | Termination::LineSearchFailed | Termination::RelativeDecrease
     ) && at_stability_boundary(problem, &out.theta)?
     {
         out.termination = Termination::StabilityBoundary;

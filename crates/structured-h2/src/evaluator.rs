@@ -11,7 +11,8 @@
 //! ∂J/∂F = 2 (B2ᵀ K + D12ᵀ Cc) L C2ᵀ + 2 B2ᵀ K Bc D21ᵀ      (eq. 25, plus the D21 term)
 //! ```
 //!
-//! `J = +∞` when `Ac` is not Hurwitz or `Dc ≠ 0` (Theorem 1), and also when `Ac` is only
+//! `J = +∞` when `Ac` is not Hurwitz or `Dc ≠ 0` (Theorem 1; entries of `Dc` within the
+//! round-off of its terms count as zero, [`FEEDTHROUGH_ROUNDOFF`]), and also when `Ac` is only
 //! *numerically* Hurwitz: the workspace's one stability rule, [`crate::stability`]
 //! (`α ≥ −NUMERICAL_MARGIN · n · ε · ‖Ac‖_F`), decides it. The factor 2 of eq. (25) is
 //! confirmed by the finite-difference property tests. With `D21 = 0` the last term vanishes and
@@ -22,6 +23,17 @@
 //! `L = V Yl Vᵀ` and `K = V⁻ᵀ Yk V⁻¹`, every quantity above is a product of thin matrices with
 //! `Yl` and `Yk` (`J = trace(H Yl Hᵀ)`, `B2ᵀ K L C2ᵀ = (V⁻¹B2)ᵀ Yk Yl (C2 V)ᵀ`), so the four
 //! `n³` basis changes of the Gramians are never done; `L` is formed only when asked for.
+//!
+//! ## Badly scaled plants
+//! A state scaling `x̃ = T x` changes no transfer function, so no `J`, `∂J/∂F` or spectrum, but
+//! an unbalanced factorization of a badly scaled `Ac` loses digits (3e-4 relative in `J` for
+//! `T = diag(logspace(−4, 4, 12))`; at `logspace(−6, 6)` a stable loop came out unstable).
+//! [`Evaluator::new`] therefore decides once per plant ([`Balancing`]) whether to work in the
+//! balanced coordinates of the closed-loop pattern `|A| + |B2| 𝟙 |C2|` (a power-of-two diagonal
+//! similarity from [`lti_core::balancing_diagonal`]; `B1, B2, C1, C2` are transformed once,
+//! `F` is unchanged because `u` and `y` are not scaled): nothing is added per evaluation, and
+//! plants that do not need it (the vehicles) are evaluated bit for bit as before.
+//! [`H2Report::conditioning`] says how far a reported cost can be trusted ([`Conditioning`]).
 
 use crate::stability::{ClosedLoopStability, Stability};
 use crate::structure::GainStructure;

@@ -5,7 +5,9 @@
 //! The optimizer's cost (`J = +∞` otherwise), the start checks and the start search of
 //! [`crate::optimize`], the reports of `vehicle-models` and the CLI's frequency responses and
 //! simulations all decide stability through this rule, so that a design near the boundary is
-//! treated the same everywhere.
+//! treated the same everywhere. `‖Ac‖_F` is that of the closed loop the evaluator factors: in the
+//! balanced coordinates when the plant needed balancing ([`crate::Balancing`]), so that a state
+//! scaling of the plant does not move the threshold.
 //!
 //! Why a margin: the Lyapunov operator's separation is at most `2|α|`, so the relative error of
 //! the Gramian `L` (eq. 27) and of `J` grows like `ε ‖Ac‖ / |α|`. Measured on the half car at

@@ -314,7 +314,8 @@ pub enum Termination {
     LineSearchFailed,
     /// [`Settings::interrupt`] was triggered; the outcome is the best point accepted so far.
     Interrupted,
-    /// Driver ([`crate::optimize`]) only: the run stalled (no acceptable step) at a point whose
+    /// Driver ([`crate::optimize`]) only: the run stalled (no acceptable step, no step or no
+    /// decrease left) at a point whose
     /// closed loop is within a small band of the stability rule's threshold
     /// ([`crate::driver::BOUNDARY_BAND`]): the infimum lies on the stability boundary (e.g. a
     /// spring driven to zero) and every step beyond is unstable. The outcome is the best stable
