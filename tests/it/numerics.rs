@@ -230,9 +230,8 @@ fn terminations(v: &Value, out: &mut Vec<String>) {
 #[test]
 fn half_car_pitch_at_low_speed_ends_on_the_stability_boundary() {
     let dir = tempdir("half-car-boundary");
-    let text =
-        std::fs::read_to_string(crate::support::root().join("examples/half_car_pitch.toml"))
-            .unwrap();
+    let text = std::fs::read_to_string(crate::support::root().join("examples/half_car_pitch.toml"))
+        .unwrap();
     let head = &text[..text.find("[[road.points]]").unwrap()];
     let cfg = format!("{head}speed = 10.0\n\n[structure]\nkind = \"passive\"\n");
     let cfg = write(&dir, "half10.toml", &cfg);

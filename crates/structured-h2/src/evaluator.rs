@@ -30,7 +30,7 @@
 //! `T = diag(logspace(−4, 4, 12))`; at `logspace(−6, 6)` a stable loop came out unstable).
 //! [`Evaluator::new`] therefore decides once per plant ([`Balancing`]) whether to work in the
 //! balanced coordinates of the closed-loop pattern `|A| + |B2| 𝟙 |C2|` (a power-of-two diagonal
-//! similarity from [`lti_core::balancing_diagonal`]; `B1, B2, C1, C2` are transformed once,
+//! similarity from `lti_core::balancing_diagonal`; `B1, B2, C1, C2` are transformed once,
 //! `F` is unchanged because `u` and `y` are not scaled): nothing is added per evaluation, and
 //! plants that do not need it (the vehicles) are evaluated bit for bit as before.
 //! [`H2Report::conditioning`] says how far a reported cost can be trusted ([`Conditioning`]).
@@ -782,11 +782,16 @@ impl<'a> Evaluator<'a> {
             f64::INFINITY
         };
         let n = self.ac.nrows() as f64;
+        // Never NaN (an overflowed norm times a zero one): such a point is not trustworthy.
+        let sane = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
+        let lyapunov_condition = sane(lyapunov_condition);
         Ok(Conditioning {
             scaling: self.scaling,
             closed_loop_imbalance,
             lyapunov_condition,
-            relative_error_estimate: n * f64::EPSILON * lyapunov_condition * closed_loop_imbalance,
+            relative_error_estimate: sane(
+                n * f64::EPSILON * lyapunov_condition * closed_loop_imbalance,
+            ),
         })
     }
 

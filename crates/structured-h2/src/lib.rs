@@ -8,7 +8,9 @@
 //! ## Scope
 //! - [`Evaluator`]: `J(θ) = ‖H_zw‖₂²` and `∂J/∂θ` for one plant, with owned workspaces (no
 //!   allocation per evaluation); [`Evaluator::report`] (J, ‖H‖₂, per-output RMS) and
-//!   [`Evaluator::output_rms`] for extra physical outputs `z_p = Cp x + Dp u`.
+//!   [`Evaluator::output_rms`] for extra physical outputs `z_p = Cp x + Dp u`; a badly scaled
+//!   plant is balanced once per plant ([`Balancing`]) and every report says how far its cost
+//!   can be trusted ([`Conditioning`]).
 //! - Structures: [`LinearStructure`] (`F = F0 + Σ g_i(θ_i) E_i`: decentralized, tied, signed,
 //!   with [`Transform`]s) and [`FullStaticOutputFeedback`] (state feedback when `C2 = I`).
 //! - [`optimize`]: the driver every front end calls ([`driver`]: zero-start lift, start check

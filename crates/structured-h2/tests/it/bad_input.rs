@@ -290,6 +290,10 @@ mod fuzz {
                 prop_assert!(!a.is_nan());
                 let rep = ev.report(&theta).unwrap();
                 prop_assert!(rep.output_rms.iter().all(|v| *v >= 0.0));
+                let c = rep.conditioning;
+                for v in [c.closed_loop_imbalance, c.lyapunov_condition, c.relative_error_estimate] {
+                    prop_assert!(v >= 0.0, "conditioning {c:?}");
+                }
             }
         }
     }
