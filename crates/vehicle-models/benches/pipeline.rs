@@ -141,6 +141,10 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    // The once-per-plant work of an evaluator (workspaces and the balancing decision).
+    g.bench_function("evaluator construction", |b| {
+        b.iter(|| black_box(Evaluator::new(black_box(&vp.plant), &ps.structure).unwrap()))
+    });
     g.bench_function("passive optimization 30 m/s", |b| {
         b.iter(|| {
             let mut ev = Evaluator::new(&vp.plant, &ps.structure).unwrap();
