@@ -261,3 +261,32 @@ fn half_car_pitch_at_low_speed_ends_on_the_stability_boundary() {
         "{t:?}"
     );
 }
+
+/// Item 16 with a structure file: a parameter that can only change `D12 F D21` cannot move
+/// (every step is a feedthrough); the run says why on standard error instead of a bare
+/// `LineSearchFailed after 0 iterations`.
+#[test]
+fn structure_file_stuck_on_the_feedthrough_says_why() {
+    let dir = tempdir("d21-linear");
+    let p = write(
+        &dir,
+        "p.json",
+        &noisy_plant(
+            json!([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]]),
+            json!([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]),
+        ),
+    );
+    let s = write(
+        &dir,
+        "s.json",
+        &json!({ "parameters": [{ "name": "a", "entries": [[0, 0, 1.0]], "start": 0.0 }] })
+            .to_string(),
+    );
+    let o = run(&["plant", &p, "--structure", &s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("no step was possible") && stderr(&o).contains("--structure full"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -328,6 +328,22 @@ pub fn run(
             other => Some(other?),
         }
     };
+    if let Some(o) = &outcome {
+        let nonzero = |m: &DMatrix<f64>| m.iter().any(|&v| v != 0.0);
+        if o.iterations == 0
+            && o.termination == structured_h2::Termination::LineSearchFailed
+            && nonzero(&plant.d12)
+            && nonzero(&plant.d21)
+        {
+            // A structure file whose every direction changes D12 F D21 cannot move: say why.
+            eprintln!(
+                "note: {plant_file}: no step was possible from the start: with D12 != 0 and \
+                 D21 != 0, a parameter that changes D12 F D21 gives the loop a direct \
+                 feedthrough (infinite H2 norm); drive only gain entries with D12 E D21 = 0, \
+                 or use `--structure full`, which searches that subspace"
+            );
+        }
+    }
     let theta = outcome.as_ref().map_or(theta0.clone(), |o| o.theta.clone());
     let rep = ev.report(&theta)?;
     let names: Vec<String> = (0..s.n_params()).map(|i| s.param_name(i)).collect();
