@@ -21,6 +21,8 @@
 //! - `interruption`: Ctrl-C (SIGINT) during long `plant`, `optimize` and `sweep` runs, the
 //!   `plant` budgets, progress lines.
 //! - `output_files`: full disk, stale temporary files, sweep result sets, plot output rules.
+//! - `numerics`: badly scaled plants, `D21 ≠ 0` with `--structure full`, round-off feedthrough,
+//!   the stability-boundary termination (issue 14).
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
 //! - `workflow`: the libraries used as a user would (own vehicle, own gain structure).
@@ -32,6 +34,7 @@ mod fuzz;
 mod fuzz_cli;
 mod interruption;
 mod messages;
+mod numerics;
 mod output_files;
 mod paper;
 mod reports;

@@ -53,11 +53,17 @@ impl Evaluator<'_> {
         cp: &DMatrix<f64>,
         dp: &DMatrix<f64>,
     ) -> Result<(DMatrix<f64>, Vec<f64>)> {
-        let pl = self.plant;
+        // The factorization is in the evaluator's coordinates (the balanced plant when
+        // `Evaluator::new` balanced it, `x = D x_b`): `Cp → Cp D`, and the working plant's
+        // `B2`, `C2`, `D21` below.
+        let pl = &*self.work;
         let q = cp.nrows();
         let n = pl.n_states();
         let dpf = dp * &self.f;
-        let mut cpc = cp.clone();
+        let mut cpc = match &self.balance_d {
+            Some(d) => DMatrix::from_fn(q, n, |i, j| cp[(i, j)] * d[j]),
+            None => cp.clone(),
+        };
         gemm_into(&mut cpc, 1.0, &dpf, &pl.c2, 1.0)?;
         let feed = if self.has_d21 {
             Some(&dpf * &pl.d21)
@@ -112,7 +118,7 @@ impl Evaluator<'_> {
         dp: &DMatrix<f64>,
         w: &[f64],
     ) -> Result<Option<DMatrix<f64>>> {
-        let pl = self.plant;
+        let pl = &*self.work;
         let (n, m, p) = (pl.n_states(), pl.n_controls(), pl.n_measurements());
         let q = hp.nrows();
         let mut hw = hp.clone();
