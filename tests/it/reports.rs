@@ -546,3 +546,32 @@ fn messages_print_computed_numbers_with_bounded_digits() {
     let digits = number.chars().filter(char::is_ascii_digit).count();
     assert!(digits <= 6, "`{number}` has {digits} digits: {err}");
 }
+
+/// Issue 14, item 6 ("say so in the result"): every operating point of an `optimize` JSON
+/// carries the evaluator's conditioning estimate (the single-point document also at the top
+/// level); the paper's car is not rebalanced and its estimate vouches for the numbers.
+#[test]
+fn optimize_json_carries_the_conditioning_estimate() {
+    let o = run(&["optimize", "examples/paper_full_car.toml", "--json", "-"]);
+    let j = json_of(&o);
+    let c = &j["conditioning"];
+    assert_eq!(c["balanced"], false, "{c}");
+    assert_eq!(c["reliable"], true, "{c}");
+    let e = c["relative_error_estimate"].as_f64().unwrap();
+    assert!(e > 0.0 && e < 1e-4, "{c}");
+    let table = ok(&run(&["optimize", "examples/paper_full_car.toml"]));
+    assert!(!table.contains("accuracy not guaranteed"), "{table}");
+    assert!(c["lyapunov_condition"].as_f64().unwrap() >= 1.0, "{c}");
+    assert_eq!(&j["points"][0]["conditioning"], c);
+    // Several points: one estimate per point.
+    let dir = tempdir("conditioning-points");
+    let cfg = write(
+        &dir,
+        "two.toml",
+        "[vehicle]\npreset = \"quarter-car\"\n[[road.points]]\nspeed = 10.0\n[[road.points]]\nspeed = 30.0\n",
+    );
+    let j = json_of(&run(&["evaluate", &cfg, "--json", "-"]));
+    for p in j["points"].as_array().unwrap() {
+        assert_eq!(p["conditioning"]["reliable"], true, "{p}");
+    }
+}

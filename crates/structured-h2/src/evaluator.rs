@@ -250,8 +250,11 @@ pub struct Conditioning {
 
 impl Conditioning {
     /// Estimates above this ([`Conditioning::is_reliable`] is `false`) are reported as "accuracy
-    /// not guaranteed" by the CLI.
-    pub const RELIABLE_ESTIMATE: f64 = 1e-6;
+    /// not guaranteed" by the CLI: `1e-4`, the tables' 4-5 significant digits. The estimate is
+    /// pessimistic (measured 11-1300 times the actual error on rescaled plants); the paper's
+    /// full car at 30 m/s reads 2.2e-5 while its Table 3 values reproduce to the printed digits,
+    /// so a tighter threshold would flag the reference problem itself.
+    pub const RELIABLE_ESTIMATE: f64 = 1e-4;
 
     /// `true` when the estimated relative error of `J` is at most
     /// [`Conditioning::RELIABLE_ESTIMATE`].

@@ -166,7 +166,7 @@ pub const MAX_PLANT_ENTRY: f64 = 1e30;
 /// `balanced` and `balancing_span` (the evaluator's state scaling, decided once per plant),
 /// `imbalance` (how much balancing reduces the plant's pattern `|A| + |B2| 1 |C2|`),
 /// `closed_loop_imbalance`, `lyapunov_condition`, `relative_error_estimate` (at the reported
-/// point; `null` when infinite) and `reliable` (estimate ≤ 1e-6).
+/// point; `null` when infinite) and `reliable` (estimate ≤ `Conditioning::RELIABLE_ESTIMATE` = 1e-4).
 pub fn conditioning_json(c: &structured_h2::Conditioning) -> Value {
     let num = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
     json!({

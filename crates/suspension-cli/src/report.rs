@@ -187,6 +187,17 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
             let _ = writeln!(s, "{note}");
         }
     }
+    // Never silently: a point whose numbers the conditioning estimate does not vouch for.
+    for (k, r) in d.reports.iter().enumerate() {
+        if let Some(c) = r.conditioning.as_ref().filter(|c| !c.is_reliable()) {
+            let _ = writeln!(
+                s,
+                "warning: accuracy not guaranteed at operating point {k}: estimated relative \
+                 error of J {:.1e} (closed-loop imbalance {:.1e}, Lyapunov condition {:.1e})",
+                c.relative_error_estimate, c.closed_loop_imbalance, c.lyapunov_condition
+            );
+        }
+    }
     let _ = writeln!(s);
     if d.names.len() <= 24 {
         let mut t = Table::new(&[
@@ -398,6 +409,9 @@ fn point_json(problem: &Problem, d: &Design, k: usize) -> Value {
     if let Some(n) = &p.name {
         v["name"] = json!(n);
     }
+    if let Some(c) = &r.conditioning {
+        v["conditioning"] = crate::plantcmd::conditioning_json(c);
+    }
     if let Some(st) = d.stability.get(k) {
         if let Some(why) = h2_reason(st, r.h2_norm) {
             v["h2_norm_reason"] = json!(why);
@@ -459,7 +473,14 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
         "objective": objective,
     });
     if points.len() == 1 {
-        for key in ["h2_norm", "h2_norm_reason", "rms", "outputs", "stability"] {
+        for key in [
+            "h2_norm",
+            "h2_norm_reason",
+            "rms",
+            "outputs",
+            "stability",
+            "conditioning",
+        ] {
             if let Some(v) = points[0].get(key) {
                 doc[key] = v.clone();
             }

@@ -52,6 +52,11 @@ pub struct Report {
     /// Table-3 rows: travel averaged over an axle's corners, contact force as the mean over the
     /// axle's corners of RMS force / static load in %, heave in cm/s, rates in 1e-2 rad/s.
     pub rows: Vec<ReportRow>,
+    /// How far the numbers can be trusted ([`structured_h2::Conditioning`]: the evaluator's
+    /// state scaling, a Lyapunov condition estimate and the relative error estimate of `J`);
+    /// `None` only for [`infinite_report`].
+    #[serde(skip)]
+    pub conditioning: Option<structured_h2::Conditioning>,
 }
 
 impl Report {
@@ -106,7 +111,9 @@ pub fn report_at(plant: &VehiclePlant, ev: &mut Evaluator<'_>, theta: &[f64]) ->
             rms,
         })
         .collect();
-    Ok(aggregate(plant, r.cost, outputs))
+    let mut rep = aggregate(plant, r.cost, outputs);
+    rep.conditioning = Some(r.conditioning);
+    Ok(rep)
 }
 
 /// The report of a design whose closed loop is not stable (or whose cost is infinite): every
@@ -257,6 +264,7 @@ fn aggregate(plant: &VehiclePlant, cost: f64, outputs: Vec<OutputRms>) -> Report
         h2_norm: h2,
         outputs,
         rows,
+        conditioning: None,
     }
 }
 
