@@ -118,8 +118,9 @@ fn sag_limit_turns_the_half_car_stall_into_named_bounds() {
     assert!(free_text.contains("[structure]") && !free_text.contains("max_sag"));
     let free = write(&dir, "free.toml", &free_text);
     let (jf, err) = json_ok(&["optimize", &free, "--json", "-"]);
-    assert_eq!(jf["termination"], "LineSearchFailed", "{jf}");
-    assert!(err.contains("LineSearchFailed"));
+    // Without the sag limit the optimum lies on the stability boundary (issue 14, item 7).
+    assert_eq!(jf["termination"], "StabilityBoundary", "{jf}");
+    assert!(err.contains("StabilityBoundary"));
     assert!(jf["parameters"]["kf"].as_f64().unwrap() < 1.0);
 
     let (j, err) = json_ok(&["optimize", cfg, "--json", "-"]);
