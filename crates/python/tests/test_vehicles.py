@@ -37,7 +37,8 @@ def test_optimize_matches_cli_json_to_the_last_digit(root, suspension_bin):
     assert d.outputs == cli["outputs"]
     assert d.outcome.iterations == cli["iterations"]
     assert d.outcome.termination == cli["termination"]
-    assert dict(zip(d.names, d.outcome.gradient.tolist())) == cli["gradient"]
+    # the optimizer's gradient is the one in θ (`gradient` in the JSON is ∂J/∂p in physical units)
+    assert dict(zip(d.names, d.outcome.gradient.tolist())) == cli["gradient_theta"]
     # the whole document
     assert d.json == cli
 

@@ -230,12 +230,7 @@ fn run(cli: Cli) -> Result<()> {
                 ))?;
             }
             if let Some(p) = json {
-                let mut doc = report::design_json(&problem, &d);
-                if let Some(o) = &d.outcome {
-                    // Whether the start was replaced by the stabilizing-start search (issue 14).
-                    doc["start_searched"] = serde_json::json!(o.start_search.is_some());
-                }
-                write_json(&p, &doc)?;
+                write_json(&p, &report::design_json(&problem, &d))?;
             }
         }
         Command::Evaluate { config, json } => {

@@ -506,6 +506,8 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
         doc["termination"] = json!(d.termination());
         doc["converged"] = json!(d.converged());
         doc["restarts"] = json!(o.restarts);
+        // Whether the start was replaced by the stabilizing-start search (issue 14, item 15).
+        doc["start_searched"] = json!(o.start_search.is_some());
     }
     if !d.constraints.is_empty() {
         doc["constraints"] = Value::Array(
