@@ -732,8 +732,12 @@ impl<'a> Evaluator<'a> {
 
     /// Spectral abscissa of `Ac = A + B2 F(θ) C2` and its margin ([`crate::stability`]):
     /// [`Stability::is_stable`] is `false` exactly where the cost is `+∞` for instability.
+    /// At the `θ` of a preceding finite cost evaluation it reuses that factorization.
     pub fn stability(&mut self, theta: &[f64]) -> Result<Stability> {
         self.check_theta(theta)?;
+        if self.cached == Cached::CostStable && self.last_theta.as_slice() == theta {
+            return Ok(self.current_stability());
+        }
         self.cached = Cached::Nothing;
         self.form_closed_loop(theta)?;
         if !self.closed_loop_finite() {

@@ -168,7 +168,7 @@ pub const MAX_PLANT_ENTRY: f64 = 1e30;
 /// `closed_loop_imbalance`, `lyapunov_condition`, `relative_error_estimate` (at the reported
 /// point; `null` when infinite) and `reliable` (estimate ≤ `Conditioning::RELIABLE_ESTIMATE` = 1e-4).
 pub fn conditioning_json(c: &structured_h2::Conditioning) -> Value {
-    let num = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+    let num = crate::report::num_or_null;
     json!({
         "balanced": c.scaling.applied,
         "balancing_span": num(c.scaling.span),

@@ -478,15 +478,13 @@ impl Problem {
             let mut ev = Evaluator::new(&p.plant.plant, s)
                 .map_err(vehicle_models::VehicleError::from)
                 .with_context(at)?;
-            let st = ev.stability(theta).with_context(at)?;
-            let r = if st.is_stable() {
-                match report_at(&p.plant, &mut ev, theta) {
-                    Err(vehicle_models::VehicleError::Unstable { .. }) => infinite_report(&p.plant),
-                    other => other.with_context(at)?,
-                }
-            } else {
-                infinite_report(&p.plant)
+            // The report first: at a stable θ its factorization serves the stability and the
+            // gradient below (one Schur factorization per point).
+            let r = match report_at(&p.plant, &mut ev, theta) {
+                Err(vehicle_models::VehicleError::Unstable { .. }) => infinite_report(&p.plant),
+                other => other.with_context(at)?,
             };
+            let st = ev.stability(theta).with_context(at)?;
             // A point of weight 0 does not enter the objective (0 · ∞ would be NaN).
             if p.weight > 0.0 {
                 cost += p.weight * r.cost;

@@ -22,6 +22,7 @@ use crate::output::{write_atomic, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::{Point, Problem};
 use crate::progress::Progress;
+use crate::report::num_or_null;
 use anyhow::{anyhow, bail, Context, Result};
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
@@ -531,13 +532,13 @@ fn write_all(
     let keyed = |vals: &[f64]| -> Value {
         let mut m = Map::new();
         for (k, v) in meta.keys.iter().zip(vals) {
-            m.insert(k.clone(), num(*v));
+            m.insert(k.clone(), num_or_null(*v));
         }
         Value::Object(m)
     };
     // A design's block: `h2_norm` (`null` with `h2_norm_reason` when not finite) and `rows`.
     let perf_json = |p: &Perf| -> Value {
-        let mut v = json!({ "h2_norm": num(p.rows[0]), "rows": keyed(&p.rows) });
+        let mut v = json!({ "h2_norm": num_or_null(p.rows[0]), "rows": keyed(&p.rows) });
         if let Some(w) = &p.reason {
             v["h2_norm_reason"] = json!(w);
         }
@@ -597,14 +598,6 @@ fn write_all(
         }
     }
     Ok(text)
-}
-
-fn num(v: f64) -> Value {
-    if v.is_finite() {
-        json!(v)
-    } else {
-        Value::Null
-    }
 }
 
 fn line_kind(i: usize) -> LineKind {
