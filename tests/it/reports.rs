@@ -138,6 +138,36 @@ fn sweep_flags_runs_stopped_by_a_limit() {
     assert!(stderr(&o).contains("MaxIterations at 10, 20, 30 m/s"));
 }
 
+/// With `--json -` no table is printed, so the stderr note must point at the JSON instead of
+/// a `*` in a table the user never sees.
+#[test]
+fn sweep_note_without_table_points_at_the_json() {
+    let d = tempdir("rep-sweep-json");
+    let cfg = write(
+        &d,
+        "q.toml",
+        "[vehicle]\npreset = \"quarter-car\"\n[optimizer]\nmax_iterations = 2\n",
+    );
+    let out = d.join("out");
+    let o = run(&[
+        "sweep",
+        &cfg,
+        "--speeds",
+        "10,20",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        "-",
+        "--quiet",
+    ]);
+    let j: Value = serde_json::from_str(&ok(&o)).expect("stdout is the JSON alone");
+    assert_eq!(j["not_converged"].as_array().unwrap().len(), 2);
+    let err = stderr(&o);
+    assert!(err.contains("2 of 2 speeds did not converge"), "{err}");
+    assert!(!err.contains("in the table"), "{err}");
+    assert!(err.contains("`\"converged\": false` in the JSON"), "{err}");
+}
+
 /// Item 7 on the case of the issue: `examples/half_car_pitch.toml` over 5:40:1, where the
 /// optimum of the low speeds lies where a spring goes to zero. Whatever the optimizer ends
 /// on there, every speed that is not converged is flagged, and the table prints the

@@ -318,7 +318,8 @@ pub fn run(args: &Args) -> Result<()> {
         ),
         None => {}
     }
-    if args.json.as_ref().is_none_or(|p| p.as_os_str() != "-") {
+    let table_printed = args.json.as_ref().is_none_or(|p| p.as_os_str() != "-");
+    if table_printed {
         crate::output::print(&summary(&meta, &rows))?;
     }
     eprintln!(
@@ -327,7 +328,7 @@ pub fn run(args: &Args) -> Result<()> {
         speeds.len(),
         dir.display()
     );
-    if let Some(note) = non_converged_note(&rows) {
+    if let Some(note) = non_converged_note(&rows, table_printed) {
         eprintln!("{note}");
     }
     if was_interrupted {
@@ -343,8 +344,8 @@ pub fn run(args: &Args) -> Result<()> {
 
 /// The stderr summary of the speeds whose optimization did not converge (`None` when all did):
 /// `17 of 36 speeds did not converge (LineSearchFailed at 5, 7, 8 m/s); ...`, grouped by the
-/// termination's name.
-fn non_converged_note(rows: &[Row]) -> Option<String> {
+/// termination's name. The table is named only when it was printed (`--json -` prints none).
+fn non_converged_note(rows: &[Row], table_printed: bool) -> Option<String> {
     let bad: Vec<&Row> = rows.iter().filter(|r| !r.converged).collect();
     if bad.is_empty() {
         return None;
@@ -361,9 +362,14 @@ fn non_converged_note(rows: &[Row]) -> Option<String> {
         .iter()
         .map(|(t, v)| format!("{t} at {} m/s", v.join(", ")))
         .collect();
+    let table = if table_printed {
+        "marked `*` in the table, "
+    } else {
+        "`\"converged\": false` in the JSON, "
+    };
     Some(format!(
         "warning: {} of {} speeds did not converge ({}): the optimizer stopped before meeting the \
-         gradient tolerance; their rows are the best points found, marked `*` in the table, \
+         gradient tolerance; their rows are the best points found, {table}\
          `optimal_converged = false` in sweep.csv and with crosses in the figures",
         bad.len(),
         rows.len(),
