@@ -165,6 +165,12 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
+/// A tick label with at most 6 significant digits: `1e-4`, not the binary noise
+/// `9.999999999999999e-5` that the default formatter prints for log-scale ticks.
+fn tick_label(v: &f64) -> String {
+    vehicle_models::format_sig(*v, 6)
+}
+
 fn draw_panel<DB: DrawingBackend>(
     panel: &Panel,
     area: &DrawingArea<DB, Shift>,
@@ -189,6 +195,8 @@ where
                 .configure_mesh()
                 .x_desc(panel.x_label.as_str())
                 .y_desc(panel.y_label.as_str())
+                .x_label_formatter(&tick_label)
+                .y_label_formatter(&tick_label)
                 .label_style(("sans-serif", 14))
                 .draw()?;
             for (i, s) in panel.series.iter().enumerate() {
@@ -256,4 +264,53 @@ where
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Log-scale ticks print as short numbers: the default formatter wrote `0.00001` as
+    /// `9.999999999999999e-6` (binary noise of `10^-5`).
+    #[test]
+    fn log_ticks_have_no_binary_noise() {
+        let panel = Panel {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            log_x: true,
+            log_y: true,
+            series: vec![Series {
+                label: "s".into(),
+                points: (0..50)
+                    .map(|i| {
+                        let x = 10f64.powf(-6.0 + 0.1 * i as f64);
+                        (x, x * 3.0)
+                    })
+                    .collect(),
+                kind: LineKind::Solid,
+            }],
+        };
+        let svg = String::from_utf8(
+            Figure {
+                panels: vec![panel],
+                cols: 1,
+            }
+            .svg()
+            .unwrap(),
+        )
+        .unwrap();
+        // Text elements are `<text ...>\nLABEL\n</text>`.
+        let labels: Vec<&str> = svg
+            .split("<text")
+            .skip(1)
+            .filter_map(|t| t.split_once('>').map(|(_, rest)| rest))
+            .filter_map(|t| t.split("</text>").next())
+            .map(str::trim)
+            .collect();
+        assert!(labels.contains(&"0.0001"), "{labels:?}");
+        for l in &labels {
+            assert!(l.len() <= 8, "tick label `{l}` is not short");
+        }
+    }
 }
