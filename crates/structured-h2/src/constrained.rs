@@ -43,6 +43,7 @@ use crate::optimizer::{IterationInfo, Outcome, Settings, Termination};
 use crate::stability::{ClosedLoopStability, Stability};
 use crate::structure::{GainStructure, LinearStructure, Transform};
 use crate::{H2Error, Result};
+use lti_core::GeneralizedPlant;
 use nalgebra::DMatrix;
 
 /// One hard constraint `RMS(z_p) ≤ max_rms` on the output `z_p = cp x + dp u` of one model.
@@ -585,6 +586,47 @@ pub fn optimize_constrained_with_observer(
         last_inner,
         lagrangian_gradient,
     })
+}
+
+/// The plant whose H2 cost (eq. 23) is `Σ_i v_i`, the summed variances of the outputs
+/// `z_p = Cp x + Dp u` of `plant` (`C1 → Cp`, `D12 → Dp`, `D11 → 0`; every other block kept):
+/// a named output as the objective, e.g. one end of a trade-off between an output and a
+/// constraint. Its [`crate::Evaluator`] gives `J = Σ_i v_i` and the gradient of eqs. (22-31),
+/// the same numbers as [`crate::Evaluator::output_variances`] and
+/// [`crate::Evaluator::weighted_output_variance_gradient`] with unit weights on `plant`.
+/// Errors: `Cp` not `q x n_states` or `Dp` not `q x n_controls` (`q ≥ 1`), non-finite entries.
+pub fn output_cost_plant(
+    plant: &GeneralizedPlant,
+    cp: &DMatrix<f64>,
+    dp: &DMatrix<f64>,
+) -> Result<GeneralizedPlant> {
+    let (n, nu) = (plant.n_states(), plant.n_controls());
+    let q = cp.nrows();
+    if q == 0 || cp.ncols() != n {
+        return Err(H2Error::DimensionMismatch {
+            what: "Cp (objective outputs, q x n_states, q >= 1)",
+            expected: format!("{}x{n}", q.max(1)),
+            got: format!("{}x{}", cp.nrows(), cp.ncols()),
+        });
+    }
+    if dp.shape() != (q, nu) {
+        return Err(H2Error::DimensionMismatch {
+            what: "Dp (objective outputs, q x n_controls)",
+            expected: format!("{q}x{nu}"),
+            got: format!("{}x{}", dp.nrows(), dp.ncols()),
+        });
+    }
+    Ok(GeneralizedPlant::new(
+        plant.a.clone(),
+        plant.b1.clone(),
+        plant.b2.clone(),
+        cp.clone(),
+        DMatrix::zeros(q, plant.n_disturbances()),
+        dp.clone(),
+        plant.c2.clone(),
+        plant.d21.clone(),
+        plant.d22.clone(),
+    )?)
 }
 
 /// Which side of its range a parameter sits on.

@@ -100,7 +100,7 @@ pub mod start;
 pub mod structure;
 
 pub use constrained::{
-    active_bounds, optimize_constrained, optimize_constrained_with_observer, ActiveBound,
+    active_bounds, optimize_constrained, optimize_constrained_with_observer, output_cost_plant, ActiveBound,
     BoundSide, ConstrainedOutcome, ConstrainedProblem, ConstrainedSettings, ConstrainedTermination,
     ConstraintValue, RmsConstraint,
 };

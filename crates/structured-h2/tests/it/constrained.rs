@@ -61,6 +61,28 @@ fn check_output_gradients(seed: u64, d21: bool) {
             gw[k]
         );
     }
+    // The output as an objective: the H2 cost of `output_cost_plant` is Σ v_i, its gradient
+    // (eqs. 22-31 on its own factorization) the unit-weight combination above.
+    let op = structured_h2::output_cost_plant(&plant, &cp, &dp).unwrap();
+    let mut evo = Evaluator::new(&op, &s).unwrap();
+    let mut go = vec![0.0; theta.len()];
+    let jo = evo.cost_and_gradient(&theta, &mut go).unwrap();
+    let vsum: f64 = v.iter().sum();
+    assert!(
+        (jo - vsum).abs() <= 1e-10 * vsum,
+        "seed {seed}: output cost {jo} vs Σ v {vsum}"
+    );
+    let mut g1 = vec![0.0; theta.len()];
+    ev.weighted_output_variance_gradient(&theta, &cp, &dp, &vec![1.0; q], &mut g1)
+        .unwrap();
+    for k in 0..theta.len() {
+        assert!(
+            (go[k] - g1[k]).abs() <= 1e-8 * gmax * q as f64 + 1e-300,
+            "seed {seed}: output-cost gradient {k}: {} vs {}",
+            go[k],
+            g1[k]
+        );
+    }
 }
 
 proptest! {
@@ -486,4 +508,27 @@ fn lower_bound_is_reported_active() {
         v[1]
     );
     let _ = s.n_params();
+}
+
+/// `output_cost_plant` names the block of a wrong shape and refuses non-finite rows; on the
+/// quarter car its cost is the travel variance (the independent `h2_norm` route).
+#[test]
+fn output_cost_plant_checks_rows() {
+    let plant = quarter_car();
+    let bad = |cp: DMatrix<f64>, dp: DMatrix<f64>| {
+        structured_h2::output_cost_plant(&plant, &cp, &dp)
+            .unwrap_err()
+            .to_string()
+    };
+    assert!(bad(DMatrix::zeros(1, 3), DMatrix::zeros(1, 1)).contains("Cp"));
+    assert!(bad(DMatrix::zeros(0, 4), DMatrix::zeros(0, 1)).contains("Cp"));
+    assert!(bad(DMatrix::zeros(1, 4), DMatrix::zeros(2, 1)).contains("Dp"));
+    assert!(bad(dmatrix![f64::NAN, 0.0, 0.0, 0.0], dmatrix![0.0]).contains("C1"));
+    let (cp, dp) = travel();
+    let op = structured_h2::output_cost_plant(&plant, &cp, &dp).unwrap();
+    let s = kc_structure();
+    let theta = s.theta_from_values(&[2.0e4, 1.5e3]).unwrap();
+    let j = Evaluator::new(&op, &s).unwrap().cost(&theta).unwrap();
+    let (_, sigma) = exact(&plant, 2.0e4, 1.5e3, &travel()).unwrap();
+    assert!((j / (sigma * sigma) - 1.0).abs() < 1e-9, "{j} vs {}", sigma * sigma);
 }
