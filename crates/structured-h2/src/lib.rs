@@ -100,9 +100,9 @@ pub mod start;
 pub mod structure;
 
 pub use constrained::{
-    active_bounds, optimize_constrained, optimize_constrained_with_observer, output_cost_plant, ActiveBound,
-    BoundSide, ConstrainedOutcome, ConstrainedProblem, ConstrainedSettings, ConstrainedTermination,
-    ConstraintValue, RmsConstraint,
+    active_bounds, optimize_constrained, optimize_constrained_with_observer, output_cost_plant,
+    ActiveBound, BoundSide, ConstrainedOutcome, ConstrainedProblem, ConstrainedSettings,
+    ConstrainedTermination, ConstraintValue, RmsConstraint,
 };
 pub use driver::{optimize, optimize_with_observer, Problem};
 pub use error::{H2Error, Result};

@@ -48,6 +48,29 @@ pub struct Config {
     /// `structured_h2::constrained`).
     #[serde(default)]
     pub constraints: Vec<ConstraintSection>,
+    /// `[front]`: the trade-off front of `suspension front` ([`crate::front`]).
+    #[serde(default)]
+    pub front: FrontSection,
+}
+
+/// `[front]`: goals and grid of `suspension front` (every field optional; the defaults and
+/// checks are [`crate::front::FrontSpec::from_config`]'s, the flags override them).
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct FrontSection {
+    /// Goal 1, minimized: `"cost"` (the whole `J`, default) or one physical output.
+    pub x: Option<String>,
+    /// Goal 1 as a ratio to the static load (tyre forces; default: true for a tyre force).
+    pub x_ratio: Option<bool>,
+    /// Goal 2, bounded by `ε`: physical outputs, `name[*]` for every corner or seat (the
+    /// largest of them; default `"tyre_force[*]"`).
+    pub y: Option<String>,
+    /// Goal 2 as a ratio to the static load (default: true for tyre forces).
+    pub ratio: Option<bool>,
+    /// Number of points of the front (default 15).
+    pub points: Option<usize>,
+    /// `[lo, hi]`: the `ε` grid, in goal 2's units (default: between the goals' optima).
+    pub range: Option<Vec<f64>>,
 }
 
 /// `[[constraints]]`: `RMS(output) ≤ max` (SI) or, for a tyre force, `≤ max_ratio` times the

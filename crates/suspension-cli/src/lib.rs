@@ -3,7 +3,7 @@
 //! The library behind the `suspension` command: configuration parsing and validation
 //! ([`config`]), the `example-config` template generated from the defaults ([`example`]),
 //! problem assembly from a configuration ([`problem`]), the paper's main job ([`paper`]), user
-//! plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7), frequency responses
+//! plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7), trade-off fronts ([`front`]), frequency responses
 //! ([`freqresp`], Figure 8), time-domain runs ([`simulate`]), tables and JSON documents
 //! ([`report`]), atomic output files ([`output`]), plots ([`plot`]), Ctrl-C
 //! ([`interrupt`]) and progress on standard error ([`progress`]). The binary
@@ -23,6 +23,7 @@
 pub mod config;
 pub mod example;
 pub mod freqresp;
+pub mod front;
 pub mod interrupt;
 pub mod output;
 pub mod paper;

@@ -4,8 +4,8 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 use suspension_cli::{
-    config, example, freqresp, interrupt, output, paper, plantcmd, problem, progress, report,
-    roadcmd, simulate, sweep,
+    config, example, freqresp, front, interrupt, output, paper, plantcmd, problem, progress,
+    report, roadcmd, simulate, sweep,
 };
 
 use anyhow::{anyhow, Context, Result};
@@ -102,6 +102,8 @@ enum Command {
     },
     /// Figures 4-7: optimal, nominal and fixed designs across vehicle speeds (CSV, JSON, SVG/PNG).
     Sweep(sweep::Args),
+    /// Trade-off front between two goals (ε-constraint method): CSV, JSON, SVG/PNG.
+    Front(front::Args),
     /// Figure 8: frequency responses from each road track to the weighted seat acceleration and roll rate.
     Freqresp(freqresp::Args),
     /// Time-domain run over a random road from the same spectrum; sample RMS vs the H2 prediction.
@@ -333,6 +335,10 @@ fn run(cli: Cli) -> Result<()> {
         Command::Sweep(args) => {
             catch_ctrl_c();
             sweep::run(&args)?
+        }
+        Command::Front(args) => {
+            catch_ctrl_c();
+            front::run(&args)?
         }
         Command::Freqresp(args) => {
             let _bar = progress_for("freqresp");

@@ -532,7 +532,7 @@ impl Problem {
     }
 
     /// The constraints of every point, in `structured_h2`'s terms (point-major).
-    fn rms_constraints(&self) -> Result<Vec<(usize, structured_h2::RmsConstraint)>> {
+    pub(crate) fn rms_constraints(&self) -> Result<Vec<(usize, structured_h2::RmsConstraint)>> {
         let mut out = Vec::new();
         for (k, p) in self.points.iter().enumerate() {
             for c in &self.constraints {
@@ -652,7 +652,11 @@ impl Problem {
 
     /// The driver's errors in the terms of the config (`theta0`: the start, to explain why it
     /// was refused).
-    fn driver_result<T>(&self, run: structured_h2::Result<T>, theta0: &[f64]) -> Result<T> {
+    pub(crate) fn driver_result<T>(
+        &self,
+        run: structured_h2::Result<T>,
+        theta0: &[f64],
+    ) -> Result<T> {
         let n_states = self.points[0].plant.plant.n_states();
         match run {
             Err(H2Error::NotStabilizing { abscissa }) => {

@@ -530,5 +530,9 @@ fn output_cost_plant_checks_rows() {
     let theta = s.theta_from_values(&[2.0e4, 1.5e3]).unwrap();
     let j = Evaluator::new(&op, &s).unwrap().cost(&theta).unwrap();
     let (_, sigma) = exact(&plant, 2.0e4, 1.5e3, &travel()).unwrap();
-    assert!((j / (sigma * sigma) - 1.0).abs() < 1e-9, "{j} vs {}", sigma * sigma);
+    assert!(
+        (j / (sigma * sigma) - 1.0).abs() < 1e-9,
+        "{j} vs {}",
+        sigma * sigma
+    );
 }
