@@ -6,6 +6,8 @@
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
 //! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
+//! - `front`: `suspension front` (issue 16 part 6): a quarter car's front against a brute-force
+//!   `(k, c)` grid, multiplier slopes, the non-dominated filter, files, flags, errors, Ctrl-C.
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
 //! - `reports`: honest reports: non-converged sweep points flagged, one JSON block per
 //!   operating point, `null` + reason, physical gradients against central differences, table
@@ -30,6 +32,7 @@
 mod bad_input;
 mod cli;
 mod constraints;
+mod front;
 mod fuzz;
 mod fuzz_cli;
 mod interruption;

@@ -1,0 +1,469 @@
+//! Trade-off fronts (`suspension front`, issue 16 part 6): on a quarter car the ε-constraint
+//! points are feasible, on their constraint, no worse than any point of a brute-force `(k, c)`
+//! grid whose goals are computed independently (`lti_core::h2_norm` of the closed loop), within
+//! the grid's resolution, and monotone; the slope from the multipliers against a finite
+//! difference of two nearby fronts; the non-dominated filter; the command end to end (files,
+//! JSON keys, table, flags, bad configs naming the field, exit codes, Ctrl-C keeping the
+//! finished points as the sweep does).
+
+use crate::support::{root, run, stderr, stdout, tempdir, write};
+use lti_core::nalgebra::DMatrix;
+use lti_core::StateSpace;
+use serde_json::Value;
+use suspension_cli::front::{self, dominated, FrontSpec, PointKind, Trace};
+use suspension_cli::problem::{Problem, Structure};
+
+const QUARTER: &str = r#"
+[vehicle]
+preset = "quarter-car"
+[road]
+class = "C"
+speed = 20.0
+[structure]
+kind = "passive"
+[structure.bounds]
+k = [5000.0, 60000.0]
+c = [300.0, 6000.0]
+[front]
+x = "cost"
+y = "deflection[w]"
+points = 7
+"#;
+
+fn problem(text: &str) -> (Problem, FrontSpec) {
+    let loaded = suspension_cli::config::parse(text, "<test>").unwrap();
+    let p = Problem::from_config(&loaded).unwrap();
+    let spec = FrontSpec::from_section(&loaded.config.front, &p).unwrap();
+    (p, spec)
+}
+
+fn traced(p: &Problem, spec: &FrontSpec) -> Trace {
+    let bar = suspension_cli::progress::Progress::new("front", None, false);
+    let mut tr = Trace::default();
+    front::trace(p, spec, &bar, &mut tr).unwrap();
+    front::finish(&mut tr);
+    tr
+}
+
+/// `(J, travel RMS)` at `(k, c)` by an independent route: the closed loop `plant.close_static`
+/// and `lti_core::h2_norm` (no `Evaluator`); `None` when unstable.
+fn exact(p: &Problem, k: f64, c: f64) -> Option<(f64, f64)> {
+    let Structure::Linear(s) = &p.structure else {
+        panic!("passive")
+    };
+    let vp = &p.points[0].plant;
+    let theta = s.theta_from_values(&[k, c]).ok()?;
+    let f = structured_h2::GainStructure::gain(s, &theta).ok()?;
+    let cl = vp.plant.close_static(&f).ok()?;
+    let j = lti_core::h2_norm(&cl).ok()?.powi(2);
+    let i = vp.physical_index("deflection[w]").unwrap();
+    let c_out = vp.cp.rows(i, 1) + vp.dp.rows(i, 1) * &f * &vp.plant.c2;
+    let sys = StateSpace::new(cl.a().clone(), cl.b().clone(), c_out, DMatrix::zeros(1, 1)).ok()?;
+    let t = lti_core::h2_norm(&sys).ok()?;
+    (j.is_finite() && t.is_finite()).then_some((j, t))
+}
+
+/// The quarter car's cost-against-travel front: every ε point converged, feasible and on its
+/// constraint; goal 1 non-increasing in ε; each point at most the best grid point meeting the
+/// same travel limit (both goals from `exact`) and within the grid's resolution of it (the
+/// largest change of `J` over one grid step around the point, twice); the ends are the goals'
+/// own optima (the grid's unconstrained minimum, the grid's least travel).
+#[test]
+fn quarter_car_front_matches_a_brute_force_grid() {
+    let (p, spec) = problem(QUARTER);
+    let tr = traced(&p, &spec);
+    assert_eq!(tr.points.len(), 7);
+    assert_eq!(tr.points[0].kind, PointKind::YOptimum);
+    assert_eq!(tr.points[6].kind, PointKind::XOptimum);
+    // The grid: 121 x 121 over the bounds.
+    let n = 121;
+    let (k0, k1, c0, c1) = (5000.0, 60000.0, 300.0, 6000.0);
+    let (dk, dc) = ((k1 - k0) / (n - 1) as f64, (c1 - c0) / (n - 1) as f64);
+    let mut grid = Vec::with_capacity(n * n);
+    for a in 0..n {
+        for b in 0..n {
+            let (k, c) = (k0 + dk * a as f64, c0 + dc * b as f64);
+            if let Some((j, t)) = exact(&p, k, c) {
+                grid.push((j, t));
+            }
+        }
+    }
+    assert!(grid.len() > n * n / 2);
+    for (i, pt) in tr.points.iter().enumerate() {
+        assert!(pt.converged, "point {i}: {}", pt.termination);
+        assert!(!pt.dominated, "point {i}");
+        let (k, c) = (pt.values[0], pt.values[1]);
+        // The goals agree with the independent route.
+        let (j, t) = exact(&p, k, c).unwrap();
+        assert!(
+            (pt.x / j - 1.0).abs() < 1e-9,
+            "point {i}: x {} vs {j}",
+            pt.x
+        );
+        assert!(
+            (pt.y / t - 1.0).abs() < 1e-9,
+            "point {i}: y {} vs {t}",
+            pt.y
+        );
+        // Feasible; on the constraint where it binds (every interior point).
+        assert!(
+            t <= pt.epsilon * (1.0 + 1e-8),
+            "point {i}: {t} > ε {}",
+            pt.epsilon
+        );
+        if pt.kind == PointKind::Epsilon {
+            assert!(pt.active, "point {i}");
+            assert!((t / pt.epsilon - 1.0).abs() < 1e-8, "point {i}: {t} vs ε");
+            assert!(pt.slope < 0.0, "point {i}: slope {}", pt.slope);
+        }
+        // The grid's best design meeting the same limit.
+        let best = grid
+            .iter()
+            .filter(|g| g.1 <= pt.epsilon)
+            .map(|g| g.0)
+            .fold(f64::INFINITY, f64::min);
+        assert!(best.is_finite(), "point {i}: no feasible grid point");
+        let res = [(dk, 0.0), (-dk, 0.0), (0.0, dc), (0.0, -dc)]
+            .iter()
+            .filter_map(|(a, b)| exact(&p, k + a, c + b))
+            .fold(0.0f64, |m, (jn, _)| m.max((jn - j).abs()));
+        assert!(
+            pt.x <= best * (1.0 + 1e-7),
+            "point {i}: front {} above the grid's best {best}",
+            pt.x
+        );
+        assert!(
+            best - pt.x <= 2.0 * res,
+            "point {i}: grid best {best} vs front {}: gap {} > 2 x resolution {res}",
+            pt.x,
+            best - pt.x
+        );
+    }
+    // Ends: the least travel of the grid is not below the goal-2 optimum's.
+    let tmin = grid.iter().map(|g| g.1).fold(f64::INFINITY, f64::min);
+    assert!(tr.points[0].y <= tmin * (1.0 + 1e-7));
+    // Monotone: goal 1 does not increase as ε grows.
+    for w in tr.points.windows(2) {
+        assert!(w[1].epsilon > w[0].epsilon);
+        assert!(
+            w[1].x <= w[0].x * (1.0 + 1e-9),
+            "{} then {}",
+            w[0].x,
+            w[1].x
+        );
+    }
+}
+
+/// The slope `dx/dε` from the multipliers against the central difference of two ε-solves
+/// `δ = 1e-4 ε` apart (a user range of three points: every point is an ε-constraint solve).
+#[test]
+fn slope_from_multipliers_matches_a_finite_difference() {
+    let (p, spec) = problem(QUARTER);
+    let e = 0.0066;
+    let d = 1e-4 * e;
+    let mut s = spec.clone();
+    s.points = 3;
+    s.range = Some((e - d, e + d));
+    let tr = traced(&p, &s);
+    assert_eq!(tr.points.len(), 3);
+    assert!(tr
+        .points
+        .iter()
+        .all(|q| q.kind == PointKind::Epsilon && q.converged));
+    let fd = (tr.points[2].x - tr.points[0].x) / (2.0 * d);
+    let slope = tr.points[1].slope;
+    assert!(
+        (slope / fd - 1.0).abs() < 1e-3,
+        "slope {slope} vs finite difference {fd}"
+    );
+}
+
+/// The filter: dominated points flagged, ties (within the relative tolerance) and the front
+/// itself not, non-finite points always.
+#[test]
+fn non_dominated_filter() {
+    let pts = [
+        (1.0, 5.0),
+        (2.0, 3.0),
+        (3.0, 3.5), // beaten by (2, 3)
+        (2.0, 3.0), // a duplicate: a tie, not beaten
+        (4.0, 1.0),
+        (2.0 + 1e-9, 3.0 + 1e-9), // within the tolerance of (2, 3)
+        (4.0, 1.5),               // same x as (4, 1), worse y
+        (f64::NAN, 0.0),
+        (0.5, f64::INFINITY),
+    ];
+    assert_eq!(
+        dominated(&pts),
+        vec![false, false, true, false, false, false, true, true, true]
+    );
+    assert!(dominated(&[]).is_empty());
+}
+
+fn json(p: &std::path::Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// End to end on the shipped example and on the paper's config (defaults: cost against the
+/// largest tyre load ratio): exit 0, the six files, every point's JSON keys, the designs marked,
+/// the table; flags override `[front]`; `--json -` prints the JSON instead of the table.
+#[test]
+fn front_command_end_to_end() {
+    let d = tempdir("front-e2e");
+    let out = d.join("out");
+    let o = run(&[
+        "front",
+        "examples/front_comfort_road_holding.toml",
+        "--points",
+        "5",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in front::SET {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let j = json(&out.join("front.json"));
+    assert_eq!(j["complete"], true);
+    assert_eq!(j["x"]["goal"], "seat_acceleration[driver]");
+    assert_eq!(j["y"]["outputs"].as_array().unwrap().len(), 4);
+    let pts = j["points"].as_array().unwrap();
+    assert_eq!(pts.len(), 5);
+    for pt in pts {
+        for key in [
+            "epsilon",
+            "x",
+            "y",
+            "parameters",
+            "termination",
+            "converged",
+            "dominated",
+            "constraints",
+            "slope",
+            "kind",
+        ] {
+            assert!(pt.get(key).is_some(), "missing {key} in {pt}");
+        }
+        assert_eq!(pt["parameters"].as_object().unwrap().len(), 4);
+        if pt["kind"] == "epsilon" {
+            let cons = pt["constraints"].as_array().unwrap();
+            assert_eq!(cons.len(), 4);
+            assert!(cons
+                .iter()
+                .all(|c| c["multiplier"].as_f64().unwrap() >= 0.0));
+            assert!(cons.iter().any(|c| c["active"] == true));
+        }
+    }
+    let names: Vec<&str> = j["designs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["name"].as_str().unwrap())
+        .collect();
+    assert!(names.contains(&"nominal (Table 2)"), "{names:?}");
+    let csv = std::fs::read_to_string(out.join("front.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 6);
+    assert!(csv.lines().next().unwrap().contains("dominated"));
+    let t = stdout(&o);
+    assert!(
+        t.contains("goal-1 optimum") && t.contains("goal-2 optimum"),
+        "{t}"
+    );
+    assert!(std::fs::read(out.join("front.svg"))
+        .unwrap()
+        .starts_with(b"<svg"));
+
+    // The paper's config with the defaults; `--json -` instead of the table.
+    let o = run(&[
+        "front",
+        "examples/paper_full_car.toml",
+        "--points",
+        "3",
+        "--quiet",
+        "--out",
+        d.join("paper").to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(j["x"]["goal"], "cost");
+    assert_eq!(j["y"]["goal"], "tyre_force[*]");
+    assert_eq!(j["y"]["ratio"], true);
+    // eq. (39) is (nearly) the cost's optimum: its cost within 1e-4 of the front's end.
+    let pts = j["points"].as_array().unwrap();
+    let xmin = pts.last().unwrap()["x"].as_f64().unwrap();
+    let eq39 = j["designs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["name"] == "eq. (39)")
+        .unwrap()["x"]
+        .as_f64()
+        .unwrap();
+    assert!(eq39 >= xmin && eq39 < xmin * 1.0001, "{eq39} vs {xmin}");
+
+    // Flags over [front]: a user range, SI units.
+    let o = run(&[
+        "front",
+        "examples/front_comfort_road_holding.toml",
+        "--y",
+        "deflection[fl]",
+        "--range",
+        "0.004:0.005",
+        "--points",
+        "2",
+        "--quiet",
+        "--out",
+        d.join("flags").to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(j["y"]["ratio"], false);
+    assert_eq!(j["y"]["unit"], "m");
+    assert_eq!(j["range_source"], "--range");
+    let eps: Vec<f64> = j["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["epsilon"].as_f64().unwrap())
+        .collect();
+    assert_eq!(eps, vec![0.004, 0.005]);
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// Bad `[front]` fields and flags: exit 2, the message names the field (or flag).
+#[test]
+fn bad_front_config_names_the_field() {
+    let d = tempdir("front-bad");
+    let cases: &[(&str, &[&str], &str)] = &[
+        ("[front]\npoints = 1\n", &[], "front.points"),
+        ("[front]\ny = \"cost\"\n", &[], "front.y"),
+        ("[front]\nx = \"nope\"\n", &[], "front.x"),
+        ("[front]\nx = \"tyre_force[*]\"\n", &[], "front.x"),
+        ("[front]\ny = \"nope[*]\"\n", &[], "front.y"),
+        (
+            "[front]\ny = \"deflection[fl]\"\nratio = true\n",
+            &[],
+            "front.ratio",
+        ),
+        ("[front]\nrange = [0.2, 0.1]\n", &[], "front.range"),
+        ("[front]\nrange = [0.1]\n", &[], "front.range"),
+        ("[front]\nz = 1\n", &[], "unknown field `z`"),
+        ("", &["--range", "1:x"], "--range"),
+        ("", &["--range", "0:1"], "--range"),
+        ("", &["--points", "1000"], "front.points"),
+    ];
+    for (i, (text, flags, word)) in cases.iter().enumerate() {
+        let cfg = write(&d, &format!("c{i}.toml"), text);
+        let mut args = vec!["front", cfg.as_str(), "--quiet", "--out"];
+        let out = d.join(format!("o{i}"));
+        args.push(out.to_str().unwrap());
+        args.extend_from_slice(flags);
+        let o = run(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{text:?} {flags:?}: {err}");
+        assert!(
+            err.contains(word),
+            "{text:?} {flags:?}: `{word}` not in {err}"
+        );
+        assert!(!out.join("front.json").exists());
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+/// Ctrl-C after the first point: exit 130, the finished points in `OUT/partial/`
+/// (`complete: false`), `OUT`'s earlier complete set byte for byte as it was.
+#[cfg(unix)]
+#[test]
+fn interrupted_front_keeps_finished_points() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let d = tempdir("front-int");
+    let out = d.join("out");
+    let quick = write(&d, "quick.toml", QUARTER);
+    let o = run(&["front", &quick, "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let files = |dir: &std::path::Path| -> Vec<(String, Vec<u8>)> {
+        let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.is_file())
+            .map(|p| {
+                (
+                    p.file_name().unwrap().to_string_lossy().into_owned(),
+                    std::fs::read(&p).unwrap(),
+                )
+            })
+            .collect();
+        v.sort();
+        v
+    };
+    let before = files(&out);
+    assert_eq!(before.len(), 6);
+    // A full car with 40 extra seats (~110 states): each ε point takes seconds.
+    let mut slow = String::from_utf8(run(&["example-config", "full-car-8dof"]).stdout).unwrap();
+    for i in 0..40 {
+        slow.push_str(&format!(
+            "\n[[vehicle.seats]]\nname = \"s{i}\"\nmass = {}.0\nstiffness = {}.0\ndamping = {}.0\nx = {:.3}\ny = {:.2}\n",
+            30 + i % 40,
+            9000 + 100 * (i % 40),
+            700 + 10 * (i % 40),
+            -1.0 + 0.05 * i as f64,
+            if i % 2 == 0 { 0.3 } else { -0.3 }
+        ));
+    }
+    let slow = write(&d, "slow.toml", &slow);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_suspension"))
+        .args([
+            "front",
+            &slow,
+            "--points",
+            "6",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let err = child.stderr.take().unwrap();
+    let mut lines = BufReader::new(err).lines().map_while(Result::ok);
+    // Progress names the point being solved: once it is the second, the first is finished.
+    let mut seen = Vec::new();
+    for l in lines.by_ref() {
+        let hit = l.starts_with("front: ")
+            && ["point 2/", "point 3/", "point 4/"]
+                .iter()
+                .any(|w| l.contains(w));
+        seen.push(l);
+        if hit {
+            break;
+        }
+    }
+    assert!(
+        seen.last().is_some_and(|l| l.contains("point ")),
+        "no progress line: {seen:?}"
+    );
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let status = child.wait().unwrap();
+    let rest: Vec<String> = lines.collect();
+    let err = rest.join("\n");
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert_eq!(files(&out), before, "the earlier complete set changed");
+    let j = json(&out.join(front::PARTIAL).join("front.json"));
+    assert_eq!(j["complete"], false);
+    let pts = j["points"].as_array().unwrap();
+    assert!(!pts.is_empty());
+    assert!(pts.iter().all(|p| p["termination"] != "Interrupted"));
+    std::fs::remove_dir_all(&d).ok();
+}
