@@ -404,7 +404,8 @@ fn interrupted_front_keeps_finished_points() {
     };
     let before = files(&out);
     assert_eq!(before.len(), 6);
-    // A full car with 40 extra seats (~110 states): each ε point takes seconds.
+    // A full car with 40 extra seats (~110 states): each ε point takes about a second of CPU
+    // time in the test profile, the 12 points 10-20 s.
     let mut slow = String::from_utf8(run(&["example-config", "full-car-8dof"]).stdout).unwrap();
     for i in 0..40 {
         slow.push_str(&format!(
@@ -422,7 +423,7 @@ fn interrupted_front_keeps_finished_points() {
             "front",
             &slow,
             "--points",
-            "6",
+            "12",
             "--out",
             out.to_str().unwrap(),
         ])
@@ -436,10 +437,13 @@ fn interrupted_front_keeps_finished_points() {
     // Progress names the point being solved: once it is the second, the first is finished.
     let mut seen = Vec::new();
     for l in lines.by_ref() {
-        let hit = l.starts_with("front: ")
-            && ["point 2/", "point 3/", "point 4/"]
-                .iter()
-                .any(|w| l.contains(w));
+        // `front: 1/12 point 2/12, ε = …: iteration …`
+        let solving = l
+            .split("point ")
+            .nth(1)
+            .and_then(|t| t.split('/').next())
+            .and_then(|t| t.parse::<usize>().ok());
+        let hit = l.starts_with("front: ") && solving.is_some_and(|k| k >= 2);
         seen.push(l);
         if hit {
             break;

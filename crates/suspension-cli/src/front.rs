@@ -726,7 +726,7 @@ pub fn trace(problem: &Problem, spec: &FrontSpec, bar: &Progress, trace: &mut Tr
             let py = goals.point(PointKind::YOptimum, f64::NAN, sy)?;
             let y_lo = py.y;
             trace.optima.1 = Some(y_lo);
-            if !(y_lo < y_hi * (1.0 - DOMINANCE_TOLERANCE)) {
+            if y_lo.is_nan() || y_lo >= y_hi * (1.0 - DOMINANCE_TOLERANCE) {
                 // No trade-off: goal 1's optimum is also goal 2's (within the tolerance).
                 eprintln!(
                     "note: goal 2 at goal 1's optimum ({}) is not above goal 2's own optimum ({}): \
