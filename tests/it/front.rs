@@ -471,3 +471,51 @@ fn interrupted_front_keeps_finished_points() {
     assert!(pts.iter().all(|p| p["termination"] != "Interrupted"));
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Several operating points (`examples/load_cases.toml`: curb and gross weight, with its own
+/// `[[constraints]]`): at every point of the front the config's constraints and goal 2's hold at
+/// both load cases, goal 2 is the largest tyre load ratio over both, and goal 1 is `Σ w_k J_k`.
+#[test]
+fn load_case_front_holds_every_constraint_at_every_point() {
+    let loaded = suspension_cli::config::load(&root().join("examples/load_cases.toml")).unwrap();
+    let p = Problem::from_config(&loaded).unwrap();
+    assert_eq!(p.points.len(), 2);
+    let mut section = loaded.config.front.clone();
+    section.points = Some(4);
+    let spec = FrontSpec::from_section(&section, &p).unwrap();
+    let tr = traced(&p, &spec);
+    assert_eq!(tr.points.len(), 4);
+    let n_user = p.constraints.len() * 2;
+    for (i, pt) in tr.points.iter().enumerate() {
+        assert!(pt.converged, "point {i}: {}", pt.termination);
+        for c in &pt.constraints {
+            assert!(c.value <= c.limit * (1.0 + 1e-8), "point {i}: {c:?}");
+        }
+        let d = p.evaluate("front point", &pt.theta).unwrap();
+        assert!(
+            (pt.x / d.cost - 1.0).abs() < 1e-9,
+            "point {i}: {} vs {}",
+            pt.x,
+            d.cost
+        );
+        if pt.kind == PointKind::Epsilon {
+            // The config's constraints at both points, then four tyres at both points.
+            assert_eq!(pt.constraints.len(), n_user + 8);
+            let goal2 = &pt.constraints[n_user..];
+            assert_eq!(
+                goal2.iter().map(|c| c.point).collect::<Vec<_>>(),
+                vec![0, 0, 0, 0, 1, 1, 1, 1]
+            );
+            // y = the largest ratio (value / limit · ε for a ratio limit ε W).
+            let ymax = goal2
+                .iter()
+                .map(|c| c.value / c.limit * pt.epsilon)
+                .fold(0.0f64, f64::max);
+            assert!(
+                (pt.y / ymax - 1.0).abs() < 1e-9,
+                "point {i}: {} vs {ymax}",
+                pt.y
+            );
+        }
+    }
+}

@@ -82,7 +82,7 @@ pub const DOMINANCE_TOLERANCE: f64 = 1e-6;
                   one set. Ctrl-C stops the optimization in progress; the finished points go to OUT/partial/\n\
                   (complete: false), OUT is left as it was; exit status 130. A table goes to stdout.\n\
                   Examples:\n  suspension front examples/paper_full_car.toml --out front/\n  \
-                  suspension front examples/front_comfort_road_holding.toml --points 9 --range 0.08:0.12"
+                  suspension front examples/front_comfort_road_holding.toml --points 9 --range 0.115:0.16"
 )]
 pub struct Args {
     /// TOML configuration.
