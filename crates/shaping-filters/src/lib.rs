@@ -32,6 +32,8 @@
 //!   (the `[road]` table of a configuration; (de)serialization with the `serde` feature).
 //! - [`delay`]: the `[N/N]` Padé approximation of the wheelbase delay, [`pade_delay`], in a
 //!   balanced realization that stays well scaled up to N = 20.
+//! - [`dose`]: time-domain metrics of sampled signals: RMS, the ISO 2631-1 vibration dose
+//!   value (fourth power), crest factor, exceedance fraction (tyre lift-off).
 //! - [`iso2631`]: comfort weighting of the seat acceleration: the paper's eq. 13
 //!   ([`iso2631_paper`]) and the standard's `Wk`/`Wd` ([`ComfortFilter`]).
 //!
@@ -73,6 +75,7 @@
 #![deny(missing_docs)]
 
 pub mod delay;
+pub mod dose;
 pub mod error;
 mod interconnect;
 pub mod iso2631;
