@@ -15,7 +15,8 @@
 //!   add a model the description cannot express.
 //! - [`build_plant`]: the generalized plant ([`VehiclePlant`]); [`passive_structure`]: the
 //!   decentralized gain with left/right ties per axle (eqs. 7-8); [`report()`]: H2 norm and the
-//!   Table 3 rows of a gain.
+//!   Table 3 rows of a gain; [`road_input_plant`]: the same vehicle with the road displacement
+//!   and velocity under each contact as inputs (time runs on a measured profile).
 //!
 //! ## Conventions (`docs/model.md`)
 //! - Body frame at the sprung mass's centre of mass, `x` forward, `y` left, `z` up; body point
@@ -95,6 +96,7 @@ pub mod model;
 pub mod plant;
 pub mod presets;
 pub mod report;
+pub mod road_input;
 pub mod structure;
 
 pub use description::{ranges, Body, Corner, Seat, VehicleDescription};
@@ -112,6 +114,7 @@ pub use report::{
     closed_loop_gramian, closed_loop_h2, closed_loop_stability, format_sig, infinite_report,
     report, report_at, OutputRms, Report, ReportRow,
 };
+pub use road_input::{road_input_plant, RoadInputPlant, RoadLoop};
 pub use structure::{
     axle_label, passive_structure, passive_structure_default, PassiveStructure, Symmetry,
 };

@@ -12,4 +12,5 @@ mod input;
 mod models;
 mod paper;
 mod plant;
+mod road_input;
 mod road_models;
