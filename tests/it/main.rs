@@ -23,6 +23,8 @@
 //! - `output_files`: full disk, stale temporary files, sweep result sets, plot output rules.
 //! - `numerics`: badly scaled plants, `D21 ≠ 0` with `--structure full`, round-off feedthrough,
 //!   the stability-boundary termination (issue 14).
+//! - `simulate_profile`: `simulate --profile`: time-domain RMS on a synthetic profile against the
+//!   H2 prediction of its spectrum, the exact wheelbase delay, bad profiles.
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
 //! - `workflow`: the libraries used as a user would (own vehicle, own gain structure).
@@ -39,6 +41,7 @@ mod output_files;
 mod paper;
 mod reports;
 mod road;
+mod simulate_profile;
 mod start_search;
 mod support;
 mod sweep_freq_sim;

@@ -331,6 +331,10 @@ pub struct SimulateSection {
     /// Random seed (default 1).
     #[serde(default = "default_seed")]
     pub seed: u64,
+    /// Rattle space per axle, m (one value for every axle or one per axle), for `simulate
+    /// --profile` (`--rattle-space` overrides).
+    #[serde(default)]
+    pub rattle_space: Option<Vec<f64>>,
 }
 
 fn default_duration() -> f64 {
@@ -349,6 +353,7 @@ impl Default for SimulateSection {
             duration: default_duration(),
             dt: default_dt(),
             seed: default_seed(),
+            rattle_space: None,
         }
     }
 }

@@ -4,7 +4,7 @@
 //! ([`config`]), the `example-config` template generated from the defaults ([`example`]),
 //! problem assembly from a configuration ([`problem`]), the paper's main job ([`paper`]), user
 //! plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7), frequency responses
-//! ([`freqresp`], Figure 8), time-domain runs ([`simulate`]), tables and JSON documents
+//! ([`freqresp`], Figure 8), time-domain runs ([`simulate`], on a profile [`simprofile`]), tables and JSON documents
 //! ([`report`]), atomic output files ([`output`]), plots ([`plot`]), Ctrl-C
 //! ([`interrupt`]) and progress on standard error ([`progress`]). The binary
 //! (`src/main.rs`) only parses flags and dispatches; everything it does can be called (and
@@ -32,5 +32,6 @@ pub mod problem;
 pub mod progress;
 pub mod report;
 pub mod roadcmd;
+pub mod simprofile;
 pub mod simulate;
 pub mod sweep;

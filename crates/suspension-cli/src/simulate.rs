@@ -33,7 +33,11 @@ use vehicle_models::{report, OutputKind};
     after_help = "Writes simulate.csv (time, road displacements, every physical output; at most 20000 rows,\n\
                   decimated beyond) and simulate (.svg, .png: the first 10 s) into --out, and prints the\n\
                   sample RMS of every physical output beside the H2 (Lyapunov) prediction.\n\
-                  Example:\n  suspension simulate examples/paper_full_car.toml --duration 60 --seed 7"
+                  With --profile ROAD.csv: the road is the profile at the design speed (rear axles delayed by\n\
+                  wheelbase/speed), and the tables add VDV and crest factor per comfort point, max travel\n\
+                  against the rattle space and tyre lift-off; --json FILE writes every metric.\n\
+                  Example:\n  suspension simulate examples/paper_full_car.toml --duration 60 --seed 7\n\
+                  \x20 suspension simulate examples/measured_road.toml --profile examples/measured_road.csv --json sim.json"
 )]
 pub struct Args {
     /// TOML configuration.
@@ -54,6 +58,21 @@ pub struct Args {
     /// `[[designs]]` name.
     #[arg(long)]
     pub design: Option<String>,
+    /// Drive the closed loop with this road profile (CSV: distance and one or two track
+    /// elevations, as `road analyze` reads) at the design speed instead of a random road; adds
+    /// VDV, crest factors, travel against the rattle space and tyre lift-off.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Rattle space per axle, m (one value for every axle or one per axle, comma separated;
+    /// default: `simulate.rattle_space`). With --profile.
+    #[arg(long, value_delimiter = ',', requires = "profile")]
+    pub rattle_space: Option<Vec<f64>>,
+    /// Warm-up before the metrics, s (default: a transient decays by 1e4). With --profile.
+    #[arg(long, requires = "profile")]
+    pub warmup: Option<f64>,
+    /// Write every metric as JSON to FILE (`-`: standard output, no table). With --profile.
+    #[arg(long, requires = "profile")]
+    pub json: Option<PathBuf>,
 }
 
 /// Most rows written to `simulate.csv` (samples are decimated beyond it).
@@ -141,6 +160,9 @@ pub fn run(args: &Args) -> Result<()> {
         }
     };
     let f = problem.structure.as_dyn().gain(&theta)?;
+    if args.profile.is_some() {
+        return crate::simprofile::run(args, &loaded, &problem, &name, &f);
+    }
     let point = &problem.points[0];
     let plant = &point.plant;
     let prediction =
