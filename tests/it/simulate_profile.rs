@@ -233,3 +233,40 @@ fn bad_profiles_and_options_are_errors_naming_the_file_and_row() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--profile"), "{}", stderr(&o));
 }
+
+#[test]
+fn example_config_runs_on_the_example_profile_with_its_rattle_spaces() {
+    let d = tempdir("simprofile-example");
+    let o = run(&[
+        "simulate",
+        "examples/measured_road.toml",
+        "--profile",
+        "examples/measured_road.csv",
+        "--out",
+        d.join("out").to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    let v = json(&o);
+    assert_eq!(v["prediction_road_model"], "correlated");
+    assert_eq!(v["speed"], 20.0);
+    for t in v["travel"].as_array().unwrap() {
+        assert_eq!(t["rattle_space"], 0.08, "{t}");
+    }
+    // Designed for the profile's own ISO fit: the comfort and travel outputs (below the
+    // profile's 2 cycle/m Nyquist wavenumber, 40 Hz at 20 m/s) agree with the prediction
+    // within 4 standard errors plus 5 % for the fit; the tyre forces, which need the missing
+    // short wavelengths, come out lower.
+    for o in v["outputs"].as_array().unwrap() {
+        let name = o["name"].as_str().unwrap();
+        let (ratio, se) = (
+            o["ratio"].as_f64().unwrap(),
+            o["rel_stderr"].as_f64().unwrap(),
+        );
+        if name.starts_with("tyre_force") {
+            assert!(ratio < 1.0 && ratio > 0.8, "{o}");
+        } else {
+            assert!((ratio - 1.0).abs() <= 4.0 * se + 0.05, "{o}");
+        }
+    }
+}
