@@ -25,6 +25,7 @@
 //!   the stability-boundary termination (issue 14).
 //! - `simulate_profile`: `simulate --profile`: time-domain RMS on a synthetic profile against the
 //!   H2 prediction of its spectrum, the exact wheelbase delay, bad profiles.
+//! - `road_compare`: `road compare`: correlated and independent tracks optimized side by side.
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
 //! - `workflow`: the libraries used as a user would (own vehicle, own gain structure).
@@ -41,6 +42,7 @@ mod output_files;
 mod paper;
 mod reports;
 mod road;
+mod road_compare;
 mod simulate_profile;
 mod start_search;
 mod support;

@@ -32,6 +32,7 @@ pub mod problem;
 pub mod progress;
 pub mod report;
 pub mod roadcmd;
+pub mod roadcompare;
 pub mod simprofile;
 pub mod simulate;
 pub mod sweep;

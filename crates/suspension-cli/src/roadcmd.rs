@@ -38,6 +38,29 @@ pub enum RoadCommand {
                       Example:\n  suspension road analyze examples/measured_road.csv --json road.json"
     )]
     Analyze(AnalyzeArgs),
+    /// Optimize a configuration with correlated and with independent tracks, side by side.
+    #[command(
+        after_help = "The correlated model is the configuration's `road.model` if it is correlated, else\n\
+                      --coherence-cutoff, else the coherence cutoff fitted to a two-track `road.profile`.\n\
+                      Prints the optimal parameters, H2 norm, RMS of every output and the road's heave and\n\
+                      roll input variances under each model (first operating point).\n\
+                      Example:\n  suspension road compare examples/measured_road.toml --json compare.json"
+    )]
+    Compare(CompareArgs),
+}
+
+/// Options of `suspension road compare`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CompareArgs {
+    /// TOML configuration.
+    pub config: PathBuf,
+    /// Coherence cutoff Ωc of `1/(1 + (n/Ωc)²)`, cycle/m, when the configuration's road is not
+    /// correlated.
+    #[arg(long)]
+    pub coherence_cutoff: Option<f64>,
+    /// Write the comparison as JSON (`-` for standard output, then no table is printed).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
 }
 
 /// Options of `suspension road analyze`.
@@ -354,6 +377,7 @@ pub fn write_outputs(out: &Path, args: &AnalyzeArgs, a: &Analysis) -> Result<()>
 pub fn run(args: &Args) -> Result<()> {
     match &args.command {
         RoadCommand::Analyze(a) => run_analyze(a),
+        RoadCommand::Compare(a) => crate::roadcompare::run(a),
     }
 }
 
