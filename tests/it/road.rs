@@ -133,7 +133,11 @@ fn road_profile_designs_for_its_iso_fit_and_w2_spectrum_is_the_papers_road() {
     let d = tempdir("road-profile");
     std::fs::copy(root().join("examples/measured_road.csv"), d.join("m.csv")).unwrap();
     // Relative to the config's folder.
-    let by_profile = write(&d, "p.toml", "[road]\nprofile = \"m.csv\"\n");
+    let by_profile = write(
+        &d,
+        "p.toml",
+        "[road]\nprofile = \"m.csv\"\nmodel = \"independent\"\n",
+    );
     let o = run(&[
         "road",
         "analyze",
@@ -157,6 +161,26 @@ fn road_profile_designs_for_its_iso_fit_and_w2_spectrum_is_the_papers_road() {
     // The JSON numbers round-trip to within an ulp (serde_json's default float parsing), which
     // the iterative fit turns into ~1e-10 of the norm.
     assert!((hp / hs - 1.0).abs() < 1e-8, "{hp} vs {hs}");
+    // Without `model` the two-track profile designs for correlated tracks with the coherence
+    // cutoff `road analyze` fits, and says so.
+    let oc = v["coherence"]["cutoff_cycle_per_m"].as_f64().unwrap();
+    let auto = write(&d, "a.toml", "[road]\nprofile = \"m.csv\"\n");
+    let by_correlated = write(
+        &d,
+        "c.toml",
+        &format!(
+            "[road]\nspectrum = {{ gd_n0 = {gd:e}, waviness = {w:e} }}\nmodel = {{ correlated = {{ coherence_cutoff = {oc:e} }} }}\n"
+        ),
+    );
+    let o = run(&["evaluate", &auto, "--json", "-"]);
+    assert!(
+        stderr(&o).contains("designing for correlated tracks with the fitted coherence cutoff"),
+        "{}",
+        stderr(&o)
+    );
+    let (ha, hc) = (h2(&auto), h2(&by_correlated));
+    assert!((ha / hc - 1.0).abs() < 1e-8, "{ha} vs {hc}");
+    assert!((ha / hp - 1.0).abs() > 1e-3, "{ha} vs {hp}");
     // Rougher than the paper's class B road (class C, and w > 2 adds long-wave content).
     let paper = h2(&write(&d, "paper.toml", ""));
     assert!(hp > paper, "{hp} vs {paper}");

@@ -276,11 +276,13 @@ pub struct RoadTable<P = NoPoint> {
     #[cfg_attr(feature = "serde", serde(default = "default_pade_order"))]
     pub pade_order: usize,
     /// The track model (`"independent"` or `{ correlated = { coherence_cutoff = … } }`).
+    /// Not given: independent, except for a two-track `profile`, whose fitted coherence
+    /// cutoff ([`crate::ProfileAnalysis::coherence_cutoff`]) makes it correlated.
     #[cfg_attr(
         feature = "serde",
-        serde(default, skip_serializing_if = "TwoTrackRoad::is_independent")
+        serde(default, skip_serializing_if = "Option::is_none")
     )]
-    pub model: TwoTrackRoad,
+    pub model: Option<TwoTrackRoad>,
     /// A general spectrum instead of `class`/`gr` (see [`RoadSpec::spectrum`]): `{ gd_n0 =
     /// 256e-6, waviness = 2.5 }`, `{ class = "c", waviness = 2.5 }` (ISO 8608 class means),
     /// a two-slope `{ gd_n0 = …, waviness = 2.0, waviness_high = 1.5 }` or a table `{ n = […],
@@ -326,7 +328,7 @@ impl<P> Default for RoadTable<P> {
             cutoff: RoadSpec::DEFAULT_CUTOFF,
             speed: RoadSpec::DEFAULT_SPEED,
             pade_order: RoadSpec::DEFAULT_PADE_ORDER,
-            model: TwoTrackRoad::default(),
+            model: None,
             spectrum: None,
             profile: None,
             fit: FitOptions::default(),
@@ -357,6 +359,7 @@ impl<P> RoadTable<P> {
             reason: "give one of `class`/`gr`, `spectrum` and `profile`".into(),
         };
         let has_gr = self.class.is_some() || self.gr.is_some();
+        let mut fitted_model = None;
         let spectrum =
             match (&self.spectrum, &self.profile) {
                 (Some(_), Some(_)) => return Err(given("profile")),
@@ -371,6 +374,12 @@ impl<P> RoadTable<P> {
                             field: "profile",
                             reason: e.to_string(),
                         })?;
+                    if self.model.is_none() {
+                        fitted_model =
+                            analysis.coherence_cutoff.map(|c| TwoTrackRoad::Correlated {
+                                coherence_cutoff: c,
+                            });
+                    }
                     Some(analysis.classification.spectrum().map_err(|e| {
                         FilterError::InvalidRoad {
                             field: "profile",
@@ -381,6 +390,9 @@ impl<P> RoadTable<P> {
                 (None, None) => None,
             };
         let mut spec = self.paper_spec()?;
+        if let Some(m) = fitted_model {
+            spec.model = m;
+        }
         spec.spectrum = spectrum;
         spec.fit = self.fit;
         spec.validate()?;
@@ -399,7 +411,7 @@ impl<P> RoadTable<P> {
             cutoff: self.cutoff,
             speed: self.speed,
             pade_order: self.pade_order,
-            model: self.model,
+            model: self.model.unwrap_or_default(),
             spectrum: None,
             fit: FitOptions::default(),
         };
@@ -415,7 +427,7 @@ impl From<RoadSpec> for RoadTable {
             cutoff: s.cutoff,
             speed: s.speed,
             pade_order: s.pade_order,
-            model: s.model,
+            model: (!s.model.is_independent()).then_some(s.model),
             spectrum: s.spectrum,
             profile: None,
             fit: s.fit,
@@ -701,6 +713,34 @@ mod tests {
         );
         assert!((c.waviness - 2.5).abs() < 0.1, "{c:?}");
         assert_eq!(spec.speed, 20.0);
+        // One track: no coherence, independent tracks.
+        assert!(spec.model.is_independent());
+        // Two tracks and no `model`: correlated with the fitted cutoff; an explicit model stays.
+        let g = |n: f64| 1.0 / (1.0 + (n / 0.15) * (n / 0.15));
+        let p2 = crate::synthesize(&truth, 0.001, 1 << 15, 0.1, Some(&g), &mut u).unwrap();
+        std::fs::write(dir.join("road2.csv"), p2.to_csv()).unwrap();
+        let fitted = crate::Profile::read_csv(&dir.join("road2.csv"))
+            .unwrap()
+            .analyze()
+            .unwrap()
+            .coherence_cutoff
+            .unwrap();
+        assert!((fitted / 0.15 - 1.0).abs() < 0.15, "{fitted}");
+        let t2 = RoadTable::<NoPoint> {
+            profile: Some("road2.csv".into()),
+            ..RoadTable::default()
+        };
+        assert_eq!(
+            t2.spec_in(&dir).unwrap().model,
+            TwoTrackRoad::Correlated {
+                coherence_cutoff: fitted
+            }
+        );
+        let t3 = RoadTable::<NoPoint> {
+            model: Some(TwoTrackRoad::Independent),
+            ..t2
+        };
+        assert!(t3.spec_in(&dir).unwrap().model.is_independent());
         // A bad row surfaces with file, line and column under `road.profile`.
         std::fs::write(dir.join("bad.csv"), "0,0\n0.1,x\n").unwrap();
         let t = RoadTable::<NoPoint> {

@@ -177,7 +177,7 @@ mod tests {
             .unwrap()
             .replace("# model = {", "model = {");
         let l = parse(&text, "g").unwrap();
-        assert!(!l.config.road.model.is_independent());
+        assert!(l.config.road.model.is_some_and(|m| !m.is_independent()));
         let p = Problem::from_config(&l).unwrap();
         assert_eq!(p.points[0].plant.disturbance_names[0], "road common");
     }

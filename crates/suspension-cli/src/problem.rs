@@ -278,6 +278,14 @@ impl Problem {
         let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
         if let Some(p) = &road.profile {
             crate::output::register_input(&loaded.dir.join(p));
+            if let (None, shaping_filters::TwoTrackRoad::Correlated { coherence_cutoff }) =
+                (road.model, base.model)
+            {
+                eprintln!(
+                    "note: {src}: `road.profile` has two tracks: designing for correlated tracks with the fitted coherence cutoff {} cycle/m (set `road.model` to choose)",
+                    vehicle_models::format_sig(coherence_cutoff, 4)
+                );
+            }
         }
         let spec = PlantSpec {
             road: base.clone(),

@@ -62,7 +62,7 @@ pub fn road_input_variances(plant: &VehiclePlant) -> Result<Option<(f64, f64)>> 
 
 /// The correlated model to compare with, and where its cutoff came from.
 fn correlated_model(args: &CompareArgs, loaded: &Loaded) -> Result<(f64, String)> {
-    if let TwoTrackRoad::Correlated { coherence_cutoff } = loaded.config.road.model {
+    if let Some(TwoTrackRoad::Correlated { coherence_cutoff }) = loaded.config.road.model {
         return Ok((coherence_cutoff, "road.model".into()));
     }
     if let Some(c) = args.coherence_cutoff {
@@ -99,7 +99,7 @@ struct Side {
 
 fn optimize_with(loaded: &Loaded, model: TwoTrackRoad, label: String) -> Result<Side> {
     let mut l = loaded.clone();
-    l.config.road.model = model;
+    l.config.road.model = Some(model);
     let problem = Problem::from_config(&l)?;
     let design = problem
         .optimize("optimal", &problem.theta0, &mut |_| {})
@@ -122,7 +122,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             TwoTrackRoad::Correlated {
                 coherence_cutoff: cutoff,
             },
-            format!("correlated, Ωc = {}", config::short(cutoff)),
+            format!("correlated, Ωc = {}", vehicle_models::format_sig(cutoff, 4)),
         )?,
         optimize_with(&loaded, TwoTrackRoad::Independent, "independent".into())?,
     ];
@@ -174,7 +174,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         text,
         "Optimal designs of {} with correlated tracks (coherence 1/(1 + (n/{})^2), Ωc from {origin}) and independent tracks",
         loaded.source,
-        config::short(cutoff)
+        vehicle_models::format_sig(cutoff, 4)
     );
     let mut t = Table::new(&[
         ("", Align::Left, 28),
