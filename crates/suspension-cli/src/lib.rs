@@ -3,8 +3,10 @@
 //! The library behind the `suspension` command: configuration parsing and validation
 //! ([`config`]), the `example-config` template generated from the defaults ([`example`]),
 //! problem assembly from a configuration ([`problem`]), the paper's main job ([`paper`]), user
-//! plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7), trade-off fronts ([`front`]), frequency responses
-//! ([`freqresp`], Figure 8), time-domain runs ([`simulate`]), tables and JSON documents
+//! plants from JSON ([`plantcmd`]), speed sweeps ([`sweep`], Figures 4-7), trade-off fronts
+//! ([`front`]), frequency responses ([`freqresp`], Figure 8), time-domain runs ([`simulate`],
+//! on a measured profile [`simprofile`]), road comparisons ([`roadcompare`]), tables and JSON
+//! documents
 //! ([`report`]), atomic output files ([`output`]), plots ([`plot`]), Ctrl-C
 //! ([`interrupt`]) and progress on standard error ([`progress`]). The binary
 //! (`src/main.rs`) only parses flags and dispatches; everything it does can be called (and
@@ -33,5 +35,7 @@ pub mod problem;
 pub mod progress;
 pub mod report;
 pub mod roadcmd;
+pub mod roadcompare;
+pub mod simprofile;
 pub mod simulate;
 pub mod sweep;
