@@ -171,6 +171,42 @@ pub struct StructureSection {
     /// For `kind = "linear"`: the parameters and the gain entries they drive.
     #[serde(default)]
     pub parameters: Vec<LinearParameter>,
+    /// Anti-roll bars as parameters `karb_<axle>` (N/m of left-right deflection difference;
+    /// passive kinds only): a list of axle labels (`["f", "r"]`, nominal 0) or a table of axle
+    /// label to nominal stiffness (`{ f = 20000.0 }`).
+    pub anti_roll_bars: Option<AntiRollBars>,
+    /// Co-design every seat's spring and damper (`kp_<seat>`, `cp_<seat>`) with the suspension
+    /// (passive kinds only; a seat's own `designed = true` does it for that seat).
+    #[serde(default)]
+    pub design_seats: bool,
+    /// `[[structure.ties]]`: linear ties `parameter = ratio · to` (passive kinds only), applied
+    /// in order after the bars and seats are added.
+    #[serde(default)]
+    pub ties: Vec<TieSection>,
+}
+
+/// `structure.anti_roll_bars`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum AntiRollBars {
+    /// Axle labels (`"f"`, `"r"`, `"m"`, `"1"`, …), each bar's nominal stiffness 0.
+    Axles(Vec<String>),
+    /// Axle label to nominal bar stiffness, N/m.
+    Nominal(BTreeMap<String, f64>),
+}
+
+/// `[[structure.ties]]`: `parameter = ratio · to` (e.g. `cr = 0.8 cf`): `parameter` is no
+/// longer optimized, its gain entries follow `to`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TieSection {
+    /// The parameter tied away (e.g. `"cr"`).
+    pub parameter: String,
+    /// The parameter it follows (e.g. `"cf"`).
+    pub to: String,
+    /// The ratio (default 1: the two share one value).
+    #[serde(default = "one")]
+    pub ratio: f64,
 }
 
 /// `[[structure.parameters]]` of a linear structure.

@@ -23,6 +23,7 @@
 pub mod config;
 pub mod example;
 pub mod freqresp;
+pub mod hardware;
 pub mod interrupt;
 pub mod output;
 pub mod paper;

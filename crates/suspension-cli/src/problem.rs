@@ -255,7 +255,9 @@ impl Problem {
     pub fn from_config(loaded: &Loaded) -> Result<Problem> {
         let src = loaded.source.clone();
         let cfg = &loaded.config;
-        let vehicle = loaded.vehicle()?;
+        let mut vehicle = loaded.vehicle()?;
+        crate::hardware::apply_design_seats(&cfg.structure, &mut vehicle)
+            .with_context(|| src.clone())?;
         for (i, d) in cfg.designs.iter().enumerate() {
             if let Some(j) = cfg.designs[..i].iter().position(|e| e.name == d.name) {
                 // Tables, legends and the JSON list would show two designs under one name.
@@ -942,6 +944,7 @@ fn build_structure(
             };
             let t = transform(sec.transform.unwrap_or(TransformKind::Square));
             let ps = passive_structure(&plant.vehicle, sym, t)?;
+            let ps = crate::hardware::extend_passive(sec, &plant.vehicle, ps, t)?;
             let units = ps
                 .names()
                 .iter()
@@ -1009,6 +1012,7 @@ fn build_structure(
             linear_from(ps.structure, ps.nominal_values, units, sag)
         }
         StructureKind::Linear => {
+            crate::hardware::reject_for_non_passive(sec)?;
             if sec.parameters.is_empty() {
                 bail!(
                     "`structure.kind = \"linear\"` needs at least one `[[structure.parameters]]`"
@@ -1030,6 +1034,7 @@ fn build_structure(
             linear_from(s, starts, units, vec![None; n])
         }
         StructureKind::ActiveSof => {
+            crate::hardware::reject_for_non_passive(sec)?;
             if !sec.bounds.is_empty()
                 || !sec.fixed.is_empty()
                 || !cfg.start.values.is_empty()

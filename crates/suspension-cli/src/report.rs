@@ -226,6 +226,15 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
             s,
             "(dJ/dp: gradient of the objective per unit of the parameter, physical units)"
         );
+        if let crate::problem::Structure::Linear(ls) = &problem.structure {
+            for line in crate::hardware::roll_stiffness_lines(
+                &problem.points[0].plant.vehicle,
+                ls,
+                &d.values,
+            ) {
+                let _ = writeln!(s, "{line}");
+            }
+        }
     } else {
         let _ = writeln!(s, "Gain F ({}x{}):", d.gain.nrows(), d.gain.ncols());
         let cells: Vec<String> = d.gain.iter().map(|v| format_sig(*v, 6)).collect();

@@ -98,6 +98,13 @@ pub struct Seat {
     pub x: f64,
     /// Lateral position, m (left positive).
     pub y: f64,
+    /// Co-design the seat's spring and damper with the suspension (default `false`): the seat's
+    /// `stiffness` and `damping` leave `K` and `C` and become a further channel of the gain
+    /// (a `Bu` column and a deflection row `z_seat − z_body(x, y)`, measured with its rate), whose
+    /// nominal values are `stiffness` and `damping`. With the nominal gain the closed loop is
+    /// the passive-seat model's.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub designed: bool,
 }
 
 /// Plausible ranges of the physical fields of a [`VehicleDescription`], checked by
@@ -452,6 +459,18 @@ impl VehicleDescription {
                     format!("duplicate seat name `{}` (also seats[{j}])", s.name),
                 ));
             }
+            if s.designed {
+                if let Some(j) = self.corners.iter().position(|c| c.name == s.name) {
+                    // Channel, measurement and output names are keyed by name.
+                    return Err(invalid(
+                        format!("seats[{i}].name"),
+                        format!(
+                            "a designed seat needs a name of its own: `{}` is also corners[{j}]",
+                            s.name
+                        ),
+                    ));
+                }
+            }
             mass(f("mass"), s.mass)?;
             positive(f("stiffness"), s.stiffness)?;
             stiffness(f("stiffness"), s.stiffness)?;
@@ -598,14 +617,28 @@ impl VehicleDescription {
             }
         }
         let mut comfort_points = Vec::new();
+        // Designed seats: further channels after the corners' (a Bu column, a deflection row).
+        let designed: Vec<usize> = (0..ns).filter(|&i| self.seats[i].designed).collect();
+        if !designed.is_empty() {
+            bu = bu.resize_horizontally(nc + designed.len(), 0.0);
+            cd = cd.resize_vertically(nc + designed.len(), 0.0);
+        }
         for (i, s) in self.seats.iter().enumerate() {
             let p = nb + nc + i;
             m[(p, p)] = s.mass;
             // Relative seat displacement r = zp − body point; K += kp v vᵀ, C += cp v vᵀ.
             let mut v = -body_point(s.x, s.y);
             v[p] += 1.0;
-            k += s.stiffness * &v * v.transpose();
-            c += s.damping * &v * v.transpose();
+            if let Some(j) = designed.iter().position(|&d| d == i) {
+                // u = kp r + cp ṙ pushes the seat down and the body up: Bu = −Cdᵀ.
+                for q in 0..nq {
+                    cd[(nc + j, q)] = v[q];
+                    bu[(q, nc + j)] = -v[q];
+                }
+            } else {
+                k += s.stiffness * &v * v.transpose();
+                c += s.damping * &v * v.transpose();
+            }
             let mut row = DVector::zeros(nq);
             row[p] = 1.0;
             comfort_points.push(ComfortPoint {
@@ -642,12 +675,27 @@ impl VehicleDescription {
             .enumerate()
             .map(|(i, cor)| SuspensionChannel {
                 name: cor.name.clone(),
-                contact: i,
+                contact: Some(i),
                 track: self.corner_track(i),
                 axle: axles[i],
                 nominal_stiffness: cor.spring,
                 nominal_damping: cor.damper,
             })
+            .chain(designed.iter().map(|&i| {
+                let s = &self.seats[i];
+                SuspensionChannel {
+                    name: s.name.clone(),
+                    contact: None,
+                    track: if s.y >= 0.0 {
+                        Track::Left
+                    } else {
+                        Track::Right
+                    },
+                    axle: 0,
+                    nominal_stiffness: s.stiffness,
+                    nominal_damping: s.damping,
+                }
+            }))
             .collect();
         let model = LinearVehicle {
             name: self.name.clone(),

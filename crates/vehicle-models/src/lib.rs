@@ -90,6 +90,7 @@
 
 pub mod description;
 pub mod error;
+pub mod hardware;
 pub mod limits;
 pub mod model;
 pub mod plant;
@@ -99,6 +100,9 @@ pub mod structure;
 
 pub use description::{ranges, Body, Corner, Seat, VehicleDescription};
 pub use error::{Result, VehicleError};
+pub use hardware::{
+    add_anti_roll_bar, axle_of_label, axle_pair, bar_track, roll_stiffness, tie_linear, LinearTie,
+};
 pub use limits::{rms_constraint, sag_bounds, spring_loads, OutputLimit};
 pub use model::{
     ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,

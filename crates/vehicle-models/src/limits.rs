@@ -76,21 +76,33 @@ pub fn rms_constraint(
     })
 }
 
-/// The static load carried by each suspension channel's spring: the contact's static wheel
-/// load less the unsprung weight (`M[w, w] g` of the wheel DOF `w`), N.
+/// The static load carried by each suspension channel's spring, N: for a corner the contact's
+/// static wheel load less the unsprung weight (`M[w, w] g` of the wheel DOF `w`); for a
+/// channel without contact (a designed seat) the weight `M[p, p] g` of the masses it alone
+/// carries (the non-body DOFs `p` its deflection row moves).
 pub fn spring_loads(vehicle: &LinearVehicle) -> Vec<f64> {
+    let body = [vehicle.heave_dof, vehicle.roll_dof, vehicle.pitch_dof];
     vehicle
         .channels
         .iter()
-        .map(|ch| {
-            let c = &vehicle.contacts[ch.contact];
-            c.static_load - vehicle.m[(c.wheel_dof, c.wheel_dof)] * GRAVITY
+        .enumerate()
+        .map(|(i, ch)| match ch.contact {
+            Some(ct) => {
+                let c = &vehicle.contacts[ct];
+                c.static_load - vehicle.m[(c.wheel_dof, c.wheel_dof)] * GRAVITY
+            }
+            None => (0..vehicle.n_dof())
+                .filter(|&q| !body.contains(&Some(q)) && vehicle.deflection[(i, q)] != 0.0)
+                .map(|q| vehicle.m[(q, q)] * GRAVITY)
+                .sum(),
         })
         .collect()
 }
 
 /// Lower bounds `k ≥ W_s / s_max` for the stiffness parameters of a passive structure
-/// (parameters driving `F[i, 2i]`, the deflection feedback of channel `i`), from the maximum
+/// (parameters driving only entries `F[i, 2i]` with positive coefficients, the deflection
+/// feedback of corner channels `i`; a coefficient `a` makes the bound `W_s / (a s_max)`;
+/// anti-roll bars and seats get none), from the maximum
 /// sag per axle `max_sag[a]` (m, front first). One entry per parameter: `Some(bound)` for a
 /// stiffness, `None` for the others. Errors: `max_sag` not one value per axle, or a value that
 /// is not finite and `> 0`.
@@ -114,14 +126,27 @@ pub fn sag_bounds(
         return Err(invalid(field, format!("sag {s} m must be finite and > 0")));
     }
     let loads = spring_loads(vehicle);
+    let spring = |&(r, c, coef): &(usize, usize, f64)| {
+        c == 2 * r
+            && coef > 0.0
+            && vehicle
+                .channels
+                .get(r)
+                .is_some_and(|ch| ch.contact.is_some())
+    };
     Ok(structure
         .parameters()
         .iter()
         .map(|p| {
+            // Only pure springs of corners: an anti-roll bar (which also feeds back the other
+            // side's deflection) or a seat carries no wheel load through this parameter.
+            if !p.entries.iter().all(spring) {
+                return None;
+            }
+            // Entry coefficient `coef`: the corner's stiffness is `coef · p`.
             p.entries
                 .iter()
-                .filter(|&&(r, c, _)| c == 2 * r && r < vehicle.channels.len())
-                .map(|&(r, _, _)| loads[r] / max_sag[vehicle.channels[r].axle])
+                .map(|&(r, _, coef)| loads[r] / (coef * max_sag[vehicle.channels[r].axle]))
                 .reduce(f64::max)
         })
         .collect())

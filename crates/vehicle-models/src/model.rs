@@ -54,16 +54,20 @@ pub struct RoadContact {
 
 /// One suspension channel: a designed element (spring + damper, or actuator) whose force is
 /// the control `u_i` (column `i` of `Bu`). Its measurements are `y_{2i} = d_i`, `y_{2i+1} =
-/// ḋ_i` (eq. 37).
+/// ḋ_i` (eq. 37). A corner's channel stands on a tyre (`contact` is `Some`); a designed seat's
+/// channel (a seat spring and damper co-designed with the suspension) has no contact.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SuspensionChannel {
     /// Name (the corner's name, e.g. `"fl"`).
     pub name: String,
-    /// Index of the ground contact of the same corner in [`LinearVehicle::contacts`].
-    pub contact: usize,
-    /// Track of the corner.
+    /// Index of the ground contact of the same corner in [`LinearVehicle::contacts`]; `None`
+    /// for a channel that is not a corner (a designed seat: its deflection is the seat's
+    /// travel relative to the body, and it carries no wheel load).
+    pub contact: Option<usize>,
+    /// Track of the corner (of a seat: from the sign of its `y`).
     pub track: Track,
-    /// Axle index (0 = front).
+    /// Axle index (0 = front). For a channel without contact 0, and not an axle: passive
+    /// structures, axle averages and sag limits group only the corners' channels.
     pub axle: usize,
     /// Nominal passive stiffness, N/m.
     pub nominal_stiffness: f64,
@@ -244,10 +248,10 @@ impl LinearVehicle {
             return Err(self.inconsistent("M is not symmetric positive definite"));
         }
         for ch in &self.channels {
-            if ch.contact >= nc {
+            if let Some(ct) = ch.contact.filter(|&ct| ct >= nc) {
                 return Err(self.inconsistent(format!(
-                    "channel `{}` refers to contact {} of {nc}",
-                    ch.name, ch.contact
+                    "channel `{}` refers to contact {ct} of {nc}",
+                    ch.name
                 )));
             }
         }

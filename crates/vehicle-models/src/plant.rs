@@ -416,13 +416,13 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
         }
         measurement_names.push(format!("d {}", ch.name));
         measurement_names.push(format!("ddot {}", ch.name));
-        simple(
-            format!("deflection[{}]", ch.name),
-            OutputKind::Deflection(i),
-            "m",
-            w.deflection,
-            row,
-        );
+        // A designed seat's travel is a physical output (for constraints and reports) but not
+        // part of the cost: the deflection weight is the suspension's.
+        let (name, weight) = match ch.contact {
+            Some(_) => (format!("deflection[{}]", ch.name), w.deflection),
+            None => (format!("seat_deflection[{}]", ch.name), 0.0),
+        };
+        simple(name, OutputKind::Deflection(i), "m", weight, row);
     }
     for (j, ct) in v.contacts.iter().enumerate() {
         let mut row = DVector::zeros(n);

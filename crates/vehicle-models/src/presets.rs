@@ -119,6 +119,7 @@ fn table2_seat() -> Seat {
         damping: SEAT_DAMPING,
         x: SEAT_X,
         y: SEAT_Y,
+        designed: false,
     }
 }
 
@@ -306,6 +307,7 @@ fn three_axle_seat(y: f64) -> Seat {
         damping: SEAT.2,
         x: SEAT_POS.0,
         y,
+        designed: false,
     }
 }
 

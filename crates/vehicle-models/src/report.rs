@@ -196,7 +196,7 @@ fn aggregate(plant: &VehiclePlant, cost: f64, outputs: Vec<OutputRms>) -> Report
         let mut cnt = 0.0;
         for (i, o) in plant.physical.iter().enumerate() {
             if let OutputKind::Deflection(ch) = o.kind {
-                if v.channels[ch].axle == a {
+                if v.channels[ch].axle == a && v.channels[ch].contact.is_some() {
                     sum += outputs[i].rms;
                     cnt += 1.0;
                 }

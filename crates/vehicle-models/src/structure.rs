@@ -58,7 +58,8 @@ pub fn axle_label(a: usize, n: usize) -> String {
     }
 }
 
-/// The passive structure of `vehicle`: per axle `[k, c]` (or per wheel), each parameter with
+/// The passive structure of `vehicle`: per axle `[k, c]` (or per wheel), then per designed
+/// seat (a channel without contact) `[kp_<seat>, cp_<seat>]`, each parameter with
 /// `transform`. [`Transform::Square`] (`g(θ) = θ²`, nonnegative values, section 3.2) is the
 /// usual choice: [`passive_structure_default`].
 pub fn passive_structure(
@@ -69,11 +70,12 @@ pub fn passive_structure(
     let nu = vehicle.n_channels();
     let mut s = LinearStructure::new(nu, 2 * nu);
     let mut nominal = Vec::new();
-    let groups: Vec<(String, Vec<usize>)> = match symmetry {
+    let mut groups: Vec<(String, Vec<usize>)> = match symmetry {
         Symmetry::PerWheel => vehicle
             .channels
             .iter()
             .enumerate()
+            .filter(|(_, c)| c.contact.is_some())
             .map(|(i, c)| (c.name.clone(), vec![i]))
             .collect(),
         Symmetry::LeftRight => {
@@ -83,7 +85,10 @@ pub fn passive_structure(
                     (
                         axle_label(a, na),
                         (0..nu)
-                            .filter(|&i| vehicle.channels[i].axle == a)
+                            .filter(|&i| {
+                                vehicle.channels[i].axle == a
+                                    && vehicle.channels[i].contact.is_some()
+                            })
                             .collect::<Vec<_>>(),
                     )
                 })
@@ -91,6 +96,15 @@ pub fn passive_structure(
                 .collect()
         }
     };
+    // Designed seats (channels without contact): `kp_<seat>`, `cp_<seat>` each.
+    groups.extend(
+        vehicle
+            .channels
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.contact.is_none())
+            .map(|(i, c)| (format!("p_{}", c.name), vec![i])),
+    );
     for (label, idx) in groups {
         let cnt = idx.len() as f64;
         s.add(

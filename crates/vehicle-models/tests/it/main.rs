@@ -8,6 +8,7 @@ mod bounds_and_limits;
 mod constraints;
 mod convergence;
 mod gradient_accuracy;
+mod hardware;
 mod input;
 mod models;
 mod paper;
