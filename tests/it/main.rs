@@ -6,6 +6,7 @@
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
 //! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
+//! - `hardware`: anti-roll bars, seat co-design and linear ties from `[structure]` (issue 16).
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
 //! - `reports`: honest reports: non-converged sweep points flagged, one JSON block per
 //!   operating point, `null` + reason, physical gradients against central differences, table
@@ -32,6 +33,7 @@ mod cli;
 mod constraints;
 mod fuzz;
 mod fuzz_cli;
+mod hardware;
 mod interruption;
 mod messages;
 mod numerics;
