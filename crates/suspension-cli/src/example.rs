@@ -75,6 +75,12 @@ tyre_force = {tf:?}        # each dynamic tyre force, N
 kind = "passive"           # "passive" (left = right per axle), "passive-per-wheel", "active-sof", "linear"
 # transform = "square"     # "square" (nonnegative, default for passive), "free", "fixed"
 # fixed = ["cr"]           # parameters held at their start values
+# anti_roll_bars = ["f", "r"]  # anti-roll bars karb_f, karb_r (N/m); or {{ f = 5000.0 }} with start values
+# design_seats = true      # co-design the seats' springs and dampers (kp_<seat>, cp_<seat>)
+# [[structure.ties]]       # cr = 0.8 cf: cr follows cf
+# parameter = "cr"
+# to = "cf"
+# ratio = 0.8
 # [structure.bounds]       # interval bounds (eq. 36) by parameter name
 # kf = [5000.0, 60000.0]
 
