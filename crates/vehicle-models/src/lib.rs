@@ -88,6 +88,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod damping_ratio;
 pub mod description;
 pub mod error;
 pub mod hardware;
@@ -98,6 +99,7 @@ pub mod presets;
 pub mod report;
 pub mod structure;
 
+pub use damping_ratio::SharedDampingRatio;
 pub use description::{ranges, Body, Corner, Seat, VehicleDescription};
 pub use error::{Result, VehicleError};
 pub use hardware::{

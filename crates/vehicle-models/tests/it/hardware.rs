@@ -332,3 +332,80 @@ fn linear_tie_is_the_untied_structure_on_the_tie() {
         "{e}"
     );
 }
+
+/// `c_a = 2 ζ √(k_a m_a)`: the gain is the untied passive gain at those dampers (with `m_a`
+/// from the description's static loads), the gradient matches central differences, and with
+/// the springs held the optimal `ζ` is the minimizer found by a golden-section search of the
+/// untied cost along the tie.
+#[test]
+fn shared_damping_ratio_matches_the_untied_structure_and_a_1d_search() {
+    use vehicle_models::SharedDampingRatio;
+    let v = full_car();
+    let p = plant_of(&v);
+    let desc = preset("full-car-8dof").unwrap();
+    let loads = desc.static_loads().unwrap();
+    let m_of = |i: usize| {
+        (loads[i] - desc.corners[i].unsprung_mass * vehicle_models::GRAVITY)
+            / vehicle_models::GRAVITY
+    };
+    let (mf, mr) = (m_of(0), m_of(2));
+    let untied = passive_structure_default(&v, Symmetry::LeftRight).unwrap();
+    let ps = passive_structure(&v, Symmetry::LeftRight, Transform::Square).unwrap();
+    let (tied, theta0) = SharedDampingRatio::new(&v, &ps, Transform::Square).unwrap();
+    assert_eq!(tied.n_params(), 3);
+    assert_eq!(tied.param_name(2), "zeta");
+    let vals = tied.physical_values(&theta0);
+    let expect = [
+        vals[0],
+        2.0 * vals[2] * (vals[0] * mf).sqrt(),
+        vals[1],
+        2.0 * vals[2] * (vals[1] * mr).sqrt(),
+    ];
+    let f_t = tied.gain(&theta0).unwrap();
+    let f_u = untied
+        .structure
+        .gain(&untied.structure.theta_from_values(&expect).unwrap())
+        .unwrap();
+    assert!((&f_t - &f_u).amax() <= 1e-10 * f_u.amax());
+    let mut ev = Evaluator::new(&p.plant, &tied).unwrap();
+    let mut th = theta0.clone();
+    th[2] *= 1.3;
+    let e = gradient_error(&mut ev, &th);
+    assert!(e < 1e-5, "relative gradient error {e:e}");
+
+    // Springs held at the nominal values: only ζ moves.
+    let held = passive_structure(&v, Symmetry::LeftRight, Transform::Fixed).unwrap();
+    let (tz, t0) = SharedDampingRatio::new(&v, &held, Transform::Square).unwrap();
+    let mut ev = Evaluator::new(&p.plant, &tz).unwrap();
+    let o = optimize(&mut ev, &t0, &settings()).unwrap();
+    assert!(o.termination.is_converged(), "{:?}", o.termination);
+    let z_opt = tz.physical_values(&o.theta)[2];
+    let (kf, kr) = (held.nominal_values[0], held.nominal_values[2]);
+    let mut evu = Evaluator::new(&p.plant, &untied.structure).unwrap();
+    let mut j = |z: f64| {
+        let vals = [
+            kf,
+            2.0 * z * (kf * mf).sqrt(),
+            kr,
+            2.0 * z * (kr * mr).sqrt(),
+        ];
+        evu.cost(&untied.structure.theta_from_values(&vals).unwrap())
+            .unwrap()
+    };
+    let (mut a, mut b) = (0.05, 1.5);
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..80 {
+        let (x1, x2) = (b - g * (b - a), a + g * (b - a));
+        if j(x1) < j(x2) {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    let z_gs = 0.5 * (a + b);
+    assert!(
+        (z_opt / z_gs - 1.0).abs() < 1e-4,
+        "BFGS ζ = {z_opt}, golden section {z_gs}"
+    );
+    assert!((o.cost / j(z_gs) - 1.0).abs() < 1e-9);
+}
