@@ -8,6 +8,7 @@
 //! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
 //! - `front`: `suspension front` (issue 16 part 6): a quarter car's front against a brute-force
 //!   `(k, c)` grid, multiplier slopes, the non-dominated filter, files, flags, errors, Ctrl-C.
+//! - `hardware`: anti-roll bars, seat co-design and linear ties from `[structure]` (issue 16).
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
 //! - `reports`: honest reports: non-converged sweep points flagged, one JSON block per
 //!   operating point, `null` + reason, physical gradients against central differences, table
@@ -38,6 +39,7 @@ mod constraints;
 mod front;
 mod fuzz;
 mod fuzz_cli;
+mod hardware;
 mod interruption;
 mod messages;
 mod numerics;

@@ -26,6 +26,7 @@ pub mod config;
 pub mod example;
 pub mod freqresp;
 pub mod front;
+pub mod hardware;
 pub mod interrupt;
 pub mod output;
 pub mod paper;
