@@ -36,7 +36,8 @@ fn as_f64_array<'py>(name: &str, obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py,
     Ok(arr.cast::<PyUntypedArray>()?.clone())
 }
 
-fn shape_text(a: &Bound<'_, PyUntypedArray>) -> String {
+/// `(3,)` / `(2, 3)`: an array's shape as numpy prints it.
+pub(crate) fn shape_text(a: &Bound<'_, PyUntypedArray>) -> String {
     let s: Vec<String> = a.shape().iter().map(usize::to_string).collect();
     if s.len() == 1 {
         format!("({},)", s[0])

@@ -390,7 +390,7 @@ impl Gs {
     }
 }
 
-fn check_len(s: &dyn GainStructure, theta: &[f64]) -> PyResult<()> {
+pub(crate) fn check_len(s: &dyn GainStructure, theta: &[f64]) -> PyResult<()> {
     if theta.len() != s.n_params() {
         return Err(PyValueError::new_err(format!(
             "`theta` has {} entries, the structure has {} parameters",
@@ -408,7 +408,7 @@ pub(crate) enum Models {
 }
 
 impl Models {
-    fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Self> {
+    pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Self> {
         if let Ok(p) = obj.cast::<PyPlant>() {
             return Ok(Models::One(p.get().inner.clone()));
         }
@@ -431,7 +431,10 @@ impl Models {
     }
 }
 
-fn report_dict<'py>(py: Python<'py>, r: &structured_h2::H2Report) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn report_dict<'py>(
+    py: Python<'py>,
+    r: &structured_h2::H2Report,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("cost", r.cost)?;
     d.set_item("h2_norm", r.h2_norm)?;
@@ -646,5 +649,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(py_cost_and_gradient, m)?)?;
     m.add_function(wrap_pyfunction!(py_optimize, m)?)?;
+    crate::evaluator::register(m)?;
     Ok(())
 }

@@ -21,6 +21,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 mod convert;
+mod evaluator;
 mod h2;
 mod lti;
 mod vehicles;

@@ -39,6 +39,19 @@ def stable_matrix(rng, n, shift=0.5):
     return a - (alpha + shift) * np.eye(n)
 
 
+def fd_gradient(f, theta, rel=1e-6):
+    """Central finite differences of `f` at `theta`, step `rel * max(1, |theta_i|)`."""
+    theta = np.asarray(theta, dtype=float)
+    g = np.zeros_like(theta)
+    for i in range(len(theta)):
+        h = rel * max(1.0, abs(theta[i]))
+        tp, tm = theta.copy(), theta.copy()
+        tp[i] += h
+        tm[i] -= h
+        g[i] = (f(tp) - f(tm)) / (2 * h)
+    return g
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20031234)

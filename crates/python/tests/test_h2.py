@@ -9,7 +9,7 @@ import pytest
 
 import structured_h2 as sh2
 from structured_h2 import h2, vehicles
-from conftest import stable_matrix
+from conftest import fd_gradient, stable_matrix
 
 
 def scalar_plant():
@@ -49,21 +49,10 @@ def test_optimize_closed_form():
     assert len(res.history) == res.iterations + 1
 
 
-def fd_gradient(f, theta, rel=1e-6):
-    g = np.zeros_like(theta)
-    for i in range(len(theta)):
-        h = rel * max(1.0, abs(theta[i]))
-        tp, tm = theta.copy(), theta.copy()
-        tp[i] += h
-        tm[i] -= h
-        g[i] = (f(tp) - f(tm)) / (2 * h)
-    return g
-
-
 def test_gradient_matches_finite_differences_paper_car():
     prob = vehicles.problem(vehicles.Config.paper())
-    plant, _ = prob["plants"][0]
-    s, th = prob["structure"], np.asarray(prob["theta0"])
+    plant, _ = prob.plants[0]
+    s, th = prob.structure, np.asarray(prob.theta0)
     j, g = h2.cost_and_gradient(plant, s, th)
     fd = fd_gradient(lambda t: h2.cost_and_gradient(plant, s, t)[0], th)
     np.testing.assert_allclose(g, fd, rtol=2e-5, atol=1e-9 * abs(j))
@@ -86,8 +75,8 @@ def test_gradient_matches_finite_differences_full_sof(rng):
 def test_multimodel_is_weighted_sum():
     c1 = vehicles.problem({"road": {"speed": 10.0}})
     c2 = vehicles.problem({"road": {"speed": 30.0}})
-    p1, p2 = c1["plants"][0][0], c2["plants"][0][0]
-    s, th = c1["structure"], c1["theta0"]
+    p1, p2 = c1.plants[0][0], c2.plants[0][0]
+    s, th = c1.structure, c1.theta0
     mm = h2.MultiModel([(p1, 1.0), (p2, 3.0)])
     j, g = h2.cost_and_gradient(mm, s, th)
     j1, g1 = h2.cost_and_gradient(p1, s, th)
@@ -119,7 +108,7 @@ def test_not_stabilizing_start_is_h2error_and_search_fixes_it():
 def test_callback_sees_iterations_and_can_stop():
     seen = []
     prob = vehicles.problem(vehicles.Config.paper())
-    plant, s, th = prob["plants"][0][0], prob["structure"], prob["theta0"]
+    plant, s, th = prob.plants[0][0], prob.structure, prob.theta0
 
     def cb(info):
         seen.append(info)
@@ -138,7 +127,7 @@ def test_callback_exception_propagates():
 
     prob = vehicles.problem(vehicles.Config.paper())
     with pytest.raises(RuntimeError, match="stop here"):
-        h2.optimize(prob["plants"][0][0], prob["structure"], prob["theta0"], callback=cb)
+        h2.optimize(prob.plants[0][0], prob.structure, prob.theta0, callback=cb)
 
 
 def test_ctrl_c_raises_keyboard_interrupt_promptly():
@@ -154,10 +143,10 @@ def test_ctrl_c_raises_keyboard_interrupt_promptly():
 
     prob = vehicles.problem(vehicles.Config.paper())
     with pytest.raises(KeyboardInterrupt):
-        h2.optimize(prob["plants"][0][0], prob["structure"], prob["theta0"], callback=cb)
+        h2.optimize(prob.plants[0][0], prob.structure, prob.theta0, callback=cb)
     assert calls[-1] <= 3
     # and the next run is not affected
-    res = h2.optimize(prob["plants"][0][0], prob["structure"], prob["theta0"], settings={"max_iterations": 2})
+    res = h2.optimize(prob.plants[0][0], prob.structure, prob.theta0, settings={"max_iterations": 2})
     assert res.iterations == 2
 
 

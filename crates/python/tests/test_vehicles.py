@@ -99,11 +99,11 @@ def test_presets_and_build_plant_match_config_problem():
     vp = vehicles.build_plant(desc, {"road": {"speed": 30.0}})
     assert vp.names == ["kf", "cf", "kr", "cr"] and vp.plant.n_states == 28
     prob = vehicles.problem(vehicles.Config.paper())
-    p = prob["plants"][0][0]
+    p = prob.plants[0][0]
     np.testing.assert_array_equal(vp.plant.A, p.A)
     np.testing.assert_array_equal(vp.plant.B1, p.B1)
     j1 = h2.cost_and_gradient(vp.plant, vp.structure, vp.theta0)[0]
-    j2 = h2.cost_and_gradient(p, prob["structure"], prob["theta0"])[0]
+    j2 = h2.cost_and_gradient(p, prob.structure, prob.theta0)[0]
     assert j1 == j2
     with pytest.raises(ValueError, match="invalid vehicle description"):
         vehicles.build_plant({"name": "x"})

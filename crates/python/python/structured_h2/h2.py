@@ -35,7 +35,9 @@ __all__ = [
     "LinearStructure",
     "FullStaticOutputFeedback",
     "MultiModel",
+    "Evaluator",
     "Report",
+    "Stability",
     "OptimizeResult",
     "evaluate",
     "cost_and_gradient",
@@ -145,8 +147,82 @@ class OptimizeResult:
         return require_pandas().DataFrame(self.history)
 
 
+@dataclass
+class Stability:
+    """The stability of the closed loop at one ``theta`` (:meth:`Evaluator.stability`)."""
+
+    abscissa: float
+    """Spectral abscissa ``max Re eig(Ac)``, 1/s (``inf`` when ``Ac`` overflowed)."""
+    margin: float
+    """The workspace's numerical margin: the loop is stable when ``abscissa < -margin``."""
+    stable: bool
+    """``abscissa < -margin``."""
+
+
+class Evaluator(_native.Evaluator):
+    """A persistent evaluator of ``J(theta)`` and ``dJ/dtheta`` for one plant (or a
+    :class:`MultiModel`) and one gain structure: built once, then called as often as wanted.
+
+    :func:`cost_and_gradient` and :func:`evaluate` build a new Rust evaluator (state balancing,
+    Schur and Lyapunov workspaces) at every call; this object keeps one, so a call costs the
+    Rust evaluation plus about a microsecond of binding (docs/performance.md). The numbers are
+    identical, bit for bit, to the one-shot functions'.
+
+    - ``cost(theta)`` -> ``J`` (``inf`` when ``F(theta)`` does not stabilize the loop);
+    - ``cost_and_gradient(theta, out=None)`` -> ``(J, dJ/dtheta)``; with ``out`` (a writeable
+      float64 array of shape ``(n_params,)``) the gradient is written into it and ``out`` is
+      returned, so a loop allocates no array;
+    - ``report(theta)`` -> :class:`Report` (a list of them, one per plant, for a multi-model);
+    - ``stability(theta)`` -> :class:`Stability`;
+    - ``n_params``, ``n_models``, ``evaluations`` (closed-loop factorizations so far; a call
+      at the ``theta`` of the preceding finite cost reuses its factorization), ``plant``,
+      ``structure``, ``release_gil``.
+
+    Calls release the GIL during the Rust computation (``release_gil=False`` keeps it: other
+    Python threads then wait). One object may be used from several threads at once: the calls
+    are serialized by a lock (each sees a consistent evaluator); for parallel evaluations give
+    each thread its own ``Evaluator``. Bad input (wrong length, dtype or shape of ``theta`` or
+    ``out``) raises ``ValueError`` naming the argument.
+
+    >>> import numpy as np
+    >>> plant = Plant(A=[[1.0]], B1=[[1.0]], B2=[[1.0]], C1=[[1.0], [0.0]],
+    ...               D12=[[0.0], [1.0]], C2=[[1.0]])
+    >>> s = LinearStructure(1, 1)
+    >>> s.add("k", [(0, 0, -1.0)], transform="square")
+    0
+    >>> ev = Evaluator(plant, s)
+    >>> round(ev.cost([np.sqrt(2.0)]), 12)      # J(k) = (1 + k^2) / (2 (k - 1)) at k = 2
+    2.5
+    >>> g = np.empty(1)
+    >>> j, g2 = ev.cost_and_gradient([np.sqrt(2.0)], out=g)
+    >>> g2 is g, j == ev.cost([np.sqrt(2.0)])
+    (True, True)
+    >>> ev.cost([0.5]), ev.stability([0.5]).stable  # k = 0.25 < 1: unstable
+    (inf, False)
+    """
+
+    __slots__ = ()
+
+    def __new__(cls, plant: Union[Plant, "MultiModel"], structure, *, release_gil: bool = True):
+        return super().__new__(cls, _problem(plant), structure, release_gil=release_gil)
+
+    def report(self, theta) -> Union[Report, list]:
+        """Closed-loop :class:`Report` at ``theta`` (one per plant for a multi-model)."""
+        r = super().report(theta)
+        if isinstance(r, list):
+            return [Report(**d) for d in r]
+        return Report(**r)
+
+    def stability(self, theta) -> Stability:
+        """:class:`Stability` of the closed loop at ``theta`` (for a multi-model: the least
+        stable plant with a positive weight)."""
+        return Stability(**super().stability(theta))
+
+
 def evaluate(plant: Plant, structure, theta) -> Report:
-    """Closed-loop report at ``theta``: cost, H2 norm, RMS of each ``z``, stability."""
+    """Closed-loop report at ``theta``: cost, H2 norm, RMS of each ``z``, stability.
+
+    Builds a Rust evaluator for this call; for many calls on one plant use :class:`Evaluator`."""
     return Report(**_native.evaluate(plant, structure, theta))
 
 
@@ -154,6 +230,7 @@ def cost_and_gradient(plant, structure, theta):
     """``(J, dJ/dtheta)`` (eqs. 22-31). ``plant`` may be a :class:`MultiModel`.
 
     ``J = inf`` (and a zero gradient) when ``F(theta)`` does not stabilize the plant.
+    Builds a Rust evaluator for this call; for many calls on one plant use :class:`Evaluator`.
     """
     return _native.cost_and_gradient(_problem(plant), structure, theta)
 

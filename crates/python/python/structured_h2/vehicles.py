@@ -31,7 +31,7 @@ import numpy as np
 
 from . import _native
 from ._native import Config as _NativeConfig
-from .h2 import OptimizeResult, Plant, LinearStructure
+from .h2 import Evaluator, MultiModel, OptimizeResult, Plant, LinearStructure
 
 __all__ = [
     "Config",
@@ -41,6 +41,7 @@ __all__ = [
     "load_vehicle",
     "build_plant",
     "VehiclePlant",
+    "Problem",
     "problem",
     "optimize",
     "evaluate",
@@ -178,6 +179,18 @@ class VehiclePlant:
     """Unweighted physical outputs ``Cp x + Dp u`` (rows: ``output_names``)."""
     Dp: np.ndarray = field(repr=False)
 
+    def evaluator(self, *, release_gil: bool = True) -> Evaluator:
+        """A persistent :class:`structured_h2.h2.Evaluator` of this plant and its passive
+        structure (``theta`` as :attr:`theta0`: ``k = theta^2``, ``c = theta^2``).
+
+        >>> vp = build_plant("full-car-8dof", {"road": {"speed": 30.0}})
+        >>> ev = vp.evaluator()
+        >>> j, g = ev.cost_and_gradient(vp.theta0)
+        >>> g.shape, round(float(np.sqrt(j)), 3)
+        ((4,), 7.142)
+        """
+        return Evaluator(self.plant, self.structure, release_gil=release_gil)
+
 
 def load_vehicle(path: Union[str, os.PathLike]) -> dict:
     """A vehicle description file (TOML or JSON, the user guide's format) as a dict, validated
@@ -207,11 +220,50 @@ def build_plant(vehicle: Union[str, os.PathLike, Mapping], spec: Optional[Mappin
     return VehiclePlant(**d)
 
 
-def problem(config) -> dict:
-    """The problem a configuration describes, for :mod:`structured_h2.h2`: a dict with
-    ``plants`` (``(Plant, weight)`` per operating point), ``structure``, ``theta0``,
-    ``names``, ``units``, ``speeds``."""
-    return _native.config_problem(_load(config))
+@dataclass
+class Problem:
+    """The problem a configuration describes, for :mod:`structured_h2.h2` (:func:`problem`)."""
+
+    plants: list
+    """``(Plant, weight)`` per operating point."""
+    structure: object
+    """The gain structure (``LinearStructure`` or ``FullStaticOutputFeedback``)."""
+    theta0: np.ndarray
+    """The start ``theta`` (the config's start design)."""
+    names: list
+    """Parameter names."""
+    units: list
+    """Parameter units."""
+    speeds: list
+    """Speed of each operating point, m/s."""
+
+    def objective(self, point: Optional[int] = None):
+        """The ``plant`` argument of the :mod:`~structured_h2.h2` functions: the plant of one
+        operating point (``point``), or, by default, what ``suspension optimize`` minimizes:
+        the only plant, or the weighted :class:`~structured_h2.h2.MultiModel` of all points."""
+        if point is not None:
+            return self.plants[point][0]
+        if len(self.plants) == 1:
+            return self.plants[0][0]
+        return MultiModel(self.plants)
+
+    def evaluator(self, point: Optional[int] = None, *, release_gil: bool = True) -> Evaluator:
+        """A persistent :class:`~structured_h2.h2.Evaluator` of :meth:`objective` and the
+        structure.
+
+        >>> prob = problem(Config.paper())
+        >>> ev = prob.evaluator()
+        >>> round(float(np.sqrt(ev.cost(prob.theta0))), 3)
+        7.142
+        """
+        return Evaluator(self.objective(point), self.structure, release_gil=release_gil)
+
+
+def problem(config) -> Problem:
+    """The :class:`Problem` a configuration describes, for :mod:`structured_h2.h2`: the
+    plants (``(Plant, weight)`` per operating point), ``structure``, ``theta0``, ``names``,
+    ``units``, ``speeds``; ``problem.evaluator()`` a persistent evaluator of its objective."""
+    return Problem(**_native.config_problem(_load(config)))
 
 
 def optimize(config, callback: Optional[Callable[[dict], Optional[bool]]] = None) -> Design:
