@@ -228,6 +228,7 @@ def test_vehicle_problem_evaluators():
     assert isinstance(one, vehicles.Problem) and len(one.plants) == 1
     ev = one.evaluator()
     assert ev.n_models == 1 and ev.plant is one.plants[0][0]
+    assert vehicles.evaluator(vehicles.Config.paper()).cost(one.theta0) == ev.cost(one.theta0)
     assert ev.cost(one.theta0) == h2.cost_and_gradient(one.plants[0][0], one.structure, one.theta0)[0]
     two = vehicles.problem(
         {"road": {"points": [{"speed": 10.0, "weight": 1.0}, {"speed": 30.0, "weight": 2.0}]}}

@@ -43,6 +43,7 @@ __all__ = [
     "VehiclePlant",
     "Problem",
     "problem",
+    "evaluator",
     "optimize",
     "evaluate",
     "sweep",
@@ -264,6 +265,14 @@ def problem(config) -> Problem:
     plants (``(Plant, weight)`` per operating point), ``structure``, ``theta0``, ``names``,
     ``units``, ``speeds``; ``problem.evaluator()`` a persistent evaluator of its objective."""
     return Problem(**_native.config_problem(_load(config)))
+
+
+def evaluator(config, point: Optional[int] = None, *, release_gil: bool = True) -> Evaluator:
+    """A persistent :class:`~structured_h2.h2.Evaluator` of a configuration's objective (what
+    ``suspension optimize`` minimizes; one operating point with ``point``):
+    ``problem(config).evaluator(point)``. ``theta`` is in the order of
+    ``problem(config).names``."""
+    return problem(config).evaluator(point, release_gil=release_gil)
 
 
 def optimize(config, callback: Optional[Callable[[dict], Optional[bool]]] = None) -> Design:
