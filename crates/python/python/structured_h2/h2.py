@@ -181,7 +181,8 @@ class Evaluator(_native.Evaluator):
     Calls release the GIL during the Rust computation (``release_gil=False`` keeps it: other
     Python threads then wait). One object may be used from several threads at once: the calls
     are serialized by a lock (each sees a consistent evaluator); for parallel evaluations give
-    each thread its own ``Evaluator``. Bad input (wrong length, dtype or shape of ``theta`` or
+    each thread its own ``Evaluator``. It does not pickle (its Rust workspaces are not data):
+    send the plant and structure to a process or Dask worker and build it there. Bad input (wrong length, dtype or shape of ``theta`` or
     ``out``) raises ``ValueError`` naming the argument.
 
     >>> import numpy as np
