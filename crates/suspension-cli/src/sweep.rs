@@ -718,7 +718,11 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figur
     let fig6 = Figure {
         cols: 2,
         panels: pick(&|k| {
-            k.starts_with("seat_acceleration") || k == "heave" || k == "pitch" || k == "roll"
+            k.starts_with("seat_acceleration")
+                || k.starts_with("comfort[")
+                || k == "heave"
+                || k == "pitch"
+                || k == "roll"
         }),
     };
     let fig7 = Figure {

@@ -1,6 +1,7 @@
 //! [`VehicleDescription`]: a plain-data (TOML/JSON) description of a rigid-body vehicle on
 //! sprung corners, and the general builder of its matrices (eq. 1).
 
+use crate::comfort::{self, BodyComfortPoint, ComfortDirection, ComfortKind};
 use crate::error::{invalid, Result, VehicleError};
 use crate::model::{
     ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,
@@ -8,7 +9,7 @@ use crate::model::{
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-/// A rigid sprung body on suspension corners, with optional seats.
+/// A rigid sprung body on suspension corners, with optional seats and comfort points.
 ///
 /// Coordinates: body frame at the sprung mass's centre of mass, `x` forward, `y` left, `z` up.
 /// A body point at `(x, y)` moves vertically by `zb + y φ − x θ`.
@@ -33,6 +34,10 @@ pub struct VehicleDescription {
     /// Seats (a mass on a spring and damper to a body point).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub seats: Vec<Seat>,
+    /// Comfort points on the body without a seat model (`[[comfort_points]]`, see
+    /// [`crate::comfort`]): measured after the seats, each with its own filter and weight.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub comfort_points: Vec<BodyComfortPoint>,
 }
 
 /// The sprung body.
@@ -462,6 +467,14 @@ impl VehicleDescription {
         }
         let ys = distinct(self.corners.iter().map(|c| c.y));
         let xs = distinct(self.corners.iter().map(|c| c.x));
+        let positions: Vec<(f64, f64)> = self.corners.iter().map(|c| (c.x, c.y)).collect();
+        comfort::validate_points(
+            &self.comfort_points,
+            &self.seats,
+            &positions,
+            self.body.roll_inertia.is_some(),
+            self.body.pitch_inertia.is_some(),
+        )?;
         match (self.body.roll_inertia.is_some(), ys.len() > 1) {
             (false, true) => {
                 return Err(invalid(
@@ -608,17 +621,36 @@ impl VehicleDescription {
             c += s.damping * &v * v.transpose();
             let mut row = DVector::zeros(nq);
             row[p] = 1.0;
+            comfort_points.push(ComfortPoint::seat(s.name.clone(), row));
+        }
+        for p in &self.comfort_points {
+            let (row, filter) = match p.direction {
+                ComfortDirection::Vertical => (body_point(p.x, p.y), p.filter),
+                ComfortDirection::Lateral => {
+                    // y displacement −z φ of a point z above the roll axis (validated: roll
+                    // exists and z is given).
+                    let mut t = DVector::zeros(nq);
+                    if let Some(r) = roll_dof {
+                        t[r] = -p.z.unwrap_or(0.0);
+                    }
+                    (t, Some(p.effective_filter(Default::default())))
+                }
+            };
             comfort_points.push(ComfortPoint {
-                name: s.name.clone(),
+                name: p.name.clone(),
                 row,
+                kind: ComfortKind::BodyPoint,
+                direction: p.direction,
+                filter,
+                weight: p.weight,
             });
         }
         if comfort_points.is_empty() {
             let mut row = DVector::zeros(nq);
             row[0] = 1.0;
             comfort_points.push(ComfortPoint {
-                name: "body".into(),
-                row,
+                kind: ComfortKind::CentreOfMass,
+                ..ComfortPoint::seat("body", row)
             });
         }
         let loads = self.static_loads_with(&axles)?;

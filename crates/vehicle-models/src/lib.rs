@@ -8,7 +8,8 @@
 //!
 //! ## Scope
 //! - [`VehicleDescription`]: a plain-data (TOML/JSON) rigid body on suspension corners with
-//!   optional seats, and the general builder of `M, C, K, Bu, Bp, Bv` (eq. 1). Presets
+//!   optional seats and comfort points ([`comfort`]: any body point, vertical or lateral, its
+//!   own filter and weight), and the general builder of `M, C, K, Bu, Bp, Bv` (eq. 1). Presets
 //!   ([`preset`], [`PRESET_NAMES`]): quarter car (with and without seat), pitch- and roll-plane
 //!   half cars, 7- and 8-DOF full cars (the latter exactly Table 2), three-axle half and full.
 //! - [`VehicleModel`]: the trait plant assembly and the passive structure take; implement it to
@@ -88,6 +89,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod comfort;
 pub mod description;
 pub mod error;
 pub mod limits;
@@ -97,6 +99,7 @@ pub mod presets;
 pub mod report;
 pub mod structure;
 
+pub use comfort::{BodyComfortPoint, ComfortDirection, ComfortKind};
 pub use description::{ranges, Body, Corner, Seat, VehicleDescription};
 pub use error::{Result, VehicleError};
 pub use limits::{rms_constraint, sag_bounds, spring_loads, OutputLimit};

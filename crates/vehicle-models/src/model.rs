@@ -1,9 +1,11 @@
 //! The vehicle-model seam: the [`VehicleModel`] trait and the second-order model
 //! [`LinearVehicle`] it produces (eq. 1).
 
+use crate::comfort::{ComfortDirection, ComfortKind};
 use crate::error::{Result, VehicleError};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
+use shaping_filters::ComfortFilter;
 
 /// Gravity used for static wheel loads (the paper's normalization, `docs/model.md`):
 /// `g = 9.8 m/s²` (with 9.81 the Table 3 percentages shift by 0.1 %).
@@ -71,14 +73,51 @@ pub struct SuspensionChannel {
     pub nominal_damping: f64,
 }
 
-/// A point whose absolute vertical acceleration is a comfort output (a seat, or the body's
-/// centre of mass when the model has no seat): `a = row · q̈`.
+/// A point whose acceleration `a = row · q̈` is a comfort output: a seat, a body point of the
+/// description's `[[comfort_points]]` (vertical, or lateral from roll), or the body's centre of
+/// mass when the model has neither (see [`crate::comfort`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComfortPoint {
-    /// Name (the seat's name, or `"body"`).
+    /// Name (the seat's or the comfort point's name, or `"body"`).
     pub name: String,
     /// Row over the generalized coordinates `q`.
     pub row: DVector<f64>,
+    /// Seat, body point or centre of mass: decides the output name
+    /// ([`ComfortPoint::output_name`]).
+    pub kind: ComfortKind,
+    /// What the row measures: vertical, or lateral from roll (for labels).
+    pub direction: ComfortDirection,
+    /// Comfort filter of this point; `None`: the plant's [`crate::PlantSpec::comfort_filter`].
+    pub filter: Option<ComfortFilter>,
+    /// Factor on `e1` (`weights.seat_acceleration`, eq. 38): the point's weight in `z` is
+    /// `e1 · weight` (finite, `≥ 0`; 1 for seats).
+    pub weight: f64,
+}
+
+impl ComfortPoint {
+    /// A seat-kind point (output `seat_acceleration[<name>]`) with the plant's filter and
+    /// weight factor 1: what a seat of a description is.
+    pub fn seat(name: impl Into<String>, row: DVector<f64>) -> Self {
+        Self {
+            name: name.into(),
+            row,
+            kind: ComfortKind::Seat,
+            direction: ComfortDirection::Vertical,
+            filter: None,
+            weight: 1.0,
+        }
+    }
+
+    /// The name of the plant's physical output for this point: `seat_acceleration[<name>]`
+    /// for seats and the centre of mass, `comfort[<name>]` for body points.
+    pub fn output_name(&self) -> String {
+        match self.kind {
+            ComfortKind::Seat | ComfortKind::CentreOfMass => {
+                format!("seat_acceleration[{}]", self.name)
+            }
+            ComfortKind::BodyPoint => format!("comfort[{}]", self.name),
+        }
+    }
 }
 
 /// The linear second-order vehicle model of eq. (1),
@@ -120,7 +159,7 @@ pub struct LinearVehicle {
     pub roll_dof: Option<usize>,
     /// Index in `q` of the body pitch `θ` (rad), if any.
     pub pitch_dof: Option<usize>,
-    /// Comfort points (seats, or the body centre of mass).
+    /// Comfort points (seats, then body points; or the body centre of mass).
     pub comfort_points: Vec<ComfortPoint>,
 }
 
@@ -275,6 +314,21 @@ impl LinearVehicle {
             }
         }
         for p in &self.comfort_points {
+            if !(p.weight.is_finite() && p.weight >= 0.0) {
+                return Err(self.inconsistent(format!(
+                    "comfort point `{}` has weight {} (must be finite and >= 0)",
+                    p.name, p.weight
+                )));
+            }
+            if self
+                .comfort_points
+                .iter()
+                .filter(|q| q.name == p.name)
+                .count()
+                > 1
+            {
+                return Err(self.inconsistent(format!("two comfort points are named `{}`", p.name)));
+            }
             if p.row.len() != nq {
                 return Err(self.inconsistent(format!(
                     "comfort point `{}` has a row of length {}, expected {nq}",

@@ -41,7 +41,8 @@ use shaping_filters::{FilterError, TrackLayout};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CostWeights {
-    /// `e1`, on the ISO-weighted absolute seat acceleration (m/s²), each comfort point. Paper: 1.
+    /// `e1`, on the ISO-weighted absolute seat acceleration (m/s²), each comfort point (times
+    /// the point's own weight factor, [`crate::ComfortPoint::weight`], 1 for seats). Paper: 1.
     pub seat_acceleration: f64,
     /// `e2`, on the body heave velocity (m/s). Paper: 8.3.
     pub heave_velocity: f64,
@@ -117,7 +118,8 @@ pub struct PlantSpec {
     /// Road and speed.
     #[serde(default)]
     pub road: RoadSpec,
-    /// Comfort filter.
+    /// Comfort filter of every comfort point that does not name its own
+    /// ([`crate::ComfortPoint::filter`]).
     #[serde(default)]
     pub comfort_filter: ComfortFilter,
     /// Cost weights.
@@ -128,7 +130,8 @@ pub struct PlantSpec {
 /// What a physical output measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OutputKind {
-    /// Comfort-weighted absolute vertical acceleration of comfort point `i`, m/s².
+    /// Comfort-weighted acceleration of comfort point `i` (absolute vertical, or lateral from
+    /// roll; see [`crate::comfort`]), m/s².
     ComfortAcceleration(usize),
     /// Body heave velocity, m/s.
     HeaveVelocity,
@@ -145,8 +148,8 @@ pub enum OutputKind {
 /// One unweighted physical output `z_p = Cp x + Dp u`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhysicalOutput {
-    /// Name, e.g. `"seat_acceleration[driver]"`, `"heave_velocity"`, `"deflection[fl]"`,
-    /// `"tyre_force[rr]"`.
+    /// Name, e.g. `"seat_acceleration[driver]"`, `"comfort[driver_floor]"`,
+    /// `"heave_velocity"`, `"deflection[fl]"`, `"tyre_force[rr]"`.
     pub name: String,
     /// What it measures.
     pub kind: OutputKind,
@@ -269,8 +272,10 @@ fn road_model(v: &LinearVehicle, road: &RoadSpec) -> Result<RoadModel> {
 /// deflection per channel (`e5…`), dynamic tyre force per contact in N (`e9…`).
 /// `y` (eq. 37): `[d_i, ḋ_i]` per channel. The physical outputs are the same rows unweighted.
 ///
-/// The comfort points are the seats; a model without seats uses the body's centre of mass
-/// (`seat_acceleration[body]`). The seat acceleration is algebraic in `(x, u, w)` (from eq. 1); it drives the comfort
+/// The comfort points are the seats (`seat_acceleration[<seat>]`) and the body points of the
+/// description's `[[comfort_points]]` (`comfort[<name>]`, [`crate::comfort`]), each through
+/// its own filter (default `spec.comfort_filter`) with weight `e1` times its factor; a model
+/// with neither uses the body's centre of mass (`seat_acceleration[body]`). The acceleration is algebraic in `(x, u, w)` (from eq. 1); it drives the comfort
 /// filter, whose output (strictly proper for the paper filter) keeps `D12 = 0`.
 pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<VehiclePlant> {
     spec.road.validate().map_err(road_error)?;
@@ -291,10 +296,13 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
                 reason: "M is not symmetric positive definite".into(),
             })?
             .inverse();
-    let filt = spec.comfort_filter.state_space();
-    let nh1 = filt.n_states();
-    let np_c = v.comfort_points.len();
-    let nh = nh1 * np_c;
+    // One comfort filter per comfort point (its own, or the spec's), states in point order.
+    let filters: Vec<lti_core::StateSpace> = v
+        .comfort_points
+        .iter()
+        .map(|p| p.filter.unwrap_or(spec.comfort_filter).state_space())
+        .collect();
+    let nh: usize = filters.iter().map(|f| f.n_states()).sum();
     let n = nm + nr + nh;
     let (o_v, o_r, o_h) = (nq, nm, nm + nr);
 
@@ -333,11 +341,12 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
     let mut dp_rows: Vec<DVector<f64>> = Vec::new();
     let mut d11_rows: Vec<DVector<f64>> = Vec::new();
     let w = &spec.weights;
-    for (pi, p) in v.comfort_points.iter().enumerate() {
+    let mut o = o_h;
+    for (pi, (p, filt)) in v.comfort_points.iter().zip(&filters).enumerate() {
         let rx = p.row.transpose() * &acc_x; // 1 x (nm+nr)
         let ru = p.row.transpose() * &acc_u;
         let rw = p.row.transpose() * &acc_w;
-        let o = o_h + pi * nh1;
+        let nh1 = filt.n_states();
         a.view_mut((o, o), (nh1, nh1)).copy_from(filt.a());
         let fb = filt.b().column(0).clone_owned();
         a.view_mut((o, 0), (nh1, nm + nr)).copy_from(&(&fb * &rx));
@@ -356,11 +365,12 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
         dp_rows.push((fd * ru).transpose());
         d11_rows.push((fd * rw).transpose());
         physical.push(PhysicalOutput {
-            name: format!("seat_acceleration[{}]", p.name),
+            name: p.output_name(),
             kind: OutputKind::ComfortAcceleration(pi),
             unit: "m/s^2",
-            weight: w.seat_acceleration,
+            weight: w.seat_acceleration * p.weight,
         });
+        o += nh1;
     }
     let mut simple = |name: String, kind, unit, weight, row: DVector<f64>| {
         cp_rows.push(row);

@@ -136,6 +136,7 @@ pub fn quarter_car() -> VehicleDescription {
         },
         corners: vec![corner("w", 0.0, 0.0, UNSPRUNG_MASS, TYRE_STIFFNESS, KF, CF, Track::Left)],
         seats: vec![],
+        comfort_points: vec![],
     }
 }
 
@@ -190,6 +191,7 @@ pub fn half_car_pitch() -> VehicleDescription {
             ),
         ],
         seats: vec![],
+        comfort_points: vec![],
     }
 }
 
@@ -231,6 +233,7 @@ pub fn half_car_roll() -> VehicleDescription {
             ),
         ],
         seats: vec![],
+        comfort_points: vec![],
     }
 }
 
@@ -268,6 +271,7 @@ pub fn full_car_8dof() -> VehicleDescription {
             w("rr", -LR, -HALF_TRACK, KR, CR, Track::Right),
         ],
         seats: vec![table2_seat()],
+        comfort_points: vec![],
     }
 }
 
@@ -338,6 +342,7 @@ pub fn three_axle_half() -> VehicleDescription {
             })
             .collect(),
         seats: vec![three_axle_seat(0.0)],
+        comfort_points: vec![],
     }
 }
 
@@ -375,5 +380,6 @@ pub fn three_axle_full() -> VehicleDescription {
         },
         corners,
         seats: vec![three_axle_seat(SEAT_POS.1)],
+        comfort_points: vec![],
     }
 }

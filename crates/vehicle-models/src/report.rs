@@ -6,7 +6,9 @@
 //! optimizer treats as unstable (`J = +∞`) is [`VehicleError::Unstable`] here, and a design it
 //! accepts gets the cost it optimized.
 
+use crate::comfort::ComfortKind;
 use crate::error::{Result, VehicleError};
+use crate::plant::ComfortFilter;
 use crate::plant::{OutputKind, VehiclePlant};
 use crate::structure::axle_label;
 use nalgebra::DMatrix;
@@ -28,7 +30,7 @@ pub struct OutputRms {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReportRow {
     /// Stable key: `h2_norm`, `seat_acceleration` (or `seat_acceleration[<seat>]` with several
-    /// comfort points), `travel_<axle>`, `contact_force_<axle>`, `heave`, `pitch`, `roll`,
+    /// seats), `comfort[<name>]` per body comfort point, `travel_<axle>`, `contact_force_<axle>`, `heave`, `pitch`, `roll`,
     /// with axle names `front`, `rear` (two axles), `front`, `middle`, `rear` (three),
     /// `axle1…` (more); with one axle just `travel` / `contact_force`.
     pub key: String,
@@ -174,17 +176,41 @@ fn aggregate(plant: &VehiclePlant, cost: f64, outputs: Vec<OutputRms>) -> Report
         unit: "-",
         value: h2,
     }];
-    let ncp = v.comfort_points.len();
+    // Seats (and the implicit centre of mass) keep their keys whatever body points are added.
+    let ncp = v
+        .comfort_points
+        .iter()
+        .filter(|p| p.kind != ComfortKind::BodyPoint)
+        .count();
     for (i, o) in plant.physical.iter().enumerate() {
         if let OutputKind::ComfortAcceleration(pi) = o.kind {
-            let name = &v.comfort_points[pi].name;
+            let p = &v.comfort_points[pi];
+            let name = &p.name;
+            let (key, label) = if p.kind == ComfortKind::BodyPoint {
+                let filter = match p.filter.unwrap_or(plant.spec.comfort_filter) {
+                    ComfortFilter::Paper => "eq. 13",
+                    ComfortFilter::Wk => "Wk",
+                    ComfortFilter::Wd => "Wd",
+                };
+                let dir = p.direction.as_str();
+                (
+                    p.output_name(),
+                    format!("RMS weighted {dir} acceleration ({name}, {filter})"),
+                )
+            } else if ncp == 1 {
+                (
+                    "seat_acceleration".into(),
+                    format!("RMS ISO-weighted acceleration ({name})"),
+                )
+            } else {
+                (
+                    format!("seat_acceleration[{name}]"),
+                    format!("RMS ISO-weighted acceleration ({name})"),
+                )
+            };
             rows.push(ReportRow {
-                key: if ncp == 1 {
-                    "seat_acceleration".into()
-                } else {
-                    format!("seat_acceleration[{name}]")
-                },
-                label: format!("RMS ISO-weighted acceleration ({name})"),
+                key,
+                label,
                 unit: "m/s^2",
                 value: outputs[i].rms,
             });

@@ -5,6 +5,7 @@
 
 mod allocations;
 mod bounds_and_limits;
+mod comfort_points;
 mod constraints;
 mod convergence;
 mod gradient_accuracy;
