@@ -5,6 +5,8 @@
 //!   project), through the binary and through the libraries.
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
+//! - `comfort_points`: body comfort points (own filters and weights, lateral from roll) end to
+//!   end: named in tables and JSON, constrained, bad points named (issue 16).
 //! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
 //! - `reports`: honest reports: non-converged sweep points flagged, one JSON block per
@@ -29,6 +31,7 @@
 
 mod bad_input;
 mod cli;
+mod comfort_points;
 mod constraints;
 mod fuzz;
 mod fuzz_cli;
