@@ -193,16 +193,19 @@ fn frequency_domain_variance(plant: &VehiclePlant, r: [f64; 3], w: ComfortFilter
     sum * dl / PI
 }
 
-/// A Wk point at the driver's floor and a Wd lateral point at head height on the full car:
-/// the Lyapunov RMS values of the report against the frequency-domain integral.
+/// Two Wk points (the driver's floor, the rear bench) and a Wd lateral point at head height on
+/// the full car: the Lyapunov RMS values of the report against the frequency-domain integral.
 #[test]
 fn wk_and_wd_points_match_the_frequency_domain_integral() {
     let (x, y, z) = (0.9, 0.35, 0.75);
     let mut floor = BodyComfortPoint::vertical("floor", x, y);
     floor.filter = Some(ComfortFilter::Wk);
     let head = BodyComfortPoint::lateral("head", z);
+    let (xr, yr) = (-0.8, -0.3);
+    let mut rear = BodyComfortPoint::vertical("rear", xr, yr);
+    rear.filter = Some(ComfortFilter::Wk);
     let plant = build_plant(
-        &with_points("full-car-8dof", vec![floor, head]),
+        &with_points("full-car-8dof", vec![floor, head, rear]),
         &PlantSpec::default(),
     )
     .unwrap();
@@ -218,6 +221,13 @@ fn wk_and_wd_points_match_the_frequency_domain_integral() {
         (wd * wd / wd_ref - 1.0).abs() < 1e-4,
         "{} vs {wd_ref}",
         wd * wd
+    );
+    let wr = rms(&plant, "comfort[rear]");
+    let wr_ref = frequency_domain_variance(&plant, [1.0, yr, -xr], ComfortFilter::Wk);
+    assert!(
+        (wr * wr / wr_ref - 1.0).abs() < 1e-4,
+        "{} vs {wr_ref}",
+        wr * wr
     );
     // The Wd default of a lateral point: the same as naming it.
     let mut named = BodyComfortPoint::lateral("head", z);
