@@ -5,6 +5,8 @@
 //!   project), through the binary and through the libraries.
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
+//! - `comfort_points`: body comfort points (own filters and weights, lateral from roll) end to
+//!   end: named in tables and JSON, constrained, bad points named (issue 16).
 //! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
 //! - `front`: `suspension front` (issue 16 part 6): a quarter car's front against a brute-force
 //!   `(k, c)` grid, multiplier slopes, the non-dominated filter, files, flags, errors, Ctrl-C.
@@ -35,6 +37,7 @@
 
 mod bad_input;
 mod cli;
+mod comfort_points;
 mod constraints;
 mod front;
 mod fuzz;

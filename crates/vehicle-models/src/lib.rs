@@ -8,7 +8,8 @@
 //!
 //! ## Scope
 //! - [`VehicleDescription`]: a plain-data (TOML/JSON) rigid body on suspension corners with
-//!   optional seats, and the general builder of `M, C, K, Bu, Bp, Bv` (eq. 1). Presets
+//!   optional seats and comfort points ([`comfort`]: any body point, vertical or lateral, its
+//!   own filter and weight), and the general builder of `M, C, K, Bu, Bp, Bv` (eq. 1). Presets
 //!   ([`preset`], [`PRESET_NAMES`]): quarter car (with and without seat), pitch- and roll-plane
 //!   half cars, 7- and 8-DOF full cars (the latter exactly Table 2), three-axle half and full.
 //! - [`VehicleModel`]: the trait plant assembly and the passive structure take; implement it to
@@ -90,6 +91,7 @@
 #![deny(missing_docs)]
 
 pub mod damping_ratio;
+pub mod comfort;
 pub mod description;
 pub mod error;
 pub mod hardware;
@@ -102,6 +104,7 @@ pub mod road_input;
 pub mod structure;
 
 pub use damping_ratio::SharedDampingRatio;
+pub use comfort::{BodyComfortPoint, ComfortDirection, ComfortKind};
 pub use description::{ranges, Body, Corner, Seat, VehicleDescription};
 pub use error::{Result, VehicleError};
 pub use hardware::{
