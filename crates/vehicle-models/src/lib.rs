@@ -90,8 +90,8 @@
 //! ```
 #![deny(missing_docs)]
 
-pub mod damping_ratio;
 pub mod comfort;
+pub mod damping_ratio;
 pub mod description;
 pub mod error;
 pub mod hardware;
@@ -103,8 +103,8 @@ pub mod report;
 pub mod road_input;
 pub mod structure;
 
-pub use damping_ratio::SharedDampingRatio;
 pub use comfort::{BodyComfortPoint, ComfortDirection, ComfortKind};
+pub use damping_ratio::SharedDampingRatio;
 pub use description::{ranges, Body, Corner, Seat, VehicleDescription};
 pub use error::{Result, VehicleError};
 pub use hardware::{

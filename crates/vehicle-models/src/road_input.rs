@@ -109,7 +109,7 @@ impl RoadInputPlant {
 }
 
 /// The [`RoadInputPlant`] of `plant` (module docs). Errors: a plant whose state layout is not
-/// `[q; q̇; road; comfort filters]` with the comfort filter of its spec (not built by
+/// `[q; q̇; road; comfort filters]` with each comfort point's own filter (or the spec's; not built by
 /// [`build_plant`](crate::build_plant)), or a mass matrix that is not positive definite.
 pub fn road_input_plant(plant: &VehiclePlant) -> Result<RoadInputPlant> {
     let v = &plant.vehicle;
@@ -119,9 +119,14 @@ pub fn road_input_plant(plant: &VehiclePlant) -> Result<RoadInputPlant> {
     };
     let nq = v.n_dof();
     let nm = 2 * nq;
-    let filt = plant.spec.comfort_filter.state_space();
-    let nh1 = filt.n_states();
-    let nh = nh1 * v.comfort_points.len();
+    // One filter per comfort point, its own or the spec's, states in point order (as
+    // `build_plant` lays them out).
+    let filters: Vec<lti_core::StateSpace> = v
+        .comfort_points
+        .iter()
+        .map(|p| p.filter.unwrap_or(plant.spec.comfort_filter).state_space())
+        .collect();
+    let nh: usize = filters.iter().map(|f| f.n_states()).sum();
     let n_full = plant.plant.n_states();
     if n_full < nm + nh {
         return Err(inconsistent(format!(
@@ -142,12 +147,14 @@ pub fn road_input_plant(plant: &VehiclePlant) -> Result<RoadInputPlant> {
     g.view_mut((nq, 0), (nq, nq)).copy_from(&minv);
     let np = plant.physical.len();
     let mut h = DMatrix::zeros(np, nq);
-    let fd = filt.d()[(0, 0)];
-    let fb = filt.b().column(0).clone_owned();
-    for (pi, p) in v.comfort_points.iter().enumerate() {
+    let mut o = nm;
+    for (pi, (p, filt)) in v.comfort_points.iter().zip(&filters).enumerate() {
+        let fd = filt.d()[(0, 0)];
+        let fb = filt.b().column(0).clone_owned();
+        let nh1 = filt.n_states();
         let acc = p.row.transpose() * &minv; // 1 x nq
-        let o = nm + pi * nh1;
         g.view_mut((o, 0), (nh1, nq)).copy_from(&(&fb * &acc));
+        o += nh1;
         let row = plant
             .physical
             .iter()

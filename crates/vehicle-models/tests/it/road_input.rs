@@ -5,8 +5,8 @@
 
 use nalgebra::DMatrix;
 use vehicle_models::{
-    build_plant, preset, road_input_plant, ComfortFilter, PlantSpec, RoadSpec, TwoTrackRoad,
-    VehicleDescription, PRESET_NAMES,
+    build_plant, preset, road_input_plant, BodyComfortPoint, ComfortDirection, ComfortFilter,
+    PlantSpec, RoadSpec, TwoTrackRoad, VehicleDescription, PRESET_NAMES,
 };
 
 fn close(what: &str, a: &DMatrix<f64>, b: &DMatrix<f64>) {
@@ -120,6 +120,65 @@ fn road_input_plant_composed_with_the_road_model_is_the_plant() {
                     },
                     ..RoadSpec::paper()
                 },
+                ..PlantSpec::default()
+            },
+        );
+    }
+}
+
+/// Comfort points with their own filters (a Wk and a paper vertical point, a Wd lateral one,
+/// beside the seat on the spec's filter): the filter blocks differ in size and feedthrough, so
+/// a layout that assumed one filter for every point would misplace the rows.
+#[test]
+fn per_point_comfort_filters_compose_to_the_plant() {
+    let mut desc = preset("full-car-8dof").unwrap();
+    for c in &mut desc.corners {
+        c.tyre_damping = 200.0;
+    }
+    let point = |name: &str, x: f64, y: f64, filter, direction, z| BodyComfortPoint {
+        name: name.into(),
+        x,
+        y,
+        z,
+        direction,
+        filter: Some(filter),
+        weight: 1.0,
+    };
+    desc.comfort_points = vec![
+        point(
+            "front",
+            1.0,
+            0.3,
+            ComfortFilter::Wk,
+            ComfortDirection::Vertical,
+            None,
+        ),
+        point(
+            "rear",
+            -1.2,
+            -0.3,
+            ComfortFilter::Paper,
+            ComfortDirection::Vertical,
+            None,
+        ),
+        point(
+            "head",
+            0.2,
+            0.35,
+            ComfortFilter::Wd,
+            ComfortDirection::Lateral,
+            Some(0.9),
+        ),
+    ];
+    // A designed seat adds a channel without a contact (a `B2` column, no road column).
+    let mut designed = desc.clone();
+    designed.seats[0].designed = true;
+    check(&designed, &PlantSpec::default());
+    for filter in [ComfortFilter::Paper, ComfortFilter::Wk] {
+        check(
+            &desc,
+            &PlantSpec {
+                comfort_filter: filter,
                 ..PlantSpec::default()
             },
         );
