@@ -168,3 +168,105 @@ fn hardware_keys_reject_misuse() {
         assert!(stderr(&o).contains(needle), "{body}: {}", stderr(&o));
     }
 }
+
+/// `structure.tie_damping_ratio`: the dampers follow their springs, `c_a = 2 ζ √(k_a m_a)`
+/// (`m_a` = the spring's static load over g). The tied optimum, written out as plain `kf, cf,
+/// kr, cr` and evaluated with the untied structure, has the same cost; it is no better than the
+/// untied optimum; and the untied gradient vanishes along the tie's directions (KKT on the
+/// tie: `∂J/∂k_a + ∂J/∂c_a · ζ √(m_a/k_a) = 0` per axle, `Σ_a ∂J/∂c_a · 2 √(k_a m_a) = 0`).
+#[test]
+fn shared_damping_ratio_from_the_config() {
+    let dir = tempdir("hardware-zeta");
+    let tied = write(
+        &dir,
+        "tied.toml",
+        &format!("{PLAIN}tie_damping_ratio = true\n"),
+    );
+    let jt = json_ok(&["optimize", &tied, "--json", "-"]);
+    assert_eq!(jt["converged"], true, "{jt}");
+    let names: Vec<&str> = jt["parameters"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+    let (kf, kr, zeta) = (param(&jt, "kf"), param(&jt, "kr"), param(&jt, "zeta"));
+    assert!(zeta > 0.05 && zeta < 2.0, "zeta = {zeta}");
+    // m_a from the library (independent of the CLI's structure).
+    let v = vehicle_models::preset("full-car-8dof")
+        .unwrap()
+        .build()
+        .unwrap();
+    let loads = vehicle_models::spring_loads(&v);
+    let g = vehicle_models::GRAVITY;
+    let (mf, mr) = (
+        (loads[0] + loads[1]) / (2.0 * g),
+        (loads[2] + loads[3]) / (2.0 * g),
+    );
+    let cf = 2.0 * zeta * (kf * mf).sqrt();
+    let cr = 2.0 * zeta * (kr * mr).sqrt();
+    let plain = write(
+        &dir,
+        "plain.toml",
+        &format!(
+            "{PLAIN}[[designs]]\nname = \"tied\"\nvalues = {{ kf = {kf:?}, cf = {cf:?}, kr = {kr:?}, cr = {cr:?} }}\n"
+        ),
+    );
+    let je = json_ok(&["evaluate", &plain, "--json", "-"]);
+    // One `[[designs]]` entry: the document is that design.
+    let d = &je;
+    assert_eq!(d["name"], "tied", "{je}");
+    let ce = d["objective"]["cost"].as_f64().unwrap();
+    assert!((ce - cost(&jt)).abs() <= 1e-9 * ce, "{ce} vs {}", cost(&jt));
+    let jp = json_ok(&["optimize", &plain, "--json", "-"]);
+    assert!(cost(&jp) <= cost(&jt) * (1.0 + 1e-9));
+    let gr = |n: &str| d["gradient"][n].as_f64().unwrap();
+    let scale = cost(&jt);
+    let along_kf = (gr("kf") + gr("cf") * zeta * (mf / kf).sqrt()) * kf / scale;
+    let along_kr = (gr("kr") + gr("cr") * zeta * (mr / kr).sqrt()) * kr / scale;
+    let along_zeta = (gr("cf") * cf + gr("cr") * cr) / scale;
+    for (what, r) in [("kf", along_kf), ("kr", along_kr), ("zeta", along_zeta)] {
+        assert!(
+            r.abs() < 1e-6,
+            "untied gradient along the tie ({what}): {r:e}"
+        );
+    }
+    // Not stationary without the tie: the tie binds.
+    assert!(gr("cf").abs() * cf / scale > 1e-4 || gr("cr").abs() * cr / scale > 1e-4);
+}
+
+/// A tied damper cannot carry bounds or be fixed; the key applies to the passive kinds only.
+#[test]
+fn shared_damping_ratio_misuse_names_the_field() {
+    let dir = tempdir("hardware-zeta-bad");
+    for (name, extra, needle) in [
+        (
+            "bounds.toml",
+            "tie_damping_ratio = true\n[structure.bounds]\ncf = [500.0, 5000.0]\n",
+            "damper `cf`",
+        ),
+        (
+            "fixed.toml",
+            "tie_damping_ratio = true\nfixed = [\"cr\"]\n",
+            "damper `cr`",
+        ),
+    ] {
+        let cfg = write(&dir, name, &format!("{PLAIN}{extra}"));
+        let o = run(&["optimize", &cfg]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("tie_damping_ratio") && e.contains(needle),
+            "{name}: {e}"
+        );
+    }
+    let cfg = write(
+        &dir,
+        "active.toml",
+        "[structure]\nkind = \"active-sof\"\ntie_damping_ratio = true\n",
+    );
+    let o = run(&["optimize", &cfg]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`structure.tie_damping_ratio` applies to the passive kinds only"));
+}

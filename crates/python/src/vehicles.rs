@@ -623,6 +623,12 @@ fn py_config_problem<'py>(
                 inner: Arc::new(*s),
             },
         )?,
+        Structure::DampingRatio(_) => {
+            return Err(PyValueError::new_err(
+                "`structure.tie_damping_ratio` (a nonlinear structure) is not available from \
+                 Python yet: optimize it with the `suspension` command",
+            ))
+        }
     }
     d.set_item("theta0", to_py1(py, &problem.theta0))?;
     d.set_item("names", problem.names.clone())?;

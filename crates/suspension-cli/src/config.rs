@@ -206,6 +206,11 @@ pub struct StructureSection {
     /// in order after the bars and seats are added.
     #[serde(default)]
     pub ties: Vec<TieSection>,
+    /// "Front and rear share one damping ratio": every damper `c<label>` follows its spring,
+    /// `c_a = 2 ζ √(k_a m_a)`, with one free parameter `zeta` (passive kinds only; applied after
+    /// the bars, seats and ties; [`vehicle_models::SharedDampingRatio`]).
+    #[serde(default)]
+    pub tie_damping_ratio: bool,
 }
 
 /// `structure.anti_roll_bars`.

@@ -77,10 +77,12 @@ kind = "passive"           # "passive" (left = right per axle), "passive-per-whe
 # fixed = ["cr"]           # parameters held at their start values
 # anti_roll_bars = ["f", "r"]  # anti-roll bars karb_f, karb_r (N/m); or {{ f = 5000.0 }} with start values
 # design_seats = true      # co-design the seats' springs and dampers (kp_<seat>, cp_<seat>)
+# tie_damping_ratio = true # dampers follow their springs, c = 2 zeta sqrt(k m): one parameter zeta
 # [[structure.ties]]       # cr = 0.8 cf: cr follows cf
 # parameter = "cr"
 # to = "cf"
 # ratio = 0.8
+# max_sag = 0.12           # m, largest static deflection per axle (or [0.12, 0.15]): k >= W / s_max
 # [structure.bounds]       # interval bounds (eq. 36) by parameter name
 # kf = [5000.0, 60000.0]
 
@@ -105,6 +107,18 @@ fixed_at = {fixed_at:?}            # the fixed design compared across speeds is 
 duration = {duration:?}            # s
 dt = {dt:?}                 # s
 seed = {seed}
+# rattle_space = [0.08]    # m per axle (one value: all), travel margin of `simulate --profile`
+
+# Hard RMS limits, held at every operating point (`optimize` prints values and multipliers):
+# [[constraints]]
+# output = "deflection[fl]"   # any physical output by name (see `evaluate --json`)
+# max = 0.008                 # SI; or max_ratio = 0.3 for a tyre force over its static load
+
+# The trade-off front of `suspension front`: goal x minimized subject to goal y <= epsilon
+# [front]
+# x = "cost"                  # "cost" (J) or one physical output
+# y = "tyre_force[*]"         # outputs; name[*] = every corner or seat, the largest counts
+# points = 15
 
 # Designs to evaluate/compare (evaluate, freqresp, simulate); values by parameter name:
 # [[designs]]
@@ -175,6 +189,37 @@ mod tests {
         assert!(text.contains(&format!("pade_order = {}", RoadSpec::DEFAULT_PADE_ORDER)));
         assert!(text.contains("class = \"B\""));
         assert!(example_config("no-such-car").is_err());
+    }
+
+    /// The commented `max_sag`, `[[constraints]]`, `[front]` and `rattle_space` lines of the
+    /// template are valid configuration once uncommented.
+    #[test]
+    fn the_commented_limit_and_front_lines_parse() {
+        let text = example_config("full-car-8dof").unwrap();
+        let mut out = String::new();
+        let mut uncomment = false;
+        for line in text.lines() {
+            let l = line.trim_start();
+            if l.starts_with("# [[constraints]]") || l.starts_with("# [front]") {
+                uncomment = true;
+            } else if !l.starts_with('#') {
+                uncomment = false;
+            }
+            let on = uncomment || l.starts_with("# max_sag =") || l.starts_with("# rattle_space =");
+            let l2 = if on { l.trim_start_matches("# ") } else { line };
+            out.push_str(l2);
+            out.push('\n');
+        }
+        let loaded = parse(&out, "uncommented").unwrap();
+        let c = &loaded.config;
+        assert_eq!(c.constraints.len(), 1);
+        assert_eq!(c.constraints[0].output, "deflection[fl]");
+        assert_eq!(c.front.y.as_deref(), Some("tyre_force[*]"));
+        assert_eq!(c.front.points, Some(15));
+        assert_eq!(c.simulate.rattle_space, Some(vec![0.08]));
+        assert!(c.structure.max_sag.is_some());
+        let problem = Problem::from_config(&loaded).unwrap();
+        assert_eq!(problem.constraints.len(), 1);
     }
 
     #[test]

@@ -94,7 +94,7 @@ pub fn designs(loaded: &Loaded, problem: &Problem, with_active: bool) -> Result<
         kind: LineKind::Dotted,
     });
     let opt = problem.optimize("optimal", &problem.theta0, &mut |_| {})?;
-    let passive = matches!(problem.structure, Structure::Linear(_));
+    let passive = !matches!(problem.structure, Structure::Full(_));
     let label = if passive {
         "optimal passive"
     } else {

@@ -38,6 +38,9 @@ pub fn reject_for_non_passive(sec: &StructureSection) -> Result<()> {
     if sec.anti_roll_bars.is_some() || !sec.ties.is_empty() {
         bail!("`structure.anti_roll_bars` and `structure.ties` apply to the passive kinds only");
     }
+    if sec.tie_damping_ratio {
+        bail!("`structure.tie_damping_ratio` applies to the passive kinds only");
+    }
     Ok(())
 }
 

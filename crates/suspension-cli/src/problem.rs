@@ -57,6 +57,9 @@ pub enum Structure {
     Linear(LinearStructure),
     /// Every entry free (`active-sof`).
     Full(FullStaticOutputFeedback),
+    /// A passive structure whose dampers share one damping ratio
+    /// (`structure.tie_damping_ratio`; nonlinear in its parameters).
+    DampingRatio(vehicle_models::SharedDampingRatio),
 }
 
 impl Structure {
@@ -65,6 +68,7 @@ impl Structure {
         match self {
             Structure::Linear(s) => s,
             Structure::Full(s) => s,
+            Structure::DampingRatio(s) => s,
         }
     }
 }
@@ -437,13 +441,16 @@ impl Problem {
         base: &[f64],
         values: &std::collections::BTreeMap<String, f64>,
     ) -> Result<Vec<f64>> {
-        let Structure::Linear(s) = &self.structure else {
-            if values.is_empty() {
-                return Ok(base.to_vec());
+        let mut phys = match &self.structure {
+            Structure::Linear(s) => s.values(base),
+            Structure::DampingRatio(s) => s.physical_values(base),
+            Structure::Full(_) => {
+                if values.is_empty() {
+                    return Ok(base.to_vec());
+                }
+                bail!("parameter values by name need a passive or linear structure; give `gain` for active-sof");
             }
-            bail!("parameter values by name need a passive or linear structure; give `gain` for active-sof");
         };
-        let mut phys = s.values(base);
         for (k, v) in values {
             let i = self.names.iter().position(|n| n == k).ok_or_else(|| {
                 anyhow!(
@@ -457,7 +464,11 @@ impl Problem {
             check_plausible(&format!("values.{k}"), *v, &self.units[i])?;
             phys[i] = *v;
         }
-        Ok(s.theta_from_values(&phys)?)
+        Ok(match &self.structure {
+            Structure::DampingRatio(s) => s.theta_from_values(&phys)?,
+            Structure::Linear(s) => s.theta_from_values(&phys)?,
+            Structure::Full(_) => base.to_vec(),
+        })
     }
 
     /// `θ` of a full gain given as rows (active-sof only).
@@ -555,8 +566,18 @@ impl Problem {
 
     /// The parameters of `theta` on a bound, with the bound's source.
     pub fn active_bounds(&self, theta: &[f64]) -> Vec<BoundReport> {
-        let Structure::Linear(s) = &self.structure else {
-            return Vec::new();
+        let untied;
+        let (s, theta) = match &self.structure {
+            Structure::Linear(s) => (s, theta),
+            // The springs and untied parameters carry the bounds; `ζ` (last) has none.
+            Structure::DampingRatio(d) => match d.untied_part() {
+                Ok(u) => {
+                    untied = u;
+                    (&untied, &theta[..theta.len().saturating_sub(1)])
+                }
+                Err(_) => return Vec::new(),
+            },
+            Structure::Full(_) => return Vec::new(),
         };
         structured_h2::active_bounds(s, theta, 1e-6)
             .into_iter()
@@ -837,6 +858,59 @@ type Built = (
     Vec<Option<String>>,
 );
 
+/// `built` (a passive structure with its bounds and fixed parameters applied) with every damper
+/// tied to its spring by one damping ratio `zeta` (`structure.tie_damping_ratio`), starting at
+/// the mean damping ratio of the start values. Bounds on, or fixing, a tied damper are errors.
+fn tie_damping_ratio(
+    sec: &crate::config::StructureSection,
+    vehicle: &vehicle_models::LinearVehicle,
+    built: Built,
+) -> Result<Built> {
+    let (structure, names, units, theta0, _, sources) = built;
+    let Structure::Linear(s) = structure else {
+        bail!("`structure.tie_damping_ratio` applies to the passive kinds only");
+    };
+    let values = s.values(&theta0);
+    let ps = vehicle_models::PassiveStructure {
+        structure: s,
+        nominal_values: values,
+    };
+    let (tied, theta) = vehicle_models::SharedDampingRatio::new(vehicle, &ps, Transform::Square)
+        .context("`structure.tie_damping_ratio`")?;
+    let kept: Vec<usize> = (0..tied.n_params() - 1)
+        .map(|o| {
+            let n = tied.param_name(o);
+            names.iter().position(|m| *m == n).unwrap_or(o)
+        })
+        .collect();
+    for (i, n) in names.iter().enumerate() {
+        if kept.contains(&i) {
+            continue;
+        }
+        if sec.bounds.contains_key(n) || sec.fixed.contains(n) {
+            bail!(
+                "`structure.tie_damping_ratio`: damper `{n}` follows its spring (c = 2 zeta \
+                 sqrt(k m)); it cannot have `structure.bounds` or be `fixed` (bound the spring, \
+                 or leave the tie out)"
+            );
+        }
+    }
+    let mut out_names: Vec<String> = kept.iter().map(|&i| names[i].clone()).collect();
+    out_names.push("zeta".into());
+    let mut out_units: Vec<String> = kept.iter().map(|&i| units[i].clone()).collect();
+    out_units.push("-".into());
+    let mut out_sources: Vec<Option<String>> = kept.iter().map(|&i| sources[i].clone()).collect();
+    out_sources.push(None);
+    Ok((
+        Structure::DampingRatio(tied),
+        out_names,
+        out_units,
+        theta,
+        None,
+        out_sources,
+    ))
+}
+
 fn build_structure(
     loaded: &Loaded,
     vehicle: &VehicleDescription,
@@ -1021,7 +1095,12 @@ fn build_structure(
                         .collect()
                 }
             };
-            linear_from(ps.structure, ps.nominal_values, units, sag)
+            let built = linear_from(ps.structure, ps.nominal_values, units, sag)?;
+            if sec.tie_damping_ratio {
+                tie_damping_ratio(sec, &plant.vehicle, built)
+            } else {
+                Ok(built)
+            }
         }
         StructureKind::Linear => {
             crate::hardware::reject_for_non_passive(sec)?;

@@ -101,6 +101,42 @@ impl SharedDampingRatio {
         ))
     }
 
+    /// `θ` of the outer physical values (`k_a` and the other untied parameters in order, then
+    /// `ζ`), by the inverse transforms. Errors: a wrong count, a value outside its transform's
+    /// range.
+    pub fn theta_from_values(&self, values: &[f64]) -> Result<Vec<f64>> {
+        if values.len() != self.kept.len() + 1 {
+            return Err(invalid(
+                "structure.tie_damping_ratio",
+                format!(
+                    "{} values for {} parameters",
+                    values.len(),
+                    self.kept.len() + 1
+                ),
+            ));
+        }
+        let params = self.base.parameters();
+        let mut theta = Vec::with_capacity(values.len());
+        for (&b, &v) in self.kept.iter().zip(values) {
+            theta.push(params[b].transform.inverse(v)?);
+        }
+        theta.push(self.zeta.inverse(values[self.kept.len()])?);
+        Ok(theta)
+    }
+
+    /// The parameters other than `ζ` (springs and the untied parameters, with their transforms
+    /// and entries) as a linear structure whose `θ` is `θ[..n_params − 1]` of this one: for
+    /// reading bounds ([`structured_h2::active_bounds`]) of the untied parameters.
+    pub fn untied_part(&self) -> Result<LinearStructure> {
+        let (m, p) = self.base.shape();
+        let mut s = LinearStructure::new(m, p);
+        for &b in &self.kept {
+            let q = &self.base.parameters()[b];
+            s.add(q.name.clone(), q.transform, q.entries.clone())?;
+        }
+        Ok(s)
+    }
+
     /// The physical value of base parameter `i` at `θ`.
     fn base_value(&self, theta: &[f64], i: usize) -> f64 {
         let params = self.base.parameters();
