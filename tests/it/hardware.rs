@@ -270,3 +270,17 @@ fn shared_damping_ratio_misuse_names_the_field() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("`structure.tie_damping_ratio` applies to the passive kinds only"));
 }
+
+/// `examples/damping_ratio.toml`: the tie with a sag limit converges with the front spring on
+/// its sag bound, reported (through the tie) with its source; `ζ` stays free.
+#[test]
+fn damping_ratio_example_reports_the_sag_bound() {
+    let j = json_ok(&["optimize", "examples/damping_ratio.toml", "--json", "-"]);
+    assert_eq!(j["converged"], true, "{j}");
+    let bounds = j["active_bounds"].as_array().unwrap();
+    assert_eq!(bounds.len(), 1, "{bounds:?}");
+    assert_eq!(bounds[0]["parameter"], "kf");
+    assert!(bounds[0]["source"].as_str().unwrap().contains("max_sag"));
+    assert!((param(&j, "kf") / bounds[0]["bound"].as_f64().unwrap() - 1.0).abs() < 1e-6);
+    assert!(param(&j, "zeta") > 0.1);
+}

@@ -409,3 +409,31 @@ fn shared_damping_ratio_matches_the_untied_structure_and_a_1d_search() {
     );
     assert!((o.cost / j(z_gs) - 1.0).abs() < 1e-9);
 }
+
+/// `SharedDampingRatio::theta_from_values` inverts `physical_values`, refuses a wrong count and
+/// a negative `ζ` under the square map; `untied_part` has the springs (with their transforms
+/// and entries) and gives their values at `θ[..n − 1]`.
+#[test]
+fn shared_damping_ratio_values_round_trip() {
+    use structured_h2::GainStructure;
+    use vehicle_models::SharedDampingRatio;
+    let v = full_car();
+    let ps = passive_structure(&v, Symmetry::LeftRight, Transform::AtLeast { lo: 1000.0 }).unwrap();
+    let (tied, theta0) = SharedDampingRatio::new(&v, &ps, Transform::Square).unwrap();
+    let theta: Vec<f64> = theta0.iter().map(|t| t * 1.17 + 0.01).collect();
+    let vals = tied.physical_values(&theta);
+    let back = tied.theta_from_values(&vals).unwrap();
+    assert_eq!(tied.physical_values(&back), vals);
+    assert!(tied.theta_from_values(&vals[..2]).is_err());
+    let mut neg = vals.clone();
+    neg[2] = -0.1;
+    assert!(tied.theta_from_values(&neg).is_err());
+    let u = tied.untied_part().unwrap();
+    let names: Vec<&str> = u.parameters().iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["kf", "kr"]);
+    assert!(u
+        .parameters()
+        .iter()
+        .all(|p| p.transform == Transform::AtLeast { lo: 1000.0 }));
+    assert_eq!(u.values(&theta[..2]), vals[..2].to_vec());
+}
