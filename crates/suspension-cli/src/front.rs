@@ -33,7 +33,7 @@
 //! finished points to `OUT/partial/` (`complete: false`) and leaves `OUT` untouched.
 
 use crate::config::{self, FrontSection, Loaded};
-use crate::output::{write_atomic, ResultSet};
+use crate::output::{csv_field, csv_num, write_atomic, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::{ConstraintReport, Problem};
 use crate::progress::Progress;
@@ -1098,22 +1098,6 @@ fn summary(problem: &Problem, lab: &Labels, tr: &Trace, designs: &[Marked]) -> S
         s.push_str(&d.render());
     }
     s
-}
-
-fn csv_num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.10e}")
-    } else {
-        String::new()
-    }
-}
-
-fn csv_field(t: &str) -> String {
-    if t.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", t.replace('"', "\"\""))
-    } else {
-        t.to_string()
-    }
 }
 
 /// Stages the set's files in `set`; returns the JSON text (also for `--json`).

@@ -510,3 +510,22 @@ pub fn print(text: &str) -> Result<()> {
         Err(e) => Err(anyhow::Error::new(e).context("writing to standard output")),
     }
 }
+
+/// One CSV field: a number in full precision, empty when not finite (a `status` or
+/// `termination` column says why). Used by every CSV the commands write.
+pub fn csv_num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.10e}")
+    } else {
+        String::new()
+    }
+}
+
+/// A CSV field quoted when it holds a comma, a quote or a line break (RFC 4180).
+pub fn csv_field(t: &str) -> String {
+    if t.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", t.replace('"', "\"\""))
+    } else {
+        t.to_string()
+    }
+}

@@ -56,14 +56,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use vehicle_models::{report, road_input_plant, OutputKind, Track};
 
-/// Most rows written to `simulate.csv`.
-const MAX_ROWS: usize = 20_000;
-/// Batches for the batch-means standard error (as `simulate`).
-const BATCHES: usize = 20;
-/// Seconds of history plotted.
-const PLOT_SECONDS: f64 = 10.0;
-/// Most points per plotted series.
-const PLOT_POINTS: usize = 2500;
+use crate::simulate::{BATCHES, MAX_ROWS, PLOT_POINTS, PLOT_SECONDS};
 /// Most time steps of a profile run (memory: every output is kept for the metrics).
 const MAX_STEPS: usize = 20_000_000;
 /// Decay factor of a transient over the default warm-up.
@@ -101,12 +94,8 @@ fn batch_stats(v: &[f64], duration: f64) -> (f64, f64, f64) {
         .map(|c| c.iter().map(|x| x * x).sum::<f64>() / c.len() as f64)
         .collect();
     let ms = v.iter().map(|x| x * x).sum::<f64>() / n as f64;
-    let nb = means.len() as f64;
-    let mbar = means.iter().sum::<f64>() / nb;
-    let var = means.iter().map(|m| (m - mbar).powi(2)).sum::<f64>() / (nb - 1.0).max(1.0);
-    let se_ms = (var / nb).sqrt();
-    let rel = if ms > 0.0 { 0.5 * se_ms / ms } else { 0.0 };
-    (ms, rel, rel * rel * duration)
+    let (rel, tau) = crate::simulate::batch_error(&means, ms, duration);
+    (ms, rel, tau)
 }
 
 /// Line (1-based) of the last data row of a profile file, for messages.

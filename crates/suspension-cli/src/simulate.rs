@@ -75,14 +75,26 @@ pub struct Args {
     pub json: Option<PathBuf>,
 }
 
-/// Most rows written to `simulate.csv` (samples are decimated beyond it).
-const MAX_ROWS: usize = 20_000;
+/// Most rows written to `simulate.csv` (samples are decimated beyond it; also on a profile).
+pub(crate) const MAX_ROWS: usize = 20_000;
 /// Batches for the batch-means standard error.
-const BATCHES: usize = 20;
+pub(crate) const BATCHES: usize = 20;
 /// Seconds of history plotted.
-const PLOT_SECONDS: f64 = 10.0;
+pub(crate) const PLOT_SECONDS: f64 = 10.0;
 /// Most points per plotted series.
-const PLOT_POINTS: usize = 2500;
+pub(crate) const PLOT_POINTS: usize = 2500;
+
+/// The relative standard error of the RMS and `τ_eff` (module docs) of a run of `duration`
+/// seconds whose overall mean square is `ms` and whose batch mean squares are `means`:
+/// `se(ms) = sd(means)/√B`, relative RMS error `se(ms) / (2 ms)`, `τ_eff = rel² T`.
+pub(crate) fn batch_error(means: &[f64], ms: f64, duration: f64) -> (f64, f64) {
+    let nb = means.len() as f64;
+    let mbar = means.iter().sum::<f64>() / nb;
+    let var = means.iter().map(|m| (m - mbar).powi(2)).sum::<f64>() / (nb - 1.0).max(1.0);
+    let se_ms = (var / nb).sqrt();
+    let rel = if ms > 0.0 { 0.5 * se_ms / ms } else { 0.0 };
+    (rel, rel * rel * duration)
+}
 
 /// Standard normal samples by the Box-Muller transform (pairs).
 pub struct Normal {
@@ -357,12 +369,7 @@ pub fn run(args: &Args) -> Result<()> {
             .filter(|&b| batch_n[b] > 0)
             .map(|b| batch[b][i] / batch_n[b] as f64)
             .collect();
-        let nb = means.len() as f64;
-        let mbar = means.iter().sum::<f64>() / nb;
-        let var = means.iter().map(|m| (m - mbar).powi(2)).sum::<f64>() / (nb - 1.0).max(1.0);
-        let se_ms = (var / nb).sqrt();
-        let rel_rms = if ms > 0.0 { 0.5 * se_ms / ms } else { 0.0 };
-        let tau = rel_rms * rel_rms * duration;
+        let (rel_rms, tau) = batch_error(&means, ms, duration);
         let rms = ms.sqrt();
         let pred = prediction.outputs[i].rms;
         let o = &plant.physical[i];

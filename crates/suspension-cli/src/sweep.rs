@@ -18,7 +18,7 @@
 //! with no finished speed writes nothing.
 
 use crate::config;
-use crate::output::{write_atomic, ResultSet};
+use crate::output::{csv_field, csv_num, write_atomic, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::{Point, Problem};
 use crate::progress::Progress;
@@ -448,25 +448,6 @@ fn summary(meta: &Meta, rows: &[Row]) -> String {
         s.push_str(&format!("inf: {u}\n"));
     }
     s
-}
-
-/// One CSV field: a number in full precision, empty when not finite (the `status` column
-/// says why).
-fn csv_num(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.10e}")
-    } else {
-        String::new()
-    }
-}
-
-/// A CSV field quoted when it holds a comma, a quote or a line break (RFC 4180).
-fn csv_field(t: &str) -> String {
-    if t.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", t.replace('"', "\"\""))
-    } else {
-        t.to_string()
-    }
 }
 
 /// Stages the set's files in `set`; returns the JSON text (also for `--json`).
