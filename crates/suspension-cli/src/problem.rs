@@ -602,9 +602,18 @@ impl Problem {
     pub fn constraint_values(&self, theta: &[f64]) -> Result<Vec<ConstraintReport>> {
         let s = self.structure.as_dyn();
         let mut out = Vec::new();
+        // One evaluator per point (the constraints come point by point): its factorization at
+        // `theta` serves every constraint of the point.
+        let mut current: Option<(usize, Evaluator)> = None;
         for (k, c) in self.rms_constraints()? {
             let p = &self.points[k].plant;
-            let mut ev = Evaluator::new(&p.plant, s)?;
+            if current.as_ref().is_some_and(|(j, _)| *j != k) {
+                current = None;
+            }
+            let (_, ev) = match current {
+                Some(ref mut c) => c,
+                None => current.insert((k, Evaluator::new(&p.plant, s)?)),
+            };
             let v = ev.output_variances(theta, &c.cp, &c.dp)?[0].sqrt();
             let unit = p
                 .physical_index(&c.name)
