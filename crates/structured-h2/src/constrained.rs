@@ -36,8 +36,9 @@
 //! `∇J + Σ μ_i ∇σ_i = 0`, `μ_i ≥ 0`, `μ_i (b_i − σ_i) = 0`, `σ_i ≤ b_i`. `μ_i` is the
 //! sensitivity of the optimal cost to the limit, `dJ*/db_i = −μ_i`.
 
-use crate::driver::{optimize_with_observer, Problem};
+use crate::driver::{optimize_with_observer, Problem, CONFIRM_SLACK};
 use crate::evaluator::Objective;
+use crate::kkt;
 use crate::multi::MultiModel;
 use crate::optimizer::{IterationInfo, Outcome, Settings, Termination};
 use crate::stability::{ClosedLoopStability, Stability};
@@ -45,6 +46,7 @@ use crate::structure::{GainStructure, LinearStructure, Transform};
 use crate::{H2Error, Result};
 use lti_core::GeneralizedPlant;
 use nalgebra::DMatrix;
+use std::time::Instant;
 
 /// One hard constraint `RMS(z_p) ≤ max_rms` on the output `z_p = cp x + dp u` of one model.
 #[derive(Debug, Clone, PartialEq)]
@@ -147,6 +149,17 @@ pub enum ConstrainedTermination {
     InnerNotConverged,
     /// [`Settings::interrupt`] was triggered.
     Interrupted,
+    /// The run's iteration budget ([`Settings::max_iterations`] of the inner settings, one
+    /// total over every inner run) is spent.
+    MaxIterations,
+    /// The run's evaluation budget ([`Settings::max_evaluations`], one total) is spent.
+    MaxEvaluations,
+    /// The run's wall-clock budget ([`Settings::time_limit`], one total) is spent.
+    TimeLimit,
+    /// Feasible and complementary, and the last inner run met its own gradient test, but the
+    /// first-order conditions in the physical parameters ([`ConstrainedOutcome::stationarity`]:
+    /// the projected gradient of the Lagrangian with the bounds' multipliers) do not hold.
+    NotStationary,
 }
 
 impl ConstrainedTermination {
@@ -201,6 +214,12 @@ pub struct ConstrainedOutcome {
     /// `∇J(θ) + Σ μ_i ∇σ_i(θ)`: the gradient of the Lagrangian at the result (≈ 0 at a KKT
     /// point), in the units of `θ`.
     pub lagrangian_gradient: Vec<f64>,
+    /// The first-order conditions in the physical parameters at the result: the projected
+    /// gradient of the Lagrangian `∇_p J + Σ μ_i ∇_p σ_i` with each parameter's bounds and
+    /// their multipliers ([`crate::kkt`]; the tolerance is [`crate::driver::CONFIRM_SLACK`]
+    /// times the inner gradient tolerance times `max(1, |J|, J(θ0))`). `None` when the result
+    /// is not stable. [`ConstrainedTermination::Converged`] requires it to hold.
+    pub stationarity: Option<crate::kkt::Stationarity>,
 }
 
 /// Constraints of one model grouped as `Cp`, `Dp` and the indices into the constraint list.
@@ -345,7 +364,13 @@ impl<'a> ConstrainedProblem<'a> {
 
     /// `Σ_i c_i ∂v_i/∂θ` added into `grad` (one adjoint solve per model with a positive
     /// coefficient); returns the variances. `c` nonnegative.
-    fn add_weighted_gradient(&mut self, theta: &[f64], c: &[f64], grad: &mut [f64]) -> Result<()> {
+    fn add_weighted_gradient(
+        &mut self,
+        theta: &[f64],
+        c: &[f64],
+        grad: &mut [f64],
+        physical: bool,
+    ) -> Result<()> {
         let np = grad.len();
         let mut gk = vec![0.0; np];
         for g in &self.groups {
@@ -354,7 +379,11 @@ impl<'a> ConstrainedProblem<'a> {
                 continue;
             }
             let ev = &mut self.models.evaluators_mut()[g.model];
-            ev.weighted_output_variance_gradient(theta, &g.cp, &g.dp, &w, &mut gk)?;
+            if physical {
+                ev.weighted_output_variance_physical_gradient(theta, &g.cp, &g.dp, &w, &mut gk)?;
+            } else {
+                ev.weighted_output_variance_gradient(theta, &g.cp, &g.dp, &w, &mut gk)?;
+            }
             for (a, b) in grad.iter_mut().zip(&gk) {
                 *a += b;
             }
@@ -420,7 +449,26 @@ impl Objective for Augmented<'_, '_> {
             return Ok(f64::INFINITY);
         }
         grad.iter_mut().for_each(|g| *g /= self.js);
-        self.p.add_weighted_gradient(theta, &coef, grad)?;
+        self.p.add_weighted_gradient(theta, &coef, grad, false)?;
+        Ok(phi)
+    }
+}
+
+impl Augmented<'_, '_> {
+    /// `Φ` and `∂Φ/∂p` in the physical values (the driver's optimality test).
+    fn phi_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        let j = self.p.models.cost_and_physical_gradient(theta, grad)?;
+        if !j.is_finite() {
+            return Ok(f64::INFINITY);
+        }
+        let v = self.p.variances(theta)?;
+        let (phi, coef) = self.phi(j, &v);
+        if !phi.is_finite() {
+            grad.iter_mut().for_each(|g| *g = 0.0);
+            return Ok(f64::INFINITY);
+        }
+        grad.iter_mut().for_each(|g| *g /= self.js);
+        self.p.add_weighted_gradient(theta, &coef, grad, true)?;
         Ok(phi)
     }
 }
@@ -434,6 +482,12 @@ impl ClosedLoopStability for Augmented<'_, '_> {
 impl Problem for Augmented<'_, '_> {
     fn structure(&self) -> &dyn GainStructure {
         self.p.models.gain_structure()
+    }
+    fn cost_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        self.phi_and_physical_gradient(theta, grad)
+    }
+    fn natural_scales(&mut self, theta: &[f64]) -> Result<Option<Vec<f64>>> {
+        self.p.models.natural_scales(theta).map(Some)
     }
 }
 
@@ -471,7 +525,16 @@ pub fn optimize_constrained_with_observer(
     let mut termination = ConstrainedTermination::MaxOuterIterations;
     let mut last_inner = None;
     let mut outer = 0;
+    let started = Instant::now();
     while outer < settings.max_outer_iterations {
+        // One total budget for the run: each inner run gets what the earlier ones left.
+        let inner = match remaining_budget(&settings.inner, iterations, evaluations, started) {
+            Ok(inner) => inner,
+            Err(limit) => {
+                termination = limit;
+                break;
+            }
+        };
         outer += 1;
         let mut aug = Augmented {
             p: problem,
@@ -479,9 +542,8 @@ pub fn optimize_constrained_with_observer(
             rho,
             js,
         };
-        let out = optimize_with_observer(&mut aug, &theta, &settings.inner, &mut |info| {
-            observer(outer, info)
-        })?;
+        let out =
+            optimize_with_observer(&mut aug, &theta, &inner, &mut |info| observer(outer, info))?;
         iterations += out.iterations;
         evaluations += out.evaluations;
         gradient_evaluations += out.gradient_evaluations;
@@ -511,6 +573,20 @@ pub fn optimize_constrained_with_observer(
         last_inner = Some(out);
         if inner_term == Termination::Interrupted {
             termination = ConstrainedTermination::Interrupted;
+            break;
+        }
+        let spent = match inner_term {
+            Termination::MaxIterations if iterations >= settings.inner.max_iterations => {
+                Some(ConstrainedTermination::MaxIterations)
+            }
+            Termination::MaxEvaluations if evaluations + 2 > settings.inner.max_evaluations => {
+                Some(ConstrainedTermination::MaxEvaluations)
+            }
+            Termination::TimeLimit => Some(ConstrainedTermination::TimeLimit),
+            _ => None,
+        };
+        if let Some(limit) = spent {
+            termination = limit;
             break;
         }
         if measure <= settings.feasibility_tolerance {
@@ -544,7 +620,13 @@ pub fn optimize_constrained_with_observer(
             lambda.clone_from(l);
         }
     }
-    let last_inner = last_inner.expect("at least one outer iteration");
+    let Some(last_inner) = last_inner else {
+        // No inner run fitted in the budget (e.g. `max_evaluations` below two runs' worth).
+        return Err(H2Error::InvalidSettings {
+            field: "max_iterations/max_evaluations/time_limit",
+            reason: "the budget does not allow one inner run of the constrained solver".into(),
+        });
+    };
     let j = problem.models.cost(&theta)?;
     let np = problem.models.n_params();
     let mut lagrangian_gradient = vec![0.0; np];
@@ -557,9 +639,15 @@ pub fn optimize_constrained_with_observer(
     };
     let mut constraints = Vec::with_capacity(q);
     let mut max_violation = 0.0f64;
+    // ∂σ_i/∂p = ∂v_i/∂p / (2σ_i): the Lagrangian's physical gradient weights the variance
+    // gradients by μ_i / (2σ_i).
+    let mut variance_weights = vec![0.0; q];
     for (i, c) in problem.constraints.iter().enumerate() {
         let s = sigma[i];
         let mu = 2.0 * js * lambda[i] * s / problem.b2[i];
+        if mu.is_finite() && mu > 0.0 && s > 0.0 {
+            variance_weights[i] = mu / (2.0 * s);
+        }
         for k in 0..np {
             lagrangian_gradient[k] += mu * dsigma[(i, k)];
         }
@@ -572,7 +660,36 @@ pub fn optimize_constrained_with_observer(
             multiplier: if mu.is_finite() { mu } else { 0.0 },
         });
     }
+    let mut physical = vec![0.0; np];
+    let jp = problem
+        .models
+        .cost_and_physical_gradient(&theta, &mut physical)?;
+    let stationarity = if jp.is_finite() {
+        problem.add_weighted_gradient(&theta, &variance_weights, &mut physical, true)?;
+        let natural = problem.models.natural_scales(&theta)?;
+        let tol_base = if settings.inner.gradient_tolerance > 0.0 {
+            settings.inner.gradient_tolerance
+        } else {
+            Settings::default().gradient_tolerance
+        };
+        Some(kkt::stationarity(
+            problem.models.gain_structure(),
+            &theta,
+            physical,
+            &last_inner.scales,
+            Some(&natural),
+            CONFIRM_SLACK * tol_base * j.abs().max(js).max(1.0),
+        ))
+    } else {
+        None
+    };
+    if termination == ConstrainedTermination::Converged
+        && !stationarity.as_ref().is_some_and(|s| s.holds())
+    {
+        termination = ConstrainedTermination::NotStationary;
+    }
     Ok(ConstrainedOutcome {
+        stationarity,
         theta,
         cost: j,
         constraints,
@@ -586,6 +703,34 @@ pub fn optimize_constrained_with_observer(
         last_inner,
         lagrangian_gradient,
     })
+}
+
+/// The inner settings for the next inner run: the run's total budget less what was spent, or
+/// the limit that is spent.
+fn remaining_budget(
+    inner: &Settings,
+    iterations: usize,
+    evaluations: usize,
+    started: Instant,
+) -> std::result::Result<Settings, ConstrainedTermination> {
+    if iterations >= inner.max_iterations {
+        return Err(ConstrainedTermination::MaxIterations);
+    }
+    // An inner run needs at least two evaluations (`Settings::validate`).
+    if evaluations + 2 > inner.max_evaluations {
+        return Err(ConstrainedTermination::MaxEvaluations);
+    }
+    let time_limit = inner
+        .time_limit
+        .map(|t| t.saturating_sub(started.elapsed()));
+    if time_limit.is_some_and(|t| t.is_zero()) {
+        return Err(ConstrainedTermination::TimeLimit);
+    }
+    let mut s = inner.clone();
+    s.max_iterations = inner.max_iterations - iterations;
+    s.max_evaluations = inner.max_evaluations - evaluations;
+    s.time_limit = time_limit;
+    Ok(s)
 }
 
 /// The plant whose H2 cost (eq. 23) is `Σ_i v_i`, the summed variances of the outputs
@@ -629,14 +774,7 @@ pub fn output_cost_plant(
     )?)
 }
 
-/// Which side of its range a parameter sits on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum BoundSide {
-    /// At its lower bound.
-    Lower,
-    /// At its upper bound.
-    Upper,
-}
+pub use crate::kkt::BoundSide;
 
 /// A parameter of a [`LinearStructure`] on a bound of its transform.
 #[derive(Debug, Clone, PartialEq)]

@@ -681,6 +681,80 @@ impl<'a> Evaluator<'a> {
         Ok(j)
     }
 
+    /// `J(θ)` and `∂J/∂p`, the gradient in the structure's physical values
+    /// ([`GainStructure::physical_gradient`], e.g. N/m and N s/m): defined also where the map
+    /// `p = g(θ)` is stationary (a parameter on a bound), where [`Evaluator::cost_and_gradient`]
+    /// is 0. `grad` is zeroed when the cost is infinite. The driver's optimality test
+    /// ([`crate::kkt`]).
+    pub fn cost_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        if grad.len() != self.structure.n_params() {
+            return Err(H2Error::ParameterCount {
+                expected: self.structure.n_params(),
+                got: grad.len(),
+            });
+        }
+        let j = self.cost_inner(theta)?;
+        if !j.is_finite() {
+            grad.iter_mut().for_each(|g| *g = 0.0);
+            return Ok(j);
+        }
+        if !self.gradient_f()? {
+            grad.iter_mut().for_each(|g| *g = 0.0);
+            self.cached = Cached::Nothing;
+            return Ok(f64::INFINITY);
+        }
+        self.structure.physical_gradient(theta, &self.djdf, grad);
+        Ok(j)
+    }
+
+    /// The natural size `N_i` of every parameter (physical units) at `θ`: the change of `p_i`
+    /// whose feedback term `B2 ΔF C2` is as large as `A` (`N_i = 1 / max_(r,c) |∂F_rc/∂p_i|
+    /// ‖B2[:, r]‖ ‖C2[c, :]‖ / ‖A‖_F`, on the evaluator's working plant), 0 for a parameter that
+    /// drives no entry reaching the loop. The floor of the optimizer's scales and of the
+    /// optimality test's ([`crate::kkt`]): a start entry of 1e-11 says nothing of the size
+    /// of the optimum.
+    pub fn natural_scales(&self, theta: &[f64]) -> Result<Vec<f64>> {
+        self.check_theta(theta)?;
+        let pl = &*self.work;
+        let (m, p) = (pl.n_controls(), pl.n_measurements());
+        let np = self.structure.n_params();
+        let na = pl.a.norm();
+        let b2n: Vec<f64> = (0..m).map(|r| pl.b2.column(r).norm()).collect();
+        let c2n: Vec<f64> = (0..p).map(|c| pl.c2.row(c).norm()).collect();
+        // sensitivity[i] = max_(r,c) |∂F_rc/∂p_i| ‖B2_r‖ ‖C2_c‖, from the structure's physical
+        // gradient of the unit matrices E_rc (exact for linear structures, local otherwise).
+        let mut sens = vec![0.0f64; np];
+        let mut e = DMatrix::zeros(m, p);
+        let mut col = vec![0.0; np];
+        for r in 0..m {
+            for c in 0..p {
+                let w = b2n[r] * c2n[c];
+                if !(w > 0.0 && w.is_finite()) {
+                    continue;
+                }
+                e[(r, c)] = 1.0;
+                self.structure.physical_gradient(theta, &e, &mut col);
+                e[(r, c)] = 0.0;
+                for (s, d) in sens.iter_mut().zip(&col) {
+                    if d.is_finite() {
+                        *s = s.max(d.abs() * w);
+                    }
+                }
+            }
+        }
+        Ok(sens
+            .into_iter()
+            .map(|s| {
+                let v = na / s;
+                if s > 0.0 && v.is_finite() && na > 0.0 {
+                    v
+                } else {
+                    0.0
+                }
+            })
+            .collect())
+    }
+
     /// `∂J/∂F` at the cached stable point, into `self.djdf`; `false` when `Ccᵀ Cc` overflows.
     fn gradient_f(&mut self) -> Result<bool> {
         let pl = &*self.work;

@@ -91,6 +91,7 @@ pub mod constrained;
 pub mod driver;
 pub mod error;
 pub mod evaluator;
+pub mod kkt;
 pub mod multi;
 pub mod optimizer;
 #[cfg(feature = "serde")]
@@ -110,6 +111,7 @@ pub use evaluator::{
     Balancing, Conditioning, Evaluator, H2Report, Objective, StateScaling, BALANCING_THRESHOLD,
     FEEDTHROUGH_ROUNDOFF,
 };
+pub use kkt::Stationarity;
 pub use multi::MultiModel;
 pub use optimizer::{bfgs, Interrupt, IterationInfo, Outcome, Scaling, Settings, Termination};
 pub use stability::{ClosedLoopStability, Stability, NUMERICAL_MARGIN};

@@ -101,6 +101,59 @@ impl<'a> MultiModel<'a> {
         &mut self.evaluators
     }
 
+    /// `J(θ) = Σ_k w_k J_k` and `∂J/∂p` in the structure's physical values
+    /// ([`Evaluator::cost_and_physical_gradient`] summed with the weights).
+    pub fn cost_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        if grad.len() != self.grad_k.len() {
+            return Err(H2Error::ParameterCount {
+                expected: self.grad_k.len(),
+                got: grad.len(),
+            });
+        }
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        let mut total = 0.0;
+        for (ev, &w) in self.evaluators.iter_mut().zip(&self.weights) {
+            if w == 0.0 {
+                continue;
+            }
+            let j = ev.cost_and_physical_gradient(theta, &mut self.grad_k)?;
+            if !j.is_finite() {
+                grad.iter_mut().for_each(|g| *g = 0.0);
+                return Ok(f64::INFINITY);
+            }
+            total += w * j;
+            for (g, gk) in grad.iter_mut().zip(&self.grad_k) {
+                *g += w * gk;
+            }
+        }
+        Ok(total)
+    }
+
+    /// The natural sizes of the parameters ([`Evaluator::natural_scales`]): the smallest
+    /// positive one over the models with a positive weight.
+    pub fn natural_scales(&self, theta: &[f64]) -> Result<Vec<f64>> {
+        let mut out: Option<Vec<f64>> = None;
+        for (ev, &w) in self.evaluators.iter().zip(&self.weights) {
+            if w == 0.0 {
+                continue;
+            }
+            let n = ev.natural_scales(theta)?;
+            out = Some(match out {
+                None => n,
+                Some(o) => o
+                    .into_iter()
+                    .zip(n)
+                    .map(|(a, b)| match (a > 0.0, b > 0.0) {
+                        (true, true) => a.min(b),
+                        (true, false) => a,
+                        _ => b,
+                    })
+                    .collect(),
+            });
+        }
+        Ok(out.unwrap_or_else(|| vec![0.0; self.structure.n_params()]))
+    }
+
     /// The individual costs `J_k(θ)` (unweighted).
     pub fn costs(&mut self, theta: &[f64]) -> Result<Vec<f64>> {
         self.evaluators.iter_mut().map(|e| e.cost(theta)).collect()

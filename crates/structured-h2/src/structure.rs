@@ -66,6 +66,17 @@ pub trait GainStructure: Send + Sync {
         let _ = i;
         false
     }
+
+    /// How parameter `i`'s physical value `p_i = g_i(θ_i)` depends on its own `θ_i` (the
+    /// [`Transform`] of a separable map; [`GainStructure::physical_values`] must agree with it).
+    /// The driver's optimality test ([`crate::kkt`]) reads the parameter's range from it (a
+    /// parameter on a bound is optimal only if its physical gradient points out of the range)
+    /// and moves a parameter off a bound its map cannot leave. Default [`Transform::Free`]
+    /// (`θ` is the physical value and unbounded), right for structures without transforms.
+    fn transform(&self, i: usize) -> Transform {
+        let _ = i;
+        Transform::Free
+    }
 }
 
 /// How an optimization variable `θ_i` maps to the physical parameter value `g_i(θ_i)`.
@@ -105,6 +116,17 @@ impl Transform {
             Transform::Interval { lo, hi, alpha } => {
                 0.5 * (lo + hi) + 0.5 * (hi - lo) * (alpha * theta).sin()
             }
+        }
+    }
+    /// The range `[lo, hi]` of the physical values the map reaches (infinite ends where it is
+    /// unbounded). [`Transform::Fixed`] has the whole line: it is not free, and the optimality
+    /// test skips it.
+    pub fn range(&self) -> (f64, f64) {
+        match *self {
+            Transform::Free | Transform::Fixed => (f64::NEG_INFINITY, f64::INFINITY),
+            Transform::Square => (0.0, f64::INFINITY),
+            Transform::AtLeast { lo } => (lo, f64::INFINITY),
+            Transform::Interval { lo, hi, .. } => (lo, hi),
         }
     }
     /// `g'(θ)`.
@@ -319,6 +341,9 @@ impl GainStructure for LinearStructure {
     }
     fn physical_values(&self, theta: &[f64]) -> Vec<f64> {
         self.values(theta)
+    }
+    fn transform(&self, i: usize) -> Transform {
+        self.params.get(i).map_or(Transform::Free, |p| p.transform)
     }
     fn physical_gradient(&self, _theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]) {
         // F = F0 + Σ p_i E_i is linear in the physical values: ∂J/∂p_i = Σ coef ∂J/∂F[r, c].

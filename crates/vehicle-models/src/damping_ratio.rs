@@ -233,10 +233,15 @@ impl GainStructure for SharedDampingRatio {
         self.gradient_physical(theta, dj_df, grad);
     }
     fn zero_is_stationary(&self, i: usize) -> bool {
-        let t = match self.kept.get(i) {
+        matches!(
+            self.transform(i),
+            Transform::Square | Transform::AtLeast { .. }
+        )
+    }
+    fn transform(&self, i: usize) -> Transform {
+        match self.kept.get(i) {
             Some(&b) => self.base.parameters()[b].transform,
             None => self.zeta,
-        };
-        matches!(t, Transform::Square | Transform::AtLeast { .. })
+        }
     }
 }

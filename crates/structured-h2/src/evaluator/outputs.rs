@@ -173,6 +173,33 @@ impl Evaluator<'_> {
         w: &[f64],
         grad: &mut [f64],
     ) -> Result<Vec<f64>> {
+        self.weighted_output_variance_gradient_in(theta, cp, dp, w, grad, false)
+    }
+
+    /// [`Evaluator::weighted_output_variance_gradient`] with the gradient in the structure's
+    /// physical values (`∂(Σ_i w_i v_i)/∂p`, [`crate::GainStructure::physical_gradient`]), defined also
+    /// where a parameter's map is stationary (on a bound): the constrained solver's optimality
+    /// test ([`crate::kkt`]).
+    pub fn weighted_output_variance_physical_gradient(
+        &mut self,
+        theta: &[f64],
+        cp: &DMatrix<f64>,
+        dp: &DMatrix<f64>,
+        w: &[f64],
+        grad: &mut [f64],
+    ) -> Result<Vec<f64>> {
+        self.weighted_output_variance_gradient_in(theta, cp, dp, w, grad, true)
+    }
+
+    fn weighted_output_variance_gradient_in(
+        &mut self,
+        theta: &[f64],
+        cp: &DMatrix<f64>,
+        dp: &DMatrix<f64>,
+        w: &[f64],
+        grad: &mut [f64],
+        physical: bool,
+    ) -> Result<Vec<f64>> {
         self.check_outputs(cp, dp)?;
         let np = self.structure.n_params();
         if grad.len() != np {
@@ -206,7 +233,11 @@ impl Evaluator<'_> {
             return Ok(v);
         }
         if let Some(djdf) = self.weighted_gain_gradient(&hp, dp, w)? {
-            self.structure.pullback(theta, &djdf, grad);
+            if physical {
+                self.structure.physical_gradient(theta, &djdf, grad);
+            } else {
+                self.structure.pullback(theta, &djdf, grad);
+            }
         }
         Ok(v)
     }

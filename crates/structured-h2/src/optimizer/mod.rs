@@ -321,6 +321,12 @@ pub enum Termination {
     /// spring driven to zero) and every step beyond is unstable. The outcome is the best stable
     /// point found; not a stationary point ([`Termination::is_converged`] is `false`).
     StabilityBoundary,
+    /// Driver ([`crate::optimize`]) only: the optimizer's own gradient test held in `θ`, but the
+    /// first-order optimality test in the physical parameters ([`crate::kkt`]: the projected
+    /// gradient with the bounds' multipliers) fails and neither lifting parameters off their
+    /// bounds nor a rescaled restart fixed it. Not converged; [`Outcome::stationarity`] says
+    /// which parameters fail.
+    NotStationary,
 }
 
 impl Termination {
@@ -386,6 +392,12 @@ pub struct Outcome {
     pub restarts: usize,
     /// The start search's result when the driver had to search a stabilizing start.
     pub start_search: Option<StabilizingStart>,
+    /// Parameters moved off a bound their map could not leave (the driver's lifts,
+    /// [`crate::driver`] step 6; 0 for the bare [`bfgs`]).
+    pub lifts: usize,
+    /// The driver's optimality test in the physical parameters at `theta` ([`crate::kkt`]);
+    /// `None` for the bare [`bfgs`], an interrupted run or an infinite cost.
+    pub stationarity: Option<crate::kkt::Stationarity>,
     /// The final BFGS inverse-Hessian approximation in the units of `θ` (`S H_ξ S` with
     /// `S = diag(scales)`); pass it as [`Settings::initial_inverse_hessian`] to warm-start a
     /// neighbouring problem.
@@ -671,6 +683,8 @@ pub fn bfgs(
         inverse_hessian,
         theta,
         restarts: 0,
+        lifts: 0,
+        stationarity: None,
         start_search: None,
     })
 }
