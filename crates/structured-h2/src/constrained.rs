@@ -528,7 +528,8 @@ pub fn optimize_constrained_with_observer(
     let started = Instant::now();
     while outer < settings.max_outer_iterations {
         // One total budget for the run: each inner run gets what the earlier ones left.
-        let inner = match remaining_budget(&settings.inner, iterations, evaluations, started) {
+        let inner = match remaining_budget(&settings.inner, outer, iterations, evaluations, started)
+        {
             Ok(inner) => inner,
             Err(limit) => {
                 termination = limit;
@@ -706,9 +707,11 @@ pub fn optimize_constrained_with_observer(
 }
 
 /// The inner settings for the next inner run: the run's total budget less what was spent, or
-/// the limit that is spent.
+/// the limit that is spent. The first inner run always starts (it ends on its own budget
+/// test after evaluating the start).
 fn remaining_budget(
     inner: &Settings,
+    outer: usize,
     iterations: usize,
     evaluations: usize,
     started: Instant,
@@ -723,7 +726,7 @@ fn remaining_budget(
     let time_limit = inner
         .time_limit
         .map(|t| t.saturating_sub(started.elapsed()));
-    if time_limit.is_some_and(|t| t.is_zero()) {
+    if outer > 0 && time_limit.is_some_and(|t| t.is_zero()) {
         return Err(ConstrainedTermination::TimeLimit);
     }
     let mut s = inner.clone();

@@ -355,22 +355,23 @@ pub fn optimize_with_observer(
             .filter(|&i| start[i] == 0.0 && s.zero_is_stationary(i))
             .collect()
     };
-    if settings.scaling == Scaling::Start {
-        let own = start_scales(&start);
+    // The lift is 1e-3 of the start's own scale (not of the floored one below).
+    let floor_scales = settings.scaling == Scaling::Start || !zeros.is_empty();
+    let own = match &settings.scaling {
+        Scaling::Custom(sc) => sc.clone(),
+        _ => start_scales(&start),
+    };
+    for &i in &zeros {
+        start[i] = 1e-3 * own[i];
+    }
+    if !zeros.is_empty() {
+        settings.scaling = Scaling::Custom(own.clone());
+    }
+    if floor_scales {
         let floored: Vec<f64> = own.iter().zip(&floor).map(|(s, f)| s.max(*f)).collect();
         if floored != own {
             settings.scaling = Scaling::Custom(floored);
         }
-    }
-    if !zeros.is_empty() {
-        let scales = match &settings.scaling {
-            Scaling::Custom(sc) => sc.clone(),
-            _ => start_scales(&start),
-        };
-        for &i in &zeros {
-            start[i] = 1e-3 * scales[i];
-        }
-        settings.scaling = Scaling::Custom(scales);
     }
     // 2. Start check and search. BFGS evaluates the start first: a finite cost there means a
     // stable loop by the one rule, so the stability is computed (one more factorization) only
