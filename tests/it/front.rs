@@ -519,3 +519,74 @@ fn load_case_front_holds_every_constraint_at_every_point() {
         }
     }
 }
+
+const QUARTER_COMFORT: &str = r#"
+[vehicle]
+preset = "quarter-car"
+[road]
+class = "C"
+speed = 20.0
+[cost.weights]
+seat_acceleration = 1.0
+heave_velocity = 0.0
+deflection = 0.0
+tyre_force = 0.0
+[structure]
+kind = "passive"
+[structure.bounds]
+k = [5000.0, 60000.0]
+"#;
+
+/// Issue 22, item 1: the front warm-starts each ε point from the previous design, and with the
+/// comfort goal that design sits on the spring's lower bound (5000 N/m), where the sine map of
+/// eq. (36) is stationary: every point stayed there (+1.5 % at ε = 680 N against the optimum).
+/// Each point now equals an independent cold `suspension optimize` of the same problem (the
+/// config with `[[constraints]] tyre_force[w] ≤ ε` from the config's start), and is reported
+/// converged with the constraint active.
+#[test]
+fn front_points_equal_cold_constrained_optima_off_the_bounds() {
+    let dir = tempdir("front-cold");
+    let cfg = write(&dir, "q.toml", QUARTER_COMFORT);
+    let out = dir.join("front");
+    let o = run(&[
+        "front",
+        &cfg,
+        "--x",
+        "seat_acceleration[body]",
+        "--y",
+        "tyre_force[w]",
+        "--no-ratio",
+        "--range",
+        "680:800",
+        "--points",
+        "3",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let points = doc["points"].as_array().unwrap();
+    assert_eq!(points.len(), 3);
+    for p in points {
+        let eps = p["epsilon"].as_f64().unwrap();
+        assert_eq!(p["converged"], true, "{p}");
+        let text = format!(
+            "{QUARTER_COMFORT}\n[[constraints]]\noutput = \"tyre_force[w]\"\nmax = {eps}\n"
+        );
+        let c = write(&dir, &format!("cold-{eps}.toml"), &text);
+        let oc = run(&["optimize", &c, "--json", "-"]);
+        assert_eq!(oc.status.code(), Some(0), "{}", stderr(&oc));
+        let cold: Value = serde_json::from_str(&stdout(&oc)).unwrap();
+        assert_eq!(cold["converged"], true, "{cold}");
+        let (xf, xc) = (p["x"].as_f64().unwrap(), cold["h2_norm"].as_f64().unwrap());
+        assert!(
+            (xf / xc - 1.0).abs() <= 1e-7,
+            "ε = {eps}: front x = {xf}, cold optimum {xc}"
+        );
+        let k = p["parameters"]["k"].as_f64().unwrap();
+        assert!(k > 5000.0 * 1.01, "ε = {eps}: k = {k} stayed on its bound");
+    }
+}
