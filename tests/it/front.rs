@@ -590,3 +590,72 @@ fn front_points_equal_cold_constrained_optima_off_the_bounds() {
         assert!(k > 5000.0 * 1.01, "ε = {eps}: k = {k} stayed on its bound");
     }
 }
+
+/// Issue 22, item 6: with four tyres, goal 2's end of the full-car front minimized the smooth
+/// stand-in `Σ_i (σ_i / W_i)²` and left comfort unoptimized (0.23414 m/s², while 0.23023 m/s²
+/// meets the same largest tyre ratio), yet was not flagged dominated. The end is now the
+/// lexicographic optimum: equal to a cold `suspension optimize` of comfort subject to every
+/// tyre ratio ≤ that end's ratio.
+#[test]
+fn the_goal_2_end_of_a_several_output_front_is_a_lexicographic_optimum() {
+    let dir = tempdir("front-lex");
+    let base =
+        std::fs::read_to_string(root().join("examples/front_comfort_road_holding.toml")).unwrap();
+    let cfg = write(&dir, "f.toml", &base);
+    let out = dir.join("front");
+    let o = run(&[
+        "front",
+        &cfg,
+        "--points",
+        "3",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        "-",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let end = doc["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["kind"] == "y_optimum")
+        .expect("goal-2 end")
+        .clone();
+    assert_eq!(end["converged"], true, "{end}");
+    assert_eq!(end["dominated"], false, "{end}");
+    let y = end["y"].as_f64().unwrap();
+    // The same problem, solved cold: comfort only (the example's `[front]` and `[[designs]]`
+    // cut off), every tyre at most the end's ratio.
+    let mut cold = String::new();
+    for line in base.lines() {
+        if line.starts_with("[front]") || line.starts_with("[[designs]]") {
+            break;
+        }
+        cold.push_str(line);
+        cold.push('\n');
+    }
+    cold.push_str(
+        "[cost.weights]\nseat_acceleration = 1.0\nheave_velocity = 0.0\nroll_rate = 0.0\n\
+         pitch_rate = 0.0\ndeflection = 0.0\ntyre_force = 0.0\n",
+    );
+    for t in ["fl", "fr", "rl", "rr"] {
+        cold.push_str(&format!(
+            "[[constraints]]\noutput = \"tyre_force[{t}]\"\nmax_ratio = {y}\n"
+        ));
+    }
+    let c = write(&dir, "cold.toml", &cold);
+    let oc = run(&["optimize", &c, "--json", "-"]);
+    assert_eq!(oc.status.code(), Some(0), "{}", stderr(&oc));
+    let cold: Value = serde_json::from_str(&stdout(&oc)).unwrap();
+    assert_eq!(cold["converged"], true, "{cold}");
+    let (xf, xc) = (
+        end["x"].as_f64().unwrap(),
+        cold["h2_norm"].as_f64().unwrap(),
+    );
+    assert!(
+        xf <= xc * (1.0 + 1e-6),
+        "goal-2 end x = {xf}, cold comfort optimum at the same tyre ratio {xc}"
+    );
+}

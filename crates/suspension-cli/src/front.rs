@@ -19,7 +19,9 @@
 //! `ε_min = y(θ₂)` at the minimizer `θ₂` of `Σ_k w_k Σ_i (s_i σ_{k,i})²` (the last point; for
 //! one output on one point that is the minimizer of goal 2 itself, otherwise a smooth stand-in
 //! for the largest, so the front may stop short of the true minimum of the largest; give
-//! `range` to go further). The points in between are ε-constraint solves. A user range makes
+//! `range` to go further). With several outputs or points that end is then solved as the
+//! lexicographic optimum it stands for: goal 1 minimized subject to goal 2 ≤ `y(θ₂)`, from
+//! `θ₂` ([`lexicographic_y_end`]). The points in between are ε-constraint solves. A user range makes
 //! every point an ε-constraint solve.
 //!
 //! Results are filtered for dominance ([`dominated`]): a point another point beats in both
@@ -724,6 +726,7 @@ pub fn trace(problem: &Problem, spec: &FrontSpec, bar: &Progress, trace: &mut Tr
                 return Ok(());
             }
             let py = goals.point(PointKind::YOptimum, f64::NAN, sy)?;
+            let py = lexicographic_y_end(&goals, py, bar)?;
             let y_lo = py.y;
             trace.optima.1 = Some(y_lo);
             if y_lo.is_nan() || y_lo >= y_hi * (1.0 - DOMINANCE_TOLERANCE) {
@@ -760,6 +763,35 @@ pub fn trace(problem: &Problem, spec: &FrontSpec, bar: &Progress, trace: &mut Tr
     let planned = trace.planned.clone();
     solve_interior(&goals, &planned, &theta_x, bar, trace)?;
     Ok(())
+}
+
+/// Goal 2's end of the front as the lexicographic optimum it claims to be (issue 22, item 6):
+/// with several goal-2 outputs or points, the minimizer `θ₂` of the smooth stand-in leaves goal
+/// 1 unoptimized (on the full car a design with the same largest tyre ratio and 1.7 % less seat
+/// acceleration exists), so goal 1 is minimized subject to goal 2 ≤ `y(θ₂)`, from `θ₂`. For one
+/// output at one point the stand-in is goal 2 itself and its minimizer is the whole feasible
+/// set of that constraint: `py` is kept. The stand-in's point is kept too when the ε solve does
+/// not converge or is not better.
+fn lexicographic_y_end(goals: &Goals<'_>, py: FrontPoint, bar: &Progress) -> Result<FrontPoint> {
+    let single = goals.spec.y_outputs.len() * goals.problem.points.len() == 1;
+    if single || !py.y.is_finite() {
+        return Ok(py);
+    }
+    let what = "goal-2 optimum (goal 1 at its level)".to_string();
+    let Ok(sol) = goals.solve(false, Some(py.y), &py.theta, &mut bar.observer(&what)) else {
+        return Ok(py);
+    };
+    if sol.interrupted || !sol.converged {
+        return Ok(py);
+    }
+    let p = goals.point(PointKind::YOptimum, f64::NAN, sol)?;
+    Ok(
+        if p.y <= py.y * (1.0 + DOMINANCE_TOLERANCE) && p.x <= py.x {
+            p
+        } else {
+            py
+        },
+    )
 }
 
 /// `n` values from `hi` down to `lo`, evenly spaced.
