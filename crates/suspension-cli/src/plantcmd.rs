@@ -465,6 +465,9 @@ pub fn run_with_observer(
         if let Some(note) = not_converged_note(&o.termination) {
             let _ = writeln!(t, "{note}");
         }
+        if let Some(st) = &o.stationarity {
+            let _ = writeln!(t, "{}", crate::report::optimality_line(st));
+        }
     }
     let start_vals = s.physical_values(&theta0);
     let _ = writeln!(t);
@@ -591,6 +594,10 @@ pub fn run_with_observer(
         doc["termination"] = json!(termination_name(&o.termination));
         doc["converged"] = json!(o.termination.is_converged());
         doc["restarts"] = json!(o.restarts);
+        doc["lifts"] = json!(o.lifts);
+        if let Some(st) = &o.stationarity {
+            doc["optimality"] = crate::report::optimality_json(&names, st);
+        }
         doc["start_searched"] = json!(o.start_search.is_some());
         if let Some(found) = &o.start_search {
             let start: Map<String, Value> = names

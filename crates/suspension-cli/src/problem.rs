@@ -788,6 +788,8 @@ impl Problem {
         });
         d.active_bounds = self.active_bounds(&out.theta);
         let mut o = out.last_inner;
+        // The optimality test of the constrained problem (the Lagrangian's projected gradient).
+        o.stationarity.clone_from(&out.stationarity);
         o.theta.clone_from(&out.theta);
         o.cost = out.cost;
         o.h2_norm = out.cost.sqrt();

@@ -152,11 +152,60 @@ pub fn termination_name(t: &Termination) -> String {
 /// when it did).
 pub fn not_converged_note(t: &Termination) -> Option<String> {
     (!t.is_converged()).then(|| {
+        if *t == Termination::NotStationary {
+            return "NOT CONVERGED: the gradient test in the optimizer's variables held, but the \
+                    design fails the first-order optimality test in the physical parameters \
+                    (see Optimality); the values below are the best point found"
+                .to_string();
+        }
         format!(
             "NOT CONVERGED: the optimizer stopped on {} before meeting the gradient tolerance; \
              the values below are the best point it found",
             termination_name(t)
         )
+    })
+}
+
+/// The line of the first-order optimality test in the physical parameters
+/// ([`structured_h2::kkt`]: the projected gradient with the bounds' multipliers).
+pub fn optimality_line(st: &structured_h2::Stationarity) -> String {
+    format!(
+        "Optimality (physical parameters, bounds' multipliers): projected gradient {:.3e} {} {:.3e}{}",
+        st.measure,
+        if st.holds() { "<=" } else { ">" },
+        st.tolerance,
+        if st.holds() { "" } else { " (not a first-order optimum)" }
+    )
+}
+
+/// The optimality test as JSON: `measure`, `tolerance`, `holds` and per parameter its physical
+/// gradient, scale, bound side (`lower`/`upper`/`null`) and bound multiplier.
+pub fn optimality_json(names: &[String], st: &structured_h2::Stationarity) -> Value {
+    let params: Map<String, Value> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            (
+                n.clone(),
+                json!({
+                    "gradient": num_or_null(st.physical_gradient[i]),
+                    "scale": num_or_null(st.scales[i]),
+                    "projected_step": num_or_null(st.projected_step[i]),
+                    "bound": match st.bounds[i] {
+                        Some(structured_h2::BoundSide::Lower) => json!("lower"),
+                        Some(structured_h2::BoundSide::Upper) => json!("upper"),
+                        None => Value::Null,
+                    },
+                    "multiplier": num_or_null(st.multipliers[i]),
+                }),
+            )
+        })
+        .collect();
+    json!({
+        "measure": num_or_null(st.measure),
+        "tolerance": num_or_null(st.tolerance),
+        "holds": st.holds(),
+        "parameters": params,
     })
 }
 
@@ -185,6 +234,9 @@ pub fn design_table(problem: &Problem, d: &Design, start: Option<&[f64]>) -> Str
         );
         if let Some(note) = not_converged_note(&o.termination) {
             let _ = writeln!(s, "{note}");
+        }
+        if let Some(st) = &o.stationarity {
+            let _ = writeln!(s, "{}", optimality_line(st));
         }
     }
     // Never silently: a point whose numbers the conditioning estimate does not vouch for.
@@ -440,7 +492,9 @@ fn point_json(problem: &Problem, d: &Design, k: usize) -> Value {
 /// operating point that point's `h2_norm`, `rms`, `outputs` and `stability` at the top level
 /// too; `gradient` (`∂cost/∂p`, physical units) and `gradient_theta` (`∂cost/∂θ`, the
 /// optimizer's variables), and when optimized `iterations`, `evaluations`, `termination`,
-/// `converged`, `restarts`. A non-finite number is `null` with a `*_reason` beside it.
+/// `converged`, `restarts`, `lifts` (parameters moved off a bound by the driver) and
+/// `optimality` ([`optimality_json`]). A non-finite number is `null` with a `*_reason` beside
+/// it.
 pub fn design_json(problem: &Problem, d: &Design) -> Value {
     let units: Map<String, Value> = d
         .names
@@ -517,6 +571,10 @@ pub fn design_json(problem: &Problem, d: &Design) -> Value {
         doc["restarts"] = json!(o.restarts);
         // Whether the start was replaced by the stabilizing-start search (issue 14, item 15).
         doc["start_searched"] = json!(o.start_search.is_some());
+        doc["lifts"] = json!(o.lifts);
+        if let Some(st) = &o.stationarity {
+            doc["optimality"] = optimality_json(&d.names, st);
+        }
     }
     if !d.constraints.is_empty() {
         doc["constraints"] = Value::Array(
