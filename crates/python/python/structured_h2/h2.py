@@ -56,6 +56,8 @@ TERMINATIONS = (
     "TimeLimit",
     "LineSearchFailed",
     "Interrupted",
+    "StabilityBoundary",
+    "NotStationary",
 )
 
 
