@@ -135,7 +135,11 @@ pub trait Problem: Objective + ClosedLoopStability {
                 let (lo, hi) = t.range();
                 let h = 1e-7 * p.abs().max(1e-3);
                 let step = if p + h <= hi { h } else { -h.min(p - lo) };
-                probe[i] = t.inverse(p + step)?;
+                let Ok(th) = t.inverse(p + step) else {
+                    grad[i] = 0.0;
+                    continue;
+                };
+                probe[i] = th;
                 let jp = self.cost(&probe)?;
                 probe[i] = theta[i];
                 grad[i] = if jp.is_finite() && step != 0.0 {
@@ -300,7 +304,10 @@ fn lift(
                 BoundSide::Lower => p.max(lo + delta),
                 BoundSide::Upper => p.min(hi - delta),
             };
-            theta[i] = t.inverse(target)?;
+            let Ok(th) = t.inverse(target) else {
+                return Ok(None);
+            };
+            theta[i] = th;
             scales[i] = theta_scale(t, target, s, scales[i]).max(floor[i]);
         }
         out.evaluations += 1;

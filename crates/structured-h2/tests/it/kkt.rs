@@ -386,3 +386,70 @@ proptest! {
         random_case(seed);
     }
 }
+
+/// A user's problem that implements only the required methods of `Problem`.
+struct Plain<'a>(Evaluator<'a>);
+
+impl structured_h2::Objective for Plain<'_> {
+    fn n_params(&self) -> usize {
+        structured_h2::Objective::n_params(&self.0)
+    }
+    fn cost(&mut self, theta: &[f64]) -> structured_h2::Result<f64> {
+        self.0.cost(theta)
+    }
+    fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> structured_h2::Result<f64> {
+        self.0.cost_and_gradient(theta, grad)
+    }
+}
+
+impl structured_h2::ClosedLoopStability for Plain<'_> {
+    fn stability(&mut self, theta: &[f64]) -> structured_h2::Result<structured_h2::Stability> {
+        self.0.stability(theta)
+    }
+}
+
+impl structured_h2::Problem for Plain<'_> {
+    fn structure(&self) -> &dyn structured_h2::GainStructure {
+        self.0.gain_structure()
+    }
+}
+
+/// The default `Problem::cost_and_physical_gradient` (chain rule where the map's derivative is
+/// nonzero, a one-sided difference into the range where it is zero, on a bound) against the
+/// evaluator's exact one; and a user problem gets the lifts too.
+#[test]
+fn the_default_physical_gradient_matches_the_exact_one() {
+    use structured_h2::Problem;
+    let plant = quarter_car();
+    let (k_opt, _, _) = unbounded_optimum(&plant);
+    let (lo, hi) = (0.3 * k_opt, 3.0 * k_opt);
+    let s = kc(
+        Transform::Interval { lo, hi, alpha: 1.0 },
+        Transform::Square,
+    );
+    for k in [lo, 0.5 * k_opt, hi] {
+        let theta = s.theta_from_values(&[k, 1.5e3]).unwrap();
+        let mut exact_ev = Evaluator::new(&plant, &s).unwrap();
+        let mut ge = vec![0.0; 2];
+        let je = exact_ev
+            .cost_and_physical_gradient(&theta, &mut ge)
+            .unwrap();
+        let mut plain = Plain(Evaluator::new(&plant, &s).unwrap());
+        let mut gd = vec![0.0; 2];
+        let jd = plain.cost_and_physical_gradient(&theta, &mut gd).unwrap();
+        assert_eq!(je, jd);
+        for i in 0..2 {
+            assert!(
+                (gd[i] - ge[i]).abs() <= 1e-4 * ge[i].abs() + 1e-12,
+                "k = {k}, parameter {i}: default {} vs exact {}",
+                gd[i],
+                ge[i]
+            );
+        }
+    }
+    let mut plain = Plain(Evaluator::new(&plant, &s).unwrap());
+    let t0 = s.theta_from_values(&[lo, 1.5e3]).unwrap();
+    let out = optimize(&mut plain, &t0, &Settings::default()).unwrap();
+    assert!(out.termination.is_converged() && out.lifts >= 1, "{out:?}");
+    assert!((s.values(&out.theta)[0] / k_opt - 1.0).abs() <= 1e-6);
+}
