@@ -8,6 +8,9 @@
 //! - `comfort_points`: body comfort points (own filters and weights, lateral from roll) end to
 //!   end: named in tables and JSON, constrained, bad points named (issue 16).
 //! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
+//! - `data_safety`: issue 22 items 8-13: the stale-temp cleaner keeps what it did not create,
+//!   concurrent runs never mix result sets, replaced files keep their protection, `--json`
+//!   may not name another output, CSV names quoted per RFC 4180, unique plant `cost_names`.
 //! - `front`: `suspension front` (issue 16 part 6): a quarter car's front against a brute-force
 //!   `(k, c)` grid, multiplier slopes, the non-dominated filter, files, flags, errors, Ctrl-C.
 //! - `hardware`: anti-roll bars, seat co-design and linear ties from `[structure]` (issue 16).
@@ -39,6 +42,7 @@ mod bad_input;
 mod cli;
 mod comfort_points;
 mod constraints;
+mod data_safety;
 mod front;
 mod fuzz;
 mod fuzz_cli;

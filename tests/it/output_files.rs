@@ -173,18 +173,15 @@ fn dead_pid() -> u32 {
 }
 
 /// Temporary files and staging folders left by a killed run (its process gone) are removed
-/// by the next run that writes into the folder, also the `.NAME.PID.tmp.EXT` debris of
-/// earlier versions; a live process's temporary file and every other file stay.
+/// by the next run that writes into the folder; a live process's temporary file, the
+/// `.NAME.PID.tmp.EXT` names of earlier versions (they may be a user's: issue 22, item 8) and
+/// every other file stay.
 #[test]
 fn stale_debris_of_a_killed_run_is_removed_by_the_next_run() {
     let d = tempdir("stale-debris");
     let dead = dead_pid();
     let live = std::process::id();
-    let stale = [
-        format!(".r.json.suspension-tmp.{dead}.0"),
-        format!(".fig4.png.{dead}.tmp.png"),
-        format!(".sweep.json.{dead}.tmp.json"),
-    ];
+    let stale = [format!(".r.json.suspension-tmp.{dead}.0")];
     let keep = [
         format!(".r.json.suspension-tmp.{live}.7"),
         ".r.json.suspension-tmp.x1.0".to_string(),
@@ -192,13 +189,16 @@ fn stale_debris_of_a_killed_run_is_removed_by_the_next_run() {
         "notes.txt".to_string(),
         format!("r.json.suspension-tmp.{dead}.0"),
         format!(".fig4.png.{dead}.tmp.svg"),
+        format!(".fig4.png.{dead}.tmp.png"),
+        format!(".sweep.json.{dead}.tmp.json"),
     ];
     for n in stale.iter().chain(&keep) {
         std::fs::write(d.join(n), "debris?").unwrap();
     }
-    // A staging folder of a killed sweep.
+    // A staging folder of a killed sweep (marked as this program's).
     let staging = d.join(format!(".sweep.suspension-tmp.{dead}.3"));
     std::fs::create_dir_all(&staging).unwrap();
+    std::fs::write(staging.join(output::STAGING_MARKER), "").unwrap();
     std::fs::write(staging.join("sweep.csv"), "half").unwrap();
     let o = Command::new(BIN)
         .args(["evaluate", "examples/quarter_car.toml", "--json"])
@@ -208,7 +208,7 @@ fn stale_debris_of_a_killed_run_is_removed_by_the_next_run() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("removed 4 stale temporary file(s)"), "{err}");
+    assert!(err.contains("removed 2 stale temporary file(s)"), "{err}");
     let mut expect: Vec<String> = keep.to_vec();
     expect.push("r.json".into());
     expect.sort();
@@ -220,6 +220,7 @@ fn stale_debris_of_a_killed_run_is_removed_by_the_next_run() {
     );
     assert_eq!(output::temp_owner(".suspension-tmp.1.2"), None);
     assert_eq!(output::temp_owner(".a.suspension-tmp.1.2.png"), None);
+    assert_eq!(output::temp_owner(&format!(".a.png.{dead}.tmp.png")), None);
     std::fs::remove_dir_all(&d).ok();
 }
 

@@ -33,7 +33,7 @@
 //! finished points to `OUT/partial/` (`complete: false`) and leaves `OUT` untouched.
 
 use crate::config::{self, FrontSection, Loaded};
-use crate::output::{csv_field, csv_num, write_atomic, ResultSet};
+use crate::output::{csv_num, write_atomic, Csv, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::{ConstraintReport, Problem};
 use crate::progress::Progress;
@@ -1134,9 +1134,7 @@ fn write_all(
     ] {
         header.push(h);
     }
-    let header: Vec<String> = header.iter().map(|h| csv_field(h)).collect();
-    let mut csv = header.join(",");
-    csv.push('\n');
+    let mut csv = Csv::new(&header)?;
     for (i, p) in tr.points.iter().enumerate() {
         let mut v = vec![
             i.to_string(),
@@ -1150,13 +1148,12 @@ fn write_all(
         v.push(p.active.to_string());
         v.push(p.iterations.to_string());
         v.push(p.evaluations.to_string());
-        v.push(csv_field(&p.termination));
+        v.push(p.termination.clone());
         v.push(p.converged.to_string());
         v.push(p.dominated.to_string());
-        csv.push_str(&v.join(","));
-        csv.push('\n');
+        csv.row(v)?;
     }
-    set.write("front.csv", csv.as_bytes())?;
+    set.write("front.csv", &csv.into_bytes()?)?;
     // JSON.
     let named = |vals: &[f64]| -> Value {
         let mut m = Map::new();

@@ -333,10 +333,18 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Sweep(args) => {
+            if let Some(j) = &args.json {
+                let partial = args.out.join(sweep::PARTIAL);
+                output::refuse_other_outputs("--json", j, &[&args.out, &partial], &sweep::SET)?;
+            }
             catch_ctrl_c();
             sweep::run(&args)?
         }
         Command::Front(args) => {
+            if let Some(j) = &args.json {
+                let partial = args.out.join(front::PARTIAL);
+                output::refuse_other_outputs("--json", j, &[&args.out, &partial], &front::SET)?;
+            }
             catch_ctrl_c();
             front::run(&args)?
         }
@@ -345,10 +353,20 @@ fn run(cli: Cli) -> Result<()> {
             freqresp::run(&args)?
         }
         Command::Simulate(args) => {
+            if let Some(j) = &args.json {
+                output::refuse_other_outputs("--json", j, &[&args.out], &simulate::FILES)?;
+            }
             let _bar = progress_for("simulate");
             simulate::run(&args)?
         }
-        Command::Road(args) => roadcmd::run(&args)?,
+        Command::Road(args) => {
+            if let roadcmd::RoadCommand::Analyze(a) = &args.command {
+                if let Some(j) = &a.json {
+                    output::refuse_other_outputs("--json", j, &[&a.out], &roadcmd::FILES)?;
+                }
+            }
+            roadcmd::run(&args)?
+        }
         Command::Presets => {
             let list: String = vehicle_models::preset_list()
                 .into_iter()

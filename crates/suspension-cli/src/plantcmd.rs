@@ -154,6 +154,25 @@ pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPla
     };
     let plant = lti_core::GeneralizedPlant::new(a, b1, b2, c1, d11, d12, c2, d21, d22)
         .with_context(|| file.to_string())?;
+    if let Some(names) = &pf.cost_names {
+        if names.len() != nz {
+            bail!(
+                "{file}: `cost_names` has {} names for {nz} cost outputs (rows of `C1`)",
+                names.len()
+            );
+        }
+        // The JSON keys its per-output values by these names: a repeated name would hide a
+        // value, as a repeated parameter name would.
+        for (i, n) in names.iter().enumerate() {
+            if let Some(first) = names[..i].iter().position(|m| m == n) {
+                bail!(
+                    "{file}: `cost_names` entry {i} `{}` repeats entry {first}: names must be \
+                     unique (each names one cost output in the JSON)",
+                    crate::config::clip(n)
+                );
+            }
+        }
+    }
     Ok((plant, pf))
 }
 

@@ -19,6 +19,9 @@ use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// The files `road analyze` writes into `--out`.
+pub const FILES: [&str; 4] = ["psd.csv", "fit.csv", "road.svg", "road.png"];
+
 /// Command-line options of `suspension road`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {

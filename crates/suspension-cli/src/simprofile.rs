@@ -41,7 +41,7 @@
 //! the time its dynamic load unloads it completely (`−F_dyn > F_static`, lift-off).
 
 use crate::config::Loaded;
-use crate::output::{register_input, write_atomic};
+use crate::output::{register_input, write_atomic, Csv};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::Problem;
 use crate::report::{num_or_null, Align, Table};
@@ -380,29 +380,28 @@ pub fn run(
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let stride = samples.div_ceil(MAX_ROWS).max(1);
-    let mut csv = String::from("time [s],distance_front [m]");
-    for c in &ri.contact_names {
-        let _ = write!(csv, ",road[{c}] [m]");
-    }
-    for o in &ri.physical {
-        let _ = write!(csv, ",{} [{}]", o.name, o.unit);
-    }
-    csv.push('\n');
+    let mut header = vec!["time [s]".to_string(), "distance_front [m]".to_string()];
+    header.extend(ri.contact_names.iter().map(|c| format!("road[{c}] [m]")));
+    header.extend(
+        ri.physical
+            .iter()
+            .map(|o| format!("{} [{}]", o.name, o.unit)),
+    );
+    let mut csv = Csv::new(&header)?;
+    let mut fields: Vec<String> = Vec::with_capacity(header.len());
     let mut written = 0usize;
     for k in (0..samples).step_by(stride) {
         let t = k as f64 * dt;
         let s = prof.x0 + span + speed * (k + k_w) as f64 * dt;
-        let _ = write!(csv, "{t:.6},{s:.4}");
-        for r in &road {
-            let _ = write!(csv, ",{:.6e}", r[k]);
-        }
-        for o in &out {
-            let _ = write!(csv, ",{:.6e}", o[k]);
-        }
-        csv.push('\n');
+        fields.clear();
+        fields.push(format!("{t:.6}"));
+        fields.push(format!("{s:.4}"));
+        fields.extend(road.iter().map(|r| format!("{:.6e}", r[k])));
+        fields.extend(out.iter().map(|o| format!("{:.6e}", o[k])));
+        csv.row(&fields)?;
         written += 1;
     }
-    write_atomic(&args.out.join("simulate.csv"), csv.as_bytes())?;
+    write_atomic(&args.out.join("simulate.csv"), &csv.into_bytes()?)?;
     let plot_n = ((PLOT_SECONDS.min(duration) / dt).round() as usize + 1).min(samples);
     let pstride = plot_n.div_ceil(PLOT_POINTS).max(1);
     let series = |label: String, vals: &dyn Fn(usize) -> f64, kind| Series {

@@ -15,7 +15,7 @@
 //! correlation time `τ_eff` printed beside it.
 
 use crate::config;
-use crate::output::write_atomic;
+use crate::output::{write_atomic, Csv};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::Problem;
 use anyhow::{anyhow, bail, Context, Result};
@@ -74,6 +74,9 @@ pub struct Args {
     #[arg(long, requires = "profile")]
     pub json: Option<PathBuf>,
 }
+
+/// The files `simulate` (also with `--profile`) writes into `--out`.
+pub const FILES: [&str; 3] = ["simulate.csv", "simulate.svg", "simulate.png"];
 
 /// Most rows written to `simulate.csv` (samples are decimated beyond it; also on a profile).
 pub(crate) const MAX_ROWS: usize = 20_000;
@@ -213,15 +216,16 @@ pub fn run(args: &Args) -> Result<()> {
     let mut sumsq = vec![0.0; np];
     let mut batch = vec![vec![0.0; np]; BATCHES];
     let mut batch_n = [0usize; BATCHES];
-    let mut csv = String::new();
-    csv.push_str("time [s]");
-    for (_, r) in &road_idx {
-        let _ = write!(csv, ",{r} [m]");
-    }
-    for o in &plant.physical {
-        let _ = write!(csv, ",{} [{}]", o.name, o.unit);
-    }
-    csv.push('\n');
+    let mut header = vec!["time [s]".to_string()];
+    header.extend(road_idx.iter().map(|(_, r)| format!("{r} [m]")));
+    header.extend(
+        plant
+            .physical
+            .iter()
+            .map(|o| format!("{} [{}]", o.name, o.unit)),
+    );
+    let mut csv = Csv::new(&header)?;
+    let mut fields: Vec<String> = Vec::with_capacity(header.len());
     let plot_idx: Vec<usize> = plant
         .physical
         .iter()
@@ -256,14 +260,11 @@ pub fn run(args: &Args) -> Result<()> {
         batch_n[b] += 1;
         if k % stride == 0 {
             let t = k as f64 * dt;
-            let _ = write!(csv, "{t:.6}");
-            for (ri, _) in &road_idx {
-                let _ = write!(csv, ",{:.6e}", x[*ri]);
-            }
-            for v in &y {
-                let _ = write!(csv, ",{v:.6e}");
-            }
-            csv.push('\n');
+            fields.clear();
+            fields.push(format!("{t:.6}"));
+            fields.extend(road_idx.iter().map(|(ri, _)| format!("{:.6e}", x[*ri])));
+            fields.extend(y.iter().map(|v| format!("{v:.6e}")));
+            csv.row(&fields)?;
             rows += 1;
             if t <= PLOT_SECONDS && (rows - 1) % plot_stride == 0 {
                 hist_t.push(t);
@@ -285,7 +286,7 @@ pub fn run(args: &Args) -> Result<()> {
     let samples = steps + 1;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
-    write_atomic(&args.out.join("simulate.csv"), csv.as_bytes())?;
+    write_atomic(&args.out.join("simulate.csv"), &csv.into_bytes()?)?;
     // Figure: road profiles, seat acceleration(s), deflections.
     let series_of = |label: &str, v: &[f64], kind| Series {
         label: label.to_string(),

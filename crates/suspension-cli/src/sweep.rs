@@ -18,7 +18,7 @@
 //! with no finished speed writes nothing.
 
 use crate::config;
-use crate::output::{csv_field, csv_num, write_atomic, ResultSet};
+use crate::output::{csv_num, write_atomic, Csv, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::problem::{Point, Problem};
 use crate::progress::Progress;
@@ -477,8 +477,7 @@ fn write_all(
     header.push("optimal_termination".into());
     header.push("optimal_converged".into());
     header.push("status".into());
-    let mut csv = header.join(",");
-    csv.push('\n');
+    let mut csv = Csv::new(&header)?;
     for r in rows {
         let mut v: Vec<String> = vec![csv_num(r.speed)];
         for x in r
@@ -491,7 +490,7 @@ fn write_all(
             v.push(csv_num(*x));
         }
         v.push(csv_num(r.iterations as f64));
-        v.push(csv_field(&r.termination));
+        v.push(r.termination.clone());
         v.push(r.converged.to_string());
         // `ok`, or why fields of this row are empty (a design not stable at this speed).
         let reasons: Vec<String> = DESIGNS
@@ -502,12 +501,11 @@ fn write_all(
         v.push(if reasons.is_empty() {
             "ok".into()
         } else {
-            csv_field(&reasons.join("; "))
+            reasons.join("; ")
         });
-        csv.push_str(&v.join(","));
-        csv.push('\n');
+        csv.row(v)?;
     }
-    set.write("sweep.csv", csv.as_bytes())?;
+    set.write("sweep.csv", &csv.into_bytes()?)?;
     // JSON.
     let named = |vals: &[f64]| -> Value {
         let mut m = Map::new();
