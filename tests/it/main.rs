@@ -11,6 +11,8 @@
 //! - `front`: `suspension front` (issue 16 part 6): a quarter car's front against a brute-force
 //!   `(k, c)` grid, multiplier slopes, the non-dominated filter, files, flags, errors, Ctrl-C.
 //! - `hardware`: anti-roll bars, seat co-design and linear ties from `[structure]` (issue 16).
+//! - `inputs22`: issue 22 items 3, 5, 14 and 16: load-case sweeps, fixed parameters under
+//!   `max_sag`, configs from standard input, negative values, inputs once silently accepted.
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
 //! - `reports`: honest reports: non-converged sweep points flagged, one JSON block per
 //!   operating point, `null` + reason, physical gradients against central differences, table
@@ -43,6 +45,7 @@ mod front;
 mod fuzz;
 mod fuzz_cli;
 mod hardware;
+mod inputs22;
 mod interruption;
 mod messages;
 mod numerics;

@@ -433,11 +433,43 @@ pub struct Loaded {
     pub dir: PathBuf,
 }
 
-/// Reads and parses a configuration file.
-pub fn load(path: &Path) -> Result<Loaded> {
+/// The name of a configuration read from standard input (`-` as the config path), in
+/// messages.
+pub const STDIN_SOURCE: &str = "<stdin>";
+
+/// Whether a path argument means standard input (`-`).
+pub fn is_stdin(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Reads a text input: the file at `path`, or standard input when `path` is `-` (read to its
+/// end). `what` names the input in errors (`config file`, `plant file`).
+pub fn read_input(path: &Path, what: &str) -> Result<String> {
+    if is_stdin(path) {
+        use std::io::Read;
+        let mut text = String::new();
+        std::io::stdin()
+            .read_to_string(&mut text)
+            .with_context(|| format!("cannot read the {what} from standard input (`-`)"))?;
+        if text.trim().is_empty() {
+            bail!("the {what} read from standard input (`-`) is empty");
+        }
+        return Ok(text);
+    }
     let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read config file {}", path.display()))?;
+        .with_context(|| format!("cannot read {what} {}", path.display()))?;
     crate::output::register_input(path);
+    Ok(text)
+}
+
+/// Reads and parses a configuration file; `-` reads it from standard input (relative paths
+/// in it, such as `vehicle.file` or `road.profile`, are then taken from the current folder).
+pub fn load(path: &Path) -> Result<Loaded> {
+    if is_stdin(path) {
+        let text = read_input(path, "config")?;
+        return parse(&text, STDIN_SOURCE);
+    }
+    let text = read_input(path, "config file")?;
     let mut config: Config = toml::from_str(&text).map_err(|e| {
         anyhow!(
             "{}: {}",

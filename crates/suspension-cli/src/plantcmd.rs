@@ -105,10 +105,12 @@ fn mat(file: &str, what: &str, rows: &[Vec<f64>], nr: usize, nc: usize) -> Resul
 }
 
 fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
-    let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read plant file {file}"))?;
-    crate::output::register_input(path);
+    let (file, what) = if crate::config::is_stdin(path) {
+        (crate::config::STDIN_SOURCE.to_string(), "plant")
+    } else {
+        (path.display().to_string(), "plant file")
+    };
+    let text = crate::config::read_input(path, what)?;
     parse_plant(&text, &file)
 }
 
@@ -240,10 +242,12 @@ fn load_structure(
         return Ok((Built::Full(s), theta));
     }
     let path = Path::new(spec);
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read structure file {file}"))?;
-    crate::output::register_input(path);
+    let (file, what) = if crate::config::is_stdin(path) {
+        (crate::config::STDIN_SOURCE.to_string(), "structure")
+    } else {
+        (path.display().to_string(), "structure file")
+    };
+    let text = crate::config::read_input(path, what)?;
     let (s, theta) = parse_structure(&text, &file, plant)?;
     Ok((Built::Linear(s), theta))
 }
@@ -332,7 +336,17 @@ pub fn run_with_observer(
     settings: &Settings,
     observer: &mut dyn FnMut(&structured_h2::IterationInfo),
 ) -> Result<(String, Value)> {
-    let plant_file = plant_path.display().to_string();
+    if crate::config::is_stdin(plant_path) && structure == "-" {
+        bail!(
+            "the plant and the structure cannot both be read from standard input (`-`): give one \
+             of them as a file"
+        );
+    }
+    let plant_file = if crate::config::is_stdin(plant_path) {
+        crate::config::STDIN_SOURCE.to_string()
+    } else {
+        plant_path.display().to_string()
+    };
     let (plant, pf) = load_plant(plant_path)?;
     let (built, theta0) = load_structure(structure, &plant, &pf, &plant_file)?;
     let s = built.as_dyn();

@@ -86,6 +86,9 @@ pub struct Point {
     pub plant: VehiclePlant,
     /// Name of a load case (`road.points[i].name`).
     pub name: Option<String>,
+    /// The load case's vehicle (`road.points[i].vehicle` merged over the config's), `None`
+    /// when the point uses the problem's vehicle: what [`Problem::at_speed`] rebuilds.
+    pub vehicle: Option<VehicleDescription>,
 }
 
 /// A design problem.
@@ -356,6 +359,7 @@ impl Problem {
                 weight,
                 plant,
                 name,
+                vehicle: variant,
             });
         }
         let (structure, names, units, theta0, scales, bound_sources) =
@@ -433,6 +437,47 @@ impl Problem {
     /// The plant of this problem's vehicle at another speed/roughness.
     pub fn plant_at(&self, speed: f64, gr: f64) -> Result<VehiclePlant> {
         plant_at(&self.vehicle, &self.spec, speed, gr)
+    }
+
+    /// The whole study at another speed: every operating point (its load case, roughness and
+    /// weight) rebuilt at `speed`, the structure, start, settings and `[[constraints]]` kept
+    /// (what `suspension sweep` optimizes at each speed).
+    pub fn at_speed(&self, speed: f64) -> Result<Problem> {
+        let mut points = Vec::with_capacity(self.points.len());
+        for (i, p) in self.points.iter().enumerate() {
+            let plant = plant_at(
+                p.vehicle.as_ref().unwrap_or(&self.vehicle),
+                &self.spec,
+                speed,
+                p.gr,
+            )
+            .with_context(|| match &p.name {
+                Some(n) => format!("operating point `{n}` at {speed} m/s"),
+                None if self.points.len() > 1 => format!("road.points[{i}] at {speed} m/s"),
+                None => format!("at {speed} m/s"),
+            })?;
+            points.push(Point {
+                speed,
+                gr: p.gr,
+                weight: p.weight,
+                plant,
+                name: p.name.clone(),
+                vehicle: p.vehicle.clone(),
+            });
+        }
+        Ok(Problem {
+            source: self.source.clone(),
+            vehicle: self.vehicle.clone(),
+            spec: self.spec.clone(),
+            points,
+            structure: self.structure.clone(),
+            names: self.names.clone(),
+            units: self.units.clone(),
+            theta0: self.theta0.clone(),
+            settings: self.settings.clone(),
+            constraints: self.constraints.clone(),
+            bound_sources: self.bound_sources.clone(),
+        })
     }
 
     /// `θ` for physical values by name (missing names keep `base`).
@@ -989,7 +1034,38 @@ fn build_structure(
                     Some(if b > lo { (b, hi, src) } else { (lo, hi, usrc) })
                 }
             };
-            if let Some((lo, hi, src)) = bound {
+            // A fixed parameter (`fixed = [..]` or `transform = "fixed"`) keeps its value
+            // exactly: a bound is checked, never applied (issue 22, item 5).
+            let is_fixed = sec.fixed.contains(&p.name) || t == Transform::Fixed;
+            if let (true, Some((lo, hi, src))) = (is_fixed, &bound) {
+                let why = if values[i] < *lo {
+                    Some(format!(
+                        "below its lower bound {} ({src})",
+                        vehicle_models::format_sig(*lo, 6)
+                    ))
+                } else if values[i] > *hi {
+                    Some(format!(
+                        "above its upper bound {} ({src})",
+                        vehicle_models::format_sig(*hi, 6)
+                    ))
+                } else {
+                    None
+                };
+                if let Some(why) = why {
+                    let from = if cfg.start.values.contains_key(&p.name) {
+                        format!("`start.values.{}`", p.name)
+                    } else {
+                        "the vehicle's nominal value".to_string()
+                    };
+                    bail!(
+                        "fixed parameter `{}` = {} ({from}) is {why}: a fixed parameter keeps its \
+                         value; give it a value within the bound, or do not fix it",
+                        p.name,
+                        crate::config::short(values[i]),
+                    );
+                }
+            }
+            if let (false, Some((lo, hi, src))) = (is_fixed, bound) {
                 if lo >= hi {
                     bail!(
                         "`{}`: the lower bound {lo} ({src}) is not below the upper bound {hi} \
@@ -1021,7 +1097,7 @@ fn build_structure(
                 };
                 sources[i] = Some(src);
             }
-            if sec.fixed.contains(&p.name) {
+            if is_fixed {
                 t = Transform::Fixed;
                 sources[i] = None;
             }

@@ -17,10 +17,10 @@
 //! of its own in `OUT/partial/` (`complete: false`) and leaves `OUT`'s set untouched; a run
 //! with no finished speed writes nothing.
 
-use crate::config;
+use crate::config::{self, short};
 use crate::output::{csv_field, csv_num, write_atomic, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
-use crate::problem::{Point, Problem};
+use crate::problem::Problem;
 use crate::progress::Progress;
 use crate::report::num_or_null;
 use anyhow::{anyhow, bail, Context, Result};
@@ -93,16 +93,39 @@ struct Perf {
 }
 
 impl Perf {
-    fn of(d: &crate::problem::Design, keys: &[String]) -> Perf {
-        let r = &d.reports[0];
-        Perf {
-            rows: keys.iter().map(|k| r.row(k).unwrap_or(f64::NAN)).collect(),
-            reason: d
-                .stability
-                .first()
-                .and_then(|st| crate::report::h2_reason(st, r.h2_norm)),
-        }
+    fn of(d: &crate::problem::Design, meta: &Meta) -> Perf {
+        let rows = meta
+            .sources
+            .iter()
+            .map(|(k, key)| match k {
+                // The study's objective: √(Σ w_k J_k).
+                None => d.cost.sqrt(),
+                Some(k) => d.reports[*k].row(key).unwrap_or(f64::NAN),
+            })
+            .collect();
+        let reason = d
+            .stability
+            .iter()
+            .zip(&d.reports)
+            .enumerate()
+            .find_map(|(k, (st, r))| {
+                let why = crate::report::h2_reason(st, r.h2_norm)?;
+                Some(match meta.points.len() {
+                    1 => why,
+                    _ => format!("{}: {why}", meta.points[k]),
+                })
+            });
+        Perf { rows, reason }
     }
+}
+
+/// The labels of a study's operating points (their names, else `point<k>`).
+fn point_labels(p: &Problem) -> Vec<String> {
+    p.points
+        .iter()
+        .enumerate()
+        .map(|(k, pt)| pt.name.clone().unwrap_or_else(|| format!("point{k}")))
+        .collect()
 }
 
 /// One speed's results.
@@ -112,8 +135,11 @@ struct Row {
     optimal_values: Vec<f64>,
     iterations: usize,
     termination: String,
-    /// The optimizer met its gradient tolerance (`Termination::is_converged`).
+    /// The optimizer met its gradient tolerance (`Termination::is_converged`; the outer
+    /// loop's verdict under `[[constraints]]`).
     converged: bool,
+    /// The `[[constraints]]` at the optimal design (every point), empty without them.
+    constraints: Vec<crate::problem::ConstraintReport>,
     optimal: Perf,
     nominal: Perf,
     fixed: Perf,
@@ -123,16 +149,61 @@ struct Row {
 struct Meta {
     names: Vec<String>,
     units: Vec<String>,
+    /// Operating point labels ([`point_labels`]).
+    points: Vec<String>,
+    /// Row keys: a point's report keys as they are for one point; for a study of several
+    /// points `h2_norm` (of the objective, `√(Σ w_k J_k)`) and then `key@point` per point.
     keys: Vec<String>,
+    /// Where each key's value comes from: `None` for the objective, else (point, report key).
+    sources: Vec<(Option<usize>, String)>,
     labels: Vec<String>,
     row_units: Vec<String>,
 }
 
 const DESIGNS: [&str; 3] = ["optimal", "nominal", "fixed"];
 
-fn perf(problem: &Problem, name: &str, theta: &[f64], keys: &[String]) -> Result<Perf> {
+fn perf(problem: &Problem, name: &str, theta: &[f64], meta: &Meta) -> Result<Perf> {
     let d = problem.evaluate(name, theta)?;
-    Ok(Perf::of(&d, keys))
+    Ok(Perf::of(&d, meta))
+}
+
+impl Meta {
+    /// The names of a study's rows from a design evaluated on it (module docs of [`Meta::keys`]).
+    fn new(problem: &Problem, d: &crate::problem::Design) -> Meta {
+        let points = point_labels(problem);
+        let (mut keys, mut sources, mut labels, mut row_units) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        if d.reports.len() == 1 {
+            for r in &d.reports[0].rows {
+                keys.push(r.key.clone());
+                sources.push((Some(0), r.key.clone()));
+                labels.push(r.label.clone());
+                row_units.push(r.unit.to_string());
+            }
+        } else {
+            keys.push("h2_norm".to_string());
+            sources.push((None, "h2_norm".to_string()));
+            labels.push("H2 norm of the study, sqrt(sum_k w_k J_k)".to_string());
+            row_units.push("-".to_string());
+            for (k, rep) in d.reports.iter().enumerate() {
+                for r in &rep.rows {
+                    keys.push(format!("{}@{}", r.key, points[k]));
+                    sources.push((Some(k), r.key.clone()));
+                    labels.push(format!("{} ({})", r.label, points[k]));
+                    row_units.push(r.unit.to_string());
+                }
+            }
+        }
+        Meta {
+            names: problem.names.clone(),
+            units: problem.units.clone(),
+            points,
+            keys,
+            sources,
+            labels,
+            row_units,
+        }
+    }
 }
 
 /// Runs the sweep and writes the files (module docs). Ctrl-C ([`crate::interrupt::global`],
@@ -152,30 +223,41 @@ pub fn run(args: &Args) -> Result<()> {
     if !(fixed_at.is_finite() && fixed_at > 0.0) {
         bail!("{src}: `sweep.fixed_at` must be a speed > 0 m/s, got {fixed_at}");
     }
-    let base = Problem::from_config(&loaded)?;
-    if base.points.len() > 1 {
-        eprintln!(
-            "note: the sweep uses the roughness of the first of the {} operating points in [road.points]; each speed is optimized alone",
-            base.points.len()
+    let template = Problem::from_config(&loaded)?;
+    // A multi-point study (load cases, `[[road.points]]`) is swept as a whole: every point at
+    // each speed, with its vehicle, roughness, weight and the `[[constraints]]`.
+    if let Some(p) = template
+        .points
+        .iter()
+        .find(|p| p.speed != template.points[0].speed)
+    {
+        bail!(
+            "{src}: the operating points of `[[road.points]]` are at different speeds ({} and {} \
+             m/s): a sweep puts every point of the study at each swept speed, which would merge \
+             them; give the points one speed (load cases), or sweep each speed's config alone",
+            short(template.points[0].speed),
+            short(p.speed)
         );
     }
-    let gr = base.points[0].gr;
-    let mut template = base.clone();
-    template.points.clear();
-    drop(base);
+    if template.points.len() > 1 {
+        eprintln!(
+            "note: {src}: sweeping the whole study at each speed: {} operating points ({}){}",
+            template.points.len(),
+            point_labels(&template).join(", "),
+            if template.constraints.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    ", {} constraint(s) held at every point",
+                    template.constraints.len()
+                )
+            }
+        );
+    }
     let at = |speed: f64| -> Result<Problem> {
-        let plant = template
-            .plant_at(speed, gr)
-            .with_context(|| format!("{src}: at {speed} m/s"))?;
-        let mut p = template.clone();
-        p.points = vec![Point {
-            speed,
-            gr,
-            weight: 1.0,
-            plant,
-            name: None,
-        }];
-        Ok(p)
+        template
+            .at_speed(speed)
+            .with_context(|| format!("{src}: at {speed} m/s"))
     };
 
     let t0 = Instant::now();
@@ -192,16 +274,7 @@ pub fn run(args: &Args) -> Result<()> {
         .as_ref()
         .map(|o| o.theta.clone())
         .unwrap_or_else(|| template.theta0.clone());
-    let meta = {
-        let r = &fixed.reports[0];
-        Meta {
-            names: template.names.clone(),
-            units: template.units.clone(),
-            keys: r.rows.iter().map(|r| r.key.clone()).collect(),
-            labels: r.rows.iter().map(|r| r.label.clone()).collect(),
-            row_units: r.rows.iter().map(|r| r.unit.to_string()).collect(),
-        }
-    };
+    let meta = Meta::new(&pf, &fixed);
     drop(pf);
 
     let threads = args
@@ -225,12 +298,19 @@ pub fn run(args: &Args) -> Result<()> {
                 }
                 let p = at(speed)?;
                 let what = format!("at {speed} m/s");
-                // Warm start; fall back to the config's start point if it is not stabilizing.
-                let d = match p.optimize("optimal", &warm, &mut bar.observer(&what)) {
-                    Ok(d) => d,
-                    Err(_) => p
-                        .optimize("optimal", &template.theta0, &mut bar.observer(&what))
-                        .with_context(|| format!("optimizing at {speed} m/s"))?,
+                let d = if speed == fixed_at {
+                    // The optimum at this speed from the config's start is the fixed design
+                    // (`suspension optimize` of the config at this speed).
+                    fixed.clone()
+                } else {
+                    // Warm start; fall back to the config's start point if it is not
+                    // stabilizing.
+                    match p.optimize("optimal", &warm, &mut bar.observer(&what)) {
+                        Ok(d) => d,
+                        Err(_) => p
+                            .optimize("optimal", &template.theta0, &mut bar.observer(&what))
+                            .with_context(|| format!("optimizing at {speed} m/s"))?,
+                    }
                 };
                 let o = d
                     .outcome
@@ -241,17 +321,18 @@ pub fn run(args: &Args) -> Result<()> {
                     return Ok(());
                 }
                 warm = o.theta.clone();
-                let optimal = Perf::of(&d, &meta.keys);
+                let optimal = Perf::of(&d, &meta);
                 let row = Row {
                     speed,
                     optimal_values: d.values.clone(),
                     iterations: o.iterations,
-                    termination: crate::report::termination_name(&o.termination),
-                    converged: o.termination.is_converged(),
+                    termination: d.termination(),
+                    converged: d.converged(),
+                    constraints: d.constraints.clone(),
                     optimal,
-                    nominal: perf(&p, "nominal", &template.theta0, &meta.keys)
+                    nominal: perf(&p, "nominal", &template.theta0, &meta)
                         .with_context(|| format!("nominal design at {speed} m/s"))?,
-                    fixed: perf(&p, "fixed", &theta_fixed, &meta.keys)
+                    fixed: perf(&p, "fixed", &theta_fixed, &meta)
                         .with_context(|| format!("fixed design at {speed} m/s"))?,
                 };
                 rows.lock()
@@ -539,6 +620,23 @@ fn write_all(
             optimal["iterations"] = json!(r.iterations);
             optimal["termination"] = json!(r.termination);
             optimal["converged"] = json!(r.converged);
+            if !r.constraints.is_empty() {
+                optimal["constraints"] = r
+                    .constraints
+                    .iter()
+                    .map(|c| {
+                        json!({
+                            "output": c.output,
+                            "point": meta.points.get(c.point),
+                            "unit": c.unit,
+                            "value": num_or_null(c.value),
+                            "limit": num_or_null(c.limit),
+                            "active": c.active,
+                            "multiplier": num_or_null(c.multiplier),
+                        })
+                    })
+                    .collect();
+            }
             json!({
                 "speed": r.speed,
                 "optimal": optimal,
@@ -563,7 +661,13 @@ fn write_all(
     let doc = json!({
         "complete": complete,
         "speeds": rows.iter().map(|r| r.speed).collect::<Vec<_>>(),
-        "gr": template.spec.road.gr,
+        "gr": template.points[0].gr,
+        "operating_points": template
+            .points
+            .iter()
+            .zip(&meta.points)
+            .map(|(p, l)| json!({ "name": l, "gr": p.gr, "weight": p.weight }))
+            .collect::<Vec<_>>(),
         "parameter_units": units,
         "rows": row_meta,
         "nominal": { "parameters": named(&template.structure.as_dyn().physical_values(&template.theta0)) },

@@ -1,0 +1,229 @@
+//! Issue 22, items 3, 5, 14 (config and structure) and 16: load-case sweeps, fixed parameters
+//! under `max_sag`, configs from standard input, negative values on the command line, and
+//! inputs that were silently accepted.
+
+use crate::support::{run, stderr, stdout, tempdir, write};
+use serde_json::Value;
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn json_ok(args: &[&str]) -> Value {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    serde_json::from_str(&stdout(&o))
+        .unwrap_or_else(|e| panic!("{args:?}: not JSON ({e}): {}", stdout(&o)))
+}
+
+/// Runs the binary with `input` on standard input.
+fn run_stdin(args: &[&str], input: &str) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_suspension"))
+        .args(args)
+        .current_dir(crate::support::root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the suspension binary runs");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    child.wait_with_output().unwrap()
+}
+
+/// Exit status 2 and every piece of `needles` in the message.
+fn fails_with(args: &[&str], needles: &[&str]) -> String {
+    let o = run(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?} should fail: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: message lacks `{n}`: {err}");
+    }
+    err
+}
+
+/// Item 3: `sweep` of the load-case example sweeps the whole study. Its point at the config's
+/// own speed is `optimize` of the config (the same cost to 1e-9), and the gross-load travel
+/// limit holds at every swept speed (before, the gross case was dropped and its front
+/// deflection was 4.67 mm against 4.5 mm).
+#[test]
+fn sweep_of_load_cases_sweeps_the_whole_study() {
+    let cfg = "examples/load_cases.toml";
+    let opt = json_ok(&["optimize", cfg, "--json", "-"]);
+    let dir = tempdir("load-case-sweep");
+    let out = dir.join("sw").display().to_string();
+    let o = run(&[
+        "sweep",
+        cfg,
+        "--speeds",
+        "25,30",
+        "--fixed-at",
+        "30",
+        "--out",
+        &out,
+        "--quiet",
+        "--json",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("2 operating points (curb, gross)"),
+        "{}",
+        stderr(&o)
+    );
+    let sw: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let points = sw["points"].as_array().unwrap();
+    let at30 = points.iter().find(|p| p["speed"] == 30.0).unwrap();
+    let j_sweep = at30["optimal"]["h2_norm"].as_f64().unwrap().powi(2);
+    let j_opt = opt["objective"]["cost"].as_f64().unwrap();
+    assert!(
+        (j_sweep - j_opt).abs() <= 1e-9 * j_opt,
+        "sweep at 30 m/s: J = {j_sweep}, optimize: J = {j_opt}"
+    );
+    for (k, v) in opt["parameters"].as_object().unwrap() {
+        let s = at30["optimal"]["parameters"][k].as_f64().unwrap();
+        let v = v.as_f64().unwrap();
+        assert!(
+            (s - v).abs() <= 1e-9 * v.abs(),
+            "{k}: sweep {s}, optimize {v}"
+        );
+    }
+    // Every case's rows are in the sweep (per point), and its constraints hold at every speed.
+    assert!(at30["optimal"]["rows"]["travel_front@gross"].is_number());
+    for p in points {
+        let cons = p["optimal"]["constraints"].as_array().unwrap();
+        assert_eq!(cons.len(), 4, "2 constraints at 2 points: {cons:?}");
+        let gross = cons
+            .iter()
+            .find(|c| c["output"] == "deflection[fl]" && c["point"] == "gross")
+            .unwrap();
+        let (v, lim) = (
+            gross["value"].as_f64().unwrap(),
+            gross["limit"].as_f64().unwrap(),
+        );
+        assert_eq!(lim, 0.0045);
+        assert!(v <= lim * (1.0 + 1e-6), "at {}: {v} > {lim}", p["speed"]);
+    }
+    let csv = std::fs::read_to_string(dir.join("sw/sweep.csv")).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .contains("optimal_travel_front@gross [mm]"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 3: points at different speeds cannot be swept (every point would be put at each speed).
+#[test]
+fn sweep_refuses_a_study_across_speeds() {
+    let dir = tempdir("sweep-speeds");
+    let cfg = write(
+        &dir,
+        "two_speeds.toml",
+        "[vehicle]\npreset = \"quarter-car\"\n[road]\nclass = \"B\"\n\
+         [[road.points]]\nspeed = 10.0\n[[road.points]]\nspeed = 20.0\n",
+    );
+    let out = dir.join("sw").display().to_string();
+    fails_with(
+        &["sweep", &cfg, "--speeds", "10,20", "--out", &out, "--quiet"],
+        &["different speeds", "10", "20"],
+    );
+    assert!(!dir.join("sw").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+const FULL_CAR: &str = "[vehicle]\npreset = \"full-car-8dof\"\n[road]\nclass = \"B\"\n\
+                        speed = 30.0\n[structure]\nkind = \"passive\"\n";
+
+/// Item 5: `transform = "fixed"` with `max_sag` keeps every fixed value exactly (before, the
+/// sag bound replaced the fixed transform and the springs were optimized).
+#[test]
+fn max_sag_does_not_move_fixed_parameters() {
+    let dir = tempdir("sag-fixed");
+    let cfg = write(
+        &dir,
+        "fixed.toml",
+        &format!(
+            "{FULL_CAR}transform = \"fixed\"\nmax_sag = 0.15\n\
+             [start.values]\nkf = 30000.0\nkr = 31000.0\ncf = 1500.0\ncr = 1400.0\n"
+        ),
+    );
+    for cmd in ["optimize", "evaluate"] {
+        let j = json_ok(&[cmd, &cfg, "--json", "-"]);
+        for (k, v) in [
+            ("kf", 30000.0),
+            ("kr", 31000.0),
+            ("cf", 1500.0),
+            ("cr", 1400.0),
+        ] {
+            assert_eq!(
+                j["parameters"][k].as_f64(),
+                Some(v),
+                "{cmd}: {k}: {}",
+                j["parameters"]
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 5: a fixed value below its sag bound is an error naming the parameter, its value, the
+/// bound and the `max_sag` source (before, it was lifted 10 % above the bound).
+#[test]
+fn a_fixed_value_below_its_sag_bound_is_an_error() {
+    let dir = tempdir("sag-fixed-low");
+    for (name, extra) in [
+        ("list.toml", "fixed = [\"kf\"]\nmax_sag = 0.05\n"),
+        ("transform.toml", "transform = \"fixed\"\nmax_sag = 0.15\n"),
+    ] {
+        let cfg = write(&dir, name, &format!("{FULL_CAR}{extra}"));
+        for cmd in ["optimize", "evaluate"] {
+            fails_with(
+                &[cmd, &cfg],
+                &[
+                    "fixed parameter `kf` = 20984.8",
+                    "below its lower bound",
+                    "structure.max_sag",
+                ],
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 16: `-` reads the config (or the plant) from standard input.
+#[test]
+fn a_config_can_come_from_standard_input() {
+    let text =
+        std::fs::read_to_string(crate::support::root().join("examples/quarter_car.toml")).unwrap();
+    let o = run_stdin(&["optimize", "-", "--json", "-"], &text);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let from_stdin: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let from_file = json_ok(&["optimize", "examples/quarter_car.toml", "--json", "-"]);
+    assert_eq!(from_stdin["objective"], from_file["objective"]);
+    // Errors name standard input.
+    let o = run_stdin(&["evaluate", "-"], "[road]\nspeed = -1.0\n");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("<stdin>"), "{}", stderr(&o));
+    let o = run_stdin(&["evaluate", "-"], "");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("standard input"), "{}", stderr(&o));
+    // The plant command too.
+    let plant =
+        std::fs::read_to_string(crate::support::root().join("examples/plant.json")).unwrap();
+    let o = run_stdin(
+        &[
+            "plant",
+            "-",
+            "--structure",
+            "examples/structure.json",
+            "--evaluate",
+            "--json",
+            "-",
+        ],
+        &plant,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}
