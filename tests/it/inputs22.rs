@@ -227,3 +227,131 @@ fn a_config_can_come_from_standard_input() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// Item 16: a negative number is a value (`--fixed-at -5` reaches the speed check; clap's
+/// tip `-- -5` made it a positional argument).
+#[test]
+fn negative_values_reach_their_own_checks() {
+    let dir = tempdir("negative");
+    let out = dir.join("sw").display().to_string();
+    let cfg = "examples/quarter_car.toml";
+    let err = fails_with(
+        &["sweep", cfg, "--fixed-at", "-5", "--out", &out],
+        &["fixed_at", "-5"],
+    );
+    assert!(!err.contains("-- -5"), "{err}");
+    fails_with(
+        &["sweep", cfg, "--speeds", "-5:40:1", "--out", &out],
+        &["--speeds", "-5"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 16: a missing output folder is created with a note naming it.
+#[test]
+fn a_created_output_folder_is_noted() {
+    let dir = tempdir("created-folder");
+    let out = dir.join("a/b");
+    let o = run(&[
+        "sweep",
+        "examples/quarter_car.toml",
+        "--speeds",
+        "10,20",
+        "--out",
+        &out.display().to_string(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("note: created output folder {}", out.display())),
+        "{}",
+        stderr(&o)
+    );
+    // An existing folder: no note.
+    let o = run(&[
+        "sweep",
+        "examples/quarter_car.toml",
+        "--speeds",
+        "10,20",
+        "--out",
+        &out.display().to_string(),
+        "--quiet",
+    ]);
+    assert!(
+        !stderr(&o).contains("created output folder"),
+        "{}",
+        stderr(&o)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 14: inputs that were silently accepted are errors naming the field and the numbers.
+#[test]
+fn suspicious_structure_and_config_inputs_are_refused() {
+    let dir = tempdir("refused");
+    let cases: [(&str, &str, &[&str]); 6] = [
+        (
+            "neg_bound.toml",
+            "[structure.bounds]\ncf = [-500.0, 3000.0]\n",
+            &["structure.bounds.cf", "cannot be negative"],
+        ),
+        (
+            "neg_tie.toml",
+            "[[structure.ties]]\nparameter = \"cr\"\nto = \"cf\"\nratio = -0.8\n",
+            &["structure.ties[0].ratio", "-0.8", "> 0"],
+        ),
+        (
+            "zero_tie.toml",
+            "[[structure.ties]]\nparameter = \"cr\"\nto = \"cf\"\nratio = 0.0\n",
+            &["structure.ties[0].ratio", "> 0"],
+        ),
+        (
+            "bar.toml",
+            "anti_roll_bars = { f = 1e12 }\n",
+            &["structure.anti_roll_bars.f", "1e12"],
+        ),
+        (
+            "design.toml",
+            "[[designs]]\nname = \"bad\"\nvalues = { kq = 1.0 }\n",
+            &["designs[0] (bad)", "unknown parameter `kq`"],
+        ),
+        (
+            "points.toml",
+            "[[road.points]]\nname = \"a\"\nspeed = 30.0\n[[road.points]]\nname = \"a\"\nspeed = 30.0\n",
+            &["road.points[1].name", "repeats road.points[0]"],
+        ),
+    ];
+    for (name, extra, needles) in cases {
+        // Keys of `[structure]` go right after its header; other tables after the base.
+        let text = if extra.starts_with('[') {
+            format!("{FULL_CAR}{extra}")
+        } else {
+            FULL_CAR.replace(
+                "kind = \"passive\"\n",
+                &format!("kind = \"passive\"\n{extra}"),
+            )
+        };
+        let cfg = write(&dir, name, &text);
+        fails_with(&["optimize", &cfg], needles);
+    }
+    // `gradient_tolerance` under the paper's rule: a warning.
+    let cfg = write(
+        &dir,
+        "paper_tol.toml",
+        "[vehicle]\npreset = \"quarter-car\"\n[optimizer]\nstop = \"paper\"\ngradient_tolerance = 1e-12\n",
+    );
+    let o = run(&["evaluate", &cfg]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("warning") && stderr(&o).contains("gradient_tolerance"));
+    // A plant with B1 = 0: no disturbance reaches the cost.
+    let plant = write(
+        &dir,
+        "b1.json",
+        r#"{"A": [[-1.0]], "B1": [[0.0]], "B2": [[1.0]], "C1": [[1.0]], "D12": [[1.0]], "C2": [[1.0]]}"#,
+    );
+    fails_with(
+        &["plant", &plant, "--structure", "full"],
+        &["B1", "no disturbance"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -501,10 +501,24 @@ pub fn parse(text: &str, source: &str) -> Result<Loaded> {
 /// same thing: both given and different is an error; `optimizer.find_stabilizing_start` alone
 /// is kept in `start.find_stabilizing`.
 fn check_find_stabilizing(config: &mut Config, text: &str, source: &str) -> Result<()> {
-    let given = text
-        .parse::<toml::Table>()
-        .ok()
-        .and_then(|t| t.get("optimizer")?.get("find_stabilizing_start")?.as_bool());
+    let table = text.parse::<toml::Table>().ok();
+    let optimizer = table.as_ref().and_then(|t| t.get("optimizer"));
+    // Legal but suspicious (issue 22, item 14): under the paper's rule the looser
+    // `|dJ/dθ_i| < paper_gradient_tolerance` test stops first, so a tighter
+    // `gradient_tolerance` rarely has an effect.
+    if let Some(o) = optimizer {
+        if o.get("stop").and_then(|v| v.as_str()) == Some("paper")
+            && o.get("gradient_tolerance").is_some()
+        {
+            eprintln!(
+                "warning: {source}: `optimizer.gradient_tolerance` with `stop = \"paper\"`: the \
+                 paper's rule (every |dJ/dθ| < `paper_gradient_tolerance`, 1e-4) usually stops \
+                 first, so it has little effect; set `paper_gradient_tolerance`, or use \
+                 `stop = \"tight\"`"
+            );
+        }
+    }
+    let given = optimizer.and_then(|o| o.get("find_stabilizing_start")?.as_bool());
     match (config.start.find_stabilizing, given) {
         (Some(a), Some(b)) if a != b => bail!(
             "{source}: `start.find_stabilizing = {a}` contradicts \

@@ -258,8 +258,7 @@ pub fn run(args: &Args) -> Result<()> {
             r
         })
         .collect();
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    crate::outdir::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     write_csv(&args.out.join("freqresp.csv"), &header, &rows)?;
     let mut panels = Vec::new();
     for k in 0..idx.len() {

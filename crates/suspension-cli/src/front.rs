@@ -104,7 +104,7 @@ pub struct Args {
     #[arg(long, value_name = "N")]
     pub points: Option<usize>,
     /// ε range `LO:HI` in goal 2's units (default: `front.range`, else between the optima).
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub range: Option<String>,
     /// Output folder (an interrupted or failed run writes its finished points to OUT/partial/
     /// and leaves OUT's files as they were).

@@ -58,8 +58,32 @@ pub fn extend_passive(
     };
     for (label, k) in bars {
         let field = format!("structure.anti_roll_bars.{label}");
+        // A bar is a passive spring: a start outside `[0, MAX_STIFFNESS]` never moves to a
+        // physical value (1e12 was accepted and stayed there; issue 22, item 14).
+        let max = vehicle_models::ranges::MAX_STIFFNESS;
+        if !(k.is_finite() && (0.0..=max).contains(&k)) {
+            bail!(
+                "`{field}` = {} N/m: an anti-roll bar's nominal stiffness must lie in 0 to {} N/m \
+                 (a passive spring, within the plausible range of the vehicle's springs)",
+                crate::config::short(k),
+                crate::config::short(max)
+            );
+        }
         let axle = axle_of_label(vehicle, &label, &field)?;
         add_anti_roll_bar(&mut ps, vehicle, axle, k, transform, &field)?;
+    }
+    for (i, t) in sec.ties.iter().enumerate() {
+        // `parameter = ratio · to` between passive elements: a zero ratio pins a spring or
+        // damper to 0, a negative one makes it active (issue 22, item 14).
+        if !(t.ratio.is_finite() && t.ratio > 0.0) {
+            bail!(
+                "`structure.ties[{i}].ratio` = {} (`{} = ratio · {}`): a tie between passive \
+                 springs or dampers needs a finite ratio > 0",
+                crate::config::short(t.ratio),
+                t.parameter,
+                t.to
+            );
+        }
     }
     if !sec.ties.is_empty() {
         let ties: Vec<LinearTie> = sec

@@ -28,6 +28,7 @@ pub mod freqresp;
 pub mod front;
 pub mod hardware;
 pub mod interrupt;
+pub mod outdir;
 pub mod output;
 pub mod paper;
 pub mod plantcmd;

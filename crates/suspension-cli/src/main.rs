@@ -127,7 +127,17 @@ enum Command {
 /// Ctrl-C (see [`interrupt`]) reports its best point, says `interrupted` on standard error and
 /// exits with status 130.
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    // Negative numbers are values, never flags (`--fixed-at -5` reaches the value's own check;
+    // clap's tip `-- -5` would make it a positional argument): every subcommand, nested ones
+    // included.
+    fn negative_numbers(cmd: clap::Command) -> clap::Command {
+        cmd.allow_negative_numbers(true)
+            .mut_subcommands(negative_numbers)
+    }
+    let cli = match negative_numbers(<Cli as clap::CommandFactory>::command())
+        .try_get_matches()
+        .and_then(|m| <Cli as clap::FromArgMatches>::from_arg_matches(&m))
+    {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };

@@ -329,7 +329,7 @@ pub fn temp_path(path: &Path) -> Result<PathBuf> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating folder {}", dir.display()))?;
+    crate::outdir::create(&dir).with_context(|| format!("creating folder {}", dir.display()))?;
     clean_once(&dir);
     let name = path
         .file_name()
@@ -366,7 +366,7 @@ impl ResultSet {
     /// A set in folder `dir` (created if needed) whose files may be `members`, with
     /// `manifest` (one of them) renamed in last; `name` names the staging folder.
     pub fn new(dir: &Path, name: &str, members: &[&str], manifest: &str) -> Result<Self> {
-        std::fs::create_dir_all(dir)
+        crate::outdir::create(dir)
             .with_context(|| format!("creating output folder {}", dir.display()))?;
         if !std::fs::metadata(dir).is_ok_and(|m| m.is_dir()) {
             bail!("output folder {} is not a folder", dir.display());

@@ -154,6 +154,23 @@ pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPla
         Some(m) => mat(&file, "D22", m, ny, nu)?,
         None => zero(ny, nu),
     };
+    // No disturbance reaching the state or the cost: J = 0 for every gain, and an "optimum"
+    // would be any start (issue 22, item 14).
+    if b1.iter().all(|&v| v == 0.0) && d11.iter().all(|&v| v == 0.0) {
+        bail!(
+            "{file}: `B1` (and `D11`) are zero: no disturbance reaches the cost, so J = 0 for \
+             every gain and there is nothing to optimize; give the disturbance inputs in `B1`"
+        );
+    }
+    if c1.iter().all(|&v| v == 0.0)
+        && d12.iter().all(|&v| v == 0.0)
+        && d11.iter().all(|&v| v == 0.0)
+    {
+        bail!(
+            "{file}: `C1` and `D12` are zero: the cost outputs see neither the state nor the \
+             controls, so J = 0 for every gain; give the cost outputs in `C1` or `D12`"
+        );
+    }
     let plant = lti_core::GeneralizedPlant::new(a, b1, b2, c1, d11, d12, c2, d21, d22)
         .with_context(|| file.to_string())?;
     Ok((plant, pf))

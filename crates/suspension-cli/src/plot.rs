@@ -29,7 +29,8 @@ pub enum LineKind {
 pub struct Series {
     /// Legend label.
     pub label: String,
-    /// `(x, y)` points.
+    /// `(x, y)` points; a non-finite point (e.g. `(NaN, NaN)`) breaks a line into pieces
+    /// (a missing or infinite value is never bridged).
     pub points: Vec<(f64, f64)>,
     /// Line kind.
     pub kind: LineKind,
@@ -202,44 +203,56 @@ where
             for (i, s) in panel.series.iter().enumerate() {
                 let color = COLORS[i % COLORS.len()];
                 let style = ShapeStyle::from(&color).stroke_width(2);
-                let pts: Vec<(f64, f64)> = s
-                    .points
-                    .iter()
-                    .copied()
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                    .collect();
+                // A non-finite point breaks the line (a missing or unstable value is never
+                // bridged by a segment); markers skip it.
+                let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+                for &(x, y) in &s.points {
+                    if x.is_finite() && y.is_finite() {
+                        if let Some(r) = runs.last_mut() {
+                            r.push((x, y));
+                        }
+                    } else if runs.last().is_some_and(|r| !r.is_empty()) {
+                        runs.push(Vec::new());
+                    }
+                }
                 let marker = s.kind == LineKind::Markers;
-                let anno = match s.kind {
-                    LineKind::Markers => chart.draw_series(
-                        pts.into_iter()
-                            .map(|p| Cross::new(p, 6, style.stroke_width(2))),
-                    )?,
-                    LineKind::Solid => chart.draw_series(LineSeries::new(pts, style))?,
-                    LineKind::Dotted => {
-                        chart.draw_series(DashedLineSeries::new(pts, 3, 4, style))?
-                    }
-                    LineKind::Dashed => {
-                        chart.draw_series(DashedLineSeries::new(pts, 10, 5, style))?
-                    }
-                    LineKind::DashDot => {
-                        chart.draw_series(DashedLineSeries::new(pts, 14, 9, style))?
-                    }
-                };
-                anno.label(s.label.clone()).legend(move |(x, y)| {
-                    let path = if marker {
-                        // A cross drawn as one polyline.
-                        vec![
-                            (x + 5, y - 5),
-                            (x + 15, y + 5),
-                            (x + 10, y),
-                            (x + 5, y + 5),
-                            (x + 15, y - 5),
-                        ]
-                    } else {
-                        vec![(x, y), (x + 20, y)]
+                for (k, pts) in runs.into_iter().enumerate() {
+                    let anno = match s.kind {
+                        LineKind::Markers => chart.draw_series(
+                            pts.into_iter()
+                                .map(|p| Cross::new(p, 6, style.stroke_width(2))),
+                        )?,
+                        LineKind::Solid => chart.draw_series(LineSeries::new(pts, style))?,
+                        LineKind::Dotted => {
+                            chart.draw_series(DashedLineSeries::new(pts, 3, 4, style))?
+                        }
+                        LineKind::Dashed => {
+                            chart.draw_series(DashedLineSeries::new(pts, 10, 5, style))?
+                        }
+                        LineKind::DashDot => {
+                            chart.draw_series(DashedLineSeries::new(pts, 14, 9, style))?
+                        }
                     };
-                    PathElement::new(path, ShapeStyle::from(&color).stroke_width(2))
-                });
+                    // One legend entry per series: on its first piece.
+                    if k > 0 {
+                        continue;
+                    }
+                    anno.label(s.label.clone()).legend(move |(x, y)| {
+                        let path = if marker {
+                            // A cross drawn as one polyline.
+                            vec![
+                                (x + 5, y - 5),
+                                (x + 15, y + 5),
+                                (x + 10, y),
+                                (x + 5, y + 5),
+                                (x + 15, y - 5),
+                            ]
+                        } else {
+                            vec![(x, y), (x + 20, y)]
+                        };
+                        PathElement::new(path, ShapeStyle::from(&color).stroke_width(2))
+                    });
+                }
             }
             chart
                 .configure_series_labels()
@@ -312,5 +325,44 @@ mod tests {
         for l in &labels {
             assert!(l.len() <= 8, "tick label `{l}` is not short");
         }
+    }
+
+    /// A non-finite point breaks a line: one polyline per finished piece, none across the gap
+    /// (issue 22, item 16: a partial sweep's figure joined two finished chunks).
+    #[test]
+    fn a_non_finite_point_breaks_the_line() {
+        let svg_of = |points: Vec<(f64, f64)>| {
+            let panel = Panel {
+                title: "t".into(),
+                x_label: "x".into(),
+                y_label: "y".into(),
+                log_x: false,
+                log_y: false,
+                series: vec![Series {
+                    label: "s".into(),
+                    points,
+                    kind: LineKind::Solid,
+                }],
+            };
+            String::from_utf8(
+                Figure {
+                    panels: vec![panel],
+                    cols: 1,
+                }
+                .svg()
+                .unwrap(),
+            )
+            .unwrap()
+        };
+        let joined = svg_of(vec![(0.0, 0.0), (1.0, 1.0), (2.0, 2.0), (3.0, 3.0)]);
+        let broken = svg_of(vec![
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (f64::NAN, f64::NAN),
+            (2.0, 2.0),
+            (3.0, 3.0),
+        ]);
+        let count = |s: &str| s.matches("<polyline").count();
+        assert_eq!(count(&broken), count(&joined) + 1, "{broken}");
     }
 }

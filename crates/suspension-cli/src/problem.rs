@@ -325,6 +325,23 @@ impl Problem {
                         crate::config::short(p.weight)
                     );
                 }
+                if let Some(name) = &p.name {
+                    if name.trim().is_empty() {
+                        bail!(
+                            "{src}: `road.points[{i}].name` is empty: give a name or leave it out"
+                        );
+                    }
+                    if let Some(j) = road.points[..i]
+                        .iter()
+                        .position(|q| q.name.as_deref() == Some(name.as_str()))
+                    {
+                        // Tables, JSON and sweep columns are keyed by the point's name.
+                        bail!(
+                            "{src}: `road.points[{i}].name` = `{name}` repeats road.points[{j}]: \
+                             point names must be unique"
+                        );
+                    }
+                }
                 pts.push((at.speed, at.gr, p.weight));
                 let v = match &p.vehicle {
                     Some(t) => Some(loaded.vehicle_variant(
@@ -402,7 +419,7 @@ impl Problem {
         settings.find_stabilizing_start = cfg.find_stabilizing();
         // Ctrl-C ends every optimization of the run at its best point (`crate::interrupt`).
         settings.interrupt = Some(crate::interrupt::global());
-        Ok(Problem {
+        let problem = Problem {
             source: src,
             vehicle,
             spec,
@@ -414,7 +431,17 @@ impl Problem {
             settings,
             constraints,
             bound_sources,
-        })
+        };
+        // `[[designs]]` are checked by every command that loads the config, not only by those
+        // that evaluate them (issue 22, item 14: `optimize` accepted invalid designs).
+        for (i, ds) in cfg.designs.iter().enumerate() {
+            match &ds.gain {
+                Some(rows) => problem.theta_from_gain_rows(rows),
+                None => problem.theta_from_named(&problem.theta0, &ds.values),
+            }
+            .map_err(|e| anyhow!("{}: designs[{i}] ({}): {e:#}", problem.source, ds.name))?;
+        }
+        Ok(problem)
     }
 
     /// The stability of the closed loop at `theta` by the one rule (the least stable point),
@@ -974,6 +1001,10 @@ fn build_structure(
     let cfg = &loaded.config;
     let sec = &cfg.structure;
     let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
+    let passive = matches!(
+        sec.kind,
+        StructureKind::Passive | StructureKind::PassivePerWheel
+    );
     let linear_from = |base: LinearStructure,
                        starts: Vec<f64>,
                        units: Vec<String>,
@@ -1007,6 +1038,15 @@ fn build_structure(
             let mut t = p.transform;
             let user = match sec.bounds.get(&p.name) {
                 Some(&[lo, hi]) => {
+                    if passive && lo < 0.0 {
+                        // A spring or damper of passive hardware is never negative (issue 22,
+                        // item 14).
+                        bail!(
+                            "`structure.bounds.{}` = [{lo}, {hi}]: a passive spring or damper \
+                             cannot be negative; give a lower bound >= 0",
+                            p.name
+                        );
+                    }
                     if !(lo.is_finite() && !hi.is_nan() && lo < hi) {
                         bail!(
                             "`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi \

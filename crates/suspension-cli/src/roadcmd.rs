@@ -384,8 +384,7 @@ pub fn run(args: &Args) -> Result<()> {
 fn run_analyze(args: &AnalyzeArgs) -> Result<()> {
     register_input(&args.profile);
     let a = analyze(args)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    crate::outdir::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     write_outputs(&args.out, args, &a)?;
     let to_stdout = args.json.as_deref() == Some(Path::new("-"));
     if let Some(j) = &args.json {

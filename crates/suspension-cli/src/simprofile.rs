@@ -377,8 +377,7 @@ pub fn run(
     }
 
     // Files.
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    crate::outdir::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let stride = samples.div_ceil(MAX_ROWS).max(1);
     let mut csv = String::from("time [s],distance_front [m]");
     for c in &ri.contact_names {

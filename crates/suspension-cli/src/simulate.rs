@@ -283,8 +283,7 @@ pub fn run(args: &Args) -> Result<()> {
         std::mem::swap(&mut x, &mut xn);
     }
     let samples = steps + 1;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
+    crate::outdir::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     write_atomic(&args.out.join("simulate.csv"), csv.as_bytes())?;
     // Figure: road profiles, seat acceleration(s), deflections.
     let series_of = |label: &str, v: &[f64], kind| Series {

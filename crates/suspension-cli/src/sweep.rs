@@ -61,7 +61,7 @@ pub struct Args {
     /// TOML configuration.
     pub config: PathBuf,
     /// Speeds in m/s: `start:stop:step` or a list `10,20,30` (default: `sweep.speeds`).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub speeds: Option<String>,
     /// Speed whose optimum is the fixed design, m/s (default: `sweep.fixed_at`, 30).
     #[arg(long, value_name = "SPEED")]
@@ -364,6 +364,7 @@ pub fn run(args: &Args) -> Result<()> {
             threads,
             elapsed,
             complete,
+            &speeds,
         )?;
         set.commit()?;
         Ok(text)
@@ -543,6 +544,7 @@ fn write_all(
     threads: usize,
     elapsed: f64,
     complete: bool,
+    all_speeds: &[f64],
 ) -> Result<String> {
     // CSV.
     let mut header = vec!["speed [m/s]".to_string()];
@@ -683,7 +685,7 @@ fn write_all(
     set.write("sweep.json", text.as_bytes())?;
     // Figures.
     if rows.len() >= 2 {
-        for (name, fig) in figures(meta, rows, fixed_at) {
+        for (name, fig) in figures(meta, rows, fixed_at, all_speeds) {
             set.write(&format!("{name}.svg"), &fig.svg()?)?;
             set.write(&format!("{name}.png"), &fig.png()?)?;
         }
@@ -715,9 +717,25 @@ fn not_converged_series(rows: &[Row], f: &dyn Fn(&Row) -> Vec<f64>) -> Option<Se
     })
 }
 
-fn design_series(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Vec<Series> {
+/// The points `(speed, f(row))` of a curve, with a break (a `NaN` point) wherever requested
+/// speeds between two finished rows are missing (a partial sweep's figure never joins two
+/// finished chunks with a line).
+fn line(rows: &[Row], all: &[f64], f: &dyn Fn(&Row) -> f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        if let Some(prev) = i.checked_sub(1).map(|j| rows[j].speed) {
+            if all.iter().any(|&v| v > prev && v < r.speed) {
+                out.push((f64::NAN, f64::NAN));
+            }
+        }
+        out.push((r.speed, f(r)));
+    }
+    out
+}
+
+fn design_series(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64, all: &[f64]) -> Vec<Series> {
     let _ = meta;
-    let get = |f: &dyn Fn(&Row) -> f64| rows.iter().map(|r| (r.speed, f(r))).collect::<Vec<_>>();
+    let get = |f: &dyn Fn(&Row) -> f64| line(rows, all, f);
     let mut v = vec![
         Series {
             label: "optimal".into(),
@@ -739,18 +757,18 @@ fn design_series(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Vec<Se
     v
 }
 
-fn row_panel(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64) -> Panel {
+fn row_panel(meta: &Meta, rows: &[Row], col: usize, fixed_at: f64, all: &[f64]) -> Panel {
     Panel {
         title: meta.labels[col].clone(),
         x_label: "vehicle speed [m/s]".into(),
         y_label: format!("{} [{}]", meta.keys[col], meta.row_units[col]),
         log_x: false,
         log_y: false,
-        series: design_series(meta, rows, col, fixed_at),
+        series: design_series(meta, rows, col, fixed_at, all),
     }
 }
 
-fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figure)> {
+fn figures(meta: &Meta, rows: &[Row], fixed_at: f64, all: &[f64]) -> Vec<(&'static str, Figure)> {
     // Figure 4: optimal parameters, one panel per unit (stiffness, damping, other).
     let mut units: Vec<&str> = Vec::new();
     for u in &meta.units {
@@ -782,10 +800,7 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figur
                         .enumerate()
                         .map(|(k, &i)| Series {
                             label: meta.names[i].clone(),
-                            points: rows
-                                .iter()
-                                .map(|r| (r.speed, r.optimal_values[i]))
-                                .collect(),
+                            points: line(rows, all, &|r| r.optimal_values[i]),
                             kind: line_kind(k),
                         })
                         .chain(not_converged_series(rows, &|r| {
@@ -798,12 +813,12 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64) -> Vec<(&'static str, Figur
     };
     let fig5 = Figure {
         cols: 1,
-        panels: vec![row_panel(meta, rows, 0, fixed_at)],
+        panels: vec![row_panel(meta, rows, 0, fixed_at, all)],
     };
     let pick = |pred: &dyn Fn(&str) -> bool| -> Vec<Panel> {
         (0..meta.keys.len())
             .filter(|&c| pred(&meta.keys[c]))
-            .map(|c| row_panel(meta, rows, c, fixed_at))
+            .map(|c| row_panel(meta, rows, c, fixed_at, all))
             .collect()
     };
     let fig6 = Figure {
