@@ -115,22 +115,37 @@ fn sweep_of_load_cases_sweeps_the_whole_study() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Item 3: points at different speeds cannot be swept (every point would be put at each speed).
+/// Item 3: points that differ in speed and in roughness (or load) cannot be swept over speed
+/// (every point would be put at each speed); points differing in speed only are swept one
+/// speed at a time, as before.
 #[test]
-fn sweep_refuses_a_study_across_speeds() {
+fn sweep_refuses_a_study_across_speeds_and_loads() {
     let dir = tempdir("sweep-speeds");
     let cfg = write(
         &dir,
         "two_speeds.toml",
         "[vehicle]\npreset = \"quarter-car\"\n[road]\nclass = \"B\"\n\
-         [[road.points]]\nspeed = 10.0\n[[road.points]]\nspeed = 20.0\n",
+         [[road.points]]\nspeed = 10.0\n[[road.points]]\nspeed = 20.0\nclass = \"C\"\n",
     );
     let out = dir.join("sw").display().to_string();
     fails_with(
         &["sweep", &cfg, "--speeds", "10,20", "--out", &out, "--quiet"],
-        &["different speeds", "10", "20"],
+        &["differ in speed", "10", "20"],
     );
     assert!(!dir.join("sw").exists());
+    let cfg = write(
+        &dir,
+        "speeds_only.toml",
+        "[vehicle]\npreset = \"quarter-car\"\n[road]\nclass = \"B\"\n\
+         [[road.points]]\nspeed = 10.0\n[[road.points]]\nspeed = 20.0\n",
+    );
+    let o = run(&["sweep", &cfg, "--speeds", "10,20", "--out", &out, "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("differ only in speed"),
+        "{}",
+        stderr(&o)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -353,5 +368,35 @@ fn suspicious_structure_and_config_inputs_are_refused() {
         &["plant", &plant, "--structure", "full"],
         &["B1", "no disturbance"],
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Item 14: ignored keys and a seat far outside the body are errors naming the field.
+#[test]
+fn ignored_keys_and_a_seat_outside_the_body_are_refused() {
+    let dir = tempdir("ignored-keys");
+    let cases: [(&str, &str, &[&str]); 3] = [
+        (
+            "fit.toml",
+            "[vehicle]\npreset = \"quarter-car\"\n[road]\nclass = \"B\"\nfit = { order = 4 }\n",
+            &["road.fit", "neither"],
+        ),
+        (
+            "z.toml",
+            "[vehicle]\npreset = \"full-car-7dof\"\n[[vehicle.comfort_points]]\n\
+             name = \"floor\"\nx = 1.0\ny = 0.35\nz = 0.8\n",
+            &["comfort_points[0] (floor).z", "vertical"],
+        ),
+        (
+            "seat.toml",
+            "[vehicle]\npreset = \"full-car-8dof\"\n[[vehicle.seats]]\nname = \"driver\"\n\
+             mass = 80.0\nstiffness = 50000.0\ndamping = 1000.0\nx = 0.3\ny = 30.0\n",
+            &["seats[0]", ".y", "30 m lies outside the vehicle", "a seat"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let cfg = write(&dir, name, text);
+        fails_with(&["evaluate", &cfg], needles);
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -284,6 +284,17 @@ impl Problem {
             e => anyhow::Error::new(e).context(src.clone()),
         })?;
         let road = &cfg.road;
+        if road.spectrum.is_none()
+            && road.profile.is_none()
+            && road.fit != shaping_filters::FitOptions::default()
+        {
+            // Ignored otherwise (issue 22, item 14): the paper's filter (eq. 12) is exact.
+            bail!(
+                "{src}: `road.fit` applies to a fitted filter, for `road.spectrum` or \
+                 `road.profile`; this road has neither (the class or `gr` gives the paper's \
+                 filter, eq. 12, exactly): remove `road.fit` or give a spectrum"
+            );
+        }
         let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
         if let Some(p) = &road.profile {
             crate::output::register_input(&loaded.dir.join(p));

@@ -223,22 +223,38 @@ pub fn run(args: &Args) -> Result<()> {
     if !(fixed_at.is_finite() && fixed_at > 0.0) {
         bail!("{src}: `sweep.fixed_at` must be a speed > 0 m/s, got {fixed_at}");
     }
-    let template = Problem::from_config(&loaded)?;
-    // A multi-point study (load cases, `[[road.points]]`) is swept as a whole: every point at
-    // each speed, with its vehicle, roughness, weight and the `[[constraints]]`.
-    if let Some(p) = template
+    let mut template = Problem::from_config(&loaded)?;
+    // A multi-point study is swept as a whole when its points share one speed (load cases:
+    // every point at each speed, with its vehicle, roughness, weight and the
+    // `[[constraints]]`). Points that differ in speed only (no load case, one roughness) are a
+    // design for several speeds: a sweep over speed optimizes each swept speed alone.
+    // Points differing in speed and in anything else cannot be swept over speed.
+    let p0 = &template.points[0];
+    let same_speed = template.points.iter().all(|p| p.speed == p0.speed);
+    let speed_only = template
         .points
         .iter()
-        .find(|p| p.speed != template.points[0].speed)
-    {
+        .all(|p| p.vehicle.is_none() && p.gr == p0.gr);
+    if !same_speed && speed_only {
+        eprintln!(
+            "note: {src}: the {} operating points of [road.points] differ only in speed: each \
+             swept speed is optimized alone (one point, weight 1)",
+            template.points.len()
+        );
+        template.points.truncate(1);
+        template.points[0].weight = 1.0;
+        template.points[0].name = None;
+    } else if let Some(p) = template.points.iter().find(|p| p.speed != p0.speed) {
         bail!(
-            "{src}: the operating points of `[[road.points]]` are at different speeds ({} and {} \
-             m/s): a sweep puts every point of the study at each swept speed, which would merge \
-             them; give the points one speed (load cases), or sweep each speed's config alone",
-            short(template.points[0].speed),
+            "{src}: the operating points of `[[road.points]]` differ in speed ({} and {} m/s) \
+             and in load case or roughness: a sweep over speed would put every point at each \
+             swept speed and merge them; give the load cases one speed, or sweep each speed's \
+             config alone",
+            short(p0.speed),
             short(p.speed)
         );
     }
+    let template = template;
     if template.points.len() > 1 {
         eprintln!(
             "note: {src}: sweeping the whole study at each speed: {} operating points ({}){}",

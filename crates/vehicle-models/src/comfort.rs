@@ -176,14 +176,26 @@ fn extent(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Checks `v` lies within the corners' extent `(lo, hi)` along `axis` enlarged by the extent
 /// itself (at least 1 m) on each side: a point far outside the vehicle is a typo.
-fn near_vehicle(field: String, v: f64, (lo, hi): (f64, f64), what: &str) -> Result<()> {
+fn near_vehicle(field: String, v: f64, span: (f64, f64), what: &str) -> Result<()> {
+    near_vehicle_for(field, v, span, what, "a comfort point")
+}
+
+/// [`near_vehicle`] for `noun` (`a comfort point`, `a seat`): `v` within the corners' extent
+/// `(lo, hi)` along `what` (`x`, `y`) plus one extent (at least 1 m) on each side.
+pub(crate) fn near_vehicle_for(
+    field: String,
+    v: f64,
+    (lo, hi): (f64, f64),
+    what: &str,
+    noun: &str,
+) -> Result<()> {
     let margin = (hi - lo).max(1.0);
     if v < lo - margin || v > hi + margin {
         return Err(invalid(
             field,
             format!(
-                "{} m lies outside the vehicle: the corners span {what} {} to {} m, and a comfort \
-                 point may lie at most {} m beyond them (a typo?)",
+                "{} m lies outside the vehicle: the corners span {what} {} to {} m, and {noun} \
+                 may lie at most {} m beyond them (a typo?)",
                 num(v),
                 num(lo),
                 num(hi),
@@ -258,6 +270,15 @@ pub(crate) fn validate_points(
             if has_roll {
                 near_vehicle(f("y"), p.y, ys, "y")?;
             }
+        }
+        if let (Some(_), ComfortDirection::Vertical) = (p.z, p.direction) {
+            // Ignored otherwise (issue 22, item 14): a vertical point's acceleration does not
+            // depend on its height.
+            return Err(invalid(
+                f("z"),
+                "a vertical comfort point does not use `z` (the height enters only the lateral \
+                 acceleration z·φ̈): remove it, or set `direction = \"lateral\"`",
+            ));
         }
         if let Some(z) = p.z {
             if !z.is_finite() || z.abs() > MAX_HEIGHT {
