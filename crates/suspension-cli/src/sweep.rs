@@ -858,3 +858,41 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64, all: &[f64]) -> Vec<(&'stat
         ("fig7", fig7),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(speed: f64) -> Row {
+        let p = || Perf {
+            rows: vec![speed],
+            reason: None,
+        };
+        Row {
+            speed,
+            optimal_values: Vec::new(),
+            iterations: 0,
+            termination: String::new(),
+            converged: true,
+            constraints: Vec::new(),
+            optimal: p(),
+            nominal: p(),
+            fixed: p(),
+        }
+    }
+
+    /// A partial sweep's curve breaks where requested speeds are missing (issue 22, item 16:
+    /// two finished chunks were joined by a line), and only there.
+    #[test]
+    fn a_partial_sweep_breaks_its_curves_at_missing_speeds() {
+        let all: Vec<f64> = (5..=10).map(f64::from).collect();
+        let rows: Vec<Row> = [5.0, 6.0, 9.0, 10.0].into_iter().map(row).collect();
+        let pts = line(&rows, &all, &|r| r.optimal.rows[0]);
+        let xs: Vec<String> = pts.iter().map(|p| format!("{}", p.0)).collect();
+        assert_eq!(xs, ["5", "6", "NaN", "9", "10"]);
+        let complete: Vec<Row> = all.iter().copied().map(row).collect();
+        assert!(line(&complete, &all, &|r| r.speed)
+            .iter()
+            .all(|p| p.0.is_finite()));
+    }
+}

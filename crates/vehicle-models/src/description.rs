@@ -483,22 +483,6 @@ impl VehicleDescription {
             damping(f("damping"), s.damping)?;
             finite(f("x"), s.x)?;
             finite(f("y"), s.y)?;
-            // A seat sits on the body: within the corners' extent along the axes the body
-            // turns about, plus a margin (a cab-over seat ahead of the front axle), never
-            // 30 m to the side (issue 22, item 14).
-            let ext = |v: &mut dyn Iterator<Item = f64>| {
-                v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                    (a.min(x), b.max(x))
-                })
-            };
-            if self.body.pitch_inertia.is_some() {
-                let xs = ext(&mut self.corners.iter().map(|c| c.x));
-                comfort::near_vehicle_for(f("x"), s.x, xs, "x", "a seat")?;
-            }
-            if self.body.roll_inertia.is_some() {
-                let ys = ext(&mut self.corners.iter().map(|c| c.y));
-                comfort::near_vehicle_for(f("y"), s.y, ys, "y", "a seat")?;
-            }
         }
         let ys = distinct(self.corners.iter().map(|c| c.y));
         let xs = distinct(self.corners.iter().map(|c| c.x));
@@ -544,6 +528,26 @@ impl VehicleDescription {
         // lift one off the ground).
         let axles = self.corner_axles()?;
         self.static_loads_with(&axles)?;
+        // After the static loads: a seat that lifts a wheel is blamed with that wheel.
+        for (i, s) in self.seats.iter().enumerate() {
+            let f = |name: &str| format!("seats[{i}] ({}).{name}", s.name);
+            // A seat sits on the body: within the corners' extent along the axes the body
+            // turns about, plus a margin (a cab-over seat ahead of the front axle), never
+            // 30 m to the side (issue 22, item 14).
+            let ext = |v: &mut dyn Iterator<Item = f64>| {
+                v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(x), b.max(x))
+                })
+            };
+            if self.body.pitch_inertia.is_some() {
+                let xs = ext(&mut self.corners.iter().map(|c| c.x));
+                comfort::near_vehicle_for(f("x"), s.x, xs, "x", "a seat")?;
+            }
+            if self.body.roll_inertia.is_some() {
+                let ys = ext(&mut self.corners.iter().map(|c| c.y));
+                comfort::near_vehicle_for(f("y"), s.y, ys, "y", "a seat")?;
+            }
+        }
         Ok(())
     }
 
