@@ -400,3 +400,40 @@ fn ignored_keys_and_a_seat_outside_the_body_are_refused() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Item 14: empty parameter names are refused (duplicates already were) in a config's linear
+/// structure and in a plant's structure JSON.
+#[test]
+fn empty_and_duplicate_parameter_names_are_refused() {
+    let dir = tempdir("param-names");
+    let linear = |a: &str, b: &str| {
+        format!(
+            "[vehicle]\npreset = \"quarter-car\"\n[structure]\nkind = \"linear\"\n\
+             [[structure.parameters]]\nname = \"{a}\"\nentries = [[0, 0, -1.0]]\nstart = 20000.0\n\
+             [[structure.parameters]]\nname = \"{b}\"\nentries = [[0, 1, -1.0]]\nstart = 1000.0\n"
+        )
+    };
+    let cfg = write(&dir, "empty.toml", &linear("", "c"));
+    fails_with(
+        &["evaluate", &cfg],
+        &["structure.parameters[0].name", "empty"],
+    );
+    let cfg = write(&dir, "dup.toml", &linear("k", "k"));
+    fails_with(&["evaluate", &cfg], &["`k`", "unique"]);
+    let s = write(
+        &dir,
+        "s.json",
+        r#"{"parameters": [{"name": " ", "entries": [[0, 0, 1.0]], "start": 1.0}]}"#,
+    );
+    fails_with(
+        &[
+            "plant",
+            "examples/plant.json",
+            "--structure",
+            &s,
+            "--evaluate",
+        ],
+        &["parameters[0].name", "empty"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -292,6 +292,10 @@ pub fn parse_structure(
     }
     let mut values = Vec::new();
     for (i, p) in sf.parameters.iter().enumerate() {
+        if p.name.trim().is_empty() {
+            // Tables and JSON maps are keyed by name (issue 22, item 14).
+            bail!("{source}: `parameters[{i}].name` is empty: every parameter needs a name");
+        }
         let field = format!("parameters[{i}] ({})", p.name);
         let mut t = match p.transform.as_deref() {
             None | Some("free") => Transform::Free,

@@ -1248,6 +1248,12 @@ fn build_structure(
             let mut s = LinearStructure::new(nu, ny);
             let mut starts = Vec::new();
             for (i, p) in sec.parameters.iter().enumerate() {
+                if p.name.trim().is_empty() {
+                    // Tables and JSON maps are keyed by name (issue 22, item 14).
+                    bail!(
+                        "`structure.parameters[{i}].name` is empty: every parameter needs a name"
+                    );
+                }
                 let t = transform(p.transform.or(sec.transform).unwrap_or(TransformKind::Free));
                 s.add(p.name.clone(), t, p.entries.clone())
                     .with_context(|| format!("`structure.parameters[{i}]`"))?;
