@@ -105,10 +105,12 @@ fn mat(file: &str, what: &str, rows: &[Vec<f64>], nr: usize, nc: usize) -> Resul
 }
 
 fn load_plant(path: &Path) -> Result<(lti_core::GeneralizedPlant, PlantFile)> {
-    let file = path.display().to_string();
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read plant file {file}"))?;
-    crate::output::register_input(path);
+    let (file, what) = if crate::config::is_stdin(path) {
+        (crate::config::STDIN_SOURCE.to_string(), "plant")
+    } else {
+        (path.display().to_string(), "plant file")
+    };
+    let text = crate::config::read_input(path, what)?;
     parse_plant(&text, &file)
 }
 
@@ -152,6 +154,23 @@ pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPla
         Some(m) => mat(&file, "D22", m, ny, nu)?,
         None => zero(ny, nu),
     };
+    // No disturbance reaching the state or the cost: J = 0 for every gain, and an "optimum"
+    // would be any start (issue 22, item 14).
+    if b1.iter().all(|&v| v == 0.0) && d11.iter().all(|&v| v == 0.0) {
+        bail!(
+            "{file}: `B1` (and `D11`) are zero: no disturbance reaches the cost, so J = 0 for \
+             every gain and there is nothing to optimize; give the disturbance inputs in `B1`"
+        );
+    }
+    if c1.iter().all(|&v| v == 0.0)
+        && d12.iter().all(|&v| v == 0.0)
+        && d11.iter().all(|&v| v == 0.0)
+    {
+        bail!(
+            "{file}: `C1` and `D12` are zero: the cost outputs see neither the state nor the \
+             controls, so J = 0 for every gain; give the cost outputs in `C1` or `D12`"
+        );
+    }
     let plant = lti_core::GeneralizedPlant::new(a, b1, b2, c1, d11, d12, c2, d21, d22)
         .with_context(|| file.to_string())?;
     if let Some(names) = &pf.cost_names {
@@ -259,10 +278,12 @@ fn load_structure(
         return Ok((Built::Full(s), theta));
     }
     let path = Path::new(spec);
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read structure file {file}"))?;
-    crate::output::register_input(path);
+    let (file, what) = if crate::config::is_stdin(path) {
+        (crate::config::STDIN_SOURCE.to_string(), "structure")
+    } else {
+        (path.display().to_string(), "structure file")
+    };
+    let text = crate::config::read_input(path, what)?;
     let (s, theta) = parse_structure(&text, &file, plant)?;
     Ok((Built::Linear(s), theta))
 }
@@ -290,6 +311,10 @@ pub fn parse_structure(
     }
     let mut values = Vec::new();
     for (i, p) in sf.parameters.iter().enumerate() {
+        if p.name.trim().is_empty() {
+            // Tables and JSON maps are keyed by name (issue 22, item 14).
+            bail!("{source}: `parameters[{i}].name` is empty: every parameter needs a name");
+        }
         let field = format!("parameters[{i}] ({})", p.name);
         let mut t = match p.transform.as_deref() {
             None | Some("free") => Transform::Free,
@@ -351,7 +376,17 @@ pub fn run_with_observer(
     settings: &Settings,
     observer: &mut dyn FnMut(&structured_h2::IterationInfo),
 ) -> Result<(String, Value)> {
-    let plant_file = plant_path.display().to_string();
+    if crate::config::is_stdin(plant_path) && structure == "-" {
+        bail!(
+            "the plant and the structure cannot both be read from standard input (`-`): give one \
+             of them as a file"
+        );
+    }
+    let plant_file = if crate::config::is_stdin(plant_path) {
+        crate::config::STDIN_SOURCE.to_string()
+    } else {
+        plant_path.display().to_string()
+    };
     let (plant, pf) = load_plant(plant_path)?;
     let (built, theta0) = load_structure(structure, &plant, &pf, &plant_file)?;
     let s = built.as_dyn();

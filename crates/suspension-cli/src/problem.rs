@@ -86,6 +86,9 @@ pub struct Point {
     pub plant: VehiclePlant,
     /// Name of a load case (`road.points[i].name`).
     pub name: Option<String>,
+    /// The load case's vehicle (`road.points[i].vehicle` merged over the config's), `None`
+    /// when the point uses the problem's vehicle: what [`Problem::at_speed`] rebuilds.
+    pub vehicle: Option<VehicleDescription>,
 }
 
 /// A design problem.
@@ -281,6 +284,17 @@ impl Problem {
             e => anyhow::Error::new(e).context(src.clone()),
         })?;
         let road = &cfg.road;
+        if road.spectrum.is_none()
+            && road.profile.is_none()
+            && road.fit != shaping_filters::FitOptions::default()
+        {
+            // Ignored otherwise (issue 22, item 14): the paper's filter (eq. 12) is exact.
+            bail!(
+                "{src}: `road.fit` applies to a fitted filter, for `road.spectrum` or \
+                 `road.profile`; this road has neither (the class or `gr` gives the paper's \
+                 filter, eq. 12, exactly): remove `road.fit` or give a spectrum"
+            );
+        }
         let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
         if let Some(p) = &road.profile {
             crate::output::register_input(&loaded.dir.join(p));
@@ -322,6 +336,23 @@ impl Problem {
                         crate::config::short(p.weight)
                     );
                 }
+                if let Some(name) = &p.name {
+                    if name.trim().is_empty() {
+                        bail!(
+                            "{src}: `road.points[{i}].name` is empty: give a name or leave it out"
+                        );
+                    }
+                    if let Some(j) = road.points[..i]
+                        .iter()
+                        .position(|q| q.name.as_deref() == Some(name.as_str()))
+                    {
+                        // Tables, JSON and sweep columns are keyed by the point's name.
+                        bail!(
+                            "{src}: `road.points[{i}].name` = `{name}` repeats road.points[{j}]: \
+                             point names must be unique"
+                        );
+                    }
+                }
                 pts.push((at.speed, at.gr, p.weight));
                 let v = match &p.vehicle {
                     Some(t) => Some(loaded.vehicle_variant(
@@ -356,6 +387,7 @@ impl Problem {
                 weight,
                 plant,
                 name,
+                vehicle: variant,
             });
         }
         let (structure, names, units, theta0, scales, bound_sources) =
@@ -398,7 +430,7 @@ impl Problem {
         settings.find_stabilizing_start = cfg.find_stabilizing();
         // Ctrl-C ends every optimization of the run at its best point (`crate::interrupt`).
         settings.interrupt = Some(crate::interrupt::global());
-        Ok(Problem {
+        let problem = Problem {
             source: src,
             vehicle,
             spec,
@@ -410,7 +442,17 @@ impl Problem {
             settings,
             constraints,
             bound_sources,
-        })
+        };
+        // `[[designs]]` are checked by every command that loads the config, not only by those
+        // that evaluate them (issue 22, item 14: `optimize` accepted invalid designs).
+        for (i, ds) in cfg.designs.iter().enumerate() {
+            match &ds.gain {
+                Some(rows) => problem.theta_from_gain_rows(rows),
+                None => problem.theta_from_named(&problem.theta0, &ds.values),
+            }
+            .map_err(|e| anyhow!("{}: designs[{i}] ({}): {e:#}", problem.source, ds.name))?;
+        }
+        Ok(problem)
     }
 
     /// The stability of the closed loop at `theta` by the one rule (the least stable point),
@@ -433,6 +475,47 @@ impl Problem {
     /// The plant of this problem's vehicle at another speed/roughness.
     pub fn plant_at(&self, speed: f64, gr: f64) -> Result<VehiclePlant> {
         plant_at(&self.vehicle, &self.spec, speed, gr)
+    }
+
+    /// The whole study at another speed: every operating point (its load case, roughness and
+    /// weight) rebuilt at `speed`, the structure, start, settings and `[[constraints]]` kept
+    /// (what `suspension sweep` optimizes at each speed).
+    pub fn at_speed(&self, speed: f64) -> Result<Problem> {
+        let mut points = Vec::with_capacity(self.points.len());
+        for (i, p) in self.points.iter().enumerate() {
+            let plant = plant_at(
+                p.vehicle.as_ref().unwrap_or(&self.vehicle),
+                &self.spec,
+                speed,
+                p.gr,
+            )
+            .with_context(|| match &p.name {
+                Some(n) => format!("operating point `{n}` at {speed} m/s"),
+                None if self.points.len() > 1 => format!("road.points[{i}] at {speed} m/s"),
+                None => format!("at {speed} m/s"),
+            })?;
+            points.push(Point {
+                speed,
+                gr: p.gr,
+                weight: p.weight,
+                plant,
+                name: p.name.clone(),
+                vehicle: p.vehicle.clone(),
+            });
+        }
+        Ok(Problem {
+            source: self.source.clone(),
+            vehicle: self.vehicle.clone(),
+            spec: self.spec.clone(),
+            points,
+            structure: self.structure.clone(),
+            names: self.names.clone(),
+            units: self.units.clone(),
+            theta0: self.theta0.clone(),
+            settings: self.settings.clone(),
+            constraints: self.constraints.clone(),
+            bound_sources: self.bound_sources.clone(),
+        })
     }
 
     /// `θ` for physical values by name (missing names keep `base`).
@@ -931,6 +1014,10 @@ fn build_structure(
     let cfg = &loaded.config;
     let sec = &cfg.structure;
     let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
+    let passive = matches!(
+        sec.kind,
+        StructureKind::Passive | StructureKind::PassivePerWheel
+    );
     let linear_from = |base: LinearStructure,
                        starts: Vec<f64>,
                        units: Vec<String>,
@@ -964,6 +1051,15 @@ fn build_structure(
             let mut t = p.transform;
             let user = match sec.bounds.get(&p.name) {
                 Some(&[lo, hi]) => {
+                    if passive && lo < 0.0 {
+                        // A spring or damper of passive hardware is never negative (issue 22,
+                        // item 14).
+                        bail!(
+                            "`structure.bounds.{}` = [{lo}, {hi}]: a passive spring or damper \
+                             cannot be negative; give a lower bound >= 0",
+                            p.name
+                        );
+                    }
                     if !(lo.is_finite() && !hi.is_nan() && lo < hi) {
                         bail!(
                             "`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi \
@@ -991,7 +1087,38 @@ fn build_structure(
                     Some(if b > lo { (b, hi, src) } else { (lo, hi, usrc) })
                 }
             };
-            if let Some((lo, hi, src)) = bound {
+            // A fixed parameter (`fixed = [..]` or `transform = "fixed"`) keeps its value
+            // exactly: a bound is checked, never applied (issue 22, item 5).
+            let is_fixed = sec.fixed.contains(&p.name) || t == Transform::Fixed;
+            if let (true, Some((lo, hi, src))) = (is_fixed, &bound) {
+                let why = if values[i] < *lo {
+                    Some(format!(
+                        "below its lower bound {} ({src})",
+                        vehicle_models::format_sig(*lo, 6)
+                    ))
+                } else if values[i] > *hi {
+                    Some(format!(
+                        "above its upper bound {} ({src})",
+                        vehicle_models::format_sig(*hi, 6)
+                    ))
+                } else {
+                    None
+                };
+                if let Some(why) = why {
+                    let from = if cfg.start.values.contains_key(&p.name) {
+                        format!("`start.values.{}`", p.name)
+                    } else {
+                        "the vehicle's nominal value".to_string()
+                    };
+                    bail!(
+                        "fixed parameter `{}` = {} ({from}) is {why}: a fixed parameter keeps its \
+                         value; give it a value within the bound, or do not fix it",
+                        p.name,
+                        crate::config::short(values[i]),
+                    );
+                }
+            }
+            if let (false, Some((lo, hi, src))) = (is_fixed, bound) {
                 if lo >= hi {
                     bail!(
                         "`{}`: the lower bound {lo} ({src}) is not below the upper bound {hi} \
@@ -1023,7 +1150,7 @@ fn build_structure(
                 };
                 sources[i] = Some(src);
             }
-            if sec.fixed.contains(&p.name) {
+            if is_fixed {
                 t = Transform::Fixed;
                 sources[i] = None;
             }
@@ -1123,6 +1250,12 @@ fn build_structure(
             let mut s = LinearStructure::new(nu, ny);
             let mut starts = Vec::new();
             for (i, p) in sec.parameters.iter().enumerate() {
+                if p.name.trim().is_empty() {
+                    // Tables and JSON maps are keyed by name (issue 22, item 14).
+                    bail!(
+                        "`structure.parameters[{i}].name` is empty: every parameter needs a name"
+                    );
+                }
                 let t = transform(p.transform.or(sec.transform).unwrap_or(TransformKind::Free));
                 s.add(p.name.clone(), t, p.entries.clone())
                     .with_context(|| format!("`structure.parameters[{i}]`"))?;
