@@ -438,3 +438,37 @@ fn a_second_ctrl_c_exits_at_once() {
     assert!(left.is_empty(), "{left:?}");
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Issue 22 item 15: Ctrl-C during `freqresp` on the 40-corner bus (100 000 frequencies, a
+/// count on stderr) ends it at once with the frequencies done written to OUT/partial/,
+/// flagged partial, OUT untouched, exit status 130. Before the fix freqresp installed no
+/// handler, printed no count and wrote nothing when interrupted.
+#[test]
+fn interrupted_freqresp_writes_the_frequencies_done() {
+    let d = tempdir("int-freqresp");
+    let out = d.join("out");
+    let r = spawn(&[
+        os("freqresp"),
+        os("examples/bus_40_corners.toml"),
+        os("--points"),
+        os("100000"),
+        os("--out"),
+        out.as_os_str(),
+    ]);
+    let seen = r.wait_for("freqresp: ");
+    assert!(
+        seen.iter().any(|l| l.contains("/100000")),
+        "a count of the frequencies: {seen:?}"
+    );
+    let (code, secs, stdout, rest) = r.interrupt();
+    let err = rest.join("\n");
+    assert_eq!(code, Some(130), "stderr: {err}");
+    assert!(secs < 15.0, "took {secs:.2} s to end");
+    assert!(stdout.contains("partial, interrupted"), "{stdout}");
+    assert!(err.contains("(partial)"), "{err}");
+    assert!(!out.join("freqresp.csv").exists());
+    let text = std::fs::read_to_string(out.join("partial/freqresp.csv")).unwrap();
+    let rows = text.lines().count() - 1;
+    assert!(rows > 0 && rows < 100_000, "{rows} rows");
+    std::fs::remove_dir_all(&d).ok();
+}

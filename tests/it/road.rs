@@ -285,3 +285,80 @@ fn analyze_one_track_has_no_coherence_and_bad_options_are_errors() {
         assert!(stderr(&o).contains(msg), "{flag}: {}", stderr(&o));
     }
 }
+
+/// Issue 22 item 14: `road analyze --cutoff 1e9` was accepted (a spectrum flat over the whole
+/// band, a "fit" of nothing measured): a cutoff above the analysed band is an error naming
+/// the band; the default cutoff still works.
+#[test]
+fn analyze_rejects_a_cutoff_outside_the_analysed_band() {
+    let d = tempdir("road-cutoff");
+    let out = d.join("o");
+    let o = run(&[
+        "road",
+        "analyze",
+        "examples/measured_road.csv",
+        "--out",
+        out.to_str().unwrap(),
+        "--cutoff",
+        "1e9",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--cutoff 1000000000") && e.contains("band"),
+        "{e}"
+    );
+    assert!(!out.join("fit.csv").exists());
+}
+
+/// Issue 22 items 7 and 14 through the CLI: a dead right track is refused by `road analyze`
+/// naming the track; an isolated spike is printed as a warning naming the line, and the run
+/// goes on.
+#[test]
+fn analyze_names_a_dead_track_and_warns_on_a_spike() {
+    let d = tempdir("road-dead");
+    let text = std::fs::read_to_string(root().join("examples/measured_road.csv")).unwrap();
+    let mut line = 0;
+    let dead: String = text
+        .lines()
+        .map(|l| {
+            line += 1;
+            if l.starts_with('#') || l.starts_with("distance") {
+                format!("{l}\n")
+            } else {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{},{},0\n", f[0], f[1])
+            }
+        })
+        .collect();
+    let p = write(&d, "dead.csv", &dead);
+    let out = d.join("o");
+    let o = run(&["road", "analyze", &p, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("track `right_m` is constant"),
+        "{}",
+        stderr(&o)
+    );
+    // One 0.3 m spike on line 500 of the two-track example.
+    let spiky: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i + 1 == 500 {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{},0.3,{}\n", f[0], f[2])
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let p = write(&d, "spike.csv", &spiky);
+    let o = run(&["road", "analyze", &p, "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("warning:") && e.contains("line 500") && e.contains("isolated spike"),
+        "{e}"
+    );
+}

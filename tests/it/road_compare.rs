@@ -86,3 +86,22 @@ fn compare_takes_the_cutoff_from_the_model_or_the_profile_and_says_which() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--coherence-cutoff"), "{}", stderr(&o));
 }
+
+/// Issue 22 item 14: `road compare` on a one-track vehicle printed two identical columns;
+/// now an error: nothing to compare.
+#[test]
+fn compare_on_a_one_track_vehicle_is_an_error() {
+    let d = tempdir("road-compare-one");
+    let cfg = write(
+        &d,
+        "q.toml",
+        "[vehicle]\npreset = \"quarter-car\"\n[road]\nclass = \"B\"\n",
+    );
+    let o = run(&["road", "compare", &cfg, "--coherence-cutoff", "0.15"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("nothing to compare") && e.contains("left track"),
+        "{e}"
+    );
+}

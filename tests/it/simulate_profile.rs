@@ -270,3 +270,33 @@ fn example_config_runs_on_the_example_profile_with_its_rattle_spaces() {
         }
     }
 }
+
+/// Issue 22 item 14: `simulate --profile --dt` coarser than the profile's spacing skipped
+/// profile rows silently (0.05 m rows at 20 m/s are 2.5 ms apart; dt = 10 ms steps over four
+/// of them): an error naming both and the largest dt that reads every row.
+#[test]
+fn a_time_step_coarser_than_the_profile_spacing_is_an_error() {
+    let d = tempdir("simprofile-dt");
+    let cfg = config(&d, "");
+    let road = profile(&d, 1 << 12, true, 11);
+    let out = d.join("out");
+    let o = run(&[
+        "simulate",
+        &cfg,
+        "--profile",
+        &road,
+        "--dt",
+        "0.01",
+        "--rattle-space",
+        "0.1,0.1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("dt = 0.01 s") && e.contains("dx = 0.05 m") && e.contains("0.0025 s"),
+        "{e}"
+    );
+    assert!(!out.join("simulate.csv").exists());
+}

@@ -553,3 +553,73 @@ fn sweep_interrupted_keeps_finished_speeds() {
         assert!(!name.contains("suspension-tmp"), "left-over {name}");
     }
 }
+
+/// Issue 22 item 15: `freqresp` on the 40-corner bus (examples/bus_40_corners.toml, 244
+/// states) honours `--time-limit`: 100 000 frequencies (before the fix a dense complex LU
+/// each, tens of minutes, with no count and no budget) stop after the budget with the
+/// frequencies done written to OUT/partial/, flagged partial on stdout and stderr, and OUT
+/// itself untouched; the numbers written agree with a complete short run at the same
+/// frequencies (the first ones of both grids are `--wmin`).
+#[test]
+fn freqresp_on_a_40_corner_bus_honours_its_budget() {
+    let d = tmp("freq-bus");
+    let cfg = crate::support::root().join("examples/bus_40_corners.toml");
+    let out = d.join("out");
+    let t = std::time::Instant::now();
+    let o = run(&[
+        "freqresp",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--points",
+        "100000",
+        "--time-limit",
+        "3",
+    ]);
+    let secs = t.elapsed().as_secs_f64();
+    let stdout = ok(&o);
+    let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(stdout.contains("partial, time limit"), "{stdout}");
+    assert!(
+        stderr.contains("time limit") && stderr.contains("(partial)"),
+        "{stderr}"
+    );
+    // Building the plant and its closed loop comes before the budget's frequencies; the
+    // bound leaves room for a loaded machine.
+    assert!(secs < 60.0, "took {secs:.1} s");
+    assert!(
+        !out.join("freqresp.csv").exists(),
+        "OUT must be left as it was"
+    );
+    let part = out.join("partial");
+    assert!(part.join("fig8.svg").exists() && part.join("fig8.png").exists());
+    let (h, rows) = csv(&part.join("freqresp.csv"));
+    assert!(
+        !rows.is_empty() && rows.len() < 100_000,
+        "{} rows",
+        rows.len()
+    );
+    assert_eq!(h.len(), 1 + 2 * 2, "{h:?}");
+    assert!((rows[0][0] - 0.1).abs() < 1e-12);
+    assert!(rows.windows(2).all(|w| w[1][0] > w[0][0]));
+    assert!(rows.iter().flatten().all(|v| v.is_finite() && *v >= 0.0));
+    // A complete short run: OUT gets its set, the partial one is removed.
+    let o = run(&[
+        "freqresp",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--points",
+        "5",
+    ]);
+    let stdout = ok(&o);
+    assert!(!stdout.contains("partial"), "{stdout}");
+    assert!(!part.exists(), "the superseded partial set is removed");
+    let (_, full) = csv(&out.join("freqresp.csv"));
+    assert_eq!(full.len(), 5);
+    for c in 1..h.len() {
+        let (a, b) = (rows[0][c], full[0][c]);
+        assert!((a - b).abs() <= 1e-12 * b.abs(), "column {c}: {a} vs {b}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

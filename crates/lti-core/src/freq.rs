@@ -1,12 +1,16 @@
 //! Frequency response `H(jω) = C (jω I − A)⁻¹ B + D` and its magnitude helpers.
 //!
-//! Each frequency costs one dense complex LU of `jω I − A` (order `n`), which is cheap for the
-//! sizes this crate targets (`n` up to a few hundred). The eigenvalues of `A` are computed once
-//! per call so that a frequency that hits an eigenvalue is reported by name instead of
-//! producing huge or non-finite entries.
+//! [`FrequencyResponse`] prepares a system once: a power-of-two balancing `D⁻¹ A D` (exact),
+//! the Householder reduction to upper Hessenberg form `D⁻¹ A D = Q H Qᵀ` (`O(n³)`, once),
+//! `QᵀD⁻¹B` and `C D Q` (once), and the eigenvalues of `A` (one real Schur factorization, once)
+//! so that a frequency that hits an eigenvalue is reported by name instead of producing huge or
+//! non-finite entries. Each frequency then costs one Gaussian elimination with partial pivoting
+//! of the Hessenberg matrix `jωI − H` (`O(n²)`: one row below the diagonal per column), a back
+//! substitution for the `m` inputs (`O(n² m)`) and the product with `C D Q` (`O(p n m)`),
+//! instead of a dense complex LU (`O(n³)`) per frequency.
 
 use crate::error::{LtiError, Result};
-use crate::schur::RealSchur;
+use crate::schur::{balancing_diagonal, hessenberg_form, RealSchur};
 use crate::statespace::StateSpace;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -14,23 +18,79 @@ use num_complex::Complex64;
 /// Relative tolerance (in units of `ε ‖A‖_F`) below which `s` counts as an eigenvalue of `A`.
 const SINGULAR_FACTOR: f64 = 1e3;
 
-/// Precomputed data to evaluate one system's transfer function at many points.
-pub(crate) struct TransferEvaluator<'a> {
-    sys: &'a StateSpace,
+/// One system prepared for its transfer function `H(s) = C (s I − A)⁻¹ B + D` at many points
+/// (module docs): `O(n³)` once in [`FrequencyResponse::new`], then `O(n² m + p n m)` per point
+/// in [`FrequencyResponse::at`] / [`FrequencyResponse::eval`].
+///
+/// ```
+/// use lti_core::{freq::FrequencyResponse, StateSpace};
+/// use nalgebra::dmatrix;
+/// // 1/(s + 1) at ω = 1: 1/(1 + j) = (1 - j)/2
+/// let g = StateSpace::strictly_proper(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0])?;
+/// let fr = FrequencyResponse::new(&g)?;
+/// let h = fr.at(1.0)?;
+/// assert!((h[(0, 0)].re - 0.5).abs() < 1e-15 && (h[(0, 0)].im + 0.5).abs() < 1e-15);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct FrequencyResponse {
+    n: usize,
+    m: usize,
+    /// `H` (upper Hessenberg), row-major `n x n`.
+    h: Vec<f64>,
+    /// `Qᵀ D⁻¹ B`, row-major `n x m`.
+    qtb: Vec<f64>,
+    /// `C D Q` (`p x n`).
+    cq: DMatrix<f64>,
+    d: DMatrix<f64>,
     eigs: Vec<Complex64>,
     tol: f64,
 }
 
-impl<'a> TransferEvaluator<'a> {
-    pub(crate) fn new(sys: &'a StateSpace) -> Result<Self> {
-        let (eigs, tol) = if sys.n_states() == 0 {
-            (Vec::new(), 0.0)
-        } else {
-            let schur = RealSchur::new(sys.a())?;
-            let tol = SINGULAR_FACTOR * f64::EPSILON * sys.a().norm();
-            (schur.eigenvalues(), tol)
-        };
-        Ok(Self { sys, eigs, tol })
+impl FrequencyResponse {
+    /// Prepares `sys` (module docs). Errors: a failed eigenvalue computation
+    /// ([`LtiError::SchurNoConvergence`]).
+    pub fn new(sys: &StateSpace) -> Result<Self> {
+        let n = sys.n_states();
+        let (m, p) = (sys.n_inputs(), sys.n_outputs());
+        if n == 0 {
+            return Ok(Self {
+                n,
+                m,
+                h: Vec::new(),
+                qtb: Vec::new(),
+                cq: DMatrix::zeros(p, 0),
+                d: sys.d().clone(),
+                eigs: Vec::new(),
+                tol: 0.0,
+            });
+        }
+        let a = sys.a();
+        let schur = RealSchur::new(a)?;
+        let tol = SINGULAR_FACTOR * f64::EPSILON * a.norm();
+        // D⁻¹ A D with D a power of two per state (exact), then A = Q H Qᵀ.
+        let dg = balancing_diagonal("A", a)?;
+        let ab = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * dg[j] / dg[i]);
+        let (hm, q) = hessenberg_form(&ab);
+        let bb = DMatrix::from_fn(n, m, |i, j| sys.b()[(i, j)] / dg[i]);
+        let cb = DMatrix::from_fn(p, n, |i, j| sys.c()[(i, j)] * dg[j]);
+        let qtb = q.tr_mul(&bb);
+        let cq = cb * &q;
+        Ok(Self {
+            n,
+            m,
+            h: (0..n * n).map(|k| hm[(k / n, k % n)]).collect(),
+            qtb: (0..n * m).map(|k| qtb[(k / m, k % m)]).collect(),
+            cq,
+            d: sys.d().clone(),
+            eigs: schur.eigenvalues(),
+            tol,
+        })
+    }
+
+    /// Number of states `n`.
+    pub fn n_states(&self) -> usize {
+        self.n
     }
 
     fn nearest_eigenvalue(&self, s: Complex64) -> Option<(Complex64, f64)> {
@@ -40,58 +100,152 @@ impl<'a> TransferEvaluator<'a> {
             .min_by(|x, y| x.1.total_cmp(&y.1))
     }
 
-    pub(crate) fn eval(&self, s: Complex64) -> Result<DMatrix<Complex64>> {
-        let sys = self.sys;
-        let n = sys.n_states();
-        let d = sys.d().map(|v| Complex64::new(v, 0.0));
-        if n == 0 {
-            return Ok(d);
-        }
-        let singular = |(eigenvalue, distance): (Complex64, f64)| LtiError::SingularFrequency {
+    fn singular(&self, s: Complex64) -> LtiError {
+        let (eigenvalue, distance) = self
+            .nearest_eigenvalue(s)
+            .unwrap_or((Complex64::new(f64::NAN, f64::NAN), f64::NAN));
+        LtiError::SingularFrequency {
             s,
             eigenvalue,
             distance,
-        };
+        }
+    }
+
+    /// `H(jω)` at one angular frequency `ω` (rad/s), a `p x m` complex matrix.
+    ///
+    /// Errors: a non-finite `ω` ([`LtiError::InvalidArgument`]), `jω` numerically an
+    /// eigenvalue of `A` ([`LtiError::SingularFrequency`]), an overflow in the product
+    /// ([`LtiError::NonFinite`]).
+    pub fn at(&self, omega: f64) -> Result<DMatrix<Complex64>> {
+        if !omega.is_finite() {
+            return Err(LtiError::InvalidArgument {
+                what: "omega",
+                reason: format!("omega = {omega} is not finite"),
+            });
+        }
+        self.eval(Complex64::new(0.0, omega))
+    }
+
+    /// `H(s)` at one complex point `s` (`p x m`). Same errors as [`FrequencyResponse::at`].
+    pub fn eval(&self, s: Complex64) -> Result<DMatrix<Complex64>> {
+        if !(s.re.is_finite() && s.im.is_finite()) {
+            return Err(LtiError::InvalidArgument {
+                what: "s",
+                reason: format!("evaluation point {s} is not finite"),
+            });
+        }
+        let (n, m) = (self.n, self.m);
+        let d = self.d.map(|v| Complex64::new(v, 0.0));
+        if n == 0 {
+            return Ok(d);
+        }
         if let Some((l, dist)) = self.nearest_eigenvalue(s) {
             if dist <= self.tol {
-                return Err(singular((l, dist)));
+                return Err(LtiError::SingularFrequency {
+                    s,
+                    eigenvalue: l,
+                    distance: dist,
+                });
             }
         }
-        let mut m = sys.a().map(|v| Complex64::new(-v, 0.0));
-        for i in 0..n {
-            m[(i, i)] += s;
-        }
-        let b = sys.b().map(|v| Complex64::new(v, 0.0));
-        let x = m.lu().solve(&b);
-        let x = match x {
-            Some(x) if x.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => x,
-            _ => {
-                let near = self
-                    .nearest_eigenvalue(s)
-                    .unwrap_or((Complex64::new(f64::NAN, f64::NAN), f64::NAN));
-                return Err(singular(near));
+        let x = self.solve(s).ok_or_else(|| self.singular(s))?;
+        // H = (C D Q) X + D.
+        let p = self.cq.nrows();
+        let mut out = d;
+        for c in 0..m {
+            for r in 0..p {
+                let mut acc = out[(r, c)];
+                for j in 0..n {
+                    acc += x[j * m + c] * self.cq[(r, j)];
+                }
+                out[(r, c)] = acc;
             }
-        };
-        let c = sys.c().map(|v| Complex64::new(v, 0.0));
-        let h = c * x + d;
+        }
         // Entries near f64::MAX can overflow in C x (∞ − ∞ = NaN): an error, never Ok(NaN).
-        if let Some(k) = h
+        if let Some(k) = out
             .iter()
             .position(|z| !(z.re.is_finite() && z.im.is_finite()))
         {
             return Err(LtiError::NonFinite {
                 what: "H(jω) (overflow in C (jωI − A)⁻¹ B + D)",
-                row: k % h.nrows(),
-                col: k / h.nrows(),
-                value: h[k].re,
+                row: k % out.nrows(),
+                col: k / out.nrows(),
+                value: out[k].re,
             });
         }
-        Ok(h)
+        Ok(out)
+    }
+
+    /// `X = (s I − H)⁻¹ Qᵀ D⁻¹ B` (row-major `n x m`) by Gaussian elimination with partial
+    /// pivoting on the Hessenberg structure (one subdiagonal entry per column: a choice
+    /// between rows `k` and `k + 1`); `None` for a zero pivot or a non-finite result.
+    fn solve(&self, s: Complex64) -> Option<Vec<Complex64>> {
+        let (n, m) = (self.n, self.m);
+        let mut w: Vec<Complex64> = self.h.iter().map(|&v| Complex64::new(-v, 0.0)).collect();
+        for i in 0..n {
+            w[i * n + i] += s;
+        }
+        let mut y: Vec<Complex64> = self.qtb.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+        for k in 0..n.saturating_sub(1) {
+            // Rows k and k + 1 are the only ones with an entry in column k (Hessenberg).
+            if w[(k + 1) * n + k].l1_norm() > w[k * n + k].l1_norm() {
+                for j in k..n {
+                    w.swap(k * n + j, (k + 1) * n + j);
+                }
+                for c in 0..m {
+                    y.swap(k * m + c, (k + 1) * m + c);
+                }
+            }
+            let piv = w[k * n + k];
+            if piv == Complex64::new(0.0, 0.0) {
+                return None;
+            }
+            let l = w[(k + 1) * n + k] / piv;
+            if l != Complex64::new(0.0, 0.0) {
+                let (top, bottom) = w.split_at_mut((k + 1) * n);
+                let (rk, rk1) = (&top[k * n..], &mut bottom[..n]);
+                for j in k + 1..n {
+                    rk1[j] -= l * rk[j];
+                }
+                for c in 0..m {
+                    let v = y[k * m + c];
+                    y[(k + 1) * m + c] -= l * v;
+                }
+            }
+            w[(k + 1) * n + k] = Complex64::new(0.0, 0.0);
+        }
+        // Back substitution U X = Y, row by row from the bottom.
+        for i in (0..n).rev() {
+            let piv = w[i * n + i];
+            if piv == Complex64::new(0.0, 0.0) {
+                return None;
+            }
+            let (head, tail) = y.split_at_mut((i + 1) * m);
+            let yi = &mut head[i * m..];
+            for j in i + 1..n {
+                let u = w[i * n + j];
+                if u == Complex64::new(0.0, 0.0) {
+                    continue;
+                }
+                let yj = &tail[(j - i - 1) * m..(j - i) * m];
+                for c in 0..m {
+                    yi[c] -= u * yj[c];
+                }
+            }
+            let inv = piv.inv();
+            for v in yi.iter_mut() {
+                *v *= inv;
+            }
+        }
+        y.iter()
+            .all(|z| z.re.is_finite() && z.im.is_finite())
+            .then_some(y)
     }
 }
 
 /// The frequency response `H(jω) = C (jω I − A)⁻¹ B + D` at each `ω` in `omegas` (rad/s),
-/// one `p x m` complex matrix per frequency.
+/// one `p x m` complex matrix per frequency, through one [`FrequencyResponse`] (one Hessenberg
+/// reduction, one `O(n² m)` Hessenberg solve per frequency).
 ///
 /// Errors: a non-finite `ω` ([`LtiError::InvalidArgument`] naming its index), `jω`
 /// numerically an eigenvalue of `A` ([`LtiError::SingularFrequency`] naming `ω` and the
@@ -108,11 +262,8 @@ impl<'a> TransferEvaluator<'a> {
 /// ```
 pub fn freqresp(sys: &StateSpace, omegas: &[f64]) -> Result<Vec<DMatrix<Complex64>>> {
     check_omegas(omegas)?;
-    let ev = TransferEvaluator::new(sys)?;
-    omegas
-        .iter()
-        .map(|&w| ev.eval(Complex64::new(0.0, w)))
-        .collect()
+    let fr = FrequencyResponse::new(sys)?;
+    omegas.iter().map(|&w| fr.at(w)).collect()
 }
 
 /// Singular values of `H(jω)` at each `ω`, largest first (the "sigma plot").

@@ -93,7 +93,9 @@ pub mod statespace;
 
 pub use discrete::{discretize, discretize_system, expm, psd_factor, Discretized};
 pub use error::{LtiError, Result};
-pub use freq::{freqresp, logspace, magnitude, max_singular_value, sigma, singular_values};
+pub use freq::{
+    freqresp, logspace, magnitude, max_singular_value, sigma, singular_values, FrequencyResponse,
+};
 pub use h2::{
     controllability_gramian, h2_norm, h2_norm_squared, observability_gramian, output_covariance,
 };

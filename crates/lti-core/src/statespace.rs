@@ -2,7 +2,7 @@
 
 use crate::check;
 use crate::error::{LtiError, Result};
-use crate::freq::TransferEvaluator;
+use crate::freq::FrequencyResponse;
 use crate::schur::RealSchur;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -120,7 +120,7 @@ impl StateSpace {
                 reason: format!("evaluation point {s} is not finite"),
             });
         }
-        TransferEvaluator::new(self)?.eval(s)
+        FrequencyResponse::new(self)?.eval(s)
     }
 
     /// The static (DC) gain `H(0) = D − C A⁻¹ B` (`p x m`).

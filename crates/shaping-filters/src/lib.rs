@@ -90,7 +90,7 @@ pub mod two_track;
 pub use delay::{pade_coefficients, pade_delay, MAX_PADE_ORDER};
 pub use error::{FilterError, Result};
 pub use iso2631::{iso2631_paper, iso2631_wd, iso2631_wk, ComfortFilter};
-pub use profile::{synthesize, Profile, ProfileAnalysis};
+pub use profile::{synthesize, Profile, ProfileAnalysis, ProfileWarning};
 pub use road::{axle_delays, road_filter, track_excitation, RoadClass, Roughness};
 pub use spec::{NoPoint, RoadSpec, RoadTable};
 pub use spectrum::{fit_filter, iso_class_of, iso_gd_n0, FitOptions, FittedFilter, RoadSpectrum};

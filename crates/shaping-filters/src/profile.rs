@@ -15,9 +15,24 @@
 //! | 2 | elevation of the first (left) track | m |
 //! | 3 | elevation of the second (right) track, optional | m |
 //!
-//! At least 64 samples are needed. Each bad row is reported as
-//! [`FilterError::ProfileRow`] with the file, the line (1-based) and the column (1-based):
-//! `road.csv:17: column 2: `abc` is not a number`.
+//! At least 64 samples are needed. A UTF-8 byte-order mark before the first line is ignored.
+//! Each bad row is reported as [`FilterError::ProfileRow`] with the file, the line (1-based)
+//! and the column (1-based): `road.csv:17: column 2: `abc` is not a number`.
+//!
+//! # Range checks
+//!
+//! A road profile is metres of elevation over metres of distance, so an elevation beyond
+//! ±[`MAX_ELEVATION`] (1 km: a file in micrometres, or a wrong column) and a slope
+//! `|Δz/Δx|` between neighbouring samples beyond [`MAX_SLOPE`] (10, a wall of 84°; a step
+//! of 0.5 m over a 5 cm spacing) are errors naming the row and column. Finite values that
+//! pass these checks but look like recording faults are warnings, returned as data in
+//! [`Profile::warnings`] ([`ProfileWarning`]) for the caller to print:
+//! - an isolated spike: a sample whose jumps from both neighbours (opposite signs) exceed
+//!   [`SPIKE_SIGMAS`] (20) robust standard deviations `1.4826 · MAD` of the track's
+//!   sample-to-sample differences;
+//! - a dead track: a track of a two-track profile that is constant (e.g. all zero: a sensor
+//!   that recorded nothing). [`Profile::analyze`] refuses such a profile, since the dead
+//!   track's zero PSD would be averaged into the class.
 //!
 //! # Analysis
 //!
@@ -63,6 +78,127 @@ pub const ISO_BAND: (f64, f64) = (0.011, 2.83);
 /// Fewest samples a profile may have.
 pub const MIN_SAMPLES: usize = 64;
 
+/// Largest elevation magnitude accepted, m (module docs, "Range checks").
+pub const MAX_ELEVATION: f64 = 1e3;
+
+/// Largest slope `|Δz/Δx|` accepted between neighbouring samples (module docs).
+pub const MAX_SLOPE: f64 = 10.0;
+
+/// A sample whose jumps from both neighbours exceed this many robust standard deviations of
+/// the sample-to-sample differences is reported as an isolated spike (module docs).
+pub const SPIKE_SIGMAS: f64 = 20.0;
+
+/// Something suspicious in a profile that is not an error (module docs, "Range checks").
+#[derive(Debug, Clone, PartialEq)]
+pub enum ProfileWarning {
+    /// An isolated spike.
+    Spike {
+        /// Track name.
+        track: String,
+        /// Line of the file (1-based), `None` for a profile not read from a file.
+        line: Option<usize>,
+        /// Sample index (0-based).
+        sample: usize,
+        /// Distance of the sample, m.
+        distance: f64,
+        /// Its elevation, m.
+        elevation: f64,
+        /// The smaller of its two jumps, in robust standard deviations of the differences.
+        sigmas: f64,
+    },
+    /// A constant track of a two-track profile (e.g. all zero).
+    DeadTrack {
+        /// Track name.
+        track: String,
+        /// Its one value, m.
+        value: f64,
+    },
+}
+
+impl std::fmt::Display for ProfileWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ProfileWarning::Spike {
+                track,
+                line,
+                sample,
+                distance,
+                elevation,
+                sigmas,
+            } => {
+                match line {
+                    Some(l) => write!(f, "line {l}")?,
+                    None => write!(f, "sample {sample}")?,
+                }
+                write!(
+                    f,
+                    " (x = {distance} m), track `{track}`: elevation {elevation} m is an isolated \
+                     spike, {sigmas:.0} robust standard deviations of the sample-to-sample \
+                     differences from both neighbours (a recording fault? it drives the \
+                     suspension like a kerb)"
+                )
+            }
+            ProfileWarning::DeadTrack { track, value } => write!(
+                f,
+                "track `{track}` is constant ({value} m at every sample): a dead sensor? It \
+                 feeds a flat road to its wheels"
+            ),
+        }
+    }
+}
+
+/// Median of `v` (sorted in place; `v` not empty).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The warnings of a profile's tracks (module docs); `lines[k]` is the file line of sample `k`.
+fn find_warnings(p: &Profile, lines: Option<&[usize]>) -> Vec<ProfileWarning> {
+    let mut out = Vec::new();
+    for (name, z) in p.names.iter().zip(&p.tracks) {
+        let (lo, hi) = z
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        if p.tracks.len() == 2 && lo == hi {
+            out.push(ProfileWarning::DeadTrack {
+                track: name.clone(),
+                value: lo,
+            });
+            continue;
+        }
+        let d: Vec<f64> = z.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut tmp = d.clone();
+        let med = median(&mut tmp);
+        let mut dev: Vec<f64> = d.iter().map(|v| (v - med).abs()).collect();
+        let sigma = 1.4826 * median(&mut dev);
+        if !(sigma > 0.0) {
+            continue;
+        }
+        for k in 1..z.len() - 1 {
+            let (up, down) = ((d[k - 1] - med) / sigma, (d[k] - med) / sigma);
+            if up.signum() != down.signum() && up.abs().min(down.abs()) > SPIKE_SIGMAS {
+                out.push(ProfileWarning::Spike {
+                    track: name.clone(),
+                    line: lines.map(|l| l[k]),
+                    sample: k,
+                    distance: p.x0 + k as f64 * p.dx,
+                    elevation: z[k],
+                    sigmas: up.abs().min(down.abs()),
+                });
+            }
+        }
+    }
+    out
+}
+
 /// A road profile: uniformly spaced samples of one or two tracks' elevation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
@@ -76,6 +212,9 @@ pub struct Profile {
     pub names: Vec<String>,
     /// Elevations per track, m, all of the same length.
     pub tracks: Vec<Vec<f64>>,
+    /// Suspicious but accepted content (isolated spikes, a dead track), for the caller to
+    /// report (module docs, "Range checks"); empty for a clean profile.
+    pub warnings: Vec<ProfileWarning>,
 }
 
 fn row_err(file: &str, line: usize, column: usize, reason: impl Into<String>) -> FilterError {
@@ -96,17 +235,20 @@ fn prof_err(file: &str, reason: impl Into<String>) -> FilterError {
 
 impl Profile {
     /// A profile from samples (`dx` > 0 m, one or two tracks of equal length ≥
-    /// [`MIN_SAMPLES`], finite values).
+    /// [`MIN_SAMPLES`], finite values within the range checks of the module docs); its
+    /// [`Profile::warnings`] are filled in.
     pub fn new(dx: f64, tracks: Vec<Vec<f64>>) -> Result<Self> {
         let names = default_names(tracks.len());
-        let p = Profile {
+        let mut p = Profile {
             source: "profile".into(),
             dx,
             x0: 0.0,
             names,
             tracks,
+            warnings: Vec::new(),
         };
         p.validate()?;
+        p.warnings = find_warnings(&p, None);
         Ok(p)
     }
 
@@ -137,6 +279,23 @@ impl Profile {
         if self.tracks.iter().flatten().any(|v| !v.is_finite()) {
             return Err(prof_err(f, "an elevation is not finite"));
         }
+        for (name, z) in self.names.iter().zip(&self.tracks) {
+            if let Some(k) = z.iter().position(|v| v.abs() > MAX_ELEVATION) {
+                return Err(prof_err(
+                    f,
+                    format!("track `{name}`, sample {k}: {}", elevation_reason(z[k])),
+                ));
+            }
+            if let Some(k) = (1..n).find(|&k| ((z[k] - z[k - 1]) / self.dx).abs() > MAX_SLOPE) {
+                return Err(prof_err(
+                    f,
+                    format!(
+                        "track `{name}`, sample {k}: {}",
+                        slope_reason(z[k] - z[k - 1], self.dx)
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -150,6 +309,10 @@ impl Profile {
 
     /// Parses profile text; `file` names it in errors.
     pub fn parse_csv(text: &str, file: &str) -> Result<Self> {
+        // A byte-order mark (Excel's "CSV UTF-8") would make the first field of a header-less
+        // file unparsable and the first sample a header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut lines: Vec<usize> = Vec::new();
         let mut names: Option<Vec<String>> = None;
         let mut cols: Option<usize> = None;
         let mut x: Vec<f64> = Vec::new();
@@ -209,6 +372,9 @@ impl Profile {
                 if !v.is_finite() {
                     return Err(row_err(file, line, c + 1, format!("`{f}` is not finite")));
                 }
+                if c > 0 && v.abs() > MAX_ELEVATION {
+                    return Err(row_err(file, line, c + 1, elevation_reason(v)));
+                }
                 vals[c] = v;
             }
             if let Some(&prev) = x.last() {
@@ -224,7 +390,16 @@ impl Profile {
                     ));
                 }
             }
+            for (t, track) in tracks.iter().enumerate() {
+                if let (Some(&x0), Some(&z0)) = (x.last(), track.last()) {
+                    let dz = vals[t + 1] - z0;
+                    if (dz / (vals[0] - x0)).abs() > MAX_SLOPE {
+                        return Err(row_err(file, line, t + 2, slope_reason(dz, vals[0] - x0)));
+                    }
+                }
+            }
             x.push(vals[0]);
+            lines.push(line);
             for (t, track) in tracks.iter_mut().enumerate() {
                 track.push(vals[t + 1]);
             }
@@ -251,14 +426,16 @@ impl Profile {
             ));
         }
         let n_tracks = tracks.len();
-        let p = Profile {
+        let mut p = Profile {
             source: file.into(),
             dx,
             x0: x[0],
             names: names.unwrap_or_else(|| default_names(n_tracks)),
             tracks,
+            warnings: Vec::new(),
         };
         p.validate()?;
+        p.warnings = find_warnings(&p, Some(&lines));
         Ok(p)
     }
 
@@ -393,7 +570,24 @@ impl Profile {
 
     /// Detrend, Welch PSD (default segment), ISO classification and, for two tracks, the
     /// coherence and its fitted cutoff: the whole analysis of `suspension road analyze`.
+    ///
+    /// Errors: besides those of [`Profile::welch`] and [`Psd::classify`], a two-track profile
+    /// with a constant (dead) track, whose zero PSD would halve the averaged class.
     pub fn analyze(&self) -> Result<ProfileAnalysis> {
+        if let Some(ProfileWarning::DeadTrack { track, value }) = self
+            .warnings
+            .iter()
+            .find(|w| matches!(w, ProfileWarning::DeadTrack { .. }))
+        {
+            return Err(prof_err(
+                &self.source,
+                format!(
+                    "track `{track}` is constant ({value} m at every sample), a dead sensor? \
+                     Averaged into the two-track analysis it would halve the PSD; remove its \
+                     column to analyse the other track alone"
+                ),
+            ));
+        }
         let psd = self.detrended().welch(None)?;
         let class = psd.classify()?;
         let coherence_cutoff = if self.tracks.len() == 2 {
@@ -407,6 +601,20 @@ impl Profile {
             coherence_cutoff,
         })
     }
+}
+
+fn elevation_reason(v: f64) -> String {
+    format!(
+        "elevation {v} m is beyond ±{MAX_ELEVATION} m (profiles are in metres; a file in mm or \
+         µm, or a wrong column?)"
+    )
+}
+
+fn slope_reason(dz: f64, dx: f64) -> String {
+    format!(
+        "the elevation changes by {dz} m over {dx} m from the previous sample, a slope beyond \
+         {MAX_SLOPE} (not a road surface; a recording fault or a unit mix-up?)"
+    )
 }
 
 /// Line number (1-based) of the `k`-th data line (0-based) of `text`.
@@ -1010,5 +1218,155 @@ mod tests {
         }
         // The low bins dominate; 40 runs give a few % standard error.
         assert!((mean / expect - 1.0).abs() < 0.15, "{mean} vs {expect}");
+    }
+
+    /// A rough, seeded one- or two-track road (mm-scale noise) as CSV rows at 0.1 m.
+    fn noisy(rows: usize, seed: u64, edit: impl Fn(usize, f64) -> String) -> String {
+        let mut u = rng(seed);
+        let mut s = String::from("distance_m,left_m,right_m\n");
+        for i in 0..rows {
+            let (l, r) = (1e-3 * (u() - 0.5), 1e-3 * (u() - 0.5));
+            s.push_str(&edit(i, l));
+            if !s.ends_with('\n') {
+                s.push_str(&format!(",{r}\n"));
+            }
+        }
+        s
+    }
+
+    /// Issue 22 item 14: a byte-order mark before a header-less file made the first sample a
+    /// "header" (its first field `\u{feff}0` is no number): 99 samples from 100 rows.
+    #[test]
+    fn a_byte_order_mark_does_not_eat_the_first_row() {
+        let rows: String = (0..100)
+            .map(|i| format!("{},{}\n", i as f64 * 0.1, 1e-3 * ((i * 7) % 5) as f64))
+            .collect();
+        let p = Profile::parse_csv(&format!("\u{feff}{rows}"), "bom.csv").unwrap();
+        assert_eq!(p.len(), 100);
+        assert_eq!(p.x0, 0.0);
+        assert_eq!(p.names, vec!["track"]);
+        // With a header too, the header is still the header.
+        let p = Profile::parse_csv(&format!("\u{feff}x,z\n{rows}"), "bom.csv").unwrap();
+        assert_eq!((p.len(), p.names[0].as_str()), (100, "z"));
+    }
+
+    /// Issue 22 item 7: elevations near 1e300 m were accepted (inf/NaN tables with exit 0);
+    /// beyond ±MAX_ELEVATION they are an error naming the line and column.
+    #[test]
+    fn non_physical_elevations_are_rejected_with_the_row() {
+        let text = noisy(100, 1, |i, l| {
+            if i == 20 {
+                format!("{},1e300", i as f64 * 0.1)
+            } else {
+                format!("{},{l}", i as f64 * 0.1)
+            }
+        });
+        let e = Profile::parse_csv(&text, "big.csv").unwrap_err();
+        assert!(
+            matches!(
+                e,
+                FilterError::ProfileRow {
+                    line: 22,
+                    column: 2,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("beyond ±1000 m"), "{e}");
+        // A 1e6 m spike (kilometres of suspension travel before the fix).
+        let text = noisy(100, 2, |i, l| {
+            format!("{},{}", i as f64 * 0.1, if i == 50 { 1e6 } else { l })
+        });
+        let e = Profile::parse_csv(&text, "spike.csv").unwrap_err();
+        assert!(matches!(e, FilterError::ProfileRow { line: 52, .. }), "{e}");
+        // Profile::new applies the same bound.
+        let mut t = vec![0.0; 100];
+        t[3] = -2e3;
+        assert!(Profile::new(0.1, vec![t]).is_err());
+    }
+
+    /// Issue 22 item 7: a slope |Δz/Δx| beyond MAX_SLOPE (here 2 m over 0.1 m) names the row
+    /// and the track's column; a steep but physical grade passes.
+    #[test]
+    fn non_physical_slopes_are_rejected_with_the_row() {
+        let text = noisy(100, 3, |i, l| {
+            let r = if i >= 30 { 2.0 } else { 0.0 };
+            format!("{},{l},{r}\n", i as f64 * 0.1)
+        });
+        let e = Profile::parse_csv(&text, "step.csv").unwrap_err();
+        assert!(
+            matches!(
+                e,
+                FilterError::ProfileRow {
+                    line: 32,
+                    column: 3,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("slope beyond 10"), "{e}");
+        // A 30 % grade is a road.
+        let text = noisy(100, 3, |i, l| {
+            format!("{},{}", i as f64 * 0.1, 0.03 * i as f64 + l)
+        });
+        let p = Profile::parse_csv(&text, "grade.csv").unwrap();
+        assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+    }
+
+    /// Issue 22 item 7: an isolated spike within the bounds (0.4 m on a mm-rough road) is a
+    /// warning as data, with its line, track and size; a clean record has none.
+    #[test]
+    fn isolated_spikes_are_warnings_with_their_line() {
+        let text = noisy(200, 4, |i, l| {
+            format!("{},{}", i as f64 * 0.1, if i == 77 { 0.4 } else { l })
+        });
+        let p = Profile::parse_csv(&text, "s.csv").unwrap();
+        assert_eq!(p.warnings.len(), 1, "{:?}", p.warnings);
+        match &p.warnings[0] {
+            ProfileWarning::Spike {
+                track,
+                line,
+                sample,
+                elevation,
+                sigmas,
+                ..
+            } => {
+                assert_eq!((track.as_str(), *line, *sample), ("left_m", Some(79), 77));
+                assert_eq!(*elevation, 0.4);
+                assert!(*sigmas > SPIKE_SIGMAS, "{sigmas}");
+            }
+            w => panic!("unexpected {w:?}"),
+        }
+        assert!(p.warnings[0].to_string().starts_with("line 79 "));
+        let clean = Profile::parse_csv(
+            &noisy(200, 4, |i, l| format!("{},{l}", i as f64 * 0.1)),
+            "c.csv",
+        )
+        .unwrap();
+        assert!(clean.warnings.is_empty(), "{:?}", clean.warnings);
+    }
+
+    /// Issue 22 item 14: a dead (all-zero) track of a two-track profile was averaged into the
+    /// analysis, halving the class's Gd; now a warning naming the track, and `analyze`
+    /// refuses it.
+    #[test]
+    fn a_dead_track_is_named_and_not_averaged_in() {
+        let text = noisy(512, 5, |i, l| format!("{},{l},0\n", i as f64 * 0.1));
+        let p = Profile::parse_csv(&text, "dead.csv").unwrap();
+        assert_eq!(
+            p.warnings,
+            vec![ProfileWarning::DeadTrack {
+                track: "right_m".into(),
+                value: 0.0
+            }]
+        );
+        let e = p.analyze().unwrap_err().to_string();
+        assert!(e.contains("track `right_m` is constant"), "{e}");
+        // The live track alone analyses.
+        let one = Profile::new(p.dx, vec![p.tracks[0].clone()]).unwrap();
+        assert!(one.warnings.is_empty());
+        assert!(one.analyze().is_ok());
     }
 }

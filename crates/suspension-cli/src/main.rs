@@ -341,7 +341,7 @@ fn run(cli: Cli) -> Result<()> {
             front::run(&args)?
         }
         Command::Freqresp(args) => {
-            let _bar = progress_for("freqresp");
+            catch_ctrl_c();
             freqresp::run(&args)?
         }
         Command::Simulate(args) => {

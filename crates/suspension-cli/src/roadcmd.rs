@@ -98,7 +98,21 @@ pub struct Analysis {
 /// Reads and analyses `args.profile` (no output written).
 pub fn analyze(args: &AnalyzeArgs) -> Result<Analysis> {
     let profile = Profile::read_csv(&args.profile)?;
+    print_profile_warnings(&profile);
     let analysis = profile.analyze()?;
+    let (lo, hi) = analysis.classification.band;
+    if !(args.cutoff.is_finite() && args.cutoff > 0.0 && args.cutoff < hi) {
+        anyhow::bail!(
+            "--cutoff {}: the spatial cutoff Ω0 must be > 0 and below the top of the band the \
+             profile was analysed over ({} to {} cycle/m); the fitted spectrum is flat below \
+             Ω0, so a cutoff above the band would replace the measured spectrum entirely \
+             (default {} cycle/m)",
+            args.cutoff,
+            vehicle_models::format_sig(lo, 4),
+            vehicle_models::format_sig(hi, 4),
+            RoadSpec::DEFAULT_CUTOFF
+        );
+    }
     let spectrum = analysis
         .classification
         .spectrum()
@@ -113,6 +127,23 @@ pub fn analyze(args: &AnalyzeArgs) -> Result<Analysis> {
         analysis,
         filter,
     })
+}
+
+/// Most profile warnings printed one by one; the rest are counted.
+const MAX_WARNINGS: usize = 10;
+
+/// Prints a profile's warnings (isolated spikes, a dead track) on stderr, `warning: FILE: …`.
+pub fn print_profile_warnings(p: &Profile) {
+    for w in p.warnings.iter().take(MAX_WARNINGS) {
+        eprintln!("warning: {}: {w}", p.source);
+    }
+    if p.warnings.len() > MAX_WARNINGS {
+        eprintln!(
+            "warning: {}: {} more warnings like these",
+            p.source,
+            p.warnings.len() - MAX_WARNINGS
+        );
+    }
 }
 
 /// The JSON document of an analysis.

@@ -74,6 +74,7 @@ fn correlated_model(args: &CompareArgs, loaded: &Loaded) -> Result<(f64, String)
     if let Some(p) = &loaded.config.road.profile {
         let path = loaded.dir.join(p);
         let prof = Profile::read_csv(&path)?;
+        crate::roadcmd::print_profile_warnings(&prof);
         if prof.tracks.len() == 2 {
             let a = prof.analyze()?;
             if let Some(c) = a.coherence_cutoff {
@@ -89,6 +90,26 @@ fn correlated_model(args: &CompareArgs, loaded: &Loaded) -> Result<(f64, String)
         "{}: the road is not correlated: give --coherence-cutoff, a correlated `road.model` or a two-track `road.profile`",
         loaded.source
     )
+}
+
+/// A vehicle whose wheels all run on one track sees the same road under both models: an
+/// error (nothing to compare) instead of two identical columns.
+fn one_track_check(loaded: &Loaded) -> Result<()> {
+    let problem = Problem::from_config(loaded)?;
+    let v = &problem.points[0].plant.vehicle;
+    let mut tracks: Vec<Track> = v.contacts.iter().map(|c| c.track).collect();
+    tracks.sort();
+    tracks.dedup();
+    if let [one] = tracks[..] {
+        bail!(
+            "{}: every wheel of the vehicle runs on the {} track, so correlated and independent \
+             tracks give the same road: nothing to compare (road compare needs left and right \
+             wheels, e.g. preset = \"full-car-8dof\")",
+            loaded.source,
+            one.as_str()
+        );
+    }
+    Ok(())
 }
 
 struct Side {
@@ -115,6 +136,7 @@ fn optimize_with(loaded: &Loaded, model: TwoTrackRoad, label: String) -> Result<
 /// Runs `suspension road compare`.
 pub fn run(args: &CompareArgs) -> Result<()> {
     let loaded = config::load(&args.config)?;
+    one_track_check(&loaded)?;
     let (cutoff, origin) = correlated_model(args, &loaded)?;
     let sides = [
         optimize_with(

@@ -150,7 +150,9 @@ pub fn run(
         .ok_or_else(|| anyhow!("no --profile"))?;
     register_input(path);
     let file = path.display().to_string();
-    let prof = Profile::read_csv(path)?.detrended();
+    let prof = Profile::read_csv(path)?;
+    crate::roadcmd::print_profile_warnings(&prof);
+    let prof = prof.detrended();
     let sec = &loaded.config.simulate;
     let dt = args.dt.unwrap_or(sec.dt);
     if !(dt.is_finite() && dt > 0.0) {
@@ -159,6 +161,19 @@ pub fn run(
     let point = &problem.points[0];
     let plant = &point.plant;
     let speed = point.speed;
+    // A step covering more road than the profile's spacing skips rows: their content would be
+    // lost (aliased) in the grid's interpolant.
+    if speed * dt > prof.dx * (1.0 + 1e-9) {
+        bail!(
+            "{}: dt = {dt} s (`--dt` or `simulate.dt`) covers {} m of road at {speed} m/s, \
+             more than the profile's spacing dx = {} m of {file}: the run would skip profile \
+             rows; use dt <= dx / V = {} s",
+            loaded.source,
+            vehicle_models::format_sig(speed * dt, 6),
+            vehicle_models::format_sig(prof.dx, 6),
+            vehicle_models::format_sig(prof.dx / speed, 6)
+        );
+    }
     let v = &plant.vehicle;
     let prediction =
         report(plant, f).map_err(|e| anyhow!("design `{name}` at {speed} m/s: {e}"))?;

@@ -458,6 +458,43 @@ pub fn balancing_diagonal(what: &'static str, m: &DMatrix<f64>) -> Result<Vec<f6
     Ok(d)
 }
 
+/// Householder reduction of a square `a` to upper Hessenberg form: `(H, Q)` with
+/// `A = Q H Qᵀ`, `Q` orthogonal and `H[(i, j)] = 0` for `i > j + 1` (exact zeros). The
+/// caller checks that `a` is square and finite. Used by the frequency response
+/// ([`crate::freq`]): one reduction, then one `O(n²)` Hessenberg solve per frequency.
+pub(crate) fn hessenberg_form(a: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = a.nrows();
+    let mut h = a.clone();
+    let mut q = DMatrix::zeros(n, n);
+    let mut ws = vec![0.0; 3 * n];
+    dispatch(HessenbergKernel {
+        h: h.as_mut_slice(),
+        q: q.as_mut_slice(),
+        n,
+        ws: &mut ws,
+    });
+    (h, q)
+}
+
+/// The Householder Hessenberg reduction alone, as a [`Kernel`] for the dispatch.
+struct HessenbergKernel<'a> {
+    h: &'a mut [f64],
+    q: &'a mut [f64],
+    n: usize,
+    ws: &'a mut [f64],
+}
+
+impl Kernel for HessenbergKernel<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run<S: pulp::Simd>(self, simd: S) {
+        let (w1, rest) = self.ws.split_at_mut(self.n);
+        let (w2, w3) = rest.split_at_mut(self.n);
+        hessenberg(simd, self.h, self.q, self.n, w1, w2, w3);
+    }
+}
+
 /// Hessenberg reduction + Francis QR of one dense block, as a [`Kernel`] for the dispatch.
 struct DenseKernel<'a> {
     h: &'a mut [f64],

@@ -162,3 +162,87 @@ fn logspace_endpoints() {
     assert_eq!(logspace(0.0, 1.0, 1), vec![1.0]);
     assert!(logspace(0.0, 1.0, 0).is_empty());
 }
+
+/// The dense reference: one complex LU of `jωI − A` per frequency (nalgebra), then `C X + D`.
+/// It shares nothing with `FrequencyResponse` (no balancing, no Hessenberg form).
+fn dense_reference(sys: &StateSpace, w: f64) -> DMatrix<Complex64> {
+    let n = sys.n_states();
+    let mut m = sys.a().map(|v| Complex64::new(-v, 0.0));
+    for i in 0..n {
+        m[(i, i)] += J * w;
+    }
+    let x = m
+        .lu()
+        .solve(&sys.b().map(c))
+        .expect("jωI − A is nonsingular off the spectrum");
+    sys.c().map(c) * x + sys.d().map(c)
+}
+
+/// `‖H − H_ref‖_F / ‖H_ref‖_F` (the absolute difference when `H_ref` is zero).
+fn rel_diff(h: &DMatrix<Complex64>, r: &DMatrix<Complex64>) -> f64 {
+    (h - r).norm() / r.norm().max(f64::MIN_POSITIVE)
+}
+
+mod hessenberg_vs_dense {
+    use super::*;
+    use crate::common;
+    use lti_core::freq::FrequencyResponse;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(common::proptest_cases(48)))]
+        /// The Hessenberg path (one reduction, one Hessenberg solve per frequency) agrees with
+        /// a dense complex LU per frequency to 1e-10 relative, on random stable systems of
+        /// every kind of `test_support::random::stable`, with badly scaled states (a diagonal
+        /// similarity over six decades) and feedthrough, from 1e-3 to 1e3 rad/s.
+        #[test]
+        fn hessenberg_solve_matches_dense_lu(
+            seed in any::<u64>(),
+            n in 1usize..40,
+            m in 1usize..4,
+            p in 1usize..4,
+            kind in 0u32..4,
+            scaled in any::<bool>(),
+        ) {
+            let mut r = common::rng(seed);
+            let mut a = common::stable(&mut r, n, kind);
+            let mut b = common::uniform(&mut r, n, m);
+            let mut cm = common::uniform(&mut r, p, n);
+            if scaled {
+                // T⁻¹ A T with T = diag(10^k), k in [-3, 3]: same transfer function.
+                let t: Vec<f64> = (0..n).map(|i| 10f64.powf(-3.0 + 6.0 * i as f64 / n.max(2) as f64)).collect();
+                a = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * t[j] / t[i]);
+                b = DMatrix::from_fn(n, m, |i, j| b[(i, j)] / t[i]);
+                cm = DMatrix::from_fn(p, n, |i, j| cm[(i, j)] * t[j]);
+            }
+            let d = common::uniform(&mut r, p, m);
+            let sys = StateSpace::new(a, b, cm, d).unwrap();
+            let fr = FrequencyResponse::new(&sys).unwrap();
+            for w in logspace(-3.0, 3.0, 13) {
+                let h = fr.at(w).unwrap();
+                let reference = dense_reference(&sys, w);
+                let e = rel_diff(&h, &reference);
+                prop_assert!(e < 1e-10, "n = {n}, ω = {w}: relative difference {e:e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn frequency_response_rejects_non_finite_points() {
+    let g = StateSpace::strictly_proper(dmatrix![-1.0], dmatrix![1.0], dmatrix![1.0]).unwrap();
+    let fr = lti_core::FrequencyResponse::new(&g).unwrap();
+    assert!(matches!(
+        fr.at(f64::NAN),
+        Err(LtiError::InvalidArgument { .. })
+    ));
+    assert!(matches!(
+        fr.eval(Complex64::new(f64::INFINITY, 0.0)),
+        Err(LtiError::InvalidArgument { .. })
+    ));
+    // Exactly on the pole s = -1 (a real eigenvalue): named, not Ok(inf).
+    assert!(matches!(
+        fr.eval(c(-1.0)),
+        Err(LtiError::SingularFrequency { .. })
+    ));
+}

@@ -8,6 +8,7 @@ mod bounds_and_limits;
 mod comfort_points;
 mod constraints;
 mod convergence;
+mod freqresp;
 mod gradient_accuracy;
 mod hardware;
 mod input;
