@@ -362,3 +362,33 @@ fn analyze_names_a_dead_track_and_warns_on_a_spike() {
         "{e}"
     );
 }
+
+/// Issue 22 item 7 through the CLI: an elevation of 1e300 m gave inf/NaN tables with exit 0;
+/// now exit 2 naming the file, line and column, and nothing written.
+#[test]
+fn analyze_rejects_a_non_physical_elevation_with_its_row() {
+    let d = tempdir("road-huge");
+    let text = std::fs::read_to_string(root().join("examples/measured_road.csv")).unwrap();
+    let huge: String = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i + 1 == 300 {
+                let f: Vec<&str> = l.split(',').collect();
+                format!("{},1e300,{}\n", f[0], f[2])
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let p = write(&d, "huge.csv", &huge);
+    let out = d.join("o");
+    let o = run(&["road", "analyze", &p, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("huge.csv:300: column 2") && e.contains("1000 m"),
+        "{e}"
+    );
+    assert!(!out.join("psd.csv").exists());
+}

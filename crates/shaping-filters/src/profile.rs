@@ -179,7 +179,7 @@ fn find_warnings(p: &Profile, lines: Option<&[usize]>) -> Vec<ProfileWarning> {
         let med = median(&mut tmp);
         let mut dev: Vec<f64> = d.iter().map(|v| (v - med).abs()).collect();
         let sigma = 1.4826 * median(&mut dev);
-        if !(sigma > 0.0) {
+        if sigma.is_nan() || sigma <= 0.0 {
             continue;
         }
         for k in 1..z.len() - 1 {
