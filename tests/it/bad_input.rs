@@ -135,7 +135,7 @@ fn unwritable_and_closed_standard_output() {
     // A pipe whose reader is gone before the table is written (the read end is closed right
     // after the spawn, long before the child has started; a run that still won the race wrote
     // its table normally, so it is retried).
-    let closed = (0..5).any(|_| {
+    let closed = (0..50).any(|_| {
         let mut child = Command::new(bin)
             .args(["presets"])
             .stdout(Stdio::piped())

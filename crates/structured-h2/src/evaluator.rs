@@ -660,6 +660,25 @@ impl<'a> Evaluator<'a> {
     /// `J(θ)` and `∂J/∂θ` (eqs. 25-31 through [`GainStructure::pullback`]). `grad` must have
     /// length `n_params`; it is zeroed when the cost is infinite.
     pub fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        self.cost_and_gradient_in(theta, grad, false)
+    }
+
+    /// `J(θ)` and `∂J/∂p`, the gradient in the structure's physical values
+    /// ([`GainStructure::physical_gradient`], e.g. N/m and N s/m): defined also where the map
+    /// `p = g(θ)` is stationary (a parameter on a bound), where [`Evaluator::cost_and_gradient`]
+    /// is 0. `grad` is zeroed when the cost is infinite. The driver's optimality test
+    /// ([`crate::kkt`]).
+    pub fn cost_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        self.cost_and_gradient_in(theta, grad, true)
+    }
+
+    /// The cost and its gradient in `θ` or (`physical`) in the physical values.
+    fn cost_and_gradient_in(
+        &mut self,
+        theta: &[f64],
+        grad: &mut [f64],
+        physical: bool,
+    ) -> Result<f64> {
         if grad.len() != self.structure.n_params() {
             return Err(H2Error::ParameterCount {
                 expected: self.structure.n_params(),
@@ -677,33 +696,11 @@ impl<'a> Evaluator<'a> {
             self.cached = Cached::Nothing;
             return Ok(f64::INFINITY);
         }
-        self.structure.pullback(theta, &self.djdf, grad);
-        Ok(j)
-    }
-
-    /// `J(θ)` and `∂J/∂p`, the gradient in the structure's physical values
-    /// ([`GainStructure::physical_gradient`], e.g. N/m and N s/m): defined also where the map
-    /// `p = g(θ)` is stationary (a parameter on a bound), where [`Evaluator::cost_and_gradient`]
-    /// is 0. `grad` is zeroed when the cost is infinite. The driver's optimality test
-    /// ([`crate::kkt`]).
-    pub fn cost_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
-        if grad.len() != self.structure.n_params() {
-            return Err(H2Error::ParameterCount {
-                expected: self.structure.n_params(),
-                got: grad.len(),
-            });
+        if physical {
+            self.structure.physical_gradient(theta, &self.djdf, grad);
+        } else {
+            self.structure.pullback(theta, &self.djdf, grad);
         }
-        let j = self.cost_inner(theta)?;
-        if !j.is_finite() {
-            grad.iter_mut().for_each(|g| *g = 0.0);
-            return Ok(j);
-        }
-        if !self.gradient_f()? {
-            grad.iter_mut().for_each(|g| *g = 0.0);
-            self.cached = Cached::Nothing;
-            return Ok(f64::INFINITY);
-        }
-        self.structure.physical_gradient(theta, &self.djdf, grad);
         Ok(j)
     }
 

@@ -104,6 +104,16 @@ impl<'a> MultiModel<'a> {
     /// `J(θ) = Σ_k w_k J_k` and `∂J/∂p` in the structure's physical values
     /// ([`Evaluator::cost_and_physical_gradient`] summed with the weights).
     pub fn cost_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
+        self.cost_and_gradient_in(theta, grad, true)
+    }
+
+    /// The weighted cost and its gradient in `θ` or (`physical`) in the physical values.
+    fn cost_and_gradient_in(
+        &mut self,
+        theta: &[f64],
+        grad: &mut [f64],
+        physical: bool,
+    ) -> Result<f64> {
         if grad.len() != self.grad_k.len() {
             return Err(H2Error::ParameterCount {
                 expected: self.grad_k.len(),
@@ -116,7 +126,11 @@ impl<'a> MultiModel<'a> {
             if w == 0.0 {
                 continue;
             }
-            let j = ev.cost_and_physical_gradient(theta, &mut self.grad_k)?;
+            let j = if physical {
+                ev.cost_and_physical_gradient(theta, &mut self.grad_k)?
+            } else {
+                ev.cost_and_gradient(theta, &mut self.grad_k)?
+            };
             if !j.is_finite() {
                 grad.iter_mut().for_each(|g| *g = 0.0);
                 return Ok(f64::INFINITY);
@@ -181,29 +195,7 @@ impl Objective for MultiModel<'_> {
     }
 
     fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
-        if grad.len() != self.grad_k.len() {
-            return Err(H2Error::ParameterCount {
-                expected: self.grad_k.len(),
-                got: grad.len(),
-            });
-        }
-        grad.iter_mut().for_each(|g| *g = 0.0);
-        let mut total = 0.0;
-        for (ev, &w) in self.evaluators.iter_mut().zip(&self.weights) {
-            if w == 0.0 {
-                continue;
-            }
-            let j = ev.cost_and_gradient(theta, &mut self.grad_k)?;
-            if !j.is_finite() {
-                grad.iter_mut().for_each(|g| *g = 0.0);
-                return Ok(f64::INFINITY);
-            }
-            total += w * j;
-            for (g, gk) in grad.iter_mut().zip(&self.grad_k) {
-                *g += w * gk;
-            }
-        }
-        Ok(total)
+        self.cost_and_gradient_in(theta, grad, false)
     }
 }
 

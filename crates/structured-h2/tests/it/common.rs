@@ -1,6 +1,6 @@
 //! Seeded random plants and structures for the property tests.
 
-use lti_core::nalgebra::DMatrix;
+use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::GeneralizedPlant;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -152,4 +152,23 @@ pub fn assert_gradient_close(analytic: &[f64], fd: &[f64], hs: &[f64], j: f64, w
 /// `F(θ)` for a structure.
 pub fn gain(s: &dyn GainStructure, theta: &[f64]) -> DMatrix<f64> {
     s.gain(theta).unwrap()
+}
+
+/// Quarter-car constants (kg, kg, N/m) of the crate example.
+pub const MS: f64 = 250.0;
+pub const MU: f64 = 40.0;
+pub const KT: f64 = 1.6e5;
+
+/// The crate example's quarter car: states `[zs − zu, vs, zu − zr, vu]`, road velocity `w`,
+/// `u = k d + c ḋ` with `d = zu − zs`; `z = [u/ms; 30 (zs − zu); 1e-3 kt (zu − zr)]`.
+pub fn quarter_car() -> GeneralizedPlant {
+    GeneralizedPlant::from_eq14(
+        dmatrix![0.0, 1.0, 0.0, -1.0; 0.0, 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 1.0; 0.0, 0.0, -KT / MU, 0.0],
+        dmatrix![0.0; 0.0; -1.0; 0.0],
+        dmatrix![0.0; 1.0 / MS; 0.0; -1.0 / MU],
+        dmatrix![0.0, 0.0, 0.0, 0.0; 30.0, 0.0, 0.0, 0.0; 0.0, 0.0, 1e-3 * KT, 0.0],
+        dmatrix![1.0 / MS; 0.0; 0.0],
+        dmatrix![-1.0, 0.0, 0.0, 0.0; 0.0, -1.0, 0.0, 1.0],
+    )
+    .unwrap()
 }

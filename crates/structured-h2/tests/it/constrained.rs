@@ -103,24 +103,6 @@ proptest! {
     }
 }
 
-const MS: f64 = 250.0;
-const MU: f64 = 40.0;
-const KT: f64 = 1.6e5;
-
-/// The crate example's quarter car: states `[zs − zu, vs, zu − zr, vu]`, road velocity `w`,
-/// `u = k d + c ḋ` with `d = zu − zs`; `z = [u/ms; 30 (zs − zu); 1e-3 kt (zu − zr)]`.
-fn quarter_car() -> GeneralizedPlant {
-    GeneralizedPlant::from_eq14(
-        dmatrix![0.0, 1.0, 0.0, -1.0; 0.0, 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 1.0; 0.0, 0.0, -KT / MU, 0.0],
-        dmatrix![0.0; 0.0; -1.0; 0.0],
-        dmatrix![0.0; 1.0 / MS; 0.0; -1.0 / MU],
-        dmatrix![0.0, 0.0, 0.0, 0.0; 30.0, 0.0, 0.0, 0.0; 0.0, 0.0, 1e-3 * KT, 0.0],
-        dmatrix![1.0 / MS; 0.0; 0.0],
-        dmatrix![-1.0, 0.0, 0.0, 0.0; 0.0, -1.0, 0.0, 1.0],
-    )
-    .unwrap()
-}
-
 fn kc_structure() -> LinearStructure {
     let mut s = LinearStructure::new(1, 2);
     s.add("k", Transform::Square, vec![(0, 0, 1.0)]).unwrap();

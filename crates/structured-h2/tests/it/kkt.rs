@@ -19,23 +19,6 @@ use structured_h2::{
     RmsConstraint, Settings, Termination, Transform,
 };
 
-const MS: f64 = 250.0;
-const MU: f64 = 40.0;
-const KT: f64 = 1.6e5;
-
-/// The crate example's quarter car (`u = k d + c ḋ`, `z = [u/ms; 30 d; 1e-3 kt (zu − zr)]`).
-fn quarter_car() -> GeneralizedPlant {
-    GeneralizedPlant::from_eq14(
-        dmatrix![0.0, 1.0, 0.0, -1.0; 0.0, 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 1.0; 0.0, 0.0, -KT / MU, 0.0],
-        dmatrix![0.0; 0.0; -1.0; 0.0],
-        dmatrix![0.0; 1.0 / MS; 0.0; -1.0 / MU],
-        dmatrix![0.0, 0.0, 0.0, 0.0; 30.0, 0.0, 0.0, 0.0; 0.0, 0.0, 1e-3 * KT, 0.0],
-        dmatrix![1.0 / MS; 0.0; 0.0],
-        dmatrix![-1.0, 0.0, 0.0, 0.0; 0.0, -1.0, 0.0, 1.0],
-    )
-    .unwrap()
-}
-
 fn kc(tk: Transform, tc: Transform) -> LinearStructure {
     let mut s = LinearStructure::new(1, 2);
     s.add("k", tk, vec![(0, 0, 1.0)]).unwrap();
