@@ -96,11 +96,34 @@ fn gradient_stop_unconfirmed(out: &Outcome, settings: &Settings, floor: &[f64]) 
 /// zero would otherwise get a vanishing scale and be frozen by the restart), nor below `floor`
 /// (the natural sizes in `θ` units, 0 where unknown).
 fn restart_scales(out: &Outcome, floor: &[f64]) -> Vec<f64> {
-    start_scales(&out.theta)
+    point_scales(&out.theta, floor)
         .into_iter()
         .zip(&out.scales)
         .zip(floor)
         .map(|((s, &old), &f)| s.max(crate::optimizer::SCALE_FLOOR * old).max(f))
+        .collect()
+}
+
+/// The optimizer scales of a point `theta`: [`start_scales`], except that when every parameter
+/// has a natural floor (`floor_i > 0`, from the plant) the floors replace the floor relative to
+/// the largest entry ([`crate::optimizer::SCALE_FLOOR`]): a gain whose entries differ by
+/// orders of magnitude for physical reasons (COMPleib AC18: columns of ~10 and ~1e-5) keeps
+/// each entry's own size instead of 1e-3 of the largest.
+fn point_scales(theta: &[f64], floor: &[f64]) -> Vec<f64> {
+    if floor.is_empty() || floor.iter().any(|f| f.is_nan() || *f <= 0.0) {
+        return start_scales(theta);
+    }
+    let mut nz: Vec<f64> = theta
+        .iter()
+        .filter(|v| **v != 0.0)
+        .map(|v| v.abs())
+        .collect();
+    nz.sort_by(f64::total_cmp);
+    let fill = if nz.is_empty() { 1.0 } else { nz[nz.len() / 2] };
+    theta
+        .iter()
+        .zip(floor)
+        .map(|(t, f)| if *t == 0.0 { fill } else { t.abs() }.max(*f))
         .collect()
 }
 
@@ -368,6 +391,11 @@ pub fn optimize_with_observer(
         Scaling::Custom(sc) => sc.clone(),
         _ => start_scales(&start),
     };
+    let base = if settings.scaling == Scaling::Start {
+        point_scales(&start, &floor)
+    } else {
+        own.clone()
+    };
     for &i in &zeros {
         start[i] = 1e-3 * own[i];
     }
@@ -375,7 +403,7 @@ pub fn optimize_with_observer(
         settings.scaling = Scaling::Custom(own.clone());
     }
     if floor_scales {
-        let floored: Vec<f64> = own.iter().zip(&floor).map(|(s, f)| s.max(*f)).collect();
+        let floored: Vec<f64> = base.iter().zip(&floor).map(|(s, f)| s.max(*f)).collect();
         if floored != own {
             settings.scaling = Scaling::Custom(floored);
         }
