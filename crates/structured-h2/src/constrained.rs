@@ -438,26 +438,15 @@ impl Objective for Augmented<'_, '_> {
         Ok(self.phi(j, &v).0)
     }
     fn cost_and_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
-        let j = self.p.models.cost_and_gradient(theta, grad)?;
-        if !j.is_finite() {
-            return Ok(f64::INFINITY);
-        }
-        let v = self.p.variances(theta)?;
-        let (phi, coef) = self.phi(j, &v);
-        if !phi.is_finite() {
-            grad.iter_mut().for_each(|g| *g = 0.0);
-            return Ok(f64::INFINITY);
-        }
-        grad.iter_mut().for_each(|g| *g /= self.js);
-        self.p.add_weighted_gradient(theta, &coef, grad, false)?;
-        Ok(phi)
+        self.phi_and_gradient(theta, grad, false)
     }
 }
 
 impl Augmented<'_, '_> {
-    /// `Φ` and `∂Φ/∂p` in the physical values (the driver's optimality test).
-    fn phi_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
-        let j = self.p.models.cost_and_physical_gradient(theta, grad)?;
+    /// `Φ` and `∂Φ/∂θ`, or (`physical`) `∂Φ/∂p` in the physical values (the driver's
+    /// optimality test).
+    fn phi_and_gradient(&mut self, theta: &[f64], grad: &mut [f64], physical: bool) -> Result<f64> {
+        let j = self.p.models.cost_and_gradient_in(theta, grad, physical)?;
         if !j.is_finite() {
             return Ok(f64::INFINITY);
         }
@@ -468,7 +457,7 @@ impl Augmented<'_, '_> {
             return Ok(f64::INFINITY);
         }
         grad.iter_mut().for_each(|g| *g /= self.js);
-        self.p.add_weighted_gradient(theta, &coef, grad, true)?;
+        self.p.add_weighted_gradient(theta, &coef, grad, physical)?;
         Ok(phi)
     }
 }
@@ -484,7 +473,7 @@ impl Problem for Augmented<'_, '_> {
         self.p.models.gain_structure()
     }
     fn cost_and_physical_gradient(&mut self, theta: &[f64], grad: &mut [f64]) -> Result<f64> {
-        self.phi_and_physical_gradient(theta, grad)
+        self.phi_and_gradient(theta, grad, true)
     }
     fn natural_scales(&mut self, theta: &[f64]) -> Result<Option<Vec<f64>>> {
         self.p.models.natural_scales(theta).map(Some)

@@ -108,7 +108,7 @@ impl<'a> MultiModel<'a> {
     }
 
     /// The weighted cost and its gradient in `θ` or (`physical`) in the physical values.
-    fn cost_and_gradient_in(
+    pub(crate) fn cost_and_gradient_in(
         &mut self,
         theta: &[f64],
         grad: &mut [f64],
