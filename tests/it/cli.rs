@@ -247,7 +247,7 @@ fn example_cost_terms_are_balanced() {
         "examples/three_axle_truck.toml",
     ] {
         let text = std::fs::read_to_string(crate::support::root().join(cfg)).unwrap();
-        let w = suspension_cli::config::parse(&text, cfg)
+        let w = suspension_study::config::parse(&text, cfg)
             .unwrap()
             .config
             .cost

@@ -10,8 +10,8 @@ use crate::support::{root, run, stderr, stdout, tempdir, write};
 use lti_core::nalgebra::DMatrix;
 use lti_core::StateSpace;
 use serde_json::Value;
-use suspension_cli::front::{self, dominated, FrontSpec, PointKind, Trace};
-use suspension_cli::problem::{Problem, Structure};
+use suspension_study::front::{self, dominated, FrontSpec, PointKind, Trace};
+use suspension_study::study::{Structure, Study as Problem};
 
 const QUARTER: &str = r#"
 [vehicle]
@@ -31,16 +31,15 @@ points = 7
 "#;
 
 fn problem(text: &str) -> (Problem, FrontSpec) {
-    let loaded = suspension_cli::config::parse(text, "<test>").unwrap();
+    let loaded = suspension_study::config::parse(text, "<test>").unwrap();
     let p = Problem::from_config(&loaded).unwrap();
     let spec = FrontSpec::from_section(&loaded.config.front, &p).unwrap();
     (p, spec)
 }
 
 fn traced(p: &Problem, spec: &FrontSpec) -> Trace {
-    let bar = suspension_cli::progress::Progress::new("front", None, false);
     let mut tr = Trace::default();
-    front::trace(p, spec, &bar, &mut tr).unwrap();
+    front::trace(p, spec, &mut suspension_study::Silent, &mut tr).unwrap();
     front::finish(&mut tr);
     tr
 }
@@ -221,7 +220,7 @@ fn front_command_end_to_end() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    for f in front::SET {
+    for f in suspension_cli::front::SET {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let j = json(&out.join("front.json"));
@@ -464,7 +463,7 @@ fn interrupted_front_keeps_finished_points() {
     assert_eq!(status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
     assert_eq!(files(&out), before, "the earlier complete set changed");
-    let j = json(&out.join(front::PARTIAL).join("front.json"));
+    let j = json(&out.join(suspension_cli::front::PARTIAL).join("front.json"));
     assert_eq!(j["complete"], false);
     let pts = j["points"].as_array().unwrap();
     assert!(!pts.is_empty());
@@ -477,7 +476,7 @@ fn interrupted_front_keeps_finished_points() {
 /// both load cases, goal 2 is the largest tyre load ratio over both, and goal 1 is `Σ w_k J_k`.
 #[test]
 fn load_case_front_holds_every_constraint_at_every_point() {
-    let loaded = suspension_cli::config::load(&root().join("examples/load_cases.toml")).unwrap();
+    let loaded = suspension_study::config::load(&root().join("examples/load_cases.toml")).unwrap();
     let p = Problem::from_config(&loaded).unwrap();
     assert_eq!(p.points.len(), 2);
     let mut section = loaded.config.front.clone();

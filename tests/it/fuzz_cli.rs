@@ -17,7 +17,7 @@
 //! Cases: `FUZZ_CASES` (default 24, each one process start; the long run recorded in
 //! docs/reliability.md is `FUZZ_CASES=2000 cargo test -p suspension-cli --test it fuzz_cli::`).
 
-use crate::fuzz::{mutated_config, plant_json, structure_json};
+use crate::strategies::{mutated_config, plant_json, structure_json};
 use proptest::prelude::*;
 use std::collections::BTreeMap;
 use std::fs;

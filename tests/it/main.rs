@@ -21,11 +21,8 @@
 //!   operating point, `null` + reason, physical gradients against central differences, table
 //!   layout and bounded digits.
 //! - `bad_input`: bad configs and plants exit with status 2 and name the field (the binary).
-//! - `validation`: every rejected configuration or plant field, through the library (file,
-//!   field, reason, line).
 //! - `messages`: issue 14's messages and limits (overflowing inputs, the start check's margin,
 //!   clipped echoes, implausible inputs rejected or warned about, the default start search).
-//! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
 //! - `fuzz_cli`: the binary on random configurations, plants and output paths: no panic, no
 //!   data loss, no debris (`FUZZ_CASES`).
 //! - `interruption`: Ctrl-C (SIGINT) during long `plant`, `optimize` and `sweep` runs, the
@@ -36,7 +33,6 @@
 //! - `simulate_profile`: `simulate --profile`: time-domain RMS on a synthetic profile against the
 //!   H2 prediction of its spectrum, the exact wheelbase delay, bad profiles.
 //! - `road_compare`: `road compare`: correlated and independent tracks optimized side by side.
-//! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
 //! - `workflow`: the libraries used as a user would (own vehicle, own gain structure).
 
@@ -46,7 +42,6 @@ mod comfort_points;
 mod constraints;
 mod data_safety;
 mod front;
-mod fuzz;
 mod fuzz_cli;
 mod hardware;
 mod inputs22;
@@ -59,9 +54,11 @@ mod reports;
 mod road;
 mod road_compare;
 mod simulate_profile;
-mod start_search;
+/// The random inputs of the study crate's fuzz tests (the vehicle generator is unused here).
+#[allow(dead_code)]
+#[path = "../../crates/suspension-study/tests/it/strategies.rs"]
+mod strategies;
 mod support;
 mod sweep_freq_sim;
 mod theory_vs_simulation;
-mod validation;
 mod workflow;

@@ -99,7 +99,7 @@ fn default_run_prints_table3_and_eq39() {
 /// key, label, unit and value.
 #[test]
 fn the_clis_paper_values_are_the_reference_values() {
-    let cli: Vec<_> = suspension_cli::paper::TABLE3
+    let cli: Vec<_> = suspension_study::paper::TABLE3
         .iter()
         .map(|&(key, label, unit, a, p, n)| (key, label, unit, [a, p, n]))
         .collect();
@@ -108,7 +108,7 @@ fn the_clis_paper_values_are_the_reference_values() {
         .map(|r| (r.key, r.label, r.unit, Column::ALL.map(|c| r.value(c))))
         .collect();
     assert_eq!(cli, reference);
-    let cli: Vec<_> = suspension_cli::paper::EQ39.to_vec();
+    let cli: Vec<_> = suspension_study::paper::EQ39.to_vec();
     let reference: Vec<_> = EQ39.iter().map(|p| (p.name, p.value, p.unit)).collect();
     assert_eq!(cli, reference);
 }

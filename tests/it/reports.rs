@@ -475,6 +475,7 @@ fn optimize_and_plant_tables_say_when_not_converged() {
         root().join("examples/structure.json").to_str().unwrap(),
         false,
         &settings,
+        &mut suspension_study::Silent,
     )
     .unwrap();
     assert!(
@@ -546,7 +547,7 @@ fn simulate_describes_its_sampling_in_words() {
     assert!(!err.contains(". sample"), "{err}");
     assert!(err.contains("one sample in 2 of 30001"), "{err}");
     assert_eq!(
-        suspension_cli::simulate::sampling_note(1, 6001),
+        suspension_cli::simprofile::sampling_note(1, 6001),
         "every sample of 6001"
     );
 }

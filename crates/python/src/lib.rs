@@ -38,7 +38,7 @@ create_exception!(
 /// The Python exception for an `lti-core` error: input errors are `ValueError`, the rest
 /// (numerical failures) [`H2Error`].
 pub(crate) fn lti_err(e: lti_core::LtiError) -> PyErr {
-    if is_numerical_lti(&e) {
+    if suspension_study::error::lti_is_numerical(&e) {
         H2Error::new_err(e.to_string())
     } else {
         PyValueError::new_err(e.to_string())
@@ -47,67 +47,24 @@ pub(crate) fn lti_err(e: lti_core::LtiError) -> PyErr {
 
 /// The Python exception for a `structured-h2` error (see [`lti_err`]).
 pub(crate) fn h2_err(e: structured_h2::H2Error) -> PyErr {
-    if is_numerical_h2(&e) {
+    if suspension_study::error::h2_is_numerical(&e) {
         H2Error::new_err(e.to_string())
     } else {
         PyValueError::new_err(e.to_string())
     }
 }
 
-/// The Python exception for an error of the CLI library or the vehicle crates: `H2Error` when
-/// the cause is a numerical failure of `structured-h2`/`lti-core`, `ValueError` otherwise
-/// (configuration and validation errors), with the whole context chain as message.
-pub(crate) fn any_err(e: anyhow::Error) -> PyErr {
-    let msg = format!("{e:#}");
-    for cause in e.chain() {
-        let numerical = if let Some(h) = cause.downcast_ref::<structured_h2::H2Error>() {
-            is_numerical_h2(h)
-        } else if let Some(l) = cause.downcast_ref::<lti_core::LtiError>() {
-            is_numerical_lti(l)
-        } else if let Some(v) = cause.downcast_ref::<vehicle_models::VehicleError>() {
-            vehicle_is_numerical(v)
-        } else {
-            false
-        };
-        if numerical {
-            return H2Error::new_err(msg);
-        }
-    }
-    PyValueError::new_err(msg)
-}
-
-fn vehicle_is_numerical(v: &vehicle_models::VehicleError) -> bool {
-    use vehicle_models::VehicleError as E;
-    match v {
-        E::Unstable { .. } => true,
-        E::Lti(l) => is_numerical_lti(l),
-        E::Structure(h) => is_numerical_h2(h),
-        _ => false,
-    }
-}
-
-/// Whether an `lti-core` error is a numerical failure (not bad input).
-pub(crate) fn is_numerical_lti(e: &lti_core::LtiError) -> bool {
-    use lti_core::LtiError as E;
-    !matches!(
-        e,
-        E::NotSquare { .. }
-            | E::DimensionMismatch { .. }
-            | E::NonFinite { .. }
-            | E::Empty { .. }
-            | E::NotPositiveDefinite { .. }
-            | E::NotSymmetric { .. }
-            | E::InvalidArgument { .. }
-    )
-}
-
-/// Whether a `structured-h2` error is a numerical failure (not bad input).
-pub(crate) fn is_numerical_h2(e: &structured_h2::H2Error) -> bool {
-    use structured_h2::H2Error as E;
-    match e {
-        E::Lti(inner) => is_numerical_lti(inner),
-        E::NotStabilizing { .. } | E::InfiniteStartCost | E::NoStabilizingStart { .. } => true,
-        _ => false,
+/// The Python exception for a study error, by its kind (the one mapping, whichever entry point
+/// raised it): bad input `ValueError`, numerical failures [`H2Error`], unreadable files
+/// `OSError`, cancellation `KeyboardInterrupt`; the message is the whole context chain.
+pub(crate) fn study_err(e: suspension_study::StudyError) -> PyErr {
+    use suspension_study::ErrorKind;
+    let msg = e.chain_message();
+    match e.kind() {
+        ErrorKind::Numerical => H2Error::new_err(msg),
+        ErrorKind::Io => pyo3::exceptions::PyOSError::new_err(msg),
+        ErrorKind::Cancelled => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
+        _ => PyValueError::new_err(msg),
     }
 }
 

@@ -1,12 +1,13 @@
-//! Vehicles and configurations for Python: presets, `build_plant`, the CLI's `Config` and its
-//! `optimize`/`evaluate`/`sweep`/`freqresp`/`simulate`, all through the `suspension-cli`
-//! library (one configuration parser and one problem assembly for the command and Python).
+//! Vehicles and configurations for Python: presets, `build_plant`, the `Config` of the
+//! `suspension` command and its `optimize`/`evaluate`/`sweep`/`freqresp`/`simulate`, all
+//! through the `suspension-study` library (one configuration parser, one study, one sweep and
+//! one simulation for the command and Python).
 
-use crate::any_err;
 use crate::convert::{rows_to_py2, to_py1, to_py2, vector};
 use crate::h2::{
     finish, observer, outcome_dict, settings_from_json, PyFull, PyLinearStructure, PyPlant, Stop,
 };
+use crate::study_err;
 use numpy::IntoPyArray;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -14,10 +15,11 @@ use pyo3::types::{PyDict, PyList};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
-use structured_h2::Interrupt;
-use suspension_cli::config::{self, Loaded};
-use suspension_cli::problem::{Design, Problem, Structure};
-use vehicle_models::{PlantSpec, VehicleDescription, VehiclePlant};
+use structured_h2::{Interrupt, IterationInfo};
+use suspension_study::config::{self, Loaded};
+use suspension_study::study::Structure;
+use suspension_study::{Design, Notice, Observer, Study as Problem};
+use vehicle_models::{PlantSpec, VehicleDescription};
 
 /// A configuration of the `suspension` command (the TOML format of the user guide), parsed
 /// and validated by the command's own parser.
@@ -32,11 +34,14 @@ pub struct PyConfig {
 
 impl PyConfig {
     fn parse(text: String, source: String, dir: PathBuf) -> PyResult<Self> {
-        let mut loaded = config::parse(&text, &source).map_err(any_err)?;
-        loaded.dir = dir.clone();
+        let loaded = config::parse_in(&text, &source, Some(&dir)).map_err(study_err)?;
         // Vehicle descriptions and problems are validated on use; check them now so that a
         // bad configuration fails where it is made.
-        Problem::from_config(&loaded).map_err(any_err)?;
+        let study = Problem::from_config(&loaded).map_err(study_err)?;
+        Python::attach(|py| {
+            warn_notices(py, &loaded.notices)?;
+            warn_notices(py, &study.notices)
+        })?;
         Ok(Self {
             text,
             source,
@@ -140,8 +145,39 @@ impl PyConfig {
     }
 }
 
+/// The notices of a study as Python warnings (`UserWarning`).
+pub(crate) fn warn_notices(py: Python<'_>, notices: &[Notice]) -> PyResult<()> {
+    for n in notices {
+        let msg = std::ffi::CString::new(n.to_string().replace('\0', " "))
+            .unwrap_or_else(|_| c"(unprintable notice)".to_owned());
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+            &msg,
+            2,
+        )?;
+    }
+    Ok(())
+}
+
+/// A study observer for Python: iterates to the callback (which also checks Ctrl-C), notices
+/// collected for [`warn_notices`].
+struct PyObserver<F> {
+    on_iterate: F,
+    notices: Vec<Notice>,
+}
+
+impl<F: FnMut(&IterationInfo)> Observer for PyObserver<F> {
+    fn iteration(&mut self, _what: &str, info: &IterationInfo) {
+        (self.on_iterate)(info)
+    }
+    fn notice(&mut self, notice: &Notice) {
+        self.notices.push(notice.clone());
+    }
+}
+
 fn problem_of(cfg: &PyConfig) -> PyResult<Problem> {
-    Problem::from_config(&cfg.loaded).map_err(any_err)
+    Problem::from_config(&cfg.loaded).map_err(study_err)
 }
 
 fn design_dict<'py>(
@@ -196,7 +232,7 @@ fn design_dict<'py>(
         None => out.set_item("outcome", py.None())?,
     }
     // The document of `suspension optimize/evaluate --json`, as JSON text.
-    let json = serde_json::to_string(&suspension_cli::report::design_json(problem, d))
+    let json = serde_json::to_string(&suspension_study::document::design_json(problem, d))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     out.set_item("json", json)?;
     Ok(out)
@@ -215,12 +251,16 @@ fn py_optimize_config<'py>(
     let interrupt = Interrupt::new();
     problem.settings.interrupt = Some(interrupt.clone());
     let stop = Mutex::new(Stop::default());
-    let run = py.detach(|| {
-        let mut obs = observer(callback.as_ref(), &interrupt, &stop);
-        problem.optimize("optimized", &problem.theta0, &mut obs)
-    });
+    let mut obs = PyObserver {
+        on_iterate: observer(callback.as_ref(), &interrupt, &stop),
+        notices: Vec::new(),
+    };
+    let run = py.detach(|| problem.optimize("optimized", &problem.theta0, &mut obs));
+    let notices = std::mem::take(&mut obs.notices);
+    drop(obs);
     finish(stop)?;
-    let d = run.map_err(any_err)?;
+    let d = run.map_err(study_err)?;
+    warn_notices(py, &notices)?;
     design_dict(py, &problem, &d)
 }
 
@@ -229,7 +269,7 @@ fn theta_for(problem: &Problem, values: Option<BTreeMap<String, f64>>) -> PyResu
         None => Ok(problem.theta0.clone()),
         Some(v) => problem
             .theta_from_named(&problem.theta0, &v)
-            .map_err(any_err),
+            .map_err(study_err),
     }
 }
 
@@ -250,23 +290,14 @@ fn py_evaluate_config<'py>(
         let name = if values.is_some() { "given" } else { "start" };
         todo.push((name.into(), theta_for(&problem, values)?));
     } else {
-        for (i, ds) in cfg.loaded.config.designs.iter().enumerate() {
-            let theta = match &ds.gain {
-                Some(rows) => problem.theta_from_gain_rows(rows),
-                None => problem.theta_from_named(&problem.theta0, &ds.values),
-            }
-            .map_err(|e| {
-                PyValueError::new_err(format!("{}: designs[{i}] ({}): {e:#}", cfg.source, ds.name))
-            })?;
-            todo.push((ds.name.clone(), theta));
-        }
+        todo = problem.designs(&cfg.loaded).map_err(study_err)?;
     }
     let designs = py.detach(|| {
         todo.iter()
             .map(|(n, t)| problem.evaluate(n, t))
-            .collect::<anyhow::Result<Vec<Design>>>()
+            .collect::<suspension_study::Result<Vec<Design>>>()
     });
-    let designs = designs.map_err(any_err)?;
+    let designs = designs.map_err(study_err)?;
     let out = PyList::empty(py);
     for d in &designs {
         out.append(design_dict(py, &problem, d)?)?;
@@ -274,57 +305,95 @@ fn py_evaluate_config<'py>(
     Ok(out)
 }
 
-/// Re-optimizes (or, with `optimize=False`, evaluates the start design) at each speed (m/s)
-/// of a single-point configuration: the paper's Figures 4-7. Returns a list of design dicts.
+/// The speed sweep of a configuration, the run of `suspension sweep` (the same warm starts
+/// and chunks over `threads`, so the same numbers and evaluation counts): a dict with
+/// `designs` (the optimal design dict at each finished speed), `nominal` and `fixed` (their
+/// H2 norms per speed), `fixed_at`, `fixed` design, `complete`, `threads`. With
+/// `optimize=False` the start design is evaluated at each speed instead (`designs` only).
 #[pyfunction]
-#[pyo3(name = "sweep_config", signature = (config, speeds, optimize=true))]
+#[pyo3(name = "sweep_config", signature = (config, speeds, optimize=true, fixed_at=None, threads=None, callback=None))]
 fn py_sweep_config<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyConfig>,
     speeds: &Bound<'py, PyAny>,
     optimize: bool,
-) -> PyResult<Bound<'py, PyList>> {
+    fixed_at: Option<f64>,
+    threads: Option<usize>,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
     let cfg = config.get();
     let speeds = vector("speeds", speeds)?;
-    if !cfg.loaded.config.road.points.is_empty() {
+    if let Some(i) = speeds.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
         return Err(PyValueError::new_err(format!(
-            "{}: sweep needs a single operating point; remove [[road.points]]",
-            cfg.source
+            "`speeds[{i}]` = {} must be finite and > 0 (m/s)",
+            speeds[i]
         )));
     }
-    let mut problems = Vec::with_capacity(speeds.len());
-    for (i, &v) in speeds.iter().enumerate() {
-        let mut l = (*cfg.loaded).clone();
-        l.config.road.speed = v;
-        let p = Problem::from_config(&l)
-            .map_err(|e| any_err(e.context(format!("speeds[{i}] = {v} m/s"))))?;
-        problems.push(p);
-    }
+    let mut problem = problem_of(cfg)?;
     let interrupt = Interrupt::new();
-    let stop = Mutex::new(Stop::default());
-    let run = py.detach(|| {
-        let mut obs = observer(None, &interrupt, &stop);
-        let mut out = Vec::with_capacity(problems.len());
-        for p in &mut problems {
-            if interrupt.is_triggered() {
-                break;
-            }
-            p.settings.interrupt = Some(interrupt.clone());
-            let d = if optimize {
-                p.optimize("optimized", &p.theta0, &mut obs)
-            } else {
-                p.evaluate("start", &p.theta0)
-            };
-            out.push(d?);
+    problem.set_interrupt(interrupt.clone());
+    let out = PyDict::new(py);
+    if !optimize {
+        let designs = py.detach(|| {
+            speeds
+                .iter()
+                .map(|&v| {
+                    let p = problem.at_speed(v)?;
+                    let d = p.evaluate("start", &p.theta0)?;
+                    Ok((p, d))
+                })
+                .collect::<suspension_study::Result<Vec<(Problem, Design)>>>()
+        });
+        let designs = designs.map_err(study_err)?;
+        let list = PyList::empty(py);
+        for (p, d) in &designs {
+            list.append(design_dict(py, p, d)?)?;
         }
-        anyhow::Ok(out)
-    });
-    finish(stop)?;
-    let designs = run.map_err(any_err)?;
-    let out = PyList::empty(py);
-    for (p, d) in problems.iter().zip(&designs) {
-        out.append(design_dict(py, p, d)?)?;
+        out.set_item("designs", list)?;
+        return Ok(out);
     }
+    let spec = suspension_study::sweep::SweepSpec {
+        speeds,
+        fixed_at: fixed_at.unwrap_or(cfg.loaded.config.sweep.fixed_at),
+        threads,
+    };
+    if !(spec.fixed_at.is_finite() && spec.fixed_at > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "`fixed_at` = {} must be a speed > 0 m/s",
+            spec.fixed_at
+        )));
+    }
+    let stop = Mutex::new(Stop::default());
+    let mut obs = PyObserver {
+        on_iterate: observer(callback.as_ref(), &interrupt, &stop),
+        notices: Vec::new(),
+    };
+    let run = py.detach(|| suspension_study::sweep::run(problem, &spec, &mut obs));
+    let notices = std::mem::take(&mut obs.notices);
+    drop(obs);
+    finish(stop)?;
+    let sweep = run.map_err(study_err)?;
+    warn_notices(py, &notices)?;
+    if let Some(e) = sweep.error {
+        return Err(study_err(e));
+    }
+    let designs = PyList::empty(py);
+    for r in &sweep.rows {
+        let p = sweep.template.at_speed(r.speed).map_err(study_err)?;
+        designs.append(design_dict(py, &p, &r.design)?)?;
+    }
+    out.set_item("designs", designs)?;
+    let h2 = |f: &dyn Fn(&suspension_study::sweep::Row) -> f64| -> Vec<f64> {
+        sweep.rows.iter().map(f).collect()
+    };
+    out.set_item("speeds", to_py1(py, &h2(&|r| r.speed)))?;
+    out.set_item("nominal_h2_norm", to_py1(py, &h2(&|r| r.nominal.rows[0])))?;
+    out.set_item("fixed_h2_norm", to_py1(py, &h2(&|r| r.fixed.rows[0])))?;
+    out.set_item("fixed_at", sweep.fixed_at)?;
+    out.set_item("complete", sweep.complete())?;
+    out.set_item("threads", sweep.threads)?;
+    let pf = sweep.template.at_speed(sweep.fixed_at).map_err(study_err)?;
+    out.set_item("fixed", design_dict(py, &pf, &sweep.fixed)?)?;
     Ok(out)
 }
 
@@ -357,11 +426,11 @@ fn py_freqresp_config<'py>(
         .map_err(crate::h2_err)?;
     let idx: Vec<usize> = (0..plant.physical.len()).collect();
     let omegas: Vec<f64> = hz.iter().map(|f| 2.0 * std::f64::consts::PI * f).collect();
-    let h = py.detach(|| -> anyhow::Result<_> {
-        let sys = suspension_cli::freqresp::physical_loop(plant, &f, &idx)?;
+    let h = py.detach(|| -> suspension_study::Result<_> {
+        let sys = suspension_study::freqresp::physical_loop(plant, &f, &idx)?;
         Ok(lti_core::freqresp(&sys, &omegas)?)
     });
-    let h = h.map_err(any_err)?;
+    let h = h.map_err(study_err)?;
     let nw = plant.plant.n_disturbances();
     let mag = numpy::ndarray::Array3::from_shape_fn((h.len(), idx.len(), nw), |(k, i, j)| {
         h[k][(i, j)].norm()
@@ -400,26 +469,9 @@ fn py_simulate_config<'py>(
     values: Option<BTreeMap<String, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cfg = config.get();
-    let sec = &cfg.loaded.config.simulate;
-    let duration = duration.unwrap_or(sec.duration);
-    let dt = dt.unwrap_or(sec.dt);
-    let seed = seed.unwrap_or(sec.seed);
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(PyValueError::new_err(format!(
-            "`duration` must be > 0 s, got {duration}"
-        )));
-    }
-    if !(dt.is_finite() && dt > 0.0 && dt <= duration) {
-        return Err(PyValueError::new_err(format!(
-            "`dt` must be > 0 and <= duration, got {dt}"
-        )));
-    }
-    let steps = (duration / dt).round() as usize;
-    if steps > 50_000_000 {
-        return Err(PyValueError::new_err(format!(
-            "{steps} steps (duration/dt) is too many; use a larger dt"
-        )));
-    }
+    let spec = suspension_study::simulate::SimSpec::from_config(&cfg.loaded, duration, dt, seed)
+        .map_err(study_err)?;
+    let (steps, dt) = (spec.steps(), spec.dt);
     let problem = problem_of(cfg)?;
     let theta = theta_for(&problem, values)?;
     let plant = &problem.points[0].plant;
@@ -429,18 +481,13 @@ fn py_simulate_config<'py>(
         .gain(&theta)
         .map_err(crate::h2_err)?;
     let np = plant.physical.len();
-    let run = py.detach(|| -> anyhow::Result<(Vec<Vec<f64>>, Vec<f64>)> {
-        simulate(plant, &f, dt, steps, seed)
+    let mut ys: Vec<Vec<f64>> = Vec::with_capacity(steps + 1);
+    let run = py.detach(|| {
+        suspension_study::simulate::run(plant, &f, &spec, None, &mut |smp| ys.push(smp.y.to_vec()))
     });
-    let (ys, predicted) = run.map_err(any_err)?;
-    let mut rms = vec![0.0; np];
-    for row in &ys {
-        for (s, v) in rms.iter_mut().zip(row) {
-            *s += v * v;
-        }
-    }
-    rms.iter_mut()
-        .for_each(|s| *s = (*s / ys.len() as f64).sqrt());
+    let sim = run.map_err(study_err)?;
+    let rms: Vec<f64> = sim.outputs.iter().map(|o| o.rms).collect();
+    let predicted: Vec<f64> = sim.outputs.iter().map(|o| o.predicted_rms).collect();
     let time: Vec<f64> = (0..=steps).map(|k| k as f64 * dt).collect();
     let d = PyDict::new(py);
     d.set_item("time", to_py1(py, &time))?;
@@ -460,42 +507,6 @@ fn py_simulate_config<'py>(
     d.set_item("rms", to_py1(py, &rms))?;
     d.set_item("predicted_rms", to_py1(py, &predicted))?;
     Ok(d)
-}
-
-fn simulate(
-    plant: &VehiclePlant,
-    f: &nalgebra::DMatrix<f64>,
-    dt: f64,
-    steps: usize,
-    seed: u64,
-) -> anyhow::Result<(Vec<Vec<f64>>, Vec<f64>)> {
-    use nalgebra::{DMatrix, DVector};
-    let cl = plant.plant.close_static(f)?;
-    if (&plant.dp * f * &plant.plant.d21).iter().any(|&v| v != 0.0) {
-        anyhow::bail!("a physical output has a direct feedthrough from the road noise (infinite variance); cannot simulate");
-    }
-    let cpc: DMatrix<f64> = &plant.cp + &plant.dp * f * &plant.plant.c2;
-    let disc = lti_core::discretize(cl.a(), cl.b(), dt)?;
-    let p = vehicle_models::closed_loop_gramian(plant, f)?;
-    let lp = lti_core::psd_factor(&((&p + p.transpose()) * 0.5))?;
-    let predicted: Vec<f64> = (0..cpc.nrows())
-        .map(|i| {
-            let c = cpc.row(i);
-            (c * &p * c.transpose())[(0, 0)].max(0.0).sqrt()
-        })
-        .collect();
-    let n = cl.n_states();
-    let mut rng = suspension_cli::simulate::Normal::new(seed);
-    let xi = DVector::from_fn(n, |_, _| rng.sample());
-    let mut x = &lp * xi;
-    let mut out = Vec::with_capacity(steps + 1);
-    let mut noise = DVector::zeros(n);
-    for _ in 0..=steps {
-        out.push((&cpc * &x).iter().copied().collect());
-        noise.iter_mut().for_each(|v| *v = rng.sample());
-        x = &disc.ad * &x + &disc.lq * &noise;
-    }
-    Ok((out, predicted))
 }
 
 /// The names of the built-in vehicles with a one-line summary each.
@@ -544,10 +555,10 @@ fn py_build_plant<'py>(
     };
     let vp = py
         .detach(|| vehicle_models::build_plant(&vehicle, &spec))
-        .map_err(|e| any_err(e.into()))?;
+        .map_err(|e| study_err(e.into()))?;
     let ps = vp
         .passive_structure(vehicle_models::Symmetry::LeftRight)
-        .map_err(|e| any_err(e.into()))?;
+        .map_err(|e| study_err(e.into()))?;
     let theta0 = ps
         .structure
         .theta_from_values(&ps.nominal_values)

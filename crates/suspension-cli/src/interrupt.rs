@@ -3,7 +3,7 @@
 //!
 //! [`install`] sets the process's one Ctrl-C handler (the `ctrlc` crate allows one per
 //! process). The first Ctrl-C (SIGINT) triggers [`global`]: every optimization holding it
-//! (its `Settings::interrupt`, set by [`crate::problem::Problem::from_config`] and by the
+//! (its `Settings::interrupt`, set by [`suspension_study::Study::from_config`] and by the
 //! `plant` subcommand) ends before its next cost evaluation at the best point so far
 //! (`Termination::Interrupted`), a sweep starts no further speed, and the command writes what
 //! is consistent and exits with [`EXIT_INTERRUPTED`]. A second Ctrl-C exits at once (status

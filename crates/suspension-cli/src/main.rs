@@ -4,9 +4,10 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 use suspension_cli::{
-    config, example, freqresp, front, interrupt, output, paper, plantcmd, problem, progress,
-    report, roadcmd, simulate, sweep,
+    freqresp, front, input, interrupt, output, paper, plantcmd, progress, report, roadcmd,
+    simulate, sweep,
 };
+use suspension_study::{config, example};
 
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
@@ -198,21 +199,34 @@ fn run(cli: Cli) -> Result<()> {
         Command::Paper { json } => {
             catch_ctrl_c();
             let bar = progress_for("paper");
-            let run = paper::run_with_observer(&mut bar.observer(""))?;
+            let mut bar = bar;
+            let run = suspension_study::paper::run_with_observer(
+                &mut suspension_study::observer::Labelled {
+                    inner: &mut bar,
+                    what: "",
+                },
+            )?;
             bar.finish();
             if !is_stdout(&json) {
                 output::print(&paper::render(&run))?;
             }
             if let Some(p) = json {
-                write_json(&p, &paper::to_json(&run))?;
+                write_json(&p, &suspension_study::paper::to_json(&run))?;
             }
         }
         Command::Optimize { config, json } => {
-            let loaded = config::load(&config)?;
-            let problem = problem::Problem::from_config(&loaded)?;
+            let loaded = input::load_config(&config)?;
+            let problem = input::open_study(&loaded)?;
             catch_ctrl_c();
-            let bar = progress_for("optimize");
-            let d = problem.optimize("optimized", &problem.theta0, &mut bar.observer(""))?;
+            let mut bar = progress_for("optimize");
+            let d = problem.optimize(
+                "optimized",
+                &problem.theta0,
+                &mut suspension_study::observer::Labelled {
+                    inner: &mut bar,
+                    what: "",
+                },
+            )?;
             bar.finish();
             if let Some(o) = &d.outcome {
                 if let Some(c) = &d.constrained {
@@ -247,20 +261,9 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Evaluate { config, json } => {
             let _bar = progress_for("evaluate");
-            let loaded = config::load(&config)?;
-            let problem = problem::Problem::from_config(&loaded)?;
-            let mut designs = Vec::new();
-            if loaded.config.designs.is_empty() {
-                designs.push(problem.evaluate("start", &problem.theta0)?);
-            }
-            for (i, ds) in loaded.config.designs.iter().enumerate() {
-                let theta = match &ds.gain {
-                    Some(rows) => problem.theta_from_gain_rows(rows),
-                    None => problem.theta_from_named(&problem.theta0, &ds.values),
-                }
-                .map_err(|e| anyhow!("{}: designs[{i}] ({}): {e:#}", loaded.source, ds.name))?;
-                designs.push(problem.evaluate(&ds.name, &theta)?);
-            }
+            let loaded = input::load_config(&config)?;
+            let problem = input::open_study(&loaded)?;
+            let designs = problem.evaluate_designs(&loaded)?;
             // An unstable design is a result (infinite values, `null` in JSON), said on stderr.
             for d in &designs {
                 for ((p, st), r) in problem.points.iter().zip(&d.stability).zip(&d.reports) {
@@ -327,13 +330,8 @@ fn run(cli: Cli) -> Result<()> {
             settings.interrupt = Some(interrupt::global());
             catch_ctrl_c();
             let bar = progress_for("plant");
-            let (table, doc) = plantcmd::run_with_observer(
-                &plant,
-                &structure,
-                evaluate,
-                &settings,
-                &mut bar.observer(""),
-            )?;
+            let mut bar = bar;
+            let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings, &mut bar)?;
             bar.finish();
             if !is_stdout(&json) {
                 output::print(&table)?;

@@ -176,3 +176,24 @@ fn tick(s: &Shared, tty: bool) {
         b.finish_and_clear();
     }
 }
+
+/// The study's progress on this reporter: stages and iterates as its message, finished
+/// points as its position, notices on standard error.
+impl suspension_study::Observer for Progress {
+    fn stage(&mut self, what: &str) {
+        self.message(what.to_string());
+    }
+    fn iteration(&mut self, what: &str, i: &IterationInfo) {
+        let sep = if what.is_empty() { "" } else { ": " };
+        self.message(format!(
+            "{what}{sep}iteration {}, J = {:.4e}, {} evaluations",
+            i.iteration, i.cost, i.evaluations
+        ));
+    }
+    fn step(&mut self) {
+        self.inc();
+    }
+    fn notice(&mut self, notice: &suspension_study::Notice) {
+        eprintln!("{notice}");
+    }
+}

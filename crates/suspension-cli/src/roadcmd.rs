@@ -11,13 +11,13 @@
 
 use crate::output::{print, register_input, write_atomic, write_csv};
 use crate::plot::{Figure, LineKind, Panel, Series};
+use crate::report::{Align, Table};
 use anyhow::{Context, Result};
-use serde_json::json;
-use shaping_filters::profile::Classification;
-use shaping_filters::{fit_filter, FitOptions, FittedFilter, Profile, ProfileAnalysis, RoadSpec};
+use shaping_filters::{FitOptions, RoadSpec};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use suspension_study::road::{self, Analysis, AnalysisSpec};
 
 /// The files `road analyze` writes into `--out`.
 pub const FILES: [&str; 4] = ["psd.csv", "fit.csv", "road.svg", "road.png"];
@@ -88,141 +88,10 @@ pub struct AnalyzeArgs {
     pub cutoff: f64,
 }
 
-/// The analysis of one profile with its fitted filter.
-pub struct Analysis {
-    /// The profile read.
-    pub profile: Profile,
-    /// PSD, class and coherence.
-    pub analysis: ProfileAnalysis,
-    /// The filter fitted to the ISO fit at the design speed.
-    pub filter: FittedFilter,
-}
-
-/// Reads and analyses `args.profile` (no output written).
-pub fn analyze(args: &AnalyzeArgs) -> Result<Analysis> {
-    let profile = Profile::read_csv(&args.profile)?;
-    print_profile_warnings(&profile);
-    let analysis = profile.analyze()?;
-    let (lo, hi) = analysis.classification.band;
-    if !(args.cutoff.is_finite() && args.cutoff > 0.0 && args.cutoff < hi) {
-        anyhow::bail!(
-            "--cutoff {}: the spatial cutoff Ω0 must be > 0 and below the top of the band the \
-             profile was analysed over ({} to {} cycle/m); the fitted spectrum is flat below \
-             Ω0, so a cutoff above the band would replace the measured spectrum entirely \
-             (default {} cycle/m)",
-            args.cutoff,
-            vehicle_models::format_sig(lo, 4),
-            vehicle_models::format_sig(hi, 4),
-            RoadSpec::DEFAULT_CUTOFF
-        );
-    }
-    let spectrum = analysis
-        .classification
-        .spectrum()
-        .with_context(|| format!("{}: the fitted spectrum", args.profile.display()))?;
-    let options = FitOptions {
-        order: args.order,
-        ..FitOptions::default()
-    };
-    let filter = fit_filter(&spectrum, args.cutoff, args.speed, &options)?;
-    Ok(Analysis {
-        profile,
-        analysis,
-        filter,
-    })
-}
-
-/// Most profile warnings printed one by one; the rest are counted.
-const MAX_WARNINGS: usize = 10;
-
-/// Prints a profile's warnings (isolated spikes, a dead track) on stderr, `warning: FILE: …`.
-pub fn print_profile_warnings(p: &Profile) {
-    for w in p.warnings.iter().take(MAX_WARNINGS) {
-        eprintln!("warning: {}: {w}", p.source);
-    }
-    if p.warnings.len() > MAX_WARNINGS {
-        eprintln!(
-            "warning: {}: {} more warnings like these",
-            p.source,
-            p.warnings.len() - MAX_WARNINGS
-        );
-    }
-}
-
-/// The JSON document of an analysis.
-pub fn to_json(args: &AnalyzeArgs, a: &Analysis) -> serde_json::Value {
-    let c: &Classification = &a.analysis.classification;
-    let p = &a.profile;
-    let f = &a.filter;
-    let mut doc = json!({
-        "file": args.profile.display().to_string(),
-        "samples": p.len(),
-        "dx_m": p.dx,
-        "length_m": p.length(),
-        "tracks": p.names,
-        "class": c.class.name(),
-        "gd_n0": c.gd_n0,
-        "n0": shaping_filters::spectrum::N0,
-        "waviness": c.waviness,
-        "waviness_stderr": c.waviness_stderr,
-        "ln_gd_n0_stderr": c.ln_gd_n0_stderr,
-        "fit_band_cycle_per_m": [c.band.0, c.band.1],
-        "welch": {"segment": a.analysis.psd.segment, "segments": a.analysis.psd.segments, "window": "hann", "overlap": 0.5},
-        "filter": {
-            "speed": args.speed,
-            "cutoff": args.cutoff,
-            "order": f.system.n_states(),
-            "band_hz": FitOptions::DEFAULT_BAND_HZ,
-            "max_db_error": f.max_db_error,
-            "rms_db_error": f.rms_db_error,
-            "variance_m2": f.variance,
-            "target_variance_m2": f.target_variance,
-            "variance_error": f.variance_error,
-            "poles_rad_s": f.poles,
-            "zeros_rad_s": f.zeros,
-            "gain": f.gain,
-        },
-    });
-    if let Some(coh) = a.analysis.psd.coherence() {
-        let bands = third_octave(&a.analysis.psd.n, &coh);
-        doc["coherence"] = json!({
-            "cutoff_cycle_per_m": a.analysis.coherence_cutoff,
-            "model": "1/(1 + (n/cutoff)^2)",
-            "bands_cycle_per_m": bands.iter().map(|b| b.0).collect::<Vec<_>>(),
-            "values": bands.iter().map(|b| b.1).collect::<Vec<_>>(),
-        });
-    }
-    doc
-}
-
-/// Mean of `v` in third-octave bands of `n` (centres `0.1 · 10^(k/10)`), from the second bin.
-fn third_octave(n: &[f64], v: &[f64]) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    let Some(&lo) = n.get(2) else { return out };
-    let hi = n[n.len() - 1];
-    let edge = 2f64.powf(1.0 / 6.0);
-    let mut k = (10.0 * (lo / 0.1).log10()).floor() as i32;
-    loop {
-        let c = 0.1 * 10f64.powf(k as f64 / 10.0);
-        k += 1;
-        if c / edge > hi {
-            break;
-        }
-        let vals: Vec<f64> = n
-            .iter()
-            .zip(v)
-            .filter(|(&f, _)| f >= lo && f >= c / edge && f < c * edge)
-            .map(|(_, &x)| x)
-            .collect();
-        if !vals.is_empty() {
-            out.push((c, vals.iter().sum::<f64>() / vals.len() as f64));
-        }
-    }
-    out
-}
-
 /// The human summary printed by `road analyze`.
-pub fn summary(args: &AnalyzeArgs, a: &Analysis) -> String {
+pub fn summary(a: &Analysis) -> String {
+    let args = &a.spec;
+    let file = a.profile.source.as_str();
     let c = &a.analysis.classification;
     let p = &a.profile;
     let f = &a.filter;
@@ -230,7 +99,7 @@ pub fn summary(args: &AnalyzeArgs, a: &Analysis) -> String {
     let _ = writeln!(
         s,
         "{}: {} samples, dx = {} m, {:.1} m, {} track(s) ({})",
-        args.profile.display(),
+        file,
         p.len(),
         p.dx,
         p.length(),
@@ -374,7 +243,7 @@ pub fn write_outputs(out: &Path, args: &AnalyzeArgs, a: &Analysis) -> Result<()>
         ],
     });
     if let (Some(co), Some(oc)) = (&coh, a.analysis.coherence_cutoff) {
-        let bands = third_octave(&psd.n, co);
+        let bands = road::third_octave(&psd.n, co);
         panels.push(Panel {
             title: "Coherence left/right".into(),
             x_label: "spatial frequency n [cycle/m]".into(),
@@ -411,26 +280,95 @@ pub fn write_outputs(out: &Path, args: &AnalyzeArgs, a: &Analysis) -> Result<()>
 pub fn run(args: &Args) -> Result<()> {
     match &args.command {
         RoadCommand::Analyze(a) => run_analyze(a),
-        RoadCommand::Compare(a) => crate::roadcompare::run(a),
+        RoadCommand::Compare(a) => run_compare(a),
     }
 }
 
 fn run_analyze(args: &AnalyzeArgs) -> Result<()> {
     register_input(&args.profile);
-    let a = analyze(args)?;
+    let profile = road::load_profile(&args.profile, &mut crate::input::Stderr)?;
+    let a = road::analyze(
+        profile,
+        AnalysisSpec {
+            speed: args.speed,
+            order: args.order,
+            cutoff: args.cutoff,
+        },
+    )?;
     crate::outdir::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     write_outputs(&args.out, args, &a)?;
     let to_stdout = args.json.as_deref() == Some(Path::new("-"));
     if let Some(j) = &args.json {
-        let text = serde_json::to_string_pretty(&to_json(args, &a))? + "\n";
+        let doc = road::analysis_document(&args.profile.display().to_string(), &a);
+        let text = serde_json::to_string_pretty(&doc)? + "\n";
         write_atomic(j, text.as_bytes())?;
     }
     if !to_stdout {
-        print(&summary(args, &a))?;
+        print(&summary(&a))?;
         print(&format!(
             "wrote {} (psd.csv, fit.csv, road.svg, road.png)\n",
             args.out.display()
         ))?;
     }
     Ok(())
+}
+
+/// Runs `suspension road compare`: the table or the JSON of
+/// [`suspension_study::road::compare`].
+fn run_compare(args: &CompareArgs) -> Result<()> {
+    let loaded = crate::input::load_config(&args.config)?;
+    let interrupt = crate::interrupt::global();
+    let c = road::compare(
+        &loaded,
+        args.coherence_cutoff,
+        Some(&interrupt),
+        &mut crate::input::Stderr,
+    )?;
+    let doc = road::comparison_document(&c);
+    let to_stdout = args.json.as_deref() == Some(Path::new("-"));
+    if let Some(j) = &args.json {
+        write_atomic(j, (serde_json::to_string_pretty(&doc)? + "\n").as_bytes())?;
+    }
+    if to_stdout {
+        return Ok(());
+    }
+    let [corr, indep] = &c.sides;
+    let (rc, ri) = (corr.rows(), indep.rows());
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "Optimal designs of {} with correlated tracks (coherence 1/(1 + (n/{})^2), Ωc from {}) and independent tracks",
+        loaded.source,
+        vehicle_models::format_sig(c.cutoff, 4),
+        c.cutoff_from
+    );
+    let mut t = Table::new(&[
+        ("", Align::Left, 28),
+        ("unit", Align::Right, 6),
+        (&corr.label, Align::Right, 22),
+        ("independent", Align::Right, 13),
+        ("ratio", Align::Right, 8),
+    ]);
+    for ((name, unit, a), (_, _, b)) in rc.iter().zip(&ri) {
+        t.row(vec![
+            name.clone(),
+            unit.clone(),
+            format!("{a:.6e}"),
+            format!("{b:.6e}"),
+            format!("{:.4}", a / b),
+        ]);
+    }
+    text.push_str(&t.render());
+    for s in &c.sides {
+        if let Some(o) = &s.design.outcome {
+            if !o.termination.is_converged() {
+                let _ = writeln!(
+                    text,
+                    "note: the optimization with {} did not converge",
+                    s.label
+                );
+            }
+        }
+    }
+    print(&text)
 }

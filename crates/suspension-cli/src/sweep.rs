@@ -17,18 +17,14 @@
 //! of its own in `OUT/partial/` (`complete: false`) and leaves `OUT`'s set untouched; a run
 //! with no finished speed writes nothing.
 
-use crate::config::{self, short};
 use crate::output::{csv_num, write_atomic, Csv, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
-use crate::problem::Problem;
 use crate::progress::Progress;
 use crate::report::num_or_null;
-use anyhow::{anyhow, bail, Context, Result};
-use rayon::prelude::*;
+use anyhow::{Context, Result};
 use serde_json::{json, Map, Value};
 use std::path::PathBuf;
-use std::sync::Mutex;
-use std::time::Instant;
+use suspension_study::sweep::{self, Meta, Perf, Row, Sweep, SweepSpec, DESIGNS};
 
 /// Every file a sweep may write into its folder; `sweep.json` (the manifest, with `complete`)
 /// is committed last.
@@ -82,318 +78,40 @@ pub struct Args {
     pub threads: Option<usize>,
 }
 
-/// One design's numbers at one speed.
-#[derive(Debug, Clone)]
-struct Perf {
-    /// Report row values (same order as `Meta::keys`; `h2_norm` first; `+∞` where the closed
-    /// loop is not stable).
-    rows: Vec<f64>,
-    /// Why the H2 norm is not finite (`None` when it is).
-    reason: Option<String>,
-}
-
-impl Perf {
-    fn of(d: &crate::problem::Design, meta: &Meta) -> Perf {
-        let rows = meta
-            .sources
-            .iter()
-            .map(|(k, key)| match k {
-                // The study's objective: √(Σ w_k J_k).
-                None => d.cost.sqrt(),
-                Some(k) => d.reports[*k].row(key).unwrap_or(f64::NAN),
-            })
-            .collect();
-        let reason = d
-            .stability
-            .iter()
-            .zip(&d.reports)
-            .enumerate()
-            .find_map(|(k, (st, r))| {
-                let why = crate::report::h2_reason(st, r.h2_norm)?;
-                Some(match meta.points.len() {
-                    1 => why,
-                    _ => format!("{}: {why}", meta.points[k]),
-                })
-            });
-        Perf { rows, reason }
-    }
-}
-
-/// The labels of a study's operating points (their names, else `point<k>`).
-fn point_labels(p: &Problem) -> Vec<String> {
-    p.points
-        .iter()
-        .enumerate()
-        .map(|(k, pt)| pt.name.clone().unwrap_or_else(|| format!("point{k}")))
-        .collect()
-}
-
-/// One speed's results.
-#[derive(Debug, Clone)]
-struct Row {
-    speed: f64,
-    optimal_values: Vec<f64>,
-    iterations: usize,
-    termination: String,
-    /// The optimizer met its gradient tolerance (`Termination::is_converged`; the outer
-    /// loop's verdict under `[[constraints]]`).
-    converged: bool,
-    /// The `[[constraints]]` at the optimal design (every point), empty without them.
-    constraints: Vec<crate::problem::ConstraintReport>,
-    optimal: Perf,
-    nominal: Perf,
-    fixed: Perf,
-}
-
-/// Names and units shared by all rows.
-struct Meta {
-    names: Vec<String>,
-    units: Vec<String>,
-    /// Operating point labels ([`point_labels`]).
-    points: Vec<String>,
-    /// Row keys: a point's report keys as they are for one point; for a study of several
-    /// points `h2_norm` (of the objective, `√(Σ w_k J_k)`) and then `key@point` per point.
-    keys: Vec<String>,
-    /// Where each key's value comes from: `None` for the objective, else (point, report key).
-    sources: Vec<(Option<usize>, String)>,
-    labels: Vec<String>,
-    row_units: Vec<String>,
-}
-
-const DESIGNS: [&str; 3] = ["optimal", "nominal", "fixed"];
-
-fn perf(problem: &Problem, name: &str, theta: &[f64], meta: &Meta) -> Result<Perf> {
-    let d = problem.evaluate(name, theta)?;
-    Ok(Perf::of(&d, meta))
-}
-
-impl Meta {
-    /// The names of a study's rows from a design evaluated on it (module docs of [`Meta::keys`]).
-    fn new(problem: &Problem, d: &crate::problem::Design) -> Meta {
-        let points = point_labels(problem);
-        let (mut keys, mut sources, mut labels, mut row_units) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        if d.reports.len() == 1 {
-            for r in &d.reports[0].rows {
-                keys.push(r.key.clone());
-                sources.push((Some(0), r.key.clone()));
-                labels.push(r.label.clone());
-                row_units.push(r.unit.to_string());
-            }
-        } else {
-            keys.push("h2_norm".to_string());
-            sources.push((None, "h2_norm".to_string()));
-            labels.push("H2 norm of the study, sqrt(sum_k w_k J_k)".to_string());
-            row_units.push("-".to_string());
-            for (k, rep) in d.reports.iter().enumerate() {
-                for r in &rep.rows {
-                    keys.push(format!("{}@{}", r.key, points[k]));
-                    sources.push((Some(k), r.key.clone()));
-                    labels.push(format!("{} ({})", r.label, points[k]));
-                    row_units.push(r.unit.to_string());
-                }
-            }
-        }
-        Meta {
-            names: problem.names.clone(),
-            units: problem.units.clone(),
-            points,
-            keys,
-            sources,
-            labels,
-            row_units,
-        }
-    }
-}
-
 /// Runs the sweep and writes the files (module docs). Ctrl-C ([`crate::interrupt::global`],
 /// the handler is the binary's) ends the optimizations in progress at once and starts no
 /// further speed; the finished speeds are written to `OUT/partial/`.
 pub fn run(args: &Args) -> Result<()> {
-    let interrupt = crate::interrupt::global();
-    let loaded = config::load(&args.config)?;
-    let src = loaded.source.clone();
-    let speeds = config::parse_speeds(
-        args.speeds
-            .as_deref()
-            .unwrap_or(&loaded.config.sweep.speeds),
-    )
-    .with_context(|| src.to_string())?;
-    let fixed_at = args.fixed_at.unwrap_or(loaded.config.sweep.fixed_at);
-    if !(fixed_at.is_finite() && fixed_at > 0.0) {
-        bail!("{src}: `sweep.fixed_at` must be a speed > 0 m/s, got {fixed_at}");
-    }
-    let mut template = Problem::from_config(&loaded)?;
-    // A multi-point study is swept as a whole when its points share one speed (load cases:
-    // every point at each speed, with its vehicle, roughness, weight and the
-    // `[[constraints]]`). Points that differ in speed only (no load case, one roughness) are a
-    // design for several speeds: a sweep over speed optimizes each swept speed alone.
-    // Points differing in speed and in anything else cannot be swept over speed.
-    let p0 = &template.points[0];
-    let same_speed = template.points.iter().all(|p| p.speed == p0.speed);
-    let speed_only = template
-        .points
-        .iter()
-        .all(|p| p.vehicle.is_none() && p.gr == p0.gr);
-    if !same_speed && speed_only {
-        eprintln!(
-            "note: {src}: the {} operating points of [road.points] differ only in speed: each \
-             swept speed is optimized alone (one point, weight 1)",
-            template.points.len()
-        );
-        template.points.truncate(1);
-        template.points[0].weight = 1.0;
-        template.points[0].name = None;
-    } else if let Some(p) = template.points.iter().find(|p| p.speed != p0.speed) {
-        bail!(
-            "{src}: the operating points of `[[road.points]]` differ in speed ({} and {} m/s) \
-             and in load case or roughness: a sweep over speed would put every point at each \
-             swept speed and merge them; give the load cases one speed, or sweep each speed's \
-             config alone",
-            short(p0.speed),
-            short(p.speed)
-        );
-    }
-    let template = template;
-    if template.points.len() > 1 {
-        eprintln!(
-            "note: {src}: sweeping the whole study at each speed: {} operating points ({}){}",
-            template.points.len(),
-            point_labels(&template).join(", "),
-            if template.constraints.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    ", {} constraint(s) held at every point",
-                    template.constraints.len()
-                )
-            }
-        );
-    }
-    let at = |speed: f64| -> Result<Problem> {
-        template
-            .at_speed(speed)
-            .with_context(|| format!("{src}: at {speed} m/s"))
-    };
-
-    let t0 = Instant::now();
-    let bar = Progress::new("sweep", Some(speeds.len() as u64), !args.quiet);
-    // The fixed design: the optimum at `fixed_at`, from the config's start point.
-    let what = format!("fixed design at {fixed_at} m/s");
-    bar.message(format!("{what}: building the plant, evaluating the start"));
-    let pf = at(fixed_at)?;
-    let fixed = pf
-        .optimize("fixed", &template.theta0, &mut bar.observer(&what))
-        .with_context(|| format!("optimizing at the fixed-design speed {fixed_at} m/s"))?;
-    let theta_fixed = fixed
-        .outcome
-        .as_ref()
-        .map(|o| o.theta.clone())
-        .unwrap_or_else(|| template.theta0.clone());
-    let meta = Meta::new(&pf, &fixed);
-    drop(pf);
-
-    let threads = args
-        .threads
-        .unwrap_or_else(rayon::current_num_threads)
-        .clamp(1, speeds.len());
-    let chunk_len = speeds.len().div_ceil(threads);
-    let chunks: Vec<&[f64]> = speeds.chunks(chunk_len).collect();
-
-    let rows: Mutex<Vec<Row>> = Mutex::new(Vec::with_capacity(speeds.len()));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("starting the worker threads")?;
-    let result: Result<()> = pool.install(|| {
-        chunks.par_iter().try_for_each(|chunk| -> Result<()> {
-            let mut warm = theta_fixed.clone();
-            for &speed in chunk.iter() {
-                if interrupt.is_triggered() {
-                    return Ok(());
-                }
-                let p = at(speed)?;
-                let what = format!("at {speed} m/s");
-                let d = if speed == fixed_at {
-                    // The optimum at this speed from the config's start is the fixed design
-                    // (`suspension optimize` of the config at this speed).
-                    fixed.clone()
-                } else {
-                    // Warm start; fall back to the config's start point if it is not
-                    // stabilizing.
-                    match p.optimize("optimal", &warm, &mut bar.observer(&what)) {
-                        Ok(d) => d,
-                        Err(_) => p
-                            .optimize("optimal", &template.theta0, &mut bar.observer(&what))
-                            .with_context(|| format!("optimizing at {speed} m/s"))?,
-                    }
-                };
-                let o = d
-                    .outcome
-                    .as_ref()
-                    .ok_or_else(|| anyhow!("no optimizer outcome"))?;
-                if o.termination == structured_h2::Termination::Interrupted {
-                    // Cut short by Ctrl-C: not a finished speed.
-                    return Ok(());
-                }
-                warm = o.theta.clone();
-                let optimal = Perf::of(&d, &meta);
-                let row = Row {
-                    speed,
-                    optimal_values: d.values.clone(),
-                    iterations: o.iterations,
-                    termination: d.termination(),
-                    converged: d.converged(),
-                    constraints: d.constraints.clone(),
-                    optimal,
-                    nominal: perf(&p, "nominal", &template.theta0, &meta)
-                        .with_context(|| format!("nominal design at {speed} m/s"))?,
-                    fixed: perf(&p, "fixed", &theta_fixed, &meta)
-                        .with_context(|| format!("fixed design at {speed} m/s"))?,
-                };
-                rows.lock()
-                    .map_err(|_| anyhow!("worker panicked"))?
-                    .push(row);
-                bar.inc();
-            }
-            Ok(())
-        })
-    });
+    let loaded = crate::input::load_config(&args.config)?;
+    let spec =
+        SweepSpec::from_config(&loaded, args.speeds.as_deref(), args.fixed_at, args.threads)?;
+    let study = crate::input::open_study(&loaded)?;
+    let mut bar = Progress::new("sweep", Some(spec.speeds.len() as u64), !args.quiet);
+    let sweep = sweep::run(study, &spec, &mut bar);
     bar.finish();
-    let elapsed = t0.elapsed().as_secs_f64();
-    let mut rows = rows.into_inner().map_err(|_| anyhow!("worker panicked"))?;
-    rows.sort_by(|a, b| a.speed.total_cmp(&b.speed));
-    let was_interrupted = interrupt.is_triggered();
-    let complete = result.is_ok() && !was_interrupted && rows.len() == speeds.len();
+    let sweep = sweep?;
+    let (meta, rows) = (&sweep.meta, &sweep.rows);
+    let complete = sweep.complete();
     // A complete set replaces OUT's; an incomplete one goes to OUT/partial/ (module docs).
     let partial_dir = args.out.join(PARTIAL);
     let dir = if complete { &args.out } else { &partial_dir };
     let write = || -> Result<String> {
         let mut set = ResultSet::new(dir, "sweep", &SET, "sweep.json")?;
-        let text = write_all(
-            &mut set,
-            &meta,
-            &rows,
-            fixed_at,
-            &fixed.values,
-            &template,
-            threads,
-            elapsed,
-            complete,
-            &speeds,
-        )?;
+        let text = write_all(&mut set, &sweep)?;
         set.commit()?;
         Ok(text)
     };
     if rows.is_empty() {
-        result?;
+        if let Some(e) = sweep.error {
+            return Err(e.into());
+        }
         eprintln!(
             "sweep: interrupted before the first speed was finished: nothing written, {} left as it was",
             args.out.display()
         );
         return Ok(());
     }
-    if let Err(e) = result {
+    if sweep.error.is_some() {
         write()?;
         eprintln!(
             "error during the sweep; the {} finished speeds were written to {} (complete: false), {} left as it was",
@@ -401,7 +119,7 @@ pub fn run(args: &Args) -> Result<()> {
             partial_dir.display(),
             args.out.display()
         );
-        return Err(e);
+        return Err(sweep.error.expect("checked above").into());
     }
     let text = write()?;
     if complete {
@@ -418,18 +136,20 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let table_printed = args.json.as_ref().is_none_or(|p| p.as_os_str() != "-");
     if table_printed {
-        crate::output::print(&summary(&meta, &rows))?;
+        crate::output::print(&summary(meta, rows))?;
     }
     eprintln!(
-        "sweep: {} of {} speeds in {elapsed:.2} s on {threads} thread(s); files in {}",
+        "sweep: {} of {} speeds in {:.2} s on {} thread(s); files in {}",
         rows.len(),
-        speeds.len(),
+        sweep.speeds.len(),
+        sweep.elapsed,
+        sweep.threads,
         dir.display()
     );
-    if let Some(note) = non_converged_note(&rows, table_printed) {
+    if let Some(note) = non_converged_note(rows, table_printed) {
         eprintln!("{note}");
     }
-    if was_interrupted {
+    if sweep.interrupted {
         eprintln!(
             "interrupted: the {} speeds finished so far were written to {} (complete: false); {} left as it was",
             rows.len(),
@@ -549,19 +269,11 @@ fn summary(meta: &Meta, rows: &[Row]) -> String {
 }
 
 /// Stages the set's files in `set`; returns the JSON text (also for `--json`).
-#[allow(clippy::too_many_arguments)]
-fn write_all(
-    set: &mut ResultSet,
-    meta: &Meta,
-    rows: &[Row],
-    fixed_at: f64,
-    fixed_values: &[f64],
-    template: &Problem,
-    threads: usize,
-    elapsed: f64,
-    complete: bool,
-    all_speeds: &[f64],
-) -> Result<String> {
+fn write_all(set: &mut ResultSet, sweep: &Sweep) -> Result<String> {
+    let (meta, rows, fixed_at, template) =
+        (&sweep.meta, &sweep.rows, sweep.fixed_at, &sweep.template);
+    let (fixed_values, threads, elapsed) = (&sweep.fixed.values, sweep.threads, sweep.elapsed);
+    let (complete, all_speeds) = (sweep.complete(), &sweep.speeds);
     // CSV.
     let mut header = vec!["speed [m/s]".to_string()];
     for (n, u) in meta.names.iter().zip(&meta.units) {
@@ -634,6 +346,7 @@ fn write_all(
             let mut optimal = perf_json(&r.optimal);
             optimal["parameters"] = named(&r.optimal_values);
             optimal["iterations"] = json!(r.iterations);
+            optimal["evaluations"] = json!(r.evaluations);
             optimal["termination"] = json!(r.termination);
             optimal["converged"] = json!(r.converged);
             if !r.constraints.is_empty() {
@@ -862,7 +575,10 @@ mod tests {
     use super::*;
 
     fn row(speed: f64) -> Row {
-        let p = || Perf {
+        let loaded = suspension_study::config::parse("", "<test>").unwrap();
+        let study = suspension_study::Study::from_config(&loaded).unwrap();
+        let design = study.evaluate("nominal", &study.theta0).unwrap();
+        let p = || suspension_study::sweep::Perf {
             rows: vec![speed],
             reason: None,
         };
@@ -870,17 +586,19 @@ mod tests {
             speed,
             optimal_values: Vec::new(),
             iterations: 0,
+            evaluations: 0,
             termination: String::new(),
             converged: true,
             constraints: Vec::new(),
             optimal: p(),
             nominal: p(),
             fixed: p(),
+            design,
         }
     }
 
-    /// A partial sweep's curve breaks where requested speeds are missing (issue 22, item 16:
-    /// two finished chunks were joined by a line), and only there.
+    /// A partial sweep's curve breaks where requested speeds are missing (two finished chunks
+    /// are never joined by a line), and only there.
     #[test]
     fn a_partial_sweep_breaks_its_curves_at_missing_speeds() {
         let all: Vec<f64> = (5..=10).map(f64::from).collect();

@@ -304,6 +304,13 @@ class SweepResult:
     """``(n_speeds, n_params)`` physical parameter values."""
     h2_norm: np.ndarray
     designs: list = field(repr=False)
+    nominal_h2_norm: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    """The start design's H2 norm at each speed (empty with ``optimize=False``)."""
+    fixed_h2_norm: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    """The fixed design's (the optimum at ``fixed_at``) H2 norm at each speed."""
+    fixed_at: Optional[float] = None
+    complete: bool = True
+    """Every speed finished (False when interrupted)."""
 
     def to_dataframe(self):
         """One row per speed: the parameters, the H2 norm and every Table 3 row."""
@@ -319,16 +326,29 @@ class SweepResult:
         return pd.DataFrame(recs)
 
 
-def sweep(config, speeds, optimize: bool = True) -> SweepResult:
-    """Re-optimize (or evaluate the start with ``optimize=False``) at each speed (m/s)."""
+def sweep(
+    config, speeds, optimize: bool = True, fixed_at=None, threads=None, callback=None
+) -> SweepResult:
+    """The speed sweep of ``suspension sweep`` (m/s): each speed optimized warm-started from
+    the previous one, in contiguous chunks over ``threads`` (default: all cores), so the same
+    numbers and evaluation counts as the command. ``fixed_at`` (default ``sweep.fixed_at``)
+    is the speed of the fixed design. With ``optimize=False`` the start design is evaluated at
+    each speed instead. ``callback(info)`` sees every accepted iterate (return True to stop).
+    """
     speeds = np.asarray(speeds, dtype=float)
-    ds = [Design._from_native(d) for d in _native.sweep_config(_load(config), speeds, optimize)]
+    r = _native.sweep_config(_load(config), speeds, optimize, fixed_at, threads, callback)
+    ds = [Design._from_native(d) for d in r["designs"]]
+    done = np.asarray(r["speeds"], dtype=float) if "speeds" in r else speeds
     return SweepResult(
-        speeds=speeds,
+        speeds=done,
         names=ds[0].names if ds else [],
         values=np.array([d.values for d in ds]),
         h2_norm=np.array([d.h2_norm for d in ds]),
         designs=ds,
+        nominal_h2_norm=np.asarray(r.get("nominal_h2_norm", []), dtype=float),
+        fixed_h2_norm=np.asarray(r.get("fixed_h2_norm", []), dtype=float),
+        fixed_at=r.get("fixed_at"),
+        complete=r.get("complete", True),
     )
 
 

@@ -2,7 +2,8 @@
 //! the results the subcommands print.
 
 use crate::config::{Loaded, MaxSag, StructureKind, TransformKind};
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{Context, Result, StudyError};
+use crate::observer::{Notice, Observer};
 use nalgebra::DMatrix;
 use structured_h2::{
     Evaluator, FullStaticOutputFeedback, GainStructure, H2Error, LinearStructure, MultiModel,
@@ -87,13 +88,13 @@ pub struct Point {
     /// Name of a load case (`road.points[i].name`).
     pub name: Option<String>,
     /// The load case's vehicle (`road.points[i].vehicle` merged over the config's), `None`
-    /// when the point uses the problem's vehicle: what [`Problem::at_speed`] rebuilds.
+    /// when the point uses the problem's vehicle: what [`Study::at_speed`] rebuilds.
     pub vehicle: Option<VehicleDescription>,
 }
 
 /// A design problem.
 #[derive(Debug, Clone)]
-pub struct Problem {
+pub struct Study {
     /// Where it came from (for messages).
     pub source: String,
     /// The vehicle.
@@ -111,13 +112,16 @@ pub struct Problem {
     /// Start `θ`.
     pub theta0: Vec<f64>,
     /// Optimizer settings (including the driver's start search and restarts; `interrupt` is
-    /// the process-wide Ctrl-C flag, [`crate::interrupt::global`]).
+    /// the caller's cancellation, [`Study::set_interrupt`]).
     pub settings: Settings,
     /// `[[constraints]]`: hard RMS limits, held at every point.
     pub constraints: Vec<ConstraintSpec>,
     /// Per parameter: where its bound comes from (`structure.bounds.<name>`, the sag limit),
     /// `None` for parameters without an explicit bound.
     pub bound_sources: Vec<Option<String>>,
+    /// Warnings and notes found while the study was resolved from its config (the config's
+    /// own are [`Loaded::notices`]).
+    pub notices: Vec<Notice>,
 }
 
 /// One `[[constraints]]` entry, checked against the plant's outputs.
@@ -240,12 +244,12 @@ impl Design {
 }
 
 /// A road error of `road.points[i]` naming the point's field.
-fn point_error(src: &str, i: usize, e: shaping_filters::FilterError) -> anyhow::Error {
+fn point_error(src: &str, i: usize, e: shaping_filters::FilterError) -> StudyError {
     match e {
         shaping_filters::FilterError::InvalidRoad { field, reason } => {
-            anyhow!("{src}: invalid `road.points[{i}].{field}`: {reason}")
+            invalid!("{src}: invalid `road.points[{i}].{field}`: {reason}")
         }
-        e => anyhow::Error::new(e).context(format!("{src}: road.points[{i}]")),
+        e => StudyError::from(e).within(format!("{src}: road.points[{i}]")),
     }
 }
 
@@ -257,9 +261,9 @@ fn transform(kind: TransformKind) -> Transform {
     }
 }
 
-impl Problem {
+impl Study {
     /// Builds the problem a configuration describes.
-    pub fn from_config(loaded: &Loaded) -> Result<Problem> {
+    pub fn from_config(loaded: &Loaded) -> Result<Study> {
         let src = loaded.source.clone();
         let cfg = &loaded.config;
         let mut vehicle = loaded.vehicle()?;
@@ -274,14 +278,16 @@ impl Problem {
                 );
             }
         }
-        for w in vehicle.warnings() {
-            eprintln!("warning: {src}: vehicle: {w}");
-        }
+        let mut notices: Vec<Notice> = vehicle
+            .warnings()
+            .into_iter()
+            .map(|w| Notice::warning(format!("{src}: vehicle: {w}")))
+            .collect();
         cfg.cost.weights.validate().map_err(|e| match e {
             vehicle_models::VehicleError::InvalidField { field, reason } => {
-                anyhow!("{src}: invalid `cost.{field}`: {reason}")
+                invalid!("{src}: invalid `cost.{field}`: {reason}")
             }
-            e => anyhow::Error::new(e).context(src.clone()),
+            e => StudyError::from(e).within(src.clone()),
         })?;
         let road = &cfg.road;
         if road.spectrum.is_none()
@@ -296,15 +302,13 @@ impl Problem {
             );
         }
         let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
-        if let Some(p) = &road.profile {
-            crate::output::register_input(&loaded.dir.join(p));
+        if let Some(_) = &road.profile {
             if let (None, shaping_filters::TwoTrackRoad::Correlated { coherence_cutoff }) =
                 (road.model, base.model)
             {
-                eprintln!(
-                    "note: {src}: `road.profile` has two tracks: designing for correlated tracks with the fitted coherence cutoff {} cycle/m (set `road.model` to choose)",
-                    vehicle_models::format_sig(coherence_cutoff, 4)
-                );
+                notices.push(Notice::note(format!(
+                    "{src}: `road.profile` has two tracks: designing for correlated tracks with the fitted coherence cutoff {} cycle/m (set `road.model` to choose)",
+                    vehicle_models::format_sig(coherence_cutoff, 4))));
             }
         }
         let spec = PlantSpec {
@@ -402,7 +406,7 @@ impl Problem {
             };
             for p in &points {
                 rms_constraint(&p.plant, 0, &c.output, limit, &field)
-                    .map_err(|e| anyhow!("{src}: {e}"))?;
+                    .map_err(|e| invalid!("{src}: {e}"))?;
             }
             constraints.push(ConstraintSpec {
                 output: c.output.clone(),
@@ -428,9 +432,7 @@ impl Problem {
             settings.scaling = structured_h2::Scaling::Custom(sc);
         }
         settings.find_stabilizing_start = cfg.find_stabilizing();
-        // Ctrl-C ends every optimization of the run at its best point (`crate::interrupt`).
-        settings.interrupt = Some(crate::interrupt::global());
-        let problem = Problem {
+        let problem = Study {
             source: src,
             vehicle,
             spec,
@@ -442,17 +444,60 @@ impl Problem {
             settings,
             constraints,
             bound_sources,
+            notices,
         };
-        // `[[designs]]` are checked by every command that loads the config, not only by those
-        // that evaluate them (issue 22, item 14: `optimize` accepted invalid designs).
-        for (i, ds) in cfg.designs.iter().enumerate() {
-            match &ds.gain {
-                Some(rows) => problem.theta_from_gain_rows(rows),
-                None => problem.theta_from_named(&problem.theta0, &ds.values),
-            }
-            .map_err(|e| anyhow!("{}: designs[{i}] ({}): {e:#}", problem.source, ds.name))?;
-        }
+        // `[[designs]]` are checked by every study of the config, not only by those that
+        // evaluate them.
+        problem.designs(loaded)?;
         Ok(problem)
+    }
+
+    /// `θ` of each `[[designs]]` entry of `loaded`, by name: its `gain` rows, or its
+    /// `values` over the start (the structure's parameters it does not name keep the start's).
+    pub fn design_thetas(&self, loaded: &Loaded) -> Vec<(String, Result<Vec<f64>>)> {
+        loaded
+            .config
+            .designs
+            .iter()
+            .map(|ds| {
+                let theta = match &ds.gain {
+                    Some(rows) => self.theta_from_gain_rows(rows),
+                    None => self.theta_from_named(&self.theta0, &ds.values),
+                };
+                (ds.name.clone(), theta)
+            })
+            .collect()
+    }
+
+    /// Every `[[designs]]` entry as `(name, θ)` ([`Study::design_thetas`]); the first that
+    /// the structure cannot represent is an error naming it.
+    pub fn designs(&self, loaded: &Loaded) -> Result<Vec<(String, Vec<f64>)>> {
+        self.design_thetas(loaded)
+            .into_iter()
+            .enumerate()
+            .map(|(i, (name, theta))| {
+                let theta = theta.map_err(|e| {
+                    invalid!(
+                        "{}: designs[{i}] ({name}): {}",
+                        self.source,
+                        e.chain_message()
+                    )
+                })?;
+                Ok((name, theta))
+            })
+            .collect()
+    }
+
+    /// The designs `suspension evaluate` reports: the start when the config has no
+    /// `[[designs]]`, else each of them ([`Study::designs`]), evaluated.
+    pub fn evaluate_designs(&self, loaded: &Loaded) -> Result<Vec<Design>> {
+        if loaded.config.designs.is_empty() {
+            return Ok(vec![self.evaluate("start", &self.theta0)?]);
+        }
+        self.designs(loaded)?
+            .into_iter()
+            .map(|(name, theta)| self.evaluate(&name, &theta))
+            .collect()
     }
 
     /// The stability of the closed loop at `theta` by the one rule (the least stable point),
@@ -480,7 +525,7 @@ impl Problem {
     /// The whole study at another speed: every operating point (its load case, roughness and
     /// weight) rebuilt at `speed`, the structure, start, settings and `[[constraints]]` kept
     /// (what `suspension sweep` optimizes at each speed).
-    pub fn at_speed(&self, speed: f64) -> Result<Problem> {
+    pub fn at_speed(&self, speed: f64) -> Result<Study> {
         let mut points = Vec::with_capacity(self.points.len());
         for (i, p) in self.points.iter().enumerate() {
             let plant = plant_at(
@@ -503,7 +548,7 @@ impl Problem {
                 vehicle: p.vehicle.clone(),
             });
         }
-        Ok(Problem {
+        Ok(Study {
             source: self.source.clone(),
             vehicle: self.vehicle.clone(),
             spec: self.spec.clone(),
@@ -515,7 +560,23 @@ impl Problem {
             settings: self.settings.clone(),
             constraints: self.constraints.clone(),
             bound_sources: self.bound_sources.clone(),
+            notices: Vec::new(),
         })
+    }
+
+    /// Makes `interrupt` (the caller's cancellation: Ctrl-C, `KeyboardInterrupt`, a cancel
+    /// button) stop every optimization of this study at its best point, and multi-point
+    /// studies between points.
+    pub fn set_interrupt(&mut self, interrupt: structured_h2::Interrupt) {
+        self.settings.interrupt = Some(interrupt);
+    }
+
+    /// Whether the caller's cancellation ([`Study::set_interrupt`]) was triggered.
+    pub fn is_interrupted(&self) -> bool {
+        self.settings
+            .interrupt
+            .as_ref()
+            .is_some_and(structured_h2::Interrupt::is_triggered)
     }
 
     /// `θ` for physical values by name (missing names keep `base`).
@@ -536,7 +597,7 @@ impl Problem {
         };
         for (k, v) in values {
             let i = self.names.iter().position(|n| n == k).ok_or_else(|| {
-                anyhow!(
+                invalid!(
                     "unknown parameter `{k}` (parameters: {})",
                     self.names.join(", ")
                 )
@@ -720,7 +781,7 @@ impl Problem {
         &self,
         name: &str,
         theta0: &[f64],
-        observer: &mut dyn FnMut(&structured_h2::IterationInfo),
+        observer: &mut dyn Observer,
     ) -> Result<Design> {
         let s = self.structure.as_dyn();
         let models: Vec<(&lti_core::GeneralizedPlant, f64)> = self
@@ -731,12 +792,25 @@ impl Problem {
         if !self.constraints.is_empty() {
             return self.optimize_constrained(name, theta0, &models, observer);
         }
-        let run = if models.len() == 1 {
-            let mut ev = Evaluator::new(models[0].0, s)?;
-            structured_h2::optimize_with_observer(&mut ev, theta0, &self.settings, observer)
-        } else {
-            let mut mm = MultiModel::new(&models, s)?;
-            structured_h2::optimize_with_observer(&mut mm, theta0, &self.settings, observer)
+        let run = {
+            let mut on_iterate = crate::observer::iterations(observer, name);
+            if models.len() == 1 {
+                let mut ev = Evaluator::new(models[0].0, s)?;
+                structured_h2::optimize_with_observer(
+                    &mut ev,
+                    theta0,
+                    &self.settings,
+                    &mut on_iterate,
+                )
+            } else {
+                let mut mm = MultiModel::new(&models, s)?;
+                structured_h2::optimize_with_observer(
+                    &mut mm,
+                    theta0,
+                    &self.settings,
+                    &mut on_iterate,
+                )
+            }
         };
         let outcome = self.driver_result(run, theta0)?;
         if let Some(found) = &outcome.start_search {
@@ -756,8 +830,8 @@ impl Problem {
                     crate::config::num(st.abscissa)
                 )
             });
-            eprintln!(
-                "note: {}: `{name}`: the start{before} does not stabilize the closed loop; searched a \
+            observer.notice(&Notice::note(format!(
+                "{}: `{name}`: the start{before} does not stabilize the closed loop; searched a \
                  stabilizing start in {} evaluations (abscissa {} 1/s) and optimized from it: {}{} \
                  (`start.find_stabilizing = false` refuses such a start instead)",
                 self.source,
@@ -765,7 +839,7 @@ impl Problem {
                 crate::config::num(found.abscissa),
                 show(&found.theta),
                 if self.names.len() > 8 { ", …" } else { "" }
-            );
+            )));
         }
         let mut d = self.evaluate(name, &outcome.theta)?;
         d.active_bounds = self.active_bounds(&outcome.theta);
@@ -775,55 +849,25 @@ impl Problem {
 
     /// The driver's errors in the terms of the config (`theta0`: the start, to explain why it
     /// was refused).
-    pub(crate) fn driver_result<T>(
-        &self,
-        run: structured_h2::Result<T>,
-        theta0: &[f64],
-    ) -> Result<T> {
-        let n_states = self.points[0].plant.plant.n_states();
-        match run {
-            Err(H2Error::NotStabilizing { abscissa }) => {
-                let why = match self.start_stability(theta0) {
-                    Some(st) => not_stabilizing_message(&st, n_states),
-                    None => format!(
-                        "the start does not stabilize the closed loop (spectral abscissa {})",
-                        crate::config::num(abscissa)
-                    ),
-                };
-                Err(anyhow!(
-                    "{}: {why}; change [start], or let the optimizer search a stabilizing start \
-                     (remove `start.find_stabilizing = false`)",
-                    self.source
-                ))
-            }
-            Err(H2Error::InfiniteStartCost) => Err(anyhow!(
-                "{}: the cost is infinite at the start although the closed loop is stable: the \
-                 H2 norm overflows (check the scale of `[cost.weights]`, the road and the \
-                 vehicle's fields)",
-                self.source
-            )),
-            Err(e @ H2Error::NoStabilizingStart { .. }) => {
-                let why = match self.start_stability(theta0) {
-                    Some(st) => not_stabilizing_message(&st, n_states),
-                    None => "the start does not stabilize the closed loop".into(),
-                };
-                Err(anyhow::Error::new(e).context(format!(
-                    "{}: {why}; searching a stabilizing start failed (change [start])",
-                    self.source
-                )))
-            }
-            other => other.with_context(|| self.source.clone()),
-        }
+    pub fn driver_result<T>(&self, run: structured_h2::Result<T>, theta0: &[f64]) -> Result<T> {
+        let start = self.start_stability(theta0);
+        driver_result(
+            run,
+            &self.source,
+            start.as_ref(),
+            self.points[0].plant.plant.n_states(),
+            Remedy::Config,
+        )
     }
 
-    /// [`Problem::optimize`] with `[[constraints]]`: the augmented Lagrangian of
+    /// [`Study::optimize`] with `[[constraints]]`: the augmented Lagrangian of
     /// `structured_h2::constrained` over every point.
     fn optimize_constrained(
         &self,
         name: &str,
         theta0: &[f64],
         models: &[(&lti_core::GeneralizedPlant, f64)],
-        observer: &mut dyn FnMut(&structured_h2::IterationInfo),
+        observer: &mut dyn Observer,
     ) -> Result<Design> {
         let s = self.structure.as_dyn();
         let cons = self.rms_constraints()?;
@@ -837,7 +881,7 @@ impl Problem {
             &mut cp,
             theta0,
             &settings,
-            &mut |_, info| observer(info),
+            &mut |_, info| observer.iteration(name, info),
         );
         let out = self.driver_result(run, theta0)?;
         let mut d = self.evaluate(name, &out.theta)?;
@@ -1310,4 +1354,85 @@ fn build_structure(
 fn settings(loaded: &Loaded) -> Result<Settings> {
     // Deserialized and validated as `structured_h2::Settings` when the config was parsed.
     Ok(loaded.config.optimizer.clone())
+}
+
+/// What a user can change when the driver refuses a start: the config's `[start]`, or the
+/// start of a user plant (`--no-find-stabilizing`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Remedy {
+    /// A config's study.
+    Config,
+    /// A user plant ([`crate::user_plant`]).
+    UserPlant,
+}
+
+/// The driver's errors in the user's terms, the one translation for every study: the start
+/// refused (why, from its `stability`, and what to change), an infinite start cost; other
+/// errors get `source` as context. The numerical errors keep their kind
+/// ([`StudyError::Explained`]).
+pub fn driver_result<T>(
+    run: structured_h2::Result<T>,
+    source: &str,
+    start: Option<&Stability>,
+    n_states: usize,
+    remedy: Remedy,
+) -> Result<T> {
+    let explained = |message: String, cause: H2Error| StudyError::Explained {
+        message,
+        cause: Box::new(cause),
+    };
+    match run {
+        Err(H2Error::NotStabilizing { abscissa }) => {
+            let why = match start {
+                Some(st) => not_stabilizing_message(st, n_states),
+                None => format!(
+                    "the start does not stabilize the closed loop (spectral abscissa {})",
+                    crate::config::num(abscissa)
+                ),
+            };
+            let fix = match remedy {
+                Remedy::Config => {
+                    "change [start], or let the optimizer search a stabilizing start \
+                     (remove `start.find_stabilizing = false`)"
+                }
+                Remedy::UserPlant => {
+                    "change the start, or drop --no-find-stabilizing to search a stabilizing start"
+                }
+            };
+            Err(explained(
+                format!("{source}: {why}; {fix}"),
+                H2Error::NotStabilizing { abscissa },
+            ))
+        }
+        Err(e @ H2Error::InfiniteStartCost) => {
+            let fix = match remedy {
+                Remedy::Config => {
+                    "the H2 norm overflows (check the scale of `[cost.weights]`, the road and \
+                     the vehicle's fields)"
+                }
+                Remedy::UserPlant => "the H2 norm overflows f64 (rescale B1, C1 or D12)",
+            };
+            Err(explained(
+                format!(
+                    "{source}: the cost is infinite at the start although the closed loop is \
+                     stable: {fix}"
+                ),
+                e,
+            ))
+        }
+        Err(e @ H2Error::NoStabilizingStart { .. }) => {
+            let why = match start {
+                Some(st) => not_stabilizing_message(st, n_states),
+                None => "the start does not stabilize the closed loop".into(),
+            };
+            let fix = match remedy {
+                Remedy::Config => "change [start]",
+                Remedy::UserPlant => "change the start",
+            };
+            Err(StudyError::from(e).within(format!(
+                "{source}: {why}; searching a stabilizing start failed ({fix})"
+            )))
+        }
+        other => other.with_context(|| source.to_string()),
+    }
 }

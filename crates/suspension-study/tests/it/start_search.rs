@@ -5,13 +5,15 @@
 //! refused with `start.find_stabilizing = false`, searched (the default) (abscissa ≤ −1 first, then the default
 //! target) with it. Both reach the optimum of eq. (39).
 
-use suspension_cli::config::parse;
-use suspension_cli::problem::Problem;
+use suspension_study::config::parse;
+use suspension_study::Study as Problem;
 
 fn optimum(text: &str) -> (Vec<f64>, f64) {
     let l = parse(text, "start.toml").unwrap();
     let p = Problem::from_config(&l).unwrap();
-    let d = p.optimize("opt", &p.theta0, &mut |_| {}).unwrap();
+    let d = p
+        .optimize("opt", &p.theta0, &mut suspension_study::Silent)
+        .unwrap();
     let o = d.outcome.as_ref().unwrap();
     println!(
         "{text:?}: {:?} after {} iterations ({} restarts): {:?}, J = {}",
@@ -46,10 +48,10 @@ fn zero_dampers_are_searched_and_optimized() {
     )
     .unwrap();
     let p = Problem::from_config(&l).unwrap();
-    match p.optimize("opt", &p.theta0, &mut |_| {}) {
+    match p.optimize("opt", &p.theta0, &mut suspension_study::Silent) {
         Ok(d) => panic!("accepted: J = {}", d.cost),
         Err(e) => {
-            let e = format!("{e:#}");
+            let e = e.chain_message();
             assert!(
                 e.contains("start.toml") && e.contains("find_stabilizing"),
                 "{e}"
@@ -65,14 +67,22 @@ fn zero_dampers_are_searched_and_optimized() {
 fn stalled_runs_are_restarted_at_most_twice() {
     let l = parse("", "start.toml").unwrap();
     let mut p = Problem::from_config(&l).unwrap();
-    let plain = p.optimize("opt", &p.theta0, &mut |_| {}).unwrap();
+    let plain = p
+        .optimize("opt", &p.theta0, &mut suspension_study::Silent)
+        .unwrap();
     assert_eq!(plain.outcome.as_ref().unwrap().restarts, 0);
 
     // A coarse step tolerance stops BFGS long before the optimum.
     p.settings.step_tolerance = 0.3;
     let mut accepted = Vec::new();
     let d = p
-        .optimize("opt", &p.theta0, &mut |info| accepted.push(info.cost))
+        .optimize(
+            "opt",
+            &p.theta0,
+            &mut suspension_study::observer::OnIteration(|info: &structured_h2::IterationInfo| {
+                accepted.push(info.cost)
+            }),
+        )
         .unwrap();
     let o = d.outcome.as_ref().unwrap();
     println!(
@@ -127,33 +137,33 @@ fn a_plant_json_started_from_zero_converges_like_the_config_run() {
             json!({ "name": p.name, "entries": entries, "start": 0.0, "transform": "square" })
         })
         .collect();
-    let dir = std::env::temp_dir().join(format!("plant-from-zero-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let (plant_path, structure_path) = (dir.join("plant.json"), dir.join("structure.json"));
-    std::fs::write(&plant_path, plant.to_string()).unwrap();
-    std::fs::write(&structure_path, json!({ "parameters": params }).to_string()).unwrap();
-
-    let mut settings = structured_h2::Settings::default();
-    let refused = suspension_cli::plantcmd::run(
-        &plant_path,
-        structure_path.to_str().unwrap(),
-        false,
-        &settings,
-    )
-    .unwrap_err();
-    assert!(
-        format!("{refused:#}").contains("--no-find-stabilizing"),
-        "{refused:#}"
+    let (plant_text, structure_text) = (
+        plant.to_string(),
+        json!({ "parameters": params }).to_string(),
     );
+    let run = |settings: &structured_h2::Settings| -> suspension_study::Result<serde_json::Value> {
+        use suspension_study::user_plant::{self, StructureChoice};
+        let (p, pf) = user_plant::parse_plant(&plant_text, "plant.json")?;
+        let choice = StructureChoice::File {
+            text: &structure_text,
+            source: "structure.json",
+        };
+        let built = user_plant::structure_for(choice, &p, &pf, "plant.json", &mut Vec::new())?;
+        let r = user_plant::run(
+            (p, pf),
+            "plant.json",
+            built,
+            false,
+            settings,
+            &mut suspension_study::Silent,
+        )?;
+        Ok(user_plant::document(&r))
+    };
+    let mut settings = structured_h2::Settings::default();
+    let refused = run(&settings).unwrap_err().chain_message();
+    assert!(refused.contains("--no-find-stabilizing"), "{refused}");
     settings.find_stabilizing_start = true;
-    let (_, doc) = suspension_cli::plantcmd::run(
-        &plant_path,
-        structure_path.to_str().unwrap(),
-        false,
-        &settings,
-    )
-    .unwrap();
-    std::fs::remove_dir_all(&dir).ok();
+    let doc = run(&settings).unwrap();
     assert_eq!(doc["converged"], json!(true), "{doc:#}");
     assert_eq!(doc["start_searched"], json!(true), "{doc:#}");
     let (v_cfg, j_cfg) = optimum(

@@ -2,16 +2,16 @@
 //! naming the file, the field and the reason; where the TOML parser knows the line, the message
 //! keeps it. Complements [`bad_input`](super::bad_input) (which runs the binary on a few cases).
 
-use suspension_cli::config::{load, parse, parse_speeds};
-use suspension_cli::plantcmd::{parse_plant, parse_structure};
-use suspension_cli::problem::Problem;
+use suspension_study::config::{load, parse, parse_speeds};
+use suspension_study::user_plant::{parse_plant, parse_structure};
+use suspension_study::Study as Problem;
 
 /// The error of parsing + assembling `text` (panics if it is accepted).
 fn error_of(text: &str) -> String {
     let r = parse(text, "cfg.toml").and_then(|l| Problem::from_config(&l));
     match r {
         Ok(_) => panic!("accepted:\n{text}"),
-        Err(e) => format!("{e:#}"),
+        Err(e) => e.chain_message(),
     }
 }
 
@@ -194,12 +194,12 @@ fn load_names_the_path_and_line() {
         "[road]\nspeed = 30.0\n\n[optimizer]\nstopp = \"paper\"\n",
     )
     .unwrap();
-    let m = format!("{:#}", load(&path).unwrap_err());
+    let m = load(&path).unwrap_err().chain_message();
     assert!(
         m.contains("my-car.toml") && m.contains("line 5") && m.contains("stopp"),
         "{m}"
     );
-    let m = format!("{:#}", load(&dir.join("missing.toml")).unwrap_err());
+    let m = load(&dir.join("missing.toml")).unwrap_err().chain_message();
     assert!(m.contains("missing.toml"), "{m}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -349,7 +349,7 @@ const PLANT: &str = r#"{"A": [[0, 1], [-4, -0.4]], "B1": [[0], [1]], "B2": [[0],
 fn plant_error(text: &str, needles: &[&str]) {
     let m = match parse_plant(text, "plant.json") {
         Ok(_) => panic!("accepted: {text}"),
-        Err(e) => format!("{e:#}"),
+        Err(e) => e.chain_message(),
     };
     assert!(m.contains("plant.json"), "{m}");
     for n in needles {
@@ -399,7 +399,9 @@ fn plant_json_dimensions_and_values() {
 fn structure_json_entries_and_fields() {
     let (p, _) = parse_plant(PLANT, "plant.json").unwrap();
     let err = |t: &str, needles: &[&str]| {
-        let m = format!("{:#}", parse_structure(t, "s.json", &p).unwrap_err());
+        let m = parse_structure(t, "s.json", &p)
+            .unwrap_err()
+            .chain_message();
         assert!(m.contains("s.json"), "{m}");
         for n in needles {
             assert!(m.contains(n), "`{n}` missing in: {m}");

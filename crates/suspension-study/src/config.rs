@@ -3,7 +3,8 @@
 //! Parsing is strict: unknown fields are rejected, every number is validated, and errors name
 //! the file, the field and (where the TOML parser knows it) the line.
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{Context, Result, StudyError};
+use crate::observer::Notice;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -313,7 +314,7 @@ fn default_speed() -> f64 {
 fn speeds_field<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<String, D::Error> {
     use serde::de::Error;
     let s = String::deserialize(d)?;
-    parse_speeds_in(&s, "[sweep] speeds").map_err(|e| D::Error::custom(format!("{e:#}")))?;
+    parse_speeds_in(&s, "[sweep] speeds").map_err(|e| D::Error::custom(e.chain_message()))?;
     Ok(s)
 }
 
@@ -431,6 +432,37 @@ pub struct Loaded {
     pub source: String,
     /// Folder for relative paths.
     pub dir: PathBuf,
+    /// The config file, when it was loaded from one ([`load`]).
+    pub path: Option<PathBuf>,
+    /// Warnings about the config found while parsing it (the study adds its own,
+    /// [`crate::Study::notices`]).
+    pub notices: Vec<Notice>,
+}
+
+impl Loaded {
+    /// Every file a study of this config reads: the config itself, `vehicle.file`,
+    /// `road.profile` and the load cases' `vehicle.file` (a front end refuses to write its
+    /// results over one of them).
+    pub fn input_files(&self) -> Vec<PathBuf> {
+        let mut files: Vec<PathBuf> = self.path.iter().cloned().collect();
+        let file_of = |t: &toml::Table| {
+            t.get("file")
+                .and_then(|f| f.as_str())
+                .map(|f| self.dir.join(f))
+        };
+        if let Some(f) = self.config.vehicle.as_ref().and_then(file_of) {
+            files.push(f);
+        }
+        if let Some(p) = &self.config.road.profile {
+            files.push(self.dir.join(p));
+        }
+        for point in &self.config.road.points {
+            if let Some(f) = point.vehicle.as_ref().and_then(file_of) {
+                files.push(f);
+            }
+        }
+        files
+    }
 }
 
 /// The name of a configuration read from standard input (`-` as the config path), in
@@ -442,65 +474,52 @@ pub fn is_stdin(path: &Path) -> bool {
     path.as_os_str() == "-"
 }
 
-/// Reads a text input: the file at `path`, or standard input when `path` is `-` (read to its
-/// end). `what` names the input in errors (`config file`, `plant file`).
-pub fn read_input(path: &Path, what: &str) -> Result<String> {
-    if is_stdin(path) {
-        use std::io::Read;
-        let mut text = String::new();
-        std::io::stdin()
-            .read_to_string(&mut text)
-            .with_context(|| format!("cannot read the {what} from standard input (`-`)"))?;
-        if text.trim().is_empty() {
-            bail!("the {what} read from standard input (`-`) is empty");
-        }
-        return Ok(text);
-    }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read {what} {}", path.display()))?;
-    crate::output::register_input(path);
-    Ok(text)
+/// Reads a text input file; `what` names it in errors (`config file`, `plant file`).
+pub fn read_file(path: &Path, what: &str) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {what} {}", path.display()))
 }
 
-/// Reads and parses a configuration file; `-` reads it from standard input (relative paths
-/// in it, such as `vehicle.file` or `road.profile`, are then taken from the current folder).
+/// Reads and parses a configuration file (relative paths in it, such as `vehicle.file` or
+/// `road.profile`, are taken from its folder). [`Loaded::input_files`] lists every file the
+/// study reads.
 pub fn load(path: &Path) -> Result<Loaded> {
-    if is_stdin(path) {
-        let text = read_input(path, "config")?;
-        return parse(&text, STDIN_SOURCE);
-    }
-    let text = read_input(path, "config file")?;
-    let mut config: Config = toml::from_str(&text).map_err(|e| {
-        anyhow!(
-            "{}: {}",
-            path.display(),
-            clip_message(e.to_string().trim_end())
-        )
-    })?;
-    check_find_stabilizing(&mut config, &text, &path.display().to_string())?;
-    Ok(Loaded {
-        config,
-        source: path.display().to_string(),
-        dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
-    })
+    let text = read_file(path, "config file")?;
+    let mut loaded = parse_in(&text, &path.display().to_string(), path.parent())?;
+    loaded.path = Some(path.to_path_buf());
+    Ok(loaded)
 }
 
-/// Parses a configuration from text (`source` names it in errors).
-pub fn parse(text: &str, source: &str) -> Result<Loaded> {
+/// Parses a configuration from text (`source` names it in errors; relative paths are taken
+/// from `dir`, the current folder when `None`).
+pub fn parse_in(text: &str, source: &str, dir: Option<&Path>) -> Result<Loaded> {
     let mut config: Config = toml::from_str(text)
-        .map_err(|e| anyhow!("{source}: {}", clip_message(e.to_string().trim_end())))?;
-    check_find_stabilizing(&mut config, text, source)?;
+        .map_err(|e| invalid!("{source}: {}", clip_message(e.to_string().trim_end())))?;
+    let mut notices = Vec::new();
+    check_find_stabilizing(&mut config, text, source, &mut notices)?;
     Ok(Loaded {
         config,
         source: source.into(),
-        dir: PathBuf::from("."),
+        dir: dir.map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        path: None,
+        notices,
     })
+}
+
+/// Parses a configuration from text (`source` names it in errors; relative paths are taken
+/// from the current folder).
+pub fn parse(text: &str, source: &str) -> Result<Loaded> {
+    parse_in(text, source, None)
 }
 
 /// `start.find_stabilizing` and `optimizer.find_stabilizing_start` (the library's key) say the
 /// same thing: both given and different is an error; `optimizer.find_stabilizing_start` alone
 /// is kept in `start.find_stabilizing`.
-fn check_find_stabilizing(config: &mut Config, text: &str, source: &str) -> Result<()> {
+fn check_find_stabilizing(
+    config: &mut Config,
+    text: &str,
+    source: &str,
+    notices: &mut Vec<Notice>,
+) -> Result<()> {
     let table = text.parse::<toml::Table>().ok();
     let optimizer = table.as_ref().and_then(|t| t.get("optimizer"));
     // Legal but suspicious (issue 22, item 14): under the paper's rule the looser
@@ -510,12 +529,12 @@ fn check_find_stabilizing(config: &mut Config, text: &str, source: &str) -> Resu
         if o.get("stop").and_then(|v| v.as_str()) == Some("paper")
             && o.get("gradient_tolerance").is_some()
         {
-            eprintln!(
-                "warning: {source}: `optimizer.gradient_tolerance` with `stop = \"paper\"`: the \
+            notices.push(Notice::warning(format!(
+                "{source}: `optimizer.gradient_tolerance` with `stop = \"paper\"`: the \
                  paper's rule (every |dJ/dθ| < `paper_gradient_tolerance`, 1e-4) usually stops \
                  first, so it has little effect; set `paper_gradient_tolerance`, or use \
                  `stop = \"tight\"`"
-            );
+            )));
         }
     }
     let given = optimizer.and_then(|o| o.get("find_stabilizing_start")?.as_bool());
@@ -575,7 +594,7 @@ impl Loaded {
             (Some(p), None) => {
                 let name = p
                     .as_str()
-                    .ok_or_else(|| anyhow!("{src}: `vehicle.preset` must be a string"))?;
+                    .ok_or_else(|| invalid!("{src}: `vehicle.preset` must be a string"))?;
                 let d = vehicle_models::preset(name)
                     .with_context(|| format!("{src}: vehicle.preset"))?;
                 toml::Value::try_from(&d).context("serializing preset")?
@@ -583,18 +602,17 @@ impl Loaded {
             (None, Some(f)) => {
                 let rel = f
                     .as_str()
-                    .ok_or_else(|| anyhow!("{src}: `vehicle.file` must be a string"))?;
+                    .ok_or_else(|| invalid!("{src}: `vehicle.file` must be a string"))?;
                 let path = self.dir.join(rel);
                 let text = std::fs::read_to_string(&path).with_context(|| {
                     format!("{src}: vehicle.file: cannot read {}", path.display())
                 })?;
-                crate::output::register_input(&path);
                 let d = if path.extension().is_some_and(|e| e == "json") {
                     VehicleDescription::from_json_str(&text)
                 } else {
                     VehicleDescription::from_toml_str(&text)
                 }
-                .map_err(|e| anyhow!("{}: {}", path.display(), clip_message(&e.to_string())))?;
+                .map_err(|e| invalid!("{}: {}", path.display(), clip_message(&e.to_string())))?;
                 toml::Value::try_from(&d).context("serializing vehicle")?
             }
             (None, None) => toml::Value::Table(toml::Table::new()),
@@ -604,22 +622,22 @@ impl Loaded {
             let m = clip_message(e.to_string().trim_end());
             if m.contains("missing field `name`") {
                 // `[vehicle.body]` etc. without `preset` or `file` is an inline description.
-                anyhow!(
+                invalid!(
                     "{src}: in [vehicle]: {m} (a [vehicle] without `preset` or `file` is a full \
                      description; to change a preset, add e.g. `preset = \"full-car-8dof\"`)"
                 )
             } else {
-                anyhow!("{src}: in [vehicle]: {m}")
+                invalid!("{src}: in [vehicle]: {m}")
             }
         })?;
         d.validate().map_err(|e| match e {
             vehicle_models::VehicleError::InvalidField { field, reason } => {
-                anyhow!(
+                invalid!(
                     "{src}: invalid `vehicle.{field}`: {}",
                     clip_message(&reason)
                 )
             }
-            e => anyhow::Error::new(e).context(format!("{src}: [vehicle]")),
+            e => StudyError::from(e).within(format!("{src}: [vehicle]")),
         })?;
         Ok(d)
     }
@@ -662,13 +680,13 @@ impl Loaded {
         let mut v = toml::Value::try_from(base).context("serializing vehicle")?;
         merge_elementwise(&mut v, toml::Value::Table(over.clone()));
         let d: VehicleDescription = v.try_into().map_err(|e: toml::de::Error| {
-            anyhow!("{src}: in [{field}]: {}", e.to_string().trim_end())
+            invalid!("{src}: in [{field}]: {}", e.to_string().trim_end())
         })?;
         d.validate().map_err(|e| match e {
             vehicle_models::VehicleError::InvalidField { field: f, reason } => {
-                anyhow!("{src}: invalid `{field}.{f}`: {reason}")
+                invalid!("{src}: invalid `{field}.{f}`: {reason}")
             }
-            e => anyhow::Error::new(e).context(format!("{src}: [{field}]")),
+            e => StudyError::from(e).within(format!("{src}: [{field}]")),
         })?;
         Ok(d)
     }
@@ -764,7 +782,7 @@ pub fn parse_speeds(s: &str) -> Result<Vec<f64>> {
 /// at most [`MAX_SPEEDS`].
 pub fn parse_speeds_in(s: &str, origin: &str) -> Result<Vec<f64>> {
     let bad = |why: &str| {
-        anyhow!(
+        invalid!(
             "{origin} `{}`: {why} (use start:stop:step, e.g. 5:40:1, or a list 10,20,30)",
             clip(s)
         )

@@ -3,7 +3,7 @@
 //! on top of `vehicle_models::hardware`.
 
 use crate::config::{AntiRollBars, StructureKind, StructureSection};
-use anyhow::{bail, Result};
+use crate::error::Result;
 use vehicle_models::{
     add_anti_roll_bar, axle_of_label, tie_linear, LinearTie, LinearVehicle, PassiveStructure,
     VehicleDescription,

@@ -4,7 +4,7 @@
 //! from what an empty configuration means.
 
 use crate::config::{SimulateSection, StartSection, SweepSection};
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use shaping_filters::Roughness;
 use vehicle_models::{ComfortFilter, CostWeights, RoadClass, RoadSpec};
 
@@ -155,15 +155,15 @@ seed = {seed}
 mod tests {
     use super::*;
     use crate::config::parse;
-    use crate::problem::Problem;
+    use crate::study::Study;
 
     #[test]
     fn every_preset_template_builds_the_default_problem() {
         for name in vehicle_models::PRESET_NAMES {
             let text = example_config(name).unwrap();
-            let generated = Problem::from_config(&parse(&text, "generated").unwrap()).unwrap();
+            let generated = Study::from_config(&parse(&text, "generated").unwrap()).unwrap();
             let plain = format!("[vehicle]\npreset = \"{name}\"\n");
-            let defaults = Problem::from_config(&parse(&plain, "defaults").unwrap()).unwrap();
+            let defaults = Study::from_config(&parse(&plain, "defaults").unwrap()).unwrap();
             assert_eq!(generated.vehicle, defaults.vehicle, "{name}");
             assert_eq!(generated.spec, defaults.spec, "{name}");
             assert_eq!(generated.points.len(), defaults.points.len());
@@ -218,7 +218,7 @@ mod tests {
         assert_eq!(c.front.points, Some(15));
         assert_eq!(c.simulate.rattle_space, Some(vec![0.08]));
         assert!(c.structure.max_sag.is_some());
-        let problem = Problem::from_config(&loaded).unwrap();
+        let problem = Study::from_config(&loaded).unwrap();
         assert_eq!(problem.constraints.len(), 1);
     }
 
@@ -229,7 +229,7 @@ mod tests {
             .replace("# model = {", "model = {");
         let l = parse(&text, "g").unwrap();
         assert!(l.config.road.model.is_some_and(|m| !m.is_independent()));
-        let p = Problem::from_config(&l).unwrap();
+        let p = Study::from_config(&l).unwrap();
         assert_eq!(p.points[0].plant.disturbance_names[0], "road common");
     }
 }
