@@ -77,6 +77,22 @@ pub trait GainStructure: Send + Sync {
         let _ = i;
         Transform::Free
     }
+
+    /// `θ` from the physical parameter values (the inverse of
+    /// [`GainStructure::physical_values`]): `physical_values(theta_from_values(v)) == v` for every
+    /// `v` in range. For [`Transform::Square`] the nonnegative root is taken, for
+    /// [`Transform::Interval`] the branch with `|α θ| ≤ π/2`.
+    ///
+    /// Errors: a wrong number of values, a value outside its parameter's range. The default
+    /// returns [`H2Error::InvalidStructure`]: a structure without an inverse map does not
+    /// support it; [`LinearStructure`], [`FullStaticOutputFeedback`] and the structures of
+    /// `vehicle-models` implement it.
+    fn theta_from_values(&self, values: &[f64]) -> Result<Vec<f64>> {
+        let _ = values;
+        Err(H2Error::InvalidStructure(
+            "this gain structure does not map physical values back to θ".into(),
+        ))
+    }
 }
 
 /// How an optimization variable `θ_i` maps to the physical parameter value `g_i(θ_i)`.
@@ -345,6 +361,9 @@ impl GainStructure for LinearStructure {
     fn transform(&self, i: usize) -> Transform {
         self.params.get(i).map_or(Transform::Free, |p| p.transform)
     }
+    fn theta_from_values(&self, values: &[f64]) -> Result<Vec<f64>> {
+        LinearStructure::theta_from_values(self, values)
+    }
     fn physical_gradient(&self, _theta: &[f64], dj_df: &DMatrix<f64>, grad: &mut [f64]) {
         // F = F0 + Σ p_i E_i is linear in the physical values: ∂J/∂p_i = Σ coef ∂J/∂F[r, c].
         for (p, gi) in self.params.iter().zip(grad.iter_mut()) {
@@ -555,5 +574,24 @@ impl GainStructure for FullStaticOutputFeedback {
                 grad[i * self.p + j] = dj_df[(i, j)];
             }
         }
+    }
+    /// The values are the entries of `F` in row-major order, and `θ` is the values themselves.
+    /// Errors: [`H2Error::ParameterCount`] unless there are `m·p` values,
+    /// [`H2Error::NonFiniteParameter`] for a NaN or infinite entry.
+    fn theta_from_values(&self, values: &[f64]) -> Result<Vec<f64>> {
+        if values.len() != self.n_params() {
+            return Err(H2Error::ParameterCount {
+                expected: self.n_params(),
+                got: values.len(),
+            });
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(H2Error::NonFiniteParameter {
+                index: i,
+                name: self.param_name(i),
+                value: values[i],
+            });
+        }
+        Ok(values.to_vec())
     }
 }

@@ -12,7 +12,7 @@ use crate::limits::spring_loads;
 use crate::model::{LinearVehicle, GRAVITY};
 use crate::structure::PassiveStructure;
 use nalgebra::DMatrix;
-use structured_h2::{GainStructure, LinearStructure, Transform};
+use structured_h2::{GainStructure, H2Error, LinearStructure, Transform};
 
 /// A passive structure whose dampers follow `c_a = 2 ζ √(k_a m_a)` (module docs). Parameters:
 /// those of the passive structure without its dampers, in order, then `zeta` (transform
@@ -115,12 +115,27 @@ impl SharedDampingRatio {
                 ),
             ));
         }
+        Ok(self.inverse_transforms(values)?)
+    }
+
+    /// `θ` of `values` (`n_params` of them, checked by the callers) by the inverse transforms.
+    fn inverse_transforms(&self, values: &[f64]) -> structured_h2::Result<Vec<f64>> {
         let params = self.base.parameters();
         let mut theta = Vec::with_capacity(values.len());
-        for (&b, &v) in self.kept.iter().zip(values) {
-            theta.push(params[b].transform.inverse(v)?);
+        for (i, (&b, &v)) in self.kept.iter().zip(values).enumerate() {
+            theta.push(
+                params[b]
+                    .transform
+                    .inverse(v)
+                    .map_err(|e| named(e, i, &params[b].name))?,
+            );
         }
-        theta.push(self.zeta.inverse(values[self.kept.len()])?);
+        let z = self.kept.len();
+        theta.push(
+            self.zeta
+                .inverse(values[z])
+                .map_err(|e| named(e, z, "zeta"))?,
+        );
         Ok(theta)
     }
 
@@ -243,5 +258,28 @@ impl GainStructure for SharedDampingRatio {
             Some(&b) => self.base.parameters()[b].transform,
             None => self.zeta,
         }
+    }
+    /// The values are those of [`GainStructure::physical_values`]: the untied parameters
+    /// (springs `k_a`, ...) in order, then `ζ`. Errors: [`H2Error::ParameterCount`] for a wrong
+    /// count, [`H2Error::InvalidParameters`] naming the parameter for a value outside its
+    /// transform's range (a negative spring of a `θ²` parameter, `ζ` outside its interval).
+    fn theta_from_values(&self, values: &[f64]) -> structured_h2::Result<Vec<f64>> {
+        if values.len() != self.n_params() {
+            return Err(H2Error::ParameterCount {
+                expected: self.n_params(),
+                got: values.len(),
+            });
+        }
+        self.inverse_transforms(values)
+    }
+}
+
+/// `e` with the index and name of the parameter whose value it rejects.
+fn named(e: H2Error, index: usize, name: &str) -> H2Error {
+    match e {
+        H2Error::InvalidParameters(m) => {
+            H2Error::InvalidParameters(format!("parameter {index} (`{name}`): {m}"))
+        }
+        other => other,
     }
 }

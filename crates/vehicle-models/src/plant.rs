@@ -30,7 +30,7 @@
 
 use crate::error::{invalid, Result, VehicleError};
 use crate::model::{LinearVehicle, Track, VehicleModel};
-use lti_core::GeneralizedPlant;
+use lti_core::{GeneralizedPlant, StateSpace};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 pub use shaping_filters::{ComfortFilter, RoadClass, RoadSpec, TwoTrackRoad};
@@ -195,6 +195,66 @@ impl VehiclePlant {
     /// Index of the physical output named `name`.
     pub fn physical_index(&self, name: &str) -> Option<usize> {
         self.physical.iter().position(|p| p.name == name)
+    }
+
+    /// The closed loop `u = F y` from the road noise `w` to the physical outputs `outputs`
+    /// (indices into [`VehiclePlant::physical`], rows of `cp`/`dp`, in the order given):
+    ///
+    /// ```text
+    /// (A + B2 F C2,  B1 + B2 F D21,  (Cp + Dp F C2)[outputs, :],  (Dp F D21)[outputs, :])
+    /// ```
+    ///
+    /// Its H2 norm per output is that output's RMS under unit white road noise (what
+    /// [`crate::report`] gives); it is the system behind frequency responses and simulations
+    /// of the physical outputs. The loop is not checked for stability.
+    ///
+    /// Errors: `f` not `nu x 2nu` (`nu` controls by the plant's measurements) or not finite,
+    /// an index not below the number of physical outputs, and
+    /// [`VehicleError::InconsistentModel`] for a plant whose `cp`/`dp` do not fit its state,
+    /// controls and outputs, or whose `D22 ≠ 0` ([`build_plant`] gives `D22 = 0`).
+    pub fn physical_closed_loop(&self, f: &DMatrix<f64>, outputs: &[usize]) -> Result<StateSpace> {
+        let g = &self.plant;
+        let (nu, ny, n) = (g.n_controls(), g.n_measurements(), g.n_states());
+        if f.shape() != (nu, ny) {
+            return Err(invalid(
+                "gain",
+                format!("is {}x{}, expected {nu}x{ny}", f.nrows(), f.ncols()),
+            ));
+        }
+        let np = self.physical.len();
+        let inconsistent = |reason: String| VehicleError::InconsistentModel {
+            model: self.vehicle.name.clone(),
+            reason,
+        };
+        if self.cp.shape() != (np, n) || self.dp.shape() != (np, nu) {
+            return Err(inconsistent(format!(
+                "Cp is {}x{} and Dp {}x{}, expected {np}x{n} and {np}x{nu} ({np} physical \
+                 outputs, {n} states, {nu} controls)",
+                self.cp.nrows(),
+                self.cp.ncols(),
+                self.dp.nrows(),
+                self.dp.ncols()
+            )));
+        }
+        if !g.d22_is_zero() {
+            return Err(inconsistent(
+                "D22 is not zero: the physical outputs' loop assumes u = F y with y = C2 x + D21 w"
+                    .into(),
+            ));
+        }
+        if let Some((k, &i)) = outputs.iter().enumerate().find(|&(_, &i)| i >= np) {
+            return Err(invalid(
+                format!("outputs[{k}]"),
+                format!("is {i}, but the plant has {np} physical outputs"),
+            ));
+        }
+        let cl = g.close_static(f)?;
+        let cpc = &self.cp + &self.dp * f * &g.c2;
+        let dpc = &self.dp * f * &g.d21;
+        let c = DMatrix::from_fn(outputs.len(), cpc.ncols(), |i, j| cpc[(outputs[i], j)]);
+        let d = DMatrix::from_fn(outputs.len(), dpc.ncols(), |i, j| dpc[(outputs[i], j)]);
+        let (a, b, _, _) = cl.into_parts();
+        Ok(StateSpace::new(a, b, c, d)?)
     }
 }
 

@@ -4,6 +4,7 @@
 //! - `gradient`: analytic gradient vs central finite differences (proptest), transforms.
 //! - `closed_forms`: scalar optimal gain, double-integrator LQR, cost vs `lti_core::h2_norm`.
 //! - `bad_input`: every rejected input and its error.
+//! - `inverse`: `theta_from_values` (physical values to `θ`) of each structure.
 //! - `optimizer`: convergence, termination reasons, the `+∞` line-search path, start search.
 //! - `multimodel`: weighted multi-plant objective.
 //! - `constrained`: hard RMS constraints (variance gradients, quarter car vs a brute-force grid,
@@ -20,6 +21,7 @@ mod common;
 mod constrained;
 mod feedthrough;
 mod gradient;
+mod inverse;
 mod kkt;
 mod multimodel;
 mod optimizer;

@@ -21,12 +21,10 @@ fn dense(sys: &StateSpace, w: f64) -> DMatrix<Complex64> {
 
 /// The nominal closed loop from the road noise to every physical output.
 fn closed_loop(plant: &VehiclePlant) -> StateSpace {
-    let f = plant.vehicle.nominal_gain();
-    let cl = plant.plant.close_static(&f).unwrap();
-    let c = &plant.cp + &plant.dp * &f * &plant.plant.c2;
-    let d = &plant.dp * &f * &plant.plant.d21;
-    let (a, b, _, _) = cl.into_parts();
-    StateSpace::new(a, b, c, d).unwrap()
+    let all: Vec<usize> = (0..plant.physical.len()).collect();
+    plant
+        .physical_closed_loop(&plant.vehicle.nominal_gain(), &all)
+        .unwrap()
 }
 
 fn check(name: &str, plant: &VehiclePlant) -> usize {

@@ -437,3 +437,52 @@ fn shared_damping_ratio_values_round_trip() {
         .all(|p| p.transform == Transform::AtLeast { lo: 1000.0 }));
     assert_eq!(u.values(&theta[..2]), vals[..2].to_vec());
 }
+
+/// `GainStructure::theta_from_values` of the tie (what generic callers holding a
+/// `&dyn GainStructure` use): `θ` → `physical_values` → `θ` to 1e-12 with a square-root spring
+/// map and an interval `ζ`, [`H2Error::ParameterCount`] for a wrong count, and an
+/// out-of-range value named by its parameter.
+#[test]
+fn shared_damping_ratio_inverts_through_the_trait() {
+    use structured_h2::H2Error;
+    use vehicle_models::SharedDampingRatio;
+    let v = full_car();
+    let ps = passive_structure(&v, Symmetry::LeftRight, Transform::Square).unwrap();
+    let zeta = Transform::Interval {
+        lo: 0.05,
+        hi: 1.5,
+        alpha: 1e-2,
+    };
+    let (tied, theta0) = SharedDampingRatio::new(&v, &ps, zeta).unwrap();
+    let s: &dyn GainStructure = &tied;
+    for scale in [1.0, 0.6, 1.4] {
+        let theta: Vec<f64> = theta0.iter().map(|t| t * scale).collect();
+        let back = s.theta_from_values(&s.physical_values(&theta)).unwrap();
+        for (i, (b, t)) in back.iter().zip(&theta).enumerate() {
+            assert!(
+                (b - t).abs() <= 1e-12 * t.abs(),
+                "scale {scale}, parameter {i}: θ = {t}, back {b}"
+            );
+        }
+    }
+    let vals = s.physical_values(&theta0);
+    assert_eq!(
+        s.theta_from_values(&vals[..2]).unwrap_err(),
+        H2Error::ParameterCount {
+            expected: 3,
+            got: 2
+        }
+    );
+    let mut out = vals.clone();
+    out[2] = 2.0;
+    match s.theta_from_values(&out) {
+        Err(H2Error::InvalidParameters(m)) => assert!(m.contains("`zeta`"), "{m}"),
+        other => panic!("unexpected {other:?}"),
+    }
+    let mut neg = vals;
+    neg[1] = -1.0;
+    match s.theta_from_values(&neg) {
+        Err(H2Error::InvalidParameters(m)) => assert!(m.contains("`kr`"), "{m}"),
+        other => panic!("unexpected {other:?}"),
+    }
+}

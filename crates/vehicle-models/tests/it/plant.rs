@@ -364,3 +364,93 @@ fn vehicle_plants_are_not_rebalanced() {
     println!("largest imbalance of a vehicle plant: {worst:.3}");
     assert!(worst < structured_h2::BALANCING_THRESHOLD / 1.5, "{worst}");
 }
+
+/// `VehiclePlant::physical_closed_loop`: the H2 norm of each physical output's closed loop is
+/// the RMS the report gives for it (an independent path: the report's RMS comes from the
+/// optimizer's evaluator, the norm here from `lti_core::h2_norm` of the formed system), for
+/// the paper's full car at the Table 2 nominal design and at eq. (39), to 1e-10 relative; the
+/// rows come in the order asked for.
+#[test]
+fn physical_closed_loop_norms_are_the_report_rms() {
+    use structured_h2::GainStructure;
+    use test_support::paper::{self, EQ39};
+    let p = build_plant(&preset("full-car-8dof").unwrap(), &PlantSpec::default()).unwrap();
+    let ps =
+        vehicle_models::passive_structure_default(&p.vehicle, vehicle_models::Symmetry::LeftRight)
+            .unwrap();
+    let f_opt = ps
+        .structure
+        .gain(
+            &ps.structure
+                .theta_from_values(&paper::values(&EQ39))
+                .unwrap(),
+        )
+        .unwrap();
+    let np = p.physical.len();
+    assert_eq!(np, p.cp.nrows());
+    for f in [p.vehicle.nominal_gain(), f_opt] {
+        let r = report(&p, &f).unwrap();
+        assert_eq!(r.outputs.len(), np);
+        for (i, o) in r.outputs.iter().enumerate() {
+            let sys = p.physical_closed_loop(&f, &[i]).unwrap();
+            assert_eq!((sys.n_outputs(), sys.n_states()), (1, 28));
+            let h2 = h2_norm(&sys).unwrap();
+            assert!(
+                (h2 / o.rms - 1.0).abs() < 1e-10,
+                "{}: H2 norm {h2}, report RMS {}",
+                o.name,
+                o.rms
+            );
+        }
+        // Several outputs, reordered and repeated: the rows of Cp + Dp F C2 asked for.
+        let all = p
+            .physical_closed_loop(&f, &(0..np).collect::<Vec<_>>())
+            .unwrap();
+        let some = p.physical_closed_loop(&f, &[3, 0, 3]).unwrap();
+        assert_eq!(some.a(), all.a());
+        assert_eq!(some.b(), all.b());
+        for (k, i) in [3, 0, 3].into_iter().enumerate() {
+            assert_eq!(some.c().row(k), all.c().row(i));
+            assert_eq!(some.d().row(k), all.d().row(i));
+        }
+    }
+}
+
+/// A gain of the wrong shape, a non-finite gain and an output index out of range are errors
+/// naming what is wrong, not panics.
+#[test]
+fn physical_closed_loop_rejects_bad_gains_and_indices() {
+    use vehicle_models::VehicleError;
+    let p = build_plant(&preset("quarter-car").unwrap(), &PlantSpec::default()).unwrap();
+    let f = p.vehicle.nominal_gain();
+    let np = p.physical.len();
+    match p.physical_closed_loop(&DMatrix::zeros(2, 2), &[0]) {
+        Err(VehicleError::InvalidField { field, reason }) => {
+            assert_eq!(field, "gain");
+            assert!(reason.contains("is 2x2, expected 1x2"), "{reason}");
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    match p.physical_closed_loop(&f, &[0, np]) {
+        Err(VehicleError::InvalidField { field, reason }) => {
+            assert_eq!(field, "outputs[1]");
+            assert!(
+                reason.contains(&format!("{np} physical outputs")),
+                "{reason}"
+            );
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    let mut nan = f.clone();
+    nan[(0, 1)] = f64::NAN;
+    assert!(matches!(
+        p.physical_closed_loop(&nan, &[0]),
+        Err(VehicleError::Lti(_))
+    ));
+    let mut bad = p.clone();
+    bad.dp = DMatrix::zeros(np, 3);
+    assert!(matches!(
+        bad.physical_closed_loop(&f, &[0]),
+        Err(VehicleError::InconsistentModel { .. })
+    ));
+}
