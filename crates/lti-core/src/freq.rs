@@ -243,6 +243,33 @@ impl FrequencyResponse {
     }
 }
 
+/// Transfer-matrix evaluation of a [`StateSpace`] at single points (through a
+/// [`FrequencyResponse`]; for many frequencies use [`freqresp`]).
+impl StateSpace {
+    /// The transfer matrix `H(s) = C (s I − A)⁻¹ B + D` at one complex point `s` (`p x m`).
+    ///
+    /// Errors: non-finite `s` ([`LtiError::InvalidArgument`]); `s` numerically an eigenvalue
+    /// of `A` ([`LtiError::SingularFrequency`]). For many frequencies use
+    /// [`crate::freqresp`], which computes the eigenvalues once.
+    pub fn transfer_at(&self, s: Complex64) -> Result<DMatrix<Complex64>> {
+        if !(s.re.is_finite() && s.im.is_finite()) {
+            return Err(LtiError::InvalidArgument {
+                what: "s",
+                reason: format!("evaluation point {s} is not finite"),
+            });
+        }
+        FrequencyResponse::new(self)?.eval(s)
+    }
+
+    /// The static (DC) gain `H(0) = D − C A⁻¹ B` (`p x m`).
+    ///
+    /// Errors with [`LtiError::SingularFrequency`] when `A` is (numerically) singular, i.e.
+    /// the system has a pole at `s = 0`.
+    pub fn dc_gain(&self) -> Result<DMatrix<f64>> {
+        Ok(self.transfer_at(Complex64::new(0.0, 0.0))?.map(|z| z.re))
+    }
+}
+
 /// The frequency response `H(jω) = C (jω I − A)⁻¹ B + D` at each `ω` in `omegas` (rad/s),
 /// one `p x m` complex matrix per frequency, through one [`FrequencyResponse`] (one Hessenberg
 /// reduction, one `O(n² m)` Hessenberg solve per frequency).

@@ -1,8 +1,7 @@
 //! Continuous-time state-space systems `ẋ = A x + B u, y = C x + D u`.
 
 use crate::check;
-use crate::error::{LtiError, Result};
-use crate::freq::FrequencyResponse;
+use crate::error::Result;
 use crate::schur::RealSchur;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -106,28 +105,5 @@ impl StateSpace {
     /// is stable. Errors only when the eigenvalue computation fails.
     pub fn is_stable(&self) -> Result<bool> {
         Ok(self.spectral_abscissa()? < 0.0)
-    }
-
-    /// The transfer matrix `H(s) = C (s I − A)⁻¹ B + D` at one complex point `s` (`p x m`).
-    ///
-    /// Errors: non-finite `s` ([`LtiError::InvalidArgument`]); `s` numerically an eigenvalue
-    /// of `A` ([`LtiError::SingularFrequency`]). For many frequencies use
-    /// [`crate::freqresp`], which computes the eigenvalues once.
-    pub fn transfer_at(&self, s: Complex64) -> Result<DMatrix<Complex64>> {
-        if !(s.re.is_finite() && s.im.is_finite()) {
-            return Err(LtiError::InvalidArgument {
-                what: "s",
-                reason: format!("evaluation point {s} is not finite"),
-            });
-        }
-        FrequencyResponse::new(self)?.eval(s)
-    }
-
-    /// The static (DC) gain `H(0) = D − C A⁻¹ B` (`p x m`).
-    ///
-    /// Errors with [`LtiError::SingularFrequency`] when `A` is (numerically) singular, i.e.
-    /// the system has a pole at `s = 0`.
-    pub fn dc_gain(&self) -> Result<DMatrix<f64>> {
-        Ok(self.transfer_at(Complex64::new(0.0, 0.0))?.map(|z| z.re))
     }
 }

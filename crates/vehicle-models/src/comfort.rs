@@ -29,49 +29,16 @@
 //! given. A description with neither keeps the one implicit point of earlier versions, the
 //! body's centre of mass, `seat_acceleration[body]` with the plant's filter.
 
-use crate::description::{num, ranges, Seat};
 use crate::error::{invalid, Result};
-use crate::plant::CostWeights;
+use crate::fields::{num, ranges};
+pub use crate::model::{ComfortDirection, ComfortKind};
+use crate::parts::Seat;
+use crate::weights::CostWeights;
 use serde::{Deserialize, Serialize};
 use shaping_filters::ComfortFilter;
 
 /// Largest height `z` of a lateral comfort point above (or below) the roll axis, m.
 pub const MAX_HEIGHT: f64 = 10.0;
-
-/// Direction of the acceleration a comfort point measures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ComfortDirection {
-    /// Absolute vertical acceleration of the body point `(x, y)`.
-    #[default]
-    Vertical,
-    /// Lateral acceleration induced by roll at height `z` above the roll axis, `−z φ̈`.
-    Lateral,
-}
-
-impl ComfortDirection {
-    /// `"vertical"` or `"lateral"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ComfortDirection::Vertical => "vertical",
-            ComfortDirection::Lateral => "lateral",
-        }
-    }
-}
-
-/// What a [`crate::ComfortPoint`] of a [`crate::LinearVehicle`] is; it decides the name of the
-/// plant's output.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum ComfortKind {
-    /// A seat mass (output `seat_acceleration[<seat>]`).
-    #[default]
-    Seat,
-    /// The body's centre of mass of a model without seats or comfort points (output
-    /// `seat_acceleration[body]`, the name earlier versions used).
-    CentreOfMass,
-    /// A body point of the description's `[[comfort_points]]` (output `comfort[<name>]`).
-    BodyPoint,
-}
 
 /// A comfort point on the body without a seat model: the description's `[[comfort_points]]`
 /// (see the module docs for what it measures).

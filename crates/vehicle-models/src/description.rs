@@ -1,11 +1,17 @@
 //! [`VehicleDescription`]: a plain-data (TOML/JSON) description of a rigid-body vehicle on
 //! sprung corners, and the general builder of its matrices (eq. 1).
 
-use crate::comfort::{self, BodyComfortPoint, ComfortDirection, ComfortKind};
+use crate::comfort::{self, BodyComfortPoint};
 use crate::error::{invalid, Result, VehicleError};
-use crate::model::{
-    ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,
+pub use crate::fields::ranges;
+use crate::fields::{
+    damping, distinct, finite, inertia, mass, nonnegative, num, positive, stiffness,
 };
+use crate::model::{
+    ComfortDirection, ComfortKind, ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel,
+    Track, VehicleModel, GRAVITY,
+};
+pub use crate::parts::{Body, Corner, Seat};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -38,210 +44,6 @@ pub struct VehicleDescription {
     /// [`crate::comfort`]): measured after the seats, each with its own filter and weight.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub comfort_points: Vec<BodyComfortPoint>,
-}
-
-/// The sprung body.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Body {
-    /// Sprung mass `mb`, kg.
-    pub mass: f64,
-    /// Roll inertia `Ix` about the x axis through the centre of mass, kg m² (roll DOF).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub roll_inertia: Option<f64>,
-    /// Pitch inertia `Iy` about the y axis through the centre of mass, kg m² (pitch DOF).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pitch_inertia: Option<f64>,
-}
-
-/// A suspension corner: an unsprung mass on a tyre, linked to the body by the designed
-/// element. The designed spring `k` and damper `c` are replaced by the control force
-/// `u = k d + c ḋ` (pushing the body up and the wheel down), `d = z_wheel − z_body_corner`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Corner {
-    /// Name, e.g. `"fl"` (used in output and parameter names).
-    pub name: String,
-    /// Longitudinal position in the body frame, m (forward positive).
-    pub x: f64,
-    /// Lateral position in the body frame, m (left positive).
-    pub y: f64,
-    /// Unsprung (wheel) mass, kg.
-    pub unsprung_mass: f64,
-    /// Tyre vertical stiffness `kt`, N/m (> 0: every corner needs a tyre).
-    pub tyre_stiffness: f64,
-    /// Tyre damping `ct`, N s/m (default 0).
-    #[serde(default)]
-    pub tyre_damping: f64,
-    /// Nominal passive suspension stiffness `k`, N/m (≥ 0).
-    pub spring: f64,
-    /// Nominal passive suspension damping `c`, N s/m (≥ 0).
-    pub damper: f64,
-    /// Road track; default from the sign of `y` (`y ≥ 0` left, `y < 0` right).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub track: Option<Track>,
-    /// Axle index, 0 = front. Either given for every corner or for none; when absent, axles
-    /// are the distinct `x` values, front (largest `x`) first. Corners of one axle share `x`,
-    /// and `x` decreases strictly with the axle index.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub axle: Option<usize>,
-}
-
-/// A seat: a mass on a spring and damper attached to the body point `(x, y)`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Seat {
-    /// Name, e.g. `"driver"`.
-    pub name: String,
-    /// Seat (plus occupant) mass `mp`, kg.
-    pub mass: f64,
-    /// Seat stiffness `kp`, N/m.
-    pub stiffness: f64,
-    /// Seat damping `cp`, N s/m (≥ 0).
-    pub damping: f64,
-    /// Longitudinal position, m (forward positive).
-    pub x: f64,
-    /// Lateral position, m (left positive).
-    pub y: f64,
-    /// Co-design the seat's spring and damper with the suspension (default `false`): the seat's
-    /// `stiffness` and `damping` leave `K` and `C` and become a further channel of the gain
-    /// (a `Bu` column and a deflection row `z_seat − z_body(x, y)`, measured with its rate), whose
-    /// nominal values are `stiffness` and `damping`. With the nominal gain the closed loop is
-    /// the passive-seat model's.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub designed: bool,
-}
-
-/// Plausible ranges of the physical fields of a [`VehicleDescription`], checked by
-/// [`VehicleDescription::validate`]. They are wide (one to three orders of magnitude beyond any
-/// road vehicle, from a bicycle wheel to a 1000 t mining truck) and exist so that a typo such as
-/// `mass = 1e300` or `spring = 1e9` is reported at its field instead of surfacing as a
-/// marginally stable or overflowing closed loop far away: with `m = 40 kg` and `k = 1e9 N/m`
-/// the closed loop's norm (~2.5e7) already puts the stability rule's margin above the slow
-/// body modes.
-pub mod ranges {
-    /// Smallest mass (body, unsprung, seat), kg.
-    pub const MIN_MASS: f64 = 0.1;
-    /// Largest mass (body, unsprung, seat), kg.
-    pub const MAX_MASS: f64 = 1e6;
-    /// Smallest roll or pitch inertia, kg m².
-    pub const MIN_INERTIA: f64 = 1e-3;
-    /// Largest roll or pitch inertia, kg m².
-    pub const MAX_INERTIA: f64 = 1e8;
-    /// Largest stiffness (tyre, suspension spring, seat), N/m.
-    pub const MAX_STIFFNESS: f64 = 1e8;
-    /// Largest damping coefficient (tyre, suspension damper, seat), N s/m.
-    pub const MAX_DAMPING: f64 = 1e7;
-    /// Largest distance of a corner or seat from the body's centre of mass along `x` or `y`, m.
-    pub const MAX_POSITION: f64 = 100.0;
-}
-
-/// A number for a message: 6 significant digits, no binary noise (`-2192.61`, `1.5e-9`).
-pub(crate) fn num(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let a = v.abs();
-    if (1e-3..1e6).contains(&a) {
-        let s = format!("{:.*}", (5 - a.log10().floor() as i32).max(0) as usize, v);
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    } else {
-        let s = format!("{v:.5e}");
-        match s.split_once('e') {
-            Some((m, e)) if m.contains('.') => {
-                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
-            }
-            _ => s,
-        }
-    }
-}
-
-fn in_range(field: String, v: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
-    if !v.is_finite() {
-        return Err(invalid(field, format!("must be finite, got {v}")));
-    }
-    if v > hi {
-        return Err(invalid(
-            field,
-            format!(
-                "{} {unit} is above the plausible range (at most {} {unit}; a typo?)",
-                num(v),
-                num(hi)
-            ),
-        ));
-    }
-    if v < lo {
-        return Err(invalid(
-            field,
-            format!(
-                "{} {unit} is below the plausible range (at least {} {unit})",
-                num(v),
-                num(lo)
-            ),
-        ));
-    }
-    Ok(())
-}
-
-fn finite(field: String, v: f64) -> Result<()> {
-    if !v.is_finite() {
-        return Err(invalid(field, format!("must be finite, got {v}")));
-    }
-    in_range(field, v, -ranges::MAX_POSITION, ranges::MAX_POSITION, "m")
-}
-
-fn mass(field: String, v: f64) -> Result<()> {
-    positive(field.clone(), v)?;
-    in_range(field, v, ranges::MIN_MASS, ranges::MAX_MASS, "kg")
-}
-
-fn inertia(field: String, v: f64) -> Result<()> {
-    positive(field.clone(), v)?;
-    in_range(field, v, ranges::MIN_INERTIA, ranges::MAX_INERTIA, "kg m²")
-}
-
-fn stiffness(field: String, v: f64) -> Result<()> {
-    in_range(field, v, 0.0, ranges::MAX_STIFFNESS, "N/m")
-}
-
-fn damping(field: String, v: f64) -> Result<()> {
-    in_range(field, v, 0.0, ranges::MAX_DAMPING, "N s/m")
-}
-
-fn positive(field: String, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            field,
-            format!("must be finite and > 0, got {}", num(v)),
-        ))
-    }
-}
-
-fn nonnegative(field: String, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            field,
-            format!("must be finite and >= 0, got {}", num(v)),
-        ))
-    }
-}
-
-fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::new();
-    for v in values {
-        if !out.iter().any(|&u| (u - v).abs() <= 1e-9 * (1.0 + v.abs())) {
-            out.push(v);
-        }
-    }
-    out
 }
 
 impl VehicleDescription {

@@ -94,14 +94,17 @@ pub mod comfort;
 pub mod damping_ratio;
 pub mod description;
 pub mod error;
+mod fields;
 pub mod hardware;
 pub mod limits;
 pub mod model;
+mod parts;
 pub mod plant;
 pub mod presets;
 pub mod report;
 pub mod road_input;
 pub mod structure;
+mod weights;
 
 pub use comfort::{BodyComfortPoint, ComfortDirection, ComfortKind};
 pub use damping_ratio::SharedDampingRatio;

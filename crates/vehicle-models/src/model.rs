@@ -1,11 +1,45 @@
 //! The vehicle-model seam: the [`VehicleModel`] trait and the second-order model
 //! [`LinearVehicle`] it produces (eq. 1).
 
-use crate::comfort::{ComfortDirection, ComfortKind};
 use crate::error::{Result, VehicleError};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use shaping_filters::ComfortFilter;
+
+/// Direction of the acceleration a comfort point measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ComfortDirection {
+    /// Absolute vertical acceleration of the body point `(x, y)`.
+    #[default]
+    Vertical,
+    /// Lateral acceleration induced by roll at height `z` above the roll axis, `−z φ̈`.
+    Lateral,
+}
+
+impl ComfortDirection {
+    /// `"vertical"` or `"lateral"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ComfortDirection::Vertical => "vertical",
+            ComfortDirection::Lateral => "lateral",
+        }
+    }
+}
+
+/// What a [`crate::ComfortPoint`] of a [`crate::LinearVehicle`] is; it decides the name of the
+/// plant's output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum ComfortKind {
+    /// A seat mass (output `seat_acceleration[<seat>]`).
+    #[default]
+    Seat,
+    /// The body's centre of mass of a model without seats or comfort points (output
+    /// `seat_acceleration[body]`, the name earlier versions used).
+    CentreOfMass,
+    /// A body point of the description's `[[comfort_points]]` (output `comfort[<name>]`).
+    BodyPoint,
+}
 
 /// Gravity used for static wheel loads (the paper's normalization, `docs/model.md`):
 /// `g = 9.8 m/s²` (with 9.81 the Table 3 percentages shift by 0.1 %).

@@ -30,84 +30,12 @@
 
 use crate::error::{invalid, Result, VehicleError};
 use crate::model::{LinearVehicle, Track, VehicleModel};
+pub use crate::weights::CostWeights;
 use lti_core::{GeneralizedPlant, StateSpace};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 pub use shaping_filters::{ComfortFilter, RoadClass, RoadSpec, TwoTrackRoad};
 use shaping_filters::{FilterError, TrackLayout};
-
-/// Weights `e_i` of the cost outputs (eq. 38). A weight of 0 leaves the output out of `z`
-/// (it stays among the physical outputs for reporting). Default: the paper's values.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CostWeights {
-    /// `e1`, on the ISO-weighted absolute seat acceleration (m/s²), each comfort point (times
-    /// the point's own weight factor, [`crate::ComfortPoint::weight`], 1 for seats). Paper: 1.
-    pub seat_acceleration: f64,
-    /// `e2`, on the body heave velocity (m/s). Paper: 8.3.
-    pub heave_velocity: f64,
-    /// `e3`, on the roll rate (rad/s), if the model rolls. Paper: 8.3.
-    pub roll_rate: f64,
-    /// `e4`, on the pitch rate (rad/s), if the model pitches. Paper: 120.
-    pub pitch_rate: f64,
-    /// `e5…e8`, on each suspension deflection (m). Paper: 120.
-    pub deflection: f64,
-    /// `e9…e12`, on each dynamic tyre force `kt (q0 − z_wheel)` in N (not normalized).
-    /// Paper: 8.3e-3.
-    pub tyre_force: f64,
-}
-
-impl CostWeights {
-    /// The paper's weights (section 4): 1, 8.3, 8.3, 120, 120, 8.3e-3.
-    pub fn paper() -> Self {
-        Self {
-            seat_acceleration: 1.0,
-            heave_velocity: 8.3,
-            roll_rate: 8.3,
-            pitch_rate: 120.0,
-            deflection: 120.0,
-            tyre_force: 8.3e-3,
-        }
-    }
-    /// Largest weight accepted by [`CostWeights::validate`]: 1e4 times the paper's largest
-    /// (120). A weight enters `J` squared, so 1e300 overflows the cost (it used to surface as
-    /// an "infinite cost at a stable start"); only the ratios of the weights matter for the
-    /// optimum.
-    pub const MAX: f64 = 1e6;
-
-    /// Checks every weight is finite, ≥ 0 and at most [`CostWeights::MAX`].
-    pub fn validate(&self) -> Result<()> {
-        for (f, v) in [
-            ("weights.seat_acceleration", self.seat_acceleration),
-            ("weights.heave_velocity", self.heave_velocity),
-            ("weights.roll_rate", self.roll_rate),
-            ("weights.pitch_rate", self.pitch_rate),
-            ("weights.deflection", self.deflection),
-            ("weights.tyre_force", self.tyre_force),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(f, format!("must be finite and >= 0, got {v}")));
-            }
-            if v > Self::MAX {
-                return Err(invalid(
-                    f,
-                    format!(
-                        "{v:e} is above the plausible range (at most {:e}; only the ratios of \
-                         the weights matter: scale them all down)",
-                        Self::MAX
-                    ),
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Default for CostWeights {
-    fn default() -> Self {
-        Self::paper()
-    }
-}
 
 /// Everything besides the vehicle that defines the plant: road, comfort filter
 /// (`"paper"`, eq. 13, the default; `"wk"`, the full ISO 2631-1 Wk; `"wd"`), weights.
