@@ -565,17 +565,7 @@ pub fn optimize_constrained_with_observer(
             termination = ConstrainedTermination::Interrupted;
             break;
         }
-        let spent = match inner_term {
-            Termination::MaxIterations if iterations >= settings.inner.max_iterations => {
-                Some(ConstrainedTermination::MaxIterations)
-            }
-            Termination::MaxEvaluations if evaluations + 2 > settings.inner.max_evaluations => {
-                Some(ConstrainedTermination::MaxEvaluations)
-            }
-            Termination::TimeLimit => Some(ConstrainedTermination::TimeLimit),
-            _ => None,
-        };
-        if let Some(limit) = spent {
+        if let Some(limit) = spent_budget(inner_term, iterations, evaluations, &settings.inner) {
             termination = limit;
             break;
         }
@@ -617,13 +607,84 @@ pub fn optimize_constrained_with_observer(
             reason: "the budget does not allow one inner run of the constrained solver".into(),
         });
     };
-    let j = problem.models.cost(&theta)?;
+    let EndPoint {
+        cost: j,
+        constraints,
+        max_violation,
+        lagrangian_gradient,
+        stationarity,
+    } = end_point(problem, &theta, &lambda, js, settings, &last_inner)?;
+    if termination == ConstrainedTermination::Converged
+        && !stationarity.as_ref().is_some_and(|s| s.holds())
+    {
+        termination = ConstrainedTermination::NotStationary;
+    }
+    Ok(ConstrainedOutcome {
+        stationarity,
+        theta,
+        cost: j,
+        constraints,
+        max_violation,
+        termination,
+        outer_iterations: outer,
+        penalty: rho,
+        iterations,
+        evaluations,
+        gradient_evaluations,
+        last_inner,
+        lagrangian_gradient,
+    })
+}
+
+/// The run-wide budget an inner run ending with `inner_term` has spent, if any: the total
+/// iterations or evaluations of `inner` (`iterations`, `evaluations` so far), or the time limit.
+fn spent_budget(
+    inner_term: Termination,
+    iterations: usize,
+    evaluations: usize,
+    inner: &Settings,
+) -> Option<ConstrainedTermination> {
+    match inner_term {
+        Termination::MaxIterations if iterations >= inner.max_iterations => {
+            Some(ConstrainedTermination::MaxIterations)
+        }
+        Termination::MaxEvaluations if evaluations + 2 > inner.max_evaluations => {
+            Some(ConstrainedTermination::MaxEvaluations)
+        }
+        Termination::TimeLimit => Some(ConstrainedTermination::TimeLimit),
+        _ => None,
+    }
+}
+
+/// The end point of a constrained run: its cost, the constraint values and multipliers, and
+/// the optimality test of the Lagrangian in the physical parameters.
+struct EndPoint {
+    cost: f64,
+    constraints: Vec<ConstraintValue>,
+    max_violation: f64,
+    lagrangian_gradient: Vec<f64>,
+    stationarity: Option<kkt::Stationarity>,
+}
+
+/// The [`EndPoint`] at `theta` with multipliers `lambda` (of the scaled constraints
+/// `v_i / b_i² − 1`, cost scale `js`); `last_inner` is the last inner run (its scales set the
+/// optimality test's).
+fn end_point(
+    problem: &mut ConstrainedProblem<'_>,
+    theta: &[f64],
+    lambda: &[f64],
+    js: f64,
+    settings: &ConstrainedSettings,
+    last_inner: &Outcome,
+) -> Result<EndPoint> {
+    let q = problem.constraints.len();
+    let j = problem.models.cost(theta)?;
     let np = problem.models.n_params();
     let mut lagrangian_gradient = vec![0.0; np];
     problem
         .models
-        .cost_and_gradient(&theta, &mut lagrangian_gradient)?;
-    let (sigma, dsigma) = match problem.rms_and_gradients(&theta)? {
+        .cost_and_gradient(theta, &mut lagrangian_gradient)?;
+    let (sigma, dsigma) = match problem.rms_and_gradients(theta)? {
         Some(x) => x,
         None => (vec![f64::INFINITY; q], DMatrix::zeros(q, np)),
     };
@@ -653,10 +714,10 @@ pub fn optimize_constrained_with_observer(
     let mut physical = vec![0.0; np];
     let jp = problem
         .models
-        .cost_and_physical_gradient(&theta, &mut physical)?;
+        .cost_and_physical_gradient(theta, &mut physical)?;
     let stationarity = if jp.is_finite() {
-        problem.add_weighted_gradient(&theta, &variance_weights, &mut physical, true)?;
-        let natural = problem.models.natural_scales(&theta)?;
+        problem.add_weighted_gradient(theta, &variance_weights, &mut physical, true)?;
+        let natural = problem.models.natural_scales(theta)?;
         let tol_base = if settings.inner.gradient_tolerance > 0.0 {
             settings.inner.gradient_tolerance
         } else {
@@ -664,7 +725,7 @@ pub fn optimize_constrained_with_observer(
         };
         Some(kkt::stationarity(
             problem.models.gain_structure(),
-            &theta,
+            theta,
             physical,
             &last_inner.scales,
             Some(&natural),
@@ -673,25 +734,12 @@ pub fn optimize_constrained_with_observer(
     } else {
         None
     };
-    if termination == ConstrainedTermination::Converged
-        && !stationarity.as_ref().is_some_and(|s| s.holds())
-    {
-        termination = ConstrainedTermination::NotStationary;
-    }
-    Ok(ConstrainedOutcome {
-        stationarity,
-        theta,
+    Ok(EndPoint {
         cost: j,
         constraints,
         max_violation,
-        termination,
-        outer_iterations: outer,
-        penalty: rho,
-        iterations,
-        evaluations,
-        gradient_evaluations,
-        last_inner,
         lagrangian_gradient,
+        stationarity,
     })
 }
 

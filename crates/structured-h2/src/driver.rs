@@ -63,7 +63,7 @@ use crate::optimizer::{
     bfgs, check_run, start_scales, IterationInfo, Outcome, Scaling, Settings, Termination,
 };
 use crate::stability::ClosedLoopStability;
-use crate::start::{find_stabilizing_start, StartSearch};
+use crate::start::{find_stabilizing_start, StabilizingStart, StartSearch};
 use crate::structure::{GainStructure, Transform};
 use crate::{H2Error, Result};
 use std::time::Instant;
@@ -343,6 +343,82 @@ fn lift(
     Ok(None)
 }
 
+/// Step 1 of the driver (module docs): lifts the parameters of `structure` that start at a
+/// stationary zero to 1e-3 of the start's own scale, and sets `settings.scaling` to the start's
+/// scales floored by `floor` (or to the unfloored ones of a lift).
+fn lift_zero_start(
+    structure: &dyn GainStructure,
+    start: &mut [f64],
+    settings: &mut Settings,
+    floor: &[f64],
+) {
+    let zeros: Vec<usize> = (0..start.len())
+        .filter(|&i| start[i] == 0.0 && structure.zero_is_stationary(i))
+        .collect();
+    // The lift is 1e-3 of the start's own scale (not of the floored one below).
+    let floor_scales = settings.scaling == Scaling::Start || !zeros.is_empty();
+    let own = match &settings.scaling {
+        Scaling::Custom(sc) => sc.clone(),
+        _ => start_scales(start),
+    };
+    let base = if settings.scaling == Scaling::Start {
+        point_scales(start, floor)
+    } else {
+        own.clone()
+    };
+    for &i in &zeros {
+        start[i] = 1e-3 * own[i];
+    }
+    if !zeros.is_empty() {
+        settings.scaling = Scaling::Custom(own.clone());
+    }
+    if floor_scales {
+        let floored: Vec<f64> = base.iter().zip(floor).map(|(s, f)| s.max(*f)).collect();
+        if floored != own {
+            settings.scaling = Scaling::Custom(floored);
+        }
+    }
+}
+
+/// Step 2 of the driver (module docs): the first BFGS run from `start`, after the start check
+/// and, if the start is not stable and `settings.find_stabilizing_start`, the start search
+/// (`start` is then the found point, returned with the run). BFGS evaluates the start first: a
+/// finite cost there means a stable loop by the one rule, so the stability is computed (one
+/// more factorization) only when the cost is infinite.
+fn first_run(
+    problem: &mut dyn Problem,
+    start: &mut Vec<f64>,
+    settings: &Settings,
+    observer: &mut dyn FnMut(&IterationInfo),
+) -> Result<(Outcome, Option<StabilizingStart>)> {
+    let mut start_search = None;
+    let out = match bfgs(problem, start, settings, observer) {
+        Err(H2Error::InfiniteStartCost) => {
+            let stability = problem.stability(start)?;
+            if stability.is_stable() {
+                // Stable but infinite: a white-noise feedthrough D11 + D12 F D21 ≠ 0.
+                return Err(H2Error::InfiniteStartCost);
+            }
+            if !settings.find_stabilizing_start {
+                return Err(H2Error::NotStabilizing {
+                    abscissa: stability.abscissa,
+                });
+            }
+            let demanding = StartSearch {
+                target: -1.0,
+                ..StartSearch::default()
+            };
+            let found = find_stabilizing_start(problem, start, &demanding)
+                .or_else(|_| find_stabilizing_start(problem, start, &StartSearch::default()))?;
+            start.clone_from(&found.theta);
+            start_search = Some(found);
+            bfgs(problem, start, settings, observer)?
+        }
+        other => other?,
+    };
+    Ok((out, start_search))
+}
+
 /// Minimizes `problem` from `theta0` with the driver's policy (module docs). See
 /// [`optimize_with_observer`].
 pub fn optimize(problem: &mut dyn Problem, theta0: &[f64], settings: &Settings) -> Result<Outcome> {
@@ -379,63 +455,9 @@ pub fn optimize_with_observer(
     let natural = problem.natural_scales(&start)?;
     let floor = theta_floors(problem.structure(), &start, natural.as_deref());
     // 1. Zero-start lift, and the natural floor of the start's own scales.
-    let zeros: Vec<usize> = {
-        let s = problem.structure();
-        (0..n)
-            .filter(|&i| start[i] == 0.0 && s.zero_is_stationary(i))
-            .collect()
-    };
-    // The lift is 1e-3 of the start's own scale (not of the floored one below).
-    let floor_scales = settings.scaling == Scaling::Start || !zeros.is_empty();
-    let own = match &settings.scaling {
-        Scaling::Custom(sc) => sc.clone(),
-        _ => start_scales(&start),
-    };
-    let base = if settings.scaling == Scaling::Start {
-        point_scales(&start, &floor)
-    } else {
-        own.clone()
-    };
-    for &i in &zeros {
-        start[i] = 1e-3 * own[i];
-    }
-    if !zeros.is_empty() {
-        settings.scaling = Scaling::Custom(own.clone());
-    }
-    if floor_scales {
-        let floored: Vec<f64> = base.iter().zip(&floor).map(|(s, f)| s.max(*f)).collect();
-        if floored != own {
-            settings.scaling = Scaling::Custom(floored);
-        }
-    }
-    // 2. Start check and search. BFGS evaluates the start first: a finite cost there means a
-    // stable loop by the one rule, so the stability is computed (one more factorization) only
-    // when the cost is infinite.
-    let mut start_search = None;
-    let mut out = match bfgs(problem, &start, &settings, observer) {
-        Err(H2Error::InfiniteStartCost) => {
-            let stability = problem.stability(&start)?;
-            if stability.is_stable() {
-                // Stable but infinite: a white-noise feedthrough D11 + D12 F D21 ≠ 0.
-                return Err(H2Error::InfiniteStartCost);
-            }
-            if !settings.find_stabilizing_start {
-                return Err(H2Error::NotStabilizing {
-                    abscissa: stability.abscissa,
-                });
-            }
-            let demanding = StartSearch {
-                target: -1.0,
-                ..StartSearch::default()
-            };
-            let found = find_stabilizing_start(problem, &start, &demanding)
-                .or_else(|_| find_stabilizing_start(problem, &start, &StartSearch::default()))?;
-            start.clone_from(&found.theta);
-            start_search = Some(found);
-            bfgs(problem, &start, &settings, observer)?
-        }
-        other => other?,
-    };
+    lift_zero_start(problem.structure(), &mut start, &mut settings, &floor);
+    // 2. Start check and search.
+    let (mut out, start_search) = first_run(problem, &mut start, &settings, observer)?;
     let mut restarts_left = settings.max_restarts;
     let mut lift_rounds = 0;
     loop {

@@ -38,18 +38,9 @@ pub struct StabilizingStart {
     pub evaluations: usize,
 }
 
-/// Finds `θ` with `max Re λ(A + B2 F(θ) C2) ≤ options.target` (and stable by the workspace's
-/// rule, [`crate::stability`]), starting from `theta0`, by
-/// Nelder–Mead on the spectral abscissa (restarted around the best point when the simplex
-/// collapses). Returns `theta0` itself if it already qualifies. For a [`crate::MultiModel`] the
-/// abscissa is the maximum over its models.
-///
-/// Errors: invalid `theta0` or options, [`H2Error::NoStabilizingStart`] when the cap is reached.
-pub fn find_stabilizing_start(
-    objective: &mut dyn ClosedLoopStability,
-    theta0: &[f64],
-    options: &StartSearch,
-) -> Result<StabilizingStart> {
+/// Checks the options of [`find_stabilizing_start`]: a finite negative target, a finite
+/// positive initial size, at least one evaluation.
+fn check_options(options: &StartSearch) -> Result<()> {
     if !(options.target.is_finite() && options.target < 0.0) {
         return Err(H2Error::InvalidSettings {
             field: "target",
@@ -68,6 +59,56 @@ pub fn find_stabilizing_start(
             reason: "must be at least 1".into(),
         });
     }
+    Ok(())
+}
+
+/// The spectral abscissa at `th` (counting the evaluation in `evals`), except that a loop the
+/// stability rule rejects (abscissa within the numerical margin below 0) counts as 0: it never
+/// meets the (negative) target. NaN counts as `+∞`.
+fn guarded_abscissa(
+    obj: &mut dyn ClosedLoopStability,
+    th: &[f64],
+    evals: &mut usize,
+) -> Result<f64> {
+    *evals += 1;
+    let s = obj.stability(th)?;
+    let a = s.abscissa;
+    Ok(if a.is_nan() {
+        f64::INFINITY
+    } else if s.is_stable() {
+        a
+    } else {
+        a.max(0.0)
+    })
+}
+
+/// The largest relative distance `|v_i − b_i| / max(|b_i|, 1)` of a vertex `v` of `simplex` from
+/// its first (best) vertex `b`.
+fn relative_diameter(simplex: &[(Vec<f64>, f64)]) -> f64 {
+    simplex
+        .iter()
+        .map(|(v, _)| {
+            v.iter()
+                .zip(&simplex[0].0)
+                .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Finds `θ` with `max Re λ(A + B2 F(θ) C2) ≤ options.target` (and stable by the workspace's
+/// rule, [`crate::stability`]), starting from `theta0`, by
+/// Nelder–Mead on the spectral abscissa (restarted around the best point when the simplex
+/// collapses). Returns `theta0` itself if it already qualifies. For a [`crate::MultiModel`] the
+/// abscissa is the maximum over its models.
+///
+/// Errors: invalid `theta0` or options, [`H2Error::NoStabilizingStart`] when the cap is reached.
+pub fn find_stabilizing_start(
+    objective: &mut dyn ClosedLoopStability,
+    theta0: &[f64],
+    options: &StartSearch,
+) -> Result<StabilizingStart> {
+    check_options(options)?;
     let n = theta0.len();
     if n == 0 {
         return Err(H2Error::EmptyStructure);
@@ -83,20 +124,7 @@ pub fn find_stabilizing_start(
             })
         };
     }
-    // The abscissa, except that a loop the stability rule rejects (abscissa within the
-    // numerical margin below 0) counts as 0: it never meets the (negative) target.
-    let eval = |obj: &mut dyn ClosedLoopStability, th: &[f64], evals: &mut usize| -> Result<f64> {
-        *evals += 1;
-        let s = obj.stability(th)?;
-        let a = s.abscissa;
-        Ok(if a.is_nan() {
-            f64::INFINITY
-        } else if s.is_stable() {
-            a
-        } else {
-            a.max(0.0)
-        })
-    };
+    let eval = guarded_abscissa;
     let a0 = eval(objective, theta0, &mut evals)?;
     let mut best = (theta0.to_vec(), a0);
     if a0 <= options.target {
@@ -128,15 +156,7 @@ pub fn find_stabilizing_start(
                 best = simplex[0].clone();
             }
             let spread = simplex[n].1 - simplex[0].1;
-            let diam = simplex
-                .iter()
-                .map(|(v, _)| {
-                    v.iter()
-                        .zip(&simplex[0].0)
-                        .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
-                        .fold(0.0, f64::max)
-                })
-                .fold(0.0, f64::max);
+            let diam = relative_diameter(&simplex);
             if diam < 1e-10 || (spread.is_finite() && spread <= 1e-14 * best.1.abs().max(1e-300)) {
                 // Collapsed at a (local) minimum of the abscissa: restart with a larger simplex.
                 size *= 4.0;

@@ -192,21 +192,9 @@ impl VehicleDescription {
         Ok(axles)
     }
 
-    /// Validates every field; errors name the field (e.g. `corners[1] (fr).tyre_stiffness`).
-    pub fn validate(&self) -> Result<()> {
-        if self.name.trim().is_empty() {
-            return Err(invalid("name", "must not be empty"));
-        }
-        mass("body.mass".into(), self.body.mass)?;
-        if let Some(i) = self.body.roll_inertia {
-            inertia("body.roll_inertia".into(), i)?;
-        }
-        if let Some(i) = self.body.pitch_inertia {
-            inertia("body.pitch_inertia".into(), i)?;
-        }
-        if self.corners.is_empty() {
-            return Err(invalid("corners", "at least one corner is required"));
-        }
+    /// The field checks of each corner (`validate`): names, positions, masses, tyre,
+    /// spring and damper.
+    fn validate_corners(&self) -> Result<()> {
         for (i, c) in self.corners.iter().enumerate() {
             if c.name.trim().is_empty() {
                 return Err(invalid(format!("corners[{i}].name"), "must not be empty"));
@@ -254,6 +242,11 @@ impl VehicleDescription {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The field checks of each seat (`validate`): names, mass, spring, damper, position.
+    fn validate_seats(&self) -> Result<()> {
         for (i, s) in self.seats.iter().enumerate() {
             let f = |name: &str| format!("seats[{i}] ({}).{name}", s.name);
             if s.name.trim().is_empty() {
@@ -286,6 +279,26 @@ impl VehicleDescription {
             finite(f("x"), s.x)?;
             finite(f("y"), s.y)?;
         }
+        Ok(())
+    }
+
+    /// Validates every field; errors name the field (e.g. `corners[1] (fr).tyre_stiffness`).
+    pub fn validate(&self) -> Result<()> {
+        if self.name.trim().is_empty() {
+            return Err(invalid("name", "must not be empty"));
+        }
+        mass("body.mass".into(), self.body.mass)?;
+        if let Some(i) = self.body.roll_inertia {
+            inertia("body.roll_inertia".into(), i)?;
+        }
+        if let Some(i) = self.body.pitch_inertia {
+            inertia("body.pitch_inertia".into(), i)?;
+        }
+        if self.corners.is_empty() {
+            return Err(invalid("corners", "at least one corner is required"));
+        }
+        self.validate_corners()?;
+        self.validate_seats()?;
         let ys = distinct(self.corners.iter().map(|c| c.y));
         let xs = distinct(self.corners.iter().map(|c| c.x));
         let positions: Vec<(f64, f64)> = self.corners.iter().map(|c| (c.x, c.y)).collect();
@@ -380,6 +393,95 @@ impl VehicleDescription {
             }
         }
         out
+    }
+
+    /// Appends the description's `[[comfort_points]]` to `comfort_points` (in `build`):
+    /// `body_point(x, y)` is the row over `q` of a body point's vertical displacement, `roll_dof`
+    /// the roll DOF, `nq` the number of DOFs.
+    fn push_body_comfort_points(
+        &self,
+        body_point: &dyn Fn(f64, f64) -> DVector<f64>,
+        roll_dof: Option<usize>,
+        nq: usize,
+        comfort_points: &mut Vec<ComfortPoint>,
+    ) {
+        for p in &self.comfort_points {
+            let (row, filter) = match p.direction {
+                ComfortDirection::Vertical => (body_point(p.x, p.y), p.filter),
+                ComfortDirection::Lateral => {
+                    // y displacement −z φ of a point z above the roll axis (validated: roll
+                    // exists and z is given).
+                    let mut t = DVector::zeros(nq);
+                    if let Some(r) = roll_dof {
+                        t[r] = -p.z.unwrap_or(0.0);
+                    }
+                    (t, Some(p.effective_filter(Default::default())))
+                }
+            };
+            comfort_points.push(ComfortPoint {
+                name: p.name.clone(),
+                row,
+                kind: ComfortKind::BodyPoint,
+                direction: p.direction,
+                filter,
+                weight: p.weight,
+            });
+        }
+    }
+
+    /// The road contacts (one per corner, wheel DOFs from `nb`) and the suspension channels
+    /// (the corners', then the `designed` seats') of `build`, with the corners' `axles` and
+    /// static `loads`.
+    fn contacts_and_channels(
+        &self,
+        axles: &[usize],
+        loads: &[f64],
+        nb: usize,
+        designed: &[usize],
+    ) -> (Vec<RoadContact>, Vec<SuspensionChannel>) {
+        let contacts: Vec<RoadContact> = self
+            .corners
+            .iter()
+            .enumerate()
+            .map(|(i, cor)| RoadContact {
+                name: cor.name.clone(),
+                track: self.corner_track(i),
+                axle: axles[i],
+                x: cor.x,
+                wheel_dof: nb + i,
+                tyre_stiffness: cor.tyre_stiffness,
+                static_load: loads[i],
+            })
+            .collect();
+        let channels: Vec<SuspensionChannel> = self
+            .corners
+            .iter()
+            .enumerate()
+            .map(|(i, cor)| SuspensionChannel {
+                name: cor.name.clone(),
+                contact: Some(i),
+                track: self.corner_track(i),
+                axle: axles[i],
+                nominal_stiffness: cor.spring,
+                nominal_damping: cor.damper,
+            })
+            .chain(designed.iter().map(|&i| {
+                let s = &self.seats[i];
+                SuspensionChannel {
+                    name: s.name.clone(),
+                    contact: None,
+                    track: if s.y >= 0.0 {
+                        Track::Left
+                    } else {
+                        Track::Right
+                    },
+                    axle: 0,
+                    nominal_stiffness: s.stiffness,
+                    nominal_damping: s.damping,
+                }
+            }))
+            .collect();
+        (contacts, channels)
     }
 
     /// Builds the second-order model (eq. 1). Generalized coordinates
@@ -478,28 +580,7 @@ impl VehicleDescription {
             row[p] = 1.0;
             comfort_points.push(ComfortPoint::seat(s.name.clone(), row));
         }
-        for p in &self.comfort_points {
-            let (row, filter) = match p.direction {
-                ComfortDirection::Vertical => (body_point(p.x, p.y), p.filter),
-                ComfortDirection::Lateral => {
-                    // y displacement −z φ of a point z above the roll axis (validated: roll
-                    // exists and z is given).
-                    let mut t = DVector::zeros(nq);
-                    if let Some(r) = roll_dof {
-                        t[r] = -p.z.unwrap_or(0.0);
-                    }
-                    (t, Some(p.effective_filter(Default::default())))
-                }
-            };
-            comfort_points.push(ComfortPoint {
-                name: p.name.clone(),
-                row,
-                kind: ComfortKind::BodyPoint,
-                direction: p.direction,
-                filter,
-                weight: p.weight,
-            });
-        }
+        self.push_body_comfort_points(&body_point, roll_dof, nq, &mut comfort_points);
         if comfort_points.is_empty() {
             let mut row = DVector::zeros(nq);
             row[0] = 1.0;
@@ -509,48 +590,7 @@ impl VehicleDescription {
             });
         }
         let loads = self.static_loads_with(&axles)?;
-        let contacts: Vec<RoadContact> = self
-            .corners
-            .iter()
-            .enumerate()
-            .map(|(i, cor)| RoadContact {
-                name: cor.name.clone(),
-                track: self.corner_track(i),
-                axle: axles[i],
-                x: cor.x,
-                wheel_dof: nb + i,
-                tyre_stiffness: cor.tyre_stiffness,
-                static_load: loads[i],
-            })
-            .collect();
-        let channels = self
-            .corners
-            .iter()
-            .enumerate()
-            .map(|(i, cor)| SuspensionChannel {
-                name: cor.name.clone(),
-                contact: Some(i),
-                track: self.corner_track(i),
-                axle: axles[i],
-                nominal_stiffness: cor.spring,
-                nominal_damping: cor.damper,
-            })
-            .chain(designed.iter().map(|&i| {
-                let s = &self.seats[i];
-                SuspensionChannel {
-                    name: s.name.clone(),
-                    contact: None,
-                    track: if s.y >= 0.0 {
-                        Track::Left
-                    } else {
-                        Track::Right
-                    },
-                    axle: 0,
-                    nominal_stiffness: s.stiffness,
-                    nominal_damping: s.damping,
-                }
-            }))
-            .collect();
+        let (contacts, channels) = self.contacts_and_channels(&axles, &loads, nb, &designed);
         let model = LinearVehicle {
             name: self.name.clone(),
             dof_names,

@@ -253,6 +253,137 @@ fn road_model(v: &LinearVehicle, road: &RoadSpec) -> Result<RoadModel> {
     })
 }
 
+/// The physical outputs of a plant being assembled: their metadata and their rows of `Cp`, `Dp`
+/// and `D11` (`nu` controls, `nw` disturbances).
+struct OutputRows {
+    nu: usize,
+    nw: usize,
+    physical: Vec<PhysicalOutput>,
+    cp: Vec<DVector<f64>>,
+    dp: Vec<DVector<f64>>,
+    d11: Vec<DVector<f64>>,
+}
+
+impl OutputRows {
+    /// Adds an output `row · x` without feedthrough from `u` or `w`.
+    fn simple(
+        &mut self,
+        name: String,
+        kind: OutputKind,
+        unit: &'static str,
+        weight: f64,
+        row: DVector<f64>,
+    ) {
+        self.cp.push(row);
+        self.dp.push(DVector::zeros(self.nu));
+        self.d11.push(DVector::zeros(self.nw));
+        self.physical.push(PhysicalOutput {
+            name,
+            kind,
+            unit,
+            weight,
+        });
+    }
+}
+
+/// Row `i` of the `n x n` identity.
+fn unit_row(n: usize, i: usize) -> DVector<f64> {
+    let mut r = DVector::zeros(n);
+    r[i] = 1.0;
+    r
+}
+
+/// The body rate outputs (heave velocity, roll and pitch rates, those of `v`'s DOFs), from the
+/// velocity states at `o_v`.
+fn rate_outputs(v: &LinearVehicle, w: &CostWeights, n: usize, o_v: usize, out: &mut OutputRows) {
+    if let Some(h) = v.heave_dof {
+        out.simple(
+            "heave_velocity".into(),
+            OutputKind::HeaveVelocity,
+            "m/s",
+            w.heave_velocity,
+            unit_row(n, o_v + h),
+        );
+    }
+    if let Some(r) = v.roll_dof {
+        out.simple(
+            "roll_rate".into(),
+            OutputKind::RollRate,
+            "rad/s",
+            w.roll_rate,
+            unit_row(n, o_v + r),
+        );
+    }
+    if let Some(p) = v.pitch_dof {
+        out.simple(
+            "pitch_rate".into(),
+            OutputKind::PitchRate,
+            "rad/s",
+            w.pitch_rate,
+            unit_row(n, o_v + p),
+        );
+    }
+}
+
+/// The deflection output of every channel, and the measurements `[d_i, ḋ_i]` (eq. 37): `C2`
+/// and the measurement names.
+fn deflection_outputs(
+    v: &LinearVehicle,
+    w: &CostWeights,
+    n: usize,
+    o_v: usize,
+    out: &mut OutputRows,
+) -> (DMatrix<f64>, Vec<String>) {
+    let (nq, nu) = (v.n_dof(), v.n_channels());
+    let mut c2 = DMatrix::zeros(2 * nu, n);
+    let mut measurement_names = Vec::new();
+    for (i, ch) in v.channels.iter().enumerate() {
+        let mut row = DVector::zeros(n);
+        for j in 0..nq {
+            row[j] = v.deflection[(i, j)];
+            c2[(2 * i, j)] = v.deflection[(i, j)];
+            c2[(2 * i + 1, o_v + j)] = v.deflection[(i, j)];
+        }
+        measurement_names.push(format!("d {}", ch.name));
+        measurement_names.push(format!("ddot {}", ch.name));
+        // A designed seat's travel is a physical output (for constraints and reports) but not
+        // part of the cost: the deflection weight is the suspension's.
+        let (name, weight) = match ch.contact {
+            Some(_) => (format!("deflection[{}]", ch.name), w.deflection),
+            None => (format!("seat_deflection[{}]", ch.name), 0.0),
+        };
+        out.simple(name, OutputKind::Deflection(i), "m", weight, row);
+    }
+    (c2, measurement_names)
+}
+
+/// The dynamic tyre force output of every contact, `kt (q0 − z_wheel)` with `q0` from the road
+/// states at `o_r`.
+fn tyre_outputs(
+    v: &LinearVehicle,
+    road: &RoadModel,
+    w: &CostWeights,
+    n: usize,
+    o_r: usize,
+    out: &mut OutputRows,
+) {
+    let nr = road.a.nrows();
+    for (j, ct) in v.contacts.iter().enumerate() {
+        let mut row = DVector::zeros(n);
+        for k in 0..nr {
+            row[o_r + k] = ct.tyre_stiffness * road.c[(j, k)];
+        }
+        row[ct.wheel_dof] -= ct.tyre_stiffness;
+        out.simple(
+            format!("tyre_force[{}]", ct.name),
+            OutputKind::TyreForce(j),
+            "N",
+            w.tyre_force,
+            row,
+        );
+    }
+}
+
 /// Builds the generalized plant of eq. (14) for `model` under `spec`.
 ///
 /// `z` (eq. 38, rows with nonzero weight, in this order): ISO-weighted seat acceleration per
@@ -324,10 +455,14 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
     state_names.extend(road.state_names.iter().cloned());
 
     // Physical outputs.
-    let mut physical = Vec::new();
-    let mut cp_rows: Vec<DVector<f64>> = Vec::new();
-    let mut dp_rows: Vec<DVector<f64>> = Vec::new();
-    let mut d11_rows: Vec<DVector<f64>> = Vec::new();
+    let mut out = OutputRows {
+        nu,
+        nw,
+        physical: Vec::new(),
+        cp: Vec::new(),
+        dp: Vec::new(),
+        d11: Vec::new(),
+    };
     let w = &spec.weights;
     let mut o = o_h;
     for (pi, (p, filt)) in v.comfort_points.iter().zip(&filters).enumerate() {
@@ -349,10 +484,10 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
             row[o + k] = filt.c()[(0, k)];
             state_names.push(format!("comfort {} {k}", p.name));
         }
-        cp_rows.push(row);
-        dp_rows.push((fd * ru).transpose());
-        d11_rows.push((fd * rw).transpose());
-        physical.push(PhysicalOutput {
+        out.cp.push(row);
+        out.dp.push((fd * ru).transpose());
+        out.d11.push((fd * rw).transpose());
+        out.physical.push(PhysicalOutput {
             name: p.output_name(),
             kind: OutputKind::ComfortAcceleration(pi),
             unit: "m/s^2",
@@ -360,82 +495,16 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
         });
         o += nh1;
     }
-    let mut simple = |name: String, kind, unit, weight, row: DVector<f64>| {
-        cp_rows.push(row);
-        dp_rows.push(DVector::zeros(nu));
-        d11_rows.push(DVector::zeros(nw));
-        physical.push(PhysicalOutput {
-            name,
-            kind,
-            unit,
-            weight,
-        });
-    };
-    let unit_row = |i: usize| {
-        let mut r = DVector::zeros(n);
-        r[i] = 1.0;
-        r
-    };
-    if let Some(h) = v.heave_dof {
-        simple(
-            "heave_velocity".into(),
-            OutputKind::HeaveVelocity,
-            "m/s",
-            w.heave_velocity,
-            unit_row(o_v + h),
-        );
-    }
-    if let Some(r) = v.roll_dof {
-        simple(
-            "roll_rate".into(),
-            OutputKind::RollRate,
-            "rad/s",
-            w.roll_rate,
-            unit_row(o_v + r),
-        );
-    }
-    if let Some(p) = v.pitch_dof {
-        simple(
-            "pitch_rate".into(),
-            OutputKind::PitchRate,
-            "rad/s",
-            w.pitch_rate,
-            unit_row(o_v + p),
-        );
-    }
-    let mut c2 = DMatrix::zeros(2 * nu, n);
-    let mut measurement_names = Vec::new();
-    for (i, ch) in v.channels.iter().enumerate() {
-        let mut row = DVector::zeros(n);
-        for j in 0..nq {
-            row[j] = v.deflection[(i, j)];
-            c2[(2 * i, j)] = v.deflection[(i, j)];
-            c2[(2 * i + 1, o_v + j)] = v.deflection[(i, j)];
-        }
-        measurement_names.push(format!("d {}", ch.name));
-        measurement_names.push(format!("ddot {}", ch.name));
-        // A designed seat's travel is a physical output (for constraints and reports) but not
-        // part of the cost: the deflection weight is the suspension's.
-        let (name, weight) = match ch.contact {
-            Some(_) => (format!("deflection[{}]", ch.name), w.deflection),
-            None => (format!("seat_deflection[{}]", ch.name), 0.0),
-        };
-        simple(name, OutputKind::Deflection(i), "m", weight, row);
-    }
-    for (j, ct) in v.contacts.iter().enumerate() {
-        let mut row = DVector::zeros(n);
-        for k in 0..nr {
-            row[o_r + k] = ct.tyre_stiffness * road.c[(j, k)];
-        }
-        row[ct.wheel_dof] -= ct.tyre_stiffness;
-        simple(
-            format!("tyre_force[{}]", ct.name),
-            OutputKind::TyreForce(j),
-            "N",
-            w.tyre_force,
-            row,
-        );
-    }
+    rate_outputs(&v, w, n, o_v, &mut out);
+    let (c2, measurement_names) = deflection_outputs(&v, w, n, o_v, &mut out);
+    tyre_outputs(&v, &road, w, n, o_r, &mut out);
+    let OutputRows {
+        physical,
+        cp: cp_rows,
+        dp: dp_rows,
+        d11: d11_rows,
+        ..
+    } = out;
     let np = physical.len();
     let cp = DMatrix::from_fn(np, n, |i, j| cp_rows[i][j]);
     let dp = DMatrix::from_fn(np, nu, |i, j| dp_rows[i][j]);

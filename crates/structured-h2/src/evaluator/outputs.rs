@@ -15,7 +15,8 @@
 //! `Σ w_i c_iᵀ c_i = Hwᵀ Hw` (`Hw` the rows `√w_i c_i`). Everything stays in the Schur basis of
 //! `Ac = V T V⁻¹`, as for the cost: no further factorization, no `n³` basis change.
 
-use super::{all_finite, Evaluator};
+use super::scaling::all_finite;
+use super::Evaluator;
 use crate::{H2Error, Result};
 use lti_core::kernels::{gemm_into, gemm_nt_into, gemm_tn_into};
 use nalgebra::DMatrix;

@@ -70,6 +70,82 @@ pub(super) fn inf_norm(a: &[f64]) -> f64 {
     a.iter().fold(0.0, |m, v| m.max(v.abs()))
 }
 
+/// The best sufficient-decrease point of a line search with its gradient (the "lo" end of the
+/// bracket).
+struct Lo {
+    alpha: f64,
+    f: f64,
+    dphi: f64,
+    g_theta: Vec<f64>,
+    g_xi: Vec<f64>,
+}
+
+impl Lo {
+    fn set(&mut self, alpha: f64, f: f64, dphi: f64, g_theta: &[f64], g_xi: &[f64]) {
+        self.alpha = alpha;
+        self.f = f;
+        self.dphi = dphi;
+        self.g_theta.copy_from_slice(g_theta);
+        self.g_xi.copy_from_slice(g_xi);
+    }
+}
+
+/// `Some(limit)` when the line search must stop before its next evaluation: the global
+/// evaluation cap or an interrupt (`limit` names it), or its own cap `cap` (`limit = None`).
+fn budget_limit(ctx: &Ctx<'_, '_>, used: usize, cap: usize) -> Option<Option<Termination>> {
+    if ctx.evaluations >= ctx.settings.max_evaluations {
+        return Some(Some(Termination::MaxEvaluations));
+    }
+    if ctx
+        .settings
+        .interrupt
+        .as_ref()
+        .is_some_and(Interrupt::is_triggered)
+    {
+        return Some(Some(Termination::Interrupted));
+    }
+    if used >= cap {
+        return Some(None);
+    }
+    None
+}
+
+/// The approximate Wolfe test at the last trial point (Hager & Zhang 2005; see
+/// [`line_search`]): evaluates the gradient there and checks
+/// `σ φ'(0) ≤ φ'(α) ≤ (1 − 2 c1) |φ'(0)|`.
+fn approx_wolfe(
+    ctx: &mut Ctx<'_, '_>,
+    p: &[f64],
+    dphi0: f64,
+    g_theta: &mut [f64],
+    g_xi: &mut [f64],
+) -> Result<bool> {
+    let (c1, c2) = (ctx.settings.wolfe_c1, ctx.settings.wolfe_c2);
+    ctx.grad_at_last(g_theta, g_xi)?;
+    let dphi = dot(g_xi, p);
+    Ok(dphi >= c2 * dphi0 && dphi <= -(1.0 - 2.0 * c1) * dphi0)
+}
+
+/// The zoom phase's trial step between `lo` and `hi_alpha`: the minimizer of the quadratic
+/// through `(lo, f_lo, φ'_lo)` and `(hi, f_hi)`, kept 10 % inside the bracket; the midpoint
+/// when `f_hi` is infinite (destabilizing at hi: bisect towards lo).
+fn zoom_trial(lo: &Lo, hi_alpha: f64, hi_f: f64) -> f64 {
+    let (lo_alpha, lo_f, lo_dphi) = (lo.alpha, lo.f, lo.dphi);
+    let (a, b) = (lo_alpha.min(hi_alpha), lo_alpha.max(hi_alpha));
+    if hi_f.is_finite() {
+        let d = hi_alpha - lo_alpha;
+        let denom = 2.0 * (hi_f - lo_f - lo_dphi * d);
+        let q = if denom > 0.0 {
+            lo_alpha - lo_dphi * d * d / denom
+        } else {
+            0.5 * (a + b)
+        };
+        q.clamp(a + 0.1 * (b - a), b - 0.1 * (b - a))
+    } else {
+        0.5 * (lo_alpha + hi_alpha)
+    }
+}
+
 /// Strong-Wolfe line search along `p` from `xi` (Nocedal & Wright Alg. 3.5/3.6) with `+∞`
 /// treated as an upper bracket. On success the gradient at the accepted point is in
 /// `g_theta`/`g_xi`.
@@ -86,15 +162,15 @@ pub(super) fn line_search(
 ) -> Result<LineSearch> {
     let (c1, c2) = (ctx.settings.wolfe_c1, ctx.settings.wolfe_c2);
     let cap = ctx.settings.max_line_search_evaluations;
-    let max_evals = ctx.settings.max_evaluations;
     let alpha_max = 1e10 * alpha0.max(1.0);
     let n = xi.len();
-    // Best sufficient-decrease point with its gradient (the "lo" end of the bracket).
-    let mut lo_alpha = 0.0;
-    let mut lo_f = f0;
-    let mut lo_dphi = dphi0;
-    let mut lo_g_theta = vec![0.0; n];
-    let mut lo_g_xi = vec![0.0; n];
+    let mut lo = Lo {
+        alpha: 0.0,
+        f: f0,
+        dphi: dphi0,
+        g_theta: vec![0.0; n],
+        g_xi: vec![0.0; n],
+    };
     let mut hi_alpha;
     let mut hi_f;
     let mut used = 0usize;
@@ -112,32 +188,14 @@ pub(super) fn line_search(
     macro_rules! give_up {
         ($limit:expr) => {
             return Ok(finish_weak(
-                lo_alpha,
-                lo_f,
-                &lo_g_theta,
-                &lo_g_xi,
+                lo.alpha,
+                lo.f,
+                &lo.g_theta,
+                &lo.g_xi,
                 g_theta,
                 g_xi,
                 $limit,
             ))
-        };
-    }
-    macro_rules! check_budget {
-        () => {
-            if ctx.evaluations >= max_evals {
-                give_up!(Some(Termination::MaxEvaluations));
-            }
-            if ctx
-                .settings
-                .interrupt
-                .as_ref()
-                .is_some_and(Interrupt::is_triggered)
-            {
-                give_up!(Some(Termination::Interrupted));
-            }
-            if used >= cap {
-                give_up!(None);
-            }
         };
     }
 
@@ -145,21 +203,19 @@ pub(super) fn line_search(
     let mut alpha = alpha0;
     let mut prev_f = f0;
     loop {
-        check_budget!();
+        if let Some(limit) = budget_limit(ctx, used, cap) {
+            give_up!(limit);
+        }
         used += 1;
         let f = ctx.phi(xi, p, alpha)?;
-        if !armijo(alpha, f) && near(f) {
-            ctx.grad_at_last(g_theta, g_xi)?;
-            let dphi = dot(g_xi, p);
-            if dphi >= c2 * dphi0 && dphi <= -(1.0 - 2.0 * c1) * dphi0 {
-                return Ok(LineSearch::Step {
-                    alpha,
-                    f,
-                    approx: true,
-                });
-            }
+        if !armijo(alpha, f) && near(f) && approx_wolfe(ctx, p, dphi0, g_theta, g_xi)? {
+            return Ok(LineSearch::Step {
+                alpha,
+                f,
+                approx: true,
+            });
         }
-        if !f.is_finite() || !armijo(alpha, f) || (lo_alpha > 0.0 && f >= prev_f) {
+        if !f.is_finite() || !armijo(alpha, f) || (lo.alpha > 0.0 && f >= prev_f) {
             hi_alpha = alpha;
             hi_f = f;
             break;
@@ -175,20 +231,12 @@ pub(super) fn line_search(
         }
         if dphi >= 0.0 {
             // Minimum between the previous lo and alpha: alpha becomes lo, old lo becomes hi.
-            hi_alpha = lo_alpha;
-            hi_f = lo_f;
-            lo_alpha = alpha;
-            lo_f = f;
-            lo_dphi = dphi;
-            lo_g_theta.copy_from_slice(g_theta);
-            lo_g_xi.copy_from_slice(g_xi);
+            hi_alpha = lo.alpha;
+            hi_f = lo.f;
+            lo.set(alpha, f, dphi, g_theta, g_xi);
             break;
         }
-        lo_alpha = alpha;
-        lo_f = f;
-        lo_dphi = dphi;
-        lo_g_theta.copy_from_slice(g_theta);
-        lo_g_xi.copy_from_slice(g_xi);
+        lo.set(alpha, f, dphi, g_theta, g_xi);
         prev_f = f;
         if alpha >= alpha_max {
             return Ok(LineSearch::Step {
@@ -202,40 +250,24 @@ pub(super) fn line_search(
 
     // Zoom phase: lo satisfies sufficient decrease (or is 0), hi bounds the step.
     loop {
-        let width = (hi_alpha - lo_alpha).abs();
-        if width <= 1e-16 * lo_alpha.abs().max(hi_alpha.abs()) || width == 0.0 {
+        let width = (hi_alpha - lo.alpha).abs();
+        if width <= 1e-16 * lo.alpha.abs().max(hi_alpha.abs()) || width == 0.0 {
             give_up!(None);
         }
-        check_budget!();
-        used += 1;
-        let (a, b) = (lo_alpha.min(hi_alpha), lo_alpha.max(hi_alpha));
-        let trial = if hi_f.is_finite() {
-            // Minimizer of the quadratic through (lo, f_lo, φ'_lo) and (hi, f_hi), safeguarded.
-            let d = hi_alpha - lo_alpha;
-            let denom = 2.0 * (hi_f - lo_f - lo_dphi * d);
-            let q = if denom > 0.0 {
-                lo_alpha - lo_dphi * d * d / denom
-            } else {
-                0.5 * (a + b)
-            };
-            q.clamp(a + 0.1 * (b - a), b - 0.1 * (b - a))
-        } else {
-            // Destabilizing (or otherwise infinite) at hi: bisect towards lo.
-            0.5 * (lo_alpha + hi_alpha)
-        };
-        let f = ctx.phi(xi, p, trial)?;
-        if !armijo(trial, f) && near(f) {
-            ctx.grad_at_last(g_theta, g_xi)?;
-            let dphi = dot(g_xi, p);
-            if dphi >= c2 * dphi0 && dphi <= -(1.0 - 2.0 * c1) * dphi0 {
-                return Ok(LineSearch::Step {
-                    alpha: trial,
-                    f,
-                    approx: true,
-                });
-            }
+        if let Some(limit) = budget_limit(ctx, used, cap) {
+            give_up!(limit);
         }
-        if !f.is_finite() || !armijo(trial, f) || f >= lo_f {
+        used += 1;
+        let trial = zoom_trial(&lo, hi_alpha, hi_f);
+        let f = ctx.phi(xi, p, trial)?;
+        if !armijo(trial, f) && near(f) && approx_wolfe(ctx, p, dphi0, g_theta, g_xi)? {
+            return Ok(LineSearch::Step {
+                alpha: trial,
+                f,
+                approx: true,
+            });
+        }
+        if !f.is_finite() || !armijo(trial, f) || f >= lo.f {
             hi_alpha = trial;
             hi_f = f;
             continue;
@@ -249,15 +281,11 @@ pub(super) fn line_search(
                 approx: false,
             });
         }
-        if dphi * (hi_alpha - lo_alpha) >= 0.0 {
-            hi_alpha = lo_alpha;
-            hi_f = lo_f;
+        if dphi * (hi_alpha - lo.alpha) >= 0.0 {
+            hi_alpha = lo.alpha;
+            hi_f = lo.f;
         }
-        lo_alpha = trial;
-        lo_f = f;
-        lo_dphi = dphi;
-        lo_g_theta.copy_from_slice(g_theta);
-        lo_g_xi.copy_from_slice(g_xi);
+        lo.set(trial, f, dphi, g_theta, g_xi);
     }
 }
 

@@ -457,6 +457,155 @@ pub(crate) fn check_run(n: usize, theta0: &[f64], settings: &Settings) -> Result
     Ok(())
 }
 
+/// `Some` termination when the gradient test of `settings` passes at cost `f` with gradients
+/// `g_theta` (in `θ`) and `g_xi` (scaled variables).
+fn gradient_converged(
+    settings: &Settings,
+    f: f64,
+    g_theta: &[f64],
+    g_xi: &[f64],
+) -> Option<Termination> {
+    if inf_norm(g_xi) <= settings.gradient_tolerance * f.abs().max(1.0) {
+        return Some(Termination::GradientTolerance);
+    }
+    if let Some(t) = settings.paper_gradient_tolerance {
+        if g_theta.iter().all(|g| g.abs() < t) {
+            return Some(Termination::PaperGradientTolerance);
+        }
+    }
+    None
+}
+
+/// `Some` termination when a budget of `settings` is spent (iterations, time since `start`,
+/// evaluations) or the run was interrupted, checked before each iteration.
+fn budget_stop(
+    settings: &Settings,
+    iterations: usize,
+    evaluations: usize,
+    start: Instant,
+) -> Option<Termination> {
+    if iterations >= settings.max_iterations {
+        return Some(Termination::MaxIterations);
+    }
+    if let Some(limit) = settings.time_limit {
+        if start.elapsed() >= limit {
+            return Some(Termination::TimeLimit);
+        }
+    }
+    if evaluations >= settings.max_evaluations {
+        return Some(Termination::MaxEvaluations);
+    }
+    if settings
+        .interrupt
+        .as_ref()
+        .is_some_and(Interrupt::is_triggered)
+    {
+        return Some(Termination::Interrupted);
+    }
+    None
+}
+
+/// One BFGS step's search: the direction `p = −H g` (reset to steepest descent if it is not a
+/// descent one) and a line search along it, retried once from the identity `H` when it fails.
+/// `Ok(Ok((alpha, f, approx)))` for an accepted step (the new gradients in `new_g_theta`,
+/// `new_g_xi`), `Ok(Err(t))` when the run stops (a budget hit inside the line search, or
+/// [`Termination::LineSearchFailed`]).
+fn search_step(
+    ctx: &mut Ctx<'_, '_>,
+    h: &mut InverseHessian,
+    xi: &[f64],
+    g_xi: &[f64],
+    f: f64,
+    p: &mut [f64],
+    new_g_theta: &mut [f64],
+    new_g_xi: &mut [f64],
+) -> Result<std::result::Result<(f64, f64, bool), Termination>> {
+    let mut result = None;
+    for attempt in 0..2 {
+        if attempt == 1 {
+            if h.is_identity() {
+                break;
+            }
+            h.reset();
+        }
+        h.direction(g_xi, p);
+        let mut dphi0 = dot(g_xi, p);
+        if !(dphi0 < 0.0 && dphi0.is_finite()) {
+            h.reset();
+            for i in 0..p.len() {
+                p[i] = -g_xi[i];
+            }
+            dphi0 = -dot(g_xi, g_xi);
+        }
+        let alpha0 = if h.is_identity() {
+            ctx.settings.initial_step / inf_norm(p).max(f64::MIN_POSITIVE)
+        } else {
+            1.0
+        };
+        match line_search(ctx, xi, p, f, dphi0, alpha0, new_g_theta, new_g_xi)? {
+            LineSearch::Step {
+                alpha,
+                f: fnew,
+                approx,
+            } => {
+                result = Some((alpha, fnew, approx));
+                break;
+            }
+            LineSearch::Failed { limit: Some(t) } => return Ok(Err(t)),
+            LineSearch::Failed { limit: None } => {}
+        }
+    }
+    Ok(result.ok_or(Termination::LineSearchFailed))
+}
+
+/// The scales of the optimization variables `ξ = θ / scale` for `settings.scaling`.
+fn initial_scales(settings: &Settings, theta0: &[f64]) -> Vec<f64> {
+    match &settings.scaling {
+        Scaling::Start => start_scales(theta0),
+        Scaling::Unit => vec![1.0; theta0.len()],
+        Scaling::Custom(s) => s.clone(),
+    }
+}
+
+/// A start `θ0` with a non-finite entry (for objectives that do not check it themselves) or an
+/// infinite start cost `f` is an error.
+fn check_start(theta0: &[f64], f: f64) -> Result<()> {
+    if let Some(index) = theta0.iter().position(|v| !v.is_finite()) {
+        return Err(H2Error::NonFiniteParameter {
+            index,
+            name: format!("theta[{index}]"),
+            value: theta0[index],
+        });
+    }
+    if !f.is_finite() {
+        return Err(H2Error::InfiniteStartCost);
+    }
+    Ok(())
+}
+
+/// `Some` termination when an accepted step made too little progress: a cost `decrease` within
+/// the relative tolerance (unless the step was an approximate-Wolfe one), three approximate
+/// steps in a row (`approx_run`), or a step `step_inf` below the step tolerance at `xi`.
+fn progress_stop(
+    settings: &Settings,
+    approx: bool,
+    approx_run: usize,
+    decrease: f64,
+    f: f64,
+    step_inf: f64,
+    xi: &[f64],
+) -> Option<Termination> {
+    if (!approx && decrease <= settings.relative_decrease_tolerance * f.abs().max(1.0))
+        || approx_run >= 3
+    {
+        return Some(Termination::RelativeDecrease);
+    }
+    if step_inf <= settings.step_tolerance * inf_norm(xi).max(1.0) {
+        return Some(Termination::StepTolerance);
+    }
+    None
+}
+
 /// The bare BFGS loop: minimizes `objective` in scaled variables from the start `theta0`
 /// (whose cost must be finite), calling `observer` at the start and after every accepted
 /// iteration. Front ends call the driver [`crate::optimize`] instead, which adds the start
@@ -474,26 +623,13 @@ pub fn bfgs(
     let start = Instant::now();
     let n = objective.n_params();
     check_run(n, theta0, settings)?;
-    let scales: Vec<f64> = match &settings.scaling {
-        Scaling::Start => start_scales(theta0),
-        Scaling::Unit => vec![1.0; n],
-        Scaling::Custom(s) => s.clone(),
-    };
+    let scales = initial_scales(settings, theta0);
     let mut xi: Vec<f64> = theta0.iter().zip(&scales).map(|(t, s)| t / s).collect();
     let mut g_theta = vec![0.0; n];
     // The objective validates θ0 first (an Evaluator names the parameter); this catches
     // objectives that do not.
     let mut f = objective.cost_and_gradient(theta0, &mut g_theta)?;
-    if let Some(index) = theta0.iter().position(|v| !v.is_finite()) {
-        return Err(H2Error::NonFiniteParameter {
-            index,
-            name: format!("theta[{index}]"),
-            value: theta0[index],
-        });
-    }
-    if !f.is_finite() {
-        return Err(H2Error::InfiniteStartCost);
-    }
+    check_start(theta0, f)?;
     let mut ctx = Ctx {
         obj: objective,
         settings,
@@ -531,17 +667,8 @@ pub fn bfgs(
         history.push(info.clone());
     }
 
-    let grad_converged = |f: f64, g_theta: &[f64], g_xi: &[f64]| -> Option<Termination> {
-        if inf_norm(g_xi) <= settings.gradient_tolerance * f.abs().max(1.0) {
-            return Some(Termination::GradientTolerance);
-        }
-        if let Some(t) = settings.paper_gradient_tolerance {
-            if g_theta.iter().all(|g| g.abs() < t) {
-                return Some(Termination::PaperGradientTolerance);
-            }
-        }
-        None
-    };
+    let grad_converged =
+        |f: f64, g_theta: &[f64], g_xi: &[f64]| gradient_converged(settings, f, g_theta, g_xi);
 
     let mut p = vec![0.0; n];
     let mut new_g_theta = vec![0.0; n];
@@ -554,71 +681,21 @@ pub fn bfgs(
             break 'outer t;
         }
         loop {
-            if iterations >= settings.max_iterations {
-                break 'outer Termination::MaxIterations;
+            if let Some(t) = budget_stop(settings, iterations, ctx.evaluations, start) {
+                break 'outer t;
             }
-            if let Some(limit) = settings.time_limit {
-                if start.elapsed() >= limit {
-                    break 'outer Termination::TimeLimit;
-                }
-            }
-            if ctx.evaluations >= settings.max_evaluations {
-                break 'outer Termination::MaxEvaluations;
-            }
-            if settings
-                .interrupt
-                .as_ref()
-                .is_some_and(Interrupt::is_triggered)
-            {
-                break 'outer Termination::Interrupted;
-            }
-            // Search direction p = −H g, reset to steepest descent if it is not a descent one.
-            let mut result = None;
-            for attempt in 0..2 {
-                if attempt == 1 {
-                    if h.is_identity() {
-                        break;
-                    }
-                    h.reset();
-                }
-                h.direction(&g_xi, &mut p);
-                let mut dphi0 = dot(&g_xi, &p);
-                if !(dphi0 < 0.0 && dphi0.is_finite()) {
-                    h.reset();
-                    for i in 0..n {
-                        p[i] = -g_xi[i];
-                    }
-                    dphi0 = -dot(&g_xi, &g_xi);
-                }
-                let alpha0 = if h.is_identity() {
-                    settings.initial_step / inf_norm(&p).max(f64::MIN_POSITIVE)
-                } else {
-                    1.0
-                };
-                match line_search(
-                    &mut ctx,
-                    &xi,
-                    &p,
-                    f,
-                    dphi0,
-                    alpha0,
-                    &mut new_g_theta,
-                    &mut new_g_xi,
-                )? {
-                    LineSearch::Step {
-                        alpha,
-                        f: fnew,
-                        approx,
-                    } => {
-                        result = Some((alpha, fnew, approx));
-                        break;
-                    }
-                    LineSearch::Failed { limit: Some(t) } => break 'outer t,
-                    LineSearch::Failed { limit: None } => {}
-                }
-            }
-            let Some((alpha, fnew, approx)) = result else {
-                break 'outer Termination::LineSearchFailed;
+            let (alpha, fnew, approx) = match search_step(
+                &mut ctx,
+                &mut h,
+                &xi,
+                &g_xi,
+                f,
+                &mut p,
+                &mut new_g_theta,
+                &mut new_g_xi,
+            )? {
+                Ok(step) => step,
+                Err(t) => break 'outer t,
             };
             iterations += 1;
             for i in 0..n {
@@ -655,14 +732,9 @@ pub fn bfgs(
             // Approximate-Wolfe steps (cost change within round-off) do not count as "no
             // decrease" unless three come in a row: the gradient is still informative there.
             approx_run = if approx { approx_run + 1 } else { 0 };
-            let decrease = fold - f;
-            if (!approx && decrease <= settings.relative_decrease_tolerance * f.abs().max(1.0))
-                || approx_run >= 3
+            if let Some(t) = progress_stop(settings, approx, approx_run, fold - f, f, step_inf, &xi)
             {
-                break 'outer Termination::RelativeDecrease;
-            }
-            if step_inf <= settings.step_tolerance * inf_norm(&xi).max(1.0) {
-                break 'outer Termination::StepTolerance;
+                break 'outer t;
             }
         }
     };
