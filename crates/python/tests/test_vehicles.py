@@ -9,9 +9,8 @@ import subprocess
 import numpy as np
 import pytest
 
+from paper_values import EQ39, H2_NORM
 from structured_h2 import h2, vehicles
-
-EQ39 = {"kf": 17358.0, "cf": 2380.0, "kr": 19181.0, "cr": 2429.0}
 
 
 @pytest.fixture(scope="module")
@@ -53,9 +52,9 @@ def test_paper_values_eq39_and_table3(paper_design):
     # independent reference: the paper's printed numbers (eq. 39 within 0.2 %, H2 within 0.1 %)
     for k, v in EQ39.items():
         assert paper_design.parameters[k] == pytest.approx(v, rel=2e-3)
-    assert paper_design.h2_norm == pytest.approx(6.6520, rel=1e-3)
+    assert paper_design.h2_norm == pytest.approx(H2_NORM["optimal_passive"], rel=1e-3)
     nominal = vehicles.evaluate(vehicles.Config.paper())
-    assert nominal.h2_norm == pytest.approx(7.1420, rel=1e-3)
+    assert nominal.h2_norm == pytest.approx(H2_NORM["nominal_passive"], rel=1e-3)
     assert paper_design.units == ["N/m", "N s/m", "N/m", "N s/m"]
 
 

@@ -11,7 +11,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let f = st.gain(&th).unwrap();
         closed_loop_h2(&plant, &f).unwrap().powi(2)
     };
-    let x = [17358.0, 2380.0, 19181.0, 2429.0];
+    let x = test_support::paper::values(&test_support::paper::EQ39);
     println!("J = {}", j(&x));
     for i in 0..4 {
         let h = 1e-3 * x[i];

@@ -1,4 +1,4 @@
-//! Fuzzing the public entry points of `lti-core` with proptest (issue 8): arbitrary small
+//! Fuzzing the public entry points of `lti-core` with proptest: arbitrary small
 //! matrices (n ≤ 7) with NaN, ±∞, huge (1e300, f64::MAX), tiny and zero entries, empty and
 //! mismatched shapes. Every call must return — no panic, no hang — and an `Ok` must hold no NaN
 //! (and a nonnegative H2 norm); everything else is an `Err` value.
@@ -9,12 +9,26 @@
 use lti_core::nalgebra::DMatrix;
 use lti_core::{
     care, controllability_gramian, freqresp, h2_norm, h2_norm_squared, lqr, output_covariance,
-    solve_lyapunov, solve_lyapunov_adjoint, GeneralizedPlant, RealSchur, SchurOptions, StateSpace,
+    solve_lyapunov, solve_lyapunov_adjoint, GeneralizedPlant, LtiError, RealSchur, SchurOptions,
+    StateSpace,
 };
 use proptest::prelude::*;
 
 fn cases() -> u32 {
     test_support::cases::fuzz_cases(256)
+}
+
+/// Whether `h2_norm_squared(sys)` must be `+∞` by its documentation: `D ≠ 0` or `A` not
+/// stable (the same balanced Schur test it uses). Errors only where `h2_norm_squared` itself
+/// would fail.
+fn h2_must_be_infinite(sys: &StateSpace) -> Result<bool, LtiError> {
+    if sys.d().iter().any(|&v| v != 0.0) {
+        return Ok(true);
+    }
+    if sys.n_states() == 0 {
+        return Ok(false);
+    }
+    Ok(!RealSchur::new_balanced(sys.a())?.is_stable())
 }
 
 /// Mostly ordinary numbers (so deep code paths are reached), sometimes pathological ones.
@@ -94,7 +108,12 @@ proptest! {
                                                omegas in proptest::collection::vec(wild(), 0..4)) {
         let Ok(sys) = StateSpace::new(a, b, c, d) else { return Ok(()); };
         match h2_norm_squared(&sys) {
-            Ok(j) => prop_assert!(j >= 0.0 && !j.is_nan(), "J = {}", j),
+            Ok(j) => {
+                prop_assert!(j >= 0.0 && !j.is_nan(), "J = {}", j);
+                // +∞ exactly for an unstable A or D ≠ 0 (documented), finite otherwise.
+                let infinite = h2_must_be_infinite(&sys);
+                prop_assert_eq!(Ok(j.is_infinite()), infinite, "J = {}", j);
+            }
             Err(e) => prop_assert!(!e.to_string().is_empty()),
         }
         if let Ok(h) = h2_norm(&sys) {
@@ -161,9 +180,11 @@ proptest! {
         match plant.close_static(&f) {
             Ok(cl) => {
                 prop_assert!(no_nan(cl.a()) && no_nan(cl.b()) && no_nan(cl.c()) && no_nan(cl.d()));
-                let j = h2_norm_squared(&cl);
-                if let Ok(j) = j {
+                if let Ok(j) = h2_norm_squared(&cl) {
                     prop_assert!(j >= 0.0 && !j.is_nan());
+                    // +∞ exactly for an unstable loop or a feedthrough D11 + D12 F D21 ≠ 0.
+                    let infinite = h2_must_be_infinite(&cl);
+                    prop_assert_eq!(Ok(j.is_infinite()), infinite, "J = {}", j);
                 }
             }
             Err(e) => prop_assert!(!e.to_string().is_empty()),
@@ -172,10 +193,10 @@ proptest! {
     }
 }
 
-/// Found by the fuzzer (10 000-case run): `C` with an entry f64::MAX makes `C (jωI − A)⁻¹ B`
-/// overflow inside the complex product (∞ − ∞) and `freqresp` returns `Ok` with NaN entries
-/// instead of an error. Fix belongs in `freq.rs` (check the result for finiteness and return
-/// `LtiError::NonFinite`/`InvalidArgument`).
+/// `C` with an entry f64::MAX makes `C (jωI − A)⁻¹ B` overflow inside the complex product
+/// (∞ − ∞ = NaN, or ±∞): `freqresp` must return [`LtiError::NonFinite`] (as documented on
+/// `FrequencyResponse::eval`), never `Ok` with a non-finite entry. The input was found by the
+/// fuzzer.
 #[test]
 fn freqresp_with_huge_c_is_an_error_not_nan() {
     use lti_core::nalgebra::dmatrix;
@@ -183,11 +204,8 @@ fn freqresp_with_huge_c_is_an_error_not_nan() {
     let b = dmatrix![0.0, 0.0; 0.0, 2.7468957743475113; 0.0, 0.0];
     let c = dmatrix![0.0, f64::MAX, 0.0];
     let sys = StateSpace::new(a, b, c, DMatrix::zeros(1, 2)).unwrap();
-    if let Ok(h) = freqresp(&sys, &[-1.269005278159]) {
-        assert!(
-            h[0].iter().all(|z| !z.re.is_nan() && !z.im.is_nan()),
-            "Ok with NaN: {}",
-            h[0]
-        );
+    match freqresp(&sys, &[-1.269005278159]) {
+        Err(LtiError::NonFinite { .. }) => {}
+        other => panic!("expected a NonFinite error, got {other:?}"),
     }
 }

@@ -1,4 +1,4 @@
-//! The evaluator and optimizer on the full car (Table 2) at the edges (issue 8): parameters at
+//! The evaluator and optimizer on the full car (Table 2) at the edges: parameters at
 //! zero stiffness or damping (`θ² = 0`, an interval bound reached exactly), the optimum pushed
 //! against a bound, and the iteration / evaluation / time limits returning the best point.
 
@@ -194,9 +194,9 @@ fn limits_return_the_best_point() {
     by_iterations.max_iterations = 3;
     let mut by_evaluations = Settings::default();
     by_evaluations.max_evaluations = 12;
-    // A few milliseconds: a handful of iterations in any profile, far from converged.
+    // A time limit of zero: spent before the first iteration, on any machine.
     let mut by_time = Settings::default();
-    by_time.time_limit = Some(Duration::from_millis(3));
+    by_time.time_limit = Some(Duration::ZERO);
     let cases = [
         (by_iterations, Termination::MaxIterations),
         (by_evaluations, Termination::MaxEvaluations),
@@ -204,11 +204,6 @@ fn limits_return_the_best_point() {
     ];
     for (st, want) in cases {
         let out = optimize(&mut ev, &theta0, &st).unwrap();
-        // With a time limit the run may (on a fast machine) converge first; anything else must
-        // be the requested limit.
-        if want == Termination::TimeLimit && out.termination.is_converged() {
-            continue;
-        }
         assert_eq!(out.termination, want, "{out:?}");
         assert!(!out.termination.is_converged());
         let best = out
@@ -227,6 +222,12 @@ fn limits_return_the_best_point() {
         match want {
             Termination::MaxIterations => assert_eq!(out.iterations, 3),
             Termination::MaxEvaluations => assert!(out.evaluations <= 12),
+            // No time for an iteration: the run returns its start, at the start's cost.
+            Termination::TimeLimit => {
+                assert_eq!(out.iterations, 0);
+                assert_eq!(out.theta, theta0);
+                assert_eq!(out.cost, j0);
+            }
             _ => {}
         }
     }

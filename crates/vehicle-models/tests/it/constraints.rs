@@ -1,4 +1,4 @@
-//! Vehicle limits (issue 16): hard RMS constraints on named outputs of the full car (KKT
+//! Vehicle limits: hard RMS constraints on named outputs of the full car (KKT
 //! conditions at the constrained optimum), tyre-load ratios, and the static-deflection (sag)
 //! bound that keeps the low-speed half car off the stability boundary.
 
@@ -155,9 +155,9 @@ fn sag_bounds_from_static_loads() {
 }
 
 /// The pitch-plane half car at 5 m/s: unbounded, its springs go to 0 (the optimum lies on the
-/// stability boundary and the run ends on a stall); with a 0.15 m sag limit (`k ≥ W_s / s`,
-/// `Transform::AtLeast`) the run converges to the gradient tolerance with both springs on
-/// their named sag bounds.
+/// stability boundary, and the run ends there: `Termination::StabilityBoundary`); with a 0.15 m
+/// sag limit (`k ≥ W_s / s`, `Transform::AtLeast`) the run converges to the gradient tolerance
+/// with both springs on their named sag bounds.
 #[test]
 fn half_car_low_speed_ends_on_sag_bound() {
     let car = preset("half-car-pitch").unwrap();
@@ -170,10 +170,16 @@ fn half_car_low_speed_ends_on_sag_bound() {
     let mut ev = Evaluator::new(&vp.plant, &ps.structure).unwrap();
     let free = optimize(&mut ev, &theta0, &Settings::default()).unwrap();
     let fv = free.values(&ps.structure);
+    // Both springs reach k → 0 (below 1 N/m, from ~2e4), where the loop loses stability: the
+    // run stalls there and says so.
+    assert_eq!(
+        free.termination,
+        Termination::StabilityBoundary,
+        "the unbounded run no longer ends on the stability boundary: {fv:?}"
+    );
     assert!(
-        !free.termination.is_converged() || fv[0] < 1.0,
-        "the unbounded run no longer reaches k → 0: {:?} {fv:?}",
-        free.termination
+        fv[0] < 1.0 && fv[2] < 1.0,
+        "the unbounded run no longer reaches k → 0: {fv:?}"
     );
     let bounds = sag_bounds(&vp.vehicle, &ps.structure, &[0.15, 0.15], "sag").unwrap();
     let mut s = LinearStructure::new(ps.structure.shape().0, ps.structure.shape().1);

@@ -70,7 +70,9 @@ fn static_loads_table2() {
 /// The spec's sensitivity check: nominal H2 norm for Padé orders 2/4/6/8.
 #[test]
 fn pade_order_sensitivity() {
-    for (n, want) in [(2, 7.1237), (4, 7.1420), (6, 7.1451), (8, 7.1451)] {
+    // Padé 4 is the paper's plant: Table 3's nominal H2 norm; the others are the spec's values.
+    let nominal = paper::table3("h2_norm").nominal;
+    for (n, want) in [(2, 7.1237), (4, nominal), (6, 7.1451), (8, 7.1451)] {
         let p = plant(n);
         assert_eq!(p.plant.n_states(), 20 + 2 * n);
         let h2 = vehicle_models::closed_loop_h2(&p, &p.vehicle.nominal_gain()).unwrap();
