@@ -80,7 +80,7 @@ impl RoadSpec {
     /// the Padé delays' poles approach 0 and the loop is marginal by the stability rule.
     pub const MIN_SPEED: f64 = 0.1;
     /// Fastest speed accepted, m/s (720 km/h, beyond any road vehicle; the ISO 8608 road model
-    /// is meant for road speeds). A typo such as `1e5` used to be optimized silently.
+    /// is meant for road speeds), so that a typo such as `1e5` is not optimized silently.
     pub const MAX_SPEED: f64 = 200.0;
     /// Range of `Gr` accepted, m²/(cycle/m): 1e-12 (400 000 times smoother than class A) to 1
     /// (150 times rougher than class H).

@@ -23,7 +23,7 @@
 //!    (iterations, evaluations, time). Counts and history are merged into one [`Outcome`].
 //! 4. **Gradient stops confirmed at the end point.** The gradient test runs in the variables
 //!    scaled at the start; a parameter whose start scale was far too small could pass it
-//!    without being optimal (issue 14, item 14). A [`Termination::GradientTolerance`] stop is
+//!    without being optimal. A [`Termination::GradientTolerance`] stop is
 //!    accepted only when `max_i |s'_i ∂J/∂θ_i| ≤ CONFIRM_SLACK · tol · max(1, |J|)` also holds
 //!    with the scales `s'` a restart there would use ([`CONFIRM_SLACK`] = 100; `s'` are
 //!    `start_scales(θ)` of the end point, none below 1e-3 of the run's own scales);
@@ -39,7 +39,7 @@
 //!    projected-gradient condition in the physical values `p = g(θ)`, with each bound's own
 //!    multiplier (a parameter on its lower bound is optimal only if `∂J/∂p ≥ 0`), not by a small
 //!    gradient in `θ`: the maps of bounded parameters (eq. 36, `lo + θ²`, `θ²`) are stationary
-//!    on their bounds, so `∂J/∂θ = 0` there whatever the cost does (issue 22, item 1). A
+//!    on their bounds, so `∂J/∂θ = 0` there whatever the cost does. A
 //!    parameter that fails it on (or within [`crate::kkt::LIFT_BAND`] of) a bound with its
 //!    gradient pointing into the range is **lifted**: moved [`crate::kkt::LIFT_BAND`]` · S` into
 //!    the range (halved until the cost decreases), given the optimizer scale that matches its
@@ -51,8 +51,7 @@
 //!
 //! The start's scales ([`crate::Scaling::Start`]) are floored by [`crate::kkt::NATURAL_SCALE_FLOOR`]
 //! times the parameters' natural sizes from the plant: a start whose entries are all ≈ 1e-11
-//! would otherwise get scales of 1e-11 and pass the gradient test before its first step
-//! (issue 22, item 2).
+//! would otherwise get scales of 1e-11 and pass the gradient test before its first step.
 
 use crate::evaluator::{Evaluator, Objective};
 use crate::kkt::{

@@ -32,7 +32,7 @@
 //! balanced coordinates of the closed-loop pattern `|A| + |B2| 𝟙 |C2|` (a power-of-two diagonal
 //! similarity from `lti_core::balancing_diagonal`; `B1, B2, C1, C2` are transformed once,
 //! `F` is unchanged because `u` and `y` are not scaled): nothing is added per evaluation, and
-//! plants that do not need it (the vehicles) are evaluated bit for bit as before.
+//! plants that do not need it (the vehicles) are evaluated bit for bit as without balancing.
 //! [`H2Report::conditioning`] says how far a reported cost can be trusted ([`Conditioning`]).
 
 use crate::stability::{ClosedLoopStability, Stability};
@@ -394,7 +394,7 @@ impl<'a> Evaluator<'a> {
     /// its terms, `|Dc_ij| ≤ FEEDTHROUGH_ROUNDOFF · (m + p + 1) ε (|D11|_ij + max(|D12| |F| |D21|))`
     /// (the error bound of the products, relative to their largest entry: a gain that lies in
     /// the subspace `D12 F D21 = 0` only to round-off, e.g. from an SVD, has a `D12 F D21` of that
-    /// size): such a `Dc` is zero up to rounding and is treated as zero (issue 14, item 17:
+    /// size): such a `Dc` is zero up to rounding and is treated as zero (e.g.
     /// `|D12 F D21| ≈ 2e-17` from a gain with `D12 F D21 = 0` in exact arithmetic).
     fn dc_is_roundoff(&mut self) -> Result<bool> {
         let (m, p) = self.f.shape();

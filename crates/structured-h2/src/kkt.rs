@@ -7,9 +7,9 @@
 //! map of eq. (36), `g(θ) = ½(lo+hi) + ½(hi−lo) sin(αθ)`, has `g'(±π/(2α)) = 0`, and `θ²` and
 //! `lo + θ²` have `g'(0) = 0`. There `∂J/∂θ_i = g_i'(θ_i) ∂J/∂p_i = 0` *whatever the sign of
 //! the physical gradient* `∂J/∂p_i`, so a small gradient in `θ` (BFGS's own stopping test)
-//! accepts a parameter sitting on its bound even when the cost falls into the interval (issue
-//! 22, item 1: a quarter-car spring started on its lower bound was returned 2.1 % above the
-//! optimum with `GradientTolerance`). The test here is the first-order condition of
+//! accepts a parameter sitting on its bound even when the cost falls into the interval (a
+//! quarter-car spring started on its lower bound would be returned 2.1 % above the optimum
+//! with `GradientTolerance`). The test here is the first-order condition of
 //! `min J(p)` subject to `lo_i ≤ p_i ≤ hi_i` in the physical values `p = g(θ)`
 //! ([`crate::GainStructure::physical_values`]):
 //!
@@ -31,7 +31,7 @@
 //! (for `p = θ²` with `s = |θ|`, `S = 3p`, so a stop that passes the scaled gradient test
 //! `|s ∂J/∂θ| = 2p |∂J/∂p| ≤ tol` passes this one with room to spare); the third keeps a
 //! parameter that sits at zero, or starts at `1e-11`, from getting a vanishing scale that would
-//! make every gradient look small (issue 22, item 2).
+//! make every gradient look small.
 
 use crate::structure::{GainStructure, Transform};
 

@@ -427,7 +427,7 @@ impl FullStaticOutputFeedback {
     ///
     /// With `D21 ≠ 0` and `D12 ≠ 0`, every change of a full gain outside this subspace gives the
     /// closed loop a white-noise feedthrough `D11 + D12 F D21 ≠ 0` and `J = +∞`, so a search over
-    /// all `m·p` entries cannot move (issue 14, item 16); in this subspace it can. The subspace
+    /// all `m·p` entries cannot move; in this subspace it can. The subspace
     /// is the null space of `vec(F) ↦ vec(D12 F D21) = (D21ᵀ ⊗ D12) vec(F)`, from an SVD
     /// (singular values below `max(nz·nw, m·p) · ε · σ_max` count as zero). It is the whole
     /// gain space when `D12 = 0` or `D21 = 0`.

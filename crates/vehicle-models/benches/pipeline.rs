@@ -1,4 +1,4 @@
-//! End-to-end criterion benches of the paper's 28-state full car (issue 7): one cost+gradient
+//! End-to-end criterion benches of the paper's 28-state full car: one cost+gradient
 //! evaluation, one passive optimization at 30 m/s, the warm-started 36-speed sweep (one thread
 //! and two threads), and the active 4 x 8 design at 30 m/s. All optimizations run to the default
 //! (tight) tolerance `max |∂J/∂ξ| ≤ 1e-8 max(1, J)`. Plants are built outside the timed loops

@@ -1,4 +1,4 @@
-//! Where comfort is measured (issue 16, part 1): comfort points on the body without a seat
+//! Where comfort is measured: comfort points on the body without a seat
 //! model ([`BodyComfortPoint`], the description's `[[comfort_points]]`), each with its own
 //! name, direction, comfort filter and weight, beside the seats.
 //!
@@ -22,12 +22,11 @@
 //! A point's `weight` **multiplies** `e1` (`weights.seat_acceleration`, eq. 38): its term in
 //! `z` is `e1 · weight · a_filtered`. The default 1 gives every point the seats' weight `e1`;
 //! 0 leaves the point out of the cost (it is still reported and can be constrained); scaling
-//! `e1` scales every comfort term together. Seats carry `e1` (factor 1), as before.
+//! `e1` scales every comfort term together. Seats carry `e1` (factor 1).
 //!
 //! # Which points a vehicle has
 //! The seats (outputs `seat_acceleration[<seat>]`) and then the comfort points in the order
-//! given. A description with neither keeps the one implicit point of earlier versions, the
-//! body's centre of mass, `seat_acceleration[body]` with the plant's filter.
+//! given. A description with neither has one implicit point, the body's centre of mass, `seat_acceleration[body]` with the plant's filter.
 
 use crate::error::{invalid, Result};
 use crate::fields::{num, ranges};
@@ -239,7 +238,7 @@ pub(crate) fn validate_points(
             }
         }
         if let (Some(_), ComfortDirection::Vertical) = (p.z, p.direction) {
-            // Ignored otherwise (issue 22, item 14): a vertical point's acceleration does not
+            // It would be ignored: a vertical point's acceleration does not
             // depend on its height.
             return Err(invalid(
                 f("z"),

@@ -348,7 +348,7 @@ impl VehicleDescription {
             let f = |name: &str| format!("seats[{i}] ({}).{name}", s.name);
             // A seat sits on the body: within the corners' extent along the axes the body
             // turns about, plus a margin (a cab-over seat ahead of the front axle), never
-            // 30 m to the side (issue 22, item 14).
+            // 30 m to the side.
             let ext = |v: &mut dyn Iterator<Item = f64>| {
                 v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
                     (a.min(x), b.max(x))

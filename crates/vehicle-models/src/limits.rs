@@ -1,5 +1,5 @@
-//! Design limits of a vehicle: hard RMS constraints on named physical outputs (issue 16,
-//! part 2) and static-deflection (sag) bounds on the springs (part 3), in the terms of
+//! Design limits of a vehicle: hard RMS constraints on named physical outputs and
+//! static-deflection (sag) bounds on the springs, in the terms of
 //! `structured_h2`'s [`RmsConstraint`] and [`structured_h2::Transform::AtLeast`].
 //!
 //! - Outputs are named as in [`crate::VehiclePlant::physical`]: `deflection[<corner>]` (m),

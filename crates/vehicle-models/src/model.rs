@@ -35,7 +35,7 @@ pub enum ComfortKind {
     #[default]
     Seat,
     /// The body's centre of mass of a model without seats or comfort points (output
-    /// `seat_acceleration[body]`, the name earlier versions used).
+    /// `seat_acceleration[body]`).
     CentreOfMass,
     /// A body point of the description's `[[comfort_points]]` (output `comfort[<name>]`).
     BodyPoint,

@@ -37,7 +37,7 @@ impl CostWeights {
         }
     }
     /// Largest weight accepted by [`CostWeights::validate`]: 1e4 times the paper's largest
-    /// (120). A weight enters `J` squared, so 1e300 overflows the cost (it used to surface as
+    /// (120). A weight enters `J` squared, so 1e300 overflows the cost (it would surface as
     /// an "infinite cost at a stable start"); only the ratios of the weights matter for the
     /// optimum.
     pub const MAX: f64 = 1e6;

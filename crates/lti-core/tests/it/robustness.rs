@@ -1,4 +1,4 @@
-//! Numerical robustness of the Schur/Lyapunov/H2 chain on hard matrices (issue 8).
+//! Numerical robustness of the Schur/Lyapunov/H2 chain on hard matrices.
 //!
 //! Complements `schur.rs` and `lyapunov.rs` (which cover plain Schur on zero, diagonal,
 //! triangular, Jordan, badly scaled and nearly unstable matrices and the plain/balanced

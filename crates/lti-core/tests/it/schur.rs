@@ -438,7 +438,7 @@ fn huge_entries_error_or_finite_never_nan() {
     // Entries near f64::MAX: the factorization either succeeds with finite factors or
     // reports an error; it never returns NaN as a success and never hangs.
     let mut r = common::rng(77);
-    // (the last one: a fuzz case that used to come back Ok with infinite eigenvalues)
+    // (the last one: a fuzz case that must not come back Ok with infinite eigenvalues)
     let fuzzed = DMatrix::from_column_slice(
         3,
         3,

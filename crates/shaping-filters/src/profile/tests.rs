@@ -261,8 +261,8 @@ fn noisy(rows: usize, seed: u64, edit: impl Fn(usize, f64) -> String) -> String 
     s
 }
 
-/// Issue 22 item 14: a byte-order mark before a header-less file made the first sample a
-/// "header" (its first field `\u{feff}0` is no number): 99 samples from 100 rows.
+/// A byte-order mark before a header-less file is ignored: without that, the first sample
+/// would be a "header" (its first field `\u{feff}0` is no number), 99 samples from 100 rows.
 #[test]
 fn a_byte_order_mark_does_not_eat_the_first_row() {
     let rows: String = (0..100)
@@ -277,8 +277,8 @@ fn a_byte_order_mark_does_not_eat_the_first_row() {
     assert_eq!((p.len(), p.names[0].as_str()), (100, "z"));
 }
 
-/// Issue 22 item 7: elevations near 1e300 m were accepted (inf/NaN tables with exit 0);
-/// beyond ±MAX_ELEVATION they are an error naming the line and column.
+/// Elevations beyond ±MAX_ELEVATION (e.g. near 1e300 m, which would give inf/NaN tables) are
+/// an error naming the line and column.
 #[test]
 fn non_physical_elevations_are_rejected_with_the_row() {
     let text = noisy(100, 1, |i, l| {
@@ -313,7 +313,7 @@ fn non_physical_elevations_are_rejected_with_the_row() {
     assert!(Profile::new(0.1, vec![t]).is_err());
 }
 
-/// Issue 22 item 7: a slope |Δz/Δx| beyond MAX_SLOPE (here 2 m over 0.1 m) names the row
+/// A slope |Δz/Δx| beyond MAX_SLOPE (here 2 m over 0.1 m) names the row
 /// and the track's column; a steep but physical grade passes.
 #[test]
 fn non_physical_slopes_are_rejected_with_the_row() {
@@ -342,7 +342,7 @@ fn non_physical_slopes_are_rejected_with_the_row() {
     assert!(p.warnings.is_empty(), "{:?}", p.warnings);
 }
 
-/// Issue 22 item 7: an isolated spike within the bounds (0.4 m on a mm-rough road) is a
+/// An isolated spike within the bounds (0.4 m on a mm-rough road) is a
 /// warning as data, with its line, track and size; a clean record has none.
 #[test]
 fn isolated_spikes_are_warnings_with_their_line() {
@@ -375,9 +375,8 @@ fn isolated_spikes_are_warnings_with_their_line() {
     assert!(clean.warnings.is_empty(), "{:?}", clean.warnings);
 }
 
-/// Issue 22 item 14: a dead (all-zero) track of a two-track profile was averaged into the
-/// analysis, halving the class's Gd; now a warning naming the track, and `analyze`
-/// refuses it.
+/// A dead (all-zero) track of a two-track profile, which averaged into the analysis would
+/// halve the class's Gd, is a warning naming the track, and `analyze` refuses it.
 #[test]
 fn a_dead_track_is_named_and_not_averaged_in() {
     let text = noisy(512, 5, |i, l| format!("{},{l},0\n", i as f64 * 0.1));

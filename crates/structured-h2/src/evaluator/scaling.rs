@@ -14,7 +14,7 @@ pub enum Balancing {
     /// Balance when the plant needs it (the default): when the power-of-two balancing of the
     /// closed-loop pattern `|A| + |B2| 𝟙 |C2|` (`𝟙` the all-ones gain) reduces its Frobenius
     /// norm by more than [`BALANCING_THRESHOLD`]. The paper's vehicles are below it, so they
-    /// are evaluated in their own coordinates, bit for bit as before.
+    /// are evaluated in their own coordinates, bit for bit as without balancing.
     #[default]
     Auto,
     /// Always apply the balancing similarity (a no-op when it is the identity).

@@ -419,7 +419,7 @@ impl Outcome {
 /// Floor of the [`Scaling::Start`] scales relative to the largest start magnitude: no scale is
 /// below `SCALE_FLOOR · max_j |θ0_j|`. A start entry of 1e-11 beside entries of order 1 would
 /// otherwise get the scale 1e-11 and be frozen (`∂J/∂ξ_i = s_i ∂J/∂θ_i ≈ 0` passes the gradient
-/// test at any `θ`; issue 14, item 14). The suspension problems (scales within a factor 20 of
+/// test at any `θ`). The suspension problems (scales within a factor 20 of
 /// each other) are not affected.
 pub const SCALE_FLOOR: f64 = 1e-3;
 

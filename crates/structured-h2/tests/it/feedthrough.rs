@@ -1,9 +1,9 @@
-//! Plants with `D12 ≠ 0` and `D21 ≠ 0` (issue 14, items 16 and 17): the closed loop's
+//! Plants with `D12 ≠ 0` and `D21 ≠ 0`: the closed loop's
 //! feedthrough `Dc = D11 + D12 F D21` must vanish for a finite H2 norm.
 //!
-//! - Item 17: a gain with `D12 F D21 = 0` in exact arithmetic whose computed product is
+//! - A gain with `D12 F D21 = 0` in exact arithmetic whose computed product is
 //!   round-off (~1e-17) is not a feedthrough; a genuine one still is.
-//! - Item 16: a full gain cannot move off `D12 F D21 = 0` (every such step has `J = +∞`), so the
+//! - A full gain cannot move off `D12 F D21 = 0` (every such step has `J = +∞`), so the
 //!   full structure is restricted to the subspace `D12 N D21 = 0`
 //!   (`FullStaticOutputFeedback::without_feedthrough`), where it reaches the optimum that a
 //!   hand-written structure of that subspace reaches.
@@ -49,7 +49,7 @@ fn reference(p: &GeneralizedPlant, f: &DMatrix<f64>) -> f64 {
     h2_norm_squared(&StateSpace::strictly_proper(ac, bc, cc).unwrap()).unwrap()
 }
 
-/// Item 17: with a dense `D12` the gains with `D12 F D21 = 0` are dense too; their computed
+/// With a dense `D12` the gains with `D12 F D21 = 0` are dense too; their computed
 /// `D12 F D21` is round-off (checked nonzero here, else the test would prove nothing) and the
 /// cost is finite and right. A feedthrough 1e-9 of its terms is still `+∞`.
 #[test]
@@ -94,7 +94,7 @@ fn round_off_feedthrough_is_not_a_feedthrough() {
     assert!(found >= 5, "only {found} gains with a round-off Dc");
 }
 
-/// Item 16: from a start with `D12 F0 D21 = 0`, the full structure cannot move (every trial
+/// From a start with `D12 F0 D21 = 0`, the full structure cannot move (every trial
 /// step has `J = +∞`); restricted to the subspace it converges, and to the optimum of the
 /// hand-written structure of that subspace. Here `D12 = [d 0]` (only control 0 feeds through)
 /// and `D21` is invertible, so `D12 F D21 = 0` iff row 0 of `F` is zero: the free entries are

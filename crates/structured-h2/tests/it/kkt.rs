@@ -1,4 +1,4 @@
-//! Issue 22: optima that are optima. The driver's and the constrained solver's stops are tested
+//! Optima that are optima. The driver's and the constrained solver's stops are tested
 //! by the first-order conditions in the physical parameters (`structured_h2::kkt`): a
 //! parameter held on a bound by its stationary map (eq. 36, `lo + θ²`) is lifted off it, tiny
 //! starts are scaled by the plant, and a constrained run keeps one total budget. Every
@@ -58,9 +58,9 @@ fn exact(
     (j.is_finite() && s.is_finite()).then_some((j, s))
 }
 
-/// Item 1: a start exactly on either end of an interval bound (the sine map of eq. 36 is
-/// stationary there) used to be returned as the optimum (`GradientTolerance`, 2.1 % above the
-/// interior optimum on the CLI's quarter car). It now leaves the bound and reaches the
+/// A start exactly on either end of an interval bound (the sine map of eq. 36 is stationary
+/// there) is not returned as the optimum (`GradientTolerance` there is 2.1 % above the
+/// interior optimum on the CLI's quarter car): it leaves the bound and reaches the
 /// unbounded optimum, which lies inside the interval.
 #[test]
 fn a_start_on_an_interval_bound_leaves_it() {
@@ -130,8 +130,8 @@ fn an_active_bound_is_kept_with_a_nonnegative_multiplier() {
     }
 }
 
-/// Item 1 (the `lo + θ²` map): a parameter that reached its one-sided bound while the cost
-/// pulls it back inside (θ ≈ 0, so `∂J/∂θ ≈ 0`) used to pass the gradient test at once.
+/// The `lo + θ²` map: a parameter that reached its one-sided bound while the cost pulls it
+/// back inside (θ ≈ 0, so `∂J/∂θ ≈ 0`) would pass the gradient test at once; it is lifted.
 #[test]
 fn a_parameter_resting_on_a_one_sided_bound_is_lifted() {
     let plant = quarter_car();
@@ -149,8 +149,9 @@ fn a_parameter_resting_on_a_one_sided_bound_is_lifted() {
     assert!(out.cost <= j_opt * (1.0 + 1e-10));
 }
 
-/// Item 2: a 1-state plant whose start gain is 1e-11 used to stop with `GradientTolerance`
-/// after 0 iterations at `J = 0.5`; the closed-form optimum is `f* = 1 − √2`, `J* = √2 − 1`.
+/// A 1-state plant whose start gain is 1e-11 (with that as its scale it would stop with
+/// `GradientTolerance` after 0 iterations at `J = 0.5`) reaches the closed-form optimum
+/// `f* = 1 − √2`, `J* = √2 − 1`.
 #[test]
 fn a_tiny_start_reaches_the_scalar_closed_form() {
     let plant = scalar_plant(-1.0, 1.0);
@@ -168,7 +169,7 @@ fn a_tiny_start_reaches_the_scalar_closed_form() {
     assert!((out.theta[0] - (1.0 - 2f64.sqrt())).abs() <= 1e-6);
 }
 
-/// Item 2, every start entry tiny (COMPleib AC18's start has entries of 1e-11 and 1e-5): the
+/// Every start entry tiny (COMPleib AC18's start has entries of 1e-11 and 1e-5): the
 /// run reaches the optimum found from a zero start.
 #[test]
 fn an_all_tiny_start_reaches_the_zero_start_optimum() {
@@ -219,8 +220,8 @@ fn constraint(name: &str, out: (DMatrix<f64>, DMatrix<f64>), max_rms: f64) -> Rm
     }
 }
 
-/// Item 4: the budgets of a constrained run are one total over all inner runs (they used to
-/// restart with every outer iteration: `max_iterations = 3` ran 75 iterations), and the
+/// The budgets of a constrained run are one total over all inner runs (not one per outer
+/// iteration, where `max_iterations = 3` would run 75 iterations), and the
 /// termination names the limit that ended it.
 #[test]
 fn a_constrained_run_keeps_one_total_budget() {
@@ -360,7 +361,7 @@ fn random_case(seed: u64) {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(proptest_cases(24)))]
-    /// Acceptance of issue 22: for random bounded, constrained problems the returned design
+    /// For random bounded, constrained problems the returned design
     /// satisfies the first-order KKT conditions in physical parameters (projected gradient,
     /// multipliers ≥ 0, complementarity, feasibility; checked again by finite differences of
     /// an independent evaluation), or the termination says it is not converged.

@@ -9,7 +9,7 @@
 //! - `multimodel`: weighted multi-plant objective.
 //! - `constrained`: hard RMS constraints (variance gradients, quarter car vs a brute-force grid,
 //!   KKT, infeasible limits) and lower bounds.
-//! - `kkt`: issue 22's optimality in the physical parameters (starts on bounds, parameters
+//! - `kkt`: optimality in the physical parameters (starts on bounds, parameters
 //!   resting on a bound, tiny starts, one total budget for constrained runs, and a property test
 //!   of the KKT conditions of random bounded, constrained problems).
 //! - `robustness`: BFGS curvature safeguard, line-search cap, non-stabilizing and marginal

@@ -466,9 +466,9 @@ fn full_sof_column_scales() {
     assert!(s.column_scales(&DMatrix::zeros(4, 2)).is_err());
 }
 
-/// Issue 14, item 14: start entries of ≈ 1e-11 (nonzero) used to get scales of 1e-11, which
-/// froze them (`∂J/∂ξ_i = s_i ∂J/∂θ_i ≈ 0`): the run reported `GradientTolerance` far above the
-/// optimum. Scales are now floored at 1e-3 of the largest start magnitude and the driver
+/// Start entries of ≈ 1e-11 (nonzero) do not freeze: with scales of 1e-11 they would
+/// (`∂J/∂ξ_i = s_i ∂J/∂θ_i ≈ 0`), and the run would report `GradientTolerance` far above the
+/// optimum. Scales are floored at 1e-3 of the largest start magnitude and the driver
 /// confirms a gradient stop with the scales of the end point (restarting when it fails), so the
 /// tiny start reaches the optimum found from a zero start for those entries.
 #[test]

@@ -1,4 +1,4 @@
-//! Optimizer and start-search robustness (issue 8): the BFGS curvature safeguard, the
+//! Optimizer and start-search robustness: the BFGS curvature safeguard, the
 //! line-search cap, non-stabilizing and marginal starts, the stabilizing-start search on a
 //! quarter car without dampers, and steps so long that the closed loop overflows.
 
@@ -229,7 +229,7 @@ fn overflowing_trial_steps_are_rejected() {
     }
 }
 
-/// Issue 14, item 7: a problem whose infimum lies on the stability boundary. `ẋ1 = f x1 + f w1`
+/// A problem whose infimum lies on the stability boundary. `ẋ1 = f x1 + f w1`
 /// (the gain `u = f y` with `y = x1 + w1`, `B2 = 1`, `D21 = [1 0]`), `ẋ2 = −x2 + w2`,
 /// `z = [x1; x2]`: for `f < 0`, `J(f) = |f|/2 + 1/2` (closed form: `c² b² / (2|a|)` per mode), so
 /// `J` decreases all the way to the marginal loop `f = 0` (abscissa `f`), where it is not

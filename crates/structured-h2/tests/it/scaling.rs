@@ -1,4 +1,4 @@
-//! Invariance under a state scaling (issue 14, item 6): the realization
+//! Invariance under a state scaling: the realization
 //! `(T A T⁻¹, T B1, T B2, C1 T⁻¹, C2 T⁻¹)` with `T = diag(logspace(-s, s, n))` has the same
 //! transfer functions, so the same `J(F)`, `∂J/∂F`, spectrum and stability for every gain `F`
 //! (`y` and `u` are not scaled). The reference is an independent computation on the unscaled

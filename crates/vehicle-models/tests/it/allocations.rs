@@ -4,7 +4,7 @@
 //! After a warm-up evaluation (the Schur factorization object and the workspaces take their
 //! sizes), every cost and cost+gradient evaluation allocates nothing: the products run through
 //! `lti_core::kernels` into the evaluator's and the Lyapunov solver's preallocated buffers
-//! (nalgebra's `gemm` used to allocate matrixmultiply packing buffers, about 5 per evaluation).
+//! (nalgebra's `gemm` would allocate matrixmultiply packing buffers, about 5 per evaluation).
 //! Checked for the paper's full car with the 4-parameter passive structure and the 32-parameter
 //! full static output feedback, evaluation by evaluation, and inside a whole BFGS run (through
 //! an [`Objective`] wrapper, so that what is counted is exactly what the optimizer calls).

@@ -1,4 +1,4 @@
-//! Comfort points on the body (issue 16, part 1): a point at the centre of mass reproduces the
+//! Comfort points on the body: a point at the centre of mass reproduces the
 //! implicit `seat_acceleration[body]` exactly; a point's unfiltered acceleration variance
 //! against `r Σ rᵀ` from the heave/roll/pitch acceleration covariance; Wk (vertical) and Wd
 //! (lateral, roll-induced) points against a frequency-domain integral of `|W|² |H|²`; the weight

@@ -57,9 +57,9 @@ fn every_preset_converges_from_nominal() {
 /// The half car (pitch) at 10 m/s: the optimum drives the rear spring to zero, where the closed
 /// loop gets an eigenvalue at 0 (the body pitching about the front axle) whose mode is nearly
 /// uncontrollable, so `J` stays finite but its Lyapunov solve is ill-conditioned. BFGS on the
-/// resulting noise used to return a cost 3e-5 below what the balanced, independently computed
-/// H2 norm gave at its own final point. The evaluator's numerical stability margin keeps the
-/// iterates where `J` is accurate: the reported cost now agrees with `lti_core::h2_norm` of the
+/// resulting noise could return a cost 3e-5 below what the balanced, independently computed
+/// H2 norm gives at its own final point. The evaluator's numerical stability margin keeps the
+/// iterates where `J` is accurate: the reported cost agrees with `lti_core::h2_norm` of the
 /// final closed loop to 1e-7, and the rear spring still ends essentially at zero.
 #[test]
 fn boundary_optimum_reports_an_accurate_cost() {
@@ -84,7 +84,7 @@ fn boundary_optimum_reports_an_accurate_cost() {
     let values = out.values(&ps.structure);
     assert!(values[2] < 1.0, "kr = {} N/m", values[2]);
     assert!(out.cost < ev.cost(&theta0).unwrap());
-    // Issue 14, item 7: the run ends on the boundary, reported as such (was LineSearchFailed).
+    // The run ends on the boundary and is reported as such, not as a line-search failure.
     assert_eq!(out.termination, Termination::StabilityBoundary);
     let st = structured_h2::ClosedLoopStability::stability(&mut ev, &out.theta).unwrap();
     println!(

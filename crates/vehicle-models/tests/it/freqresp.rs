@@ -1,4 +1,4 @@
-//! The frequency response of vehicle closed loops (issue 22 item 15): `lti_core::freqresp`
+//! The frequency response of vehicle closed loops: `lti_core::freqresp`
 //! (one Hessenberg reduction, one Hessenberg solve per frequency) against a dense complex LU
 //! of `jωI − A` per frequency (nalgebra, no balancing, no Hessenberg form), to 1e-10
 //! relative, from the quarter car to the 40-corner bus of `examples/bus_40_corners.toml`

@@ -1,7 +1,7 @@
 //! The analytic gradient (eqs. 25-31) against central finite differences across the operating
 //! range of the full car (Table 2): speeds 5..40 m/s and Padé orders 1..=8, at the nominal and at
 //! a perturbed design, for the passive structure (tied per axle, `θ²` transform) and for the
-//! active 4x8 static output feedback (issue 8).
+//! active 4x8 static output feedback.
 //!
 //! Finite differences: `(J(θ + h e_i) − J(θ − h e_i)) / 2h` with `h_i = 1e-4 · s_i`, `s_i` the
 //! typical size of `θ_i` (`|θ_i|`, or the column scale of the gain for a zero entry). The

@@ -1,4 +1,4 @@
-//! Structures for real hardware (issue 16, part 5): anti-roll bars, seat co-design and linear
+//! Structures for real hardware: anti-roll bars, seat co-design and linear
 //! ties, each against an independent check (the bar's stiffness added to `K` explicitly, the
 //! passive-seat model, the untied structure and the chain rule), its gradient against central
 //! finite differences, and the optimum against the plain one.

@@ -269,7 +269,7 @@ fn reason_of(d: &VehicleDescription) -> (String, String) {
     }
 }
 
-/// Issue 14, item 10: values far outside any vehicle (`mass = 1e300`, `spring = 1e9`) are
+/// Values far outside any vehicle (`mass = 1e300`, `spring = 1e9`) are
 /// rejected at their field with the plausible range, instead of surfacing as an unstable or
 /// overflowing closed loop; the presets are well inside the ranges.
 #[test]
@@ -345,8 +345,8 @@ fn implausible_magnitudes_name_the_field_and_the_range() {
     d.validate().unwrap();
 }
 
-/// Issue 14, item 10: a seat 50 m ahead of the axles lifts the rear wheels off the ground; the
-/// message names the seat and its `x` (it used to name corner `rl`). A body whose centre of
+/// A seat 50 m ahead of the axles lifts the rear wheels off the ground; the error is at the
+/// seat's `x` (the reason names the wheel it lifts, corner `rl`). A body whose centre of
 /// mass lies outside the axles still names a corner's `x`. Loads print without binary noise.
 #[test]
 fn a_seat_outside_the_axles_is_blamed_on_the_seat() {
@@ -378,7 +378,7 @@ fn a_seat_outside_the_axles_is_blamed_on_the_seat() {
     assert!(reason.contains("centre of mass"), "{reason}");
 }
 
-/// Issue 14, item 11: two corners at one position are rejected, naming both.
+/// Two corners at one position are rejected, naming both.
 #[test]
 fn two_corners_at_one_position_are_rejected() {
     let mut d = presets::full_car_8dof();
@@ -391,7 +391,7 @@ fn two_corners_at_one_position_are_rejected() {
     );
 }
 
-/// Issue 14, item 11: a seat heavier than the body is legal but almost surely a mistake: a
+/// A seat heavier than the body is legal but almost surely a mistake: a
 /// warning naming the field (the CLI prints it on standard error); the presets have none.
 #[test]
 fn a_seat_heavier_than_the_body_is_warned_about() {
