@@ -1,4 +1,4 @@
-//! Where comfort is measured (issue 16, part 1): comfort points on the body without a seat
+//! Where comfort is measured: comfort points on the body without a seat
 //! model ([`BodyComfortPoint`], the description's `[[comfort_points]]`), each with its own
 //! name, direction, comfort filter and weight, beside the seats.
 //!
@@ -22,56 +22,22 @@
 //! A point's `weight` **multiplies** `e1` (`weights.seat_acceleration`, eq. 38): its term in
 //! `z` is `e1 · weight · a_filtered`. The default 1 gives every point the seats' weight `e1`;
 //! 0 leaves the point out of the cost (it is still reported and can be constrained); scaling
-//! `e1` scales every comfort term together. Seats carry `e1` (factor 1), as before.
+//! `e1` scales every comfort term together. Seats carry `e1` (factor 1).
 //!
 //! # Which points a vehicle has
 //! The seats (outputs `seat_acceleration[<seat>]`) and then the comfort points in the order
-//! given. A description with neither keeps the one implicit point of earlier versions, the
-//! body's centre of mass, `seat_acceleration[body]` with the plant's filter.
+//! given. A description with neither has one implicit point, the body's centre of mass, `seat_acceleration[body]` with the plant's filter.
 
-use crate::description::{num, ranges, Seat};
 use crate::error::{invalid, Result};
-use crate::plant::CostWeights;
+use crate::fields::{num, ranges};
+pub use crate::model::{ComfortDirection, ComfortKind};
+use crate::parts::Seat;
+use crate::weights::CostWeights;
 use serde::{Deserialize, Serialize};
 use shaping_filters::ComfortFilter;
 
 /// Largest height `z` of a lateral comfort point above (or below) the roll axis, m.
 pub const MAX_HEIGHT: f64 = 10.0;
-
-/// Direction of the acceleration a comfort point measures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ComfortDirection {
-    /// Absolute vertical acceleration of the body point `(x, y)`.
-    #[default]
-    Vertical,
-    /// Lateral acceleration induced by roll at height `z` above the roll axis, `−z φ̈`.
-    Lateral,
-}
-
-impl ComfortDirection {
-    /// `"vertical"` or `"lateral"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            ComfortDirection::Vertical => "vertical",
-            ComfortDirection::Lateral => "lateral",
-        }
-    }
-}
-
-/// What a [`crate::ComfortPoint`] of a [`crate::LinearVehicle`] is; it decides the name of the
-/// plant's output.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
-pub enum ComfortKind {
-    /// A seat mass (output `seat_acceleration[<seat>]`).
-    #[default]
-    Seat,
-    /// The body's centre of mass of a model without seats or comfort points (output
-    /// `seat_acceleration[body]`, the name earlier versions used).
-    CentreOfMass,
-    /// A body point of the description's `[[comfort_points]]` (output `comfort[<name>]`).
-    BodyPoint,
-}
 
 /// A comfort point on the body without a seat model: the description's `[[comfort_points]]`
 /// (see the module docs for what it measures).
@@ -272,7 +238,7 @@ pub(crate) fn validate_points(
             }
         }
         if let (Some(_), ComfortDirection::Vertical) = (p.z, p.direction) {
-            // Ignored otherwise (issue 22, item 14): a vertical point's acceleration does not
+            // It would be ignored: a vertical point's acceleration does not
             // depend on its height.
             return Err(invalid(
                 f("z"),

@@ -1,11 +1,17 @@
 //! [`VehicleDescription`]: a plain-data (TOML/JSON) description of a rigid-body vehicle on
 //! sprung corners, and the general builder of its matrices (eq. 1).
 
-use crate::comfort::{self, BodyComfortPoint, ComfortDirection, ComfortKind};
+use crate::comfort::{self, BodyComfortPoint};
 use crate::error::{invalid, Result, VehicleError};
-use crate::model::{
-    ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel, Track, VehicleModel, GRAVITY,
+pub use crate::fields::ranges;
+use crate::fields::{
+    damping, distinct, finite, inertia, mass, nonnegative, num, positive, stiffness,
 };
+use crate::model::{
+    ComfortDirection, ComfortKind, ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel,
+    Track, VehicleModel, GRAVITY,
+};
+pub use crate::parts::{Body, Corner, Seat};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -38,210 +44,6 @@ pub struct VehicleDescription {
     /// [`crate::comfort`]): measured after the seats, each with its own filter and weight.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub comfort_points: Vec<BodyComfortPoint>,
-}
-
-/// The sprung body.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Body {
-    /// Sprung mass `mb`, kg.
-    pub mass: f64,
-    /// Roll inertia `Ix` about the x axis through the centre of mass, kg m² (roll DOF).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub roll_inertia: Option<f64>,
-    /// Pitch inertia `Iy` about the y axis through the centre of mass, kg m² (pitch DOF).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pitch_inertia: Option<f64>,
-}
-
-/// A suspension corner: an unsprung mass on a tyre, linked to the body by the designed
-/// element. The designed spring `k` and damper `c` are replaced by the control force
-/// `u = k d + c ḋ` (pushing the body up and the wheel down), `d = z_wheel − z_body_corner`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Corner {
-    /// Name, e.g. `"fl"` (used in output and parameter names).
-    pub name: String,
-    /// Longitudinal position in the body frame, m (forward positive).
-    pub x: f64,
-    /// Lateral position in the body frame, m (left positive).
-    pub y: f64,
-    /// Unsprung (wheel) mass, kg.
-    pub unsprung_mass: f64,
-    /// Tyre vertical stiffness `kt`, N/m (> 0: every corner needs a tyre).
-    pub tyre_stiffness: f64,
-    /// Tyre damping `ct`, N s/m (default 0).
-    #[serde(default)]
-    pub tyre_damping: f64,
-    /// Nominal passive suspension stiffness `k`, N/m (≥ 0).
-    pub spring: f64,
-    /// Nominal passive suspension damping `c`, N s/m (≥ 0).
-    pub damper: f64,
-    /// Road track; default from the sign of `y` (`y ≥ 0` left, `y < 0` right).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub track: Option<Track>,
-    /// Axle index, 0 = front. Either given for every corner or for none; when absent, axles
-    /// are the distinct `x` values, front (largest `x`) first. Corners of one axle share `x`,
-    /// and `x` decreases strictly with the axle index.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub axle: Option<usize>,
-}
-
-/// A seat: a mass on a spring and damper attached to the body point `(x, y)`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Seat {
-    /// Name, e.g. `"driver"`.
-    pub name: String,
-    /// Seat (plus occupant) mass `mp`, kg.
-    pub mass: f64,
-    /// Seat stiffness `kp`, N/m.
-    pub stiffness: f64,
-    /// Seat damping `cp`, N s/m (≥ 0).
-    pub damping: f64,
-    /// Longitudinal position, m (forward positive).
-    pub x: f64,
-    /// Lateral position, m (left positive).
-    pub y: f64,
-    /// Co-design the seat's spring and damper with the suspension (default `false`): the seat's
-    /// `stiffness` and `damping` leave `K` and `C` and become a further channel of the gain
-    /// (a `Bu` column and a deflection row `z_seat − z_body(x, y)`, measured with its rate), whose
-    /// nominal values are `stiffness` and `damping`. With the nominal gain the closed loop is
-    /// the passive-seat model's.
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub designed: bool,
-}
-
-/// Plausible ranges of the physical fields of a [`VehicleDescription`], checked by
-/// [`VehicleDescription::validate`]. They are wide (one to three orders of magnitude beyond any
-/// road vehicle, from a bicycle wheel to a 1000 t mining truck) and exist so that a typo such as
-/// `mass = 1e300` or `spring = 1e9` is reported at its field instead of surfacing as a
-/// marginally stable or overflowing closed loop far away: with `m = 40 kg` and `k = 1e9 N/m`
-/// the closed loop's norm (~2.5e7) already puts the stability rule's margin above the slow
-/// body modes.
-pub mod ranges {
-    /// Smallest mass (body, unsprung, seat), kg.
-    pub const MIN_MASS: f64 = 0.1;
-    /// Largest mass (body, unsprung, seat), kg.
-    pub const MAX_MASS: f64 = 1e6;
-    /// Smallest roll or pitch inertia, kg m².
-    pub const MIN_INERTIA: f64 = 1e-3;
-    /// Largest roll or pitch inertia, kg m².
-    pub const MAX_INERTIA: f64 = 1e8;
-    /// Largest stiffness (tyre, suspension spring, seat), N/m.
-    pub const MAX_STIFFNESS: f64 = 1e8;
-    /// Largest damping coefficient (tyre, suspension damper, seat), N s/m.
-    pub const MAX_DAMPING: f64 = 1e7;
-    /// Largest distance of a corner or seat from the body's centre of mass along `x` or `y`, m.
-    pub const MAX_POSITION: f64 = 100.0;
-}
-
-/// A number for a message: 6 significant digits, no binary noise (`-2192.61`, `1.5e-9`).
-pub(crate) fn num(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let a = v.abs();
-    if (1e-3..1e6).contains(&a) {
-        let s = format!("{:.*}", (5 - a.log10().floor() as i32).max(0) as usize, v);
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    } else {
-        let s = format!("{v:.5e}");
-        match s.split_once('e') {
-            Some((m, e)) if m.contains('.') => {
-                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
-            }
-            _ => s,
-        }
-    }
-}
-
-fn in_range(field: String, v: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
-    if !v.is_finite() {
-        return Err(invalid(field, format!("must be finite, got {v}")));
-    }
-    if v > hi {
-        return Err(invalid(
-            field,
-            format!(
-                "{} {unit} is above the plausible range (at most {} {unit}; a typo?)",
-                num(v),
-                num(hi)
-            ),
-        ));
-    }
-    if v < lo {
-        return Err(invalid(
-            field,
-            format!(
-                "{} {unit} is below the plausible range (at least {} {unit})",
-                num(v),
-                num(lo)
-            ),
-        ));
-    }
-    Ok(())
-}
-
-fn finite(field: String, v: f64) -> Result<()> {
-    if !v.is_finite() {
-        return Err(invalid(field, format!("must be finite, got {v}")));
-    }
-    in_range(field, v, -ranges::MAX_POSITION, ranges::MAX_POSITION, "m")
-}
-
-fn mass(field: String, v: f64) -> Result<()> {
-    positive(field.clone(), v)?;
-    in_range(field, v, ranges::MIN_MASS, ranges::MAX_MASS, "kg")
-}
-
-fn inertia(field: String, v: f64) -> Result<()> {
-    positive(field.clone(), v)?;
-    in_range(field, v, ranges::MIN_INERTIA, ranges::MAX_INERTIA, "kg m²")
-}
-
-fn stiffness(field: String, v: f64) -> Result<()> {
-    in_range(field, v, 0.0, ranges::MAX_STIFFNESS, "N/m")
-}
-
-fn damping(field: String, v: f64) -> Result<()> {
-    in_range(field, v, 0.0, ranges::MAX_DAMPING, "N s/m")
-}
-
-fn positive(field: String, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            field,
-            format!("must be finite and > 0, got {}", num(v)),
-        ))
-    }
-}
-
-fn nonnegative(field: String, v: f64) -> Result<()> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(invalid(
-            field,
-            format!("must be finite and >= 0, got {}", num(v)),
-        ))
-    }
-}
-
-fn distinct(values: impl Iterator<Item = f64>) -> Vec<f64> {
-    let mut out: Vec<f64> = Vec::new();
-    for v in values {
-        if !out.iter().any(|&u| (u - v).abs() <= 1e-9 * (1.0 + v.abs())) {
-            out.push(v);
-        }
-    }
-    out
 }
 
 impl VehicleDescription {
@@ -390,21 +192,9 @@ impl VehicleDescription {
         Ok(axles)
     }
 
-    /// Validates every field; errors name the field (e.g. `corners[1] (fr).tyre_stiffness`).
-    pub fn validate(&self) -> Result<()> {
-        if self.name.trim().is_empty() {
-            return Err(invalid("name", "must not be empty"));
-        }
-        mass("body.mass".into(), self.body.mass)?;
-        if let Some(i) = self.body.roll_inertia {
-            inertia("body.roll_inertia".into(), i)?;
-        }
-        if let Some(i) = self.body.pitch_inertia {
-            inertia("body.pitch_inertia".into(), i)?;
-        }
-        if self.corners.is_empty() {
-            return Err(invalid("corners", "at least one corner is required"));
-        }
+    /// The field checks of each corner (`validate`): names, positions, masses, tyre,
+    /// spring and damper.
+    fn validate_corners(&self) -> Result<()> {
         for (i, c) in self.corners.iter().enumerate() {
             if c.name.trim().is_empty() {
                 return Err(invalid(format!("corners[{i}].name"), "must not be empty"));
@@ -452,6 +242,11 @@ impl VehicleDescription {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The field checks of each seat (`validate`): names, mass, spring, damper, position.
+    fn validate_seats(&self) -> Result<()> {
         for (i, s) in self.seats.iter().enumerate() {
             let f = |name: &str| format!("seats[{i}] ({}).{name}", s.name);
             if s.name.trim().is_empty() {
@@ -484,6 +279,26 @@ impl VehicleDescription {
             finite(f("x"), s.x)?;
             finite(f("y"), s.y)?;
         }
+        Ok(())
+    }
+
+    /// Validates every field; errors name the field (e.g. `corners[1] (fr).tyre_stiffness`).
+    pub fn validate(&self) -> Result<()> {
+        if self.name.trim().is_empty() {
+            return Err(invalid("name", "must not be empty"));
+        }
+        mass("body.mass".into(), self.body.mass)?;
+        if let Some(i) = self.body.roll_inertia {
+            inertia("body.roll_inertia".into(), i)?;
+        }
+        if let Some(i) = self.body.pitch_inertia {
+            inertia("body.pitch_inertia".into(), i)?;
+        }
+        if self.corners.is_empty() {
+            return Err(invalid("corners", "at least one corner is required"));
+        }
+        self.validate_corners()?;
+        self.validate_seats()?;
         let ys = distinct(self.corners.iter().map(|c| c.y));
         let xs = distinct(self.corners.iter().map(|c| c.x));
         let positions: Vec<(f64, f64)> = self.corners.iter().map(|c| (c.x, c.y)).collect();
@@ -533,7 +348,7 @@ impl VehicleDescription {
             let f = |name: &str| format!("seats[{i}] ({}).{name}", s.name);
             // A seat sits on the body: within the corners' extent along the axes the body
             // turns about, plus a margin (a cab-over seat ahead of the front axle), never
-            // 30 m to the side (issue 22, item 14).
+            // 30 m to the side.
             let ext = |v: &mut dyn Iterator<Item = f64>| {
                 v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
                     (a.min(x), b.max(x))
@@ -578,6 +393,95 @@ impl VehicleDescription {
             }
         }
         out
+    }
+
+    /// Appends the description's `[[comfort_points]]` to `comfort_points` (in `build`):
+    /// `body_point(x, y)` is the row over `q` of a body point's vertical displacement, `roll_dof`
+    /// the roll DOF, `nq` the number of DOFs.
+    fn push_body_comfort_points(
+        &self,
+        body_point: &dyn Fn(f64, f64) -> DVector<f64>,
+        roll_dof: Option<usize>,
+        nq: usize,
+        comfort_points: &mut Vec<ComfortPoint>,
+    ) {
+        for p in &self.comfort_points {
+            let (row, filter) = match p.direction {
+                ComfortDirection::Vertical => (body_point(p.x, p.y), p.filter),
+                ComfortDirection::Lateral => {
+                    // y displacement −z φ of a point z above the roll axis (validated: roll
+                    // exists and z is given).
+                    let mut t = DVector::zeros(nq);
+                    if let Some(r) = roll_dof {
+                        t[r] = -p.z.unwrap_or(0.0);
+                    }
+                    (t, Some(p.effective_filter(Default::default())))
+                }
+            };
+            comfort_points.push(ComfortPoint {
+                name: p.name.clone(),
+                row,
+                kind: ComfortKind::BodyPoint,
+                direction: p.direction,
+                filter,
+                weight: p.weight,
+            });
+        }
+    }
+
+    /// The road contacts (one per corner, wheel DOFs from `nb`) and the suspension channels
+    /// (the corners', then the `designed` seats') of `build`, with the corners' `axles` and
+    /// static `loads`.
+    fn contacts_and_channels(
+        &self,
+        axles: &[usize],
+        loads: &[f64],
+        nb: usize,
+        designed: &[usize],
+    ) -> (Vec<RoadContact>, Vec<SuspensionChannel>) {
+        let contacts: Vec<RoadContact> = self
+            .corners
+            .iter()
+            .enumerate()
+            .map(|(i, cor)| RoadContact {
+                name: cor.name.clone(),
+                track: self.corner_track(i),
+                axle: axles[i],
+                x: cor.x,
+                wheel_dof: nb + i,
+                tyre_stiffness: cor.tyre_stiffness,
+                static_load: loads[i],
+            })
+            .collect();
+        let channels: Vec<SuspensionChannel> = self
+            .corners
+            .iter()
+            .enumerate()
+            .map(|(i, cor)| SuspensionChannel {
+                name: cor.name.clone(),
+                contact: Some(i),
+                track: self.corner_track(i),
+                axle: axles[i],
+                nominal_stiffness: cor.spring,
+                nominal_damping: cor.damper,
+            })
+            .chain(designed.iter().map(|&i| {
+                let s = &self.seats[i];
+                SuspensionChannel {
+                    name: s.name.clone(),
+                    contact: None,
+                    track: if s.y >= 0.0 {
+                        Track::Left
+                    } else {
+                        Track::Right
+                    },
+                    axle: 0,
+                    nominal_stiffness: s.stiffness,
+                    nominal_damping: s.damping,
+                }
+            }))
+            .collect();
+        (contacts, channels)
     }
 
     /// Builds the second-order model (eq. 1). Generalized coordinates
@@ -676,28 +580,7 @@ impl VehicleDescription {
             row[p] = 1.0;
             comfort_points.push(ComfortPoint::seat(s.name.clone(), row));
         }
-        for p in &self.comfort_points {
-            let (row, filter) = match p.direction {
-                ComfortDirection::Vertical => (body_point(p.x, p.y), p.filter),
-                ComfortDirection::Lateral => {
-                    // y displacement −z φ of a point z above the roll axis (validated: roll
-                    // exists and z is given).
-                    let mut t = DVector::zeros(nq);
-                    if let Some(r) = roll_dof {
-                        t[r] = -p.z.unwrap_or(0.0);
-                    }
-                    (t, Some(p.effective_filter(Default::default())))
-                }
-            };
-            comfort_points.push(ComfortPoint {
-                name: p.name.clone(),
-                row,
-                kind: ComfortKind::BodyPoint,
-                direction: p.direction,
-                filter,
-                weight: p.weight,
-            });
-        }
+        self.push_body_comfort_points(&body_point, roll_dof, nq, &mut comfort_points);
         if comfort_points.is_empty() {
             let mut row = DVector::zeros(nq);
             row[0] = 1.0;
@@ -707,48 +590,7 @@ impl VehicleDescription {
             });
         }
         let loads = self.static_loads_with(&axles)?;
-        let contacts: Vec<RoadContact> = self
-            .corners
-            .iter()
-            .enumerate()
-            .map(|(i, cor)| RoadContact {
-                name: cor.name.clone(),
-                track: self.corner_track(i),
-                axle: axles[i],
-                x: cor.x,
-                wheel_dof: nb + i,
-                tyre_stiffness: cor.tyre_stiffness,
-                static_load: loads[i],
-            })
-            .collect();
-        let channels = self
-            .corners
-            .iter()
-            .enumerate()
-            .map(|(i, cor)| SuspensionChannel {
-                name: cor.name.clone(),
-                contact: Some(i),
-                track: self.corner_track(i),
-                axle: axles[i],
-                nominal_stiffness: cor.spring,
-                nominal_damping: cor.damper,
-            })
-            .chain(designed.iter().map(|&i| {
-                let s = &self.seats[i];
-                SuspensionChannel {
-                    name: s.name.clone(),
-                    contact: None,
-                    track: if s.y >= 0.0 {
-                        Track::Left
-                    } else {
-                        Track::Right
-                    },
-                    axle: 0,
-                    nominal_stiffness: s.stiffness,
-                    nominal_damping: s.damping,
-                }
-            }))
-            .collect();
+        let (contacts, channels) = self.contacts_and_channels(&axles, &loads, nb, &designed);
         let model = LinearVehicle {
             name: self.name.clone(),
             dof_names,

@@ -30,84 +30,12 @@
 
 use crate::error::{invalid, Result, VehicleError};
 use crate::model::{LinearVehicle, Track, VehicleModel};
-use lti_core::GeneralizedPlant;
+pub use crate::weights::CostWeights;
+use lti_core::{GeneralizedPlant, StateSpace};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 pub use shaping_filters::{ComfortFilter, RoadClass, RoadSpec, TwoTrackRoad};
 use shaping_filters::{FilterError, TrackLayout};
-
-/// Weights `e_i` of the cost outputs (eq. 38). A weight of 0 leaves the output out of `z`
-/// (it stays among the physical outputs for reporting). Default: the paper's values.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CostWeights {
-    /// `e1`, on the ISO-weighted absolute seat acceleration (m/s²), each comfort point (times
-    /// the point's own weight factor, [`crate::ComfortPoint::weight`], 1 for seats). Paper: 1.
-    pub seat_acceleration: f64,
-    /// `e2`, on the body heave velocity (m/s). Paper: 8.3.
-    pub heave_velocity: f64,
-    /// `e3`, on the roll rate (rad/s), if the model rolls. Paper: 8.3.
-    pub roll_rate: f64,
-    /// `e4`, on the pitch rate (rad/s), if the model pitches. Paper: 120.
-    pub pitch_rate: f64,
-    /// `e5…e8`, on each suspension deflection (m). Paper: 120.
-    pub deflection: f64,
-    /// `e9…e12`, on each dynamic tyre force `kt (q0 − z_wheel)` in N (not normalized).
-    /// Paper: 8.3e-3.
-    pub tyre_force: f64,
-}
-
-impl CostWeights {
-    /// The paper's weights (section 4): 1, 8.3, 8.3, 120, 120, 8.3e-3.
-    pub fn paper() -> Self {
-        Self {
-            seat_acceleration: 1.0,
-            heave_velocity: 8.3,
-            roll_rate: 8.3,
-            pitch_rate: 120.0,
-            deflection: 120.0,
-            tyre_force: 8.3e-3,
-        }
-    }
-    /// Largest weight accepted by [`CostWeights::validate`]: 1e4 times the paper's largest
-    /// (120). A weight enters `J` squared, so 1e300 overflows the cost (it used to surface as
-    /// an "infinite cost at a stable start"); only the ratios of the weights matter for the
-    /// optimum.
-    pub const MAX: f64 = 1e6;
-
-    /// Checks every weight is finite, ≥ 0 and at most [`CostWeights::MAX`].
-    pub fn validate(&self) -> Result<()> {
-        for (f, v) in [
-            ("weights.seat_acceleration", self.seat_acceleration),
-            ("weights.heave_velocity", self.heave_velocity),
-            ("weights.roll_rate", self.roll_rate),
-            ("weights.pitch_rate", self.pitch_rate),
-            ("weights.deflection", self.deflection),
-            ("weights.tyre_force", self.tyre_force),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(invalid(f, format!("must be finite and >= 0, got {v}")));
-            }
-            if v > Self::MAX {
-                return Err(invalid(
-                    f,
-                    format!(
-                        "{v:e} is above the plausible range (at most {:e}; only the ratios of \
-                         the weights matter: scale them all down)",
-                        Self::MAX
-                    ),
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Default for CostWeights {
-    fn default() -> Self {
-        Self::paper()
-    }
-}
 
 /// Everything besides the vehicle that defines the plant: road, comfort filter
 /// (`"paper"`, eq. 13, the default; `"wk"`, the full ISO 2631-1 Wk; `"wd"`), weights.
@@ -196,6 +124,66 @@ impl VehiclePlant {
     pub fn physical_index(&self, name: &str) -> Option<usize> {
         self.physical.iter().position(|p| p.name == name)
     }
+
+    /// The closed loop `u = F y` from the road noise `w` to the physical outputs `outputs`
+    /// (indices into [`VehiclePlant::physical`], rows of `cp`/`dp`, in the order given):
+    ///
+    /// ```text
+    /// (A + B2 F C2,  B1 + B2 F D21,  (Cp + Dp F C2)[outputs, :],  (Dp F D21)[outputs, :])
+    /// ```
+    ///
+    /// Its H2 norm per output is that output's RMS under unit white road noise (what
+    /// [`crate::report`] gives); it is the system behind frequency responses and simulations
+    /// of the physical outputs. The loop is not checked for stability.
+    ///
+    /// Errors: `f` not `nu x 2nu` (`nu` controls by the plant's measurements) or not finite,
+    /// an index not below the number of physical outputs, and
+    /// [`VehicleError::InconsistentModel`] for a plant whose `cp`/`dp` do not fit its state,
+    /// controls and outputs, or whose `D22 ≠ 0` ([`build_plant`] gives `D22 = 0`).
+    pub fn physical_closed_loop(&self, f: &DMatrix<f64>, outputs: &[usize]) -> Result<StateSpace> {
+        let g = &self.plant;
+        let (nu, ny, n) = (g.n_controls(), g.n_measurements(), g.n_states());
+        if f.shape() != (nu, ny) {
+            return Err(invalid(
+                "gain",
+                format!("is {}x{}, expected {nu}x{ny}", f.nrows(), f.ncols()),
+            ));
+        }
+        let np = self.physical.len();
+        let inconsistent = |reason: String| VehicleError::InconsistentModel {
+            model: self.vehicle.name.clone(),
+            reason,
+        };
+        if self.cp.shape() != (np, n) || self.dp.shape() != (np, nu) {
+            return Err(inconsistent(format!(
+                "Cp is {}x{} and Dp {}x{}, expected {np}x{n} and {np}x{nu} ({np} physical \
+                 outputs, {n} states, {nu} controls)",
+                self.cp.nrows(),
+                self.cp.ncols(),
+                self.dp.nrows(),
+                self.dp.ncols()
+            )));
+        }
+        if !g.d22_is_zero() {
+            return Err(inconsistent(
+                "D22 is not zero: the physical outputs' loop assumes u = F y with y = C2 x + D21 w"
+                    .into(),
+            ));
+        }
+        if let Some((k, &i)) = outputs.iter().enumerate().find(|&(_, &i)| i >= np) {
+            return Err(invalid(
+                format!("outputs[{k}]"),
+                format!("is {i}, but the plant has {np} physical outputs"),
+            ));
+        }
+        let cl = g.close_static(f)?;
+        let cpc = &self.cp + &self.dp * f * &g.c2;
+        let dpc = &self.dp * f * &g.d21;
+        let c = DMatrix::from_fn(outputs.len(), cpc.ncols(), |i, j| cpc[(outputs[i], j)]);
+        let d = DMatrix::from_fn(outputs.len(), dpc.ncols(), |i, j| dpc[(outputs[i], j)]);
+        let (a, b, _, _) = cl.into_parts();
+        Ok(StateSpace::new(a, b, c, d)?)
+    }
 }
 
 struct RoadModel {
@@ -263,6 +251,137 @@ fn road_model(v: &LinearVehicle, road: &RoadSpec) -> Result<RoadModel> {
         state_names: ex.state_names,
         input_names: ex.input_names,
     })
+}
+
+/// The physical outputs of a plant being assembled: their metadata and their rows of `Cp`, `Dp`
+/// and `D11` (`nu` controls, `nw` disturbances).
+struct OutputRows {
+    nu: usize,
+    nw: usize,
+    physical: Vec<PhysicalOutput>,
+    cp: Vec<DVector<f64>>,
+    dp: Vec<DVector<f64>>,
+    d11: Vec<DVector<f64>>,
+}
+
+impl OutputRows {
+    /// Adds an output `row · x` without feedthrough from `u` or `w`.
+    fn simple(
+        &mut self,
+        name: String,
+        kind: OutputKind,
+        unit: &'static str,
+        weight: f64,
+        row: DVector<f64>,
+    ) {
+        self.cp.push(row);
+        self.dp.push(DVector::zeros(self.nu));
+        self.d11.push(DVector::zeros(self.nw));
+        self.physical.push(PhysicalOutput {
+            name,
+            kind,
+            unit,
+            weight,
+        });
+    }
+}
+
+/// Row `i` of the `n x n` identity.
+fn unit_row(n: usize, i: usize) -> DVector<f64> {
+    let mut r = DVector::zeros(n);
+    r[i] = 1.0;
+    r
+}
+
+/// The body rate outputs (heave velocity, roll and pitch rates, those of `v`'s DOFs), from the
+/// velocity states at `o_v`.
+fn rate_outputs(v: &LinearVehicle, w: &CostWeights, n: usize, o_v: usize, out: &mut OutputRows) {
+    if let Some(h) = v.heave_dof {
+        out.simple(
+            "heave_velocity".into(),
+            OutputKind::HeaveVelocity,
+            "m/s",
+            w.heave_velocity,
+            unit_row(n, o_v + h),
+        );
+    }
+    if let Some(r) = v.roll_dof {
+        out.simple(
+            "roll_rate".into(),
+            OutputKind::RollRate,
+            "rad/s",
+            w.roll_rate,
+            unit_row(n, o_v + r),
+        );
+    }
+    if let Some(p) = v.pitch_dof {
+        out.simple(
+            "pitch_rate".into(),
+            OutputKind::PitchRate,
+            "rad/s",
+            w.pitch_rate,
+            unit_row(n, o_v + p),
+        );
+    }
+}
+
+/// The deflection output of every channel, and the measurements `[d_i, ḋ_i]` (eq. 37): `C2`
+/// and the measurement names.
+fn deflection_outputs(
+    v: &LinearVehicle,
+    w: &CostWeights,
+    n: usize,
+    o_v: usize,
+    out: &mut OutputRows,
+) -> (DMatrix<f64>, Vec<String>) {
+    let (nq, nu) = (v.n_dof(), v.n_channels());
+    let mut c2 = DMatrix::zeros(2 * nu, n);
+    let mut measurement_names = Vec::new();
+    for (i, ch) in v.channels.iter().enumerate() {
+        let mut row = DVector::zeros(n);
+        for j in 0..nq {
+            row[j] = v.deflection[(i, j)];
+            c2[(2 * i, j)] = v.deflection[(i, j)];
+            c2[(2 * i + 1, o_v + j)] = v.deflection[(i, j)];
+        }
+        measurement_names.push(format!("d {}", ch.name));
+        measurement_names.push(format!("ddot {}", ch.name));
+        // A designed seat's travel is a physical output (for constraints and reports) but not
+        // part of the cost: the deflection weight is the suspension's.
+        let (name, weight) = match ch.contact {
+            Some(_) => (format!("deflection[{}]", ch.name), w.deflection),
+            None => (format!("seat_deflection[{}]", ch.name), 0.0),
+        };
+        out.simple(name, OutputKind::Deflection(i), "m", weight, row);
+    }
+    (c2, measurement_names)
+}
+
+/// The dynamic tyre force output of every contact, `kt (q0 − z_wheel)` with `q0` from the road
+/// states at `o_r`.
+fn tyre_outputs(
+    v: &LinearVehicle,
+    road: &RoadModel,
+    w: &CostWeights,
+    n: usize,
+    o_r: usize,
+    out: &mut OutputRows,
+) {
+    let nr = road.a.nrows();
+    for (j, ct) in v.contacts.iter().enumerate() {
+        let mut row = DVector::zeros(n);
+        for k in 0..nr {
+            row[o_r + k] = ct.tyre_stiffness * road.c[(j, k)];
+        }
+        row[ct.wheel_dof] -= ct.tyre_stiffness;
+        out.simple(
+            format!("tyre_force[{}]", ct.name),
+            OutputKind::TyreForce(j),
+            "N",
+            w.tyre_force,
+            row,
+        );
+    }
 }
 
 /// Builds the generalized plant of eq. (14) for `model` under `spec`.
@@ -336,10 +455,14 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
     state_names.extend(road.state_names.iter().cloned());
 
     // Physical outputs.
-    let mut physical = Vec::new();
-    let mut cp_rows: Vec<DVector<f64>> = Vec::new();
-    let mut dp_rows: Vec<DVector<f64>> = Vec::new();
-    let mut d11_rows: Vec<DVector<f64>> = Vec::new();
+    let mut out = OutputRows {
+        nu,
+        nw,
+        physical: Vec::new(),
+        cp: Vec::new(),
+        dp: Vec::new(),
+        d11: Vec::new(),
+    };
     let w = &spec.weights;
     let mut o = o_h;
     for (pi, (p, filt)) in v.comfort_points.iter().zip(&filters).enumerate() {
@@ -361,10 +484,10 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
             row[o + k] = filt.c()[(0, k)];
             state_names.push(format!("comfort {} {k}", p.name));
         }
-        cp_rows.push(row);
-        dp_rows.push((fd * ru).transpose());
-        d11_rows.push((fd * rw).transpose());
-        physical.push(PhysicalOutput {
+        out.cp.push(row);
+        out.dp.push((fd * ru).transpose());
+        out.d11.push((fd * rw).transpose());
+        out.physical.push(PhysicalOutput {
             name: p.output_name(),
             kind: OutputKind::ComfortAcceleration(pi),
             unit: "m/s^2",
@@ -372,82 +495,16 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
         });
         o += nh1;
     }
-    let mut simple = |name: String, kind, unit, weight, row: DVector<f64>| {
-        cp_rows.push(row);
-        dp_rows.push(DVector::zeros(nu));
-        d11_rows.push(DVector::zeros(nw));
-        physical.push(PhysicalOutput {
-            name,
-            kind,
-            unit,
-            weight,
-        });
-    };
-    let unit_row = |i: usize| {
-        let mut r = DVector::zeros(n);
-        r[i] = 1.0;
-        r
-    };
-    if let Some(h) = v.heave_dof {
-        simple(
-            "heave_velocity".into(),
-            OutputKind::HeaveVelocity,
-            "m/s",
-            w.heave_velocity,
-            unit_row(o_v + h),
-        );
-    }
-    if let Some(r) = v.roll_dof {
-        simple(
-            "roll_rate".into(),
-            OutputKind::RollRate,
-            "rad/s",
-            w.roll_rate,
-            unit_row(o_v + r),
-        );
-    }
-    if let Some(p) = v.pitch_dof {
-        simple(
-            "pitch_rate".into(),
-            OutputKind::PitchRate,
-            "rad/s",
-            w.pitch_rate,
-            unit_row(o_v + p),
-        );
-    }
-    let mut c2 = DMatrix::zeros(2 * nu, n);
-    let mut measurement_names = Vec::new();
-    for (i, ch) in v.channels.iter().enumerate() {
-        let mut row = DVector::zeros(n);
-        for j in 0..nq {
-            row[j] = v.deflection[(i, j)];
-            c2[(2 * i, j)] = v.deflection[(i, j)];
-            c2[(2 * i + 1, o_v + j)] = v.deflection[(i, j)];
-        }
-        measurement_names.push(format!("d {}", ch.name));
-        measurement_names.push(format!("ddot {}", ch.name));
-        // A designed seat's travel is a physical output (for constraints and reports) but not
-        // part of the cost: the deflection weight is the suspension's.
-        let (name, weight) = match ch.contact {
-            Some(_) => (format!("deflection[{}]", ch.name), w.deflection),
-            None => (format!("seat_deflection[{}]", ch.name), 0.0),
-        };
-        simple(name, OutputKind::Deflection(i), "m", weight, row);
-    }
-    for (j, ct) in v.contacts.iter().enumerate() {
-        let mut row = DVector::zeros(n);
-        for k in 0..nr {
-            row[o_r + k] = ct.tyre_stiffness * road.c[(j, k)];
-        }
-        row[ct.wheel_dof] -= ct.tyre_stiffness;
-        simple(
-            format!("tyre_force[{}]", ct.name),
-            OutputKind::TyreForce(j),
-            "N",
-            w.tyre_force,
-            row,
-        );
-    }
+    rate_outputs(&v, w, n, o_v, &mut out);
+    let (c2, measurement_names) = deflection_outputs(&v, w, n, o_v, &mut out);
+    tyre_outputs(&v, &road, w, n, o_r, &mut out);
+    let OutputRows {
+        physical,
+        cp: cp_rows,
+        dp: dp_rows,
+        d11: d11_rows,
+        ..
+    } = out;
     let np = physical.len();
     let cp = DMatrix::from_fn(np, n, |i, j| cp_rows[i][j]);
     let dp = DMatrix::from_fn(np, nu, |i, j| dp_rows[i][j]);

@@ -4,11 +4,12 @@
 //! - `gradient`: analytic gradient vs central finite differences (proptest), transforms.
 //! - `closed_forms`: scalar optimal gain, double-integrator LQR, cost vs `lti_core::h2_norm`.
 //! - `bad_input`: every rejected input and its error.
+//! - `inverse`: `theta_from_values` (physical values to `θ`) of each structure.
 //! - `optimizer`: convergence, termination reasons, the `+∞` line-search path, start search.
 //! - `multimodel`: weighted multi-plant objective.
 //! - `constrained`: hard RMS constraints (variance gradients, quarter car vs a brute-force grid,
 //!   KKT, infeasible limits) and lower bounds.
-//! - `kkt`: issue 22's optimality in the physical parameters (starts on bounds, parameters
+//! - `kkt`: optimality in the physical parameters (starts on bounds, parameters
 //!   resting on a bound, tiny starts, one total budget for constrained runs, and a property test
 //!   of the KKT conditions of random bounded, constrained problems).
 //! - `robustness`: BFGS curvature safeguard, line-search cap, non-stabilizing and marginal
@@ -20,6 +21,7 @@ mod common;
 mod constrained;
 mod feedthrough;
 mod gradient;
+mod inverse;
 mod kkt;
 mod multimodel;
 mod optimizer;

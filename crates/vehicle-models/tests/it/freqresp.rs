@@ -1,4 +1,4 @@
-//! The frequency response of vehicle closed loops (issue 22 item 15): `lti_core::freqresp`
+//! The frequency response of vehicle closed loops: `lti_core::freqresp`
 //! (one Hessenberg reduction, one Hessenberg solve per frequency) against a dense complex LU
 //! of `jωI − A` per frequency (nalgebra, no balancing, no Hessenberg form), to 1e-10
 //! relative, from the quarter car to the 40-corner bus of `examples/bus_40_corners.toml`
@@ -21,12 +21,10 @@ fn dense(sys: &StateSpace, w: f64) -> DMatrix<Complex64> {
 
 /// The nominal closed loop from the road noise to every physical output.
 fn closed_loop(plant: &VehiclePlant) -> StateSpace {
-    let f = plant.vehicle.nominal_gain();
-    let cl = plant.plant.close_static(&f).unwrap();
-    let c = &plant.cp + &plant.dp * &f * &plant.plant.c2;
-    let d = &plant.dp * &f * &plant.plant.d21;
-    let (a, b, _, _) = cl.into_parts();
-    StateSpace::new(a, b, c, d).unwrap()
+    let all: Vec<usize> = (0..plant.physical.len()).collect();
+    plant
+        .physical_closed_loop(&plant.vehicle.nominal_gain(), &all)
+        .unwrap()
 }
 
 fn check(name: &str, plant: &VehiclePlant) -> usize {
