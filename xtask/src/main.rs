@@ -8,12 +8,19 @@
 //!   end-to-end pipeline, then the scipy reference scripts (which create `benches/.venv`), so
 //!   that the Rust/scipy ratios of docs/performance.md come from one run.
 //!
-//! - `test`: the README's one test command: `cargo test --workspace`, then the Python package
-//!   (`crates/python`) installed with its test extras into a virtual environment under
-//!   `target/python-venv` (created once, reused) and its pytest suite run against the
+//! - `tidy`: the layout rules a program can check (module `tidy`): no crate depends on a front
+//!   end (`suspension-cli`, `structured-h2-python`), no printing macro in a library crate's
+//!   `src/`, no source file over 900 lines, no reference to the project's history (ticket
+//!   numbers, review rounds) in code and docs. Each violation is printed as `path:line: …`.
+//! - `test`: the README's one test command: `tidy`, then `cargo test --workspace`, then the
+//!   Python package (`crates/python`) installed with its test extras into a virtual environment
+//!   under `target/python-venv` (created once, reused) and its pytest suite run against the
 //!   `suspension` binary the Rust tests built.
 //!
-//! The numerics are in the `suspension` binary; this program only runs it and writes files.
+//! The numerics are in the `suspension` binary; this program only runs it, reads the source
+//! tree and writes files.
+
+mod tidy;
 
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -25,12 +32,14 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("reproduce") => reproduce(args.iter().any(|a| a == "--check")),
         Some("bench") => bench(args.iter().any(|a| a == "--dry-run")),
+        Some("tidy") => tidy::tidy(&root()),
         Some("test") => test(&args[1..]),
         _ => {
             eprintln!(
                 "usage: cargo xtask <task>\n\ntasks:\n  reproduce [--check]   regenerate docs/reproduction.md and docs/figures (or check they are current)\n  \
                  bench [--dry-run]     criterion benches, then the scipy reference (same machine, one run)\n  \
-                 test [PYTEST ARGS]    cargo test --workspace, then the Python package's pytest suite in target/python-venv"
+                 tidy                  layout rules: dependency direction, no printing in libraries, file sizes, no history references\n  \
+                 test [PYTEST ARGS]    tidy, cargo test --workspace, then the Python package's pytest suite in target/python-venv"
             );
             return ExitCode::from(2);
         }
@@ -372,11 +381,13 @@ fn step(cmd: &mut Command) -> Result<()> {
     Ok(())
 }
 
-/// `cargo xtask test`: every Rust test, then the Python package's tests (arguments after
-/// `test` go to pytest).
+/// `cargo xtask test`: the tidy rules, every Rust test, then the Python package's tests
+/// (arguments after `test` go to pytest).
 fn test(pytest_args: &[String]) -> Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let root = root();
+    println!("$ cargo xtask tidy");
+    tidy::tidy(&root)?;
     step(
         Command::new(&cargo)
             .current_dir(&root)
