@@ -9,7 +9,8 @@
 //!   that the Rust/scipy ratios of docs/performance.md come from one run.
 //!
 //! - `tidy`: the layout rules a program can check (module `tidy`): no crate depends on a front
-//!   end (`suspension-cli`, `structured-h2-python`), no printing macro in a library crate's
+//!   end (`suspension-cli`, `structured-h2-python`) and each library crate only on the layers
+//!   below it, no printing macro in a library crate's
 //!   `src/`, no source file over 900 lines, no reference to the project's history (ticket
 //!   numbers, review rounds) in code and docs. Each violation is printed as `path:line: …`.
 //! - `test`: the README's one test command: `tidy`, then `cargo test --workspace`, then the

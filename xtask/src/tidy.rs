@@ -3,7 +3,8 @@
 //!
 //! - **Dependency direction**: no crate under `crates/` depends (normal, dev, build or
 //!   target-specific dependencies) on a front end (`suspension-cli`, `structured-h2-python`);
-//!   a front end depending on another front end is the same violation.
+//!   a front end depending on another front end is the same violation. The library crates keep
+//!   their layers ([`LAYERS`]: `lti-core` at the bottom, `suspension-study` at the top).
 //! - **No printing in libraries**: no `println!`, `eprintln!`, `print!`, `eprint!` or `dbg!` in
 //!   `crates/<library>/src/**/*.rs`, outside comments and `#[cfg(test)]` modules (inline
 //!   `mod tests { … }`, which this codebase puts at the end of a file, and files declared by
@@ -21,6 +22,36 @@ use std::path::{Path, PathBuf};
 
 /// The crates that turn the library into a user interface; nothing may depend on them.
 pub const FRONT_ENDS: [&str; 2] = ["suspension-cli", "structured-h2-python"];
+
+/// The layers of the library: each crate named here may depend (normal, dev or build) on the
+/// workspace crates listed beside it and on no other crate under `crates/`. So `lti-core` knows
+/// no road and no vehicle, `structured-h2` no vehicle, and nothing below the study crate
+/// knows the study.
+pub const LAYERS: [(&str, &[&str]); 6] = [
+    ("test-support", &[]),
+    ("lti-core", &["test-support"]),
+    ("shaping-filters", &["lti-core", "test-support"]),
+    ("structured-h2", &["lti-core", "test-support"]),
+    (
+        "vehicle-models",
+        &[
+            "lti-core",
+            "shaping-filters",
+            "structured-h2",
+            "test-support",
+        ],
+    ),
+    (
+        "suspension-study",
+        &[
+            "lti-core",
+            "shaping-filters",
+            "structured-h2",
+            "vehicle-models",
+            "test-support",
+        ],
+    ),
+];
 
 /// The longest source file allowed, in lines.
 pub const MAX_LINES: usize = 900;
@@ -228,13 +259,35 @@ fn line_of_key(text: &str, key: &str) -> usize {
 }
 
 /// (a) No crate under `crates/` depends on a front end ([`FRONT_ENDS`]), and so no front end
-/// depends on another.
+/// depends on another; a library crate of [`LAYERS`] depends only on the workspace crates
+/// listed for it.
 pub fn check_dependency_direction(root: &Path) -> Vec<Violation> {
     let mut out = Vec::new();
-    for pkg in packages(root, &mut out) {
+    let pkgs = packages(root, &mut out);
+    let workspace: Vec<&str> = pkgs.iter().map(|p| p.name.as_str()).collect();
+    for pkg in &pkgs {
         let is_front_end = FRONT_ENDS.contains(&pkg.name.as_str());
+        let layer = LAYERS.iter().find(|(n, _)| *n == pkg.name).map(|l| l.1);
         for (section, key, dep) in dependencies(&pkg.table) {
             if !FRONT_ENDS.contains(&dep.as_str()) {
+                if let Some(allowed) = layer {
+                    if workspace.contains(&dep.as_str()) && !allowed.contains(&dep.as_str()) {
+                        out.push(Violation {
+                            path: rel(root, &pkg.manifest),
+                            line: line_of_key(&pkg.text, &key),
+                            message: format!(
+                                "deps: `{}` depends on `{dep}` ([{section}]), a crate of a \
+                                 higher layer; it may use only {}",
+                                pkg.name,
+                                if allowed.is_empty() {
+                                    "external crates".to_owned()
+                                } else {
+                                    format!("`{}`", allowed.join("`, `"))
+                                }
+                            ),
+                        });
+                    }
+                }
                 continue;
             }
             let what = if is_front_end {
@@ -695,6 +748,21 @@ mod tests {
         assert!(v[0]
             .message
             .contains("`suspension-cli` ([dev-dependencies])"));
+    }
+
+    #[test]
+    fn lower_layer_depending_on_a_higher_one() {
+        let t = Tree::new("layers");
+        t.manifest(
+            "lti-core",
+            "lti-core",
+            "[dependencies]\nnalgebra = \"0.35\"\n\n[dev-dependencies]\nvehicle-models.workspace = true\n",
+        );
+        let v = check_dependency_direction(&t.0);
+        assert_eq!(
+            messages(&v),
+            ["crates/lti-core/Cargo.toml:9: deps: `lti-core` depends on `vehicle-models` ([dev-dependencies]), a crate of a higher layer; it may use only `test-support`"]
+        );
     }
 
     #[test]
