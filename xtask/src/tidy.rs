@@ -6,7 +6,8 @@
 //!   a front end depending on another front end is the same violation. The library crates keep
 //!   their layers ([`LAYERS`]: `lti-core` at the bottom, `suspension-study` at the top).
 //! - **No printing in libraries**: no `println!`, `eprintln!`, `print!`, `eprint!` or `dbg!` in
-//!   `crates/<library>/src/**/*.rs`, outside comments and `#[cfg(test)]` modules (inline
+//!   `crates/<library>/src/**/*.rs` (every crate but the front ends and their support crates,
+//!   [`FRONT_END_SUPPORT`]), outside comments and `#[cfg(test)]` modules (inline
 //!   `mod tests { … }`, which this codebase puts at the end of a file, and files declared by
 //!   `#[cfg(test)] mod name;`). Examples, benches and tests may print.
 //! - **File size**: no `.rs` file under `crates/*/src`, `crates/*/tests`, `tests/` or
@@ -22,6 +23,11 @@ use std::path::{Path, PathBuf};
 
 /// The crates that turn the library into a user interface; nothing may depend on them.
 pub const FRONT_ENDS: [&str; 2] = ["suspension-cli", "structured-h2-python"];
+
+/// Crates that serve front ends only (they may print and own process-wide registries):
+/// no library crate of [`LAYERS`] may depend on them (none lists them), and the printing
+/// check skips them.
+pub const FRONT_END_SUPPORT: [&str; 1] = ["result-files"];
 
 /// The layers of the library: each crate named here may depend (normal, dev or build) on the
 /// workspace crates listed beside it and on no other crate under `crates/`. So `lti-core` knows
@@ -424,7 +430,8 @@ fn library_lines(text: &str) -> (Vec<(usize, String)>, Vec<String>) {
 pub fn check_no_print_in_libraries(root: &Path) -> Vec<Violation> {
     let mut out = Vec::new();
     for pkg in packages(root, &mut Vec::new()) {
-        if FRONT_ENDS.contains(&pkg.name.as_str()) {
+        if FRONT_ENDS.contains(&pkg.name.as_str()) || FRONT_END_SUPPORT.contains(&pkg.name.as_str())
+        {
             continue;
         }
         let files: Vec<PathBuf> = walk(&pkg.dir.join("src"))

@@ -362,20 +362,17 @@ impl PyFull {
     }
 }
 
-/// A gain structure taken from Python.
+/// A gain structure taken from Python (any of the structure classes, behind the one trait).
 #[derive(Clone)]
-pub(crate) enum Gs {
-    Linear(Arc<LinearStructure>),
-    Full(Arc<FullStaticOutputFeedback>),
-}
+pub(crate) struct Gs(Arc<dyn GainStructure>);
 
 impl Gs {
     pub(crate) fn from_py(obj: &Bound<'_, PyAny>) -> PyResult<Self> {
         if let Ok(s) = obj.cast::<PyLinearStructure>() {
-            return Ok(Gs::Linear(s.borrow().inner.clone()));
+            return Ok(Gs(s.borrow().inner.clone()));
         }
         if let Ok(s) = obj.cast::<PyFull>() {
-            return Ok(Gs::Full(s.get().inner.clone()));
+            return Ok(Gs(s.get().inner.clone()));
         }
         Err(PyValueError::new_err(format!(
             "`structure` must be a LinearStructure or a FullStaticOutputFeedback, got {}",
@@ -383,10 +380,7 @@ impl Gs {
         )))
     }
     pub(crate) fn as_dyn(&self) -> &dyn GainStructure {
-        match self {
-            Gs::Linear(s) => &**s,
-            Gs::Full(s) => &**s,
-        }
+        &*self.0
     }
 }
 
@@ -649,6 +643,5 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(py_cost_and_gradient, m)?)?;
     m.add_function(wrap_pyfunction!(py_optimize, m)?)?;
-    crate::evaluator::register(m)?;
     Ok(())
 }

@@ -75,6 +75,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     lti::register(m)?;
     h2::register(m)?;
+    evaluator::register(m)?;
     vehicles::register(m)?;
     Ok(())
 }

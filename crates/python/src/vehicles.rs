@@ -427,7 +427,7 @@ fn py_freqresp_config<'py>(
     let idx: Vec<usize> = (0..plant.physical.len()).collect();
     let omegas: Vec<f64> = hz.iter().map(|f| 2.0 * std::f64::consts::PI * f).collect();
     let h = py.detach(|| -> suspension_study::Result<_> {
-        let sys = suspension_study::freqresp::physical_loop(plant, &f, &idx)?;
+        let sys = plant.physical_closed_loop(&f, &idx)?;
         Ok(lti_core::freqresp(&sys, &omegas)?)
     });
     let h = h.map_err(study_err)?;

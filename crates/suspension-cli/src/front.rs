@@ -8,9 +8,7 @@
 use crate::output::{csv_num, write_atomic, Csv, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::progress::Progress;
-use crate::report::num_or_null;
 use anyhow::{Context, Result};
-use serde_json::{json, Map, Value};
 use std::path::PathBuf;
 use std::time::Instant;
 use suspension_study::config;
@@ -299,79 +297,7 @@ fn write_all(
         csv.row(v)?;
     }
     set.write("front.csv", &csv.into_bytes()?)?;
-    // JSON.
-    let named = |vals: &[f64]| -> Value {
-        let mut m = Map::new();
-        for (n, v) in problem.names.iter().zip(vals) {
-            m.insert(n.clone(), num_or_null(*v));
-        }
-        Value::Object(m)
-    };
-    let points: Vec<Value> = tr
-        .points
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            json!({
-                "index": i,
-                "kind": p.kind.name(),
-                "epsilon": num_or_null(p.epsilon),
-                "x": num_or_null(p.x),
-                "y": num_or_null(p.y),
-                "parameters": named(&p.values),
-                "termination": p.termination,
-                "converged": p.converged,
-                "dominated": p.dominated,
-                "active": p.active,
-                "slope": num_or_null(p.slope),
-                "iterations": p.iterations,
-                "evaluations": p.evaluations,
-                "constraints": p.constraints.iter().map(|c| json!({
-                    "output": c.output,
-                    "point": c.point,
-                    "unit": c.unit,
-                    "value": num_or_null(c.value),
-                    "limit": num_or_null(c.limit),
-                    "active": c.active,
-                    "multiplier": num_or_null(c.multiplier),
-                })).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
-    let units: Map<String, Value> = problem
-        .names
-        .iter()
-        .zip(&problem.units)
-        .map(|(n, u)| (n.clone(), json!(u)))
-        .collect();
-    let doc = json!({
-        "complete": complete,
-        "method": "epsilon-constraint",
-        "x": { "goal": spec.x_name(), "label": lab.x, "unit": lab.x_unit, "ratio": spec.x_ratio() },
-        "y": {
-            "goal": spec.y, "label": lab.y, "unit": lab.y_unit, "ratio": spec.ratio,
-            "outputs": spec.y_outputs,
-        },
-        "range_source": spec.range_source,
-        "optima_y": [
-            tr.optima.0.map_or(Value::Null, num_or_null),
-            tr.optima.1.map_or(Value::Null, num_or_null),
-        ],
-        "planned_epsilon": tr.planned,
-        "operating_points": problem.points.len(),
-        "parameter_units": units,
-        "points": points,
-        "designs": designs.iter().map(|d| json!({
-            "name": d.name,
-            "x": num_or_null(d.x),
-            "y": num_or_null(d.y),
-            "parameters": named(&d.values),
-        })).collect::<Vec<_>>(),
-        "converged": tr.points.iter().filter(|p| p.converged).count(),
-        "not_converged": tr.points.iter().filter(|p| !p.converged).map(|p| p.epsilon).collect::<Vec<_>>(),
-        "dominated": tr.points.iter().filter(|p| p.dominated).count(),
-        "elapsed_s": elapsed,
-    });
+    let doc = front::document(problem, spec, lab, tr, designs, elapsed, complete);
     let mut text = serde_json::to_string_pretty(&doc).context("serializing JSON")?;
     text.push('\n');
     set.write("front.json", text.as_bytes())?;

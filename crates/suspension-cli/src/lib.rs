@@ -23,8 +23,6 @@ pub mod freqresp;
 pub mod front;
 pub mod input;
 pub mod interrupt;
-pub mod outdir;
-pub mod output;
 pub mod paper;
 pub mod plantcmd;
 pub mod plot;
@@ -34,3 +32,8 @@ pub mod roadcmd;
 pub mod simprofile;
 pub mod simulate;
 pub mod sweep;
+
+/// Result files (atomic, locked sets, never over an input): the `result-files` crate.
+pub use result_files as output;
+/// Output folders created with a note.
+pub use result_files::outdir;

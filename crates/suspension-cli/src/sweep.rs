@@ -20,11 +20,9 @@
 use crate::output::{csv_num, write_atomic, Csv, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::progress::Progress;
-use crate::report::num_or_null;
 use anyhow::{Context, Result};
-use serde_json::{json, Map, Value};
 use std::path::PathBuf;
-use suspension_study::sweep::{self, Meta, Perf, Row, Sweep, SweepSpec, DESIGNS};
+use suspension_study::sweep::{self, Meta, Row, Sweep, SweepSpec, DESIGNS};
 
 /// Every file a sweep may write into its folder; `sweep.json` (the manifest, with `complete`)
 /// is committed last.
@@ -270,10 +268,8 @@ fn summary(meta: &Meta, rows: &[Row]) -> String {
 
 /// Stages the set's files in `set`; returns the JSON text (also for `--json`).
 fn write_all(set: &mut ResultSet, sweep: &Sweep) -> Result<String> {
-    let (meta, rows, fixed_at, template) =
-        (&sweep.meta, &sweep.rows, sweep.fixed_at, &sweep.template);
-    let (fixed_values, threads, elapsed) = (&sweep.fixed.values, sweep.threads, sweep.elapsed);
-    let (complete, all_speeds) = (sweep.complete(), &sweep.speeds);
+    let (meta, rows, fixed_at, all_speeds) =
+        (&sweep.meta, &sweep.rows, sweep.fixed_at, &sweep.speeds);
     // CSV.
     let mut header = vec!["speed [m/s]".to_string()];
     for (n, u) in meta.names.iter().zip(&meta.units) {
@@ -317,96 +313,7 @@ fn write_all(set: &mut ResultSet, sweep: &Sweep) -> Result<String> {
         csv.row(v)?;
     }
     set.write("sweep.csv", &csv.into_bytes()?)?;
-    // JSON.
-    let named = |vals: &[f64]| -> Value {
-        let mut m = Map::new();
-        for (n, v) in meta.names.iter().zip(vals) {
-            m.insert(n.clone(), json!(v));
-        }
-        Value::Object(m)
-    };
-    let keyed = |vals: &[f64]| -> Value {
-        let mut m = Map::new();
-        for (k, v) in meta.keys.iter().zip(vals) {
-            m.insert(k.clone(), num_or_null(*v));
-        }
-        Value::Object(m)
-    };
-    // A design's block: `h2_norm` (`null` with `h2_norm_reason` when not finite) and `rows`.
-    let perf_json = |p: &Perf| -> Value {
-        let mut v = json!({ "h2_norm": num_or_null(p.rows[0]), "rows": keyed(&p.rows) });
-        if let Some(w) = &p.reason {
-            v["h2_norm_reason"] = json!(w);
-        }
-        v
-    };
-    let points: Vec<Value> = rows
-        .iter()
-        .map(|r| {
-            let mut optimal = perf_json(&r.optimal);
-            optimal["parameters"] = named(&r.optimal_values);
-            optimal["iterations"] = json!(r.iterations);
-            optimal["evaluations"] = json!(r.evaluations);
-            optimal["termination"] = json!(r.termination);
-            optimal["converged"] = json!(r.converged);
-            if !r.constraints.is_empty() {
-                optimal["constraints"] = r
-                    .constraints
-                    .iter()
-                    .map(|c| {
-                        json!({
-                            "output": c.output,
-                            "point": meta.points.get(c.point),
-                            "unit": c.unit,
-                            "value": num_or_null(c.value),
-                            "limit": num_or_null(c.limit),
-                            "active": c.active,
-                            "multiplier": num_or_null(c.multiplier),
-                        })
-                    })
-                    .collect();
-            }
-            json!({
-                "speed": r.speed,
-                "optimal": optimal,
-                "nominal": perf_json(&r.nominal),
-                "fixed": perf_json(&r.fixed),
-            })
-        })
-        .collect();
-    let units: Map<String, Value> = meta
-        .names
-        .iter()
-        .zip(&meta.units)
-        .map(|(n, u)| (n.clone(), json!(u)))
-        .collect();
-    let row_meta: Vec<Value> = meta
-        .keys
-        .iter()
-        .zip(&meta.labels)
-        .zip(&meta.row_units)
-        .map(|((k, l), u)| json!({"key": k, "label": l, "unit": u}))
-        .collect();
-    let doc = json!({
-        "complete": complete,
-        "speeds": rows.iter().map(|r| r.speed).collect::<Vec<_>>(),
-        "gr": template.points[0].gr,
-        "operating_points": template
-            .points
-            .iter()
-            .zip(&meta.points)
-            .map(|(p, l)| json!({ "name": l, "gr": p.gr, "weight": p.weight }))
-            .collect::<Vec<_>>(),
-        "parameter_units": units,
-        "rows": row_meta,
-        "nominal": { "parameters": named(&template.structure.as_dyn().physical_values(&template.theta0)) },
-        "fixed": { "speed": fixed_at, "parameters": named(fixed_values) },
-        "points": points,
-        "converged": rows.iter().filter(|r| r.converged).count(),
-        "not_converged": rows.iter().filter(|r| !r.converged).map(|r| r.speed).collect::<Vec<_>>(),
-        "threads": threads,
-        "elapsed_s": elapsed,
-    });
+    let doc = sweep::document(sweep);
     let mut text = serde_json::to_string_pretty(&doc).context("serializing JSON")?;
     text.push('\n');
     set.write("sweep.json", text.as_bytes())?;

@@ -18,7 +18,7 @@ use crate::config::{Loaded, StartSection, StructureKind, StructureSection};
 use crate::error::{Context, Result};
 use crate::observer::{Labelled, Notice, Observer};
 use crate::study::{Structure, Study};
-use lti_core::{FrequencyResponse, StateSpace};
+use lti_core::FrequencyResponse;
 use nalgebra::DMatrix;
 use std::time::{Duration, Instant};
 use vehicle_models::{OutputKind, VehiclePlant};
@@ -210,17 +210,6 @@ fn note_unconverged(name: &str, d: &crate::study::Design, obs: &mut dyn Observer
     }
 }
 
-/// The closed loop from the road noise to the physical outputs `idx` of `plant` under `f`.
-pub fn physical_loop(plant: &VehiclePlant, f: &DMatrix<f64>, idx: &[usize]) -> Result<StateSpace> {
-    let cl = plant.plant.close_static(f)?;
-    let cpc = &plant.cp + &plant.dp * f * &plant.plant.c2;
-    let dpc = &plant.dp * f * &plant.plant.d21;
-    let c = DMatrix::from_fn(idx.len(), cpc.ncols(), |i, j| cpc[(idx[i], j)]);
-    let d = DMatrix::from_fn(idx.len(), dpc.ncols(), |i, j| dpc[(idx[i], j)]);
-    let (a, b, _, _) = cl.into_parts();
-    Ok(StateSpace::new(a, b, c, d)?)
-}
-
 /// The outputs of Figure 8: every comfort point's weighted acceleration and the roll rate
 /// (if present).
 pub fn figure8_outputs(plant: &VehiclePlant) -> Vec<usize> {
@@ -312,7 +301,7 @@ pub fn response(
                 stability.abscissa
             );
         }
-        let sys = physical_loop(plant, &d.gain, outputs)?;
+        let sys = plant.physical_closed_loop(&d.gain, outputs)?;
         prepared
             .push(FrequencyResponse::new(&sys).map_err(|e| invalid!("design `{}`: {e}", d.name))?);
     }

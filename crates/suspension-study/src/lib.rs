@@ -36,6 +36,7 @@ macro_rules! invalid {
     };
 }
 
+mod build;
 pub mod config;
 pub mod document;
 pub mod error;

@@ -228,9 +228,10 @@ pub fn run(
     let (dt, duration) = (spec.dt, spec.duration);
     let steps = spec.steps();
     let prediction = vehicle_models::report(plant, f)?;
-    let cl = plant.plant.close_static(f)?;
-    let cpc = &plant.cp + &plant.dp * f * &plant.plant.c2;
-    if (&plant.dp * f * &plant.plant.d21).iter().any(|&v| v != 0.0) {
+    let all: Vec<usize> = (0..plant.physical.len()).collect();
+    let cl = plant.physical_closed_loop(f, &all)?;
+    let cpc = cl.c();
+    if cl.d().iter().any(|&v| v != 0.0) {
         bail!("a physical output has a direct feedthrough from the road noise (infinite variance); cannot simulate");
     }
     let n = cl.n_states();

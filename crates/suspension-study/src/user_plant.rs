@@ -194,26 +194,34 @@ pub const MAX_PLANT_ENTRY: f64 = 1e30;
 /// Largest plant accepted from JSON (dense O(n³) factorizations per evaluation).
 pub const MAX_PLANT_STATES: usize = 2000;
 
-/// The gain structure of a user plant.
-#[derive(Debug, Clone)]
-pub enum UserStructure {
-    /// A structure file.
-    Linear(LinearStructure),
-    /// `full`: every entry of the gain free.
-    Full(FullStaticOutputFeedback),
-    /// `--structure full` on a plant with `D12 ≠ 0` and `D21 ≠ 0`: the full gains with
-    /// `D12 F D21` unchanged ([`FullStaticOutputFeedback::without_feedthrough`]).
-    Restricted(LinearStructure),
+/// The gain structure of a user plant: any [`GainStructure`] (a structure file, the full
+/// gain, or the full gain restricted to `D12 F D21` fixed).
+#[derive(Clone)]
+pub struct UserStructure {
+    structure: std::sync::Arc<dyn GainStructure>,
+    restricted: bool,
+}
+
+impl std::fmt::Debug for UserStructure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("UserStructure")
+            .field("n_params", &self.structure.n_params())
+            .field("shape", &self.structure.shape())
+            .field("restricted", &self.restricted)
+            .finish()
+    }
 }
 
 impl UserStructure {
+    fn new(s: impl GainStructure + 'static, restricted: bool) -> Self {
+        UserStructure {
+            structure: std::sync::Arc::new(s),
+            restricted,
+        }
+    }
     /// As the trait object the optimizer takes.
     pub fn as_dyn(&self) -> &dyn GainStructure {
-        match self {
-            UserStructure::Linear(s) => s,
-            UserStructure::Full(s) => s,
-            UserStructure::Restricted(s) => s,
-        }
+        &*self.structure
     }
 }
 
@@ -334,15 +342,15 @@ pub fn structure_for(
                 nu * ny
             )));
             let theta = vec![0.0; k];
-            return Ok((UserStructure::Restricted(r), theta));
+            return Ok((UserStructure::new(r, true), theta));
         }
         let theta = s
             .theta_from_gain(&f0)
             .with_context(|| plant_file.to_string())?;
-        return Ok((UserStructure::Full(s), theta));
+        return Ok((UserStructure::new(s, false), theta));
     };
     let (s, theta) = parse_structure(text, source, plant)?;
-    Ok((UserStructure::Linear(s), theta))
+    Ok((UserStructure::new(s, false), theta))
 }
 
 /// A user plant evaluated, or optimized, at one design.
@@ -375,7 +383,7 @@ pub struct UserPlantRun {
 impl UserPlantRun {
     /// Whether the structure is the full gain restricted to `D12 F D21` fixed.
     pub fn restricted(&self) -> bool {
-        matches!(self.structure, UserStructure::Restricted(_))
+        self.structure.restricted
     }
 }
 

@@ -1,0 +1,633 @@
+//! Assembling a [`Study`] from a config: the vehicle, its operating points and plants, the
+//! gain structure with its bounds and ties, the start, the settings and the constraints.
+
+use crate::config::{Loaded, MaxSag, StructureKind, TransformKind};
+use crate::error::{Context, Result, StudyError};
+use crate::observer::Notice;
+use crate::study::{matrix_from_rows, ConstraintSpec, Point, Structure, Study, MAX_POINT_WEIGHT};
+use structured_h2::{
+    FullStaticOutputFeedback, GainStructure, LinearStructure, Settings, Transform,
+};
+use vehicle_models::{
+    build_plant, passive_structure, rms_constraint, sag_bounds, OutputLimit, PlantSpec, Symmetry,
+    VehicleDescription, VehiclePlant,
+};
+
+impl Study {
+    /// Builds the problem a configuration describes.
+    pub fn from_config(loaded: &Loaded) -> Result<Study> {
+        let src = loaded.source.clone();
+        let cfg = &loaded.config;
+        let mut vehicle = loaded.vehicle()?;
+        crate::hardware::apply_design_seats(&cfg.structure, &mut vehicle)
+            .with_context(|| src.clone())?;
+        for (i, d) in cfg.designs.iter().enumerate() {
+            if let Some(j) = cfg.designs[..i].iter().position(|e| e.name == d.name) {
+                // Tables, legends and the JSON list would show two designs under one name.
+                bail!(
+                    "{src}: `designs[{i}].name` = `{}` repeats designs[{j}]: design names must be unique",
+                    d.name
+                );
+            }
+        }
+        let mut notices: Vec<Notice> = vehicle
+            .warnings()
+            .into_iter()
+            .map(|w| Notice::warning(format!("{src}: vehicle: {w}")))
+            .collect();
+        cfg.cost.weights.validate().map_err(|e| match e {
+            vehicle_models::VehicleError::InvalidField { field, reason } => {
+                invalid!("{src}: invalid `cost.{field}`: {reason}")
+            }
+            e => StudyError::from(e).within(src.clone()),
+        })?;
+        let road = &cfg.road;
+        if road.spectrum.is_none()
+            && road.profile.is_none()
+            && road.fit != shaping_filters::FitOptions::default()
+        {
+            // Ignored otherwise (issue 22, item 14): the paper's filter (eq. 12) is exact.
+            bail!(
+                "{src}: `road.fit` applies to a fitted filter, for `road.spectrum` or \
+                 `road.profile`; this road has neither (the class or `gr` gives the paper's \
+                 filter, eq. 12, exactly): remove `road.fit` or give a spectrum"
+            );
+        }
+        let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
+        if let Some(_) = &road.profile {
+            if let (None, shaping_filters::TwoTrackRoad::Correlated { coherence_cutoff }) =
+                (road.model, base.model)
+            {
+                notices.push(Notice::note(format!(
+                    "{src}: `road.profile` has two tracks: designing for correlated tracks with the fitted coherence cutoff {} cycle/m (set `road.model` to choose)",
+                    vehicle_models::format_sig(coherence_cutoff, 4))));
+            }
+        }
+        let spec = PlantSpec {
+            road: base.clone(),
+            comfort_filter: cfg.cost.comfort_filter,
+            weights: cfg.cost.weights.clone(),
+        };
+        let mut pts: Vec<(f64, f64, f64)> = Vec::new();
+        let mut variants: Vec<(Option<String>, Option<VehicleDescription>)> = Vec::new();
+        if road.points.is_empty() {
+            pts.push((base.speed, base.gr, 1.0));
+            variants.push((None, None));
+        } else {
+            for (i, p) in road.points.iter().enumerate() {
+                let at = base
+                    .at(p.speed, p.class, p.gr)
+                    .map_err(|e| point_error(&src, i, e))?;
+                if !(p.weight.is_finite() && p.weight >= 0.0) {
+                    bail!(
+                        "{src}: `road.points[{i}].weight` must be finite and >= 0, got {}",
+                        p.weight
+                    );
+                }
+                if p.weight > MAX_POINT_WEIGHT {
+                    bail!(
+                        "{src}: `road.points[{i}].weight` = {} is above the plausible range (at \
+                         most {MAX_POINT_WEIGHT:e}; only the ratios of the weights matter: scale \
+                         them all down)",
+                        crate::config::short(p.weight)
+                    );
+                }
+                if let Some(name) = &p.name {
+                    if name.trim().is_empty() {
+                        bail!(
+                            "{src}: `road.points[{i}].name` is empty: give a name or leave it out"
+                        );
+                    }
+                    if let Some(j) = road.points[..i]
+                        .iter()
+                        .position(|q| q.name.as_deref() == Some(name.as_str()))
+                    {
+                        // Tables, JSON and sweep columns are keyed by the point's name.
+                        bail!(
+                            "{src}: `road.points[{i}].name` = `{name}` repeats road.points[{j}]: \
+                             point names must be unique"
+                        );
+                    }
+                }
+                pts.push((at.speed, at.gr, p.weight));
+                let v = match &p.vehicle {
+                    Some(t) => Some(loaded.vehicle_variant(
+                        &vehicle,
+                        t,
+                        &format!("road.points[{i}].vehicle"),
+                    )?),
+                    None => None,
+                };
+                variants.push((p.name.clone(), v));
+            }
+        }
+        if pts.iter().all(|p| p.2 == 0.0) {
+            bail!(
+                "{src}: every `road.points[].weight` is 0: the objective is identically zero; \
+                 give at least one point a positive weight"
+            );
+        }
+        let mut points = Vec::with_capacity(pts.len());
+        for (i, (&(speed, gr, weight), (name, variant))) in pts.iter().zip(variants).enumerate() {
+            let plant = plant_at(variant.as_ref().unwrap_or(&vehicle), &spec, speed, gr)
+                .with_context(|| {
+                    if road.points.is_empty() {
+                        src.clone()
+                    } else {
+                        format!("{src}: road.points[{i}]")
+                    }
+                })?;
+            points.push(Point {
+                speed,
+                gr,
+                weight,
+                plant,
+                name,
+                vehicle: variant,
+            });
+        }
+        let (structure, names, units, theta0, scales, bound_sources) =
+            build_structure(loaded, &vehicle, &points).with_context(|| src.clone())?;
+        let mut constraints = Vec::with_capacity(cfg.constraints.len());
+        for (i, c) in cfg.constraints.iter().enumerate() {
+            let field = format!("constraints[{i}]");
+            let limit = match (c.max, c.max_ratio) {
+                (Some(v), None) => OutputLimit::Max(v),
+                (None, Some(r)) => OutputLimit::MaxRatio(r),
+                _ => bail!("{src}: `{field}` needs exactly one of `max` and `max_ratio`"),
+            };
+            for p in &points {
+                rms_constraint(&p.plant, 0, &c.output, limit, &field)
+                    .map_err(|e| invalid!("{src}: {e}"))?;
+            }
+            constraints.push(ConstraintSpec {
+                output: c.output.clone(),
+                limit,
+                field,
+            });
+        }
+        // All weights zero (or only weights on outputs this vehicle lacks): J = 0 everywhere,
+        // and an "optimum" would be the start.
+        let p0 = &points[0].plant.plant;
+        if p0.n_costs() == 0
+            || (p0.c1.iter().all(|&v| v == 0.0) && p0.d12.iter().all(|&v| v == 0.0))
+        {
+            bail!(
+                "{src}: every cost weight in `[cost.weights]` that applies to vehicle `{}` is 0: \
+                 the cost is identically zero and there is nothing to optimize or compare; give \
+                 at least one output a positive weight",
+                vehicle.name
+            );
+        }
+        let mut settings = settings(loaded).with_context(|| src.clone())?;
+        if let Some(sc) = scales {
+            settings.scaling = structured_h2::Scaling::Custom(sc);
+        }
+        settings.find_stabilizing_start = cfg.find_stabilizing();
+        let problem = Study {
+            source: src,
+            vehicle,
+            spec,
+            points,
+            structure,
+            names,
+            units,
+            theta0,
+            settings,
+            constraints,
+            bound_sources,
+            notices,
+        };
+        // `[[designs]]` are checked by every study of the config, not only by those that
+        // evaluate them.
+        problem.designs(loaded)?;
+        Ok(problem)
+    }
+}
+
+/// A road error of `road.points[i]` naming the point's field.
+fn point_error(src: &str, i: usize, e: shaping_filters::FilterError) -> StudyError {
+    match e {
+        shaping_filters::FilterError::InvalidRoad { field, reason } => {
+            invalid!("{src}: invalid `road.points[{i}].{field}`: {reason}")
+        }
+        e => StudyError::from(e).within(format!("{src}: road.points[{i}]")),
+    }
+}
+
+fn transform(kind: TransformKind) -> Transform {
+    match kind {
+        TransformKind::Free => Transform::Free,
+        TransformKind::Square => Transform::Square,
+        TransformKind::Fixed => Transform::Fixed,
+    }
+}
+
+/// A spring (N/m) or damper (N s/m) value within the plausible ranges of a vehicle's own
+/// fields (`vehicle_models::ranges`): `kf = 1e15` would otherwise surface as a closed loop too
+/// badly scaled for the stability rule, far from its cause.
+pub(crate) fn check_plausible(field: &str, v: f64, unit: &str) -> Result<()> {
+    let max = match unit {
+        "N/m" => vehicle_models::ranges::MAX_STIFFNESS,
+        "N s/m" => vehicle_models::ranges::MAX_DAMPING,
+        _ => return Ok(()),
+    };
+    if v.abs() > max {
+        bail!(
+            "`{field}` = {} {unit} is above the plausible range (at most {} {unit}, as for the \
+             vehicle's own springs and dampers; a typo?)",
+            crate::config::short(v),
+            crate::config::short(max)
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn plant_at(
+    vehicle: &VehicleDescription,
+    spec: &PlantSpec,
+    speed: f64,
+    gr: f64,
+) -> Result<VehiclePlant> {
+    let mut s = spec.clone();
+    s.road.speed = speed;
+    s.road.gr = gr;
+    Ok(build_plant(vehicle, &s)?)
+}
+
+fn unit_of_measurement(name: &str) -> &'static str {
+    if name.starts_with("ddot") || name.contains("rate") {
+        "N s/m"
+    } else {
+        "N/m"
+    }
+}
+
+/// `built` (a passive structure with its bounds and fixed parameters applied) with every damper
+/// tied to its spring by one damping ratio `zeta` (`structure.tie_damping_ratio`), starting at
+/// the mean damping ratio of the start values. Bounds on, or fixing, a tied damper are errors.
+fn tie_damping_ratio(
+    sec: &crate::config::StructureSection,
+    vehicle: &vehicle_models::LinearVehicle,
+    built: Built,
+) -> Result<Built> {
+    let (structure, names, units, theta0, _, sources) = built;
+    let Structure::Linear(s) = structure else {
+        bail!("`structure.tie_damping_ratio` applies to the passive kinds only");
+    };
+    let values = s.values(&theta0);
+    let ps = vehicle_models::PassiveStructure {
+        structure: s,
+        nominal_values: values,
+    };
+    let (tied, theta) = vehicle_models::SharedDampingRatio::new(vehicle, &ps, Transform::Square)
+        .context("`structure.tie_damping_ratio`")?;
+    let kept: Vec<usize> = (0..tied.n_params() - 1)
+        .map(|o| {
+            let n = tied.param_name(o);
+            names.iter().position(|m| *m == n).unwrap_or(o)
+        })
+        .collect();
+    for (i, n) in names.iter().enumerate() {
+        if kept.contains(&i) {
+            continue;
+        }
+        if sec.bounds.contains_key(n) || sec.fixed.contains(n) {
+            bail!(
+                "`structure.tie_damping_ratio`: damper `{n}` follows its spring (c = 2 zeta \
+                 sqrt(k m)); it cannot have `structure.bounds` or be `fixed` (bound the spring, \
+                 or leave the tie out)"
+            );
+        }
+    }
+    let mut out_names: Vec<String> = kept.iter().map(|&i| names[i].clone()).collect();
+    out_names.push("zeta".into());
+    let mut out_units: Vec<String> = kept.iter().map(|&i| units[i].clone()).collect();
+    out_units.push("-".into());
+    let mut out_sources: Vec<Option<String>> = kept.iter().map(|&i| sources[i].clone()).collect();
+    out_sources.push(None);
+    Ok((
+        Structure::DampingRatio(tied),
+        out_names,
+        out_units,
+        theta,
+        None,
+        out_sources,
+    ))
+}
+
+fn build_structure(
+    loaded: &Loaded,
+    vehicle: &VehicleDescription,
+    points: &[Point],
+) -> Result<Built> {
+    let plant = &points[0].plant;
+    let cfg = &loaded.config;
+    let sec = &cfg.structure;
+    let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
+    let passive = matches!(
+        sec.kind,
+        StructureKind::Passive | StructureKind::PassivePerWheel
+    );
+    let linear_from = |base: LinearStructure,
+                       starts: Vec<f64>,
+                       units: Vec<String>,
+                       sag: Vec<Option<(f64, String)>>|
+     -> Result<Built> {
+        // Re-apply transforms: bounds (eq. 36) and fixed parameters by name.
+        let names: Vec<String> = base.parameters().iter().map(|p| p.name.clone()).collect();
+        for k in sec
+            .bounds
+            .keys()
+            .chain(sec.fixed.iter())
+            .chain(cfg.start.values.keys())
+        {
+            if !names.contains(k) {
+                bail!("unknown parameter `{k}` (parameters: {})", names.join(", "));
+            }
+        }
+        let mut values = starts;
+        for (k, v) in &cfg.start.values {
+            let i = names.iter().position(|n| n == k).unwrap_or_default();
+            if !v.is_finite() {
+                bail!("`start.values.{k}` = {v} is not finite");
+            }
+            check_plausible(&format!("start.values.{k}"), *v, &units[i])?;
+            values[i] = *v;
+        }
+        let mut s = LinearStructure::new(base.shape().0, base.shape().1)
+            .with_offset(base.offset().clone())?;
+        let mut sources = vec![None; names.len()];
+        for (i, p) in base.parameters().iter().enumerate() {
+            let mut t = p.transform;
+            let user = match sec.bounds.get(&p.name) {
+                Some(&[lo, hi]) => {
+                    if passive && lo < 0.0 {
+                        // A spring or damper of passive hardware is never negative (issue 22,
+                        // item 14).
+                        bail!(
+                            "`structure.bounds.{}` = [{lo}, {hi}]: a passive spring or damper \
+                             cannot be negative; give a lower bound >= 0",
+                            p.name
+                        );
+                    }
+                    if !(lo.is_finite() && !hi.is_nan() && lo < hi) {
+                        bail!(
+                            "`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi \
+                                 (hi may be inf)",
+                            p.name
+                        );
+                    }
+                    if !(values[i] >= lo && values[i] <= hi) {
+                        bail!(
+                            "start value {} of `{}` is outside `structure.bounds` [{lo}, {hi}]",
+                            values[i],
+                            p.name
+                        );
+                    }
+                    Some((lo, hi, format!("structure.bounds.{}", p.name)))
+                }
+                None => None,
+            };
+            // The tighter lower bound of the user's and the sag limit's.
+            let bound = match (user, sag.get(i).cloned().flatten()) {
+                (None, None) => None,
+                (Some(u), None) => Some(u),
+                (None, Some((b, src))) => Some((b, f64::INFINITY, src)),
+                (Some((lo, hi, usrc)), Some((b, src))) => {
+                    Some(if b > lo { (b, hi, src) } else { (lo, hi, usrc) })
+                }
+            };
+            // A fixed parameter (`fixed = [..]` or `transform = "fixed"`) keeps its value
+            // exactly: a bound is checked, never applied (issue 22, item 5).
+            let is_fixed = sec.fixed.contains(&p.name) || t == Transform::Fixed;
+            if let (true, Some((lo, hi, src))) = (is_fixed, &bound) {
+                let why = if values[i] < *lo {
+                    Some(format!(
+                        "below its lower bound {} ({src})",
+                        vehicle_models::format_sig(*lo, 6)
+                    ))
+                } else if values[i] > *hi {
+                    Some(format!(
+                        "above its upper bound {} ({src})",
+                        vehicle_models::format_sig(*hi, 6)
+                    ))
+                } else {
+                    None
+                };
+                if let Some(why) = why {
+                    let from = if cfg.start.values.contains_key(&p.name) {
+                        format!("`start.values.{}`", p.name)
+                    } else {
+                        "the vehicle's nominal value".to_string()
+                    };
+                    bail!(
+                        "fixed parameter `{}` = {} ({from}) is {why}: a fixed parameter keeps its \
+                         value; give it a value within the bound, or do not fix it",
+                        p.name,
+                        crate::config::short(values[i]),
+                    );
+                }
+            }
+            if let (false, Some((lo, hi, src))) = (is_fixed, bound) {
+                if lo >= hi {
+                    bail!(
+                        "`{}`: the lower bound {lo} ({src}) is not below the upper bound {hi} \
+                             of `structure.bounds.{}`",
+                        p.name,
+                        p.name
+                    );
+                }
+                if values[i] < lo {
+                    if cfg.start.values.contains_key(&p.name) {
+                        bail!(
+                            "`start.values.{}` = {} is below its lower bound {lo} ({src})",
+                            p.name,
+                            values[i]
+                        );
+                    }
+                    // The nominal start lifted inside the bound (10 % above it, or the
+                    // middle of a narrow interval): the sine map is stationary at its ends.
+                    values[i] = if hi.is_finite() {
+                        (1.1 * lo).min(0.5 * (lo + hi))
+                    } else {
+                        1.1 * lo
+                    };
+                }
+                t = if hi.is_finite() {
+                    Transform::Interval { lo, hi, alpha: 1.0 }
+                } else {
+                    Transform::AtLeast { lo }
+                };
+                sources[i] = Some(src);
+            }
+            if is_fixed {
+                t = Transform::Fixed;
+                sources[i] = None;
+            }
+            s.add(p.name.clone(), t, p.entries.clone())?;
+        }
+        let theta0 = s.theta_from_values(&values).context("start values")?;
+        Ok((Structure::Linear(s), names, units, theta0, None, sources))
+    };
+    match sec.kind {
+        StructureKind::Passive | StructureKind::PassivePerWheel => {
+            let sym = if sec.kind == StructureKind::Passive {
+                Symmetry::LeftRight
+            } else {
+                Symmetry::PerWheel
+            };
+            let t = transform(sec.transform.unwrap_or(TransformKind::Square));
+            let ps = passive_structure(&plant.vehicle, sym, t)?;
+            let ps = crate::hardware::extend_passive(sec, &plant.vehicle, ps, t)?;
+            let units = ps
+                .names()
+                .iter()
+                .map(|n| {
+                    if n.starts_with('k') {
+                        "N/m".to_string()
+                    } else {
+                        "N s/m".to_string()
+                    }
+                })
+                .collect();
+            if cfg.start.gain.is_some() {
+                bail!("`start.gain` is only for structure kind `active-sof`");
+            }
+            let _ = vehicle;
+            let sag = match &sec.max_sag {
+                None => vec![None; ps.nominal_values.len()],
+                Some(m) => {
+                    let v = &plant.vehicle;
+                    let na = v.n_axles();
+                    let per_axle = match m {
+                        MaxSag::All(x) => vec![*x; na],
+                        MaxSag::PerAxle(xs) => xs.clone(),
+                    };
+                    // The heaviest load case decides: the largest bound over the points.
+                    let mut b = sag_bounds(v, &ps.structure, &per_axle, "structure.max_sag")?;
+                    for p in &points[1..] {
+                        let bk = sag_bounds(
+                            &p.plant.vehicle,
+                            &ps.structure,
+                            &per_axle,
+                            "structure.max_sag",
+                        )?;
+                        for (x, y) in b.iter_mut().zip(bk) {
+                            if let (Some(x), Some(y)) = (x.as_mut(), y) {
+                                *x = x.max(y);
+                            }
+                        }
+                    }
+                    b.into_iter()
+                        .zip(ps.structure.parameters())
+                        .map(|(b, p)| {
+                            b.map(|lo| {
+                                let axle =
+                                    p.entries.first().map_or(0, |&(r, _, _)| v.channels[r].axle);
+                                let label = match vehicle_models::axle_label(axle, na).as_str() {
+                                    "" => String::new(),
+                                    "f" => " front".into(),
+                                    "m" => " middle".into(),
+                                    "r" => " rear".into(),
+                                    l => format!(" axle {l}"),
+                                };
+                                (
+                                    lo,
+                                    format!(
+                                        "structure.max_sag{label}: {} m static deflection",
+                                        per_axle[axle]
+                                    ),
+                                )
+                            })
+                        })
+                        .collect()
+                }
+            };
+            let built = linear_from(ps.structure, ps.nominal_values, units, sag)?;
+            if sec.tie_damping_ratio {
+                tie_damping_ratio(sec, &plant.vehicle, built)
+            } else {
+                Ok(built)
+            }
+        }
+        StructureKind::Linear => {
+            crate::hardware::reject_for_non_passive(sec)?;
+            if sec.parameters.is_empty() {
+                bail!(
+                    "`structure.kind = \"linear\"` needs at least one `[[structure.parameters]]`"
+                );
+            }
+            let mut s = LinearStructure::new(nu, ny);
+            let mut starts = Vec::new();
+            for (i, p) in sec.parameters.iter().enumerate() {
+                if p.name.trim().is_empty() {
+                    // Tables and JSON maps are keyed by name (issue 22, item 14).
+                    bail!(
+                        "`structure.parameters[{i}].name` is empty: every parameter needs a name"
+                    );
+                }
+                let t = transform(p.transform.or(sec.transform).unwrap_or(TransformKind::Free));
+                s.add(p.name.clone(), t, p.entries.clone())
+                    .with_context(|| format!("`structure.parameters[{i}]`"))?;
+                starts.push(p.start);
+            }
+            if sec.max_sag.is_some() {
+                bail!("`structure.max_sag` applies to the passive kinds only");
+            }
+            let units = vec!["-".to_string(); starts.len()];
+            let n = starts.len();
+            linear_from(s, starts, units, vec![None; n])
+        }
+        StructureKind::ActiveSof => {
+            crate::hardware::reject_for_non_passive(sec)?;
+            if !sec.bounds.is_empty()
+                || !sec.fixed.is_empty()
+                || !cfg.start.values.is_empty()
+                || sec.max_sag.is_some()
+            {
+                bail!("`structure.bounds`, `structure.max_sag`, `structure.fixed` and `start.values` do not apply to `active-sof`; give `start.gain`");
+            }
+            let s = FullStaticOutputFeedback::new(nu, ny);
+            let f0 = match &cfg.start.gain {
+                Some(rows) => matrix_from_rows("start.gain", rows)?,
+                None => plant.vehicle.nominal_gain(),
+            };
+            let theta0 = s.theta_from_gain(&f0).context("`start.gain`")?;
+            // Each entry scaled by the largest start entry of its column (zero entries included).
+            let scales = s.column_scales(&f0).context("`start.gain`")?;
+            let names: Vec<String> = (0..s.n_params()).map(|i| s.param_name(i)).collect();
+            let units = (0..nu)
+                .flat_map(|_| {
+                    plant
+                        .measurement_names
+                        .iter()
+                        .map(|m| unit_of_measurement(m).to_string())
+                })
+                .collect();
+            let n = names.len();
+            Ok((
+                Structure::Full(s),
+                names,
+                units,
+                theta0,
+                Some(scales),
+                vec![None; n],
+            ))
+        }
+    }
+}
+
+fn settings(loaded: &Loaded) -> Result<Settings> {
+    // Deserialized and validated as `structured_h2::Settings` when the config was parsed.
+    Ok(loaded.config.optimizer.clone())
+}
+
+type Built = (
+    Structure,
+    Vec<String>,
+    Vec<String>,
+    Vec<f64>,
+    Option<Vec<f64>>,
+    Vec<Option<String>>,
+);
