@@ -1,6 +1,5 @@
 //! Output folders: created when missing, with a note on standard error naming each folder the
-//! run created (issue 22, item 16: missing folders were created silently, so a typo in `--out`
-//! went unnoticed).
+//! run created, so that a typo in `--out` does not go unnoticed.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

@@ -5,7 +5,8 @@
 //! replaces `--out`'s set; a run cut short by Ctrl-C or by an error after some points writes its
 //! finished points to `OUT/partial/` (`complete: false`) and leaves `OUT` untouched.
 
-use crate::output::{csv_num, write_atomic, Csv, ResultSet};
+use crate::longrun;
+use crate::output::{csv_num, Csv, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::progress::Progress;
 use anyhow::{Context, Result};
@@ -29,7 +30,7 @@ pub const SET: [&str; 6] = [
 ];
 
 /// The subfolder of `--out` that receives the finished points of an interrupted or failed run.
-pub const PARTIAL: &str = "partial";
+pub const PARTIAL: &str = longrun::PARTIAL;
 
 /// Command-line options of `suspension front` (each overrides its `[front]` field).
 #[derive(Debug, Clone, clap::Args)]
@@ -103,10 +104,19 @@ pub fn run(args: &Args) -> Result<()> {
     let elapsed = t0.elapsed().as_secs_f64();
     let was_interrupted = problem.is_interrupted();
     let complete = result.is_ok() && !was_interrupted && tr.points.len() == tr.planned.len();
-    let partial_dir = args.out.join(PARTIAL);
-    let dir = if complete { &args.out } else { &partial_dir };
     let lab = front::labels(&problem, &spec);
-    let write = || -> Result<String> {
+    let finished = longrun::Finished {
+        command: "front",
+        unit: "points",
+        error: result.err(),
+        interrupted: was_interrupted,
+        done: tr.points.len(),
+        complete,
+        out: &args.out,
+        set: &SET,
+        json: args.json.as_deref(),
+    };
+    let write = |dir: &std::path::Path| -> Result<String> {
         let mut set = ResultSet::new(dir, "front", &SET, "front.json")?;
         let text = write_all(
             &mut set, &problem, &spec, &lab, &tr, &designs, elapsed, complete,
@@ -114,70 +124,38 @@ pub fn run(args: &Args) -> Result<()> {
         set.commit()?;
         Ok(text)
     };
-    if tr.points.is_empty() {
-        result?;
-        eprintln!(
-            "front: interrupted before the first point was finished: nothing written, {} left as it was",
-            args.out.display()
-        );
-        return Ok(());
-    }
-    if let Err(e) = result {
-        write()?;
-        eprintln!(
-            "error while tracing the front; the {} finished points were written to {} (complete: false), {} left as it was",
-            tr.points.len(),
-            partial_dir.display(),
-            args.out.display()
-        );
-        return Err(e.into());
-    }
-    let text = write()?;
-    if complete {
-        crate::output::remove_set(&partial_dir, &SET);
-    }
-    match &args.json {
-        Some(p) if complete || p.as_os_str() == "-" => write_atomic(p, text.as_bytes())?,
-        Some(p) => eprintln!(
-            "note: {} not written: the front is incomplete (its JSON is in {})",
-            p.display(),
-            partial_dir.display()
-        ),
-        None => {}
-    }
-    if args.json.as_ref().is_none_or(|p| p.as_os_str() != "-") {
-        crate::output::print(&summary(&problem, &lab, &tr, &designs))?;
-    }
-    eprintln!(
-        "front: {} of {} points in {elapsed:.2} s; files in {}",
-        tr.points.len(),
-        tr.planned.len(),
-        dir.display()
-    );
-    let bad: Vec<String> = tr
-        .points
-        .iter()
-        .filter(|p| !p.converged)
-        .map(|p| format!("{} at ε = {}", p.termination, config::num(p.epsilon)))
-        .collect();
-    if !bad.is_empty() {
-        eprintln!(
+    let notes = |_: bool| -> Vec<String> {
+        let bad: Vec<String> = tr
+            .points
+            .iter()
+            .filter(|p| !p.converged)
+            .map(|p| format!("{} at ε = {}", p.termination, config::num(p.epsilon)))
+            .collect();
+        if bad.is_empty() {
+            return Vec::new();
+        }
+        vec![format!(
             "warning: {} of {} points did not converge ({}): they are the best designs found, \
              marked `*` in the table, `converged = false` in front.csv and with crosses in the figures",
             bad.len(),
             tr.points.len(),
             bad.join("; ")
-        );
-    }
-    if was_interrupted {
-        eprintln!(
-            "interrupted: the {} points finished so far were written to {} (complete: false); {} left as it was",
-            tr.points.len(),
-            partial_dir.display(),
-            args.out.display()
-        );
-    }
-    Ok(())
+        )]
+    };
+    longrun::finish(
+        finished,
+        &write,
+        &|| summary(&problem, &lab, &tr, &designs),
+        &|dir| {
+            format!(
+                "front: {} of {} points in {elapsed:.2} s; files in {}",
+                tr.points.len(),
+                tr.planned.len(),
+                dir.display()
+            )
+        },
+        &notes,
+    )
 }
 
 fn fmt(v: f64) -> String {

@@ -23,6 +23,7 @@ pub mod freqresp;
 pub mod front;
 pub mod input;
 pub mod interrupt;
+pub mod longrun;
 pub mod paper;
 pub mod plantcmd;
 pub mod plot;

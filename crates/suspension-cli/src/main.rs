@@ -4,14 +4,14 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 use suspension_cli::{
-    freqresp, front, input, interrupt, output, paper, plantcmd, progress, report, roadcmd,
+    freqresp, front, input, interrupt, longrun, output, paper, plantcmd, progress, report, roadcmd,
     simulate, sweep,
 };
 use suspension_study::{config, example};
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, Result};
 use clap::{Parser, Subcommand};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -184,16 +184,6 @@ fn progress_for(label: &str) -> progress::Progress {
     progress::Progress::new(label, None, true)
 }
 
-fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
-    let mut text = serde_json::to_string_pretty(value).context("serializing JSON")?;
-    text.push('\n');
-    output::write_atomic(path, text.as_bytes())
-}
-
-fn is_stdout(p: &Option<PathBuf>) -> bool {
-    p.as_ref().is_some_and(|p| p.as_os_str() == "-")
-}
-
 fn run(cli: Cli) -> Result<()> {
     match cli.command.unwrap_or(Command::Paper { json: None }) {
         Command::Paper { json } => {
@@ -207,12 +197,9 @@ fn run(cli: Cli) -> Result<()> {
                 },
             )?;
             bar.finish();
-            if !is_stdout(&json) {
-                output::print(&paper::render(&run))?;
-            }
-            if let Some(p) = json {
-                write_json(&p, &suspension_study::paper::to_json(&run))?;
-            }
+            longrun::table_and_json(&|| paper::render(&run), json.as_deref(), &|| {
+                suspension_study::paper::to_json(&run)
+            })?;
         }
         Command::Optimize { config, json } => {
             let loaded = input::load_config(&config)?;
@@ -248,16 +235,12 @@ fn run(cli: Cli) -> Result<()> {
                     );
                 }
             }
-            if !is_stdout(&json) {
-                output::print(&report::design_table(
-                    &problem,
-                    &d,
-                    Some(&problem.structure.as_dyn().physical_values(&problem.theta0)),
-                ))?;
-            }
-            if let Some(p) = json {
-                write_json(&p, &report::design_json(&problem, &d))?;
-            }
+            let start = problem.structure.as_dyn().physical_values(&problem.theta0);
+            longrun::table_and_json(
+                &|| report::design_table(&problem, &d, Some(&start)),
+                json.as_deref(),
+                &|| report::design_json(&problem, &d),
+            )?;
         }
         Command::Evaluate { config, json } => {
             let _bar = progress_for("evaluate");
@@ -276,26 +259,22 @@ fn run(cli: Cli) -> Result<()> {
                     }
                 }
             }
-            if !is_stdout(&json) {
-                let tables: Vec<String> = designs
+            let tables = || -> String {
+                let t: Vec<String> = designs
                     .iter()
                     .map(|d| report::design_table(&problem, d, None))
                     .collect();
-                output::print(&tables.join("\n"))?;
-            }
-            if let Some(p) = json {
-                let v = if designs.len() == 1 {
-                    report::design_json(&problem, &designs[0])
-                } else {
-                    serde_json::Value::Array(
-                        designs
-                            .iter()
-                            .map(|d| report::design_json(&problem, d))
-                            .collect(),
-                    )
-                };
-                write_json(&p, &v)?;
-            }
+                t.join("\n")
+            };
+            let doc = || match &designs[..] {
+                [one] => report::design_json(&problem, one),
+                all => serde_json::Value::Array(
+                    all.iter()
+                        .map(|d| report::design_json(&problem, d))
+                        .collect(),
+                ),
+            };
+            longrun::table_and_json(&tables, json.as_deref(), &doc)?;
         }
         Command::Plant {
             plant,
@@ -333,12 +312,7 @@ fn run(cli: Cli) -> Result<()> {
             let mut bar = bar;
             let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings, &mut bar)?;
             bar.finish();
-            if !is_stdout(&json) {
-                output::print(&table)?;
-            }
-            if let Some(p) = json {
-                write_json(&p, &doc)?;
-            }
+            longrun::table_and_json(&|| table.clone(), json.as_deref(), &|| doc.clone())?;
         }
         Command::Sweep(args) => {
             if let Some(j) = &args.json {

@@ -328,7 +328,7 @@ mod tests {
     }
 
     /// A non-finite point breaks a line: one polyline per finished piece, none across the gap
-    /// (issue 22, item 16: a partial sweep's figure joined two finished chunks).
+    /// (a partial sweep's figure never joins two finished chunks).
     #[test]
     fn a_non_finite_point_breaks_the_line() {
         let svg_of = |points: Vec<(f64, f64)>| {

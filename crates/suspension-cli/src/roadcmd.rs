@@ -9,7 +9,7 @@
 //! plots); `--json FILE` gives the numbers (`class`, `gd_n0` in m³ at `n0` = 0.1 cycle/m,
 //! `waviness`, their standard errors, `coherence` for two tracks, the fit's errors).
 
-use crate::output::{print, register_input, write_atomic, write_csv};
+use crate::output::{register_input, write_csv};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::report::{Align, Table};
 use anyhow::{Context, Result};
@@ -297,20 +297,15 @@ fn run_analyze(args: &AnalyzeArgs) -> Result<()> {
     )?;
     crate::outdir::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     write_outputs(&args.out, args, &a)?;
-    let to_stdout = args.json.as_deref() == Some(Path::new("-"));
-    if let Some(j) = &args.json {
-        let doc = road::analysis_document(&args.profile.display().to_string(), &a);
-        let text = serde_json::to_string_pretty(&doc)? + "\n";
-        write_atomic(j, text.as_bytes())?;
-    }
-    if !to_stdout {
-        print(&summary(&a))?;
-        print(&format!(
-            "wrote {} (psd.csv, fit.csv, road.svg, road.png)\n",
+    let table = || {
+        format!(
+            "{}wrote {} (psd.csv, fit.csv, road.svg, road.png)\n",
+            summary(&a),
             args.out.display()
-        ))?;
-    }
-    Ok(())
+        )
+    };
+    let doc = || road::analysis_document(&args.profile.display().to_string(), &a);
+    crate::longrun::table_and_json(&table, args.json.as_deref(), &doc)
 }
 
 /// Runs `suspension road compare`: the table or the JSON of
@@ -324,51 +319,48 @@ fn run_compare(args: &CompareArgs) -> Result<()> {
         Some(&interrupt),
         &mut crate::input::Stderr,
     )?;
-    let doc = road::comparison_document(&c);
-    let to_stdout = args.json.as_deref() == Some(Path::new("-"));
-    if let Some(j) = &args.json {
-        write_atomic(j, (serde_json::to_string_pretty(&doc)? + "\n").as_bytes())?;
-    }
-    if to_stdout {
-        return Ok(());
-    }
-    let [corr, indep] = &c.sides;
-    let (rc, ri) = (corr.rows(), indep.rows());
-    let mut text = String::new();
-    let _ = writeln!(
+    let table = || -> String {
+        let [corr, indep] = &c.sides;
+        let (rc, ri) = (corr.rows(), indep.rows());
+        let mut text = String::new();
+        let _ = writeln!(
         text,
         "Optimal designs of {} with correlated tracks (coherence 1/(1 + (n/{})^2), Ωc from {}) and independent tracks",
         loaded.source,
         vehicle_models::format_sig(c.cutoff, 4),
         c.cutoff_from
     );
-    let mut t = Table::new(&[
-        ("", Align::Left, 28),
-        ("unit", Align::Right, 6),
-        (&corr.label, Align::Right, 22),
-        ("independent", Align::Right, 13),
-        ("ratio", Align::Right, 8),
-    ]);
-    for ((name, unit, a), (_, _, b)) in rc.iter().zip(&ri) {
-        t.row(vec![
-            name.clone(),
-            unit.clone(),
-            format!("{a:.6e}"),
-            format!("{b:.6e}"),
-            format!("{:.4}", a / b),
+        let mut t = Table::new(&[
+            ("", Align::Left, 28),
+            ("unit", Align::Right, 6),
+            (&corr.label, Align::Right, 22),
+            ("independent", Align::Right, 13),
+            ("ratio", Align::Right, 8),
         ]);
-    }
-    text.push_str(&t.render());
-    for s in &c.sides {
-        if let Some(o) = &s.design.outcome {
-            if !o.termination.is_converged() {
-                let _ = writeln!(
-                    text,
-                    "note: the optimization with {} did not converge",
-                    s.label
-                );
+        for ((name, unit, a), (_, _, b)) in rc.iter().zip(&ri) {
+            t.row(vec![
+                name.clone(),
+                unit.clone(),
+                format!("{a:.6e}"),
+                format!("{b:.6e}"),
+                format!("{:.4}", a / b),
+            ]);
+        }
+        text.push_str(&t.render());
+        for s in &c.sides {
+            if let Some(o) = &s.design.outcome {
+                if !o.termination.is_converged() {
+                    let _ = writeln!(
+                        text,
+                        "note: the optimization with {} did not converge",
+                        s.label
+                    );
+                }
             }
         }
-    }
-    print(&text)
+        text
+    };
+    crate::longrun::table_and_json(&table, args.json.as_deref(), &|| {
+        road::comparison_document(&c)
+    })
 }

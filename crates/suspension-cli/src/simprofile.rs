@@ -173,18 +173,10 @@ pub fn run(
     fig.write_svg(&args.out.join("simulate.svg"))?;
     fig.write_png(&args.out.join("simulate.png"))?;
 
-    let doc = profile_run::document(&r);
-    let to_stdout = args.json == Some(Path::new("-"));
-    if let Some(j) = args.json {
-        write_atomic(j, (serde_json::to_string_pretty(&doc)? + "\n").as_bytes())?;
-    }
-    if to_stdout {
-        return Ok(());
-    }
-
-    // Tables.
-    let mut text = String::new();
-    let _ = writeln!(
+    let table = || -> String {
+        // Tables.
+        let mut text = String::new();
+        let _ = writeln!(
         text,
         "Simulation of design `{name}` on {file} at V = {speed} m/s: T = {duration:.3} s after a {:.3} s warm-up, dt = {dt} s, {samples} samples; {} track{}{}; first-order hold",
         warmup,
@@ -192,90 +184,95 @@ pub fn run(
         if prof.tracks.len() == 1 { "" } else { "s" },
         if prof.tracks.len() == 1 { " (both sides the same)" } else { "" },
     );
-    let _ = writeln!(
-        text,
-        "H2 RMS: the configured road ({} tracks)",
-        if model.is_independent() {
-            "independent"
-        } else {
-            "correlated"
+        let _ = writeln!(
+            text,
+            "H2 RMS: the configured road ({} tracks)",
+            if model.is_independent() {
+                "independent"
+            } else {
+                "correlated"
+            }
+        );
+        let mut t = Table::new(&[
+            ("output", Align::Left, 28),
+            ("unit", Align::Right, 6),
+            ("sample RMS", Align::Right, 13),
+            ("H2 RMS", Align::Right, 13),
+            ("ratio", Align::Right, 8),
+            ("rel. s.e.", Align::Right, 10),
+            ("tau_eff s", Align::Right, 9),
+        ]);
+        for (o, &(rms, h2, rel, tau)) in physical.iter().zip(rms_rows.iter()) {
+            t.row(vec![
+                o.name.clone(),
+                o.unit.to_string(),
+                format!("{rms:.5e}"),
+                format!("{h2:.5e}"),
+                format!("{:.4}", rms / h2),
+                format!("{:.2}%", 100.0 * rel),
+                format!("{tau:.3}"),
+            ]);
         }
-    );
-    let mut t = Table::new(&[
-        ("output", Align::Left, 28),
-        ("unit", Align::Right, 6),
-        ("sample RMS", Align::Right, 13),
-        ("H2 RMS", Align::Right, 13),
-        ("ratio", Align::Right, 8),
-        ("rel. s.e.", Align::Right, 10),
-        ("tau_eff s", Align::Right, 9),
-    ]);
-    for (o, &(rms, h2, rel, tau)) in physical.iter().zip(rms_rows.iter()) {
-        t.row(vec![
-            o.name.clone(),
-            o.unit.to_string(),
-            format!("{rms:.5e}"),
-            format!("{h2:.5e}"),
-            format!("{:.4}", rms / h2),
-            format!("{:.2}%", 100.0 * rel),
-            format!("{tau:.3}"),
+        text.push_str(&t.render());
+        let mut t = Table::new(&[
+            ("comfort point", Align::Left, 28),
+            ("RMS m/s^2", Align::Right, 11),
+            ("VDV m/s^1.75", Align::Right, 13),
+            ("crest", Align::Right, 7),
+            ("peak m/s^2", Align::Right, 11),
         ]);
-    }
-    text.push_str(&t.render());
-    let mut t = Table::new(&[
-        ("comfort point", Align::Left, 28),
-        ("RMS m/s^2", Align::Right, 11),
-        ("VDV m/s^1.75", Align::Right, 13),
-        ("crest", Align::Right, 7),
-        ("peak m/s^2", Align::Right, 11),
-    ]);
-    for c in comfort {
-        t.row(vec![
-            c.name.clone(),
-            format!("{:.4}", c.rms),
-            format!("{:.4}", c.vdv),
-            c.crest.map_or_else(|| "-".into(), |x| format!("{x:.2}")),
-            format!("{:.4}", c.peak),
+        for c in comfort {
+            t.row(vec![
+                c.name.clone(),
+                format!("{:.4}", c.rms),
+                format!("{:.4}", c.vdv),
+                c.crest.map_or_else(|| "-".into(), |x| format!("{x:.2}")),
+                format!("{:.4}", c.peak),
+            ]);
+        }
+        text.push('\n');
+        text.push_str(&t.render());
+        let mut t = Table::new(&[
+            ("suspension", Align::Left, 12),
+            ("axle", Align::Right, 5),
+            ("max |travel| m", Align::Right, 15),
+            ("rattle space m", Align::Right, 15),
+            ("margin m", Align::Right, 10),
         ]);
-    }
-    text.push('\n');
-    text.push_str(&t.render());
-    let mut t = Table::new(&[
-        ("suspension", Align::Left, 12),
-        ("axle", Align::Right, 5),
-        ("max |travel| m", Align::Right, 15),
-        ("rattle space m", Align::Right, 15),
-        ("margin m", Align::Right, 10),
-    ]);
-    for tr in travel {
-        t.row(vec![
-            tr.name.clone(),
-            tr.axle.to_string(),
-            format!("{:.5}", tr.max),
-            tr.rattle.map_or_else(|| "-".into(), |r| format!("{r}")),
-            tr.rattle
-                .map_or_else(|| "-".into(), |r| format!("{:.5}", r - tr.max)),
+        for tr in travel {
+            t.row(vec![
+                tr.name.clone(),
+                tr.axle.to_string(),
+                format!("{:.5}", tr.max),
+                tr.rattle.map_or_else(|| "-".into(), |r| format!("{r}")),
+                tr.rattle
+                    .map_or_else(|| "-".into(), |r| format!("{:.5}", r - tr.max)),
+            ]);
+        }
+        text.push('\n');
+        text.push_str(&t.render());
+        let mut t = Table::new(&[
+            ("tyre", Align::Left, 12),
+            ("static load N", Align::Right, 14),
+            ("lift-off", Align::Right, 9),
+            ("min F_dyn/F_static", Align::Right, 19),
         ]);
+        for ty in tyres {
+            t.row(vec![
+                ty.name.clone(),
+                format!("{:.1}", ty.static_load),
+                format!("{:.3}%", 100.0 * ty.lift_off),
+                format!("{:.4}", ty.min_ratio),
+            ]);
+        }
+        text.push('\n');
+        text.push_str(&t.render());
+        text
+    };
+    crate::longrun::table_and_json(&table, args.json, &|| profile_run::document(&r))?;
+    if args.json == Some(Path::new("-")) {
+        return Ok(());
     }
-    text.push('\n');
-    text.push_str(&t.render());
-    let mut t = Table::new(&[
-        ("tyre", Align::Left, 12),
-        ("static load N", Align::Right, 14),
-        ("lift-off", Align::Right, 9),
-        ("min F_dyn/F_static", Align::Right, 19),
-    ]);
-    for ty in tyres {
-        t.row(vec![
-            ty.name.clone(),
-            format!("{:.1}", ty.static_load),
-            format!("{:.3}%", 100.0 * ty.lift_off),
-            format!("{:.4}", ty.min_ratio),
-        ]);
-    }
-    text.push('\n');
-    text.push_str(&t.render());
-    crate::output::print(&text)?;
     eprintln!(
         "simulate: {written} rows ({}) written to {}",
         sampling_note(stride, samples),

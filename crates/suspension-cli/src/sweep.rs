@@ -17,7 +17,8 @@
 //! of its own in `OUT/partial/` (`complete: false`) and leaves `OUT`'s set untouched; a run
 //! with no finished speed writes nothing.
 
-use crate::output::{csv_num, write_atomic, Csv, ResultSet};
+use crate::longrun;
+use crate::output::{csv_num, Csv, ResultSet};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::progress::Progress;
 use anyhow::{Context, Result};
@@ -40,7 +41,7 @@ pub const SET: [&str; 10] = [
 ];
 
 /// The subfolder of `--out` that receives the finished speeds of an interrupted or failed run.
-pub const PARTIAL: &str = "partial";
+pub const PARTIAL: &str = longrun::PARTIAL;
 
 /// Command-line options of `suspension sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -88,74 +89,45 @@ pub fn run(args: &Args) -> Result<()> {
     let sweep = sweep::run(study, &spec, &mut bar);
     bar.finish();
     let sweep = sweep?;
-    let (meta, rows) = (&sweep.meta, &sweep.rows);
+    let mut sweep = sweep;
     let complete = sweep.complete();
-    // A complete set replaces OUT's; an incomplete one goes to OUT/partial/ (module docs).
-    let partial_dir = args.out.join(PARTIAL);
-    let dir = if complete { &args.out } else { &partial_dir };
-    let write = || -> Result<String> {
+    let finished = longrun::Finished {
+        command: "sweep",
+        unit: "speeds",
+        error: sweep.error.take(),
+        interrupted: sweep.interrupted,
+        done: sweep.rows.len(),
+        complete,
+        out: &args.out,
+        set: &SET,
+        json: args.json.as_deref(),
+    };
+    let write = |dir: &std::path::Path| -> Result<String> {
         let mut set = ResultSet::new(dir, "sweep", &SET, "sweep.json")?;
         let text = write_all(&mut set, &sweep)?;
         set.commit()?;
         Ok(text)
     };
-    if rows.is_empty() {
-        if let Some(e) = sweep.error {
-            return Err(e.into());
-        }
-        eprintln!(
-            "sweep: interrupted before the first speed was finished: nothing written, {} left as it was",
-            args.out.display()
-        );
-        return Ok(());
-    }
-    if sweep.error.is_some() {
-        write()?;
-        eprintln!(
-            "error during the sweep; the {} finished speeds were written to {} (complete: false), {} left as it was",
-            rows.len(),
-            partial_dir.display(),
-            args.out.display()
-        );
-        return Err(sweep.error.expect("checked above").into());
-    }
-    let text = write()?;
-    if complete {
-        crate::output::remove_set(&partial_dir, &SET);
-    }
-    match &args.json {
-        Some(p) if complete || p.as_os_str() == "-" => write_atomic(p, text.as_bytes())?,
-        Some(p) => eprintln!(
-            "note: {} not written: the sweep is incomplete (its JSON is in {})",
-            p.display(),
-            partial_dir.display()
-        ),
-        None => {}
-    }
-    let table_printed = args.json.as_ref().is_none_or(|p| p.as_os_str() != "-");
-    if table_printed {
-        crate::output::print(&summary(meta, rows))?;
-    }
-    eprintln!(
-        "sweep: {} of {} speeds in {:.2} s on {} thread(s); files in {}",
-        rows.len(),
-        sweep.speeds.len(),
-        sweep.elapsed,
-        sweep.threads,
-        dir.display()
-    );
-    if let Some(note) = non_converged_note(rows, table_printed) {
-        eprintln!("{note}");
-    }
-    if sweep.interrupted {
-        eprintln!(
-            "interrupted: the {} speeds finished so far were written to {} (complete: false); {} left as it was",
-            rows.len(),
-            partial_dir.display(),
-            args.out.display()
-        );
-    }
-    Ok(())
+    longrun::finish(
+        finished,
+        &write,
+        &|| summary(&sweep.meta, &sweep.rows),
+        &|dir| {
+            format!(
+                "sweep: {} of {} speeds in {:.2} s on {} thread(s); files in {}",
+                sweep.rows.len(),
+                sweep.speeds.len(),
+                sweep.elapsed,
+                sweep.threads,
+                dir.display()
+            )
+        },
+        &|table_printed| {
+            non_converged_note(&sweep.rows, table_printed)
+                .into_iter()
+                .collect()
+        },
+    )
 }
 
 /// The stderr summary of the speeds whose optimization did not converge (`None` when all did):

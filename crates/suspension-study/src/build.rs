@@ -46,7 +46,7 @@ impl Study {
             && road.profile.is_none()
             && road.fit != shaping_filters::FitOptions::default()
         {
-            // Ignored otherwise (issue 22, item 14): the paper's filter (eq. 12) is exact.
+            // It would be ignored otherwise: the paper's filter (eq. 12) is exact.
             bail!(
                 "{src}: `road.fit` applies to a fitted filter, for `road.spectrum` or \
                  `road.profile`; this road has neither (the class or `gr` gives the paper's \
@@ -363,8 +363,7 @@ fn build_structure(
             let user = match sec.bounds.get(&p.name) {
                 Some(&[lo, hi]) => {
                     if passive && lo < 0.0 {
-                        // A spring or damper of passive hardware is never negative (issue 22,
-                        // item 14).
+                        // A spring or damper of passive hardware is never negative.
                         bail!(
                             "`structure.bounds.{}` = [{lo}, {hi}]: a passive spring or damper \
                              cannot be negative; give a lower bound >= 0",
@@ -399,7 +398,7 @@ fn build_structure(
                 }
             };
             // A fixed parameter (`fixed = [..]` or `transform = "fixed"`) keeps its value
-            // exactly: a bound is checked, never applied (issue 22, item 5).
+            // exactly: a bound is checked, never applied.
             let is_fixed = sec.fixed.contains(&p.name) || t == Transform::Fixed;
             if let (true, Some((lo, hi, src))) = (is_fixed, &bound) {
                 let why = if values[i] < *lo {
@@ -562,7 +561,7 @@ fn build_structure(
             let mut starts = Vec::new();
             for (i, p) in sec.parameters.iter().enumerate() {
                 if p.name.trim().is_empty() {
-                    // Tables and JSON maps are keyed by name (issue 22, item 14).
+                    // Tables and JSON maps are keyed by name.
                     bail!(
                         "`structure.parameters[{i}].name` is empty: every parameter needs a name"
                     );

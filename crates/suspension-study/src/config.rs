@@ -522,7 +522,7 @@ fn check_find_stabilizing(
 ) -> Result<()> {
     let table = text.parse::<toml::Table>().ok();
     let optimizer = table.as_ref().and_then(|t| t.get("optimizer"));
-    // Legal but suspicious (issue 22, item 14): under the paper's rule the looser
+    // Legal but suspicious: under the paper's rule the looser
     // `|dJ/dθ_i| < paper_gradient_tolerance` test stops first, so a tighter
     // `gradient_tolerance` rarely has an effect.
     if let Some(o) = optimizer {

@@ -230,7 +230,7 @@ pub fn design_json(problem: &Study, d: &Design) -> Value {
         doc["termination"] = json!(d.termination());
         doc["converged"] = json!(d.converged());
         doc["restarts"] = json!(o.restarts);
-        // Whether the start was replaced by the stabilizing-start search (issue 14, item 15).
+        // Whether the start was replaced by the stabilizing-start search.
         doc["start_searched"] = json!(o.start_search.is_some());
         doc["lifts"] = json!(o.lifts);
         if let Some(st) = &o.stationarity {

@@ -59,7 +59,7 @@ pub fn extend_passive(
     for (label, k) in bars {
         let field = format!("structure.anti_roll_bars.{label}");
         // A bar is a passive spring: a start outside `[0, MAX_STIFFNESS]` never moves to a
-        // physical value (1e12 was accepted and stayed there; issue 22, item 14).
+        // physical value (a start of 1e12 would stay there).
         let max = vehicle_models::ranges::MAX_STIFFNESS;
         if !(k.is_finite() && (0.0..=max).contains(&k)) {
             bail!(
@@ -74,7 +74,7 @@ pub fn extend_passive(
     }
     for (i, t) in sec.ties.iter().enumerate() {
         // `parameter = ratio · to` between passive elements: a zero ratio pins a spring or
-        // damper to 0, a negative one makes it active (issue 22, item 14).
+        // damper to 0, a negative one makes it active.
         if !(t.ratio.is_finite() && t.ratio > 0.0) {
             bail!(
                 "`structure.ties[{i}].ratio` = {} (`{} = ratio · {}`): a tie between passive \

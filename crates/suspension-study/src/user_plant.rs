@@ -146,7 +146,7 @@ pub fn parse_plant(text: &str, source: &str) -> Result<(lti_core::GeneralizedPla
         None => zero(ny, nu),
     };
     // No disturbance reaching the state or the cost: J = 0 for every gain, and an "optimum"
-    // would be any start (issue 22, item 14).
+    // would be any start.
     if b1.iter().all(|&v| v == 0.0) && d11.iter().all(|&v| v == 0.0) {
         bail!(
             "{file}: `B1` (and `D11`) are zero: no disturbance reaches the cost, so J = 0 for \
@@ -249,7 +249,7 @@ pub fn parse_structure(
     let mut values = Vec::new();
     for (i, p) in sf.parameters.iter().enumerate() {
         if p.name.trim().is_empty() {
-            // Tables and JSON maps are keyed by name (issue 22, item 14).
+            // Tables and JSON maps are keyed by name.
             bail!("{source}: `parameters[{i}].name` is empty: every parameter needs a name");
         }
         let field = format!("parameters[{i}] ({})", p.name);

@@ -444,7 +444,7 @@ pub fn trace(
     Ok(())
 }
 
-/// Goal 2's end of the front as the lexicographic optimum it claims to be (issue 22, item 6):
+/// Goal 2's end of the front as the lexicographic optimum it claims to be:
 /// with several goal-2 outputs or points, the minimizer `θ₂` of the smooth stand-in leaves goal
 /// 1 unoptimized (on the full car a design with the same largest tyre ratio and 1.7 % less seat
 /// acceleration exists), so goal 1 is minimized subject to goal 2 ≤ `y(θ₂)`, from `θ₂`. For one
