@@ -137,9 +137,17 @@ def test_vehicle_files_toml_and_json(tmp_path):
 def test_sweep_matches_single_optimizations():
     sw = vehicles.sweep(vehicles.Config.paper(), [15.0, 30.0])
     assert sw.values.shape == (2, 4)
+    assert sw.complete and sw.fixed_at == 30.0
+    # The fixed design's speed is the optimum from the config's start: exactly `optimize`.
+    at30 = vehicles.optimize(vehicles.Config.paper())
+    np.testing.assert_array_equal(sw.values[1], at30.values)
+    assert sw.h2_norm[1] == at30.h2_norm == sw.fixed_h2_norm[1]
+    # Other speeds are warm-started (from the fixed design here): the same optimum to the
+    # optimizer's tolerance, not the same iterates.
     single = vehicles.optimize(vehicles.Config.from_dict({"road": {"speed": 15.0}}))
-    np.testing.assert_array_equal(sw.values[0], single.values)
-    assert sw.h2_norm[0] == single.h2_norm
+    np.testing.assert_allclose(sw.values[0], single.values, rtol=1e-6)
+    np.testing.assert_allclose(sw.h2_norm[0], single.h2_norm, rtol=1e-10)
+    assert sw.designs[0].outcome is not None
     df = sw.to_dataframe()
     assert list(df["speed"]) == [15.0, 30.0] and "kf" in df.columns
 
