@@ -234,7 +234,7 @@ fn paper_table_layout_snapshot() {
     );
 }
 
-/// Issue 14, item 13: each example's weights suit its vehicle; no cost term takes more than
+/// Each example's weights suit its vehicle; no cost term takes more than
 /// 95 % of the optimum's cost (the truck with the car's weights: tyre force 99.96 %). The share
 /// of a term is `Σ (w · RMS)²` over its outputs, from the JSON's physical RMS values; the shares
 /// add up to the reported objective. The paper's configs keep the paper's weights and are not

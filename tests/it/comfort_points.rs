@@ -1,4 +1,4 @@
-//! Comfort points from the command line (issue 16, part 1): body points with their own filters
+//! Comfort points from the command line: body points with their own filters
 //! and weights optimize, the tables and the JSON name every point, a `[[constraints]]` entry on a
 //! point binds, and bad points are rejected with the field named.
 

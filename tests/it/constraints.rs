@@ -1,4 +1,4 @@
-//! Designing to limits from the command line (issue 16, parts 2-3): `[[constraints]]` on named
+//! Designing to limits from the command line: `[[constraints]]` on named
 //! outputs (values, limits, activity and multipliers in the table and the JSON), an infeasible
 //! pair of limits, and the sag bound that turns the low-speed half car's stall into a converged
 //! run on named bounds.
@@ -103,7 +103,7 @@ fn infeasible_constraints_are_reported() {
 }
 
 /// The low-speed half car: without a sag limit the springs run to 0 and the run stalls
-/// (LineSearchFailed, the issue's report); the shipped example with `max_sag` converges and
+/// (LineSearchFailed); the shipped example with `max_sag` converges and
 /// names the springs on their sag bounds and the front damper on its user bound.
 #[test]
 fn sag_limit_turns_the_half_car_stall_into_named_bounds() {
@@ -118,7 +118,7 @@ fn sag_limit_turns_the_half_car_stall_into_named_bounds() {
     assert!(free_text.contains("[structure]") && !free_text.contains("max_sag"));
     let free = write(&dir, "free.toml", &free_text);
     let (jf, err) = json_ok(&["optimize", &free, "--json", "-"]);
-    // Without the sag limit the optimum lies on the stability boundary (issue 14, item 7).
+    // Without the sag limit the optimum lies on the stability boundary.
     assert_eq!(jf["termination"], "StabilityBoundary", "{jf}");
     assert!(err.contains("StabilityBoundary"));
     assert!(jf["parameters"]["kf"].as_f64().unwrap() < 1.0);
@@ -233,7 +233,7 @@ fn bad_limits_name_the_field() {
     }
 }
 
-/// Load cases (part 4): the shipped example designs one suspension for curb and gross weight.
+/// Load cases: the shipped example designs one suspension for curb and gross weight.
 /// Each point's RMS outputs equal an independent report of the gross vehicle built by the
 /// library (body mass, pitch inertia and seat mass overridden by hand) at the design's
 /// parameters; the constraints are listed per point, hold at both, the travel limit binds at

@@ -1,4 +1,4 @@
-//! Issue 22, items 8-13 (data safety): the stale-temp cleaner only removes its own debris,
+//! Data safety: the stale-temp cleaner only removes its own debris,
 //! concurrent runs into one folder never mix their sets, a replaced file keeps its protection,
 //! `--json` may not name another output of the run, CSV names are quoted per RFC 4180, and
 //! duplicate plant `cost_names` are refused.
@@ -48,7 +48,7 @@ fn is_root() -> bool {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Item 8: the cleaner deletes only what it created.
+// The cleaner deletes only what it created.
 
 /// A user's files and folders that match the old `.NAME.PID.tmp.EXT` pattern with a dead
 /// process id, and a user folder with the program's own tag but no staging marker, all survive
@@ -142,7 +142,7 @@ fn stale_cleaner_never_deletes_what_it_did_not_create() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Item 9: concurrent runs into one folder.
+// Concurrent runs into one folder.
 
 /// Sets committed at the same moment by several threads into one folder (each thread's files
 /// carry its tag; odd threads have no figures, so their commit also removes the earlier
@@ -280,7 +280,7 @@ fn concurrent_sweeps_into_one_folder_keep_each_set_whole() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Item 10: the replaced file's protection.
+// The replaced file's protection.
 
 /// `evaluate --json FILE` into `dir`.
 fn evaluate_json(path: &Path) -> Output {
@@ -418,7 +418,7 @@ fn replaced_files_keep_mode_and_owner_and_broken_links_are_reported() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Item 11: `--json` naming another output of the run.
+// `--json` naming another output of the run.
 
 /// `--json` naming a file of the run's own output set (directly, through `..`, through a
 /// symbolic link, in `partial/`, or the folder itself) is refused before anything runs: exit
@@ -502,7 +502,7 @@ fn json_naming_another_output_of_the_run_is_refused() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Item 12: names with commas, quotes and line breaks in CSV headers.
+// Names with commas, quotes and line breaks in CSV headers.
 
 const NASTY: &str = "a,\"b\"\nc";
 
@@ -593,7 +593,7 @@ fn the_csv_writer_quotes_per_rfc_4180() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Item 13: duplicate plant `cost_names`.
+// Duplicate plant `cost_names`.
 
 /// A plant whose `cost_names` repeat a name is refused (exit 2, naming `cost_names` and both
 /// entries), as a repeated parameter name is; distinct names pass.

@@ -1,4 +1,4 @@
-//! Trade-off fronts (`suspension front`, issue 16 part 6): on a quarter car the ε-constraint
+//! Trade-off fronts (`suspension front`): on a quarter car the ε-constraint
 //! points are feasible, on their constraint, no worse than any point of a brute-force `(k, c)`
 //! grid whose goals are computed independently (`lti_core::h2_norm` of the closed loop), within
 //! the grid's resolution, and monotone; the slope from the multipliers against a finite
@@ -536,10 +536,10 @@ kind = "passive"
 k = [5000.0, 60000.0]
 "#;
 
-/// Issue 22, item 1: the front warm-starts each ε point from the previous design, and with the
-/// comfort goal that design sits on the spring's lower bound (5000 N/m), where the sine map of
-/// eq. (36) is stationary: every point stayed there (+1.5 % at ε = 680 N against the optimum).
-/// Each point now equals an independent cold `suspension optimize` of the same problem (the
+/// The front warm-starts each ε point from the previous design, and with the comfort goal that
+/// design sits on the spring's lower bound (5000 N/m), where the sine map of eq. (36) is
+/// stationary; a point left there would be 1.5 % above the optimum at ε = 680 N. Each point
+/// equals an independent cold `suspension optimize` of the same problem (the
 /// config with `[[constraints]] tyre_force[w] ≤ ε` from the config's start), and is reported
 /// converged with the constraint active.
 #[test]
@@ -590,10 +590,9 @@ fn front_points_equal_cold_constrained_optima_off_the_bounds() {
     }
 }
 
-/// Issue 22, item 6: with four tyres, goal 2's end of the full-car front minimized the smooth
-/// stand-in `Σ_i (σ_i / W_i)²` and left comfort unoptimized (0.23414 m/s², while 0.23023 m/s²
-/// meets the same largest tyre ratio), yet was not flagged dominated. The end is now the
-/// lexicographic optimum: equal to a cold `suspension optimize` of comfort subject to every
+/// With four tyres, goal 2's end of the full-car front is the lexicographic optimum, not the
+/// minimum of the smooth stand-in `Σ_i (σ_i / W_i)²` (which leaves comfort unoptimized:
+/// 0.23414 m/s², while 0.23023 m/s² meets the same largest tyre ratio): equal to a cold `suspension optimize` of comfort subject to every
 /// tyre ratio ≤ that end's ratio.
 #[test]
 fn the_goal_2_end_of_a_several_output_front_is_a_lexicographic_optimum() {

@@ -1,4 +1,4 @@
-//! Fuzzing the `suspension` binary end to end (issue 14, "Done when"): random configurations
+//! Fuzzing the `suspension` binary end to end: random configurations
 //! and plant JSONs, run by `optimize`, `evaluate`, `plant` and `sweep`, each writing to a random
 //! kind of output path (a new file, an existing file, a symbolic link, a dangling link, a
 //! folder, the run's own input file, `/dev/null`, a missing folder, `-`), and in two of five

@@ -1,4 +1,4 @@
-//! Structures for real hardware from the command line (issue 16, part 5): anti-roll bars
+//! Structures for real hardware from the command line: anti-roll bars
 //! (`structure.anti_roll_bars`), seat co-design (`structure.design_seats`) and linear ties
 //! (`[[structure.ties]]`), on the shipped examples, each against the plain configuration.
 

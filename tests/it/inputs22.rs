@@ -1,6 +1,6 @@
-//! Issue 22, items 3, 5, 14 (config and structure) and 16: load-case sweeps, fixed parameters
-//! under `max_sag`, configs from standard input, negative values on the command line, and
-//! inputs that were silently accepted.
+//! Inputs of the command: load-case sweeps, fixed parameters under `max_sag`, configs from
+//! standard input, negative values on the command line, and inputs that are errors naming the
+//! field rather than silently accepted.
 
 use crate::support::{run, stderr, stdout, tempdir, write};
 use serde_json::Value;
@@ -44,7 +44,7 @@ fn fails_with(args: &[&str], needles: &[&str]) -> String {
     err
 }
 
-/// Item 3: `sweep` of the load-case example sweeps the whole study. Its point at the config's
+/// `sweep` of the load-case example sweeps the whole study. Its point at the config's
 /// own speed is `optimize` of the config (the same cost to 1e-9), and the gross-load travel
 /// limit holds at every swept speed (before, the gross case was dropped and its front
 /// deflection was 4.67 mm against 4.5 mm).
@@ -115,9 +115,9 @@ fn sweep_of_load_cases_sweeps_the_whole_study() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Item 3: points that differ in speed and in roughness (or load) cannot be swept over speed
+/// Points that differ in speed and in roughness (or load) cannot be swept over speed
 /// (every point would be put at each speed); points differing in speed only are swept one
-/// speed at a time, as before.
+/// speed at a time.
 #[test]
 fn sweep_refuses_a_study_across_speeds_and_loads() {
     let dir = tempdir("sweep-speeds");
@@ -152,7 +152,7 @@ fn sweep_refuses_a_study_across_speeds_and_loads() {
 const FULL_CAR: &str = "[vehicle]\npreset = \"full-car-8dof\"\n[road]\nclass = \"B\"\n\
                         speed = 30.0\n[structure]\nkind = \"passive\"\n";
 
-/// Item 5: `transform = "fixed"` with `max_sag` keeps every fixed value exactly (before, the
+/// `transform = "fixed"` with `max_sag` keeps every fixed value exactly (before, the
 /// sag bound replaced the fixed transform and the springs were optimized).
 #[test]
 fn max_sag_does_not_move_fixed_parameters() {
@@ -184,7 +184,7 @@ fn max_sag_does_not_move_fixed_parameters() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Item 5: a fixed value below its sag bound is an error naming the parameter, its value, the
+/// A fixed value below its sag bound is an error naming the parameter, its value, the
 /// bound and the `max_sag` source (before, it was lifted 10 % above the bound).
 #[test]
 fn a_fixed_value_below_its_sag_bound_is_an_error() {
@@ -208,7 +208,7 @@ fn a_fixed_value_below_its_sag_bound_is_an_error() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Item 16: `-` reads the config (or the plant) from standard input.
+/// `-` reads the config (or the plant) from standard input.
 #[test]
 fn a_config_can_come_from_standard_input() {
     let text =
@@ -243,7 +243,7 @@ fn a_config_can_come_from_standard_input() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
-/// Item 16: a negative number is a value (`--fixed-at -5` reaches the speed check; clap's
+/// A negative number is a value (`--fixed-at -5` reaches the speed check; clap's
 /// tip `-- -5` made it a positional argument).
 #[test]
 fn negative_values_reach_their_own_checks() {
@@ -262,7 +262,7 @@ fn negative_values_reach_their_own_checks() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Item 16: a missing output folder is created with a note naming it.
+/// A missing output folder is created with a note naming it.
 #[test]
 fn a_created_output_folder_is_noted() {
     let dir = tempdir("created-folder");
@@ -300,7 +300,7 @@ fn a_created_output_folder_is_noted() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Item 14: inputs that were silently accepted are errors naming the field and the numbers.
+/// Inputs that were silently accepted are errors naming the field and the numbers.
 #[test]
 fn suspicious_structure_and_config_inputs_are_refused() {
     let dir = tempdir("refused");
@@ -371,7 +371,7 @@ fn suspicious_structure_and_config_inputs_are_refused() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Item 14: ignored keys and a seat far outside the body are errors naming the field.
+/// Ignored keys and a seat far outside the body are errors naming the field.
 #[test]
 fn ignored_keys_and_a_seat_outside_the_body_are_refused() {
     let dir = tempdir("ignored-keys");
@@ -401,7 +401,7 @@ fn ignored_keys_and_a_seat_outside_the_body_are_refused() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Item 14: empty parameter names are refused (duplicates already were) in a config's linear
+/// Empty parameter names are refused (duplicates already were) in a config's linear
 /// structure and in a plant's structure JSON.
 #[test]
 fn empty_and_duplicate_parameter_names_are_refused() {

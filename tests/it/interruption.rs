@@ -300,8 +300,8 @@ fn interrupted_optimize_run_returns_the_best_point() {
 
 /// A complete sweep folder stays byte for byte as it was when a later sweep into it is
 /// interrupted during its fixed-design optimization (before its first speed): no empty
-/// files, no partial set, no temporary files. Before the fix the new run replaced the CSV
-/// and JSON with empty ones and left the earlier figures beside them.
+/// files (no empty CSV and JSON beside the earlier figures), no partial set, no temporary
+/// files.
 #[test]
 fn interrupted_sweep_leaves_a_complete_earlier_set_intact() {
     let d = tempdir("int-sweep");
@@ -439,10 +439,9 @@ fn a_second_ctrl_c_exits_at_once() {
     std::fs::remove_dir_all(&d).ok();
 }
 
-/// Issue 22 item 15: Ctrl-C during `freqresp` on the 40-corner bus (100 000 frequencies, a
-/// count on stderr) ends it at once with the frequencies done written to OUT/partial/,
-/// flagged partial, OUT untouched, exit status 130. Before the fix freqresp installed no
-/// handler, printed no count and wrote nothing when interrupted.
+/// Ctrl-C during `freqresp` on the 40-corner bus (100 000 frequencies, a count on stderr) ends
+/// it at once with the frequencies done written to OUT/partial/, flagged partial, OUT
+/// untouched, exit status 130.
 #[test]
 fn interrupted_freqresp_writes_the_frequencies_done() {
     let d = tempdir("int-freqresp");

@@ -6,22 +6,22 @@
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
 //! - `comfort_points`: body comfort points (own filters and weights, lateral from roll) end to
-//!   end: named in tables and JSON, constrained, bad points named (issue 16).
-//! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end (issue 16).
-//! - `data_safety`: issue 22 items 8-13: the stale-temp cleaner keeps what it did not create,
+//!   end: named in tables and JSON, constrained, bad points named.
+//! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end.
+//! - `data_safety`: the stale-temp cleaner keeps what it did not create,
 //!   concurrent runs never mix result sets, replaced files keep their protection, `--json`
 //!   may not name another output, CSV names quoted per RFC 4180, unique plant `cost_names`.
-//! - `front`: `suspension front` (issue 16 part 6): a quarter car's front against a brute-force
+//! - `front`: `suspension front`: a quarter car's front against a brute-force
 //!   `(k, c)` grid, multiplier slopes, the non-dominated filter, files, flags, errors, Ctrl-C.
-//! - `hardware`: anti-roll bars, seat co-design and linear ties from `[structure]` (issue 16).
-//! - `inputs22`: issue 22 items 3, 5, 14 and 16: load-case sweeps, fixed parameters under
-//!   `max_sag`, configs from standard input, negative values, inputs once silently accepted.
+//! - `hardware`: anti-roll bars, seat co-design and linear ties from `[structure]`.
+//! - `inputs22`: load-case sweeps, fixed parameters under `max_sag`, configs from standard
+//!   input, negative values, implausible inputs refused with the field named.
 //! - `sweep_freq_sim`: `sweep`, `freqresp` and `simulate` end to end, their files and numbers.
 //! - `reports`: honest reports: non-converged sweep points flagged, one JSON block per
 //!   operating point, `null` + reason, physical gradients against central differences, table
 //!   layout and bounded digits.
 //! - `bad_input`: bad configs and plants exit with status 2 and name the field (the binary).
-//! - `messages`: issue 14's messages and limits (overflowing inputs, the start check's margin,
+//! - `messages`: messages and limits (overflowing inputs, the start check's margin,
 //!   clipped echoes, implausible inputs rejected or warned about, the default start search).
 //! - `fuzz_cli`: the binary on random configurations, plants and output paths: no panic, no
 //!   data loss, no debris (`FUZZ_CASES`).
@@ -29,7 +29,7 @@
 //!   `plant` budgets, progress lines.
 //! - `output_files`: full disk, stale temporary files, sweep result sets, plot output rules.
 //! - `numerics`: badly scaled plants, `D21 ≠ 0` with `--structure full`, round-off feedthrough,
-//!   the stability-boundary termination (issue 14).
+//!   the stability-boundary termination.
 //! - `simulate_profile`: `simulate --profile`: time-domain RMS on a synthetic profile against the
 //!   H2 prediction of its spectrum, the exact wheelbase delay, bad profiles.
 //! - `road_compare`: `road compare`: correlated and independent tracks optimized side by side.

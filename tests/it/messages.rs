@@ -1,4 +1,4 @@
-//! Messages and limits (issue 14, items 10, 11 and 15), end to end through the binary: every
+//! Messages and limits, end to end through the binary: every
 //! rejection names the file, the field and the reason; inputs that are legal but almost surely
 //! a mistake are rejected or warned about; a start that does not stabilize the loop is searched
 //! by default, and the search is reported.
@@ -44,9 +44,9 @@ fn replace_nth(text: &str, from: &str, to: &str, n: usize) -> String {
     format!("{}{to}{}", &text[..i], &text[i + from.len()..])
 }
 
-/// Item 10: values that overflow the model are rejected at their field, before any plant is
-/// built. They used to end in "the cost is infinite at the start … D11 + D12 F D21 ≠ 0" or
-/// "the start point does not stabilize" naming no field.
+/// Values that overflow the model are rejected at their field, before any plant is
+/// built, not reported as "the cost is infinite at the start … D11 + D12 F D21 ≠ 0" or "the
+/// start point does not stabilize" naming no field.
 #[test]
 fn overflowing_inputs_name_their_field() {
     let quarter = |spring: &str| {
@@ -100,7 +100,7 @@ fn overflowing_inputs_name_their_field() {
     rejected(&o, &[&plant, "`A` entry (3, 4)", "1e200"], &["D11"]);
 }
 
-/// Item 10: a start the stability rule rejects is explained with the margin it missed, the
+/// A start the stability rule rejects is explained with the margin it missed, the
 /// numbers in a few digits; `plant` names its own option, not the library function.
 #[test]
 fn a_start_rejected_by_the_margin_is_explained() {
@@ -140,7 +140,7 @@ fn a_start_rejected_by_the_margin_is_explained() {
     }
 }
 
-/// Item 10: a seat far outside the axles is blamed on the seat (it was corner `rl`), `axle` on
+/// A seat far outside the axles is blamed on the seat (not on corner `rl`), `axle` on
 /// one corner on that corner (it was another one).
 #[test]
 fn vehicle_errors_name_the_field_at_fault() {
@@ -173,7 +173,7 @@ fn vehicle_errors_name_the_field_at_fault() {
     );
 }
 
-/// Item 10: sweep speeds name where they came from and the actual reason; numbers are short.
+/// Sweep speeds name where they came from and the actual reason; numbers are short.
 #[test]
 fn speed_messages_name_the_origin_and_the_reason() {
     let (o, _) = run_cfg("speeds-inf", "", &["sweep", "CFG", "--speeds", "5:inf:1"]);
@@ -197,7 +197,7 @@ fn speed_messages_name_the_origin_and_the_reason() {
     assert!(e.len() < 300, "{e}");
 }
 
-/// Item 10: a 1 MB unknown key (or a 1 MB preset name, or sweep list) is echoed in at most 60
+/// A 1 MB unknown key (or a 1 MB preset name, or sweep list) is echoed in at most 60
 /// characters; the message stays short and still names the file and the line.
 #[test]
 fn huge_echoed_input_is_clipped() {
@@ -222,7 +222,7 @@ fn huge_echoed_input_is_clipped() {
     assert!(e.len() < 1000, "{} bytes", e.len());
 }
 
-/// Item 11: inputs accepted silently before are rejected with the reason.
+/// Implausible inputs are rejected with the reason, not accepted silently.
 #[test]
 fn almost_surely_wrong_inputs_are_rejected() {
     let zero = "[cost.weights]\nseat_acceleration = 0.0\nheave_velocity = 0.0\nroll_rate = 0.0\npitch_rate = 0.0\ndeflection = 0.0\ntyre_force = 0.0\n";
@@ -287,7 +287,7 @@ fn almost_surely_wrong_inputs_are_rejected() {
     );
 }
 
-/// Item 11: a seat heavier than the body is legal but almost surely a mistake: a warning on
+/// A seat heavier than the body is legal but almost surely a mistake: a warning on
 /// standard error naming the file and the field, and the run goes on.
 #[test]
 fn a_seat_heavier_than_the_body_is_warned_about() {
@@ -305,7 +305,7 @@ fn a_seat_heavier_than_the_body_is_warned_about() {
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 }
 
-/// Item 15: a start that does not stabilize the loop is searched by default, reported on
+/// A start that does not stabilize the loop is searched by default, reported on
 /// stderr and in the JSON; `--no-find-stabilizing` (plant) and `start.find_stabilizing =
 /// false` (configs) refuse it instead.
 #[test]

@@ -1,4 +1,4 @@
-//! Numerics of `suspension plant` end to end (issue 14, items 6, 16, 17): a badly scaled plant
+//! Numerics of `suspension plant` end to end: a badly scaled plant
 //! gives the unscaled plant's optimum (the evaluator balances it, the JSON says so in
 //! `conditioning`); `--structure full` with `D12 ≠ 0` and `D21 ≠ 0` searches the subspace where
 //! `D12 F D21` stays zero, and says so, or refuses with the reason; a start whose `D12 F D21`
@@ -53,7 +53,7 @@ fn plant_json(args: &[&str]) -> Value {
     serde_json::from_str(&stdout(&o)).unwrap()
 }
 
-/// Item 6: the quarter car rescaled by 1e±4 and 1e±6 reaches the unscaled optimum to 1e-9 and
+/// The quarter car rescaled by 1e±4 and 1e±6 reaches the unscaled optimum to 1e-9 and
 /// its report says it was balanced; unscaled, it is not. (Before: wrong in the 4th digit, and
 /// at 1e±6 "the start does not stabilize".)
 #[test]
@@ -113,7 +113,7 @@ fn noisy_plant(d12: Value, c1: Value) -> String {
     .to_string()
 }
 
-/// Item 16: `--structure full` with `D21 ≠ 0` ended `LineSearchFailed after 0 iterations` with
+/// `--structure full` with `D21 ≠ 0` ended `LineSearchFailed after 0 iterations` with
 /// exit 0; now it searches the feedthrough-free subspace (row 1 of `F` here), says so on
 /// standard error and in the table, converges, keeps row 0 at zero, and reports the gain.
 #[test]
@@ -145,7 +145,7 @@ fn full_structure_with_d21_searches_the_feedthrough_free_subspace() {
     assert!(stdout(&table).contains("subspace"), "{}", stdout(&table));
 }
 
-/// Item 16: when both controls feed through (`D12` of full column rank) no direction keeps
+/// When both controls feed through (`D12` of full column rank) no direction keeps
 /// `D12 F D21 = 0`: exit 2 with the reason.
 #[test]
 fn full_structure_with_no_feedthrough_free_direction_is_refused() {
@@ -164,7 +164,7 @@ fn full_structure_with_no_feedthrough_free_direction_is_refused() {
     assert!(e.contains("D12 F D21") && e.contains("p.json"), "{e}");
 }
 
-/// Item 17: a start whose `D12 F D21` is `0.1·3 − 0.3·1 = 5.6e-17` in floating point (zero in
+/// A start whose `D12 F D21` is `0.1·3 − 0.3·1 = 5.6e-17` in floating point (zero in
 /// exact arithmetic) was refused as a direct feedthrough; it is evaluated. A start with a real
 /// feedthrough (1e-9 of the terms) is still refused.
 #[test]
@@ -223,9 +223,9 @@ fn terminations(v: &Value, out: &mut Vec<String>) {
     }
 }
 
-/// Issue 14, item 7: `examples/half_car_pitch.toml` at low speeds, where the optimum drives the
-/// rear spring (at 5 m/s both springs) to zero and the body mode becomes marginal, ended
-/// `LineSearchFailed`; it now ends `StabilityBoundary`, through `optimize` (the example's
+/// `examples/half_car_pitch.toml` at low speeds, where the optimum drives the rear spring (at
+/// 5 m/s both springs) to zero and the body mode becomes marginal, ends `StabilityBoundary`
+/// (not `LineSearchFailed`), through `optimize` (the example's
 /// `[[road.points]]` replaced by one speed) and through `sweep` at two speeds.
 #[test]
 fn half_car_pitch_at_low_speed_ends_on_the_stability_boundary() {
@@ -262,7 +262,7 @@ fn half_car_pitch_at_low_speed_ends_on_the_stability_boundary() {
     );
 }
 
-/// Item 16 with a structure file: a parameter that can only change `D12 F D21` cannot move
+/// With a structure file: a parameter that can only change `D12 F D21` cannot move
 /// (every step is a feedthrough); the run says why on standard error instead of a bare
 /// `LineSearchFailed after 0 iterations`.
 #[test]

@@ -174,8 +174,8 @@ fn dead_pid() -> u32 {
 
 /// Temporary files and staging folders left by a killed run (its process gone) are removed
 /// by the next run that writes into the folder; a live process's temporary file, the
-/// `.NAME.PID.tmp.EXT` names of earlier versions (they may be a user's: issue 22, item 8) and
-/// every other file stay.
+/// files named like `.NAME.PID.tmp.EXT` (the program does not use that pattern, so they may be
+/// a user's) and every other file stay.
 #[test]
 fn stale_debris_of_a_killed_run_is_removed_by_the_next_run() {
     let d = tempdir("stale-debris");

@@ -1,4 +1,4 @@
-//! Honest reports (issue 14, items 7-9 and the tables of 13), end to end through the binary:
+//! Honest reports, end to end through the binary:
 //! non-converged sweep points flagged in the table, CSV, stderr and figures; one complete JSON
 //! block per operating point and the objective named as such; `null` plus a reason for
 //! non-finite numbers; gradients in physical units checked against central differences of
@@ -113,7 +113,7 @@ fn check_flagging(o: &std::process::Output, out: &Path) -> usize {
     n
 }
 
-/// Item 7 with a deterministic non-convergence: an iteration budget of 2 ends every speed on
+/// A deterministic non-convergence: an iteration budget of 2 ends every speed on
 /// `MaxIterations`.
 #[test]
 fn sweep_flags_runs_stopped_by_a_limit() {
@@ -168,10 +168,10 @@ fn sweep_note_without_table_points_at_the_json() {
     assert!(err.contains("`\"converged\": false` in the JSON"), "{err}");
 }
 
-/// Item 7 on the case of the issue: `examples/half_car_pitch.toml` over 5:40:1, where the
+/// `examples/half_car_pitch.toml` over 5:40:1, where the
 /// optimum of the low speeds lies where a spring goes to zero. Whatever the optimizer ends
 /// on there, every speed that is not converged is flagged, and the table prints the
-/// near-zero springs with significant digits (item 13: never `0.0` for 0.0003 N/m): each
+/// near-zero springs with significant digits (never `0.0` for 0.0003 N/m): each
 /// parameter cell reads back within its printed precision of the CSV value.
 #[test]
 fn half_car_sweep_flags_every_non_converged_speed() {
@@ -216,7 +216,7 @@ fn half_car_sweep_flags_every_non_converged_speed() {
     }
 }
 
-/// Item 8: with several operating points each point has its own complete block, the
+/// With several operating points each point has its own complete block, the
 /// objective is named `objective.cost = Σ w_k J_k`, and no top-level `h2_norm`/`rms` belongs
 /// to one point only. Each block equals a single-point evaluation at that point's speed.
 #[test]
@@ -268,7 +268,7 @@ fn several_operating_points_each_get_a_complete_block() {
     );
 }
 
-/// Item 8: a non-finite H2 norm is `null` with a reason (never the string "inf"), in
+/// A non-finite H2 norm is `null` with a reason (never the string "inf"), in
 /// `evaluate` and `plant`; `evaluate` of an unstable design reports it instead of failing.
 #[test]
 fn non_finite_numbers_are_null_with_a_reason() {
@@ -330,7 +330,7 @@ fn non_finite_numbers_are_null_with_a_reason() {
     assert!(!j.to_string().contains("\"inf\""), "{j}");
 }
 
-/// Item 8 in the sweep CSV: a design that does not stabilize the vehicle (the nominal one
+/// In the sweep CSV, a design that does not stabilize the vehicle (the nominal one
 /// here: zero springs and dampers, with `start.find_stabilizing` for the optimum) leaves its
 /// fields empty and says why in `status`; its JSON `h2_norm` is `null` with a reason.
 #[test]
@@ -380,7 +380,7 @@ fn sweep_csv_leaves_non_finite_fields_empty_with_a_status() {
     }
 }
 
-/// Item 9: the JSON `gradient` of `evaluate` is ∂J/∂p in physical units: it matches central
+/// The JSON `gradient` of `evaluate` is ∂J/∂p in physical units: it matches central
 /// differences of the cost in the physical parameters, computed through the CLI itself
 /// (`[[designs]]` at p ± h); `gradient_theta` is the gradient in θ = √p (`2 √p ∂J/∂p`).
 #[test]
@@ -428,7 +428,7 @@ fn physical_gradient_matches_central_differences_of_the_cli_cost() {
     }
 }
 
-/// Item 9: `optimize` reports the physical gradient too; at the optimum it is stationary in
+/// `optimize` reports the physical gradient too; at the optimum it is stationary in
 /// physical terms (`|∂J/∂p_i| p_i` tiny against `J`).
 #[test]
 fn optimize_reports_the_physical_gradient_at_the_optimum() {
@@ -449,7 +449,7 @@ fn optimize_reports_the_physical_gradient_at_the_optimum() {
     }
 }
 
-/// Item 7: `optimize` and `plant` tables say when the run did not converge.
+/// `optimize` and `plant` tables say when the run did not converge.
 #[test]
 fn optimize_and_plant_tables_say_when_not_converged() {
     let d = tempdir("rep-notconv");
@@ -509,8 +509,8 @@ fn value_ends(table: &str, header: &str) -> Vec<usize> {
         .collect()
 }
 
-/// Item 13: long row labels (`RMS normalized dynamic contact force front`, 42 characters)
-/// no longer push their values out of the column, in `evaluate` and `optimize`.
+/// Long row labels (`RMS normalized dynamic contact force front`, 42 characters)
+/// keep their values in the column, in `evaluate` and `optimize`.
 #[test]
 fn tables_align_long_row_labels() {
     for cmd in ["evaluate", "optimize"] {
@@ -529,7 +529,7 @@ fn tables_align_long_row_labels() {
     assert!(ends.iter().all(|&e| e == ends[0]), "{ends:?}\n{o}");
 }
 
-/// Item 13: `simulate` says how the CSV samples the run in words (not `every 4. sample`).
+/// `simulate` says how the CSV samples the run in words (not `every 4. sample`).
 #[test]
 fn simulate_describes_its_sampling_in_words() {
     let d = tempdir("rep-sim");
@@ -552,7 +552,7 @@ fn simulate_describes_its_sampling_in_words() {
     );
 }
 
-/// Item 13: computed numbers in messages have a bounded number of significant digits (the
+/// Computed numbers in messages have a bounded number of significant digits (the
 /// static wheel load of a body outside its axles was printed as `-2192.6099999999997 N`).
 #[test]
 fn messages_print_computed_numbers_with_bounded_digits() {
@@ -578,7 +578,7 @@ fn messages_print_computed_numbers_with_bounded_digits() {
     assert!(digits <= 6, "`{number}` has {digits} digits: {err}");
 }
 
-/// Issue 14, item 6 ("say so in the result"): every operating point of an `optimize` JSON
+/// Every operating point of an `optimize` JSON
 /// carries the evaluator's conditioning estimate (the single-point document also at the top
 /// level); the paper's car is not rebalanced and its estimate vouches for the numbers.
 #[test]

@@ -1,4 +1,4 @@
-//! `suspension road analyze` and `[road] profile` / `[road] spectrum` end to end (issue 17).
+//! `suspension road analyze` and `[road] profile` / `[road] spectrum` end to end.
 
 use crate::support::{root, run, stderr, stdout, tempdir, write};
 
@@ -220,7 +220,7 @@ fn optimize(config: &str) -> serde_json::Value {
     serde_json::from_str(&stdout(&o)).unwrap()
 }
 
-/// Part 3 of issue 17: correlated left and right tracks (coherence 1/(1 + (n/0.15)²), the
+/// Correlated left and right tracks (coherence 1/(1 + (n/0.15)²), the
 /// example profile's) against the paper's independent tracks, side by side. The common part
 /// `(z_L + z_R)/2` has the PSD `S (1 + γ)/2` and the difference part `S (1 − γ)/2`, so the car
 /// sees less roll input and more heave input: roll rate RMS falls, heave rises, and the optimum
@@ -286,9 +286,8 @@ fn analyze_one_track_has_no_coherence_and_bad_options_are_errors() {
     }
 }
 
-/// Issue 22 item 14: `road analyze --cutoff 1e9` was accepted (a spectrum flat over the whole
-/// band, a "fit" of nothing measured): a cutoff above the analysed band is an error naming
-/// the band; the default cutoff still works.
+/// `road analyze --cutoff 1e9` (a spectrum flat over the whole band, a "fit" of nothing
+/// measured) is refused: a cutoff above the analysed band is an error naming the band; the default cutoff still works.
 #[test]
 fn analyze_rejects_a_cutoff_outside_the_analysed_band() {
     let d = tempdir("road-cutoff");
@@ -311,7 +310,7 @@ fn analyze_rejects_a_cutoff_outside_the_analysed_band() {
     assert!(!out.join("fit.csv").exists());
 }
 
-/// Issue 22 items 7 and 14 through the CLI: a dead right track is refused by `road analyze`
+/// Through the CLI: a dead right track is refused by `road analyze`
 /// naming the track; an isolated spike is printed as a warning naming the line, and the run
 /// goes on.
 #[test]
@@ -363,8 +362,8 @@ fn analyze_names_a_dead_track_and_warns_on_a_spike() {
     );
 }
 
-/// Issue 22 item 7 through the CLI: an elevation of 1e300 m gave inf/NaN tables with exit 0;
-/// now exit 2 naming the file, line and column, and nothing written.
+/// Through the CLI: an elevation of 1e300 m is refused (not inf/NaN tables with exit 0): exit 2
+/// naming the file, line and column, and nothing written.
 #[test]
 fn analyze_rejects_a_non_physical_elevation_with_its_row() {
     let d = tempdir("road-huge");

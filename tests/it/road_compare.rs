@@ -1,4 +1,4 @@
-//! `suspension road compare` end to end (issue 17, part 3): optimal designs with correlated and
+//! `suspension road compare` end to end: optimal designs with correlated and
 //! with independent tracks side by side.
 
 use crate::support::{root, run, stderr, stdout, tempdir, write};
@@ -87,8 +87,8 @@ fn compare_takes_the_cutoff_from_the_model_or_the_profile_and_says_which() {
     assert!(stderr(&o).contains("--coherence-cutoff"), "{}", stderr(&o));
 }
 
-/// Issue 22 item 14: `road compare` on a one-track vehicle printed two identical columns;
-/// now an error: nothing to compare.
+/// `road compare` on a one-track vehicle is an error (nothing to compare), not two identical
+/// columns.
 #[test]
 fn compare_on_a_one_track_vehicle_is_an_error() {
     let d = tempdir("road-compare-one");

@@ -1,4 +1,4 @@
-//! `suspension simulate --profile` end to end (issue 17, part 4): the closed loop driven by a
+//! `suspension simulate --profile` end to end: the closed loop driven by a
 //! road profile at the design speed.
 //!
 //! Bound: a synthetic two-track profile drawn from the configured road's own spectrum (the
@@ -271,9 +271,9 @@ fn example_config_runs_on_the_example_profile_with_its_rattle_spaces() {
     }
 }
 
-/// Issue 22 item 14: `simulate --profile --dt` coarser than the profile's spacing skipped
-/// profile rows silently (0.05 m rows at 20 m/s are 2.5 ms apart; dt = 10 ms steps over four
-/// of them): an error naming both and the largest dt that reads every row.
+/// `simulate --profile --dt` coarser than the profile's spacing would skip profile rows (0.05 m
+/// rows at 20 m/s are 2.5 ms apart; dt = 10 ms steps over four of them): an error naming both
+/// and the largest dt that reads every row.
 #[test]
 fn a_time_step_coarser_than_the_profile_spacing_is_an_error() {
     let d = tempdir("simprofile-dt");

@@ -554,9 +554,8 @@ fn sweep_interrupted_keeps_finished_speeds() {
     }
 }
 
-/// Issue 22 item 15: `freqresp` on the 40-corner bus (examples/bus_40_corners.toml, 244
-/// states) honours `--time-limit`: 100 000 frequencies (before the fix a dense complex LU
-/// each, tens of minutes, with no count and no budget) stop after the budget with the
+/// `freqresp` on the 40-corner bus (examples/bus_40_corners.toml, 244 states) honours
+/// `--time-limit`: 100 000 frequencies (tens of minutes with a dense complex LU each) stop after the budget with the
 /// frequencies done written to OUT/partial/, flagged partial on stdout and stderr, and OUT
 /// itself untouched; the numbers written agree with a complete short run at the same
 /// frequencies (the first ones of both grids are `--wmin`).

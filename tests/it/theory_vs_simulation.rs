@@ -1,4 +1,4 @@
-//! Theory against simulation (issue 8): the closed-loop full car (Table 2, 30 m/s, class B,
+//! Theory against simulation: the closed-loop full car (Table 2, 30 m/s, class B,
 //! nominal passive design) simulated over a long seeded random road by the exact white-noise
 //! discretization (`lti_core::discrete`), against the Lyapunov (H2) prediction of every cost
 //! output's RMS.

@@ -1,4 +1,4 @@
-//! Fuzzing the configuration and plant parsers (issue 8) with proptest: no panic, no hang, every
+//! Fuzzing the configuration and plant parsers with proptest: no panic, no hang, every
 //! rejection an `Err` whose message names the source (`fuzz`).
 //!
 //! Targets (cases each: `FUZZ_CASES`, default 256; the long run recorded in docs/reliability.md

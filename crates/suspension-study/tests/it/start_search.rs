@@ -1,7 +1,7 @@
-//! Starts at zero (issue 8). A passive full car started with zero dampers is lightly stable but
-//! sits on a stationary point of the `θ²` parameterization (`∂J/∂θ_c = 2θ_c ∂J/∂c = 0`): before
-//! the fix in `Problem::run` BFGS never turned the dampers on and stopped with
-//! `LineSearchFailed` at J = 3629 (optimum 44.25). Zero springs and dampers give a marginal loop:
+//! Starts at zero. A passive full car started with zero dampers is lightly stable but sits on
+//! a stationary point of the `θ²` parameterization (`∂J/∂θ_c = 2θ_c ∂J/∂c = 0`): plain BFGS
+//! would never turn the dampers on and would stop with `LineSearchFailed` at J = 3629 (optimum
+//! 44.25), so the study moves the start off it. Zero springs and dampers give a marginal loop:
 //! refused with `start.find_stabilizing = false`, searched (the default) (abscissa ≤ −1 first, then the default
 //! target) with it. Both reach the optimum of eq. (39).
 

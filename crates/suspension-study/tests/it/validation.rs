@@ -1,4 +1,4 @@
-//! Validation messages (issue 8): every rejected configuration or plant field gives an error
+//! Validation messages: every rejected configuration or plant field gives an error
 //! naming the file, the field and the reason; where the TOML parser knows the line, the message
 //! keeps it. Complements [`bad_input`](super::bad_input) (which runs the binary on a few cases).
 
@@ -237,12 +237,12 @@ fn sweeps_empty_nonpositive_or_huge_are_rejected() {
         ("inf", "must be > 0"),
         ("1:1e300:1e-300", "more than 100000"),
         ("1:2:1e-10", "more than 100000"),
-        // Issue 14, item 10: the actual reason (it said "need start <= stop").
+        // The actual reason (not "need start <= stop").
         ("1:inf:1", "stop must be finite"),
         ("5:inf:1", "stop must be finite"),
         ("-inf:5:1", "start must be finite"),
         ("10:5:1", "start 10 > stop 5"),
-        // Item 11: repeated and implausible speeds.
+        // Repeated and implausible speeds.
         ("10,20,10", "speed 10 appears twice (entries 1 and 3)"),
         ("100000", "outside the plausible range 0.1 to 200 m/s"),
         ("0.01", "outside the plausible range"),
