@@ -46,8 +46,8 @@ fn fails_with(args: &[&str], needles: &[&str]) -> String {
 
 /// `sweep` of the load-case example sweeps the whole study. Its point at the config's
 /// own speed is `optimize` of the config (the same cost to 1e-9), and the gross-load travel
-/// limit holds at every swept speed (before, the gross case was dropped and its front
-/// deflection was 4.67 mm against 4.5 mm).
+/// limit holds at every swept speed (the gross case is not dropped; dropped, its front
+/// deflection would be 4.67 mm against 4.5 mm).
 #[test]
 fn sweep_of_load_cases_sweeps_the_whole_study() {
     let cfg = "examples/load_cases.toml";
@@ -152,8 +152,8 @@ fn sweep_refuses_a_study_across_speeds_and_loads() {
 const FULL_CAR: &str = "[vehicle]\npreset = \"full-car-8dof\"\n[road]\nclass = \"B\"\n\
                         speed = 30.0\n[structure]\nkind = \"passive\"\n";
 
-/// `transform = "fixed"` with `max_sag` keeps every fixed value exactly (before, the
-/// sag bound replaced the fixed transform and the springs were optimized).
+/// `transform = "fixed"` with `max_sag` keeps every fixed value exactly (the sag bound does
+/// not replace the fixed transform; the springs are not optimized).
 #[test]
 fn max_sag_does_not_move_fixed_parameters() {
     let dir = tempdir("sag-fixed");
@@ -185,7 +185,7 @@ fn max_sag_does_not_move_fixed_parameters() {
 }
 
 /// A fixed value below its sag bound is an error naming the parameter, its value, the
-/// bound and the `max_sag` source (before, it was lifted 10 % above the bound).
+/// bound and the `max_sag` source (the value is not lifted above the bound).
 #[test]
 fn a_fixed_value_below_its_sag_bound_is_an_error() {
     let dir = tempdir("sag-fixed-low");

@@ -1,6 +1,7 @@
 //! Validation messages: every rejected configuration or plant field gives an error
 //! naming the file, the field and the reason; where the TOML parser knows the line, the message
-//! keeps it. Complements [`bad_input`](super::bad_input) (which runs the binary on a few cases).
+//! keeps it. Complements the CLI suite's `bad_input` (`tests/it/bad_input.rs`, which runs the binary on
+//! a few cases).
 
 use suspension_study::config::{load, parse, parse_speeds};
 use suspension_study::user_plant::{parse_plant, parse_structure};
