@@ -1,18 +1,21 @@
-//! Integration tests of the whole workspace and of the `suspension` command, one binary
-//! (`cargo test -p suspension-cli --test it`).
+//! Integration tests of the `suspension` command, one binary (`cargo test -p suspension-cli
+//! --test it`): each runs the binary (or, for its output rules, the CLI's `output` module).
+//! The design-study library's own tests (fronts through `front::trace`, the library workflow,
+//! theory against simulation, the study crate's paper values) are in
+//! `crates/suspension-study/tests/it/`.
 //!
-//! - `paper`: the main job reproduces Table 3 and eq. (39) (the acceptance numbers of the
-//!   project), through the binary and through the libraries.
+//! - `paper`: `suspension paper` reproduces Table 3 and eq. (39) (the acceptance numbers of
+//!   the project).
 //! - `cli`: every subcommand on the shipped example configs; JSON outputs parsed and checked;
 //!   the table layout snapshot.
 //! - `comfort_points`: body comfort points (own filters and weights, lateral from roll) end to
 //!   end: named in tables and JSON, constrained, bad points named.
 //! - `constraints`: `[[constraints]]` and `structure.max_sag` end to end.
-//! - `data_safety`: the stale-temp cleaner keeps what it did not create,
-//!   concurrent runs never mix result sets, replaced files keep their protection, `--json`
-//!   may not name another output, CSV names quoted per RFC 4180, unique plant `cost_names`.
-//! - `front`: `suspension front`: a quarter car's front against a brute-force
-//!   `(k, c)` grid, multiplier slopes, the non-dominated filter, files, flags, errors, Ctrl-C.
+//! - `data_safety`: the stale-temp cleaner keeps what it did not create, concurrent runs never
+//!   mix result sets, replaced files keep their protection, `--json` may not name another
+//!   output, CSV names quoted per RFC 4180, unique plant `cost_names`.
+//! - `front`: `suspension front`: files, flags, errors, Ctrl-C, points equal to cold
+//!   constrained optima, the lexicographic end of a several-output front.
 //! - `hardware`: anti-roll bars, seat co-design and linear ties from `[structure]`.
 //! - `inputs22`: load-case sweeps, fixed parameters under `max_sag`, configs from standard
 //!   input, negative values, implausible inputs refused with the field named.
@@ -21,8 +24,8 @@
 //!   operating point, `null` + reason, physical gradients against central differences, table
 //!   layout and bounded digits.
 //! - `bad_input`: bad configs and plants exit with status 2 and name the field (the binary).
-//! - `messages`: messages and limits (overflowing inputs, the start check's margin,
-//!   clipped echoes, implausible inputs rejected or warned about, the default start search).
+//! - `messages`: messages and limits (overflowing inputs, the start check's margin, clipped
+//!   echoes, implausible inputs rejected or warned about, the default start search).
 //! - `fuzz_cli`: the binary on random configurations, plants and output paths: no panic, no
 //!   data loss, no debris (`FUZZ_CASES`).
 //! - `interruption`: Ctrl-C (SIGINT) during long `plant`, `optimize` and `sweep` runs, the
@@ -33,8 +36,6 @@
 //! - `simulate_profile`: `simulate --profile`: time-domain RMS on a synthetic profile against the
 //!   H2 prediction of its spectrum, the exact wheelbase delay, bad profiles.
 //! - `road_compare`: `road compare`: correlated and independent tracks optimized side by side.
-//! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
-//! - `workflow`: the libraries used as a user would (own vehicle, own gain structure).
 
 mod bad_input;
 mod cli;
@@ -60,5 +61,3 @@ mod simulate_profile;
 mod strategies;
 mod support;
 mod sweep_freq_sim;
-mod theory_vs_simulation;
-mod workflow;

@@ -93,22 +93,3 @@ fn default_run_prints_table3_and_eq39() {
     // Same as `suspension paper`.
     assert_eq!(text, stdout(&run(&["paper"])));
 }
-
-/// The CLI keeps its own copy of the paper's values (it prints them, and `suspension paper
-/// --json` hands them to `cargo xtask reproduce`): it must equal the tests' reference, key by
-/// key, label, unit and value.
-#[test]
-fn the_clis_paper_values_are_the_reference_values() {
-    let cli: Vec<_> = suspension_study::paper::TABLE3
-        .iter()
-        .map(|&(key, label, unit, a, p, n)| (key, label, unit, [a, p, n]))
-        .collect();
-    let reference: Vec<_> = TABLE3
-        .iter()
-        .map(|r| (r.key, r.label, r.unit, Column::ALL.map(|c| r.value(c))))
-        .collect();
-    assert_eq!(cli, reference);
-    let cli: Vec<_> = suspension_study::paper::EQ39.to_vec();
-    let reference: Vec<_> = EQ39.iter().map(|p| (p.name, p.value, p.unit)).collect();
-    assert_eq!(cli, reference);
-}

@@ -4,8 +4,25 @@
 //! - `validation`: every rejected configuration or plant field (file, field, reason, line).
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
+//! - `front`: `front::trace` on a quarter car against a brute-force `(k, c)` grid, multiplier
+//!   slopes against finite differences, the non-dominated filter, a load-case front.
+//! - `paper`: the crate's copy of Table 3 and eq. (39) equals `test_support::paper`.
+//! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
+//! - `workflow`: the libraries used as a user would (own vehicle, own gain structure), and one
+//!   cost route (the evaluator's) in the vehicle, study and CLI crates.
 
+use std::path::{Path, PathBuf};
+
+mod front;
 mod fuzz;
+mod paper;
 mod start_search;
 mod strategies;
+mod theory_vs_simulation;
 mod validation;
+mod workflow;
+
+/// The workspace root (examples live there).
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}

@@ -88,7 +88,7 @@ fn user_defined_structure_plugs_into_the_optimizer() {
     assert!(out.h2_norm >= 6.652 * (1.0 - 1e-3));
 }
 
-/// One cost route: vehicle-models and the CLI compute no Gramian, H2 norm or Schur form of
+/// One cost route: vehicle-models, the study crate and the CLI compute no Gramian, H2 norm or Schur form of
 /// their own; every cost, RMS value and covariance comes from `structured_h2::Evaluator`
 /// (frequency responses and time runs may still close the loop with `close_static`).
 #[test]
@@ -103,9 +103,13 @@ fn no_cost_route_outside_the_evaluator() {
             }
         }
     }
-    let root = crate::support::root();
+    let root = crate::root();
     let mut files = Vec::new();
-    for dir in ["crates/vehicle-models/src", "crates/suspension-cli/src"] {
+    for dir in [
+        "crates/vehicle-models/src",
+        "crates/suspension-study/src",
+        "crates/suspension-cli/src",
+    ] {
         sources(&root.join(dir), &mut files);
     }
     assert!(files.len() > 10, "{files:?}");
