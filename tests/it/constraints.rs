@@ -3,7 +3,7 @@
 //! pair of limits, and the sag bound that turns the low-speed half car's stall into a converged
 //! run on named bounds.
 
-use crate::support::{run, stderr, stdout, tempdir, write};
+use crate::support::{eq39_design, run, stderr, stdout, tempdir, write};
 use serde_json::Value;
 
 fn json_ok(args: &[&str]) -> (Value, String) {
@@ -349,8 +349,10 @@ fn evaluate_reports_constraint_values() {
     let cfg = write(
         &dir,
         "c.toml",
-        "[[constraints]]\noutput = \"deflection[fl]\"\nmax = 0.005\n\
-         [[designs]]\nname = \"eq39\"\nvalues = { kf = 17358.0, cf = 2380.0, kr = 19181.0, cr = 2429.0 }\n",
+        &format!(
+            "[[constraints]]\noutput = \"deflection[fl]\"\nmax = 0.005\n{}",
+            eq39_design()
+        ),
     );
     let (j, _) = json_ok(&["evaluate", &cfg, "--json", "-"]);
     let c = &j["constraints"][0];

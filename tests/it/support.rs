@@ -27,6 +27,19 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// A `[[designs]]` entry named `eq39` holding the paper's optimal passive parameters (eq. 39,
+/// `test_support::paper::EQ39`).
+pub fn eq39_design() -> String {
+    let values: Vec<String> = test_support::paper::EQ39
+        .iter()
+        .map(|p| format!("{} = {:?}", p.name, p.value))
+        .collect();
+    format!(
+        "[[designs]]\nname = \"eq39\"\nvalues = {{ {} }}\n",
+        values.join(", ")
+    )
+}
+
 /// A fresh temporary folder for one test.
 pub fn tempdir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("suspension-it-{}-{name}", std::process::id()));

@@ -138,7 +138,7 @@ fn sweep_full_car_files_and_numbers() {
             r[0]
         );
     }
-    // Nominal and optimal H2 at 30 m/s are Table 3's (7.142 and 6.652).
+    // Nominal and optimal H2 at 30 m/s are Table 3's.
     let r30 = rows.iter().find(|r| (r[0] - 30.0).abs() < 1e-9).unwrap();
     let h2 = paper::table3("h2_norm");
     let (h2_nom, h2_opt) = (h2.value(Column::Nominal), h2.value(Column::Passive));
@@ -168,7 +168,7 @@ fn sweep_full_car_files_and_numbers() {
         );
         assert!(j["nominal"]["parameters"][k].as_f64().unwrap() > 0.0);
     }
-    // eq. (39): kf, cf, kr, cr = 17358, 2380, 19181, 2429 (within 0.2 %).
+    // eq. (39) within 0.2 %.
     for paper::Parameter {
         name: k, value: v, ..
     } in EQ39
@@ -301,7 +301,7 @@ fn freqresp_default_designs_and_parseval() {
     let f: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     assert!((f[0] - 0.001).abs() < 1e-12 && (f[2999] - 1000.0).abs() < 1e-9);
     // Parseval: variance = Σ_tracks 2 ∫₀^∞ |H(j2πf)|² df, against Table 3's nominal RMS
-    // (seat acceleration 0.2296 m/s², roll rate 5.195e-2 rad/s).
+    // (seat acceleration in m/s², roll rate in 1e-2 rad/s).
     let var = |prefix: &str| -> f64 {
         h.iter()
             .enumerate()
@@ -314,12 +314,14 @@ fn freqresp_default_designs_and_parseval() {
     };
     let acc = var("nominal: |weighted seat_acceleration").sqrt();
     let roll = var("nominal: |roll_rate").sqrt();
+    let acc_paper = paper::table3("seat_acceleration").value(Column::Nominal);
+    let roll_paper = paper::table3("roll").value(Column::Nominal) * 1e-2;
     assert!(
-        (acc / 0.2296 - 1.0).abs() < 5e-3,
+        (acc / acc_paper - 1.0).abs() < 5e-3,
         "seat acceleration RMS from |H|: {acc}"
     );
     assert!(
-        (roll / 0.05195 - 1.0).abs() < 5e-3,
+        (roll / roll_paper - 1.0).abs() < 5e-3,
         "roll rate RMS from |H|: {roll}"
     );
     // The optimal active design has the smallest peak seat response from the left track.
@@ -336,7 +338,7 @@ fn freqresp_config_designs_and_bad_range() {
     let cfg = write(
         &d,
         "car.toml",
-        "[[designs]]\nname = \"eq39\"\nvalues = { kf = 17358.0, cf = 2380.0, kr = 19181.0, cr = 2429.0 }\n",
+        &crate::support::eq39_design(),
     );
     let out = d.join("out");
     let o = run(&[
@@ -415,7 +417,8 @@ fn simulate_files_statistics_and_seed() {
         .iter()
         .find(|t| t.0.starts_with("seat_acceleration"))
         .unwrap();
-    assert!((seat.2 - 0.2296).abs() < 1e-4, "prediction {}", seat.2);
+    let want = paper::table3("seat_acceleration").value(Column::Nominal);
+    assert!((seat.2 - want).abs() < 1e-4, "prediction {}", seat.2);
     let (h, rows) = csv(&out.join("simulate.csv"));
     assert_eq!(h[0], "time [s]");
     col(&h, "road_left [m]");
@@ -458,7 +461,7 @@ fn simulate_named_design_and_bad_input() {
     let cfg = write(
         &d,
         "car.toml",
-        "[[designs]]\nname = \"eq39\"\nvalues = { kf = 17358.0, cf = 2380.0, kr = 19181.0, cr = 2429.0 }\n",
+        &crate::support::eq39_design(),
     );
     let out = d.join("out");
     let stdout = ok(&run(&[
@@ -477,7 +480,8 @@ fn simulate_named_design_and_bad_input() {
         .find(|t| t.0.starts_with("seat_acceleration"))
         .unwrap();
     // Table 3, optimal passive column.
-    assert!((seat.2 - 0.2275).abs() < 2e-4, "prediction {}", seat.2);
+    let want = paper::table3("seat_acceleration").value(Column::Passive);
+    assert!((seat.2 - want).abs() < 2e-4, "prediction {}", seat.2);
     for bad in [
         vec!["--design", "nope"],
         vec!["--duration", "0"],

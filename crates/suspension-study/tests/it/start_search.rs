@@ -2,11 +2,12 @@
 //! a stationary point of the `θ²` parameterization (`∂J/∂θ_c = 2θ_c ∂J/∂c = 0`): plain BFGS
 //! would never turn the dampers on and would stop with `LineSearchFailed` at J = 3629 (optimum
 //! 44.25), so the study moves the start off it. Zero springs and dampers give a marginal loop:
-//! refused with `start.find_stabilizing = false`, searched (the default) (abscissa ≤ −1 first, then the default
-//! target) with it. Both reach the optimum of eq. (39).
+//! refused with `start.find_stabilizing = false`, searched (the default) (abscissa ≤ −1 first,
+//! then the default target) with it. Both reach the optimum of eq. (39).
 
 use suspension_study::config::parse;
 use suspension_study::Study as Problem;
+use test_support::paper;
 
 fn optimum(text: &str) -> (Vec<f64>, f64) {
     let l = parse(text, "start.toml").unwrap();
@@ -26,8 +27,8 @@ fn optimum(text: &str) -> (Vec<f64>, f64) {
 #[test]
 fn zero_dampers_are_searched_and_optimized() {
     let (v_ref, j_ref) = optimum("");
-    // eq. (39): kf 17358, cf 2380, kr 19181, cr 2429 (paper values, 4 digits).
-    for (v, want) in v_ref.iter().zip([17358.0, 2380.0, 19181.0, 2429.0]) {
+    // eq. (39) (the paper's values, 4 digits).
+    for (v, want) in v_ref.iter().zip(paper::values(&paper::EQ39)) {
         assert!((v - want).abs() / want < 2e-3, "{v} vs {want}");
     }
     for start in [

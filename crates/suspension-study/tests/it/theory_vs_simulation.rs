@@ -14,6 +14,7 @@ use lti_core::discrete::{discretize, psd_factor};
 use lti_core::{controllability_gramian, nalgebra::DMatrix};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use test_support::paper::{self, Column};
 use vehicle_models::{build_plant, preset, PlantSpec};
 
 struct Normal {
@@ -58,7 +59,8 @@ fn full_car_sample_rms_matches_lyapunov_prediction() {
         .collect();
     // Sanity: the prediction is Table 3's nominal H2 norm.
     let h2 = pred_ms.iter().sum::<f64>().sqrt();
-    assert!((h2 - 7.142).abs() < 1e-3, "nominal H2 {h2}");
+    let want = paper::table3("h2_norm").value(Column::Nominal);
+    assert!((h2 - want).abs() < 1e-3, "nominal H2 {h2}");
 
     let disc = discretize(cl.a(), cl.b(), DT).unwrap();
     let lp = psd_factor(&((&p + p.transpose()) * 0.5)).unwrap();

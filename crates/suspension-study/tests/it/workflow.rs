@@ -4,6 +4,7 @@
 
 use lti_core::nalgebra::DMatrix;
 use structured_h2::{Evaluator, GainStructure, Settings};
+use test_support::paper::{self, Column, EQ39, TABLE2_NOMINAL};
 use vehicle_models::{build_plant, passive_structure_default, preset, report, PlantSpec, Symmetry};
 
 #[test]
@@ -15,12 +16,12 @@ fn library_path_reproduces_eq39() {
     let theta0 = ps.nominal_theta().unwrap();
     let out = structured_h2::optimize(&mut ev, &theta0, &Settings::default()).unwrap();
     assert!(out.termination.is_converged());
-    let eq39 = [17358.0, 2380.0, 19181.0, 2429.0];
-    for (v, p) in out.values(&ps.structure).iter().zip(eq39) {
+    for (v, p) in out.values(&ps.structure).iter().zip(paper::values(&EQ39)) {
         assert!(((v - p) / p).abs() < 2e-3, "{v} vs {p}");
     }
     let r = report(&plant, &out.gain(&ps.structure).unwrap()).unwrap();
-    assert!((r.h2_norm - 6.652).abs() / 6.652 < 1e-3);
+    let h2 = paper::table3("h2_norm").value(Column::Passive);
+    assert!((r.h2_norm - h2).abs() / h2 < 1e-3);
 }
 
 /// A user's own structure: front and rear share one damping ratio-like coupling, `c = a·k`
@@ -61,7 +62,8 @@ fn user_defined_structure_plugs_into_the_optimizer() {
     let plant = build_plant(&car, &PlantSpec::default()).unwrap();
     let s = ProportionalDamping;
     let mut ev = Evaluator::new(&plant.plant, &s).unwrap();
-    let theta0 = [20984.8, 19121.7, 0.07];
+    // Table 2's nominal springs (kf, kr) and a = 0.07 s.
+    let theta0 = [TABLE2_NOMINAL[0].value, TABLE2_NOMINAL[2].value, 0.07];
     // Gradient against central differences.
     let mut g = [0.0; 3];
     ev.cost_and_gradient(&theta0, &mut g).unwrap();
@@ -85,7 +87,8 @@ fn user_defined_structure_plugs_into_the_optimizer() {
     // A restricted family: better than its start, not better than the free passive optimum.
     let j0 = ev.cost(&theta0).unwrap();
     assert!(out.cost < j0);
-    assert!(out.h2_norm >= 6.652 * (1.0 - 1e-3));
+    let passive = paper::table3("h2_norm").value(Column::Passive);
+    assert!(out.h2_norm >= passive * (1.0 - 1e-3));
 }
 
 /// One cost route: vehicle-models, the study crate and the CLI compute no Gramian, H2 norm or Schur form of
