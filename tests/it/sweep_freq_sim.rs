@@ -335,11 +335,7 @@ fn freqresp_default_designs_and_parseval() {
 #[test]
 fn freqresp_config_designs_and_bad_range() {
     let d = tmp("freq-designs");
-    let cfg = write(
-        &d,
-        "car.toml",
-        &crate::support::eq39_design(),
-    );
+    let cfg = write(&d, "car.toml", &crate::support::eq39_design());
     let out = d.join("out");
     let o = run(&[
         "freqresp",
@@ -458,11 +454,7 @@ fn simulate_files_statistics_and_seed() {
 #[test]
 fn simulate_named_design_and_bad_input() {
     let d = tmp("sim-design");
-    let cfg = write(
-        &d,
-        "car.toml",
-        &crate::support::eq39_design(),
-    );
+    let cfg = write(&d, "car.toml", &crate::support::eq39_design());
     let out = d.join("out");
     let stdout = ok(&run(&[
         "simulate",
