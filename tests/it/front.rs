@@ -8,6 +8,8 @@
 use crate::support::{root, run, stderr, stdout, tempdir, write};
 use serde_json::Value;
 
+/// A quick front: the quarter car's cost against travel, seven points (the study crate's
+/// front tests use the same problem).
 const QUARTER: &str = r#"
 [vehicle]
 preset = "quarter-car"

@@ -11,6 +11,7 @@ use lti_core::StateSpace;
 use suspension_study::front::{self, dominated, FrontSpec, PointKind, Trace};
 use suspension_study::study::{Structure, Study as Problem};
 
+/// The quarter car's cost against travel, seven points, within spring and damper bounds.
 const QUARTER: &str = r#"
 [vehicle]
 preset = "quarter-car"
