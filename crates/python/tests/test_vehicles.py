@@ -134,12 +134,22 @@ def test_vehicle_files_toml_and_json(tmp_path):
         vehicles.load_vehicle(tp)
 
 
-def test_sweep_matches_single_optimizations():
+def test_sweep_matches_single_optimizations(paper_design):
     sw = vehicles.sweep(vehicles.Config.paper(), [15.0, 30.0])
     assert sw.values.shape == (2, 4)
-    single = vehicles.optimize(vehicles.Config.from_dict({"road": {"speed": 15.0}}))
+    # the fixed design is the optimum at `fixed_at` (the paper's 30 m/s), and each chunk of
+    # speeds starts from it: the 15 m/s point is, bit for bit, the single optimization at
+    # 15 m/s started there
+    assert sw.fixed_at == 30.0
+    np.testing.assert_array_equal(sw.values[1], paper_design.values)
+    start = {"road": {"speed": 15.0}, "start": {"values": paper_design.parameters}}
+    single = vehicles.optimize(vehicles.Config.from_dict(start))
     np.testing.assert_array_equal(sw.values[0], single.values)
     assert sw.h2_norm[0] == single.h2_norm
+    # and the same optimum as a cold start from the config's start design
+    cold = vehicles.optimize(vehicles.Config.from_dict({"road": {"speed": 15.0}}))
+    np.testing.assert_allclose(sw.values[0], cold.values, rtol=1e-6)
+    assert sw.h2_norm[0] == pytest.approx(cold.h2_norm, rel=1e-9)
     df = sw.to_dataframe()
     assert list(df["speed"]) == [15.0, 30.0] and "kf" in df.columns
 
