@@ -2,7 +2,7 @@
 //! rejection an `Err` whose message names the source (`fuzz`).
 //!
 //! Targets (cases each: `FUZZ_CASES`, default 256; the long run recorded in docs/reliability.md
-//! is `FUZZ_CASES=10000 cargo test -p suspension-cli --test it fuzz::`):
+//! is `FUZZ_CASES=10000 cargo test -p suspension-study --test it fuzz::`):
 //! - `config::parse` + `Problem::from_config` on (a) arbitrary strings, (b) structured
 //!   mutations of valid configurations (random field names, numbers as TOML literals including
 //!   `nan`, `inf`, `-1e308`, 0, negatives, Padé orders 0..=100, random speeds), (c) vehicle
