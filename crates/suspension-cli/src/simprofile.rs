@@ -58,7 +58,7 @@ pub fn run(
     let physical = &r.outputs;
     let model = r.road_model;
     // Files.
-    crate::outdir::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    crate::outdir::create(args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let stride = samples.div_ceil(MAX_ROWS).max(1);
     let mut header = vec!["time [s]".to_string(), "distance_front [m]".to_string()];
     header.extend(r.contact_names.iter().map(|c| format!("road[{c}] [m]")));

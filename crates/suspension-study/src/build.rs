@@ -54,7 +54,7 @@ impl Study {
             );
         }
         let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
-        if let Some(_) = &road.profile {
+        if road.profile.is_some() {
             if let (None, shaping_filters::TwoTrackRoad::Correlated { coherence_cutoff }) =
                 (road.model, base.model)
             {
