@@ -678,8 +678,7 @@ mod tests {
             t.file(
                 "crates/lti-core/src/lib.rs",
                 "//! Docs may say println!(\"x\").\n\
-                 /// Returns one.\n\
-                 pub fn one() -> f64 {\n    1.0 // no dbg!(x) here\n}\n\
+                 /// Returns one.\npub fn one() -> f64 {\n    1.0 // no dbg!(x) here\n}\n\
                  /* a block comment: eprintln!(\"no\") */\n\
                  #[cfg(test)]\nmod testutil;\n\n\
                  #[cfg(test)]\nmod tests {\n    #[test]\n    fn t() {\n        println!(\"tests may print\");\n    }\n}\n",
