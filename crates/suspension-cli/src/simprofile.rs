@@ -44,21 +44,30 @@ pub fn run(
     register_input(path);
     let prof = suspension_study::road::load_profile(path, &mut crate::input::Stderr)?;
     let r = profile_run::run(loaded, problem, name, f, (prof, path), &args.opts)?;
-    let (speed, file, dt, warmup, duration, samples) =
-        (r.speed, &r.file, r.dt, r.warmup, r.duration, r.samples);
-    let (k_w, span, prof, nc, np) = (
-        r.warmup_steps,
-        r.span,
-        &r.profile,
-        r.contact_names.len(),
-        r.outputs.len(),
-    );
-    let (out, road, rattle) = (&r.output, &r.road, &r.rattle);
-    let (comfort, travel, tyres, rms_rows) = (&r.comfort, &r.travel, &r.tyres, &r.rms);
-    let physical = &r.outputs;
-    let model = r.road_model;
     // Files.
     crate::outdir::create(args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let (written, stride) = write_csv(args.out, &r)?;
+    write_figure(args.out, &r, name)?;
+    crate::longrun::table_and_json(&|| tables(&r, name), args.json, &|| {
+        profile_run::document(&r)
+    })?;
+    if args.json == Some(Path::new("-")) {
+        return Ok(());
+    }
+    eprintln!(
+        "simulate: {written} rows ({}) written to {}",
+        sampling_note(stride, r.samples),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Writes `simulate.csv` (decimated to at most [`MAX_ROWS`] rows); returns the rows written
+/// and the stride.
+fn write_csv(dir: &Path, r: &profile_run::ProfileRun) -> Result<(usize, usize)> {
+    let (speed, dt, samples) = (r.speed, r.dt, r.samples);
+    let (k_w, span, prof) = (r.warmup_steps, r.span, &r.profile);
+    let (out, road, physical) = (&r.output, &r.road, &r.outputs);
     let stride = samples.div_ceil(MAX_ROWS).max(1);
     let mut header = vec!["time [s]".to_string(), "distance_front [m]".to_string()];
     header.extend(r.contact_names.iter().map(|c| format!("road[{c}] [m]")));
@@ -77,7 +86,17 @@ pub fn run(
         csv.row(&fields)?;
         written += 1;
     }
-    write_atomic(&args.out.join("simulate.csv"), &csv.into_bytes()?)?;
+    write_atomic(&dir.join("simulate.csv"), &csv.into_bytes()?)?;
+    Ok((written, stride))
+}
+
+/// Writes the figure `simulate` (.svg, .png): the road, the seat accelerations, the travel
+/// against the rattle space and the tyre loads over the first [`PLOT_SECONDS`].
+fn write_figure(dir: &Path, r: &profile_run::ProfileRun, name: &str) -> Result<()> {
+    let (speed, file, dt, duration, samples) = (r.speed, &r.file, r.dt, r.duration, r.samples);
+    let (nc, np) = (r.contact_names.len(), r.outputs.len());
+    let (out, road, rattle) = (&r.output, &r.road, &r.rattle);
+    let physical = &r.outputs;
     let plot_n = ((PLOT_SECONDS.min(duration) / dt).round() as usize + 1).min(samples);
     let pstride = plot_n.div_ceil(PLOT_POINTS).max(1);
     let series = |label: String, vals: &dyn Fn(usize) -> f64, kind| Series {
@@ -170,13 +189,20 @@ pub fn run(
         tyre_series,
     ));
     let fig = Figure { cols: 1, panels };
-    fig.write_svg(&args.out.join("simulate.svg"))?;
-    fig.write_png(&args.out.join("simulate.png"))?;
+    fig.write_svg(&dir.join("simulate.svg"))?;
+    fig.write_png(&dir.join("simulate.png"))?;
+    Ok(())
+}
 
-    let table = || -> String {
-        // Tables.
-        let mut text = String::new();
-        let _ = writeln!(
+/// The tables of a profile run: the heading, the RMS against the H2 prediction, then
+/// [`metric_tables`].
+fn tables(r: &profile_run::ProfileRun, name: &str) -> String {
+    let (speed, file, dt, warmup, duration, samples) =
+        (r.speed, &r.file, r.dt, r.warmup, r.duration, r.samples);
+    let prof = &r.profile;
+    let (physical, rms_rows, model) = (&r.outputs, &r.rms, r.road_model);
+    let mut text = String::new();
+    let _ = writeln!(
         text,
         "Simulation of design `{name}` on {file} at V = {speed} m/s: T = {duration:.3} s after a {:.3} s warm-up, dt = {dt} s, {samples} samples; {} track{}{}; first-order hold",
         warmup,
@@ -184,101 +210,96 @@ pub fn run(
         if prof.tracks.len() == 1 { "" } else { "s" },
         if prof.tracks.len() == 1 { " (both sides the same)" } else { "" },
     );
-        let _ = writeln!(
-            text,
-            "H2 RMS: the configured road ({} tracks)",
-            if model.is_independent() {
-                "independent"
-            } else {
-                "correlated"
-            }
-        );
-        let mut t = Table::new(&[
-            ("output", Align::Left, 28),
-            ("unit", Align::Right, 6),
-            ("sample RMS", Align::Right, 13),
-            ("H2 RMS", Align::Right, 13),
-            ("ratio", Align::Right, 8),
-            ("rel. s.e.", Align::Right, 10),
-            ("tau_eff s", Align::Right, 9),
-        ]);
-        for (o, &(rms, h2, rel, tau)) in physical.iter().zip(rms_rows.iter()) {
-            t.row(vec![
-                o.name.clone(),
-                o.unit.to_string(),
-                format!("{rms:.5e}"),
-                format!("{h2:.5e}"),
-                format!("{:.4}", rms / h2),
-                format!("{:.2}%", 100.0 * rel),
-                format!("{tau:.3}"),
-            ]);
+    let _ = writeln!(
+        text,
+        "H2 RMS: the configured road ({} tracks)",
+        if model.is_independent() {
+            "independent"
+        } else {
+            "correlated"
         }
-        text.push_str(&t.render());
-        let mut t = Table::new(&[
-            ("comfort point", Align::Left, 28),
-            ("RMS m/s^2", Align::Right, 11),
-            ("VDV m/s^1.75", Align::Right, 13),
-            ("crest", Align::Right, 7),
-            ("peak m/s^2", Align::Right, 11),
-        ]);
-        for c in comfort {
-            t.row(vec![
-                c.name.clone(),
-                format!("{:.4}", c.rms),
-                format!("{:.4}", c.vdv),
-                c.crest.map_or_else(|| "-".into(), |x| format!("{x:.2}")),
-                format!("{:.4}", c.peak),
-            ]);
-        }
-        text.push('\n');
-        text.push_str(&t.render());
-        let mut t = Table::new(&[
-            ("suspension", Align::Left, 12),
-            ("axle", Align::Right, 5),
-            ("max |travel| m", Align::Right, 15),
-            ("rattle space m", Align::Right, 15),
-            ("margin m", Align::Right, 10),
-        ]);
-        for tr in travel {
-            t.row(vec![
-                tr.name.clone(),
-                tr.axle.to_string(),
-                format!("{:.5}", tr.max),
-                tr.rattle.map_or_else(|| "-".into(), |r| format!("{r}")),
-                tr.rattle
-                    .map_or_else(|| "-".into(), |r| format!("{:.5}", r - tr.max)),
-            ]);
-        }
-        text.push('\n');
-        text.push_str(&t.render());
-        let mut t = Table::new(&[
-            ("tyre", Align::Left, 12),
-            ("static load N", Align::Right, 14),
-            ("lift-off", Align::Right, 9),
-            ("min F_dyn/F_static", Align::Right, 19),
-        ]);
-        for ty in tyres {
-            t.row(vec![
-                ty.name.clone(),
-                format!("{:.1}", ty.static_load),
-                format!("{:.3}%", 100.0 * ty.lift_off),
-                format!("{:.4}", ty.min_ratio),
-            ]);
-        }
-        text.push('\n');
-        text.push_str(&t.render());
-        text
-    };
-    crate::longrun::table_and_json(&table, args.json, &|| profile_run::document(&r))?;
-    if args.json == Some(Path::new("-")) {
-        return Ok(());
-    }
-    eprintln!(
-        "simulate: {written} rows ({}) written to {}",
-        sampling_note(stride, samples),
-        args.out.display()
     );
-    Ok(())
+    let mut t = Table::new(&[
+        ("output", Align::Left, 28),
+        ("unit", Align::Right, 6),
+        ("sample RMS", Align::Right, 13),
+        ("H2 RMS", Align::Right, 13),
+        ("ratio", Align::Right, 8),
+        ("rel. s.e.", Align::Right, 10),
+        ("tau_eff s", Align::Right, 9),
+    ]);
+    for (o, &(rms, h2, rel, tau)) in physical.iter().zip(rms_rows.iter()) {
+        t.row(vec![
+            o.name.clone(),
+            o.unit.to_string(),
+            format!("{rms:.5e}"),
+            format!("{h2:.5e}"),
+            format!("{:.4}", rms / h2),
+            format!("{:.2}%", 100.0 * rel),
+            format!("{tau:.3}"),
+        ]);
+    }
+    text.push_str(&t.render());
+    metric_tables(r, &mut text);
+    text
+}
+
+/// Appends the comfort (VDV, crest factor), travel and tyre lift-off tables to `text`.
+fn metric_tables(r: &profile_run::ProfileRun, text: &mut String) {
+    let (comfort, travel, tyres) = (&r.comfort, &r.travel, &r.tyres);
+    let mut t = Table::new(&[
+        ("comfort point", Align::Left, 28),
+        ("RMS m/s^2", Align::Right, 11),
+        ("VDV m/s^1.75", Align::Right, 13),
+        ("crest", Align::Right, 7),
+        ("peak m/s^2", Align::Right, 11),
+    ]);
+    for c in comfort {
+        t.row(vec![
+            c.name.clone(),
+            format!("{:.4}", c.rms),
+            format!("{:.4}", c.vdv),
+            c.crest.map_or_else(|| "-".into(), |x| format!("{x:.2}")),
+            format!("{:.4}", c.peak),
+        ]);
+    }
+    text.push('\n');
+    text.push_str(&t.render());
+    let mut t = Table::new(&[
+        ("suspension", Align::Left, 12),
+        ("axle", Align::Right, 5),
+        ("max |travel| m", Align::Right, 15),
+        ("rattle space m", Align::Right, 15),
+        ("margin m", Align::Right, 10),
+    ]);
+    for tr in travel {
+        t.row(vec![
+            tr.name.clone(),
+            tr.axle.to_string(),
+            format!("{:.5}", tr.max),
+            tr.rattle.map_or_else(|| "-".into(), |r| format!("{r}")),
+            tr.rattle
+                .map_or_else(|| "-".into(), |r| format!("{:.5}", r - tr.max)),
+        ]);
+    }
+    text.push('\n');
+    text.push_str(&t.render());
+    let mut t = Table::new(&[
+        ("tyre", Align::Left, 12),
+        ("static load N", Align::Right, 14),
+        ("lift-off", Align::Right, 9),
+        ("min F_dyn/F_static", Align::Right, 19),
+    ]);
+    for ty in tyres {
+        t.row(vec![
+            ty.name.clone(),
+            format!("{:.1}", ty.static_load),
+            format!("{:.3}%", 100.0 * ty.lift_off),
+            format!("{:.4}", ty.min_ratio),
+        ]);
+    }
+    text.push('\n');
+    text.push_str(&t.render());
 }
 
 /// How `simulate.csv` samples the run: `every sample of 6001`, or `one sample in 4 of 240001`.
