@@ -8,10 +8,12 @@ use crate::output::{write_atomic, Csv};
 use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::simprofile::{sampling_note, MAX_ROWS, PLOT_POINTS, PLOT_SECONDS};
 use anyhow::{Context, Result};
+use nalgebra::DMatrix;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use suspension_study::simulate::{self, SimSpec};
-use vehicle_models::OutputKind;
+use suspension_study::Study;
+use vehicle_models::{OutputKind, VehiclePlant};
 
 /// Command-line options of `suspension simulate`.
 #[derive(Debug, Clone, clap::Args)]
@@ -68,8 +70,6 @@ pub const FILES: [&str; 3] = ["simulate.csv", "simulate.svg", "simulate.png"];
 pub fn run(args: &Args) -> Result<()> {
     let loaded = crate::input::load_config(&args.config)?;
     let spec = SimSpec::from_config(&loaded, args.duration, args.dt, args.seed)?;
-    let (duration, dt, seed) = (spec.duration, spec.dt, spec.seed);
-    let steps = spec.steps();
     let problem = crate::input::open_study(&loaded)?;
     let name = args.design.clone().unwrap_or_else(|| "nominal".into());
     let theta = simulate::design_theta(&problem, &loaded, &name, &mut suspension_study::Silent)?;
@@ -87,6 +87,31 @@ pub fn run(args: &Args) -> Result<()> {
         };
         return crate::simprofile::run(&req, path_of(args), &loaded, &problem, &name, &f);
     }
+    run_random(args, &problem, &spec, &name, &f)
+}
+
+/// The sampled histories plotted (the first [`PLOT_SECONDS`], at most [`PLOT_POINTS`] each).
+#[derive(Default)]
+struct History {
+    /// Times, s.
+    t: Vec<f64>,
+    /// Per road state.
+    road: Vec<Vec<f64>>,
+    /// Per plotted output.
+    y: Vec<Vec<f64>>,
+}
+
+/// The run over a random road: simulates, writes `simulate.csv` and the figure, prints the
+/// table.
+fn run_random(
+    args: &Args,
+    problem: &Study,
+    spec: &SimSpec,
+    name: &str,
+    f: &DMatrix<f64>,
+) -> Result<()> {
+    let (duration, dt) = (spec.duration, spec.dt);
+    let steps = spec.steps();
     let point = &problem.points[0];
     let plant = &point.plant;
     let road_idx: Vec<(usize, String)> = plant
@@ -119,17 +144,19 @@ pub fn run(args: &Args) -> Result<()> {
         })
         .map(|(i, _)| i)
         .collect();
-    let mut hist_t = Vec::new();
-    let mut hist_road: Vec<Vec<f64>> = vec![Vec::new(); road_idx.len()];
-    let mut hist_y: Vec<Vec<f64>> = vec![Vec::new(); plot_idx.len()];
+    let mut hist = History {
+        t: Vec::new(),
+        road: vec![Vec::new(); road_idx.len()],
+        y: vec![Vec::new(); plot_idx.len()],
+    };
     let mut rows = 0usize;
     let plot_rows = ((PLOT_SECONDS.min(duration) / dt).round() as usize + 1).div_ceil(stride);
     let plot_stride = plot_rows.div_ceil(PLOT_POINTS).max(1);
     let mut csv_error = None;
     let sim = simulate::run(
         plant,
-        &f,
-        &spec,
+        f,
+        spec,
         problem.settings.interrupt.as_ref(),
         &mut |smp| {
             let (k, x, y) = (smp.k, smp.x, smp.y);
@@ -144,11 +171,11 @@ pub fn run(args: &Args) -> Result<()> {
                 }
                 rows += 1;
                 if t <= PLOT_SECONDS && (rows - 1) % plot_stride == 0 {
-                    hist_t.push(t);
-                    for (h, (ri, _)) in hist_road.iter_mut().zip(&road_idx) {
+                    hist.t.push(t);
+                    for (h, (ri, _)) in hist.road.iter_mut().zip(&road_idx) {
                         h.push(x[*ri]);
                     }
-                    for (h, &i) in hist_y.iter_mut().zip(&plot_idx) {
+                    for (h, &i) in hist.y.iter_mut().zip(&plot_idx) {
                         h.push(y[i]);
                     }
                 }
@@ -162,7 +189,34 @@ pub fn run(args: &Args) -> Result<()> {
     let samples = sim.samples;
     crate::outdir::create(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     write_atomic(&args.out.join("simulate.csv"), &csv.into_bytes()?)?;
-    // Figure: road profiles, seat acceleration(s), deflections.
+    write_figure(
+        &args.out,
+        plant,
+        point.speed,
+        name,
+        (&road_idx, &plot_idx),
+        &hist,
+    )?;
+    crate::output::print(&table(plant, point.speed, name, spec, &sim))?;
+    eprintln!(
+        "simulate: {rows} rows ({}) written to {}",
+        sampling_note(stride, samples),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Writes the figure `simulate` (.svg, .png): road profiles, seat acceleration(s),
+/// deflections; `road_idx` the road states, `plot_idx` the plotted outputs.
+fn write_figure(
+    dir: &Path,
+    plant: &VehiclePlant,
+    speed: f64,
+    name: &str,
+    (road_idx, plot_idx): (&[(usize, String)], &[usize]),
+    hist: &History,
+) -> Result<()> {
+    let (hist_t, hist_road, hist_y) = (&hist.t, &hist.road, &hist.y);
     let series_of = |label: &str, v: &[f64], kind| Series {
         label: label.to_string(),
         points: hist_t.iter().copied().zip(v.iter().copied()).collect(),
@@ -171,14 +225,14 @@ pub fn run(args: &Args) -> Result<()> {
     // Dense random histories: solid lines, told apart by colour.
     let kinds = [LineKind::Solid; 4];
     let mut panels = vec![Panel {
-        title: format!("Road profiles ({} m/s)", point.speed),
+        title: format!("Road profiles ({speed} m/s)"),
         x_label: "time [s]".into(),
         y_label: "road displacement [m]".into(),
         log_x: false,
         log_y: false,
         series: road_idx
             .iter()
-            .zip(&hist_road)
+            .zip(hist_road)
             .enumerate()
             .map(|(i, ((_, n), h))| series_of(n, h, kinds[i % 4]))
             .collect(),
@@ -220,14 +274,26 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     let fig = Figure { cols: 1, panels };
-    fig.write_svg(&args.out.join("simulate.svg"))?;
-    fig.write_png(&args.out.join("simulate.png"))?;
-    // The table.
+    fig.write_svg(&dir.join("simulate.svg"))?;
+    fig.write_png(&dir.join("simulate.png"))?;
+    Ok(())
+}
+
+/// The table: the sample RMS of every physical output beside the H2 prediction.
+fn table(
+    plant: &VehiclePlant,
+    speed: f64,
+    name: &str,
+    spec: &SimSpec,
+    sim: &simulate::Simulation,
+) -> String {
+    let (duration, dt, seed) = (spec.duration, spec.dt, spec.seed);
+    let samples = sim.samples;
     let mut out = String::new();
     let _ = writeln!(
         out,
         "Simulation of design `{name}` at V = {} m/s: T = {duration} s, dt = {dt} s, {samples} samples, seed {seed}; x0 ~ stationary N(0, P)",
-        point.speed
+        speed
     );
     use crate::report::{Align, Table};
     let mut table = Table::new(&[
@@ -251,13 +317,7 @@ pub fn run(args: &Args) -> Result<()> {
         ]);
     }
     out.push_str(&table.render());
-    crate::output::print(&out)?;
-    eprintln!(
-        "simulate: {rows} rows ({}) written to {}",
-        sampling_note(stride, samples),
-        args.out.display()
-    );
-    Ok(())
+    out
 }
 
 /// The `--profile` path (checked by the caller).
