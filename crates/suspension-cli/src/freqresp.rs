@@ -16,9 +16,9 @@ use crate::plot::{Figure, LineKind, Panel, Series};
 use crate::progress::Progress;
 use anyhow::{bail, Context, Result};
 use std::fmt::Write as _;
-use std::path::PathBuf;
-use suspension_study::freqresp::{self, Budget, DesignRole};
-use vehicle_models::OutputKind;
+use std::path::{Path, PathBuf};
+use suspension_study::freqresp::{self, Budget, DesignRole, NamedGain, Response};
+use vehicle_models::{OutputKind, VehiclePlant};
 
 /// Command-line options of `suspension freqresp`.
 #[derive(Debug, Clone, clap::Args)]
@@ -98,11 +98,10 @@ pub fn run(args: &Args) -> Result<()> {
             loaded.source
         );
     }
-    let nin = plant.disturbance_names.len();
     let resp = freqresp::response(&problem, &designs, &idx, &grid, &budget, &mut bar);
     bar.finish();
     let resp = resp?;
-    let (mags, stopped) = (&resp.magnitude, resp.stopped);
+    let stopped = resp.stopped;
     let done = resp.frequencies.len();
     let freqs = &resp.frequencies[..];
     if done == 0 {
@@ -116,18 +115,57 @@ pub fn run(args: &Args) -> Result<()> {
     let complete = stopped.is_none();
     let partial_dir = args.out.join(PARTIAL);
     let dir = if complete { &args.out } else { &partial_dir };
-    let out_label = |k: usize| -> (String, String) {
-        let o = &plant.physical[idx[k]];
-        let nice = match o.kind {
-            OutputKind::ComfortAcceleration(_) => format!("weighted {}", o.name),
-            _ => o.name.clone(),
-        };
-        (nice, o.unit.to_string())
+    crate::outdir::create(dir).with_context(|| format!("creating {}", dir.display()))?;
+    write_table(dir, plant, &designs, &idx, &resp)?;
+    write_figure(dir, plant, point.speed, &designs, &idx, &resp)?;
+    if complete {
+        crate::output::remove_set(&partial_dir, &SET);
+    }
+    crate::output::print(&summary(args, plant, point.speed, &designs, &idx, &resp))?;
+    match stopped {
+        None => eprintln!(
+            "freqresp: {} designs; files in {}",
+            designs.len(),
+            dir.display()
+        ),
+        Some(why) => eprintln!(
+            "freqresp: {why}: {done} of {} frequencies ({}..{} Hz) for {} designs written to {} \
+             (partial); {} left as it was",
+            args.points,
+            args.fmin,
+            freqs[done - 1],
+            designs.len(),
+            dir.display(),
+            args.out.display()
+        ),
+    }
+    Ok(())
+}
+
+/// The name (`weighted …` for a comfort point) and unit of plotted output `k` (`idx[k]`).
+fn out_label(plant: &VehiclePlant, idx: &[usize], k: usize) -> (String, String) {
+    let o = &plant.physical[idx[k]];
+    let nice = match o.kind {
+        OutputKind::ComfortAcceleration(_) => format!("weighted {}", o.name),
+        _ => o.name.clone(),
     };
+    (nice, o.unit.to_string())
+}
+
+/// Writes `freqresp.csv` into `dir`: the frequency, then every design's magnitude per output
+/// and road input.
+fn write_table(
+    dir: &Path,
+    plant: &VehiclePlant,
+    designs: &[NamedGain],
+    idx: &[usize],
+    resp: &Response,
+) -> Result<()> {
+    let (mags, freqs) = (&resp.magnitude, &resp.frequencies[..]);
     let mut header = vec!["frequency [Hz]".to_string()];
-    for d in &designs {
+    for d in designs {
         for k in 0..idx.len() {
-            let (n, u) = out_label(k);
+            let (n, u) = out_label(plant, idx, k);
             for inp in &plant.disturbance_names {
                 header.push(format!(
                     "{}: |{n} / {inp}| [{u} per unit white noise]",
@@ -149,14 +187,27 @@ pub fn run(args: &Args) -> Result<()> {
             r
         })
         .collect();
-    crate::outdir::create(dir).with_context(|| format!("creating {}", dir.display()))?;
     write_csv(&dir.join("freqresp.csv"), &header, &rows)?;
+    Ok(())
+}
+
+/// Writes the figure `fig8` (.svg, .png) into `dir`: one panel per output and road input.
+fn write_figure(
+    dir: &Path,
+    plant: &VehiclePlant,
+    speed: f64,
+    designs: &[NamedGain],
+    idx: &[usize],
+    resp: &Response,
+) -> Result<()> {
+    let (mags, freqs) = (&resp.magnitude, &resp.frequencies[..]);
+    let nin = plant.disturbance_names.len();
     let mut panels = Vec::new();
     for k in 0..idx.len() {
-        let (n, u) = out_label(k);
+        let (n, u) = out_label(plant, idx, k);
         for (i, inp) in plant.disturbance_names.iter().enumerate() {
             panels.push(Panel {
-                title: format!("{n} from {inp} ({} m/s)", point.speed),
+                title: format!("{n} from {inp} ({speed} m/s)"),
                 x_label: "frequency [Hz]".into(),
                 y_label: format!("|H| [{u} per unit white noise]"),
                 log_x: true,
@@ -179,15 +230,27 @@ pub fn run(args: &Args) -> Result<()> {
     };
     fig.write_svg(&dir.join("fig8.svg"))?;
     fig.write_png(&dir.join("fig8.png"))?;
-    if complete {
-        crate::output::remove_set(&partial_dir, &SET);
-    }
-    // Summary: peak magnitude per design and channel.
+    Ok(())
+}
+
+/// The summary: peak magnitude per design and channel.
+fn summary(
+    args: &Args,
+    plant: &VehiclePlant,
+    speed: f64,
+    designs: &[NamedGain],
+    idx: &[usize],
+    resp: &Response,
+) -> String {
+    let (mags, stopped) = (&resp.magnitude, resp.stopped);
+    let done = resp.frequencies.len();
+    let freqs = &resp.frequencies[..];
+    let complete = stopped.is_none();
     let mut out = String::new();
     let _ = writeln!(
         out,
         "Frequency responses at V = {} m/s, {} frequencies {}..{} Hz{}",
-        point.speed,
+        speed,
         freqs.len(),
         args.fmin,
         if complete { args.fmax } else { freqs[done - 1] },
@@ -206,7 +269,7 @@ pub fn run(args: &Args) -> Result<()> {
     );
     for (d, m) in designs.iter().zip(mags) {
         for k in 0..idx.len() {
-            let (n, _) = out_label(k);
+            let (n, _) = out_label(plant, idx, k);
             for (i, inp) in plant.disturbance_names.iter().enumerate() {
                 let (j, peak) = m[k][i]
                     .iter()
@@ -224,23 +287,5 @@ pub fn run(args: &Args) -> Result<()> {
             }
         }
     }
-    crate::output::print(&out)?;
-    match stopped {
-        None => eprintln!(
-            "freqresp: {} designs; files in {}",
-            designs.len(),
-            dir.display()
-        ),
-        Some(why) => eprintln!(
-            "freqresp: {why}: {done} of {} frequencies ({}..{} Hz) for {} designs written to {} \
-             (partial); {} left as it was",
-            args.points,
-            args.fmin,
-            freqs[done - 1],
-            designs.len(),
-            dir.display(),
-            args.out.display()
-        ),
-    }
-    Ok(())
+    out
 }
