@@ -11,7 +11,7 @@ use suspension_study::{config, example};
 
 use anyhow::{anyhow, Result};
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -184,98 +184,12 @@ fn progress_for(label: &str) -> progress::Progress {
     progress::Progress::new(label, None, true)
 }
 
+/// Runs the subcommand (the paper's example without one).
 fn run(cli: Cli) -> Result<()> {
     match cli.command.unwrap_or(Command::Paper { json: None }) {
-        Command::Paper { json } => {
-            catch_ctrl_c();
-            let bar = progress_for("paper");
-            let mut bar = bar;
-            let run = suspension_study::paper::run_with_observer(
-                &mut suspension_study::observer::Labelled {
-                    inner: &mut bar,
-                    what: "",
-                },
-            )?;
-            bar.finish();
-            longrun::table_and_json(&|| paper::render(&run), json.as_deref(), &|| {
-                suspension_study::paper::to_json(&run)
-            })?;
-        }
-        Command::Optimize { config, json } => {
-            let loaded = input::load_config(&config)?;
-            let problem = input::open_study(&loaded)?;
-            catch_ctrl_c();
-            let mut bar = progress_for("optimize");
-            let d = problem.optimize(
-                "optimized",
-                &problem.theta0,
-                &mut suspension_study::observer::Labelled {
-                    inner: &mut bar,
-                    what: "",
-                },
-            )?;
-            bar.finish();
-            if let Some(o) = &d.outcome {
-                if let Some(c) = &d.constrained {
-                    if !c.termination.is_converged() {
-                        eprintln!(
-                            "note: the constrained optimization ended {:?} (max violation {:.2e}); \
-                             the {} design found is reported",
-                            c.termination,
-                            c.max_violation,
-                            if c.max_violation > 0.0 { "least-violating" } else { "best" }
-                        );
-                    }
-                } else if !o.termination.is_converged() {
-                    let g = o.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    eprintln!(
-                        "note: the optimizer stopped on {:?} before meeting the gradient tolerance \
-                         (max |dJ/dθ| = {g:.2e}); the best point found is reported",
-                        o.termination
-                    );
-                }
-            }
-            let start = problem.structure.as_dyn().physical_values(&problem.theta0);
-            longrun::table_and_json(
-                &|| report::design_table(&problem, &d, Some(&start)),
-                json.as_deref(),
-                &|| report::design_json(&problem, &d),
-            )?;
-        }
-        Command::Evaluate { config, json } => {
-            let _bar = progress_for("evaluate");
-            let loaded = input::load_config(&config)?;
-            let problem = input::open_study(&loaded)?;
-            let designs = problem.evaluate_designs(&loaded)?;
-            // An unstable design is a result (infinite values, `null` in JSON), said on stderr.
-            for d in &designs {
-                for ((p, st), r) in problem.points.iter().zip(&d.stability).zip(&d.reports) {
-                    if let Some(why) = report::h2_reason(st, r.h2_norm) {
-                        eprintln!(
-                            "warning: design `{}` at {} m/s: {why}",
-                            d.name,
-                            vehicle_models::format_sig(p.speed, 6)
-                        );
-                    }
-                }
-            }
-            let tables = || -> String {
-                let t: Vec<String> = designs
-                    .iter()
-                    .map(|d| report::design_table(&problem, d, None))
-                    .collect();
-                t.join("\n")
-            };
-            let doc = || match &designs[..] {
-                [one] => report::design_json(&problem, one),
-                all => serde_json::Value::Array(
-                    all.iter()
-                        .map(|d| report::design_json(&problem, d))
-                        .collect(),
-                ),
-            };
-            longrun::table_and_json(&tables, json.as_deref(), &doc)?;
-        }
+        Command::Paper { json } => run_paper(json.as_deref())?,
+        Command::Optimize { config, json } => run_optimize(&config, json.as_deref())?,
+        Command::Evaluate { config, json } => run_evaluate(&config, json.as_deref())?,
         Command::Plant {
             plant,
             structure,
@@ -287,78 +201,220 @@ fn run(cli: Cli) -> Result<()> {
             time_limit,
             json,
         } => {
-            let mut settings = if paper_stop {
-                structured_h2::Settings::paper()
-            } else {
-                structured_h2::Settings::default()
-            };
-            settings.find_stabilizing_start = !no_find_stabilizing;
-            if let Some(n) = max_iterations {
-                settings.max_iterations = usize::try_from(n).unwrap_or(usize::MAX);
-            }
-            if let Some(t) = time_limit {
-                settings.time_limit = Some(
-                    std::time::Duration::try_from_secs_f64(t)
-                        .ok()
-                        .filter(|d| !d.is_zero())
-                        .ok_or_else(|| {
-                            anyhow!("--time-limit {t}: need a finite number of seconds > 0")
-                        })?,
-                );
-            }
-            settings.interrupt = Some(interrupt::global());
-            catch_ctrl_c();
-            let bar = progress_for("plant");
-            let mut bar = bar;
-            let (table, doc) = plantcmd::run(&plant, &structure, evaluate, &settings, &mut bar)?;
-            bar.finish();
-            longrun::table_and_json(&|| table.clone(), json.as_deref(), &|| doc.clone())?;
+            let settings =
+                plant_settings(paper_stop, no_find_stabilizing, max_iterations, time_limit)?;
+            run_plant(&plant, &structure, evaluate, &settings, json.as_deref())?
         }
-        Command::Sweep(args) => {
-            if let Some(j) = &args.json {
-                let partial = args.out.join(sweep::PARTIAL);
-                output::refuse_other_outputs("--json", j, &[&args.out, &partial], &sweep::SET)?;
-            }
-            catch_ctrl_c();
-            sweep::run(&args)?
-        }
-        Command::Front(args) => {
-            if let Some(j) = &args.json {
-                let partial = args.out.join(front::PARTIAL);
-                output::refuse_other_outputs("--json", j, &[&args.out, &partial], &front::SET)?;
-            }
-            catch_ctrl_c();
-            front::run(&args)?
-        }
+        Command::Sweep(args) => run_sweep(&args)?,
+        Command::Front(args) => run_front(&args)?,
         Command::Freqresp(args) => {
             catch_ctrl_c();
             freqresp::run(&args)?
         }
-        Command::Simulate(args) => {
-            if let Some(j) = &args.json {
-                output::refuse_other_outputs("--json", j, &[&args.out], &simulate::FILES)?;
-            }
-            let _bar = progress_for("simulate");
-            simulate::run(&args)?
-        }
-        Command::Road(args) => {
-            if let roadcmd::RoadCommand::Analyze(a) = &args.command {
-                if let Some(j) = &a.json {
-                    output::refuse_other_outputs("--json", j, &[&a.out], &roadcmd::FILES)?;
-                }
-            }
-            roadcmd::run(&args)?
-        }
-        Command::Presets => {
-            let list: String = vehicle_models::preset_list()
-                .into_iter()
-                .map(|(name, summary)| format!("{name:<18} {summary}\n"))
-                .collect();
-            output::print(&list)?;
-        }
+        Command::Simulate(args) => run_simulate(&args)?,
+        Command::Road(args) => run_road(&args)?,
+        Command::Presets => run_presets()?,
         Command::ExampleConfig { preset } => {
             output::print(&example::example_config(&preset)?)?;
         }
     }
+    Ok(())
+}
+
+/// `suspension paper`: the paper's example, Table 3 and eq. (39).
+fn run_paper(json: Option<&Path>) -> Result<()> {
+    catch_ctrl_c();
+    let bar = progress_for("paper");
+    let mut bar = bar;
+    let run =
+        suspension_study::paper::run_with_observer(&mut suspension_study::observer::Labelled {
+            inner: &mut bar,
+            what: "",
+        })?;
+    bar.finish();
+    longrun::table_and_json(&|| paper::render(&run), json, &|| {
+        suspension_study::paper::to_json(&run)
+    })
+}
+
+/// `suspension optimize CONFIG`: optimizes the config's design from its start point.
+fn run_optimize(config: &Path, json: Option<&Path>) -> Result<()> {
+    let loaded = input::load_config(config)?;
+    let problem = input::open_study(&loaded)?;
+    catch_ctrl_c();
+    let mut bar = progress_for("optimize");
+    let d = problem.optimize(
+        "optimized",
+        &problem.theta0,
+        &mut suspension_study::observer::Labelled {
+            inner: &mut bar,
+            what: "",
+        },
+    )?;
+    bar.finish();
+    note_unconverged(&d);
+    let start = problem.structure.as_dyn().physical_values(&problem.theta0);
+    longrun::table_and_json(
+        &|| report::design_table(&problem, &d, Some(&start)),
+        json,
+        &|| report::design_json(&problem, &d),
+    )
+}
+
+/// A note on stderr when the optimization of `d` stopped before converging.
+fn note_unconverged(d: &suspension_study::Design) {
+    if let Some(o) = &d.outcome {
+        if let Some(c) = &d.constrained {
+            if !c.termination.is_converged() {
+                eprintln!(
+                    "note: the constrained optimization ended {:?} (max violation {:.2e}); \
+                     the {} design found is reported",
+                    c.termination,
+                    c.max_violation,
+                    if c.max_violation > 0.0 {
+                        "least-violating"
+                    } else {
+                        "best"
+                    }
+                );
+            }
+        } else if !o.termination.is_converged() {
+            let g = o.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            eprintln!(
+                "note: the optimizer stopped on {:?} before meeting the gradient tolerance \
+                 (max |dJ/dθ| = {g:.2e}); the best point found is reported",
+                o.termination
+            );
+        }
+    }
+}
+
+/// `suspension evaluate CONFIG`: the H2 norm and RMS breakdown of the start point or of each
+/// `[[designs]]`.
+fn run_evaluate(config: &Path, json: Option<&Path>) -> Result<()> {
+    let _bar = progress_for("evaluate");
+    let loaded = input::load_config(config)?;
+    let problem = input::open_study(&loaded)?;
+    let designs = problem.evaluate_designs(&loaded)?;
+    // An unstable design is a result (infinite values, `null` in JSON), said on stderr.
+    for d in &designs {
+        for ((p, st), r) in problem.points.iter().zip(&d.stability).zip(&d.reports) {
+            if let Some(why) = report::h2_reason(st, r.h2_norm) {
+                eprintln!(
+                    "warning: design `{}` at {} m/s: {why}",
+                    d.name,
+                    vehicle_models::format_sig(p.speed, 6)
+                );
+            }
+        }
+    }
+    let tables = || -> String {
+        let t: Vec<String> = designs
+            .iter()
+            .map(|d| report::design_table(&problem, d, None))
+            .collect();
+        t.join("\n")
+    };
+    let doc = || match &designs[..] {
+        [one] => report::design_json(&problem, one),
+        all => serde_json::Value::Array(
+            all.iter()
+                .map(|d| report::design_json(&problem, d))
+                .collect(),
+        ),
+    };
+    longrun::table_and_json(&tables, json, &doc)
+}
+
+/// The optimizer settings of `suspension plant` from its options.
+fn plant_settings(
+    paper_stop: bool,
+    no_find_stabilizing: bool,
+    max_iterations: Option<u64>,
+    time_limit: Option<f64>,
+) -> Result<structured_h2::Settings> {
+    let mut settings = if paper_stop {
+        structured_h2::Settings::paper()
+    } else {
+        structured_h2::Settings::default()
+    };
+    settings.find_stabilizing_start = !no_find_stabilizing;
+    if let Some(n) = max_iterations {
+        settings.max_iterations = usize::try_from(n).unwrap_or(usize::MAX);
+    }
+    if let Some(t) = time_limit {
+        settings.time_limit = Some(
+            std::time::Duration::try_from_secs_f64(t)
+                .ok()
+                .filter(|d| !d.is_zero())
+                .ok_or_else(|| anyhow!("--time-limit {t}: need a finite number of seconds > 0"))?,
+        );
+    }
+    settings.interrupt = Some(interrupt::global());
+    Ok(settings)
+}
+
+/// `suspension plant PLANT --structure S`: a structured gain on the user's own plant.
+fn run_plant(
+    plant: &Path,
+    structure: &str,
+    evaluate: bool,
+    settings: &structured_h2::Settings,
+    json: Option<&Path>,
+) -> Result<()> {
+    catch_ctrl_c();
+    let bar = progress_for("plant");
+    let mut bar = bar;
+    let (table, doc) = plantcmd::run(plant, structure, evaluate, settings, &mut bar)?;
+    bar.finish();
+    longrun::table_and_json(&|| table.clone(), json, &|| doc.clone())
+}
+
+/// `suspension sweep`: refuses a `--json` file among the outputs, then sweeps.
+fn run_sweep(args: &sweep::Args) -> Result<()> {
+    if let Some(j) = &args.json {
+        let partial = args.out.join(sweep::PARTIAL);
+        output::refuse_other_outputs("--json", j, &[&args.out, &partial], &sweep::SET)?;
+    }
+    catch_ctrl_c();
+    sweep::run(args)
+}
+
+/// `suspension front`: refuses a `--json` file among the outputs, then traces the front.
+fn run_front(args: &front::Args) -> Result<()> {
+    if let Some(j) = &args.json {
+        let partial = args.out.join(front::PARTIAL);
+        output::refuse_other_outputs("--json", j, &[&args.out, &partial], &front::SET)?;
+    }
+    catch_ctrl_c();
+    front::run(args)
+}
+
+/// `suspension simulate`: refuses a `--json` file among the outputs, then simulates.
+fn run_simulate(args: &simulate::Args) -> Result<()> {
+    if let Some(j) = &args.json {
+        output::refuse_other_outputs("--json", j, &[&args.out], &simulate::FILES)?;
+    }
+    let _bar = progress_for("simulate");
+    simulate::run(args)
+}
+
+/// `suspension road`: refuses a `--json` file among the outputs of `road analyze`, then runs.
+fn run_road(args: &roadcmd::Args) -> Result<()> {
+    if let roadcmd::RoadCommand::Analyze(a) = &args.command {
+        if let Some(j) = &a.json {
+            output::refuse_other_outputs("--json", j, &[&a.out], &roadcmd::FILES)?;
+        }
+    }
+    roadcmd::run(args)
+}
+
+/// `suspension presets`: the built-in vehicle presets, one a line.
+fn run_presets() -> Result<()> {
+    let list: String = vehicle_models::preset_list()
+        .into_iter()
+        .map(|(name, summary)| format!("{name:<18} {summary}\n"))
+        .collect();
+    output::print(&list)?;
     Ok(())
 }
