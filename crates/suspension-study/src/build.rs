@@ -1,10 +1,11 @@
 //! Assembling a [`Study`] from a config: the vehicle, its operating points and plants, the
 //! gain structure with its bounds and ties, the start, the settings and the constraints.
 
-use crate::config::{Loaded, MaxSag, StructureKind, TransformKind};
+use crate::config::{Loaded, MaxSag, RoadSection, StructureKind, TransformKind};
 use crate::error::{Context, Result, StudyError};
 use crate::observer::Notice;
 use crate::study::{matrix_from_rows, ConstraintSpec, Point, Structure, Study, MAX_POINT_WEIGHT};
+use shaping_filters::RoadSpec;
 use structured_h2::{
     FullStaticOutputFeedback, GainStructure, LinearStructure, Settings, Transform,
 };
@@ -18,167 +19,19 @@ impl Study {
     pub fn from_config(loaded: &Loaded) -> Result<Study> {
         let src = loaded.source.clone();
         let cfg = &loaded.config;
-        let mut vehicle = loaded.vehicle()?;
-        crate::hardware::apply_design_seats(&cfg.structure, &mut vehicle)
-            .with_context(|| src.clone())?;
-        for (i, d) in cfg.designs.iter().enumerate() {
-            if let Some(j) = cfg.designs[..i].iter().position(|e| e.name == d.name) {
-                // Tables, legends and the JSON list would show two designs under one name.
-                bail!(
-                    "{src}: `designs[{i}].name` = `{}` repeats designs[{j}]: design names must be unique",
-                    d.name
-                );
-            }
-        }
-        let mut notices: Vec<Notice> = vehicle
-            .warnings()
-            .into_iter()
-            .map(|w| Notice::warning(format!("{src}: vehicle: {w}")))
-            .collect();
-        cfg.cost.weights.validate().map_err(|e| match e {
-            vehicle_models::VehicleError::InvalidField { field, reason } => {
-                invalid!("{src}: invalid `cost.{field}`: {reason}")
-            }
-            e => StudyError::from(e).within(src.clone()),
-        })?;
-        let road = &cfg.road;
-        if road.spectrum.is_none()
-            && road.profile.is_none()
-            && road.fit != shaping_filters::FitOptions::default()
-        {
-            // It would be ignored otherwise: the paper's filter (eq. 12) is exact.
-            bail!(
-                "{src}: `road.fit` applies to a fitted filter, for `road.spectrum` or \
-                 `road.profile`; this road has neither (the class or `gr` gives the paper's \
-                 filter, eq. 12, exactly): remove `road.fit` or give a spectrum"
-            );
-        }
-        let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
-        if road.profile.is_some() {
-            if let (None, shaping_filters::TwoTrackRoad::Correlated { coherence_cutoff }) =
-                (road.model, base.model)
-            {
-                notices.push(Notice::note(format!(
-                    "{src}: `road.profile` has two tracks: designing for correlated tracks with the fitted coherence cutoff {} cycle/m (set `road.model` to choose)",
-                    vehicle_models::format_sig(coherence_cutoff, 4))));
-            }
-        }
+        let (vehicle, mut notices) = checked_vehicle(loaded)?;
+        let base = road_base(loaded, &mut notices)?;
         let spec = PlantSpec {
             road: base.clone(),
             comfort_filter: cfg.cost.comfort_filter,
             weights: cfg.cost.weights.clone(),
         };
-        let mut pts: Vec<(f64, f64, f64)> = Vec::new();
-        let mut variants: Vec<(Option<String>, Option<VehicleDescription>)> = Vec::new();
-        if road.points.is_empty() {
-            pts.push((base.speed, base.gr, 1.0));
-            variants.push((None, None));
-        } else {
-            for (i, p) in road.points.iter().enumerate() {
-                let at = base
-                    .at(p.speed, p.class, p.gr)
-                    .map_err(|e| point_error(&src, i, e))?;
-                if !(p.weight.is_finite() && p.weight >= 0.0) {
-                    bail!(
-                        "{src}: `road.points[{i}].weight` must be finite and >= 0, got {}",
-                        p.weight
-                    );
-                }
-                if p.weight > MAX_POINT_WEIGHT {
-                    bail!(
-                        "{src}: `road.points[{i}].weight` = {} is above the plausible range (at \
-                         most {MAX_POINT_WEIGHT:e}; only the ratios of the weights matter: scale \
-                         them all down)",
-                        crate::config::short(p.weight)
-                    );
-                }
-                if let Some(name) = &p.name {
-                    if name.trim().is_empty() {
-                        bail!(
-                            "{src}: `road.points[{i}].name` is empty: give a name or leave it out"
-                        );
-                    }
-                    if let Some(j) = road.points[..i]
-                        .iter()
-                        .position(|q| q.name.as_deref() == Some(name.as_str()))
-                    {
-                        // Tables, JSON and sweep columns are keyed by the point's name.
-                        bail!(
-                            "{src}: `road.points[{i}].name` = `{name}` repeats road.points[{j}]: \
-                             point names must be unique"
-                        );
-                    }
-                }
-                pts.push((at.speed, at.gr, p.weight));
-                let v = match &p.vehicle {
-                    Some(t) => Some(loaded.vehicle_variant(
-                        &vehicle,
-                        t,
-                        &format!("road.points[{i}].vehicle"),
-                    )?),
-                    None => None,
-                };
-                variants.push((p.name.clone(), v));
-            }
-        }
-        if pts.iter().all(|p| p.2 == 0.0) {
-            bail!(
-                "{src}: every `road.points[].weight` is 0: the objective is identically zero; \
-                 give at least one point a positive weight"
-            );
-        }
-        let mut points = Vec::with_capacity(pts.len());
-        for (i, (&(speed, gr, weight), (name, variant))) in pts.iter().zip(variants).enumerate() {
-            let plant = plant_at(variant.as_ref().unwrap_or(&vehicle), &spec, speed, gr)
-                .with_context(|| {
-                    if road.points.is_empty() {
-                        src.clone()
-                    } else {
-                        format!("{src}: road.points[{i}]")
-                    }
-                })?;
-            points.push(Point {
-                speed,
-                gr,
-                weight,
-                plant,
-                name,
-                vehicle: variant,
-            });
-        }
+        let (pts, variants) = operating_points(loaded, &vehicle, &base)?;
+        let points = points_with_plants(loaded, &vehicle, &spec, &pts, variants)?;
         let (structure, names, units, theta0, scales, bound_sources) =
             build_structure(loaded, &vehicle, &points).with_context(|| src.clone())?;
-        let mut constraints = Vec::with_capacity(cfg.constraints.len());
-        for (i, c) in cfg.constraints.iter().enumerate() {
-            let field = format!("constraints[{i}]");
-            let limit = match (c.max, c.max_ratio) {
-                (Some(v), None) => OutputLimit::Max(v),
-                (None, Some(r)) => OutputLimit::MaxRatio(r),
-                _ => bail!("{src}: `{field}` needs exactly one of `max` and `max_ratio`"),
-            };
-            for p in &points {
-                rms_constraint(&p.plant, 0, &c.output, limit, &field)
-                    .map_err(|e| invalid!("{src}: {e}"))?;
-            }
-            constraints.push(ConstraintSpec {
-                output: c.output.clone(),
-                limit,
-                field,
-            });
-        }
-        // All weights zero (or only weights on outputs this vehicle lacks): J = 0 everywhere,
-        // and an "optimum" would be the start.
-        let p0 = &points[0].plant.plant;
-        if p0.n_costs() == 0
-            || (p0.c1.iter().all(|&v| v == 0.0) && p0.d12.iter().all(|&v| v == 0.0))
-        {
-            bail!(
-                "{src}: every cost weight in `[cost.weights]` that applies to vehicle `{}` is 0: \
-                 the cost is identically zero and there is nothing to optimize or compare; give \
-                 at least one output a positive weight",
-                vehicle.name
-            );
-        }
+        let constraints = constraints(loaded, &points)?;
+        check_cost_not_zero(&src, &points, &vehicle)?;
         let mut settings = settings(loaded).with_context(|| src.clone())?;
         if let Some(sc) = scales {
             settings.scaling = structured_h2::Scaling::Custom(sc);
@@ -203,6 +56,221 @@ impl Study {
         problem.designs(loaded)?;
         Ok(problem)
     }
+}
+
+/// The config's vehicle (with the designs' seats), checked with the design names and the cost
+/// weights; its warnings as notices.
+fn checked_vehicle(loaded: &Loaded) -> Result<(VehicleDescription, Vec<Notice>)> {
+    let src = loaded.source.clone();
+    let cfg = &loaded.config;
+    let mut vehicle = loaded.vehicle()?;
+    crate::hardware::apply_design_seats(&cfg.structure, &mut vehicle)
+        .with_context(|| src.clone())?;
+    for (i, d) in cfg.designs.iter().enumerate() {
+        if let Some(j) = cfg.designs[..i].iter().position(|e| e.name == d.name) {
+            // Tables, legends and the JSON list would show two designs under one name.
+            bail!(
+                "{src}: `designs[{i}].name` = `{}` repeats designs[{j}]: design names must be unique",
+                d.name
+            );
+        }
+    }
+    let notices: Vec<Notice> = vehicle
+        .warnings()
+        .into_iter()
+        .map(|w| Notice::warning(format!("{src}: vehicle: {w}")))
+        .collect();
+    cfg.cost.weights.validate().map_err(|e| match e {
+        vehicle_models::VehicleError::InvalidField { field, reason } => {
+            invalid!("{src}: invalid `cost.{field}`: {reason}")
+        }
+        e => StudyError::from(e).within(src.clone()),
+    })?;
+    Ok((vehicle, notices))
+}
+
+/// The config's road (`road.fit` checked), with a note for a two-track profile designed for
+/// correlated tracks.
+fn road_base(loaded: &Loaded, notices: &mut Vec<Notice>) -> Result<RoadSpec> {
+    let src = &loaded.source;
+    let road = &loaded.config.road;
+    if road.spectrum.is_none()
+        && road.profile.is_none()
+        && road.fit != shaping_filters::FitOptions::default()
+    {
+        // It would be ignored otherwise: the paper's filter (eq. 12) is exact.
+        bail!(
+            "{src}: `road.fit` applies to a fitted filter, for `road.spectrum` or \
+             `road.profile`; this road has neither (the class or `gr` gives the paper's \
+             filter, eq. 12, exactly): remove `road.fit` or give a spectrum"
+        );
+    }
+    let base = road.spec_in(&loaded.dir).with_context(|| src.clone())?;
+    if road.profile.is_some() {
+        if let (None, shaping_filters::TwoTrackRoad::Correlated { coherence_cutoff }) =
+            (road.model, base.model)
+        {
+            notices.push(Notice::note(format!(
+                "{src}: `road.profile` has two tracks: designing for correlated tracks with the fitted coherence cutoff {} cycle/m (set `road.model` to choose)",
+                vehicle_models::format_sig(coherence_cutoff, 4))));
+        }
+    }
+    Ok(base)
+}
+
+/// A vehicle variant of an operating point, with the point's name.
+type Variant = (Option<String>, Option<VehicleDescription>);
+
+/// An operating point's speed (m/s), road roughness `gr` and weight.
+type PointSpec = (f64, f64, f64);
+
+/// The operating points `(speed, gr, weight)` (the road's own without `[[road.points]]`),
+/// checked, with their names and vehicle variants.
+fn operating_points(
+    loaded: &Loaded,
+    vehicle: &VehicleDescription,
+    base: &RoadSpec,
+) -> Result<(Vec<PointSpec>, Vec<Variant>)> {
+    let src = &loaded.source;
+    let road = &loaded.config.road;
+    let mut pts: Vec<PointSpec> = Vec::new();
+    let mut variants: Vec<Variant> = Vec::new();
+    if road.points.is_empty() {
+        pts.push((base.speed, base.gr, 1.0));
+        variants.push((None, None));
+    } else {
+        for (i, p) in road.points.iter().enumerate() {
+            let at = base
+                .at(p.speed, p.class, p.gr)
+                .map_err(|e| point_error(src, i, e))?;
+            check_point(src, road, i)?;
+            pts.push((at.speed, at.gr, p.weight));
+            let v = match &p.vehicle {
+                Some(t) => Some(loaded.vehicle_variant(
+                    vehicle,
+                    t,
+                    &format!("road.points[{i}].vehicle"),
+                )?),
+                None => None,
+            };
+            variants.push((p.name.clone(), v));
+        }
+    }
+    if pts.iter().all(|p| p.2 == 0.0) {
+        bail!(
+            "{src}: every `road.points[].weight` is 0: the objective is identically zero; \
+             give at least one point a positive weight"
+        );
+    }
+    Ok((pts, variants))
+}
+
+/// The weight and the name of `road.points[i]`.
+fn check_point(src: &str, road: &RoadSection, i: usize) -> Result<()> {
+    let p = &road.points[i];
+    if !(p.weight.is_finite() && p.weight >= 0.0) {
+        bail!(
+            "{src}: `road.points[{i}].weight` must be finite and >= 0, got {}",
+            p.weight
+        );
+    }
+    if p.weight > MAX_POINT_WEIGHT {
+        bail!(
+            "{src}: `road.points[{i}].weight` = {} is above the plausible range (at \
+             most {MAX_POINT_WEIGHT:e}; only the ratios of the weights matter: scale \
+             them all down)",
+            crate::config::short(p.weight)
+        );
+    }
+    if let Some(name) = &p.name {
+        if name.trim().is_empty() {
+            bail!("{src}: `road.points[{i}].name` is empty: give a name or leave it out");
+        }
+        if let Some(j) = road.points[..i]
+            .iter()
+            .position(|q| q.name.as_deref() == Some(name.as_str()))
+        {
+            // Tables, JSON and sweep columns are keyed by the point's name.
+            bail!(
+                "{src}: `road.points[{i}].name` = `{name}` repeats road.points[{j}]: \
+                 point names must be unique"
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The operating points with their plants.
+fn points_with_plants(
+    loaded: &Loaded,
+    vehicle: &VehicleDescription,
+    spec: &PlantSpec,
+    pts: &[PointSpec],
+    variants: Vec<Variant>,
+) -> Result<Vec<Point>> {
+    let src = &loaded.source;
+    let road = &loaded.config.road;
+    let mut points = Vec::with_capacity(pts.len());
+    for (i, (&(speed, gr, weight), (name, variant))) in pts.iter().zip(variants).enumerate() {
+        let plant =
+            plant_at(variant.as_ref().unwrap_or(vehicle), spec, speed, gr).with_context(|| {
+                if road.points.is_empty() {
+                    src.clone()
+                } else {
+                    format!("{src}: road.points[{i}]")
+                }
+            })?;
+        points.push(Point {
+            speed,
+            gr,
+            weight,
+            plant,
+            name,
+            vehicle: variant,
+        });
+    }
+    Ok(points)
+}
+
+/// The `[[constraints]]`, each checked against every point's plant.
+fn constraints(loaded: &Loaded, points: &[Point]) -> Result<Vec<ConstraintSpec>> {
+    let src = &loaded.source;
+    let cfg = &loaded.config;
+    let mut constraints = Vec::with_capacity(cfg.constraints.len());
+    for (i, c) in cfg.constraints.iter().enumerate() {
+        let field = format!("constraints[{i}]");
+        let limit = match (c.max, c.max_ratio) {
+            (Some(v), None) => OutputLimit::Max(v),
+            (None, Some(r)) => OutputLimit::MaxRatio(r),
+            _ => bail!("{src}: `{field}` needs exactly one of `max` and `max_ratio`"),
+        };
+        for p in points {
+            rms_constraint(&p.plant, 0, &c.output, limit, &field)
+                .map_err(|e| invalid!("{src}: {e}"))?;
+        }
+        constraints.push(ConstraintSpec {
+            output: c.output.clone(),
+            limit,
+            field,
+        });
+    }
+    Ok(constraints)
+}
+
+/// Refuses a cost that is identically zero on the first point's plant.
+fn check_cost_not_zero(src: &str, points: &[Point], vehicle: &VehicleDescription) -> Result<()> {
+    // All weights zero (or only weights on outputs this vehicle lacks): J = 0 everywhere,
+    // and an "optimum" would be the start.
+    let p0 = &points[0].plant.plant;
+    if p0.n_costs() == 0 || (p0.c1.iter().all(|&v| v == 0.0) && p0.d12.iter().all(|&v| v == 0.0)) {
+        bail!(
+            "{src}: every cost weight in `[cost.weights]` that applies to vehicle `{}` is 0: \
+             the cost is identically zero and there is nothing to optimize or compare; give \
+             at least one output a positive weight",
+            vehicle.name
+        );
+    }
+    Ok(())
 }
 
 /// A road error of `road.points[i]` naming the point's field.
