@@ -7,11 +7,11 @@ use crate::observer::Notice;
 use crate::study::{matrix_from_rows, ConstraintSpec, Point, Structure, Study, MAX_POINT_WEIGHT};
 use shaping_filters::RoadSpec;
 use structured_h2::{
-    FullStaticOutputFeedback, GainStructure, LinearStructure, Settings, Transform,
+    FullStaticOutputFeedback, GainStructure, LinearStructure, Parameter, Settings, Transform,
 };
 use vehicle_models::{
-    build_plant, passive_structure, rms_constraint, sag_bounds, OutputLimit, PlantSpec, Symmetry,
-    VehicleDescription, VehiclePlant,
+    build_plant, passive_structure, rms_constraint, sag_bounds, OutputLimit, PassiveStructure,
+    PlantSpec, Symmetry, VehicleDescription, VehiclePlant,
 };
 
 impl Study {
@@ -384,305 +384,385 @@ fn tie_damping_ratio(
     ))
 }
 
+/// The gain structure of the config's `structure.kind`, with its names, units, start, scales
+/// and bound sources.
 fn build_structure(
     loaded: &Loaded,
     vehicle: &VehicleDescription,
     points: &[Point],
 ) -> Result<Built> {
     let plant = &points[0].plant;
+    let sec = &loaded.config.structure;
+    let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
+    match sec.kind {
+        StructureKind::Passive | StructureKind::PassivePerWheel => {
+            let _ = vehicle;
+            passive_kind(loaded, points)
+        }
+        StructureKind::Linear => linear_kind(loaded, nu, ny),
+        StructureKind::ActiveSof => active_sof_kind(loaded, plant, nu, ny),
+    }
+}
+
+/// A lower bound on a parameter with its source (`structure.max_sag…`), per parameter.
+type SagBounds = Vec<Option<(f64, String)>>;
+
+/// `base` with the config's start values, bounds (eq. 36) and fixed parameters applied (the
+/// transforms re-applied by name).
+fn linear_from(
+    loaded: &Loaded,
+    base: LinearStructure,
+    starts: Vec<f64>,
+    units: Vec<String>,
+    sag: SagBounds,
+) -> Result<Built> {
     let cfg = &loaded.config;
     let sec = &cfg.structure;
-    let (nu, ny) = (plant.plant.n_controls(), plant.plant.n_measurements());
     let passive = matches!(
         sec.kind,
         StructureKind::Passive | StructureKind::PassivePerWheel
     );
-    let linear_from = |base: LinearStructure,
-                       starts: Vec<f64>,
-                       units: Vec<String>,
-                       sag: Vec<Option<(f64, String)>>|
-     -> Result<Built> {
-        // Re-apply transforms: bounds (eq. 36) and fixed parameters by name.
-        let names: Vec<String> = base.parameters().iter().map(|p| p.name.clone()).collect();
-        for k in sec
-            .bounds
-            .keys()
-            .chain(sec.fixed.iter())
-            .chain(cfg.start.values.keys())
-        {
-            if !names.contains(k) {
-                bail!("unknown parameter `{k}` (parameters: {})", names.join(", "));
-            }
-        }
-        let mut values = starts;
-        for (k, v) in &cfg.start.values {
-            let i = names.iter().position(|n| n == k).unwrap_or_default();
-            if !v.is_finite() {
-                bail!("`start.values.{k}` = {v} is not finite");
-            }
-            check_plausible(&format!("start.values.{k}"), *v, &units[i])?;
-            values[i] = *v;
-        }
-        let mut s = LinearStructure::new(base.shape().0, base.shape().1)
-            .with_offset(base.offset().clone())?;
-        let mut sources = vec![None; names.len()];
-        for (i, p) in base.parameters().iter().enumerate() {
-            let mut t = p.transform;
-            let user = match sec.bounds.get(&p.name) {
-                Some(&[lo, hi]) => {
-                    if passive && lo < 0.0 {
-                        // A spring or damper of passive hardware is never negative.
-                        bail!(
-                            "`structure.bounds.{}` = [{lo}, {hi}]: a passive spring or damper \
-                             cannot be negative; give a lower bound >= 0",
-                            p.name
-                        );
-                    }
-                    if !(lo.is_finite() && !hi.is_nan() && lo < hi) {
-                        bail!(
-                            "`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi \
-                                 (hi may be inf)",
-                            p.name
-                        );
-                    }
-                    if !(values[i] >= lo && values[i] <= hi) {
-                        bail!(
-                            "start value {} of `{}` is outside `structure.bounds` [{lo}, {hi}]",
-                            values[i],
-                            p.name
-                        );
-                    }
-                    Some((lo, hi, format!("structure.bounds.{}", p.name)))
-                }
-                None => None,
-            };
-            // The tighter lower bound of the user's and the sag limit's.
-            let bound = match (user, sag.get(i).cloned().flatten()) {
-                (None, None) => None,
-                (Some(u), None) => Some(u),
-                (None, Some((b, src))) => Some((b, f64::INFINITY, src)),
-                (Some((lo, hi, usrc)), Some((b, src))) => {
-                    Some(if b > lo { (b, hi, src) } else { (lo, hi, usrc) })
-                }
-            };
-            // A fixed parameter (`fixed = [..]` or `transform = "fixed"`) keeps its value
-            // exactly: a bound is checked, never applied.
-            let is_fixed = sec.fixed.contains(&p.name) || t == Transform::Fixed;
-            if let (true, Some((lo, hi, src))) = (is_fixed, &bound) {
-                let why = if values[i] < *lo {
-                    Some(format!(
-                        "below its lower bound {} ({src})",
-                        vehicle_models::format_sig(*lo, 6)
-                    ))
-                } else if values[i] > *hi {
-                    Some(format!(
-                        "above its upper bound {} ({src})",
-                        vehicle_models::format_sig(*hi, 6)
-                    ))
-                } else {
-                    None
-                };
-                if let Some(why) = why {
-                    let from = if cfg.start.values.contains_key(&p.name) {
-                        format!("`start.values.{}`", p.name)
-                    } else {
-                        "the vehicle's nominal value".to_string()
-                    };
-                    bail!(
-                        "fixed parameter `{}` = {} ({from}) is {why}: a fixed parameter keeps its \
-                         value; give it a value within the bound, or do not fix it",
-                        p.name,
-                        crate::config::short(values[i]),
-                    );
-                }
-            }
-            if let (false, Some((lo, hi, src))) = (is_fixed, bound) {
-                if lo >= hi {
-                    bail!(
-                        "`{}`: the lower bound {lo} ({src}) is not below the upper bound {hi} \
-                             of `structure.bounds.{}`",
-                        p.name,
-                        p.name
-                    );
-                }
-                if values[i] < lo {
-                    if cfg.start.values.contains_key(&p.name) {
-                        bail!(
-                            "`start.values.{}` = {} is below its lower bound {lo} ({src})",
-                            p.name,
-                            values[i]
-                        );
-                    }
-                    // The nominal start lifted inside the bound (10 % above it, or the
-                    // middle of a narrow interval): the sine map is stationary at its ends.
-                    values[i] = if hi.is_finite() {
-                        (1.1 * lo).min(0.5 * (lo + hi))
-                    } else {
-                        1.1 * lo
-                    };
-                }
-                t = if hi.is_finite() {
-                    Transform::Interval { lo, hi, alpha: 1.0 }
-                } else {
-                    Transform::AtLeast { lo }
-                };
-                sources[i] = Some(src);
-            }
-            if is_fixed {
-                t = Transform::Fixed;
-                sources[i] = None;
-            }
-            s.add(p.name.clone(), t, p.entries.clone())?;
-        }
-        let theta0 = s.theta_from_values(&values).context("start values")?;
-        Ok((Structure::Linear(s), names, units, theta0, None, sources))
-    };
-    match sec.kind {
-        StructureKind::Passive | StructureKind::PassivePerWheel => {
-            let sym = if sec.kind == StructureKind::Passive {
-                Symmetry::LeftRight
-            } else {
-                Symmetry::PerWheel
-            };
-            let t = transform(sec.transform.unwrap_or(TransformKind::Square));
-            let ps = passive_structure(&plant.vehicle, sym, t)?;
-            let ps = crate::hardware::extend_passive(sec, &plant.vehicle, ps, t)?;
-            let units = ps
-                .names()
-                .iter()
-                .map(|n| {
-                    if n.starts_with('k') {
-                        "N/m".to_string()
-                    } else {
-                        "N s/m".to_string()
-                    }
-                })
-                .collect();
-            if cfg.start.gain.is_some() {
-                bail!("`start.gain` is only for structure kind `active-sof`");
-            }
-            let _ = vehicle;
-            let sag = match &sec.max_sag {
-                None => vec![None; ps.nominal_values.len()],
-                Some(m) => {
-                    let v = &plant.vehicle;
-                    let na = v.n_axles();
-                    let per_axle = match m {
-                        MaxSag::All(x) => vec![*x; na],
-                        MaxSag::PerAxle(xs) => xs.clone(),
-                    };
-                    // The heaviest load case decides: the largest bound over the points.
-                    let mut b = sag_bounds(v, &ps.structure, &per_axle, "structure.max_sag")?;
-                    for p in &points[1..] {
-                        let bk = sag_bounds(
-                            &p.plant.vehicle,
-                            &ps.structure,
-                            &per_axle,
-                            "structure.max_sag",
-                        )?;
-                        for (x, y) in b.iter_mut().zip(bk) {
-                            if let (Some(x), Some(y)) = (x.as_mut(), y) {
-                                *x = x.max(y);
-                            }
-                        }
-                    }
-                    b.into_iter()
-                        .zip(ps.structure.parameters())
-                        .map(|(b, p)| {
-                            b.map(|lo| {
-                                let axle =
-                                    p.entries.first().map_or(0, |&(r, _, _)| v.channels[r].axle);
-                                let label = match vehicle_models::axle_label(axle, na).as_str() {
-                                    "" => String::new(),
-                                    "f" => " front".into(),
-                                    "m" => " middle".into(),
-                                    "r" => " rear".into(),
-                                    l => format!(" axle {l}"),
-                                };
-                                (
-                                    lo,
-                                    format!(
-                                        "structure.max_sag{label}: {} m static deflection",
-                                        per_axle[axle]
-                                    ),
-                                )
-                            })
-                        })
-                        .collect()
-                }
-            };
-            let built = linear_from(ps.structure, ps.nominal_values, units, sag)?;
-            if sec.tie_damping_ratio {
-                tie_damping_ratio(sec, &plant.vehicle, built)
-            } else {
-                Ok(built)
-            }
-        }
-        StructureKind::Linear => {
-            crate::hardware::reject_for_non_passive(sec)?;
-            if sec.parameters.is_empty() {
-                bail!(
-                    "`structure.kind = \"linear\"` needs at least one `[[structure.parameters]]`"
-                );
-            }
-            let mut s = LinearStructure::new(nu, ny);
-            let mut starts = Vec::new();
-            for (i, p) in sec.parameters.iter().enumerate() {
-                if p.name.trim().is_empty() {
-                    // Tables and JSON maps are keyed by name.
-                    bail!(
-                        "`structure.parameters[{i}].name` is empty: every parameter needs a name"
-                    );
-                }
-                let t = transform(p.transform.or(sec.transform).unwrap_or(TransformKind::Free));
-                s.add(p.name.clone(), t, p.entries.clone())
-                    .with_context(|| format!("`structure.parameters[{i}]`"))?;
-                starts.push(p.start);
-            }
-            if sec.max_sag.is_some() {
-                bail!("`structure.max_sag` applies to the passive kinds only");
-            }
-            let units = vec!["-".to_string(); starts.len()];
-            let n = starts.len();
-            linear_from(s, starts, units, vec![None; n])
-        }
-        StructureKind::ActiveSof => {
-            crate::hardware::reject_for_non_passive(sec)?;
-            if !sec.bounds.is_empty()
-                || !sec.fixed.is_empty()
-                || !cfg.start.values.is_empty()
-                || sec.max_sag.is_some()
-            {
-                bail!("`structure.bounds`, `structure.max_sag`, `structure.fixed` and `start.values` do not apply to `active-sof`; give `start.gain`");
-            }
-            let s = FullStaticOutputFeedback::new(nu, ny);
-            let f0 = match &cfg.start.gain {
-                Some(rows) => matrix_from_rows("start.gain", rows)?,
-                None => plant.vehicle.nominal_gain(),
-            };
-            let theta0 = s.theta_from_gain(&f0).context("`start.gain`")?;
-            // Each entry scaled by the largest start entry of its column (zero entries included).
-            let scales = s.column_scales(&f0).context("`start.gain`")?;
-            let names: Vec<String> = (0..s.n_params()).map(|i| s.param_name(i)).collect();
-            let units = (0..nu)
-                .flat_map(|_| {
-                    plant
-                        .measurement_names
-                        .iter()
-                        .map(|m| unit_of_measurement(m).to_string())
-                })
-                .collect();
-            let n = names.len();
-            Ok((
-                Structure::Full(s),
-                names,
-                units,
-                theta0,
-                Some(scales),
-                vec![None; n],
-            ))
+    // Re-apply transforms: bounds (eq. 36) and fixed parameters by name.
+    let names: Vec<String> = base.parameters().iter().map(|p| p.name.clone()).collect();
+    for k in sec
+        .bounds
+        .keys()
+        .chain(sec.fixed.iter())
+        .chain(cfg.start.values.keys())
+    {
+        if !names.contains(k) {
+            bail!("unknown parameter `{k}` (parameters: {})", names.join(", "));
         }
     }
+    let mut values = starts;
+    for (k, v) in &cfg.start.values {
+        let i = names.iter().position(|n| n == k).unwrap_or_default();
+        if !v.is_finite() {
+            bail!("`start.values.{k}` = {v} is not finite");
+        }
+        check_plausible(&format!("start.values.{k}"), *v, &units[i])?;
+        values[i] = *v;
+    }
+    let mut s =
+        LinearStructure::new(base.shape().0, base.shape().1).with_offset(base.offset().clone())?;
+    let mut sources = vec![None; names.len()];
+    for (i, p) in base.parameters().iter().enumerate() {
+        let (t, source) = param_transform(
+            loaded,
+            passive,
+            p,
+            &mut values[i],
+            sag.get(i).cloned().flatten(),
+        )?;
+        sources[i] = source;
+        s.add(p.name.clone(), t, p.entries.clone())?;
+    }
+    let theta0 = s.theta_from_values(&values).context("start values")?;
+    Ok((Structure::Linear(s), names, units, theta0, None, sources))
+}
+
+/// The user's `structure.bounds` of parameter `name` (start value `value`), checked.
+fn user_bound(
+    sec: &crate::config::StructureSection,
+    passive: bool,
+    name: &str,
+    value: f64,
+) -> Result<Option<(f64, f64, String)>> {
+    Ok(match sec.bounds.get(name) {
+        Some(&[lo, hi]) => {
+            if passive && lo < 0.0 {
+                // A spring or damper of passive hardware is never negative.
+                bail!(
+                    "`structure.bounds.{}` = [{lo}, {hi}]: a passive spring or damper \
+                     cannot be negative; give a lower bound >= 0",
+                    name
+                );
+            }
+            if !(lo.is_finite() && !hi.is_nan() && lo < hi) {
+                bail!(
+                    "`structure.bounds.{}` = [{lo}, {hi}]: need finite lo < hi \
+                         (hi may be inf)",
+                    name
+                );
+            }
+            if !(value >= lo && value <= hi) {
+                bail!(
+                    "start value {} of `{}` is outside `structure.bounds` [{lo}, {hi}]",
+                    value,
+                    name
+                );
+            }
+            Some((lo, hi, format!("structure.bounds.{}", name)))
+        }
+        None => None,
+    })
+}
+
+/// The transform of parameter `p` under its bound (the user's or the sag limit's, the tighter
+/// lower one) or its fixing, with the bound's source; lifts a nominal start inside the bound.
+fn param_transform(
+    loaded: &Loaded,
+    passive: bool,
+    p: &Parameter,
+    value: &mut f64,
+    sag: Option<(f64, String)>,
+) -> Result<(Transform, Option<String>)> {
+    let cfg = &loaded.config;
+    let sec = &cfg.structure;
+    let mut t = p.transform;
+    let mut source = None;
+    let user = user_bound(sec, passive, &p.name, *value)?;
+    // The tighter lower bound of the user's and the sag limit's.
+    let bound = match (user, sag) {
+        (None, None) => None,
+        (Some(u), None) => Some(u),
+        (None, Some((b, src))) => Some((b, f64::INFINITY, src)),
+        (Some((lo, hi, usrc)), Some((b, src))) => {
+            Some(if b > lo { (b, hi, src) } else { (lo, hi, usrc) })
+        }
+    };
+    // A fixed parameter (`fixed = [..]` or `transform = "fixed"`) keeps its value
+    // exactly: a bound is checked, never applied.
+    let is_fixed = sec.fixed.contains(&p.name) || t == Transform::Fixed;
+    if let (true, Some((lo, hi, src))) = (is_fixed, &bound) {
+        check_fixed_within(loaded, &p.name, *value, (*lo, *hi, src))?;
+    }
+    if let (false, Some((lo, hi, src))) = (is_fixed, bound) {
+        if lo >= hi {
+            bail!(
+                "`{}`: the lower bound {lo} ({src}) is not below the upper bound {hi} \
+                     of `structure.bounds.{}`",
+                p.name,
+                p.name
+            );
+        }
+        if *value < lo {
+            if cfg.start.values.contains_key(&p.name) {
+                bail!(
+                    "`start.values.{}` = {} is below its lower bound {lo} ({src})",
+                    p.name,
+                    *value
+                );
+            }
+            // The nominal start lifted inside the bound (10 % above it, or the
+            // middle of a narrow interval): the sine map is stationary at its ends.
+            *value = if hi.is_finite() {
+                (1.1 * lo).min(0.5 * (lo + hi))
+            } else {
+                1.1 * lo
+            };
+        }
+        t = if hi.is_finite() {
+            Transform::Interval { lo, hi, alpha: 1.0 }
+        } else {
+            Transform::AtLeast { lo }
+        };
+        source = Some(src);
+    }
+    if is_fixed {
+        t = Transform::Fixed;
+        source = None;
+    }
+    Ok((t, source))
+}
+
+/// Refuses a fixed parameter `name` whose value lies outside its bound `(lo, hi, src)`.
+fn check_fixed_within(
+    loaded: &Loaded,
+    name: &str,
+    value: f64,
+    (lo, hi, src): (f64, f64, &String),
+) -> Result<()> {
+    let why = if value < lo {
+        Some(format!(
+            "below its lower bound {} ({src})",
+            vehicle_models::format_sig(lo, 6)
+        ))
+    } else if value > hi {
+        Some(format!(
+            "above its upper bound {} ({src})",
+            vehicle_models::format_sig(hi, 6)
+        ))
+    } else {
+        None
+    };
+    if let Some(why) = why {
+        let from = if loaded.config.start.values.contains_key(name) {
+            format!("`start.values.{}`", name)
+        } else {
+            "the vehicle's nominal value".to_string()
+        };
+        bail!(
+            "fixed parameter `{}` = {} ({from}) is {why}: a fixed parameter keeps its \
+             value; give it a value within the bound, or do not fix it",
+            name,
+            crate::config::short(value),
+        );
+    }
+    Ok(())
+}
+
+/// The passive kinds (`passive`, `passive-per-wheel`): springs and dampers, with the sag
+/// limits and the optional damping-ratio tie.
+fn passive_kind(loaded: &Loaded, points: &[Point]) -> Result<Built> {
+    let plant = &points[0].plant;
+    let cfg = &loaded.config;
+    let sec = &cfg.structure;
+    let sym = if sec.kind == StructureKind::Passive {
+        Symmetry::LeftRight
+    } else {
+        Symmetry::PerWheel
+    };
+    let t = transform(sec.transform.unwrap_or(TransformKind::Square));
+    let ps = passive_structure(&plant.vehicle, sym, t)?;
+    let ps = crate::hardware::extend_passive(sec, &plant.vehicle, ps, t)?;
+    let units = ps
+        .names()
+        .iter()
+        .map(|n| {
+            if n.starts_with('k') {
+                "N/m".to_string()
+            } else {
+                "N s/m".to_string()
+            }
+        })
+        .collect();
+    if cfg.start.gain.is_some() {
+        bail!("`start.gain` is only for structure kind `active-sof`");
+    }
+    let sag = sag_limits(sec, points, &ps)?;
+    let built = linear_from(loaded, ps.structure, ps.nominal_values, units, sag)?;
+    if sec.tie_damping_ratio {
+        tie_damping_ratio(sec, &plant.vehicle, built)
+    } else {
+        Ok(built)
+    }
+}
+
+/// The lower bounds of `structure.max_sag` per parameter of `ps` (the heaviest load case of
+/// the points decides).
+fn sag_limits(
+    sec: &crate::config::StructureSection,
+    points: &[Point],
+    ps: &PassiveStructure,
+) -> Result<SagBounds> {
+    let plant = &points[0].plant;
+    Ok(match &sec.max_sag {
+        None => vec![None; ps.nominal_values.len()],
+        Some(m) => {
+            let v = &plant.vehicle;
+            let na = v.n_axles();
+            let per_axle = match m {
+                MaxSag::All(x) => vec![*x; na],
+                MaxSag::PerAxle(xs) => xs.clone(),
+            };
+            // The heaviest load case decides: the largest bound over the points.
+            let mut b = sag_bounds(v, &ps.structure, &per_axle, "structure.max_sag")?;
+            for p in &points[1..] {
+                let bk = sag_bounds(
+                    &p.plant.vehicle,
+                    &ps.structure,
+                    &per_axle,
+                    "structure.max_sag",
+                )?;
+                for (x, y) in b.iter_mut().zip(bk) {
+                    if let (Some(x), Some(y)) = (x.as_mut(), y) {
+                        *x = x.max(y);
+                    }
+                }
+            }
+            b.into_iter()
+                .zip(ps.structure.parameters())
+                .map(|(b, p)| {
+                    b.map(|lo| {
+                        let axle = p.entries.first().map_or(0, |&(r, _, _)| v.channels[r].axle);
+                        let label = match vehicle_models::axle_label(axle, na).as_str() {
+                            "" => String::new(),
+                            "f" => " front".into(),
+                            "m" => " middle".into(),
+                            "r" => " rear".into(),
+                            l => format!(" axle {l}"),
+                        };
+                        (
+                            lo,
+                            format!(
+                                "structure.max_sag{label}: {} m static deflection",
+                                per_axle[axle]
+                            ),
+                        )
+                    })
+                })
+                .collect()
+        }
+    })
+}
+
+/// The `linear` kind: the config's `[[structure.parameters]]` on an `nu x ny` gain.
+fn linear_kind(loaded: &Loaded, nu: usize, ny: usize) -> Result<Built> {
+    let sec = &loaded.config.structure;
+    crate::hardware::reject_for_non_passive(sec)?;
+    if sec.parameters.is_empty() {
+        bail!("`structure.kind = \"linear\"` needs at least one `[[structure.parameters]]`");
+    }
+    let mut s = LinearStructure::new(nu, ny);
+    let mut starts = Vec::new();
+    for (i, p) in sec.parameters.iter().enumerate() {
+        if p.name.trim().is_empty() {
+            // Tables and JSON maps are keyed by name.
+            bail!("`structure.parameters[{i}].name` is empty: every parameter needs a name");
+        }
+        let t = transform(p.transform.or(sec.transform).unwrap_or(TransformKind::Free));
+        s.add(p.name.clone(), t, p.entries.clone())
+            .with_context(|| format!("`structure.parameters[{i}]`"))?;
+        starts.push(p.start);
+    }
+    if sec.max_sag.is_some() {
+        bail!("`structure.max_sag` applies to the passive kinds only");
+    }
+    let units = vec!["-".to_string(); starts.len()];
+    let n = starts.len();
+    linear_from(loaded, s, starts, units, vec![None; n])
+}
+
+/// The `active-sof` kind: every entry of the `nu x ny` gain free, from `start.gain` or the
+/// vehicle's nominal gain, scaled per column.
+fn active_sof_kind(loaded: &Loaded, plant: &VehiclePlant, nu: usize, ny: usize) -> Result<Built> {
+    let cfg = &loaded.config;
+    let sec = &cfg.structure;
+    crate::hardware::reject_for_non_passive(sec)?;
+    if !sec.bounds.is_empty()
+        || !sec.fixed.is_empty()
+        || !cfg.start.values.is_empty()
+        || sec.max_sag.is_some()
+    {
+        bail!("`structure.bounds`, `structure.max_sag`, `structure.fixed` and `start.values` do not apply to `active-sof`; give `start.gain`");
+    }
+    let s = FullStaticOutputFeedback::new(nu, ny);
+    let f0 = match &cfg.start.gain {
+        Some(rows) => matrix_from_rows("start.gain", rows)?,
+        None => plant.vehicle.nominal_gain(),
+    };
+    let theta0 = s.theta_from_gain(&f0).context("`start.gain`")?;
+    // Each entry scaled by the largest start entry of its column (zero entries included).
+    let scales = s.column_scales(&f0).context("`start.gain`")?;
+    let names: Vec<String> = (0..s.n_params()).map(|i| s.param_name(i)).collect();
+    let units = (0..nu)
+        .flat_map(|_| {
+            plant
+                .measurement_names
+                .iter()
+                .map(|m| unit_of_measurement(m).to_string())
+        })
+        .collect();
+    let n = names.len();
+    Ok((
+        Structure::Full(s),
+        names,
+        units,
+        theta0,
+        Some(scales),
+        vec![None; n],
+    ))
 }
 
 fn settings(loaded: &Loaded) -> Result<Settings> {
