@@ -50,7 +50,9 @@ use serde_json::{json, Value};
 use shaping_filters::dose;
 use shaping_filters::Profile;
 use std::path::Path;
-use vehicle_models::{report, road_input_plant, OutputKind, PhysicalOutput, Track};
+use vehicle_models::{
+    report, road_input_plant, LinearVehicle, OutputKind, PhysicalOutput, RoadLoop, Track,
+};
 
 /// Most time steps of a profile run (memory: every output is kept for the metrics).
 pub const MAX_STEPS: usize = 20_000_000;
@@ -260,6 +262,97 @@ pub fn run(
     let point = &problem.points[0];
     let plant = &point.plant;
     let speed = point.speed;
+    check_step_keeps_rows(loaded, &prof, &file, speed, dt)?;
+    let v = &plant.vehicle;
+    let prediction =
+        report(plant, f).map_err(|e| invalid!("design `{name}` at {speed} m/s: {e}"))?;
+    let ri = road_input_plant(plant)?;
+    let lp = ri.close(f)?;
+    let n = ri.n_states();
+    let nc = ri.n_contacts();
+    let np = ri.physical.len();
+    let rattle = rattle_spaces(opts.rattle_space.as_ref(), loaded, v.n_axles())?;
+    let warmup = warmup_of(&lp, name, opts)?;
+
+    // Geometry and the length check.
+    let x_max = v
+        .contacts
+        .iter()
+        .map(|c| c.x)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let x_min = v.contacts.iter().map(|c| c.x).fold(f64::INFINITY, f64::min);
+    let span = x_max - x_min;
+    let rows = prof.len();
+    let (k_w, k_total) = run_steps(&prof, (path, &file), opts, speed, dt, warmup, span)?;
+    let samples = k_total - k_w + 1;
+    let duration = (k_total - k_w) as f64 * dt;
+
+    // Road under each contact at step k.
+    let track_of: Vec<usize> = v
+        .contacts
+        .iter()
+        .map(|c| match c.track {
+            Track::Right if prof.tracks.len() > 1 => 1,
+            _ => 0,
+        })
+        .collect();
+    let lag: Vec<f64> = v.contacts.iter().map(|c| x_max - c.x).collect();
+    let road_at = |k: usize, j: usize| {
+        let s = span + speed * k as f64 * dt - lag[j];
+        let u = (s / prof.dx).max(0.0);
+        let i = (u.floor() as usize).min(rows - 2);
+        let fr = (u - i as f64).min(1.0);
+        let h = &prof.tracks[track_of[j]];
+        h[i] + fr * (h[i + 1] - h[i])
+    };
+    let (out, road) = step_closed_loop(&lp, (n, nc, np), dt, (k_w, k_total), &road_at)?;
+    if out.iter().flatten().any(|y| !y.is_finite()) {
+        bail!("design `{name}`: the simulated outputs are not finite");
+    }
+
+    // Metrics.
+    let mut rms_rows = Vec::new();
+    for i in 0..np {
+        let (ms, rel, tau) = batch_stats(&out[i], duration);
+        rms_rows.push((ms.sqrt(), prediction.outputs[i].rms, rel, tau));
+    }
+    let (comfort, travel, tyres) = metrics(&ri.physical, v, &out, dt, rattle.as_ref())?;
+
+    let static_loads: Vec<f64> = v.contacts.iter().map(|c| c.static_load).collect();
+    Ok(ProfileRun {
+        design: name.to_string(),
+        speed,
+        file,
+        rows,
+        profile: prof,
+        dt,
+        warmup,
+        duration,
+        samples,
+        warmup_steps: k_w,
+        span,
+        contact_names: ri.contact_names.clone(),
+        outputs: ri.physical.clone(),
+        output: out,
+        road,
+        rms: rms_rows,
+        comfort,
+        travel,
+        tyres,
+        rattle,
+        static_loads,
+        road_model: plant.spec.road.model,
+    })
+}
+
+/// Refuses a step `dt` that covers more road at `speed` than the profile's spacing.
+fn check_step_keeps_rows(
+    loaded: &Loaded,
+    prof: &Profile,
+    file: &str,
+    speed: f64,
+    dt: f64,
+) -> Result<()> {
     // A step covering more road than the profile's spacing skips rows: their content would be
     // lost (aliased) in the grid's interpolant.
     if speed * dt > prof.dx * (1.0 + 1e-9) {
@@ -273,16 +366,12 @@ pub fn run(
             vehicle_models::format_sig(prof.dx / speed, 6)
         );
     }
-    let v = &plant.vehicle;
-    let prediction =
-        report(plant, f).map_err(|e| invalid!("design `{name}` at {speed} m/s: {e}"))?;
-    let ri = road_input_plant(plant)?;
-    let lp = ri.close(f)?;
-    let n = ri.n_states();
-    let nc = ri.n_contacts();
-    let np = ri.physical.len();
-    let rattle = rattle_spaces(opts.rattle_space.as_ref(), loaded, v.n_axles())?;
+    Ok(())
+}
 
+/// The warm-up, s: the caller's, or the time a transient of the slowest closed-loop mode
+/// takes to decay by [`WARMUP_DECAY`].
+fn warmup_of(lp: &RoadLoop, name: &str, opts: &ProfileOptions) -> Result<f64> {
     // Warm-up from the slowest closed-loop mode.
     let alpha =
         lp.a.complex_eigenvalues()
@@ -292,20 +381,24 @@ pub fn run(
     if alpha.is_nan() || alpha >= 0.0 {
         bail!("design `{name}`: the closed loop without the road filters is not stable (abscissa {alpha:e} 1/s)");
     }
-    let warmup = match opts.warmup {
+    Ok(match opts.warmup {
         Some(w) if w.is_finite() && w >= 0.0 => w,
         Some(w) => bail!("--warmup must be finite and >= 0 s, got {w}"),
         None => WARMUP_DECAY.ln() / -alpha,
-    };
+    })
+}
 
-    // Geometry and the length check.
-    let x_max = v
-        .contacts
-        .iter()
-        .map(|c| c.x)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let x_min = v.contacts.iter().map(|c| c.x).fold(f64::INFINITY, f64::min);
-    let span = x_max - x_min;
+/// The steps of the warm-up and of the whole run `(k_w, k_total)`, checked against the length
+/// of the profile (contact span `span`, m) and [`MAX_STEPS`].
+fn run_steps(
+    prof: &Profile,
+    (path, file): (&Path, &str),
+    opts: &ProfileOptions,
+    speed: f64,
+    dt: f64,
+    warmup: f64,
+    span: f64,
+) -> Result<(usize, usize)> {
     let rows = prof.len();
     let have = (rows - 1) as f64 * prof.dx;
     let available = (have - span) / speed; // seconds of travel with every contact on the road
@@ -344,28 +437,23 @@ pub fn run(
     if k_total < k_w + BATCHES * 2 {
         return Err(too_short((k_w + BATCHES * 2) as f64 * dt));
     }
+    Ok((k_w, k_total))
+}
+
+/// `(output[i][k], road[j][k])`: every output and the road under each contact per sample.
+type Histories = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+/// Every output and the road under each contact after the warm-up: the closed loop `lp`
+/// (`n` states, `nc` contacts, `np` outputs) stepped by the first-order hold from the static
+/// equilibrium on the first road samples, over steps `0..=k_total` (kept from `k_w`).
+fn step_closed_loop(
+    lp: &RoadLoop,
+    (n, nc, np): (usize, usize, usize),
+    dt: f64,
+    (k_w, k_total): (usize, usize),
+    road_at: &dyn Fn(usize, usize) -> f64,
+) -> Result<Histories> {
     let samples = k_total - k_w + 1;
-    let duration = (k_total - k_w) as f64 * dt;
-
-    // Road under each contact at step k.
-    let track_of: Vec<usize> = v
-        .contacts
-        .iter()
-        .map(|c| match c.track {
-            Track::Right if prof.tracks.len() > 1 => 1,
-            _ => 0,
-        })
-        .collect();
-    let lag: Vec<f64> = v.contacts.iter().map(|c| x_max - c.x).collect();
-    let road_at = |k: usize, j: usize| {
-        let s = span + speed * k as f64 * dt - lag[j];
-        let u = (s / prof.dx).max(0.0);
-        let i = (u.floor() as usize).min(rows - 2);
-        let fr = (u - i as f64).min(1.0);
-        let h = &prof.tracks[track_of[j]];
-        h[i] + fr * (h[i + 1] - h[i])
-    };
-
     // Discretization and the start.
     let (phi, g0, g1) = first_order_hold(&lp.a, &lp.b, dt)?;
     let bq = lp.b.columns(0, nc).into_owned();
@@ -427,18 +515,23 @@ pub fn run(
         std::mem::swap(&mut x, &mut xn);
         std::mem::swap(&mut u, &mut un);
     }
-    if out.iter().flatten().any(|y| !y.is_finite()) {
-        bail!("design `{name}`: the simulated outputs are not finite");
-    }
+    Ok((out, road))
+}
 
-    // Metrics.
-    let mut rms_rows = Vec::new();
-    for i in 0..np {
-        let (ms, rel, tau) = batch_stats(&out[i], duration);
-        rms_rows.push((ms.sqrt(), prediction.outputs[i].rms, rel, tau));
-    }
+/// The metrics of a run: per comfort point, per suspension channel, per tyre.
+type Metrics = (Vec<Comfort>, Vec<Travel>, Vec<Tyre>);
+
+/// The comfort (RMS, VDV, crest factor, peak), travel and tyre lift-off metrics of the
+/// outputs `out` (sampled at `dt`) of the physical outputs `physical` of vehicle `v`.
+fn metrics(
+    physical: &[PhysicalOutput],
+    v: &LinearVehicle,
+    out: &[Vec<f64>],
+    dt: f64,
+    rattle: Option<&Vec<f64>>,
+) -> Result<Metrics> {
     let (mut comfort, mut travel, mut tyres) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, o) in ri.physical.iter().enumerate() {
+    for (i, o) in physical.iter().enumerate() {
         let y = &out[i];
         match o.kind {
             OutputKind::ComfortAcceleration(_) => comfort.push(Comfort {
@@ -454,7 +547,7 @@ pub fn run(
                     name: v.channels[c].name.clone(),
                     axle,
                     max: dose::peak(y)?,
-                    rattle: rattle.as_ref().map(|r| r[axle]),
+                    rattle: rattle.map(|r| r[axle]),
                 })
             }
             OutputKind::TyreForce(j) => {
@@ -470,32 +563,7 @@ pub fn run(
             _ => {}
         }
     }
-
-    let static_loads: Vec<f64> = v.contacts.iter().map(|c| c.static_load).collect();
-    Ok(ProfileRun {
-        design: name.to_string(),
-        speed,
-        file,
-        rows,
-        profile: prof,
-        dt,
-        warmup,
-        duration,
-        samples,
-        warmup_steps: k_w,
-        span,
-        contact_names: ri.contact_names.clone(),
-        outputs: ri.physical.clone(),
-        output: out,
-        road,
-        rms: rms_rows,
-        comfort,
-        travel,
-        tyres,
-        rattle,
-        static_loads,
-        road_model: plant.spec.road.model,
-    })
+    Ok((comfort, travel, tyres))
 }
 
 /// The JSON document of a profile run (`suspension simulate --profile --json`).
