@@ -195,8 +195,8 @@ fn design_dict<'py>(
     let points = PyList::empty(py);
     for (p, r) in problem.points.iter().zip(&d.reports) {
         let pd = PyDict::new(py);
-        pd.set_item("speed", p.speed)?;
-        pd.set_item("gr", p.gr)?;
+        pd.set_item("speed", p.speed())?;
+        pd.set_item("gr", p.gr())?;
         pd.set_item("weight", p.weight)?;
         pd.set_item("cost", r.cost)?;
         pd.set_item("h2_norm", r.h2_norm)?;
@@ -646,7 +646,7 @@ fn py_config_problem<'py>(
     d.set_item("units", problem.units.clone())?;
     d.set_item(
         "speeds",
-        problem.points.iter().map(|p| p.speed).collect::<Vec<_>>(),
+        problem.points.iter().map(|p| p.speed()).collect::<Vec<_>>(),
     )?;
     Ok(d)
 }

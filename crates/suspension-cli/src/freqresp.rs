@@ -117,11 +117,11 @@ pub fn run(args: &Args) -> Result<()> {
     let dir = if complete { &args.out } else { &partial_dir };
     crate::outdir::create(dir).with_context(|| format!("creating {}", dir.display()))?;
     write_table(dir, plant, &designs, &idx, &resp)?;
-    write_figure(dir, plant, point.speed, &designs, &idx, &resp)?;
+    write_figure(dir, plant, point.speed(), &designs, &idx, &resp)?;
     if complete {
         crate::output::remove_set(&partial_dir, &SET);
     }
-    crate::output::print(&summary(args, plant, point.speed, &designs, &idx, &resp))?;
+    crate::output::print(&summary(args, plant, point.speed(), &designs, &idx, &resp))?;
     match stopped {
         None => eprintln!(
             "freqresp: {} designs; files in {}",

@@ -303,7 +303,7 @@ fn run_evaluate(config: &Path, json: Option<&Path>) -> Result<()> {
                 eprintln!(
                     "warning: design `{}` at {} m/s: {why}",
                     d.name,
-                    vehicle_models::format_sig(p.speed, 6)
+                    vehicle_models::format_sig(p.speed(), 6)
                 );
             }
         }

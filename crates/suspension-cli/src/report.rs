@@ -228,8 +228,8 @@ pub fn design_table(problem: &Study, d: &Design, start: Option<&[f64]>) -> Strin
             p.name
                 .as_ref()
                 .map_or(String::new(), |n| format!("`{n}`, ")),
-            fmt_num(p.speed),
-            p.gr,
+            fmt_num(p.speed()),
+            p.gr(),
             if problem.points.len() > 1 {
                 format!(", weight {}", format_sig(p.weight, 6))
             } else {
@@ -295,7 +295,7 @@ fn constraints_table(s: &mut String, problem: &Study, d: &Design) {
         for c in &d.constraints {
             let at = if multi {
                 let p = &problem.points[c.point];
-                p.name.clone().unwrap_or_else(|| fmt_num(p.speed))
+                p.name.clone().unwrap_or_else(|| fmt_num(p.speed()))
             } else {
                 "-".into()
             };

@@ -182,7 +182,7 @@ fn run_random(
             }
         },
     )
-    .with_context(|| format!("design `{name}` at {} m/s", point.speed))?;
+    .with_context(|| format!("design `{name}` at {} m/s", point.speed()))?;
     if let Some(e) = csv_error {
         return Err(e);
     }
@@ -192,12 +192,12 @@ fn run_random(
     write_figure(
         &args.out,
         plant,
-        point.speed,
+        point.speed(),
         name,
         (&road_idx, &plot_idx),
         &hist,
     )?;
-    crate::output::print(&table(plant, point.speed, name, spec, &sim))?;
+    crate::output::print(&table(plant, point.speed(), name, spec, &sim))?;
     eprintln!(
         "simulate: {rows} rows ({}) written to {}",
         sampling_note(stride, samples),

@@ -4,14 +4,17 @@
 use crate::config::{Loaded, MaxSag, RoadSection, StructureKind, TransformKind};
 use crate::error::{Context, Result, StudyError};
 use crate::observer::Notice;
-use crate::study::{matrix_from_rows, ConstraintSpec, Point, Structure, Study, MAX_POINT_WEIGHT};
+use crate::study::{
+    check_plausible, matrix_from_rows, plant_at, ConstraintSpec, Point, Structure, Study,
+    MAX_POINT_WEIGHT,
+};
 use shaping_filters::RoadSpec;
 use structured_h2::{
     FullStaticOutputFeedback, GainStructure, LinearStructure, Parameter, Settings, Transform,
 };
 use vehicle_models::{
-    build_plant, passive_structure, rms_constraint, sag_bounds, OutputLimit, PassiveStructure,
-    PlantSpec, Symmetry, VehicleDescription, VehiclePlant,
+    passive_structure, rms_constraint, sag_bounds, OutputLimit, PassiveStructure, PlantSpec,
+    Symmetry, VehicleDescription, VehiclePlant,
 };
 
 impl Study {
@@ -221,8 +224,6 @@ fn points_with_plants(
                 }
             })?;
         points.push(Point {
-            speed,
-            gr,
             weight,
             plant,
             name,
@@ -289,38 +290,6 @@ fn transform(kind: TransformKind) -> Transform {
         TransformKind::Square => Transform::Square,
         TransformKind::Fixed => Transform::Fixed,
     }
-}
-
-/// A spring (N/m) or damper (N s/m) value within the plausible ranges of a vehicle's own
-/// fields (`vehicle_models::ranges`): `kf = 1e15` would otherwise surface as a closed loop too
-/// badly scaled for the stability rule, far from its cause.
-pub(crate) fn check_plausible(field: &str, v: f64, unit: &str) -> Result<()> {
-    let max = match unit {
-        "N/m" => vehicle_models::ranges::MAX_STIFFNESS,
-        "N s/m" => vehicle_models::ranges::MAX_DAMPING,
-        _ => return Ok(()),
-    };
-    if v.abs() > max {
-        bail!(
-            "`{field}` = {} {unit} is above the plausible range (at most {} {unit}, as for the \
-             vehicle's own springs and dampers; a typo?)",
-            crate::config::short(v),
-            crate::config::short(max)
-        );
-    }
-    Ok(())
-}
-
-pub(crate) fn plant_at(
-    vehicle: &VehicleDescription,
-    spec: &PlantSpec,
-    speed: f64,
-    gr: f64,
-) -> Result<VehiclePlant> {
-    let mut s = spec.clone();
-    s.road.speed = speed;
-    s.road.gr = gr;
-    Ok(build_plant(vehicle, &s)?)
 }
 
 fn unit_of_measurement(name: &str) -> &'static str {

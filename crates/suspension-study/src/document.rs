@@ -120,8 +120,8 @@ fn point_json(problem: &Study, d: &Design, k: usize) -> Value {
         .map(|o| (o.name.clone(), num_or_null(o.rms)))
         .collect();
     let mut v = json!({
-        "speed": p.speed,
-        "gr": p.gr,
+        "speed": p.speed(),
+        "gr": p.gr(),
         "weight": p.weight,
         "cost": num_or_null(r.cost),
         "h2_norm": num_or_null(r.h2_norm),
@@ -170,7 +170,7 @@ pub fn design_json(problem: &Study, d: &Design) -> Value {
                 let why = h2_reason(d.stability.get(k)?, d.reports[k].h2_norm)?;
                 Some(format!(
                     "at {} m/s: {why}",
-                    format_sig(problem.points[k].speed, 6)
+                    format_sig(problem.points[k].speed(), 6)
                 ))
             })
             .unwrap_or_else(|| "the objective is not finite".into())

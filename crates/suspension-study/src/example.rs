@@ -169,7 +169,7 @@ mod tests {
             assert_eq!(generated.points.len(), defaults.points.len());
             for (g, d) in generated.points.iter().zip(&defaults.points) {
                 assert_eq!(g.plant, d.plant, "{name}");
-                assert_eq!((g.speed, g.gr, g.weight), (d.speed, d.gr, d.weight));
+                assert_eq!((g.speed(), g.gr(), g.weight), (d.speed(), d.gr(), d.weight));
             }
             assert_eq!(generated.names, defaults.names, "{name}");
             assert_eq!(generated.theta0, defaults.theta0, "{name}");

@@ -297,7 +297,7 @@ pub fn response(
             bail!(
                 "design `{}` does not stabilize the closed loop at {} m/s (spectral abscissa {:.3e})",
                 d.name,
-                point.speed,
+                point.speed(),
                 stability.abscissa
             );
         }

@@ -261,7 +261,7 @@ pub fn run(
     }
     let point = &problem.points[0];
     let plant = &point.plant;
-    let speed = point.speed;
+    let speed = point.speed();
     check_step_keeps_rows(loaded, &prof, &file, speed, dt)?;
     let v = &plant.vehicle;
     let prediction =

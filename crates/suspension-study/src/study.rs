@@ -3,7 +3,6 @@
 //! translation of the driver's errors into the user's terms, [`driver_result`]). Building one
 //! from a config is in `build.rs`.
 
-use crate::build::{check_plausible, plant_at};
 use crate::config::Loaded;
 use crate::error::{Context, Result, StudyError};
 use crate::observer::{Notice, Observer};
@@ -80,10 +79,6 @@ impl Structure {
 /// One operating point of a (multi-model) problem.
 #[derive(Debug, Clone)]
 pub struct Point {
-    /// Speed, m/s.
-    pub speed: f64,
-    /// Roughness coefficient, m²/(cycle/m).
-    pub gr: f64,
     /// Weight in the objective.
     pub weight: f64,
     /// The generalized plant.
@@ -93,6 +88,22 @@ pub struct Point {
     /// The load case's vehicle (`road.points[i].vehicle` merged over the config's), `None`
     /// when the point uses the problem's vehicle: what [`Study::at_speed`] rebuilds.
     pub vehicle: Option<VehicleDescription>,
+}
+
+impl Point {
+    /// The point's resolved road (speed, roughness, cutoff, delay order, track model): the
+    /// one its plant was built with.
+    pub fn road(&self) -> &shaping_filters::RoadSpec {
+        &self.plant.spec.road
+    }
+    /// Speed, m/s.
+    pub fn speed(&self) -> f64 {
+        self.road().speed
+    }
+    /// Roughness coefficient, m²/(cycle/m).
+    pub fn gr(&self) -> f64 {
+        self.road().gr
+    }
 }
 
 /// A design problem.
@@ -327,7 +338,7 @@ impl Study {
                 p.vehicle.as_ref().unwrap_or(&self.vehicle),
                 &self.spec,
                 speed,
-                p.gr,
+                p.gr(),
             )
             .with_context(|| match &p.name {
                 Some(n) => format!("operating point `{n}` at {speed} m/s"),
@@ -335,8 +346,6 @@ impl Study {
                 None => format!("at {speed} m/s"),
             })?;
             points.push(Point {
-                speed,
-                gr: p.gr,
                 weight: p.weight,
                 plant,
                 name: p.name.clone(),
@@ -429,7 +438,7 @@ impl Study {
         // Σ w_k ∂J_k/∂F, while every weighted point is finite.
         let mut djdf = Some(DMatrix::zeros(gain.nrows(), gain.ncols()));
         for p in &self.points {
-            let at = || format!("design `{name}` at {} m/s", p.speed);
+            let at = || format!("design `{name}` at {} m/s", p.speed());
             let mut ev = Evaluator::new(&p.plant.plant, s)
                 .map_err(vehicle_models::VehicleError::from)
                 .with_context(at)?;
@@ -816,4 +825,36 @@ pub fn driver_result<T>(
         }
         other => other.with_context(|| source.to_string()),
     }
+}
+
+/// A spring (N/m) or damper (N s/m) value within the plausible ranges of a vehicle's own
+/// fields (`vehicle_models::ranges`): `kf = 1e15` would otherwise surface as a closed loop too
+/// badly scaled for the stability rule, far from its cause.
+pub(crate) fn check_plausible(field: &str, v: f64, unit: &str) -> Result<()> {
+    let max = match unit {
+        "N/m" => vehicle_models::ranges::MAX_STIFFNESS,
+        "N s/m" => vehicle_models::ranges::MAX_DAMPING,
+        _ => return Ok(()),
+    };
+    if v.abs() > max {
+        bail!(
+            "`{field}` = {} {unit} is above the plausible range (at most {} {unit}, as for the \
+             vehicle's own springs and dampers; a typo?)",
+            crate::config::short(v),
+            crate::config::short(max)
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn plant_at(
+    vehicle: &VehicleDescription,
+    spec: &PlantSpec,
+    speed: f64,
+    gr: f64,
+) -> Result<VehiclePlant> {
+    let mut s = spec.clone();
+    s.road.speed = speed;
+    s.road.gr = gr;
+    Ok(vehicle_models::build_plant(vehicle, &s)?)
 }

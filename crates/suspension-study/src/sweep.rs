@@ -245,11 +245,11 @@ impl Sweep {
 pub fn template(mut study: Study, observer: &mut dyn Observer) -> Result<Study> {
     let src = study.source.clone();
     let p0 = &study.points[0];
-    let same_speed = study.points.iter().all(|p| p.speed == p0.speed);
+    let same_speed = study.points.iter().all(|p| p.speed() == p0.speed());
     let speed_only = study
         .points
         .iter()
-        .all(|p| p.vehicle.is_none() && p.gr == p0.gr);
+        .all(|p| p.vehicle.is_none() && p.gr() == p0.gr());
     if !same_speed && speed_only {
         observer.notice(&Notice::note(format!(
             "{src}: the {} operating points of [road.points] differ only in speed: each \
@@ -259,14 +259,14 @@ pub fn template(mut study: Study, observer: &mut dyn Observer) -> Result<Study> 
         study.points.truncate(1);
         study.points[0].weight = 1.0;
         study.points[0].name = None;
-    } else if let Some(p) = study.points.iter().find(|p| p.speed != p0.speed) {
+    } else if let Some(p) = study.points.iter().find(|p| p.speed() != p0.speed()) {
         bail!(
             "{src}: the operating points of `[[road.points]]` differ in speed ({} and {} m/s) \
              and in load case or roughness: a sweep over speed would put every point at each \
              swept speed and merge them; give the load cases one speed, or sweep each speed's \
              config alone",
-            short(p0.speed),
-            short(p.speed)
+            short(p0.speed()),
+            short(p.speed())
         );
     }
     if study.points.len() > 1 {
@@ -522,12 +522,12 @@ pub fn document(sweep: &Sweep) -> Value {
     let doc = json!({
         "complete": complete,
         "speeds": rows.iter().map(|r| r.speed).collect::<Vec<_>>(),
-        "gr": template.points[0].gr,
+        "gr": template.points[0].gr(),
         "operating_points": template
             .points
             .iter()
             .zip(&meta.points)
-            .map(|(p, l)| json!({ "name": l, "gr": p.gr, "weight": p.weight }))
+            .map(|(p, l)| json!({ "name": l, "gr": p.gr(), "weight": p.weight }))
             .collect::<Vec<_>>(),
         "parameter_units": units,
         "rows": row_meta,

@@ -45,7 +45,7 @@ fn run_config(text: &str, evaluate: bool) -> Result<(), TestCaseError> {
             prop_assert!(p
                 .points
                 .iter()
-                .all(|pt| pt.speed > 0.0 && pt.speed.is_finite()));
+                .all(|pt| pt.speed() > 0.0 && pt.speed().is_finite()));
             prop_assert_eq!(p.theta0.len(), p.names.len());
             prop_assert!(p.theta0.iter().all(|t| t.is_finite()));
             if evaluate {
