@@ -8,7 +8,7 @@ use std::path::Path;
 /// The one CSV writer of the crate (RFC 4180 through the `csv` crate): a field holding a
 /// comma, a quote or a line break is quoted (quotes doubled), in the header as in the rows;
 /// records end with `\n`. Built in memory, then written with [`write_atomic`] or
-/// [`ResultSet::write`].
+/// [`crate::ResultSet::write`].
 pub struct Csv {
     w: csv::Writer<Vec<u8>>,
     columns: usize,

@@ -3,8 +3,9 @@
 //!
 //! [`install`] sets the process's one Ctrl-C handler (the `ctrlc` crate allows one per
 //! process). The first Ctrl-C (SIGINT) triggers [`global`]: every optimization holding it
-//! (its `Settings::interrupt`, set by [`suspension_study::Study::from_config`] and by the
-//! `plant` subcommand) ends before its next cost evaluation at the best point so far
+//! (its `Settings::interrupt`, put in every study by [`crate::input::open_study`] through
+//! `Study::set_interrupt`, and by the `plant` subcommand) ends before its next cost evaluation
+//! at the best point so far
 //! (`Termination::Interrupted`), a sweep starts no further speed, and the command writes what
 //! is consistent and exits with [`EXIT_INTERRUPTED`]. A second Ctrl-C exits at once (status
 //! [`EXIT_INTERRUPTED`]) after removing this run's temporary files

@@ -2,8 +2,8 @@
 //! `Gd(n0)` and waviness `w`, two-track coherence, and the shaping filter fitted to it at a
 //! design speed (the filter `[road] profile = "PROFILE.csv"` designs with).
 //!
-//! Everything is computed by `shaping_filters` ([`Profile::analyze`], [`fit_filter`]); this
-//! module only formats it. Outputs in `--out` (default `road/`): `psd.csv` (the Welch PSD of
+//! Everything is computed by [`suspension_study::road`] (on `shaping_filters`); this module
+//! only formats it. Outputs in `--out` (default `road/`): `psd.csv` (the Welch PSD of
 //! each track, the ISO fit and, for two tracks, the coherence), `fit.csv` (target and fitted
 //! temporal PSD at the design speed, error in dB), `road.svg` and `road.png` (the same as
 //! plots); `--json FILE` gives the numbers (`class`, `gd_n0` in m³ at `n0` = 0.1 cycle/m,

@@ -149,7 +149,7 @@ fn point_json(problem: &Study, d: &Design, k: usize) -> Value {
 
 /// The JSON document of one design (schema in docs/user-guide.md, "JSON documents"):
 /// `name`, `parameters` and `parameter_units`, `objective` (`cost` = `Σ w_k J_k`, `sqrt_cost`),
-/// `points` (one complete block per operating point, [`point_json`]), and for a single
+/// `points` (one complete block per operating point), and for a single
 /// operating point that point's `h2_norm`, `rms`, `outputs` and `stability` at the top level
 /// too; `gradient` (`∂cost/∂p`, physical units) and `gradient_theta` (`∂cost/∂θ`, the
 /// optimizer's variables), and when optimized `iterations`, `evaluations`, `termination`,

@@ -21,7 +21,7 @@
 //! for the largest, so the front may stop short of the true minimum of the largest; give
 //! `range` to go further). With several outputs or points that end is then solved as the
 //! lexicographic optimum it stands for: goal 1 minimized subject to goal 2 ≤ `y(θ₂)`, from
-//! `θ₂` ([`lexicographic_y_end`]). The points in between are ε-constraint solves. A user range makes
+//! `θ₂`. The points in between are ε-constraint solves. A user range makes
 //! every point an ε-constraint solve.
 //!
 //! Results are filtered for dominance ([`dominated`]): a point another point beats in both
@@ -371,9 +371,9 @@ pub fn dominated(points: &[(f64, f64)]) -> Vec<bool> {
         .collect()
 }
 
-/// Traces the front of `spec` on `problem` into `trace` (module docs), reporting on `bar`.
-/// Returns early with the points finished so far when Ctrl-C
-/// ([`crate::interrupt::global`]) is triggered; on an error `trace` keeps the finished points.
+/// Traces the front of `spec` on `problem` into `trace` (module docs), reporting to `obs`.
+/// Returns early with the points finished so far when the study's cancellation
+/// ([`Study::set_interrupt`]) is triggered; on an error `trace` keeps the finished points.
 /// The dominance flags are set at the end ([`finish`]).
 pub fn trace(
     problem: &Study,
