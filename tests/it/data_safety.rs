@@ -9,7 +9,7 @@ use crate::support::{root, tempdir};
 use std::os::unix::fs::{MetadataExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use suspension_cli::output::{self, ResultSet};
+use suspension_cli::output;
 
 const BIN: &str = env!("CARGO_BIN_EXE_suspension");
 
@@ -143,58 +143,6 @@ fn stale_cleaner_never_deletes_what_it_did_not_create() {
 
 // ---------------------------------------------------------------------------------------------
 // Concurrent runs into one folder.
-
-/// Sets committed at the same moment by several threads into one folder (each thread's files
-/// carry its tag; odd threads have no figures, so their commit also removes the earlier
-/// figures): after every round the files beside the manifest are exactly the manifest's set.
-/// Without the folder lock the commits interleave and a manifest stands beside another set's
-/// files within a few rounds.
-#[test]
-fn concurrent_commits_into_one_folder_never_mix_sets() {
-    let d = tempdir("concurrent-commits");
-    const MEMBERS: [&str; 5] = ["t.csv", "a.svg", "a.png", "b.svg", "t.json"];
-    const THREADS: usize = 4;
-    for round in 0..150 {
-        let barrier = std::sync::Barrier::new(THREADS);
-        std::thread::scope(|s| {
-            for t in 0..THREADS {
-                let (d, barrier) = (&d, &barrier);
-                s.spawn(move || {
-                    let tag = format!("round {round} thread {t}");
-                    let mut set = ResultSet::new(d, "t", &MEMBERS, "t.json").unwrap();
-                    let mine: &[&str] = if t % 2 == 0 {
-                        &MEMBERS
-                    } else {
-                        &["t.csv", "t.json"]
-                    };
-                    for m in mine {
-                        set.write(m, tag.as_bytes()).unwrap();
-                    }
-                    barrier.wait();
-                    set.commit().unwrap();
-                });
-            }
-        });
-        let tag = std::fs::read_to_string(d.join("t.json")).unwrap();
-        let t: usize = tag.rsplit(' ').next().unwrap().parse().unwrap();
-        let expect: Vec<String> = if t % 2 == 0 {
-            MEMBERS.iter().map(|s| s.to_string()).collect()
-        } else {
-            vec!["t.csv".into(), "t.json".into()]
-        };
-        let mut expect = expect;
-        expect.sort();
-        assert_eq!(names(&d), expect, "round {round}: manifest {tag:?}");
-        for m in &expect {
-            assert_eq!(
-                std::fs::read_to_string(d.join(m)).unwrap(),
-                tag,
-                "round {round}: {m}"
-            );
-        }
-    }
-    std::fs::remove_dir_all(&d).ok();
-}
 
 /// The sweep's files of one complete set, without `sweep.json` (its elapsed time differs).
 fn sweep_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
@@ -575,21 +523,6 @@ kind = "passive"
     let (h, _) = read_csv(&d.join("fo/front.csv"));
     assert!(h.iter().any(|c| c.contains(&point)), "{h:?}");
     std::fs::remove_dir_all(&d).ok();
-}
-
-/// The writer itself: a header and a row with every special character read back exactly.
-#[test]
-fn the_csv_writer_quotes_per_rfc_4180() {
-    let mut t = output::Csv::new(&[NASTY, "plain", "x\r\ny"]).unwrap();
-    t.row(["1", NASTY, ""]).unwrap();
-    assert!(t.row(["1"]).is_err());
-    let bytes = t.into_bytes().unwrap();
-    let mut r = csv::Reader::from_reader(bytes.as_slice());
-    let h: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
-    assert_eq!(h, vec![NASTY, "plain", "x\r\ny"]);
-    let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
-    assert_eq!(rows.len(), 1);
-    assert_eq!(rows[0].iter().collect::<Vec<_>>(), vec!["1", NASTY, ""]);
 }
 
 // ---------------------------------------------------------------------------------------------

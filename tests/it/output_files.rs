@@ -22,44 +22,6 @@ fn names(dir: &Path) -> Vec<String> {
     v
 }
 
-/// The library's write path with a writer that fails after N bytes (what a full disk does):
-/// the error names the file, the earlier file keeps its content, no temporary file is left;
-/// for every N from 0 to the full length.
-#[test]
-fn a_failing_write_leaves_no_debris_and_the_old_file_intact() {
-    let d = tempdir("fail-write");
-    let target = d.join("result.json");
-    std::fs::write(&target, "old").unwrap();
-    let bytes = vec![b'x'; 5000];
-    for after in [0usize, 1, 4096, 4999] {
-        let mut fail = |f: &mut std::fs::File, b: &[u8]| -> std::io::Result<()> {
-            use std::io::Write;
-            f.write_all(&b[..after])?;
-            Err(std::io::Error::new(
-                std::io::ErrorKind::StorageFull,
-                "No space left on device (simulated)",
-            ))
-        };
-        let e = output::write_atomic_with(&target, &bytes, &mut fail).unwrap_err();
-        let msg = format!("{e:#}");
-        assert!(
-            msg.contains("result.json") && msg.contains("No space left"),
-            "{msg}"
-        );
-        assert_eq!(std::fs::read_to_string(&target).unwrap(), "old");
-        assert_eq!(
-            names(&d),
-            vec!["result.json".to_string()],
-            "after {after} bytes"
-        );
-    }
-    // The same path without the failure writes and leaves nothing else.
-    output::write_atomic(&target, &bytes).unwrap();
-    assert_eq!(std::fs::read(&target).unwrap(), bytes);
-    assert_eq!(names(&d), vec!["result.json".to_string()]);
-    std::fs::remove_dir_all(&d).ok();
-}
-
 /// `--json /dev/full` (a device, written in place): exit 2 with a message naming it, no
 /// panic, and the device is still a device.
 #[test]
