@@ -114,13 +114,7 @@ fn run_random(
     let steps = spec.steps();
     let point = &problem.points[0];
     let plant = &point.plant;
-    let road_idx: Vec<(usize, String)> = plant
-        .state_names
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.starts_with("road "))
-        .map(|(i, s)| (i, s.replace(' ', "_")))
-        .collect();
+    let road_idx = simulate::road_states(plant);
     let stride = (steps + 1).div_ceil(MAX_ROWS).max(1);
     let mut header = vec!["time [s]".to_string()];
     header.extend(road_idx.iter().map(|(_, r)| format!("{r} [m]")));

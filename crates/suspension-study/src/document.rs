@@ -103,6 +103,17 @@ pub fn named(names: &[String], values: &[f64]) -> Value {
     )
 }
 
+/// A map `name → unit` of the parameters.
+pub fn units(names: &[String], units: &[String]) -> Value {
+    Value::Object(
+        names
+            .iter()
+            .zip(units)
+            .map(|(n, u)| (n.clone(), json!(u)))
+            .collect(),
+    )
+}
+
 /// The JSON block of operating point `k` of a design: `speed`, `gr`, `weight`, `cost`,
 /// `h2_norm` (and `h2_norm_reason` when it is `null`), `rms`, `outputs`, `stability`.
 fn point_json(problem: &Study, d: &Design, k: usize) -> Value {
@@ -157,12 +168,7 @@ fn point_json(problem: &Study, d: &Design, k: usize) -> Value {
 /// `optimality` ([`optimality_json`]). A non-finite number is `null` with a `*_reason` beside
 /// it.
 pub fn design_json(problem: &Study, d: &Design) -> Value {
-    let units: Map<String, Value> = d
-        .names
-        .iter()
-        .zip(&d.units)
-        .map(|(n, u)| (n.clone(), json!(u)))
-        .collect();
+    let units = units(&d.names, &d.units);
     let objective_reason = (!d.cost.is_finite()).then(|| {
         (0..d.reports.len())
             .filter(|&k| problem.points[k].weight > 0.0)

@@ -200,6 +200,18 @@ pub struct Simulation {
     pub interrupted: bool,
 }
 
+/// The road states of `plant` (index into the state, name with `_` for spaces): the road
+/// displacements a caller may record beside the outputs.
+pub fn road_states(plant: &VehiclePlant) -> Vec<(usize, String)> {
+    plant
+        .state_names
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.starts_with("road "))
+        .map(|(i, s)| (i, s.replace(' ', "_")))
+        .collect()
+}
+
 /// One sample of a run, streamed to the caller.
 #[derive(Debug, Clone, Copy)]
 pub struct Sample<'a> {
@@ -238,13 +250,7 @@ pub fn run(
     let disc = discretize(cl.a(), cl.b(), dt).context("discretizing the closed loop")?;
     let p = vehicle_models::closed_loop_gramian(plant, f).context("stationary covariance")?;
     let lp = psd_factor(&((&p + p.transpose()) * 0.5)).context("stationary covariance")?;
-    let road_states: Vec<(usize, String)> = plant
-        .state_names
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.starts_with("road "))
-        .map(|(i, s)| (i, s.replace(' ', "_")))
-        .collect();
+    let road_states = road_states(plant);
     let np = plant.physical.len();
     let mut rng = Normal::new(spec.seed);
     let mut xi = vec![0.0; n];

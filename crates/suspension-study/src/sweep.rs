@@ -450,13 +450,7 @@ pub fn document(sweep: &Sweep) -> Value {
         (&sweep.meta, &sweep.rows, sweep.fixed_at, &sweep.template);
     let (fixed_values, threads, elapsed) = (&sweep.fixed.values, sweep.threads, sweep.elapsed);
     let complete = sweep.complete();
-    let named = |vals: &[f64]| -> Value {
-        let mut m = Map::new();
-        for (n, v) in meta.names.iter().zip(vals) {
-            m.insert(n.clone(), json!(v));
-        }
-        Value::Object(m)
-    };
+    let named = |vals: &[f64]| crate::document::named(&meta.names, vals);
     let keyed = |vals: &[f64]| -> Value {
         let mut m = Map::new();
         for (k, v) in meta.keys.iter().zip(vals) {
@@ -506,12 +500,7 @@ pub fn document(sweep: &Sweep) -> Value {
             })
         })
         .collect();
-    let units: Map<String, Value> = meta
-        .names
-        .iter()
-        .zip(&meta.units)
-        .map(|(n, u)| (n.clone(), json!(u)))
-        .collect();
+    let units = crate::document::units(&meta.names, &meta.units);
     let row_meta: Vec<Value> = meta
         .keys
         .iter()

@@ -504,15 +504,7 @@ pub fn document(run: &UserPlantRun) -> Value {
     let rep = &run.report;
     let names = &run.names;
     let why = h2_reason(&run.stability, rep.h2_norm);
-    let named = |vals: &[f64]| -> Value {
-        Value::Object(
-            names
-                .iter()
-                .zip(vals)
-                .map(|(n, v)| (n.clone(), num_or_null(*v)))
-                .collect::<Map<String, Value>>(),
-        )
-    };
+    let named = |vals: &[f64]| crate::document::named(names, vals);
     let rms: Map<String, Value> = run
         .cost_names
         .iter()

@@ -42,7 +42,7 @@ use crate::study::{ConstraintReport, Study};
 use goals::Goals;
 use lti_core::GeneralizedPlant;
 use nalgebra::DMatrix;
-use serde_json::{json, Map, Value};
+use serde_json::{json, Value};
 use structured_h2::{
     ConstrainedProblem, ConstrainedSettings, ConstrainedTermination, Evaluator, MultiModel,
     RmsConstraint, Termination,
@@ -706,13 +706,7 @@ pub fn document(
     complete: bool,
 ) -> Value {
     use crate::document::num_or_null;
-    let named = |vals: &[f64]| -> Value {
-        let mut m = Map::new();
-        for (n, v) in problem.names.iter().zip(vals) {
-            m.insert(n.clone(), num_or_null(*v));
-        }
-        Value::Object(m)
-    };
+    let named = |vals: &[f64]| crate::document::named(&problem.names, vals);
     let points: Vec<Value> = tr
         .points
         .iter()
@@ -744,12 +738,7 @@ pub fn document(
             })
         })
         .collect();
-    let units: Map<String, Value> = problem
-        .names
-        .iter()
-        .zip(&problem.units)
-        .map(|(n, u)| (n.clone(), json!(u)))
-        .collect();
+    let units = crate::document::units(&problem.names, &problem.units);
     let doc = json!({
         "complete": complete,
         "method": "epsilon-constraint",
