@@ -108,6 +108,7 @@ pub fn run(args: &Args) -> Result<()> {
     let finished = longrun::Finished {
         command: "front",
         unit: "points",
+        during: "while tracing the front",
         error: result.err(),
         interrupted: was_interrupted,
         done: tr.points.len(),

@@ -17,6 +17,8 @@ pub struct Finished<'a> {
     pub command: &'a str,
     /// What its points are (`speeds`, `points`).
     pub unit: &'a str,
+    /// What it was doing, for the error line (`during the sweep`).
+    pub during: &'a str,
     /// The error that ended the run after some points.
     pub error: Option<suspension_study::StudyError>,
     /// Whether Ctrl-C ended it.
@@ -59,13 +61,9 @@ pub fn finish(
     }
     if let Some(e) = run.error {
         write(dir)?;
-        let during = if command == "front" {
-            "while tracing the front"
-        } else {
-            "during the sweep"
-        };
         eprintln!(
-            "error {during}; the {} finished {unit} were written to {} (complete: false), {} left as it was",
+            "error {}; the {} finished {unit} were written to {} (complete: false), {} left as it was",
+            run.during,
             run.done,
             partial_dir.display(),
             out.display()

@@ -94,6 +94,7 @@ pub fn run(args: &Args) -> Result<()> {
     let finished = longrun::Finished {
         command: "sweep",
         unit: "speeds",
+        during: "during the sweep",
         error: sweep.error.take(),
         interrupted: sweep.interrupted,
         done: sweep.rows.len(),
