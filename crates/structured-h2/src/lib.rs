@@ -92,6 +92,7 @@ pub mod driver;
 pub mod error;
 pub mod evaluator;
 pub mod kkt;
+pub mod monomial;
 pub mod multi;
 pub mod optimizer;
 #[cfg(feature = "serde")]
@@ -112,6 +113,7 @@ pub use evaluator::{
     FEEDTHROUGH_ROUNDOFF,
 };
 pub use kkt::Stationarity;
+pub use monomial::{MonomialParameter, MonomialStructure, MonomialTerm};
 pub use multi::MultiModel;
 pub use optimizer::{bfgs, Interrupt, IterationInfo, Outcome, Scaling, Settings, Termination};
 pub use stability::{ClosedLoopStability, Stability, NUMERICAL_MARGIN};
