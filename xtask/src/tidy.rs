@@ -33,7 +33,7 @@ pub const FRONT_END_SUPPORT: [&str; 1] = ["result-files"];
 /// workspace crates listed beside it and on no other crate under `crates/`. So `lti-core` knows
 /// no road and no vehicle, `structured-h2` no vehicle, and nothing below the study crate
 /// knows the study.
-pub const LAYERS: [(&str, &[&str]); 6] = [
+pub const LAYERS: [(&str, &[&str]); 7] = [
     ("test-support", &[]),
     ("lti-core", &["test-support"]),
     ("shaping-filters", &["lti-core", "test-support"]),
@@ -48,12 +48,22 @@ pub const LAYERS: [(&str, &[&str]); 6] = [
         ],
     ),
     (
+        "isolation-networks",
+        &[
+            "lti-core",
+            "shaping-filters",
+            "structured-h2",
+            "test-support",
+        ],
+    ),
+    (
         "suspension-study",
         &[
             "lti-core",
             "shaping-filters",
             "structured-h2",
             "vehicle-models",
+            "isolation-networks",
             "test-support",
         ],
     ),

@@ -1,0 +1,427 @@
+//! Assembly of the generalized plant: `x = [q; q̇; s; excitation filter states; weighting
+//! filter states]`, inertia in the open loop, every element a channel of `u = F y`.
+
+use crate::elements::{Loop, MeasKind};
+use crate::error::{invalid, NetworkError, Result};
+use crate::excite::{Action, Excitation};
+use crate::file::NetworkFile;
+use crate::model::{Lin, Mechanics, Params, Var};
+use crate::outputs::{OutKind, OutSpec};
+use crate::plant::{NetworkPlant, OutputInfo};
+use lti_core::GeneralizedPlant;
+use nalgebra::DMatrix;
+use structured_h2::MonomialStructure;
+
+/// Rows of one functional: state part, disturbance part, control part.
+pub(crate) struct Row {
+    pub x: DMatrix<f64>,
+    pub w: DMatrix<f64>,
+    pub u: DMatrix<f64>,
+}
+
+/// The layout and the open-loop pieces every row is computed from.
+pub(crate) struct Assembly {
+    pub nq: usize,
+    pub ns: usize,
+    pub nx: usize,
+    pub nw: usize,
+    pub nu: usize,
+    /// Offset of each excitation's filter states.
+    pub exc_offset: Vec<usize>,
+    /// `M0⁻¹`.
+    pub minv: DMatrix<f64>,
+    /// Generalized forces of the excitations (state and noise parts), `nq x nx`, `nq x nw`.
+    pub gx: DMatrix<f64>,
+    pub gw: DMatrix<f64>,
+    /// `T a_g` per DOF (the relative coordinates' inertial forcing is `−M0 T a_g`).
+    pub tx: DMatrix<f64>,
+    pub tw: DMatrix<f64>,
+    /// Generalized forces of the channels, `nq x nu`.
+    pub bq: DMatrix<f64>,
+    /// Per base: the excitation driving it.
+    pub base_exc: Vec<Option<usize>>,
+}
+
+impl Assembly {
+    fn new(mech: &Mechanics, lp: &Loop, excs: &[Excitation], n_out_states: usize) -> Result<Self> {
+        let nq = mech.dofs.len();
+        let ns = lp.first_order.len();
+        let mut exc_offset = Vec::new();
+        let mut off = 2 * nq + ns;
+        for e in excs {
+            exc_offset.push(off);
+            off += e.filter.a.nrows();
+        }
+        let nx = off + n_out_states;
+        let nw = excs.len();
+        let nu = lp.channels.len();
+        let m0 = mech.dofs.mass_matrix();
+        let minv = m0
+            .clone()
+            .cholesky()
+            .map(|c| c.inverse())
+            .ok_or_else(|| invalid("bodies", "the mass matrix is not positive definite"))?;
+        let mut gx = DMatrix::zeros(nq, nx);
+        let mut gw = DMatrix::zeros(nq, nw);
+        let mut tx = DMatrix::zeros(nq, nx);
+        let mut tw = DMatrix::zeros(nq, nw);
+        let mut base_exc = vec![None; mech.bases.len()];
+        for (k, e) in excs.iter().enumerate() {
+            let nf = e.filter.a.nrows();
+            let o = exc_offset[k];
+            match &e.action {
+                Action::Force(lin) => {
+                    for &(v, c) in lin {
+                        if let Var::Q(i) = v {
+                            for j in 0..nf {
+                                gx[(i, o + j)] += c * e.filter.c[(0, j)];
+                            }
+                            gw[(i, k)] += c * e.filter.d[(0, 0)];
+                        }
+                    }
+                }
+                Action::Ground(d) => {
+                    for i in 0..nq {
+                        let t = mech.dofs.translation[i];
+                        let ti = t[0] * d[0] + t[1] * d[1] + t[2] * d[2];
+                        for j in 0..nf {
+                            tx[(i, o + j)] += ti * e.filter.c[(0, j)];
+                        }
+                        tw[(i, k)] += ti * e.filter.d[(0, 0)];
+                    }
+                }
+                Action::Base { base, .. } => {
+                    if base_exc[*base].is_some() {
+                        return Err(invalid(
+                            format!("{}.base", e.field),
+                            "the base is already driven by another excitation",
+                        ));
+                    }
+                    base_exc[*base] = Some(k);
+                }
+            }
+        }
+        let mut bq = DMatrix::zeros(nq, nu);
+        for (r, c) in lp.channels.iter().enumerate() {
+            for &(v, a) in &c.force {
+                if let Var::Q(i) = v {
+                    bq[(i, r)] += a;
+                }
+            }
+        }
+        Ok(Self {
+            nq,
+            ns,
+            nx,
+            nw,
+            nu,
+            exc_offset,
+            minv,
+            gx,
+            gw,
+            tx,
+            tw,
+            bq,
+            base_exc,
+        })
+    }
+
+    fn zero_row(&self) -> Row {
+        Row {
+            x: DMatrix::zeros(1, self.nx),
+            w: DMatrix::zeros(1, self.nw),
+            u: DMatrix::zeros(1, self.nu),
+        }
+    }
+
+    /// Adds `c ×` signal `sig` (0 = r, 1 = ṙ, 2 = r̈) of base `b` to `row`.
+    fn base_signal(
+        &self,
+        excs: &[Excitation],
+        b: usize,
+        sig: usize,
+        c: f64,
+        row: &mut Row,
+    ) -> Result<()> {
+        let Some(k) = self.base_exc[b] else {
+            return Ok(()); // a base no excitation drives stays at rest
+        };
+        let f = &excs[k].filter;
+        if sig >= f.c.nrows() {
+            return Err(invalid(
+                format!("{}.spectrum", excs[k].field),
+                "an inerter or acceleration needs the base acceleration, which a white base \
+                 velocity does not have: use spectrum = \"band_limited_velocity\"",
+            ));
+        }
+        for j in 0..f.a.nrows() {
+            row.x[(0, self.exc_offset[k] + j)] += c * f.c[(sig, j)];
+        }
+        row.w[(0, k)] += c * f.d[(sig, 0)];
+        Ok(())
+    }
+
+    /// The `order`-th derivative of a functional (accelerations relative to the ground frame
+    /// unless `absolute`).
+    pub fn row(&self, excs: &[Excitation], lin: &Lin, order: u8, absolute: bool) -> Result<Row> {
+        let mut row = self.zero_row();
+        let mut g = DMatrix::zeros(1, self.nq);
+        for &(v, c) in lin {
+            match (v, order) {
+                (Var::Q(i), 0) => row.x[(0, i)] += c,
+                (Var::Q(i), 1) => row.x[(0, self.nq + i)] += c,
+                (Var::Q(i), _) => g[(0, i)] += c,
+                (Var::S(i), 0) => row.x[(0, 2 * self.nq + i)] += c,
+                (Var::S(_), _) => {
+                    return Err(invalid(
+                        "elements",
+                        "the rate of a first-order internal node is not a measurable signal",
+                    ))
+                }
+                (Var::Base(b), o) => self.base_signal(excs, b, o as usize, c, &mut row)?,
+            }
+        }
+        if order >= 2 && g.iter().any(|&v| v != 0.0) {
+            let gm = &g * &self.minv;
+            row.x += &gm * &self.gx;
+            row.w += &gm * &self.gw;
+            row.u += &gm * &self.bq;
+            if !absolute {
+                row.x -= &g * &self.tx;
+                row.w -= &g * &self.tw;
+            }
+        }
+        Ok(row)
+    }
+}
+
+/// Builds the plant of a file.
+pub(crate) fn build(file: &NetworkFile) -> Result<NetworkPlant> {
+    let mut mech = Mechanics::new(file)?;
+    let mut params = Params::default();
+    let mut lp = Loop::default();
+    crate::wiring::add_elements(file, &mut mech, &mut params, &mut lp)?;
+    crate::wiring::add_actuators(file, &mech, &mut params, &mut lp)?;
+    let excs: Vec<Excitation> = file
+        .excitations
+        .iter()
+        .enumerate()
+        .map(|(i, e)| crate::excite::resolve(&mech, i, e))
+        .collect::<Result<_>>()?;
+    let outs: Vec<OutSpec> = file
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| crate::outputs::resolve(&mech, &lp, i, o))
+        .collect::<Result<_>>()?;
+    if outs.is_empty() {
+        return Err(invalid(
+            "outputs",
+            "a network study needs at least one output",
+        ));
+    }
+    if excs.is_empty() {
+        return Err(invalid(
+            "excitations",
+            "a network study needs at least one excitation",
+        ));
+    }
+    crate::wiring::unique_names(file)?;
+    let n_out_states = outs.iter().map(OutSpec::filter_states).sum();
+    let asm = Assembly::new(&mech, &lp, &excs, n_out_states)?;
+    let (a, b1, b2) = state_equations(&asm, &mech, &lp, &excs, &outs)?;
+    let (c2, d21, d22) = measurements(&asm, &lp, &excs)?;
+    let (cp, dp, dpw) = output_rows(&asm, &excs, &outs)?;
+    let scale = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+        outs.len(),
+        outs.iter().map(|o| o.weight.sqrt()),
+    ));
+    let plant = GeneralizedPlant::new(
+        a,
+        b1,
+        b2,
+        &scale * &cp,
+        &scale * &dpw,
+        &scale * &dp,
+        c2,
+        d21,
+        d22,
+    )?;
+    let mut structure = MonomialStructure::new(asm.nu, lp.meas.len());
+    for p in &params.defs {
+        structure.add_parameter(p.name.clone(), p.transform)?;
+    }
+    for g in &lp.gains {
+        structure.add_term(g.row, g.col, g.coeff, &g.factors)?;
+    }
+    let starts: Vec<f64> = params.defs.iter().map(|p| p.start).collect();
+    let theta0 = structure.theta_from_values(&starts)?;
+    let np = NetworkPlant {
+        state_names: state_names(&asm, &mech, &lp, &excs, &outs),
+        disturbance_names: excs.iter().map(|e| e.name.clone()).collect(),
+        control_names: lp.channels.iter().map(|c| c.name.clone()).collect(),
+        measurement_names: lp.meas.iter().map(|m| m.name.clone()).collect(),
+        cost_names: outs.iter().map(|o| o.name.clone()).collect(),
+        outputs: outs
+            .iter()
+            .map(|o| OutputInfo {
+                name: o.name.clone(),
+                unit: o.unit.to_string(),
+                weight: o.weight,
+            })
+            .collect(),
+        param_names: params.defs.iter().map(|p| p.name.clone()).collect(),
+        param_units: params.defs.iter().map(|p| p.unit.clone()).collect(),
+        plant,
+        structure,
+        theta0,
+        cp,
+        dp,
+    };
+    crate::checks::inert_excitations(&asm, &mech, &lp, &excs)?;
+    crate::checks::empty_outputs(&np, &dpw, &outs)?;
+    crate::checks::at_start(&np, &dpw, &asm, &mech, &lp)?;
+    Ok(np)
+}
+
+type Blocks3 = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
+
+fn state_equations(
+    asm: &Assembly,
+    mech: &Mechanics,
+    lp: &Loop,
+    excs: &[Excitation],
+    outs: &[OutSpec],
+) -> Result<Blocks3> {
+    let (nq, nx, nw, nu) = (asm.nq, asm.nx, asm.nw, asm.nu);
+    let mut a = DMatrix::zeros(nx, nx);
+    let mut b1 = DMatrix::zeros(nx, nw);
+    let mut b2 = DMatrix::zeros(nx, nu);
+    for i in 0..nq {
+        a[(i, nq + i)] = 1.0;
+    }
+    let acc_x = &asm.minv * &asm.gx - &asm.tx;
+    let acc_w = &asm.minv * &asm.gw - &asm.tw;
+    a.view_mut((nq, 0), (nq, nx)).copy_from(&acc_x);
+    b1.view_mut((nq, 0), (nq, nw)).copy_from(&acc_w);
+    b2.view_mut((nq, 0), (nq, nu))
+        .copy_from(&(&asm.minv * &asm.bq));
+    for (s, fo) in lp.first_order.iter().enumerate() {
+        let r = asm.row(excs, &fo.partner, 1, false)?;
+        a.row_mut(2 * nq + s).copy_from(&r.x);
+        b1.row_mut(2 * nq + s).copy_from(&r.w);
+    }
+    for (c, ch) in lp.channels.iter().enumerate() {
+        if let Some(s) = ch.s_row {
+            b2[(2 * nq + s, c)] += 1.0;
+        }
+    }
+    for (k, e) in excs.iter().enumerate() {
+        let (o, nf) = (asm.exc_offset[k], e.filter.a.nrows());
+        a.view_mut((o, o), (nf, nf)).copy_from(&e.filter.a);
+        b1.view_mut((o, k), (nf, 1)).copy_from(&e.filter.b);
+    }
+    let mut o = asm.exc_offset.last().map_or(2 * nq + asm.ns, |&l| {
+        l + excs.last().map_or(0, |e| e.filter.a.nrows())
+    });
+    for spec in outs {
+        if let OutKind::Point {
+            lin,
+            weighting: Some(wf),
+            ..
+        } = &spec.kind
+        {
+            let r = asm.row(excs, lin, 2, true)?;
+            let n = wf.n_states();
+            a.view_mut((o, o), (n, n)).copy_from(wf.a());
+            let bf = wf.b();
+            let rows_x = bf * &r.x;
+            let rows_w = bf * &r.w;
+            let rows_u = bf * &r.u;
+            let mut blk = a.view_mut((o, 0), (n, nx));
+            blk += &rows_x;
+            b1.view_mut((o, 0), (n, nw)).copy_from(&rows_w);
+            b2.view_mut((o, 0), (n, nu)).copy_from(&rows_u);
+            o += n;
+        }
+    }
+    let _ = mech;
+    Ok((a, b1, b2))
+}
+
+fn measurements(asm: &Assembly, lp: &Loop, excs: &[Excitation]) -> Result<Blocks3> {
+    let ny = lp.meas.len();
+    let mut c2 = DMatrix::zeros(ny, asm.nx);
+    let mut d21 = DMatrix::zeros(ny, asm.nw);
+    let mut d22 = DMatrix::zeros(ny, asm.nu);
+    for (j, m) in lp.meas.iter().enumerate() {
+        let (order, absolute) = match m.kind {
+            MeasKind::Disp => (0, false),
+            MeasKind::Vel => (1, false),
+            MeasKind::Acc { absolute } => (2, absolute),
+        };
+        let r = asm.row(excs, &m.lin, order, absolute)?;
+        c2.row_mut(j).copy_from(&r.x);
+        d21.row_mut(j).copy_from(&r.w);
+        d22.row_mut(j).copy_from(&r.u);
+    }
+    Ok((c2, d21, d22))
+}
+
+fn output_rows(asm: &Assembly, excs: &[Excitation], outs: &[OutSpec]) -> Result<Blocks3> {
+    let nz = outs.len();
+    let mut cp = DMatrix::zeros(nz, asm.nx);
+    let mut dp = DMatrix::zeros(nz, asm.nu);
+    let mut dpw = DMatrix::zeros(nz, asm.nw);
+    let mut o = asm.nx - outs.iter().map(OutSpec::filter_states).sum::<usize>();
+    for (i, spec) in outs.iter().enumerate() {
+        match &spec.kind {
+            OutKind::Point {
+                weighting: Some(wf),
+                ..
+            } => {
+                let n = wf.n_states();
+                cp.view_mut((i, o), (1, n)).copy_from(wf.c());
+                o += n;
+            }
+            OutKind::Point { lin, order, .. } => {
+                let r = asm.row(excs, lin, *order, true)?;
+                cp.row_mut(i).copy_from(&r.x);
+                dp.row_mut(i).copy_from(&r.u);
+                dpw.row_mut(i).copy_from(&r.w);
+            }
+            OutKind::Forces(terms) => {
+                for &(c, s) in terms {
+                    dp[(i, c)] += s;
+                }
+            }
+        }
+    }
+    if o != asm.nx {
+        return Err(NetworkError::InvalidField {
+            field: "outputs".into(),
+            reason: "weighting filter states do not add up".into(),
+        });
+    }
+    Ok((cp, dp, dpw))
+}
+
+fn state_names(
+    asm: &Assembly,
+    mech: &Mechanics,
+    lp: &Loop,
+    excs: &[Excitation],
+    outs: &[OutSpec],
+) -> Vec<String> {
+    let mut v: Vec<String> = mech.dofs.names.clone();
+    v.extend(mech.dofs.names.iter().map(|n| format!("{n}.rate")));
+    v.extend(lp.first_order.iter().map(|f| f.name.clone()));
+    for e in excs {
+        v.extend((0..e.filter.a.nrows()).map(|j| format!("{}.filter{j}", e.name)));
+    }
+    for o in outs {
+        v.extend((0..o.filter_states()).map(|j| format!("{}.weighting{j}", o.name)));
+    }
+    debug_assert_eq!(v.len(), asm.nx);
+    v
+}

@@ -1,0 +1,1 @@
+//! Gradients of J against central finite differences.

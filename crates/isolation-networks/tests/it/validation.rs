@@ -1,0 +1,1 @@
+//! One test per validation error.
