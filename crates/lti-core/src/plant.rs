@@ -201,28 +201,36 @@ impl GeneralizedPlant {
         self.d22.iter().all(|&v| v == 0.0)
     }
 
+    /// The gain the loop `u = F y` applies to `C2 x + D21 w`: `F` itself when `D22 = 0`, else
+    /// `Φ = (I − F D22)⁻¹ F` (solving `u = F (C2 x + D21 w + D22 u)` for `u`). Errors when
+    /// `F` has the wrong shape or is not finite, and when the loop is ill posed (`I − F D22`
+    /// singular or so badly conditioned that `Φ` is not finite).
+    pub fn effective_gain(&self, f: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+        check::shape("F", f, self.n_controls(), self.n_measurements())?;
+        check::finite("F", f)?;
+        if self.d22_is_zero() {
+            return Ok(f.clone());
+        }
+        let nu = self.n_controls();
+        let m = DMatrix::<f64>::identity(nu, nu) - f * &self.d22;
+        m.lu()
+            .solve(f)
+            .filter(|phi| phi.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| crate::LtiError::InvalidArgument {
+                what: "F",
+                reason: "the loop u = F (C2 x + D21 w + D22 u) is ill posed: I - F D22 is singular"
+                    .into(),
+            })
+    }
+
     /// Closes the loop `u = F y` (eq. 16):
     /// `(A + B2 F C2, B1 + B2 F D21, C1 + D12 F C2, D11 + D12 F D21)`.
     ///
     /// With `D22 ≠ 0` the loop is well posed when `I − F D22` is invertible; `F` is then replaced
-    /// by `(I − F D22)⁻¹ F`, and an error is returned when it is singular.
+    /// by `(I − F D22)⁻¹ F` ([`GeneralizedPlant::effective_gain`]), and an error is returned when
+    /// it is singular.
     pub fn close_static(&self, f: &DMatrix<f64>) -> Result<StateSpace> {
-        check::shape("F", f, self.n_controls(), self.n_measurements())?;
-        check::finite("F", f)?;
-        let fe = if self.d22_is_zero() {
-            f.clone()
-        } else {
-            let nu = self.n_controls();
-            let m = DMatrix::<f64>::identity(nu, nu) - f * &self.d22;
-            m.lu()
-                .solve(f)
-                .ok_or_else(|| crate::LtiError::InvalidArgument {
-                    what: "F",
-                    reason:
-                        "the loop u = F (C2 x + D21 w + D22 u) is ill posed: I - F D22 is singular"
-                            .into(),
-                })?
-        };
+        let fe = self.effective_gain(f)?;
         let b2f = &self.b2 * &fe;
         let d12f = &self.d12 * &fe;
         StateSpace::new(

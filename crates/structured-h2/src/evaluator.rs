@@ -43,8 +43,12 @@ use lti_core::{GeneralizedPlant, LyapunovWorkspace, RealSchur};
 use nalgebra::DMatrix;
 use std::borrow::Cow;
 
+mod lft;
 mod outputs;
 mod scaling;
+
+use lft::AlgebraicLoop;
+pub use lft::ILL_POSED_MARGIN;
 
 use scaling::{all_finite, balanced_plant, imbalance_of, plant_balancing};
 pub use scaling::{Balancing, Conditioning, StateScaling, BALANCING_THRESHOLD};
@@ -108,7 +112,11 @@ pub struct Evaluator<'a> {
     has_d21: bool,
     /// `D11 ≠ 0` or (`D12 ≠ 0` and `D21 ≠ 0`): `Dc` must be checked at every `θ`.
     check_dc: bool,
+    /// The loop gain applied to `C2 x + D21 w`: `F(θ)` itself, or with `D22 ≠ 0` the effective
+    /// gain `Φ = (I − F D22)⁻¹ F` ([`Evaluator::new`]).
     f: DMatrix<f64>,
+    /// `D22 ≠ 0`: the loop is an algebraic loop through `lft`.
+    lft: Option<AlgebraicLoop>,
     /// `B2 F` (n x p).
     b2f: DMatrix<f64>,
     /// `D12 F` (nz x p).
@@ -216,8 +224,10 @@ fn gram_is_finite(m: &DMatrix<f64>, k: usize) -> bool {
 
 impl<'a> Evaluator<'a> {
     /// Builds an evaluator. Errors: empty structure ([`H2Error::EmptyStructure`]), structure
-    /// shape ≠ `(n_controls, n_measurements)` ([`H2Error::DimensionMismatch`]), `D22 ≠ 0`
-    /// ([`H2Error::UnsupportedPlant`]), a plant with no states.
+    /// shape ≠ `(n_controls, n_measurements)` ([`H2Error::DimensionMismatch`]), a plant with no
+    /// states. A plant with `D22 ≠ 0` is accepted: the loop is solved for the effective gain
+    /// `Φ = (I − F D22)⁻¹ F` at every `θ` (`J = +∞` where it is ill posed, [`ILL_POSED_MARGIN`])
+    /// and the gradient is pulled back through it exactly.
     ///
     /// The plant's states are balanced when it needs it ([`Balancing::Auto`]); see
     /// [`Evaluator::with_balancing`].
@@ -247,12 +257,7 @@ impl<'a> Evaluator<'a> {
                 got: format!("{m}x{p}"),
             });
         }
-        if !plant.d22_is_zero() {
-            return Err(H2Error::UnsupportedPlant(
-                "D22 ≠ 0 (the loop u = F y would need (I − F D22)⁻¹); absorb D22 into the plant"
-                    .into(),
-            ));
-        }
+        let lft = (!plant.d22_is_zero()).then(|| AlgebraicLoop::new(&plant.d22));
         let n = plant.n_states();
         if n == 0 {
             return Err(H2Error::UnsupportedPlant("the plant has no states".into()));
@@ -274,6 +279,7 @@ impl<'a> Evaluator<'a> {
             has_d21,
             check_dc,
             f: DMatrix::zeros(m, p),
+            lft,
             b2f: DMatrix::zeros(n, p),
             d12f: DMatrix::zeros(nz, p),
             ac: DMatrix::zeros(n, n),
@@ -369,7 +375,16 @@ impl<'a> Evaluator<'a> {
     /// Returns `false` when `Dc ≠ 0` (infinite cost).
     fn form_closed_loop(&mut self, theta: &[f64]) -> Result<bool> {
         let pl = &*self.work;
-        self.structure.gain_into(theta, &mut self.f);
+        match &mut self.lft {
+            None => self.structure.gain_into(theta, &mut self.f),
+            Some(lft) => {
+                self.structure.gain_into(theta, &mut lft.f);
+                if !lft.close(&pl.d22, &mut self.f) {
+                    // Ill posed: no closed loop exists; `closed_loop_finite` says so.
+                    return Ok(true);
+                }
+            }
+        }
         gemm_into(&mut self.b2f, 1.0, &pl.b2, &self.f, 0.0)?;
         gemm_into(&mut self.d12f, 1.0, &pl.d12, &self.f, 0.0)?;
         self.ac.copy_from(&pl.a);
@@ -423,6 +438,9 @@ impl<'a> Evaluator<'a> {
 
     /// `false` when a gain so large that `Ac`, `Bc` or `Cc` overflowed: the cost is then `+∞`.
     fn closed_loop_finite(&self) -> bool {
+        if self.lft.as_ref().is_some_and(|l| l.ill_posed) {
+            return false;
+        }
         let fin = |m: &DMatrix<f64>| all_finite(m);
         fin(&self.ac) && fin(&self.cc) && (!self.has_d21 || fin(&self.bc))
     }
@@ -626,6 +644,9 @@ impl<'a> Evaluator<'a> {
         gemm_tn_into(&mut self.mn1, 1.0, &pl.d12, &self.h, 1.0)?;
         gemm_into(&mut self.mn2, 1.0, &self.mn1, &self.yl, 0.0)?;
         gemm_nt_into(&mut self.djdf, 2.0, &self.mn2, &self.h2, beta)?;
+        if let Some(lft) = &mut self.lft {
+            lft.pull_back(&mut self.djdf);
+        }
         Ok(true)
     }
 

@@ -31,7 +31,11 @@
 //!
 //! ## The math (equation numbers of the paper)
 //! Plant (eq. 14) `ẋ = A x + B1 w + B2 u, z = C1 x + D12 u, y = C2 x` (this crate also accepts
-//! `D11`, `D21`; `D22` must be zero) and gain `u = F(θ) y`. Closed loop (eq. 16):
+//! `D11`, `D21` and `D22`) and gain `u = F(θ) y`. With `D22 ≠ 0` (an inerter fed back on a
+//! relative acceleration) the loop is algebraic: `u = Φ (C2 x + D21 w)` with
+//! `Φ = (I − F D22)⁻¹ F`, well posed where `I − F D22` is invertible (`J = +∞` elsewhere); all
+//! below holds with `Φ` for `F`, and `∂J/∂F = Pᵀ (∂J/∂Φ) Qᵀ` with `P = (I − F D22)⁻¹`,
+//! `Q = (I − D22 F)⁻¹`. Closed loop (eq. 16):
 //! `Ac = A + B2 F C2`, `Bc = B1 + B2 F D21`, `Cc = C1 + D12 F C2`, `Dc = D11 + D12 F D21`.
 //!
 //! - Cost (eqs. 19, 22-23): `J = trace(Bcᵀ K Bc) = trace(Cc L Ccᵀ)` with
@@ -109,7 +113,7 @@ pub use driver::{optimize, optimize_with_observer, Problem};
 pub use error::{H2Error, Result};
 pub use evaluator::{
     Balancing, Conditioning, Evaluator, H2Report, Objective, StateScaling, BALANCING_THRESHOLD,
-    FEEDTHROUGH_ROUNDOFF,
+    FEEDTHROUGH_ROUNDOFF, ILL_POSED_MARGIN,
 };
 pub use kkt::Stationarity;
 pub use multi::MultiModel;

@@ -157,6 +157,10 @@ impl Evaluator<'_> {
         let mut mn2 = DMatrix::zeros(m, n);
         gemm_into(&mut mn2, 1.0, &mn1, &self.yl, 0.0)?;
         gemm_nt_into(&mut djdf, 2.0, &mn2, &h2, beta)?;
+        if let Some(lft) = &mut self.lft {
+            // ∂/∂Φ → ∂/∂F through the algebraic loop (module `lft`).
+            lft.pull_back(&mut djdf);
+        }
         Ok(all_finite(&djdf).then_some(djdf))
     }
 

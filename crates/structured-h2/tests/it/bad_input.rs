@@ -143,14 +143,14 @@ fn duplicate_parameter_names_are_rejected() {
 }
 
 #[test]
-fn d22_nonzero_is_unsupported_and_dc_nonzero_is_infinite() {
+fn d22_nonzero_is_an_algebraic_loop_and_dc_nonzero_is_infinite() {
     let mut plant = scalar_plant(-1.0, 1.0);
     plant.d22 = dmatrix![0.5];
     let s = scalar_structure();
-    assert!(matches!(
-        Evaluator::new(&plant, &s),
-        Err(H2Error::UnsupportedPlant(_))
-    ));
+    // D22 ≠ 0 is accepted (the loop is solved, module `algebraic_loop`); at f = 2 it is ill
+    // posed (1 − f D22 = 0): an infinite cost.
+    let mut ev = Evaluator::new(&plant, &s).unwrap();
+    assert_eq!(ev.cost(&[2.0]).unwrap(), f64::INFINITY);
     // D12 ≠ 0 and D21 ≠ 0: Dc = D12 F D21 ≠ 0 for f ≠ 0, so the H2 norm is infinite.
     let mut plant = scalar_plant(-1.0, 1.0);
     plant.d21 = dmatrix![1.0];

@@ -3,6 +3,8 @@
 //! - `common`: seeded generators of random stable plants and structures.
 //! - `gradient`: analytic gradient vs central finite differences (proptest), transforms.
 //! - `closed_forms`: scalar optimal gain, double-integrator LQR, cost vs `lti_core::h2_norm`.
+//! - `algebraic_loop`: plants with `D22 ≠ 0` (inerters as acceleration feedback): cost against
+//!   the inerter in the mass matrix, gradients against finite differences, ill-posed loops.
 //! - `bad_input`: every rejected input and its error.
 //! - `inverse`: `theta_from_values` (physical values to `θ`) of each structure.
 //! - `optimizer`: convergence, termination reasons, the `+∞` line-search path, start search.
@@ -15,6 +17,7 @@
 //! - `robustness`: BFGS curvature safeguard, line-search cap, non-stabilizing and marginal
 //!   starts, overflowing trial steps.
 
+mod algebraic_loop;
 mod bad_input;
 mod closed_forms;
 mod common;
