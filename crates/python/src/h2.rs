@@ -15,7 +15,8 @@ use structured_h2::{
 };
 
 /// A generalized plant (eq. 14): `ẋ = A x + B1 w + B2 u`, `z = C1 x + D11 w + D12 u`,
-/// `y = C2 x + D21 w` (`D22 = 0`).
+/// `y = C2 x + D21 w + D22 u` (`D22 ≠ 0`, e.g. inerters fed back on accelerations: the loop is
+/// solved for `(I − F D22)⁻¹ F`, an infinite cost where it is ill posed).
 #[pyclass(name = "Plant", module = "structured_h2._native", frozen)]
 #[derive(Clone)]
 pub struct PyPlant {
@@ -25,7 +26,7 @@ pub struct PyPlant {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (A, B1, B2, C1, D12, C2, D11=None, D21=None))]
+    #[pyo3(signature = (A, B1, B2, C1, D12, C2, D11=None, D21=None, D22=None))]
     #[allow(non_snake_case)]
     fn new(
         A: &Bound<'_, PyAny>,
@@ -36,12 +37,13 @@ impl PyPlant {
         C2: &Bound<'_, PyAny>,
         D11: Option<&Bound<'_, PyAny>>,
         D21: Option<&Bound<'_, PyAny>>,
+        D22: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let (a, b1, b2) = (matrix("A", A)?, matrix("B1", B1)?, matrix("B2", B2)?);
         let (c1, d12, c2) = (matrix("C1", C1)?, matrix("D12", D12)?, matrix("C2", C2)?);
         let d11 = opt_matrix("D11", D11)?.unwrap_or_else(|| DMatrix::zeros(c1.nrows(), b1.ncols()));
         let d21 = opt_matrix("D21", D21)?.unwrap_or_else(|| DMatrix::zeros(c2.nrows(), b1.ncols()));
-        let d22 = DMatrix::zeros(c2.nrows(), b2.ncols());
+        let d22 = opt_matrix("D22", D22)?.unwrap_or_else(|| DMatrix::zeros(c2.nrows(), b2.ncols()));
         let p = GeneralizedPlant::new(a, b1, b2, c1, d11, d12, c2, d21, d22).map_err(lti_err)?;
         Ok(Self { inner: Arc::new(p) })
     }
@@ -85,6 +87,11 @@ impl PyPlant {
     #[getter(D21)]
     fn d21<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         to_py2(py, &self.inner.d21)
+    }
+    /// `D22` (n_y × n_u).
+    #[getter(D22)]
+    fn d22<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        to_py2(py, &self.inner.d22)
     }
     /// Number of states.
     #[getter]

@@ -167,3 +167,37 @@ def test_structure_validation_names_parameter():
     assert s.names == ["a", "f"] and s.transforms == ["free", "interval"]
     v = s.values(s.theta_from_values([0.5, 2.5]))
     np.testing.assert_allclose(v, [0.5, 2.5], rtol=1e-12)
+
+
+def test_d22_algebraic_loop_matches_the_inerter_in_the_mass_matrix():
+    # A mass m on a spring k and damper c to ground, with an inerter b to ground as feedback on
+    # its own acceleration: y = [x, v, a] with a = (w + u) / m, so D22 = [0, 0, 1/m]ᵀ.
+    # The loop u = -(k x + c v + b a) is the mass m + b on the spring and damper:
+    # the variance of x under unit white force is 1 / (2 k c) (independent of the mass).
+    m, k, c, b = 2.0, 50.0, 3.0, 0.7
+    plant = h2.Plant(
+        A=[[0.0, 1.0], [0.0, 0.0]],
+        B1=[[0.0], [1.0 / m]],
+        B2=[[0.0], [1.0 / m]],
+        C1=[[1.0, 0.0], [0.0, 1.0]],
+        D12=[[0.0], [0.0]],
+        C2=[[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]],
+        D21=[[0.0], [0.0], [1.0 / m]],
+        D22=[[0.0], [0.0], [1.0 / m]],
+    )
+    assert plant.D22.shape == (3, 1)
+    s = h2.LinearStructure(1, 3)
+    for i, name in enumerate(["k", "c", "b"]):
+        s.add(name, [(0, i, -1.0)], transform="square")
+    theta = np.sqrt([k, c, b])
+    j, g = h2.cost_and_gradient(plant, s, theta)
+    # x variance 1/(2kc); v variance 1/(2c(m+b)).
+    assert j == pytest.approx(1 / (2 * k * c) + 1 / (2 * c * (m + b)), rel=1e-12)
+    fd = fd_gradient(lambda t: h2.cost_and_gradient(plant, s, t)[0], theta)
+    np.testing.assert_allclose(g, fd, rtol=1e-6)
+    # b = -m: the total mass is zero, the loop is ill posed: an infinite cost, never NaN.
+    s2 = h2.LinearStructure(1, 3)
+    for i, name in enumerate(["k", "c", "b"]):
+        s2.add(name, [(0, i, -1.0)])
+    j, g = h2.cost_and_gradient(plant, s2, [k, c, -m])
+    assert j == np.inf and not np.any(g)

@@ -33,7 +33,8 @@ def freqresp(
 ) -> npt.NDArray[np.complex128]: ...
 
 class Plant:
-    """A generalized plant (eq. 14); ``D22 = 0``."""
+    """A generalized plant (eq. 14) with optional ``D11``, ``D21`` and ``D22`` (``D22 ≠ 0``:
+    the loop ``u = F y`` is solved for ``(I − F D22)⁻¹ F``; an ill-posed loop costs ``inf``)."""
 
     def __init__(
         self,
@@ -45,6 +46,7 @@ class Plant:
         C2: ArrayLike,
         D11: Optional[ArrayLike] = None,
         D21: Optional[ArrayLike] = None,
+        D22: Optional[ArrayLike] = None,
     ) -> None: ...
     @property
     def A(self) -> F64Array: ...
@@ -62,6 +64,8 @@ class Plant:
     def C2(self) -> F64Array: ...
     @property
     def D21(self) -> F64Array: ...
+    @property
+    def D22(self) -> F64Array: ...
     @property
     def n_states(self) -> int: ...
     @property
