@@ -35,6 +35,16 @@ pub struct NetworkFile {
     /// `[[outputs]]`: the weighted outputs whose variances make the cost.
     #[serde(default)]
     pub outputs: Vec<OutputFile>,
+    /// Sections of the study that runs the network (`[optimizer]`, `[[constraints]]`,
+    /// `[[designs]]`, read by the design-study library): kept as TOML values, not read here.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimizer: Option<toml::Value>,
+    /// See [`NetworkFile::optimizer`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub constraints: Option<toml::Value>,
+    /// See [`NetworkFile::optimizer`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub designs: Option<toml::Value>,
 }
 
 /// The `[network]` table.

@@ -24,6 +24,7 @@ mod convert;
 mod evaluator;
 mod h2;
 mod lti;
+mod networks;
 mod vehicles;
 
 create_exception!(
@@ -77,5 +78,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     h2::register(m)?;
     evaluator::register(m)?;
     vehicles::register(m)?;
+    networks::register(m)?;
     Ok(())
 }

@@ -162,9 +162,9 @@ pub(crate) fn warn_notices(py: Python<'_>, notices: &[Notice]) -> PyResult<()> {
 
 /// A study observer for Python: iterates to the callback (which also checks Ctrl-C), notices
 /// collected for [`warn_notices`].
-struct PyObserver<F> {
-    on_iterate: F,
-    notices: Vec<Notice>,
+pub(crate) struct PyObserver<F> {
+    pub(crate) on_iterate: F,
+    pub(crate) notices: Vec<Notice>,
 }
 
 impl<F: FnMut(&IterationInfo)> Observer for PyObserver<F> {

@@ -44,6 +44,40 @@ pub fn load_config(path: &Path) -> Result<Loaded> {
     Ok(loaded)
 }
 
+/// What `optimize` and `evaluate` read: a vehicle config, or a network file (a top-level
+/// `[network]` table, [`suspension_study::network`]).
+pub enum StudyInput {
+    /// A vehicle study's config.
+    Config(Box<Loaded>),
+    /// A network file: its name in messages and its text.
+    Network {
+        /// Path (or `<stdin>`).
+        source: String,
+        /// The TOML text.
+        text: String,
+    },
+}
+
+/// Reads a config or a network file ([`StudyInput`]), registering it as an input.
+pub fn load_study_input(path: &Path) -> Result<StudyInput> {
+    let (source, text) = read(path, "config file", "config")?;
+    if suspension_study::network::is_network(&text) {
+        return Ok(StudyInput::Network { source, text });
+    }
+    let loaded = if is_stdin(path) {
+        config::parse(&text, &source)?
+    } else {
+        config::load(path)?
+    };
+    for f in loaded.input_files() {
+        crate::output::register_input(&f);
+    }
+    for n in &loaded.notices {
+        eprintln!("{n}");
+    }
+    Ok(StudyInput::Config(Box::new(loaded)))
+}
+
 /// The study of a loaded config, stopped by Ctrl-C ([`crate::interrupt::global`]), with its
 /// notices printed.
 pub fn open_study(loaded: &Loaded) -> Result<suspension_study::Study> {

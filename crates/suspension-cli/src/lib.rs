@@ -6,7 +6,8 @@
 //! text tables ([`report`]), result files written atomically and as whole sets ([`output`],
 //! [`outdir`]), figures ([`plot`]), progress on standard error ([`progress`]), Ctrl-C
 //! ([`interrupt`]) and exit codes. The per-command modules ([`sweep`], [`front`],
-//! [`freqresp`], [`simulate`], [`simprofile`], [`roadcmd`], [`plantcmd`], [`paper`]) hold
+//! [`freqresp`], [`simulate`], [`simprofile`], [`roadcmd`], [`plantcmd`], [`paper`],
+//! [`networkcmd`]) hold
 //! only that presentation.
 //!
 //! ```
@@ -24,6 +25,7 @@ pub mod front;
 pub mod input;
 pub mod interrupt;
 pub mod longrun;
+pub mod networkcmd;
 pub mod paper;
 pub mod plantcmd;
 pub mod plot;

@@ -4,8 +4,8 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 use suspension_cli::{
-    freqresp, front, input, interrupt, longrun, output, paper, plantcmd, progress, report, roadcmd,
-    simulate, sweep,
+    freqresp, front, input, interrupt, longrun, networkcmd, output, paper, plantcmd, progress,
+    report, roadcmd, simulate, sweep,
 };
 use suspension_study::{config, example};
 
@@ -239,7 +239,13 @@ fn run_paper(json: Option<&Path>) -> Result<()> {
 
 /// `suspension optimize CONFIG`: optimizes the config's design from its start point.
 fn run_optimize(config: &Path, json: Option<&Path>) -> Result<()> {
-    let loaded = input::load_config(config)?;
+    let loaded = match input::load_study_input(config)? {
+        input::StudyInput::Config(loaded) => loaded,
+        input::StudyInput::Network { source, text } => {
+            catch_ctrl_c();
+            return networkcmd::optimize(&source, &text, json);
+        }
+    };
     let problem = input::open_study(&loaded)?;
     catch_ctrl_c();
     let mut bar = progress_for("optimize");
@@ -293,7 +299,12 @@ fn note_unconverged(d: &suspension_study::Design) {
 /// `[[designs]]`.
 fn run_evaluate(config: &Path, json: Option<&Path>) -> Result<()> {
     let _bar = progress_for("evaluate");
-    let loaded = input::load_config(config)?;
+    let loaded = match input::load_study_input(config)? {
+        input::StudyInput::Config(loaded) => loaded,
+        input::StudyInput::Network { source, text } => {
+            return networkcmd::evaluate(&source, &text, json);
+        }
+    };
     let problem = input::open_study(&loaded)?;
     let designs = problem.evaluate_designs(&loaded)?;
     // An unstable design is a result (infinite values, `null` in JSON), said on stderr.

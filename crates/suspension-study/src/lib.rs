@@ -6,7 +6,8 @@
 //! column and field paths), the resolved study ([`Study`]: vehicle, operating points, gain
 //! structure, settings, constraints), designs, evaluation and optimization, speed sweeps,
 //! trade-off fronts, frequency responses, time-domain simulations, road comparisons, user
-//! plants, and the result documents.
+//! plants, isolation networks ([`network`]: mounts, inerters, series elements, tuned mass
+//! dampers from a network file), and the result documents.
 //!
 //! The crate never prints, holds no process-wide state, and reads or writes files only
 //! through explicit load functions. Progress, warnings and notes go through an
@@ -44,6 +45,7 @@ pub mod example;
 pub mod freqresp;
 pub mod front;
 pub mod hardware;
+pub mod network;
 pub mod observer;
 pub mod paper;
 pub mod profile_run;

@@ -754,6 +754,8 @@ pub enum Remedy {
     Config,
     /// A user plant ([`crate::user_plant`]).
     UserPlant,
+    /// A network file ([`crate::network`]).
+    Network,
 }
 
 /// The driver's errors in the user's terms, the one translation for every study: the start
@@ -788,6 +790,10 @@ pub fn driver_result<T>(
                 Remedy::UserPlant => {
                     "change the start, or drop --no-find-stabilizing to search a stabilizing start"
                 }
+                Remedy::Network => {
+                    "change the start values of the coefficients, or let the optimizer search a \
+                     stabilizing start (`optimizer.find_stabilizing_start = true`)"
+                }
             };
             Err(explained(
                 format!("{source}: {why}; {fix}"),
@@ -801,6 +807,10 @@ pub fn driver_result<T>(
                      the vehicle's fields)"
                 }
                 Remedy::UserPlant => "the H2 norm overflows f64 (rescale B1, C1 or D12)",
+                Remedy::Network => {
+                    "the H2 norm overflows (check the scale of the outputs' weights and the \
+                     excitations' intensities)"
+                }
             };
             Err(explained(
                 format!(
@@ -817,7 +827,7 @@ pub fn driver_result<T>(
             };
             let fix = match remedy {
                 Remedy::Config => "change [start]",
-                Remedy::UserPlant => "change the start",
+                Remedy::UserPlant | Remedy::Network => "change the start",
             };
             Err(StudyError::from(e).within(format!(
                 "{source}: {why}; searching a stabilizing start failed ({fix})"

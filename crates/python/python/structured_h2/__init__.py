@@ -9,6 +9,9 @@ The package wraps the Rust crates of this project; the numbers are the ones of t
   library driver ``optimize`` (``structured-h2``).
 - :mod:`structured_h2.vehicles` -- presets, vehicle descriptions, ``build_plant``, the CLI's
   ``Config`` and ``optimize``/``evaluate``/``sweep``/``freqresp``/``simulate``.
+- :mod:`structured_h2.networks` -- isolation networks (bodies, mounts, inerters, series
+  elements, tuned mass dampers, active mounts) from a network file: ``optimize``,
+  ``evaluate``, the plant and the closed loop.
 - :mod:`structured_h2.study` -- map a function over many configurations through any
   ``concurrent.futures`` executor or a ``dask.distributed.Client``.
 
@@ -27,6 +30,6 @@ Example (the paper's eq. 39)::
 
 from . import _native
 from ._native import H2Error, __version__
-from . import lti, h2, vehicles, study
+from . import lti, h2, vehicles, networks, study
 
-__all__ = ["H2Error", "lti", "h2", "vehicles", "study", "__version__"]
+__all__ = ["H2Error", "lti", "h2", "vehicles", "networks", "study", "__version__"]
