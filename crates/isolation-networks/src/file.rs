@@ -45,6 +45,10 @@ pub struct NetworkFile {
     /// See [`NetworkFile::optimizer`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub designs: Option<toml::Value>,
+    /// See [`NetworkFile::optimizer`] (`[reference]`: published values to print beside an
+    /// optimum).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<toml::Value>,
 }
 
 /// The `[network]` table.

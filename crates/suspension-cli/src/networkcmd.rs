@@ -56,11 +56,12 @@ pub fn design_table(study: &NetworkStudy, d: &NetworkDesign, start: Option<&[f64
     if start.is_some() {
         cols.push(("start", Align::Right, 12));
     }
-    cols.extend([
-        ("value", Align::Right, 12),
-        ("dJ/dp", Align::Right, 11),
-        ("unit", Align::Left, 0),
-    ]);
+    cols.extend([("value", Align::Right, 12), ("dJ/dp", Align::Right, 11)]);
+    let reference = study.reference.as_ref().filter(|_| d.outcome.is_some());
+    if reference.is_some() {
+        cols.extend([("reference", Align::Right, 12), ("Δ", Align::Right, 9)]);
+    }
+    cols.push(("unit", Align::Left, 0));
     let mut t = Table::new(&cols);
     for (i, n) in d.names.iter().enumerate() {
         let mut row = vec![n.clone()];
@@ -73,10 +74,25 @@ pub fn design_table(study: &NetworkStudy, d: &NetworkDesign, start: Option<&[f64
                 .as_ref()
                 .map_or("-".into(), |g| format!("{:.3e}", g[i])),
         );
+        if let Some((_, values)) = reference {
+            match values[i] {
+                Some(r) => {
+                    row.push(fmt_num(r));
+                    row.push(format!(
+                        "{:+.2e}",
+                        (d.values[i] - r) / r.abs().max(f64::MIN_POSITIVE)
+                    ));
+                }
+                None => row.extend(["-".to_string(), "-".to_string()]),
+            }
+        }
         row.push(d.units[i].clone());
         t.row(row);
     }
     s.push_str(&t.render());
+    if let Some((name, _)) = reference {
+        let _ = writeln!(s, "reference: {name} (Δ: relative difference of the value)");
+    }
     let _ = writeln!(s);
     let mut t = Table::new(&[
         ("output", Align::Left, 12),

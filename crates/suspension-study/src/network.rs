@@ -11,7 +11,10 @@
 //! - `[[constraints]]`: `output = "<name>"`, `max_rms = <SI>`: a hard limit on the RMS of a
 //!   named output (its weight may be 0: an output only constrained);
 //! - `[[designs]]`: `name = "..."`, `values = { "<parameter>" = <SI>, ... }`: designs for
-//!   `evaluate` (parameters not named keep their start values).
+//!   `evaluate` (parameters not named keep their start values);
+//! - `[reference]`: `name = "..."`, `values = { "<parameter>" = <SI>, ... }`: published or
+//!   closed-form values (e.g. Warburton's tuned-mass-damper optimum) printed beside an
+//!   optimum with the relative difference, and written in the JSON.
 
 use crate::error::{Context, Result, StudyError};
 use crate::observer::{Notice, Observer};
@@ -39,6 +42,8 @@ struct StudySections {
     constraints: Vec<ConstraintSection>,
     #[serde(default)]
     designs: Vec<DesignSection>,
+    #[serde(default)]
+    reference: Option<DesignSection>,
 }
 
 /// One `[[constraints]]` entry of a network file.
@@ -86,6 +91,8 @@ pub struct NetworkStudy {
     pub constraints: Vec<NetworkConstraint>,
     /// `[[designs]]`: name and `θ`.
     pub designs: Vec<(String, Vec<f64>)>,
+    /// `[reference]`: its name and a value (SI) per parameter it names.
+    pub reference: Option<(String, Vec<Option<f64>>)>,
     /// Notes found while the study was read.
     pub notices: Vec<Notice>,
 }
@@ -186,13 +193,18 @@ impl NetworkStudy {
 
     /// Parses and validates a network study; `source` names it in messages.
     pub fn parse(text: &str, source: &str) -> Result<Self> {
-        let network = isolation_networks::parse(text, source)?;
+        let network = isolation_networks::parse(text, source).map_err(|e| match e {
+            // The parser's message names the file already.
+            isolation_networks::NetworkError::Parse { .. } => invalid!("{e}"),
+            other => invalid!("{source}: {other}"),
+        })?;
         let file = network.file();
         let mut sections = toml::Table::new();
         for (key, v) in [
             ("optimizer", &file.optimizer),
             ("constraints", &file.constraints),
             ("designs", &file.designs),
+            ("reference", &file.reference),
         ] {
             if let Some(v) = v {
                 sections.insert(key.to_string(), v.clone());
@@ -266,9 +278,34 @@ impl NetworkStudy {
                 .with_context(|| format!("{source}: `designs[{i}]` ({})", d.name))?;
             designs.push((d.name.clone(), theta));
         }
+        let reference = match &sections.reference {
+            None => None,
+            Some(r) => {
+                let mut values = vec![None; plant.param_names.len()];
+                for (name, v) in &r.values {
+                    let k = plant
+                        .param_names
+                        .iter()
+                        .position(|n| n == name)
+                        .ok_or_else(|| {
+                            invalid!(
+                                "{source}: `reference.values.{}` names no parameter (parameters: {})",
+                                crate::config::clip(name),
+                                plant.param_names.join(", ")
+                            )
+                        })?;
+                    if !v.is_finite() {
+                        bail!("{source}: `reference.values.{name}` is not finite");
+                    }
+                    values[k] = Some(*v);
+                }
+                Some((r.name.clone(), values))
+            }
+        };
         Ok(Self {
             source: source.to_string(),
             network,
+            reference,
             plant,
             settings: sections.optimizer.unwrap_or_default(),
             constraints,
@@ -542,6 +579,15 @@ impl NetworkStudy {
         }
         if let Some(c) = &d.constrained {
             doc["optimizer"]["constrained_termination"] = json!(format!("{c:?}"));
+        }
+        if let Some((name, values)) = &self.reference {
+            let mut m = Map::new();
+            for (n, v) in d.names.iter().zip(values) {
+                if let Some(v) = v {
+                    m.insert(n.clone(), num(*v));
+                }
+            }
+            doc["reference"] = json!({ "name": name, "values": m });
         }
         doc
     }

@@ -7,6 +7,8 @@
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `front`: `front::trace` on a quarter car against a brute-force `(k, c)` grid, multiplier
 //!   slopes against finite differences, the non-dominated filter, a load-case front.
+//! - `network`: network studies: the examples against closed forms (Warburton's TMD, a
+//!   constrained base isolator), `[[designs]]`, `[reference]`, the study sections' errors.
 //! - `paper`: the crate's copy of Table 3 and eq. (39) equals `test_support::paper`.
 //! - `theory_vs_simulation`: simulated RMS of the full car against the Lyapunov prediction.
 //! - `workflow`: the libraries used as a user would (own vehicle, own gain structure), and one
@@ -16,6 +18,7 @@ use std::path::{Path, PathBuf};
 
 mod front;
 mod fuzz;
+mod network;
 mod paper;
 mod seams;
 mod start_search;
