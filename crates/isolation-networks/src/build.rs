@@ -278,9 +278,44 @@ pub(crate) fn build(file: &NetworkFile) -> Result<NetworkPlant> {
         cp,
         dp,
     };
+    // An inertial internal node touched by no spring has a velocity but no displacement that
+    // anything depends on: its position state is an uncontrollable integrator, dropped.
+    let unused: Vec<usize> = (0..asm.nq)
+        .filter(|&i| {
+            mech.dofs.internal[i]
+                && [&np.plant.a, &np.plant.c1, &np.plant.c2, &np.cp]
+                    .iter()
+                    .all(|m| m.column(i).iter().all(|&v| v == 0.0))
+        })
+        .collect();
+    let kept: Vec<usize> = (0..asm.nq).filter(|i| !unused.contains(i)).collect();
     crate::checks::inert_excitations(&asm, &mech, &lp, &excs)?;
     crate::checks::empty_outputs(&np, &dpw, &outs)?;
-    crate::checks::at_start(&np, &dpw, &asm, &mech, &lp)?;
+    crate::checks::at_start(&np, &dpw, &asm, &mech, &lp, &kept)?;
+    remove_states(np, &unused)
+}
+
+/// The plant without the states `drop`.
+fn remove_states(mut np: NetworkPlant, drop: &[usize]) -> Result<NetworkPlant> {
+    if drop.is_empty() {
+        return Ok(np);
+    }
+    let p = np.plant;
+    np.plant = GeneralizedPlant::new(
+        p.a.remove_rows_at(drop).remove_columns_at(drop),
+        p.b1.remove_rows_at(drop),
+        p.b2.remove_rows_at(drop),
+        p.c1.remove_columns_at(drop),
+        p.d11,
+        p.d12,
+        p.c2.remove_columns_at(drop),
+        p.d21,
+        p.d22,
+    )?;
+    np.cp = np.cp.remove_columns_at(drop);
+    for &i in drop.iter().rev() {
+        np.state_names.remove(i);
+    }
     Ok(np)
 }
 

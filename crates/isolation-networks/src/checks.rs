@@ -122,6 +122,7 @@ pub(crate) fn at_start(
     asm: &Assembly,
     mech: &Mechanics,
     lp: &Loop,
+    kept_q: &[usize],
 ) -> Result<()> {
     let f = np.structure.gain(&np.theta0)?;
     let p = &np.plant;
@@ -149,22 +150,28 @@ pub(crate) fn at_start(
     // Free modes: the static map [q; s] ↦ (forces, ṡ) of the closed loop at rest.
     let (nq, ns) = (asm.nq, asm.ns);
     let ac = &p.a + &p.b2 * &phi * &p.c2;
-    let n = nq + ns;
-    let idx: Vec<usize> = (0..nq).chain(2 * nq..2 * nq + ns).collect();
-    let rows: Vec<usize> = (nq..2 * nq).chain(2 * nq..2 * nq + ns).collect();
-    let mut s = DMatrix::from_fn(n, n, |i, j| ac[(rows[i], idx[j])]);
-    let mass = mech.dofs.mass_matrix();
-    let top = &mass * s.rows(0, nq);
-    s.rows_mut(0, nq).copy_from(&top);
+    // Generalized forces at rest, M0 · (q̈ rows), then the rows and columns of the DOFs with a
+    // position state.
+    let forces = mech.dofs.mass_matrix() * ac.rows(nq, nq);
+    let nk = kept_q.len();
+    let n = nk + ns;
+    let idx: Vec<usize> = kept_q.iter().copied().chain(2 * nq..2 * nq + ns).collect();
+    let mut s = DMatrix::from_fn(n, n, |i, j| {
+        if i < nk {
+            forces[(kept_q[i], idx[j])]
+        } else {
+            ac[(2 * nq + i - nk, idx[j])]
+        }
+    });
     let cols = equilibrate(&mut s);
     if let Some((rel, v)) = null_direction(&s) {
         if rel < SINGULAR {
             let x: Vec<f64> = v.iter().zip(&cols).map(|(a, c)| a / c).collect();
             let k = argmax(&x);
-            let dof = if k < nq {
-                mech.dofs.names[k].clone()
+            let dof = if k < nk {
+                mech.dofs.names[kept_q[k]].clone()
             } else {
-                format!("internal node {}", lp.first_order[k - nq].name)
+                format!("internal node {}", lp.first_order[k - nk].name)
             };
             return Err(NetworkError::FreeMode { dof });
         }

@@ -159,7 +159,9 @@ impl Loop {
                     .map(|br| params.start(coef(&br.symbol)))
                     .sum();
                 let mbar = if m > 0.0 { m } else { 1.0 };
-                let dof = mech.dofs.push(format!("{name}.node{}", n - 1), mbar, axis);
+                let dof = mech
+                    .dofs
+                    .push(format!("{name}.node{}", n - 1), mbar, axis, true);
                 let lin = vec![(Var::Q(dof), 1.0)];
                 let row = self.channel(Channel {
                     name: format!("{name}.node{}.mass", n - 1),

@@ -88,15 +88,24 @@ pub(crate) struct Dofs {
     pub blocks: Vec<(usize, DMatrix<f64>)>,
     /// The DOF's motion under a unit rigid translation of everything, per axis.
     pub translation: Vec<[f64; 3]>,
+    /// `true` for the inertial internal nodes of series elements (fictitious masses).
+    pub internal: Vec<bool>,
 }
 
 impl Dofs {
     pub fn len(&self) -> usize {
         self.names.len()
     }
-    pub fn push(&mut self, name: String, mass: f64, translation: [f64; 3]) -> usize {
+    pub fn push(
+        &mut self,
+        name: String,
+        mass: f64,
+        translation: [f64; 3],
+        internal: bool,
+    ) -> usize {
         let i = self.names.len();
         self.names.push(name);
+        self.internal.push(internal);
         self.blocks.push((i, DMatrix::from_element(1, 1, mass)));
         self.translation.push(translation);
         i
@@ -408,7 +417,7 @@ impl Mechanics {
             }
             let d = unit(&format!("{field}.direction"), d)?;
             let pos = finite3(&format!("{field}.position"), b.position.unwrap_or([0.0; 3]))?;
-            self.dofs.push(name.to_string(), b.mass, d);
+            self.dofs.push(name.to_string(), b.mass, d, false);
             self.bodies.push(Body {
                 name: name.to_string(),
                 first,
@@ -443,6 +452,7 @@ impl Mechanics {
                     t[k] = 1.0;
                 }
                 self.dofs.names.push(format!("{name}.{}", DOF_NAMES[k]));
+                self.dofs.internal.push(false);
                 self.dofs.translation.push(t);
             }
             self.dofs.blocks.push((first, block));

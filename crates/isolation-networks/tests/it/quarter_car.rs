@@ -1,6 +1,5 @@
 //! The network plant of a quarter car equals a hand-written quarter-car plant.
 
-use crate::common::example;
 use lti_core::nalgebra::{dmatrix, DMatrix};
 use lti_core::GeneralizedPlant;
 use structured_h2::{Evaluator, GainStructure, LinearStructure, Transform};
