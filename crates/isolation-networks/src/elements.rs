@@ -182,7 +182,8 @@ impl Loop {
                 };
                 let partner = if d.from == n { d.to } else { d.from };
                 let damper = coef(&d.symbol);
-                if !(params.lower_bound(damper) > 0.0) {
+                if params.lower_bound(damper).partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+                {
                     return Err(invalid(
                         field,
                         format!(

@@ -91,6 +91,7 @@
 //! kind = "force"
 //! point = "m"
 //! direction = [0.0, 0.0, 1.0]
+//! intensity = 1.0
 //! [[outputs]]
 //! name = "x"
 //! kind = "displacement"

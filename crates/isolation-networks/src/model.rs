@@ -535,7 +535,7 @@ fn inertia_of(field: &str, b: &BodyFile) -> Result<Matrix3<f64>> {
         return Err(invalid(f, "the inertia tensor must be symmetric"));
     }
     let eig = m.symmetric_eigenvalues();
-    if eig.iter().any(|&l| !(l > 1e-12 * scale) || scale == 0.0) {
+    if scale == 0.0 || eig.iter().any(|&l| l.is_nan() || l <= 1e-12 * scale) {
         return Err(invalid(
             f,
             format!("the inertia tensor must be positive definite, eigenvalues {eig:?}"),

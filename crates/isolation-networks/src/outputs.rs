@@ -42,7 +42,7 @@ impl OutSpec {
     }
 }
 
-fn need<'a>(field: String, v: &'a Option<String>) -> Result<&'a str> {
+fn need(field: String, v: &Option<String>) -> Result<&str> {
     v.as_deref().ok_or_else(|| invalid(field, "is required"))
 }
 

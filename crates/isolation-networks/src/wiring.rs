@@ -88,7 +88,10 @@ fn axis_of(field: &str, given: Option<[f64; 3]>, a: &Terminal, b: &Terminal) -> 
 }
 
 /// The law and the coefficient fields of an element.
-fn law_of(field: &str, e: &ElementFile) -> Result<(Law, Vec<(String, String, Coefficient)>)> {
+/// `(symbol, field, coefficient)` of an element.
+type Coefs = Vec<(String, String, Coefficient)>;
+
+fn law_of(field: &str, e: &ElementFile) -> Result<(Law, Coefs)> {
     let shorthand = [
         ("k", "spring", &e.spring),
         ("c", "damper", &e.damper),
@@ -171,7 +174,7 @@ fn add_one(
     ends: (&str, &str),
     direction: Option<[f64; 3]>,
     law: &Law,
-    coefs: &[(String, String, Coefficient)],
+    coefs: &Coefs,
     param_prefix: &str,
 ) -> Result<()> {
     let (a, b) = terminals(mech, field, ends.0, ends.1)?;

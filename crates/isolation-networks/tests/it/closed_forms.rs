@@ -49,6 +49,13 @@ fn tmd_optimum_recovers_warburton() {
     let w2 = (v[ik] / m2).sqrt();
     let (f, z) = (w2, v[ic] / (2.0 * m2 * w2));
     let (fw, zw) = warburton(mu);
+    eprintln!(
+        "Warburton μ = {mu}: optimum f = {f:.10}, ζ = {z:.10}; closed form f = {fw:.10}, ζ = {zw:.10} \
+         (rel {:e}, {:e}); {:?}",
+        (f - fw).abs() / fw,
+        (z - zw).abs() / zw,
+        out.termination
+    );
     assert!((f - fw).abs() < 1e-6 * fw, "f = {f} vs Warburton {fw}");
     assert!((z - zw).abs() < 1e-6 * zw, "ζ = {z} vs Warburton {zw}");
 }

@@ -47,11 +47,9 @@ fn network(l1: usize, l2: usize, x: &[f64], rigid: bool, active: bool) -> String
     t += &element("e1", "m1", "ground", LAWS[l1], x[0]);
     t += &element("e2", "m2", "m1", LAWS[l2], x[1]);
     if rigid {
-        t += &format!(
-            "[bodies.r]\nmass = 30.0\nprincipal = [1.5, 1.0, 2.0]\n\
-             [points]\np1 = {{ body = \"r\", at = [0.3, 0.2, 0.0] }}\n\
-             p2 = {{ body = \"r\", at = [-0.3, 0.2, 0.1] }}\np3 = {{ body = \"r\", at = [0.0, -0.3, -0.1] }}\n"
-        );
+        t += "[bodies.r]\nmass = 30.0\nprincipal = [1.5, 1.0, 2.0]\n\
+              [points]\np1 = { body = \"r\", at = [0.3, 0.2, 0.0] }\n\
+              p2 = { body = \"r\", at = [-0.3, 0.2, 0.1] }\np3 = { body = \"r\", at = [0.0, -0.3, -0.1] }\n";
         for (i, p) in ["p1", "p2", "p3"].iter().enumerate() {
             let k = 2000.0 + 1000.0 * x[2 + i];
             t += &format!(

@@ -5,5 +5,6 @@ mod closed_forms;
 mod common;
 mod examples;
 mod gradient;
+mod nodes;
 mod quarter_car;
 mod validation;
