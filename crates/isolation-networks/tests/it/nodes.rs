@@ -116,3 +116,42 @@ fn transmitted_and_element_forces_match_the_closed_form() {
     // tension T = −(k x + c v), and the force on the ground −T e = +(k x + c v) e.
     assert!((cov[(0, 1)] + want).abs() < 1e-12 * want, "{}", cov[(0, 1)]);
 }
+
+/// A rigid body rolling on two vertical mounts at `y = ±a` under a white roll torque: the
+/// vertical displacement of the point `(0, a, 0)` is `a φ`, `I φ'' + 2 c a² φ' + 2 k a² φ = τ`,
+/// so its variance is `a² q / (2 (2 c a²)(2 k a²))` (point Jacobian `φ × r` and torque input).
+#[test]
+fn rigid_body_roll_on_two_mounts() {
+    let (a, k, c, q) = (0.4, 3.0e4, 120.0, 2.5);
+    let text = format!(
+        "[network]\n[bodies.r]\nmass = 40.0\nprincipal = [2.0, 3.0, 4.0]\ndofs = [\"z\", \"roll\"]\n\
+         [points]\nl = {{ body = \"r\", at = [0.0, {a}, 0.0] }}\nrt = {{ body = \"r\", at = [0.0, -{a}, 0.0] }}\n\
+         [[elements]]\nname = \"ml\"\nfrom = \"l\"\nto = \"ground\"\ndirection = [0.0, 0.0, 1.0]\nspring = {k}\ndamper = {c}\n\
+         [[elements]]\nname = \"mr\"\nfrom = \"rt\"\nto = \"ground\"\ndirection = [0.0, 0.0, 1.0]\nspring = {k}\ndamper = {c}\n\
+         [[excitations]]\nname = \"t\"\nkind = \"torque\"\npoint = \"r\"\ndirection = [1.0, 0.0, 0.0]\nintensity = {q}\n\
+         [[outputs]]\nname = \"zl\"\nkind = \"displacement\"\npoint = \"l\"\ndirection = [0.0, 0.0, 1.0]\n"
+    );
+    let j = h2(&text);
+    let want = a * a * q / (2.0 * (2.0 * c * a * a) * (2.0 * k * a * a));
+    assert!((j - want).abs() < 1e-10 * want, "{j} vs {want}");
+}
+
+/// A Kanai–Tajimi ground acceleration and a Wd-weighted output build a stable plant whose
+/// absolute acceleration stays finite.
+#[test]
+fn kanai_tajimi_ground_and_wd_weighting() {
+    let text = "[network]\n[bodies.m]\nmass = 1000.0\ndirection = [1.0, 0.0, 0.0]\n\
+        [[elements]]\nname = \"iso\"\nfrom = \"m\"\nto = \"ground\"\nspring = 4.0e5\ndamper = { start = 4.0e3 }\n\
+        [[excitations]]\nname = \"quake\"\nkind = \"ground_acceleration\"\ndirection = [1.0, 0.0, 0.0]\n\
+        spectrum = \"kanai_tajimi\"\nfrequency_hz = 2.5\ndamping_ratio = 0.6\nintensity = 0.05\n\
+        [[outputs]]\nname = \"a\"\nkind = \"acceleration\"\npoint = \"m\"\ndirection = [1.0, 0.0, 0.0]\n\
+        [[outputs]]\nname = \"a_wd\"\nkind = \"acceleration\"\npoint = \"m\"\ndirection = [1.0, 0.0, 0.0]\nweighting = \"wd\"\n";
+    let np = isolation_networks::parse(text, "kt")
+        .unwrap()
+        .plant()
+        .unwrap();
+    let cov = crate::common::cost_covariance(&np, &np.theta0);
+    assert!(cov[(0, 0)].is_finite() && cov[(0, 0)] > 0.0);
+    assert!(cov[(1, 1)] > 0.0 && cov[(1, 1)] < cov[(0, 0)], "{cov}");
+    assert_eq!(np.plant.n_states(), 2 + 2 + 6);
+}
