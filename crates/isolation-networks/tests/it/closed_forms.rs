@@ -16,6 +16,7 @@ fn base_isolation_matches_closed_forms() {
     let want_acc = q * w * (1.0 + 4.0 * z * z) / (4.0 * z);
     let e1 = (rel_disp - want_disp).abs() / want_disp;
     let e2 = (abs_acc - want_acc).abs() / want_acc;
+    eprintln!("base isolation: relative errors {e1:e} (displacement), {e2:e} (acceleration)");
     assert!(
         e1 < 1e-10,
         "relative displacement {rel_disp} vs {want_disp} ({e1:e})"
