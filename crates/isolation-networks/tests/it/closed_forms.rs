@@ -16,6 +16,7 @@ fn base_isolation_matches_closed_forms() {
     let want_acc = q * w * (1.0 + 4.0 * z * z) / (4.0 * z);
     let e1 = (rel_disp - want_disp).abs() / want_disp;
     let e2 = (abs_acc - want_acc).abs() / want_acc;
+    eprintln!("base isolation: relative errors {e1:e} (displacement), {e2:e} (acceleration)");
     assert!(
         e1 < 1e-10,
         "relative displacement {rel_disp} vs {want_disp} ({e1:e})"
@@ -49,6 +50,13 @@ fn tmd_optimum_recovers_warburton() {
     let w2 = (v[ik] / m2).sqrt();
     let (f, z) = (w2, v[ic] / (2.0 * m2 * w2));
     let (fw, zw) = warburton(mu);
+    eprintln!(
+        "Warburton μ = {mu}: optimum f = {f:.10}, ζ = {z:.10}; closed form f = {fw:.10}, ζ = {zw:.10} \
+         (rel {:e}, {:e}); {:?}",
+        (f - fw).abs() / fw,
+        (z - zw).abs() / zw,
+        out.termination
+    );
     assert!((f - fw).abs() < 1e-6 * fw, "f = {f} vs Warburton {fw}");
     assert!((z - zw).abs() < 1e-6 * zw, "ζ = {z} vs Warburton {zw}");
 }
