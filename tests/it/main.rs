@@ -40,7 +40,6 @@
 //! - `road_compare`: `road compare`: correlated and independent tracks optimized side by side.
 
 mod bad_input;
-mod networks;
 mod cli;
 mod comfort_points;
 mod constraints;
@@ -51,6 +50,7 @@ mod hardware;
 mod inputs22;
 mod interruption;
 mod messages;
+mod networks;
 mod numerics;
 mod output_files;
 mod paper;

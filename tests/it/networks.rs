@@ -16,7 +16,10 @@ fn optimize_a_tmd_prints_the_optimum_beside_warburtons_values() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.contains("Network: tmd_warburton"), "{out}");
-    assert!(out.contains("reference") && out.contains("Warburton"), "{out}");
+    assert!(
+        out.contains("reference") && out.contains("Warburton"),
+        "{out}"
+    );
     assert!(out.contains("primary_displacement"), "{out}");
     let doc = json_of(&["optimize", "examples/tmd_warburton.toml", "--json", "-"]);
     let k = doc["parameters"]["tmd_mount.k"]["value"].as_f64().unwrap();
@@ -77,5 +80,8 @@ fn a_bad_network_exits_2_naming_the_field() {
     let o = run(&["optimize", &path]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("bodies.tmd.mass") && e.contains("bad.toml"), "{e}");
+    assert!(
+        e.contains("bodies.tmd.mass") && e.contains("bad.toml"),
+        "{e}"
+    );
 }

@@ -29,6 +29,8 @@ fn optimum(np: &isolation_networks::NetworkPlant) -> (f64, Vec<f64>) {
     let out =
         structured_h2::optimize(&mut ev, &np.theta0, &structured_h2::Settings::default()).unwrap();
     assert!(out.cost.is_finite(), "{:?}", out.termination);
+    // An optimum that is an optimum: every shipped example converges.
+    assert!(out.termination.is_converged(), "{:?}", out.termination);
     (out.cost, out.theta)
 }
 

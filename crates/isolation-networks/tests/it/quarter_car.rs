@@ -39,7 +39,7 @@ fn network_quarter_car_equals_the_hand_written_plant() {
         .unwrap()
         .plant()
         .unwrap();
-    let hand = hand_plant(2.0e4, 1.6e5, 2.53e-4, 2.0 * std::f64::consts::PI * 0.01);
+    let hand = hand_plant(6.0e4, 1.6e5, 2.53e-4, 2.0 * std::f64::consts::PI * 0.01);
     let mut s = LinearStructure::new(1, 1);
     s.add("c", Transform::Square, vec![(0, 0, 1.0)]).unwrap();
     for c in [500.0, 1500.0, 4000.0] {
