@@ -74,7 +74,8 @@ pub(crate) fn empty_outputs(np: &NetworkPlant, dpw: &DMatrix<f64>, outs: &[OutSp
 
 /// Smallest singular value relative to the largest, and its right singular vector.
 fn null_direction(m: &DMatrix<f64>) -> Option<(f64, Vec<f64>)> {
-    if m.nrows() == 0 {
+    if m.nrows() == 0 || !m.iter().all(|v| v.is_finite()) {
+        // A non-finite matrix has no meaningful null direction (nalgebra's SVD panics on NaN).
         return None;
     }
     let svd = m.clone().svd(false, true);
@@ -127,6 +128,21 @@ pub(crate) fn at_start(
     let f = np.structure.gain(&np.theta0)?;
     let p = &np.plant;
     let nu = p.n_controls();
+    // Coefficients near the f64 range (1e308 N/m, or a ratio k/c of extreme values) overflow
+    // the gains: no check below would mean anything.
+    if let Some(k) = f.iter().position(|v| !v.is_finite()) {
+        let (r, c) = (k % f.nrows(), k / f.nrows());
+        return Err(NetworkError::InvalidField {
+            field: "coefficients".into(),
+            reason: format!(
+                "the start design's gain from measurement `{}` to channel `{}` is not finite (a \
+                 coefficient or a ratio of coefficients beyond the f64 range): rescale the \
+                 start values",
+                np.measurement_names.get(c).map_or("?", |s| s.as_str()),
+                np.control_names.get(r).map_or("?", |s| s.as_str())
+            ),
+        });
+    }
     // Well-posedness: I − F D22 nonsingular ⟺ the true mass matrix is.
     let mut m = DMatrix::identity(nu, nu) - &f * &p.d22;
     let cols = equilibrate(&mut m);

@@ -3,6 +3,7 @@
 //!
 //! - `validation`: every rejected configuration or plant field (file, field, reason, line).
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
+//! - `fuzz_network`: network studies with random numbers, names and truncations.
 //! - `seams`: notices as data, the observer, cancellation, error kinds, the files a study reads.
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `front`: `front::trace` on a quarter car against a brute-force `(k, c)` grid, multiplier
@@ -18,6 +19,7 @@ use std::path::{Path, PathBuf};
 
 mod front;
 mod fuzz;
+mod fuzz_network;
 mod network;
 mod paper;
 mod seams;
