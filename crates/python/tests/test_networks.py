@@ -80,3 +80,26 @@ def test_bad_network_raises_value_error_naming_the_field(root):
         networks.evaluate(root / "examples" / "tmd_warburton.toml", {"nothing": 1.0})
     with pytest.raises(TypeError):
         networks.optimize(42)
+
+
+def _tmd_k_over_warburton(args):
+    # Top level so that a process pool can pickle it: the optimum k of a TMD of mass ratio mu
+    # over Warburton's.
+    text, mu = args
+    d = networks.optimize(text.replace("mass = 0.05", f"mass = {mu!r}"))
+    f = math.sqrt(1 + mu / 2) / (1 + mu)
+    return d.values["tmd_mount.k"] / (mu * f * f)
+
+
+def test_a_study_over_mass_ratios_on_a_process_pool(root):
+    import concurrent.futures
+    import multiprocessing
+
+    text = (root / "examples" / "tmd_warburton.toml").read_text()
+    # Without the reference block (its values are for mu = 0.05 only).
+    text = text[: text.index("[reference]")]
+    mus = [0.01, 0.02, 0.1]
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2, mp_context=ctx) as ex:
+        ratios = list(ex.map(_tmd_k_over_warburton, [(text, mu) for mu in mus]))
+    assert ratios == pytest.approx([1.0] * len(mus), rel=1e-6)
