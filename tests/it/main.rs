@@ -35,8 +35,9 @@
 //!   the stability-boundary termination.
 //! - `simulate_profile`: `simulate --profile`: time-domain RMS on a synthetic profile against the
 //!   H2 prediction of its spectrum, the exact wheelbase delay, bad profiles.
-//! - `networks`: network files (`[network]`) through `optimize` and `evaluate`: tables beside
-//!   reference values, JSON, standard input, a bad network refused with status 2.
+//! - `networks`: network files (`[network]`) through `optimize`, `evaluate` and `freqresp`:
+//!   tables beside reference values, JSON, standard input, |H| against the base isolator's
+//!   transfer functions, a bad network refused with status 2.
 //! - `road_compare`: `road compare`: correlated and independent tracks optimized side by side.
 
 mod bad_input;

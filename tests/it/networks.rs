@@ -85,3 +85,53 @@ fn a_bad_network_exits_2_naming_the_field() {
         "{e}"
     );
 }
+
+#[test]
+fn freqresp_of_a_network_matches_the_base_isolators_transfer_functions() {
+    let dir = crate::support::tempdir("network-freqresp");
+    let out = dir.join("fr");
+    let o = run(&[
+        "freqresp",
+        "examples/base_isolation.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--wmin",
+        "0.5",
+        "--wmax",
+        "4",
+        "--points",
+        "4",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("peak |H|"), "{}", stdout(&o));
+    let mut r = csv::Reader::from_path(out.join("network_freqresp.csv")).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (acc, rel) = (
+        col("start: absolute_acceleration / ground"),
+        col("start: relative_displacement / ground"),
+    );
+    // m = 100 kg, k = 1e4 N/m, start c = 200 N s/m, white ground acceleration of intensity
+    // q = 0.5: relative displacement √q m / (m s² + c s + k), absolute acceleration
+    // √q (c s + k) / (m s² + c s + k).
+    let (m, k, c, q) = (100.0f64, 1.0e4f64, 200.0f64, 0.5f64);
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let f: f64 = rec[0].parse().unwrap();
+        let w = 2.0 * std::f64::consts::PI * f;
+        let den = ((k - m * w * w).powi(2) + (c * w).powi(2)).sqrt();
+        let rel_exact = q.sqrt() * m / den;
+        let acc_exact = q.sqrt() * (k * k + (c * w).powi(2)).sqrt() / den;
+        let got_rel: f64 = rec[rel].parse().unwrap();
+        let got_acc: f64 = rec[acc].parse().unwrap();
+        assert!(
+            (got_rel - rel_exact).abs() <= 1e-8 * rel_exact,
+            "{f} Hz: {got_rel} vs {rel_exact}"
+        );
+        assert!(
+            (got_acc - acc_exact).abs() <= 1e-8 * acc_exact,
+            "{f} Hz: {got_acc} vs {acc_exact}"
+        );
+    }
+}

@@ -5,8 +5,8 @@
 
 use crate::convert::{to_py1, to_py2};
 use crate::h2::{finish, observer, outcome_dict, PyPlant, Stop};
+use crate::study_err;
 use crate::vehicles::{warn_notices, PyObserver};
-use crate::{lti_err, study_err};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::collections::BTreeMap;
@@ -208,21 +208,12 @@ fn py_network_closed_loop<'py>(
         None => s.plant.theta0.clone(),
         Some(v) => theta_of(&s, &v)?,
     };
-    let f = s
-        .structure()
-        .gain(&theta)
-        .map_err(|e| study_err(suspension_study::StudyError::from(e)))?;
-    let p = &s.plant;
-    let phi = p.plant.effective_gain(&f).map_err(lti_err)?;
-    let a = &p.plant.a + &p.plant.b2 * &phi * &p.plant.c2;
-    let b = &p.plant.b1 + &p.plant.b2 * &phi * &p.plant.d21;
-    let c = &p.cp + &p.dp * &phi * &p.plant.c2;
-    let d = &p.dp * &phi * &p.plant.d21;
+    let cl = s.closed_loop(&theta).map_err(study_err)?;
     Ok((
-        to_py2(py, &a),
-        to_py2(py, &b),
-        to_py2(py, &c),
-        to_py2(py, &d),
+        to_py2(py, cl.a()),
+        to_py2(py, cl.b()),
+        to_py2(py, cl.c()),
+        to_py2(py, cl.d()),
     ))
 }
 

@@ -83,9 +83,14 @@ fn line_kind(role: DesignRole) -> LineKind {
 
 /// Runs `suspension freqresp`.
 pub fn run(args: &Args) -> Result<()> {
+    let loaded = match crate::input::load_study_input(&args.config)? {
+        crate::input::StudyInput::Network { source, text } => {
+            return crate::networkcmd::freqresp(&source, &text, args);
+        }
+        crate::input::StudyInput::Config(loaded) => loaded,
+    };
     let grid = freqresp::log_grid(args.fmin, args.fmax, args.points)?;
     let budget = Budget::new(args.time_limit)?;
-    let loaded = crate::input::load_config(&args.config)?;
     let problem = crate::input::open_study(&loaded)?;
     let point = &problem.points[0];
     let plant = &point.plant;

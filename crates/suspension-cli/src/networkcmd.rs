@@ -187,3 +187,65 @@ pub fn evaluate(source: &str, text: &str, json: Option<&Path>) -> Result<()> {
     };
     crate::longrun::table_and_json(&tables, json, &doc)
 }
+
+/// `suspension freqresp NETWORK --out DIR`: `|H(j2πf)|` from every excitation to every output
+/// for the start design and the optimum, as `DIR/network_freqresp.csv` (one column per
+/// design, output and excitation), with each column's peak printed.
+pub fn freqresp(source: &str, text: &str, args: &crate::freqresp::Args) -> Result<()> {
+    let grid = suspension_study::freqresp::log_grid(args.fmin, args.fmax, args.points)?;
+    let study = open(source, text)?;
+    let mut bar = crate::progress::Progress::new("freqresp", None, !args.quiet);
+    let opt = study.optimize(
+        "optimized",
+        &mut suspension_study::observer::Labelled {
+            inner: &mut bar,
+            what: "",
+        },
+    )?;
+    bar.finish();
+    let designs = [
+        ("start".to_string(), study.plant.theta0.clone()),
+        ("optimized".to_string(), opt.theta.clone()),
+    ];
+    let p = &study.plant;
+    let mut header = vec!["frequency_hz".to_string()];
+    let mut rows: Vec<Vec<f64>> = grid.iter().map(|&f| vec![f]).collect();
+    let mut t = Table::new(&[
+        ("design", Align::Left, 8),
+        ("output / excitation", Align::Left, 20),
+        ("peak |H|", Align::Right, 12),
+        ("at Hz", Align::Right, 10),
+    ]);
+    for (name, theta) in &designs {
+        let h = study.frequency_response(theta, &grid)?;
+        for (o, out) in p.outputs.iter().enumerate() {
+            for (e, exc) in p.disturbance_names.iter().enumerate() {
+                header.push(format!("{name}: {} / {exc}", out.name));
+                let mut peak = (0.0f64, grid[0]);
+                for (k, row) in rows.iter_mut().enumerate() {
+                    let v = h[k][(o, e)];
+                    row.push(v);
+                    if v > peak.0 {
+                        peak = (v, grid[k]);
+                    }
+                }
+                t.row(vec![
+                    name.clone(),
+                    format!("{} / {exc}", out.name),
+                    fmt_num(peak.0),
+                    fmt_num(peak.1),
+                ]);
+            }
+        }
+    }
+    crate::outdir::create(&args.out)?;
+    let path = args.out.join("network_freqresp.csv");
+    crate::output::write_csv(&path, &header, &rows)?;
+    print!("{}", t.render());
+    println!(
+        "|H| from each excitation's unit white noise to each output (SI), {} frequencies: {}",
+        grid.len(),
+        path.display()
+    );
+    Ok(())
+}

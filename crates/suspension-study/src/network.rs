@@ -492,6 +492,42 @@ impl NetworkStudy {
         Ok(d)
     }
 
+    /// The closed loop at `theta` from the excitations' unit white noises `w` to the
+    /// unweighted outputs (rows of `Cp`, in [`NetworkPlant::outputs`] order):
+    /// `(A + B2 Φ C2, B1 + B2 Φ D21, Cp + Dp Φ C2, Dp Φ D21)` with the effective gain
+    /// `Φ = (I − F D22)⁻¹ F` (errors when the loop is ill posed).
+    pub fn closed_loop(&self, theta: &[f64]) -> Result<lti_core::StateSpace> {
+        let f = self.structure().gain(theta)?;
+        let p = &self.plant;
+        let phi = p.plant.effective_gain(&f)?;
+        let b2phi = &p.plant.b2 * &phi;
+        let dpphi = &p.dp * &phi;
+        Ok(lti_core::StateSpace::new(
+            &p.plant.a + &b2phi * &p.plant.c2,
+            &p.plant.b1 + &b2phi * &p.plant.d21,
+            &p.cp + &dpphi * &p.plant.c2,
+            &dpphi * &p.plant.d21,
+        )?)
+    }
+
+    /// `|H(j 2π f)|` of [`NetworkStudy::closed_loop`] at each frequency `f` (Hz): one
+    /// `outputs x excitations` matrix per frequency. An output's two-sided PSD per rad/s is
+    /// `Σ_e |H_oe|² / 2π` (each excitation a unit white noise through its filter and
+    /// intensity).
+    pub fn frequency_response(
+        &self,
+        theta: &[f64],
+        freqs_hz: &[f64],
+    ) -> Result<Vec<nalgebra::DMatrix<f64>>> {
+        let sys = self.closed_loop(theta)?;
+        let omegas: Vec<f64> = freqs_hz
+            .iter()
+            .map(|f| 2.0 * std::f64::consts::PI * f)
+            .collect();
+        let h = lti_core::freqresp(&sys, &omegas)?;
+        Ok(h.iter().map(|m| m.map(|z| z.norm())).collect())
+    }
+
     /// The parameters of `theta` on a bound of their transform.
     pub fn active_bounds(&self, theta: &[f64]) -> Vec<BoundReport> {
         let s = self.structure();
