@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
-use structured_h2::{GainStructure, Interrupt};
+use structured_h2::Interrupt;
 use suspension_study::network::{NetworkDesign, NetworkStudy};
 
 fn study(text: &str, source: &str) -> PyResult<NetworkStudy> {
