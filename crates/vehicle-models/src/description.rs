@@ -5,7 +5,7 @@ use crate::comfort::{self, BodyComfortPoint};
 use crate::error::{invalid, Result, VehicleError};
 pub use crate::fields::ranges;
 use crate::fields::{
-    damping, distinct, finite, inertia, mass, nonnegative, num, positive, stiffness,
+    damping, distinct, finite, inertance, inertia, mass, nonnegative, num, positive, stiffness,
 };
 use crate::model::{
     ComfortDirection, ComfortKind, ComfortPoint, LinearVehicle, RoadContact, SuspensionChannel,
@@ -193,7 +193,7 @@ impl VehicleDescription {
     }
 
     /// The field checks of each corner (`validate`): names, positions, masses, tyre,
-    /// spring and damper.
+    /// spring, damper and inerter.
     fn validate_corners(&self) -> Result<()> {
         for (i, c) in self.corners.iter().enumerate() {
             if c.name.trim().is_empty() {
@@ -224,6 +224,10 @@ impl VehicleDescription {
             stiffness(self.corner_field(i, "spring"), c.spring)?;
             nonnegative(self.corner_field(i, "damper"), c.damper)?;
             damping(self.corner_field(i, "damper"), c.damper)?;
+            if let Some(b) = c.inerter {
+                nonnegative(self.corner_field(i, "inerter"), b)?;
+                inertance(self.corner_field(i, "inerter"), b)?;
+            }
             let same = |d: &Corner| {
                 (d.x - c.x).abs() <= 1e-9 * (1.0 + c.x.abs())
                     && (d.y - c.y).abs() <= 1e-9 * (1.0 + c.y.abs())
@@ -464,6 +468,7 @@ impl VehicleDescription {
                 axle: axles[i],
                 nominal_stiffness: cor.spring,
                 nominal_damping: cor.damper,
+                nominal_inertance: cor.inerter,
             })
             .chain(designed.iter().map(|&i| {
                 let s = &self.seats[i];
@@ -478,6 +483,7 @@ impl VehicleDescription {
                     axle: 0,
                     nominal_stiffness: s.stiffness,
                     nominal_damping: s.damping,
+                    nominal_inertance: None,
                 }
             }))
             .collect();

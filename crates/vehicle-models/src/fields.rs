@@ -23,6 +23,8 @@ pub mod ranges {
     pub const MAX_STIFFNESS: f64 = 1e8;
     /// Largest damping coefficient (tyre, suspension damper, seat), N s/m.
     pub const MAX_DAMPING: f64 = 1e7;
+    /// Largest inerter inertance `b` of a corner, kg.
+    pub const MAX_INERTANCE: f64 = 1e6;
     /// Largest distance of a corner or seat from the body's centre of mass along `x` or `y`, m.
     pub const MAX_POSITION: f64 = 100.0;
 }
@@ -101,6 +103,10 @@ pub(crate) fn stiffness(field: String, v: f64) -> Result<()> {
 
 pub(crate) fn damping(field: String, v: f64) -> Result<()> {
     in_range(field, v, 0.0, ranges::MAX_DAMPING, "N s/m")
+}
+
+pub(crate) fn inertance(field: String, v: f64) -> Result<()> {
+    in_range(field, v, 0.0, ranges::MAX_INERTANCE, "kg")
 }
 
 pub(crate) fn positive(field: String, v: f64) -> Result<()> {

@@ -90,7 +90,8 @@ pub struct RoadContact {
 
 /// One suspension channel: a designed element (spring + damper, or actuator) whose force is
 /// the control `u_i` (column `i` of `Bu`). Its measurements are `y_{2i} = d_i`, `y_{2i+1} =
-/// ḋ_i` (eq. 37). A corner's channel stands on a tyre (`contact` is `Some`); a designed seat's
+/// ḋ_i` (eq. 37), and for a channel with an inerter also `d̈_i`, after every channel's
+/// `[d, ḋ]` ([`LinearVehicle::acceleration_measurement`]). A corner's channel stands on a tyre (`contact` is `Some`); a designed seat's
 /// channel (a seat spring and damper co-designed with the suspension) has no contact.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SuspensionChannel {
@@ -109,6 +110,9 @@ pub struct SuspensionChannel {
     pub nominal_stiffness: f64,
     /// Nominal passive damping, N s/m.
     pub nominal_damping: f64,
+    /// Nominal inertance of the channel's inerter, kg: `Some` when the channel has one (its
+    /// force is then `k d + c ḋ + b d̈` and it measures `d̈`), `None` without.
+    pub nominal_inertance: Option<f64>,
 }
 
 /// A point whose acceleration `a = row · q̈` is a comfort output: a seat, a body point of the
@@ -210,6 +214,36 @@ impl LinearVehicle {
     pub fn n_channels(&self) -> usize {
         self.channels.len()
     }
+    /// The channels with an inerter, in channel order (the order of their `d̈` measurements).
+    pub fn inerter_channels(&self) -> Vec<usize> {
+        (0..self.channels.len())
+            .filter(|&i| self.channels[i].nominal_inertance.is_some())
+            .collect()
+    }
+    /// Number of measurements `ny`: `[d_i, ḋ_i]` per channel (eq. 37), then `d̈_i` per channel
+    /// with an inerter.
+    pub fn n_measurements(&self) -> usize {
+        2 * self.n_channels() + self.inerter_channels().len()
+    }
+    /// Index in `y` of the deflection acceleration `d̈_i` of channel `i`: `2nu + ` its rank
+    /// among the channels with an inerter; `None` for a channel without one (or out of range).
+    pub fn acceleration_measurement(&self, i: usize) -> Option<usize> {
+        self.channels.get(i)?.nominal_inertance?;
+        let rank = self.channels[..i]
+            .iter()
+            .filter(|c| c.nominal_inertance.is_some())
+            .count();
+        Some(2 * self.n_channels() + rank)
+    }
+    /// The mass matrix with the nominal inerters added, `M + Cdᵀ diag(b) Cd` (the inerter force
+    /// `b d̈` enters as `Bu u = −Cdᵀ u`); `M` itself without inerters.
+    pub fn with_nominal_inerters(&self) -> DMatrix<f64> {
+        let nu = self.n_channels();
+        let bd = DMatrix::from_diagonal(&DVector::from_fn(nu, |i, _| {
+            self.channels[i].nominal_inertance.unwrap_or(0.0)
+        }));
+        &self.m - &self.bu * bd * &self.deflection
+    }
     /// Number of axles (1 + the largest axle index).
     pub fn n_axles(&self) -> usize {
         self.channels
@@ -236,25 +270,29 @@ impl LinearVehicle {
         (k, c)
     }
 
-    /// The nominal passive gain `F` (`nu x 2nu`, block diagonal as in eq. 7): row `i` has
-    /// `k_i` at column `2i` and `c_i` at column `2i+1`.
+    /// The nominal passive gain `F` (`nu x ny`, block diagonal as in eq. 7 in its first `2nu`
+    /// columns): row `i` has `k_i` at column `2i`, `c_i` at column `2i+1` and, for a channel
+    /// with an inerter, `b_i` at its [`LinearVehicle::acceleration_measurement`].
     pub fn nominal_gain(&self) -> DMatrix<f64> {
         let nu = self.n_channels();
-        let mut f = DMatrix::zeros(nu, 2 * nu);
+        let mut f = DMatrix::zeros(nu, self.n_measurements());
         for (i, ch) in self.channels.iter().enumerate() {
             f[(i, 2 * i)] = ch.nominal_stiffness;
             f[(i, 2 * i + 1)] = ch.nominal_damping;
+            if let (Some(j), Some(b)) = (self.acceleration_measurement(i), ch.nominal_inertance) {
+                f[(i, j)] = b;
+            }
         }
         f
     }
 
     /// Undamped natural frequencies (Hz, ascending) of the model with the nominal suspension:
-    /// square roots of the eigenvalues of `M^{-1/2} K M^{-1/2}` over 2π.
+    /// square roots of the eigenvalues of `M^{-1/2} K M^{-1/2}` over 2π (`M` with the nominal
+    /// inerters, [`LinearVehicle::with_nominal_inerters`]).
     pub fn natural_frequencies_hz(&self) -> Result<Vec<f64>> {
         let (k, _) = self.with_nominal_suspension();
         let l = self
-            .m
-            .clone()
+            .with_nominal_inerters()
             .cholesky()
             .ok_or_else(|| self.inconsistent("M is not symmetric positive definite"))?;
         let linv = l
@@ -321,6 +359,15 @@ impl LinearVehicle {
             return Err(self.inconsistent("M is not symmetric positive definite"));
         }
         for ch in &self.channels {
+            if let Some(b) = ch
+                .nominal_inertance
+                .filter(|b| !(b.is_finite() && *b >= 0.0))
+            {
+                return Err(self.inconsistent(format!(
+                    "channel `{}` has inertance {b} (must be finite and >= 0)",
+                    ch.name
+                )));
+            }
             if let Some(ct) = ch.contact.filter(|&ct| ct >= nc) {
                 return Err(self.inconsistent(format!(
                     "channel `{}` refers to contact {ct} of {nc}",

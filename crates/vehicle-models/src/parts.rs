@@ -19,8 +19,9 @@ pub struct Body {
 }
 
 /// A suspension corner: an unsprung mass on a tyre, linked to the body by the designed
-/// element. The designed spring `k` and damper `c` are replaced by the control force
-/// `u = k d + c ḋ` (pushing the body up and the wheel down), `d = z_wheel − z_body_corner`.
+/// element. The designed spring `k` and damper `c` (and inerter `b`, if any) are replaced by
+/// the control force `u = k d + c ḋ (+ b d̈)` (pushing the body up and the wheel down),
+/// `d = z_wheel − z_body_corner`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Corner {
@@ -41,6 +42,13 @@ pub struct Corner {
     pub spring: f64,
     /// Nominal passive suspension damping `c`, N s/m (≥ 0).
     pub damper: f64,
+    /// Nominal inerter `b` (inertance, kg, ≥ 0) in parallel with the spring and damper,
+    /// between the body and the wheel. When given, the corner's force is
+    /// `u = k d + c ḋ + b d̈` and its channel also measures the deflection acceleration `d̈`
+    /// (a designed parameter `b…` of the passive structures); absent (the default), the corner
+    /// has no inerter and no such measurement.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inerter: Option<f64>,
     /// Road track; default from the sign of `y` (`y ≥ 0` left, `y < 0` right).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub track: Option<Track>,

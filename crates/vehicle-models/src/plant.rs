@@ -90,7 +90,9 @@ pub struct PhysicalOutput {
 /// A generalized plant with the metadata needed to interpret it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehiclePlant {
-    /// `(A, B1, B2, C1, D12, C2)` of eq. (14), with `D11 = D21 = D22 = 0` for the paper filter.
+    /// `(A, B1, B2, C1, D12, C2)` of eq. (14), with `D11 = D21 = D22 = 0` for the paper filter
+    /// and a vehicle without inerters. The `d̈` measurements of inerters depend on the forces
+    /// `u` through the mass matrix (`D22 ≠ 0`) and, with tyre damping, on `w` (`D21 ≠ 0`).
     pub plant: GeneralizedPlant,
     /// The vehicle model it was built from.
     pub vehicle: LinearVehicle,
@@ -102,7 +104,8 @@ pub struct VehiclePlant {
     pub disturbance_names: Vec<String>,
     /// One name per control `u` (the channel names).
     pub control_names: Vec<String>,
-    /// One name per measurement: `[d <c>, ddot <c>]` per channel (eq. 37).
+    /// One name per measurement: `[d <c>, ddot <c>]` per channel (eq. 37), then `dddot <c>`
+    /// per channel with an inerter.
     pub measurement_names: Vec<String>,
     /// One name per cost output `z` (the physical output names with nonzero weight, eq. 38 order).
     pub cost_names: Vec<String>,
@@ -125,21 +128,53 @@ impl VehiclePlant {
         self.physical.iter().position(|p| p.name == name)
     }
 
+    /// The effective gain `Φ = (I − F D22)⁻¹ F` of the loop `u = F y`,
+    /// `y = C2 x + D21 w + D22 u` (so that `u = Φ (C2 x + D21 w)`): `F` itself when `D22 = 0`
+    /// (a vehicle without inerters).
+    ///
+    /// Errors: `f` not `nu x ny` or not finite, or `I − F D22` singular (the loop is ill
+    /// posed: an inerter gain that cancels the mass it acts on).
+    pub fn effective_gain(&self, f: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+        let g = &self.plant;
+        let (nu, ny) = (g.n_controls(), g.n_measurements());
+        if f.shape() != (nu, ny) {
+            return Err(invalid(
+                "gain",
+                format!("is {}x{}, expected {nu}x{ny}", f.nrows(), f.ncols()),
+            ));
+        }
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(invalid("gain", "has a non-finite entry"));
+        }
+        if g.d22_is_zero() {
+            return Ok(f.clone());
+        }
+        let m = DMatrix::<f64>::identity(nu, nu) - f * &g.d22;
+        m.lu().solve(f).ok_or_else(|| {
+            invalid(
+                "gain",
+                "makes the loop ill posed: I - F D22 is singular (an inerter gain cancelling \
+                 the mass it acts on)",
+            )
+        })
+    }
+
     /// The closed loop `u = F y` from the road noise `w` to the physical outputs `outputs`
-    /// (indices into [`VehiclePlant::physical`], rows of `cp`/`dp`, in the order given):
+    /// (indices into [`VehiclePlant::physical`], rows of `cp`/`dp`, in the order given), with
+    /// the effective gain `Φ` ([`VehiclePlant::effective_gain`]; `Φ = F` without inerters):
     ///
     /// ```text
-    /// (A + B2 F C2,  B1 + B2 F D21,  (Cp + Dp F C2)[outputs, :],  (Dp F D21)[outputs, :])
+    /// (A + B2 Φ C2,  B1 + B2 Φ D21,  (Cp + Dp Φ C2)[outputs, :],  (Dp Φ D21)[outputs, :])
     /// ```
     ///
     /// Its H2 norm per output is that output's RMS under unit white road noise (what
     /// [`crate::report`] gives); it is the system behind frequency responses and simulations
     /// of the physical outputs. The loop is not checked for stability.
     ///
-    /// Errors: `f` not `nu x 2nu` (`nu` controls by the plant's measurements) or not finite,
-    /// an index not below the number of physical outputs, and
-    /// [`VehicleError::InconsistentModel`] for a plant whose `cp`/`dp` do not fit its state,
-    /// controls and outputs, or whose `D22 ≠ 0` ([`build_plant`] gives `D22 = 0`).
+    /// Errors: `f` not `nu x ny` (`nu` controls by the plant's measurements) or not finite,
+    /// an ill-posed loop ([`VehiclePlant::effective_gain`]), an index not below the number of
+    /// physical outputs, and [`VehicleError::InconsistentModel`] for a plant whose `cp`/`dp` do
+    /// not fit its state, controls and outputs.
     pub fn physical_closed_loop(&self, f: &DMatrix<f64>, outputs: &[usize]) -> Result<StateSpace> {
         let g = &self.plant;
         let (nu, ny, n) = (g.n_controls(), g.n_measurements(), g.n_states());
@@ -164,12 +199,6 @@ impl VehiclePlant {
                 self.dp.ncols()
             )));
         }
-        if !g.d22_is_zero() {
-            return Err(inconsistent(
-                "D22 is not zero: the physical outputs' loop assumes u = F y with y = C2 x + D21 w"
-                    .into(),
-            ));
-        }
         if let Some((k, &i)) = outputs.iter().enumerate().find(|&(_, &i)| i >= np) {
             return Err(invalid(
                 format!("outputs[{k}]"),
@@ -177,8 +206,9 @@ impl VehiclePlant {
             ));
         }
         let cl = g.close_static(f)?;
-        let cpc = &self.cp + &self.dp * f * &g.c2;
-        let dpc = &self.dp * f * &g.d21;
+        let phi = self.effective_gain(f)?;
+        let cpc = &self.cp + &self.dp * &phi * &g.c2;
+        let dpc = &self.dp * &phi * &g.d21;
         let c = DMatrix::from_fn(outputs.len(), cpc.ncols(), |i, j| cpc[(outputs[i], j)]);
         let d = DMatrix::from_fn(outputs.len(), dpc.ncols(), |i, j| dpc[(outputs[i], j)]);
         let (a, b, _, _) = cl.into_parts();
@@ -357,6 +387,31 @@ fn deflection_outputs(
     (c2, measurement_names)
 }
 
+/// The measurements `d̈_i = Cd_i q̈` of the channels with an inerter (after every channel's
+/// `[d_i, ḋ_i]`), from the accelerations `q̈ = acc_x x_base + acc_u u + acc_w w`: their rows of
+/// `C2` (over the `n` states), `D21` and `D22`, and their names.
+fn acceleration_measurements(
+    v: &LinearVehicle,
+    acc: (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>),
+    n: usize,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, Vec<String>) {
+    let (acc_x, acc_u, acc_w) = acc;
+    let chans = v.inerter_channels();
+    let mut c2 = DMatrix::zeros(chans.len(), n);
+    let mut d21 = DMatrix::zeros(chans.len(), acc_w.ncols());
+    let mut d22 = DMatrix::zeros(chans.len(), acc_u.ncols());
+    let mut names = Vec::with_capacity(chans.len());
+    for (r, &i) in chans.iter().enumerate() {
+        let cd = v.deflection.row(i);
+        c2.view_mut((r, 0), (1, acc_x.ncols()))
+            .copy_from(&(cd * acc_x));
+        d21.row_mut(r).copy_from(&(cd * acc_w));
+        d22.row_mut(r).copy_from(&(cd * acc_u));
+        names.push(format!("dddot {}", v.channels[i].name));
+    }
+    (c2, d21, d22, names)
+}
+
 /// The dynamic tyre force output of every contact, `kt (q0 − z_wheel)` with `q0` from the road
 /// states at `o_r`.
 fn tyre_outputs(
@@ -389,7 +444,9 @@ fn tyre_outputs(
 /// `z` (eq. 38, rows with nonzero weight, in this order): ISO-weighted seat acceleration per
 /// comfort point (`e1`), heave velocity (`e2`), roll rate (`e3`), pitch rate (`e4`),
 /// deflection per channel (`e5…`), dynamic tyre force per contact in N (`e9…`).
-/// `y` (eq. 37): `[d_i, ḋ_i]` per channel. The physical outputs are the same rows unweighted.
+/// `y` (eq. 37): `[d_i, ḋ_i]` per channel, then `d̈_i` per channel with an inerter (the
+/// inerter is the gain `b_i` on it, `D22 ≠ 0`). The physical outputs are the same rows
+/// unweighted.
 ///
 /// The comfort points are the seats (`seat_acceleration[<seat>]`) and the body points of the
 /// description's `[[comfort_points]]` (`comfort[<name>]`, [`crate::comfort`]), each through
@@ -496,7 +553,21 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
         o += nh1;
     }
     rate_outputs(&v, w, n, o_v, &mut out);
-    let (c2, measurement_names) = deflection_outputs(&v, w, n, o_v, &mut out);
+    let (c2, mut measurement_names) = deflection_outputs(&v, w, n, o_v, &mut out);
+    let (c2_acc, d21_acc, d22_acc, acc_names) =
+        acceleration_measurements(&v, (&acc_x, &acc_u, &acc_w), n);
+    measurement_names.extend(acc_names);
+    let ny = c2.nrows() + c2_acc.nrows();
+    let stack = |top: DMatrix<f64>, bottom: &DMatrix<f64>| {
+        let rows = top.nrows();
+        let mut m = top.resize_vertically(ny, 0.0);
+        m.view_mut((rows, 0), (bottom.nrows(), bottom.ncols()))
+            .copy_from(bottom);
+        m
+    };
+    let c2 = stack(c2, &c2_acc);
+    let d21 = stack(DMatrix::zeros(2 * nu, nw), &d21_acc);
+    let d22 = stack(DMatrix::zeros(2 * nu, nu), &d22_acc);
     tyre_outputs(&v, &road, w, n, o_r, &mut out);
     let OutputRows {
         physical,
@@ -519,17 +590,7 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
         physical[sel[i]].weight * d11_rows[sel[i]][j]
     });
     let cost_names = sel.iter().map(|&i| physical[i].name.clone()).collect();
-    let plant = GeneralizedPlant::new(
-        a,
-        b1,
-        b2,
-        c1,
-        d11,
-        d12,
-        c2,
-        DMatrix::zeros(2 * nu, nw),
-        DMatrix::zeros(2 * nu, nu),
-    )?;
+    let plant = GeneralizedPlant::new(a, b1, b2, c1, d11, d12, c2, d21, d22)?;
     Ok(VehiclePlant {
         plant,
         disturbance_names: road.input_names,

@@ -105,6 +105,7 @@ fn corner(name: &str, x: f64, y: f64, mw: f64, kt: f64, k: f64, c: f64, track: T
         tyre_damping: 0.0,
         spring: k,
         damper: c,
+        inerter: None,
         track: Some(track),
         axle: None,
     }

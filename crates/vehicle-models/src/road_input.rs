@@ -7,8 +7,11 @@
 //!
 //! ```text
 //! ẋ = A x + B2 u + B_q0 q0 + B_q̇0 q̇0,     x = [q; q̇; comfort-filter states]
-//! z_p = Cp x + Dp u + D_q0 q0 + D_q̇0 q̇0,  y = C2 x
+//! z_p = Cp x + Dp u + D_q0 q0 + D_q̇0 q̇0,  y = C2 x + D22 u + E_q0 q0 + E_q̇0 q̇0
 //! ```
+//!
+//! (`D22`, `E_q0`, `E_q̇0` are nonzero only in the `d̈` rows of inerters:
+//! `E_q0 = Cd M⁻¹ Bp`, `E_q̇0 = Cd M⁻¹ Bv` in those rows.)
 //!
 //! `A`, `B2`, `C2`, `Cp`, `Dp` are the plant's own rows and columns without the road states.
 //! The road columns come from `G` (`n x nq`), the map from generalized forces `f` (eq. 1's
@@ -36,8 +39,15 @@ pub struct RoadInputPlant {
     pub b_q0: DMatrix<f64>,
     /// `B_q̇0` (`n x nc`), the road velocity under each contact (m/s; nonzero with tyre damping).
     pub b_qd0: DMatrix<f64>,
-    /// `C2` (`2nu x n`), the measurements `[d_i, ḋ_i]` (eq. 37).
+    /// `C2` (`ny x n`), the measurements `[d_i, ḋ_i]` (eq. 37), then `d̈_i` per inerter.
     pub c2: DMatrix<f64>,
+    /// `D22` (`ny x nu`): the forces in the `d̈` rows (zero without inerters).
+    pub d22: DMatrix<f64>,
+    /// `E_q0` (`ny x nc`): the road displacement in the `d̈` rows (zero without inerters).
+    pub e_q0: DMatrix<f64>,
+    /// `E_q̇0` (`ny x nc`): the road velocity in the `d̈` rows (zero without inerters or tyre
+    /// damping).
+    pub e_qd0: DMatrix<f64>,
     /// `Cp` (`np x n`), the physical outputs (rows of [`VehiclePlant::physical`]).
     pub cp: DMatrix<f64>,
     /// `Dp` (`np x nu`).
@@ -61,13 +71,13 @@ pub struct RoadInputPlant {
 /// [`RoadInputPlant`] under a static gain `u = F y`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoadLoop {
-    /// `A + B2 F C2`.
+    /// `A + B2 Φ C2`, `Φ = (I − F D22)⁻¹ F` (`Φ = F` without inerters).
     pub a: DMatrix<f64>,
-    /// `[B_q0, B_q̇0]` (`n x 2nc`).
+    /// `[B_q0 + B2 Φ E_q0, B_q̇0 + B2 Φ E_q̇0]` (`n x 2nc`).
     pub b: DMatrix<f64>,
-    /// `Cp + Dp F C2`.
+    /// `Cp + Dp Φ C2`.
     pub c: DMatrix<f64>,
-    /// `[D_q0, D_q̇0]` (`np x 2nc`).
+    /// `[D_q0 + Dp Φ E_q0, D_q̇0 + Dp Φ E_q̇0]` (`np x 2nc`).
     pub d: DMatrix<f64>,
 }
 
@@ -80,7 +90,8 @@ impl RoadInputPlant {
     pub fn n_contacts(&self) -> usize {
         self.b_q0.ncols()
     }
-    /// The closed loop under `u = F y` (`f`: `nu x 2nu`). Errors: `f` of the wrong shape.
+    /// The closed loop under `u = F y` (`f`: `nu x ny`). Errors: `f` of the wrong shape, not
+    /// finite, or making the loop ill posed (`I − F D22` singular).
     pub fn close(&self, f: &DMatrix<f64>) -> Result<RoadLoop> {
         let (nu, ny) = (self.b2.ncols(), self.c2.nrows());
         if f.shape() != (nu, ny) {
@@ -89,7 +100,12 @@ impl RoadInputPlant {
                 reason: format!("is {}x{}, expected {nu}x{ny}", f.nrows(), f.ncols()),
             });
         }
-        let fc = f * &self.c2;
+        if f.iter().any(|v| !v.is_finite()) {
+            return Err(VehicleError::InvalidField {
+                field: "gain".into(),
+                reason: "has a non-finite entry".into(),
+            });
+        }
         let nc = self.n_contacts();
         let n = self.n_states();
         let np = self.cp.nrows();
@@ -99,6 +115,23 @@ impl RoadInputPlant {
         let mut d = DMatrix::zeros(np, 2 * nc);
         d.columns_mut(0, nc).copy_from(&self.d_q0);
         d.columns_mut(nc, nc).copy_from(&self.d_qd0);
+        let phi = if self.d22.iter().all(|&v| v == 0.0) {
+            f.clone()
+        } else {
+            let m = DMatrix::<f64>::identity(nu, nu) - f * &self.d22;
+            let phi = m.lu().solve(f).ok_or_else(|| VehicleError::InvalidField {
+                field: "gain".into(),
+                reason: "makes the loop ill posed: I - F D22 is singular".into(),
+            })?;
+            let mut e = DMatrix::zeros(ny, 2 * nc);
+            e.columns_mut(0, nc).copy_from(&self.e_q0);
+            e.columns_mut(nc, nc).copy_from(&self.e_qd0);
+            let pe = &phi * e;
+            b += &self.b2 * &pe;
+            d += &self.dp * &pe;
+            phi
+        };
+        let fc = &phi * &self.c2;
         Ok(RoadLoop {
             a: &self.a + &self.b2 * &fc,
             b,
@@ -162,6 +195,15 @@ pub fn road_input_plant(plant: &VehiclePlant) -> Result<RoadInputPlant> {
             .ok_or_else(|| inconsistent(format!("no comfort output for point {}", p.name)))?;
         h.row_mut(row).copy_from(&(&acc * fd));
     }
+    // The d̈ rows of the inerters: Cd_i M⁻¹ (Bp q0 + Bv q̇0); D22 as in the plant.
+    let ny = plant.plant.n_measurements();
+    let mut e = DMatrix::zeros(ny, nq);
+    for (r, &i) in v.inerter_channels().iter().enumerate() {
+        let row = 2 * v.n_channels() + r;
+        if row < ny {
+            e.row_mut(row).copy_from(&(v.deflection.row(i) * &minv));
+        }
+    }
     let mut d_q0 = &h * &v.bp;
     for (i, o) in plant.physical.iter().enumerate() {
         if let OutputKind::TyreForce(j) = o.kind {
@@ -181,6 +223,9 @@ pub fn road_input_plant(plant: &VehiclePlant) -> Result<RoadInputPlant> {
         b_q0: &g * &v.bp,
         b_qd0: &g * &v.bv,
         c2: pick_cols(&plant.plant.c2),
+        d22: plant.plant.d22.clone(),
+        e_q0: &e * &v.bp,
+        e_qd0: &e * &v.bv,
         cp: pick_cols(&plant.cp),
         dp: plant.dp.clone(),
         d_q0,

@@ -10,23 +10,25 @@ use structured_h2::{LinearStructure, Transform};
 #[serde(rename_all = "kebab-case")]
 pub enum Symmetry {
     /// One stiffness and one damping per axle, shared by all its corners (left = right,
-    /// eq. 8). Names `k<axle>`, `c<axle>` with axle labels `""` (one axle), `f, r` (two: the
+    /// eq. 8), and one inertance per axle with inerters. Names `k<axle>`, `c<axle>`
+    /// (`b<axle>`) with axle labels `""` (one axle), `f, r` (two: the
     /// paper's `kf, cf, kr, cr`), `f, m, r` (three), `1, 2, …` (more).
     #[default]
     LeftRight,
-    /// One stiffness and one damping per corner (eq. 7): names `k<corner>`, `c<corner>`
-    /// (e.g. `kfl`, `cfl`).
+    /// One stiffness and one damping per corner (eq. 7), and one inertance per corner with an
+    /// inerter: names `k<corner>`, `c<corner>` (e.g. `kfl`, `cfl`), `b<corner>`.
     PerWheel,
 }
 
 /// A passive gain structure with the nominal parameter values of the model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassiveStructure {
-    /// `F(θ)` (`nu x 2nu`): parameter `k…` drives `F[i, 2i]`, `c…` drives `F[i, 2i+1]` for each
-    /// channel `i` of its group.
+    /// `F(θ)` (`nu x ny`): parameter `k…` drives `F[i, 2i]`, `c…` drives `F[i, 2i+1]` and
+    /// `b…` (the inerters) `F[i, j]`, `j` the channel's `d̈` measurement
+    /// ([`LinearVehicle::acceleration_measurement`]), for each channel `i` of its group.
     pub structure: LinearStructure,
-    /// Physical nominal values (N/m, N s/m) in parameter order (for a tied group: the mean of
-    /// the corners' nominal values).
+    /// Physical nominal values (N/m, N s/m, kg) in parameter order (for a tied group: the mean
+    /// of the corners' nominal values).
     pub nominal_values: Vec<f64>,
 }
 
@@ -58,8 +60,9 @@ pub fn axle_label(a: usize, n: usize) -> String {
     }
 }
 
-/// The passive structure of `vehicle`: per axle `[k, c]` (or per wheel), then per designed
-/// seat (a channel without contact) `[kp_<seat>, cp_<seat>]`, each parameter with
+/// The passive structure of `vehicle`: per axle `[k, c]` (or per wheel), followed by `b`
+/// (inertance, kg) for an axle (or wheel) whose corners have inerters (a tied `b` drives the
+/// corners of the axle that have one), then per designed seat (a channel without contact) `[kp_<seat>, cp_<seat>]`, each parameter with
 /// `transform`. [`Transform::Square`] (`g(θ) = θ²`, nonnegative values, section 3.2) is the
 /// usual choice: [`passive_structure_default`].
 pub fn passive_structure(
@@ -68,7 +71,7 @@ pub fn passive_structure(
     transform: Transform,
 ) -> Result<PassiveStructure> {
     let nu = vehicle.n_channels();
-    let mut s = LinearStructure::new(nu, 2 * nu);
+    let mut s = LinearStructure::new(nu, vehicle.n_measurements());
     let mut nominal = Vec::new();
     let mut groups: Vec<(String, Vec<usize>)> = match symmetry {
         Symmetry::PerWheel => vehicle
@@ -129,6 +132,21 @@ pub fn passive_structure(
                 .sum::<f64>()
                 / cnt,
         );
+        let inerters: Vec<(usize, usize, f64)> = idx
+            .iter()
+            .filter_map(|&i| {
+                let j = vehicle.acceleration_measurement(i)?;
+                Some((i, j, vehicle.channels[i].nominal_inertance?))
+            })
+            .collect();
+        if !inerters.is_empty() {
+            s.add(
+                format!("b{label}"),
+                transform,
+                inerters.iter().map(|&(i, j, _)| (i, j, 1.0)).collect(),
+            )?;
+            nominal.push(inerters.iter().map(|e| e.2).sum::<f64>() / inerters.len() as f64);
+        }
     }
     Ok(PassiveStructure {
         structure: s,

@@ -11,6 +11,7 @@ mod convergence;
 mod freqresp;
 mod gradient_accuracy;
 mod hardware;
+mod inerters;
 mod input;
 mod models;
 mod paper;
