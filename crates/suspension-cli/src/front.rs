@@ -372,6 +372,7 @@ fn figures(problem: &Study, lab: &Labels, tr: &Trace, designs: &[Marked]) -> (Fi
                 let what = match *u {
                     "N/m" => "stiffness",
                     "N s/m" => "damping",
+                    "kg" => "inertance",
                     _ => "parameter",
                 };
                 Panel {

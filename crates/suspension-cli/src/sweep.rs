@@ -394,6 +394,7 @@ fn figures(meta: &Meta, rows: &[Row], fixed_at: f64, all: &[f64]) -> Vec<(&'stat
                 let what = match *u {
                     "N/m" => "stiffness",
                     "N s/m" => "damping",
+                    "kg" => "inertance",
                     _ => "parameter",
                 };
                 Panel {

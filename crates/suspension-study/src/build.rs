@@ -293,7 +293,10 @@ fn transform(kind: TransformKind) -> Transform {
 }
 
 fn unit_of_measurement(name: &str) -> &'static str {
-    if name.starts_with("ddot") || name.contains("rate") {
+    if name.starts_with("dddot") {
+        // A gain on a deflection acceleration is an inertance.
+        "kg"
+    } else if name.starts_with("ddot") || name.contains("rate") {
         "N s/m"
     } else {
         "N/m"
@@ -591,6 +594,8 @@ fn passive_kind(loaded: &Loaded, points: &[Point]) -> Result<Built> {
         .map(|n| {
             if n.starts_with('k') {
                 "N/m".to_string()
+            } else if n.starts_with('b') {
+                "kg".to_string()
             } else {
                 "N s/m".to_string()
             }

@@ -827,13 +827,14 @@ pub fn driver_result<T>(
     }
 }
 
-/// A spring (N/m) or damper (N s/m) value within the plausible ranges of a vehicle's own
+/// A spring (N/m), damper (N s/m) or inerter (kg) value within the plausible ranges of a vehicle's own
 /// fields (`vehicle_models::ranges`): `kf = 1e15` would otherwise surface as a closed loop too
 /// badly scaled for the stability rule, far from its cause.
 pub(crate) fn check_plausible(field: &str, v: f64, unit: &str) -> Result<()> {
     let max = match unit {
         "N/m" => vehicle_models::ranges::MAX_STIFFNESS,
         "N s/m" => vehicle_models::ranges::MAX_DAMPING,
+        "kg" => vehicle_models::ranges::MAX_INERTANCE,
         _ => return Ok(()),
     };
     if v.abs() > max {

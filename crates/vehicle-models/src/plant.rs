@@ -132,8 +132,9 @@ impl VehiclePlant {
     /// `y = C2 x + D21 w + D22 u` (so that `u = Φ (C2 x + D21 w)`): `F` itself when `D22 = 0`
     /// (a vehicle without inerters).
     ///
-    /// Errors: `f` not `nu x ny` or not finite, or `I − F D22` singular (the loop is ill
-    /// posed: an inerter gain that cancels the mass it acts on).
+    /// Errors: `f` not `nu x ny` (a [`VehicleError::InvalidField`] `gain`), not finite, or
+    /// `I − F D22` singular (the loop is ill posed: an inerter gain cancelling the mass it acts
+    /// on; both [`lti_core::GeneralizedPlant::effective_gain`]'s errors).
     pub fn effective_gain(&self, f: &DMatrix<f64>) -> Result<DMatrix<f64>> {
         let g = &self.plant;
         let (nu, ny) = (g.n_controls(), g.n_measurements());
@@ -143,20 +144,7 @@ impl VehiclePlant {
                 format!("is {}x{}, expected {nu}x{ny}", f.nrows(), f.ncols()),
             ));
         }
-        if f.iter().any(|v| !v.is_finite()) {
-            return Err(invalid("gain", "has a non-finite entry"));
-        }
-        if g.d22_is_zero() {
-            return Ok(f.clone());
-        }
-        let m = DMatrix::<f64>::identity(nu, nu) - f * &g.d22;
-        m.lu().solve(f).ok_or_else(|| {
-            invalid(
-                "gain",
-                "makes the loop ill posed: I - F D22 is singular (an inerter gain cancelling \
-                 the mass it acts on)",
-            )
-        })
+        Ok(g.effective_gain(f)?)
     }
 
     /// The closed loop `u = F y` from the road noise `w` to the physical outputs `outputs`

@@ -119,10 +119,14 @@ impl RoadInputPlant {
             f.clone()
         } else {
             let m = DMatrix::<f64>::identity(nu, nu) - f * &self.d22;
-            let phi = m.lu().solve(f).ok_or_else(|| VehicleError::InvalidField {
-                field: "gain".into(),
-                reason: "makes the loop ill posed: I - F D22 is singular".into(),
-            })?;
+            let phi = m
+                .lu()
+                .solve(f)
+                .filter(|phi| phi.iter().all(|v| v.is_finite()))
+                .ok_or_else(|| VehicleError::InvalidField {
+                    field: "gain".into(),
+                    reason: "makes the loop ill posed: I - F D22 is singular".into(),
+                })?;
             let mut e = DMatrix::zeros(ny, 2 * nc);
             e.columns_mut(0, nc).copy_from(&self.e_q0);
             e.columns_mut(nc, nc).copy_from(&self.e_qd0);

@@ -3,6 +3,9 @@
 //!
 //! - `validation`: every rejected configuration or plant field (file, field, reason, line).
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
+//! - `inerters`: the full car with an inerter at each wheel against the spring–damper optimum
+//!   (equal on the paper's problem, strictly lower with stiff springs), and its gradient in
+//!   the inertances against central differences.
 //! - `seams`: notices as data, the observer, cancellation, error kinds, the files a study reads.
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `front`: `front::trace` on a quarter car against a brute-force `(k, c)` grid, multiplier
@@ -16,6 +19,7 @@ use std::path::{Path, PathBuf};
 
 mod front;
 mod fuzz;
+mod inerters;
 mod paper;
 mod seams;
 mod start_search;
