@@ -1,6 +1,7 @@
 //! Structures for real hardware from the command line: anti-roll bars
 //! (`structure.anti_roll_bars`), seat co-design (`structure.design_seats`) and linear ties
-//! (`[[structure.ties]]`), on the shipped examples, each against the plain configuration.
+//! (`[[structure.ties]]`), inerters (a corner's `inerter`), on the shipped examples, each
+//! against the plain configuration.
 
 use crate::support::{run, stderr, stdout, tempdir, write};
 use serde_json::Value;
@@ -283,4 +284,16 @@ fn damping_ratio_example_reports_the_sag_bound() {
     assert!(bounds[0]["source"].as_str().unwrap().contains("max_sag"));
     assert!((param(&j, "kf") / bounds[0]["bound"].as_f64().unwrap() - 1.0).abs() < 1e-6);
     assert!(param(&j, "zeta") > 0.1);
+}
+
+/// The full car with an inerter at each wheel: the parameters `bf`, `br` in kg; on the paper's
+/// problem the optimal inertances are zero and the optimum is the spring–damper one.
+#[test]
+fn inerter_example_has_its_optimum_at_zero_inertance_on_the_papers_problem() {
+    let j = json_ok(&["optimize", "examples/full_car_inerter.toml", "--json", "-"]);
+    assert_eq!(j["converged"], true);
+    assert_eq!(j["parameter_units"]["bf"], "kg");
+    assert!(param(&j, "bf") < 1e-6 && param(&j, "br") < 1e-6, "{j}");
+    let p = json_ok(&["optimize", "examples/paper_full_car.toml", "--json", "-"]);
+    assert!((cost(&j) / cost(&p) - 1.0).abs() < 1e-8);
 }

@@ -25,7 +25,8 @@
 //! - `q = [heave, roll?, pitch?, wheels…, seats…]`, mechanical state `[q; q̇]`.
 //! - Deflection `d = z_wheel − z_body_corner`; suspension force `u = k d + c ḋ` pushes the body
 //!   up and the wheel down; `y = [d_1, ḋ_1, d_2, ḋ_2, …]` (eq. 37), so a passive suspension is
-//!   `F = blockdiag([k_i c_i])` with positive entries (eq. 7).
+//!   `F = blockdiag([k_i c_i])` with positive entries (eq. 7). A corner with an inerter
+//!   ([`Corner::inerter`]) adds `d̈_i` after them, and its inertance is the gain on it.
 //! - Road ([`RoadSpec`], defined in shaping-filters and re-exported here): by default each track
 //!   its own unit white noise through `√(2π Gr V)/(s + 2π V Ω0)` (eq. 12; `model` selects
 //!   another [`TwoTrackRoad`]); rear axles see the front delayed by `(x_front − x)/V` through a
