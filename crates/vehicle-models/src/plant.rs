@@ -156,7 +156,7 @@ impl VehiclePlant {
     /// ```
     ///
     /// Its H2 norm per output is that output's RMS under unit white road noise (what
-    /// [`crate::report`] gives); it is the system behind frequency responses and simulations
+    /// [`crate::report()`] gives); it is the system behind frequency responses and simulations
     /// of the physical outputs. The loop is not checked for stability.
     ///
     /// Errors: `f` not `nu x ny` (`nu` controls by the plant's measurements) or not finite,
