@@ -35,6 +35,8 @@
 //!   the stability-boundary termination.
 //! - `simulate_profile`: `simulate --profile`: time-domain RMS on a synthetic profile against the
 //!   H2 prediction of its spectrum, the exact wheelbase delay, bad profiles.
+//! - `networks`: network files (`[network]`) through `optimize` and `evaluate`: tables beside
+//!   reference values, JSON, standard input, a bad network refused with status 2.
 //! - `road_compare`: `road compare`: correlated and independent tracks optimized side by side.
 
 mod bad_input;
@@ -48,6 +50,7 @@ mod hardware;
 mod inputs22;
 mod interruption;
 mod messages;
+mod networks;
 mod numerics;
 mod output_files;
 mod paper;
