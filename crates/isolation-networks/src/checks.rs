@@ -2,7 +2,7 @@
 //! nothing, and at the start design a singular mass matrix, free rigid-body modes and
 //! white-noise feedthrough.
 
-use crate::build::Assembly;
+use crate::assembly::Assembly;
 use crate::elements::Loop;
 use crate::error::{NetworkError, Result};
 use crate::excite::{Action, Excitation};

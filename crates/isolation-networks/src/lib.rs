@@ -108,6 +108,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod assembly;
 mod build;
 mod checks;
 mod elements;

@@ -85,7 +85,13 @@ fn line_kind(role: DesignRole) -> LineKind {
 pub fn run(args: &Args) -> Result<()> {
     let loaded = match crate::input::load_study_input(&args.config)? {
         crate::input::StudyInput::Network { source, text } => {
-            return crate::networkcmd::freqresp(&source, &text, args);
+            return crate::networkcmd::freqresp(
+                &source,
+                &text,
+                (args.fmin, args.fmax, args.points),
+                &args.out,
+                args.quiet,
+            );
         }
         crate::input::StudyInput::Config(loaded) => loaded,
     };

@@ -191,10 +191,17 @@ pub fn evaluate(source: &str, text: &str, json: Option<&Path>) -> Result<()> {
 /// `suspension freqresp NETWORK --out DIR`: `|H(j2πf)|` from every excitation to every output
 /// for the start design and the optimum, as `DIR/network_freqresp.csv` (one column per
 /// design, output and excitation), with each column's peak printed.
-pub fn freqresp(source: &str, text: &str, args: &crate::freqresp::Args) -> Result<()> {
-    let grid = suspension_study::freqresp::log_grid(args.fmin, args.fmax, args.points)?;
+/// `(fmin, fmax)` in Hz and `points` give the log grid, `out` the folder, `quiet` no progress.
+pub fn freqresp(
+    source: &str,
+    text: &str,
+    (fmin, fmax, points): (f64, f64, usize),
+    out: &Path,
+    quiet: bool,
+) -> Result<()> {
+    let grid = suspension_study::freqresp::log_grid(fmin, fmax, points)?;
     let study = open(source, text)?;
-    let mut bar = crate::progress::Progress::new("freqresp", None, !args.quiet);
+    let mut bar = crate::progress::Progress::new("freqresp", None, !quiet);
     let opt = study.optimize(
         "optimized",
         &mut suspension_study::observer::Labelled {
@@ -238,8 +245,8 @@ pub fn freqresp(source: &str, text: &str, args: &crate::freqresp::Args) -> Resul
             }
         }
     }
-    crate::outdir::create(&args.out)?;
-    let path = args.out.join("network_freqresp.csv");
+    crate::outdir::create(out)?;
+    let path = out.join("network_freqresp.csv");
     crate::output::write_csv(&path, &header, &rows)?;
     print!("{}", t.render());
     println!(
