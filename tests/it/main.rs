@@ -41,6 +41,7 @@
 //! - `road_compare`: `road compare`: correlated and independent tracks optimized side by side.
 
 mod bad_input;
+mod bounds;
 mod cli;
 mod comfort_points;
 mod constraints;

@@ -651,6 +651,44 @@ fn py_config_problem<'py>(
     Ok(d)
 }
 
+/// The active-limits ladder and the control-effort front of a configuration (the run of
+/// `suspension bounds`), as the JSON text of its `bounds.json`. `effort_weight`, `front` and
+/// `skyhook` override `[bounds]`; `callback` as in `optimize_config` (for every optimization
+/// of the run). The GIL is released; Ctrl-C raises `KeyboardInterrupt`.
+#[pyfunction]
+#[pyo3(name = "bounds_config", signature = (config, effort_weight=None, front=None, skyhook=None, callback=None))]
+fn py_bounds_config<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyConfig>,
+    effort_weight: Option<f64>,
+    front: Option<Vec<f64>>,
+    skyhook: Option<bool>,
+    callback: Option<Py<PyAny>>,
+) -> PyResult<String> {
+    let cfg = config.get();
+    let overrides = suspension_study::bounds::BoundsOverrides {
+        effort_weight,
+        front,
+        skyhook,
+    };
+    let interrupt = Interrupt::new();
+    let stop = Mutex::new(Stop::default());
+    let mut obs = PyObserver {
+        on_iterate: observer(callback.as_ref(), &interrupt, &stop),
+        notices: Vec::new(),
+    };
+    let run = py.detach(|| {
+        suspension_study::bounds::run(&cfg.loaded, &overrides, Some(&interrupt), &mut obs)
+    });
+    let notices = std::mem::take(&mut obs.notices);
+    drop(obs);
+    finish(stop)?;
+    let run = run.map_err(study_err)?;
+    warn_notices(py, &notices)?;
+    serde_json::to_string(&suspension_study::bounds::to_json(&run))
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
 /// Validates settings given as JSON (the CLI's `[optimizer]` keys); `ValueError` naming the key.
 #[pyfunction]
 #[pyo3(name = "check_settings")]
@@ -671,5 +709,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_vehicle_file_json, m)?)?;
     m.add_function(wrap_pyfunction!(py_config_problem, m)?)?;
     m.add_function(wrap_pyfunction!(py_check_settings, m)?)?;
+    m.add_function(wrap_pyfunction!(py_bounds_config, m)?)?;
     Ok(())
 }

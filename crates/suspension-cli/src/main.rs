@@ -4,7 +4,7 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 use suspension_cli::{
-    freqresp, front, input, interrupt, longrun, networkcmd, output, paper, plantcmd, progress,
+    bounds, freqresp, front, input, interrupt, longrun, networkcmd, output, paper, plantcmd, progress,
     report, roadcmd, simulate, sweep,
 };
 use suspension_study::{config, example};
@@ -105,6 +105,9 @@ enum Command {
     Sweep(sweep::Args),
     /// Trade-off front between two goals (ε-constraint method): CSV, JSON, SVG/PNG.
     Front(front::Args),
+    /// The active limits: passive, skyhook, structured active, full-order and full-state H2 on
+    /// one plant, and the control-effort front.
+    Bounds(bounds::Args),
     /// Figure 8: frequency responses from each road track to the weighted seat acceleration and roll rate.
     Freqresp(freqresp::Args),
     /// Time-domain run over a random road from the same spectrum; sample RMS vs the H2 prediction.
@@ -207,6 +210,13 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Sweep(args) => run_sweep(&args)?,
         Command::Front(args) => run_front(&args)?,
+        Command::Bounds(args) => {
+            if let Some(j) = &args.json {
+                output::refuse_other_outputs("--json", j, &[&args.out], &bounds::SET)?;
+            }
+            catch_ctrl_c();
+            bounds::run(&args)?
+        }
         Command::Freqresp(args) => {
             catch_ctrl_c();
             freqresp::run(&args)?

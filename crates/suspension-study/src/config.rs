@@ -52,6 +52,48 @@ pub struct Config {
     /// `[front]`: the trade-off front of `suspension front` ([`crate::front`]).
     #[serde(default)]
     pub front: FrontSection,
+    /// `[bounds]`: the control-effort weight, measurement noise and effort front of
+    /// `suspension bounds` ([`crate::bounds`]).
+    #[serde(default)]
+    pub bounds: BoundsSection,
+}
+
+/// `[bounds]`: the settings of the active-limits ladder ([`crate::bounds`]); every field
+/// optional, the defaults are [`crate::bounds`]'s.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsSection {
+    /// The control-effort weight `ρ` (1/N) on every channel's force, for every rung of the
+    /// ladder. Default: `cost.weights.actuator_force` when it is positive, else
+    /// [`crate::bounds::DEFAULT_EFFORT_WEIGHT`]. Must be positive: the full-state and
+    /// full-order bounds need `D12` of full column rank.
+    pub effort_weight: Option<f64>,
+    /// The effort weights of the control-effort front (each positive; `[]`: no front).
+    /// Default [`crate::bounds::DEFAULT_FRONT`].
+    pub front: Option<Vec<f64>>,
+    /// White measurement noise of the full-order output-feedback design, per kind of
+    /// measurement (SI intensities, unit·√s).
+    #[serde(default)]
+    pub noise: NoiseSection,
+    /// Whether the ladder includes the skyhook rung (default true for vehicles whose every
+    /// channel stands on a tyre).
+    pub skyhook: Option<bool>,
+}
+
+/// `[bounds.noise]`: intensities of the white noise on each measurement of the full-order
+/// design (`y_i + θ_i n_i`, `n_i` unit white noise), so that `D21` has full row rank. Each
+/// finite and positive; defaults [`crate::bounds::MeasurementNoise::default`].
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseSection {
+    /// On each suspension deflection `d` (m·√s).
+    pub deflection: Option<f64>,
+    /// On each deflection rate `ḋ` (m/s·√s).
+    pub rate: Option<f64>,
+    /// On each deflection acceleration `d̈` of a channel with an inerter (m/s²·√s).
+    pub acceleration: Option<f64>,
+    /// On each absolute velocity (body or wheel, skyhook measurements; m/s·√s).
+    pub velocity: Option<f64>,
 }
 
 /// `[front]`: goals and grid of `suspension front` (every field optional; the defaults and

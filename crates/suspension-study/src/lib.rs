@@ -37,6 +37,7 @@ macro_rules! invalid {
     };
 }
 
+pub mod bounds;
 mod build;
 pub mod config;
 pub mod document;

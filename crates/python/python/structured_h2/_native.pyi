@@ -181,6 +181,13 @@ class Config:
 def optimize_config(
     config: Config, callback: Optional[Callable[[dict[str, Any]], Optional[bool]]] = None
 ) -> dict[str, Any]: ...
+def bounds_config(
+    config: Config,
+    effort_weight: Optional[float] = None,
+    front: Optional[list[float]] = None,
+    skyhook: Optional[bool] = None,
+    callback: Optional[Callable[[dict[str, Any]], Optional[bool]]] = None,
+) -> str: ...
 def evaluate_config(config: Config, values: Optional[dict[str, float]] = None) -> list[dict[str, Any]]: ...
 def sweep_config(
     config: Config,

@@ -52,6 +52,9 @@ __all__ = [
     "FrequencyResponse",
     "simulate",
     "Simulation",
+    "bounds",
+    "Bounds",
+    "Rung",
 ]
 
 #: A validated configuration: ``Config.from_toml(text)``, ``Config.from_file(path)``,
@@ -428,3 +431,130 @@ def simulate(
         _load(config), duration, dt, seed, None if values is None else dict(values)
     )
     return Simulation(**d)
+
+
+@dataclass
+class Rung:
+    """One rung of the active-limits ladder (:func:`bounds`), evaluated on the noise-free plant
+    with the control-effort weight."""
+
+    key: str
+    """``passive``, ``skyhook``, ``structured``, ``full_order`` or ``full_state``."""
+    label: str
+    cost: float
+    """``J`` with the effort term ``ρ² Σ RMS(u)²``."""
+    h2_norm: float
+    performance_h2: float
+    """``√(J − ρ² Σ RMS(u)²)``: the config's own weighted outputs."""
+    force_rms: dict
+    """RMS force of each channel, N."""
+    rows: dict
+    """The Table 3 rows (display units)."""
+    converged: bool
+    termination: str
+    gain: Optional[np.ndarray] = field(default=None, repr=False)
+    """``F`` (static designs), ``K`` (full state, ``u = K x``)."""
+    parameters: dict = field(default_factory=dict)
+    controller: Optional[tuple] = field(default=None, repr=False)
+    """``(A, B, C, D)`` of the full-order controller ``y → u`` (positive feedback ``u = K(s) y``)."""
+    synthesis_cost: Optional[float] = None
+    """The synthesis' own optimum: ``trace(B1ᵀ X B1)`` (full state), the cost with the
+    measurement noise (full order)."""
+
+
+@dataclass
+class Bounds:
+    """The ladder passive → skyhook → structured active → full-order → full-state H2 on one
+    plant and one cost, and the control-effort front (``suspension bounds``)."""
+
+    speed: float
+    effort_weight: float
+    rungs: dict
+    """:class:`Rung` by key, in ladder order."""
+    orderings: list
+    """``{"statement", "lhs", "rhs", "holds"}`` for each ordering the ladder must satisfy."""
+    gap_closed: float
+    """Share of the passive-to-full-state gap in ``J`` that the structured design closes."""
+    front: list = field(repr=False)
+    """One dict per effort weight: ``effort_weight``, ``structured_h2``,
+    ``structured_force_rms``, ``full_state_h2``, ``full_state_force_rms``, …"""
+    document: dict = field(repr=False)
+    """The whole JSON document (``bounds.json``)."""
+
+    def to_dataframe(self):
+        """One row per rung: cost, H2 norm, performance, mean RMS force and the Table 3 rows."""
+        from ._util import require_pandas
+
+        pd = require_pandas()
+        recs = []
+        for r in self.rungs.values():
+            f = np.array(list(r.force_rms.values()), dtype=float)
+            rec = {
+                "rung": r.key,
+                "cost": r.cost,
+                "h2_norm": r.h2_norm,
+                "performance_h2": r.performance_h2,
+                "force_rms": float(np.sqrt(np.mean(f**2))) if f.size else 0.0,
+                "converged": r.converged,
+            }
+            rec.update(r.rows)
+            recs.append(rec)
+        return pd.DataFrame(recs).set_index("rung")
+
+    def front_dataframe(self):
+        """The control-effort front, one row per effort weight."""
+        from ._util import require_pandas
+
+        return require_pandas().DataFrame(self.front)
+
+
+def _num(v):
+    return float("inf") if v is None else float(v)
+
+
+def bounds(
+    config,
+    effort_weight: Optional[float] = None,
+    front: Optional[Sequence[float]] = None,
+    skyhook: Optional[bool] = None,
+    callback: Optional[Callable[[dict], Optional[bool]]] = None,
+) -> Bounds:
+    """The active limits of a configuration (``suspension bounds CONFIG``): passive optimum,
+    skyhook, structured static output feedback, full-order H2 output feedback and full-state
+    H2 on one plant, each with ``J``, H2 norm, Table 3 rows and RMS actuator forces, the
+    orderings checked, and the control-effort front over ``front`` (effort weights in 1/N;
+    ``[]`` for none). ``effort_weight`` ``ρ`` must be positive (default: the config's
+    ``[bounds] effort_weight``, else ``cost.weights.actuator_force``, else 1e-3). The GIL is
+    released; Ctrl-C raises ``KeyboardInterrupt``."""
+    fr = None if front is None else [float(x) for x in front]
+    ew = None if effort_weight is None else float(effort_weight)
+    doc = json.loads(_native.bounds_config(_load(config), ew, fr, skyhook, callback))
+    rungs = {}
+    for r in doc["rungs"]:
+        ctrl = r.get("controller")
+        rungs[r["key"]] = Rung(
+            key=r["key"],
+            label=r["label"],
+            cost=_num(r["cost"]),
+            h2_norm=_num(r["h2_norm"]),
+            performance_h2=_num(r["performance_h2"]),
+            force_rms={k: _num(v) for k, v in r["force_rms"].items()},
+            rows={k: _num(v) for k, v in r["rows"].items()},
+            converged=bool(r["converged"]),
+            termination=r["termination"],
+            gain=None if "gain" not in r else np.array(r["gain"], dtype=float),
+            parameters={k: _num(v) for k, v in r.get("parameters", {}).items()},
+            controller=None
+            if ctrl is None
+            else tuple(np.array(ctrl[k], dtype=float, ndmin=2) for k in ("a", "b", "c", "d")),
+            synthesis_cost=r.get("synthesis_cost"),
+        )
+    return Bounds(
+        speed=float(doc["speed"]),
+        effort_weight=float(doc["effort_weight"]),
+        rungs=rungs,
+        orderings=doc["orderings"],
+        gap_closed=_num(doc["gap_closed"]),
+        front=doc["front"],
+        document=doc,
+    )

@@ -1,6 +1,8 @@
 //! Integration tests of the design-study library, as a program using it would
 //! (`cargo test -p suspension-study --test it`):
 //!
+//! - `bounds`: the active-limits ladder's orderings, its synthesis rungs against independent
+//!   evaluations, the effort front's monotonicity, bad `[bounds]` input.
 //! - `validation`: every rejected configuration or plant field (file, field, reason, line).
 //! - `fuzz`: the configuration and plant parsers on arbitrary input (`FUZZ_CASES`).
 //! - `fuzz_network`: network studies with random numbers, names and truncations.
@@ -20,6 +22,7 @@
 
 use std::path::{Path, PathBuf};
 
+mod bounds;
 mod front;
 mod fuzz;
 mod fuzz_network;
