@@ -120,6 +120,18 @@ pub enum LtiError {
         /// Distance from `s` to that eigenvalue.
         distance: f64,
     },
+    /// An H2 synthesis problem ([`crate::synthesis`]) violates one of the conditions under
+    /// which its optimal controller exists and is unique (Zhou, Doyle & Glover, "Robust and
+    /// Optimal Control", 1996, ch. 14). `condition` is one of the strings of
+    /// [`crate::synthesis::condition`] (e.g. `"D12 full column rank"`), so a caller can match
+    /// on it; `reason` gives the numbers found and what would fix the plant.
+    #[error("H2 synthesis needs {condition}: {reason}")]
+    SynthesisCondition {
+        /// The condition that failed (a constant of [`crate::synthesis::condition`]).
+        condition: &'static str,
+        /// What was found (ranks, singular values, the offending eigenvalue) and the remedy.
+        reason: String,
+    },
     /// An argument outside its allowed range.
     #[error("invalid argument `{what}`: {reason}")]
     InvalidArgument {

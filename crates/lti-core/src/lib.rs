@@ -19,8 +19,16 @@
 //!   sampling of a white-noise-driven system by Van Loan's method) for time-domain simulation.
 //! - [`kernels`]: allocation-free small dense products into caller-owned output
 //!   ([`kernels::gemm_into`] and its transposed variants), runtime-dispatched to AVX2/FMA.
-//! - [`plant`]: [`GeneralizedPlant`] (eq. 14) and
-//!   [`close_static`](GeneralizedPlant::close_static) (eq. 16).
+//! - [`plant`]: [`GeneralizedPlant`] (eq. 14),
+//!   [`close_static`](GeneralizedPlant::close_static) (eq. 16),
+//!   [`close_dynamic`](GeneralizedPlant::close_dynamic) (`u = K(s) y`), and the plant
+//!   transformations [`with_measurement_noise`](GeneralizedPlant::with_measurement_noise),
+//!   [`with_controller_states`](GeneralizedPlant::with_controller_states) (a dynamic
+//!   controller as a static gain) and
+//!   [`with_full_state_measurement`](GeneralizedPlant::with_full_state_measurement).
+//! - [`synthesis`]: the unstructured H2 optima, [`h2_state_feedback`] (full-state LQR gain)
+//!   and [`h2_output_feedback`] (the full-order observer-based controller, `h2syn`), with
+//!   errors ([`LtiError::SynthesisCondition`]) that name the existence condition that failed.
 //!
 //! The crate does no I/O and knows nothing about vehicles or road models.
 //!
@@ -90,6 +98,7 @@ pub mod riccati;
 pub mod schur;
 mod simd;
 pub mod statespace;
+pub mod synthesis;
 
 pub use discrete::{discretize, discretize_system, expm, psd_factor, Discretized};
 pub use error::{LtiError, Result};
@@ -105,6 +114,7 @@ pub use plant::GeneralizedPlant;
 pub use riccati::{care, care_with_cross, care_with_options, lqr, CareOptions, CareSolution};
 pub use schur::{balancing_diagonal, RealSchur, SchurOptions};
 pub use statespace::StateSpace;
+pub use synthesis::{h2_output_feedback, h2_state_feedback, OutputFeedbackH2, StateFeedbackH2};
 
 pub use nalgebra;
 pub use num_complex::Complex64;
