@@ -133,6 +133,36 @@ impl PyPlant {
             to_py2(py, cl.d()),
         ])
     }
+    /// The plant with one measurement-noise disturbance per measurement appended:
+    /// `B1 → [B1 0]`, `D11 → [D11 0]`, `D21 → [D21 diag(θ)]` (`θ = intensities`, finite
+    /// `≥ 0`), the regular plant `h2syn` needs.
+    fn with_measurement_noise(&self, intensities: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let theta = vector("intensities", intensities)?;
+        let p = self.inner.with_measurement_noise(&theta).map_err(lti_err)?;
+        Ok(Self { inner: Arc::new(p) })
+    }
+    /// The closed loop `u = K(s) y` with the controller `K = (A, B, C, D)` (`y` to `u`, any
+    /// order; `D = None` is zero) as `(A, B, C, D)` from `w` to `z`.
+    #[pyo3(signature = (a, b, c, d=None))]
+    fn close_dynamic<'py>(
+        &self,
+        py: Python<'py>,
+        a: &Bound<'py, PyAny>,
+        b: &Bound<'py, PyAny>,
+        c: &Bound<'py, PyAny>,
+        d: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Vec<Bound<'py, PyArray2<f64>>>> {
+        let (a, b, c) = (matrix("A", a)?, matrix("B", b)?, matrix("C", c)?);
+        let d = opt_matrix("D", d)?.unwrap_or_else(|| DMatrix::zeros(c.nrows(), b.ncols()));
+        let k = lti_core::StateSpace::new(a, b, c, d).map_err(lti_err)?;
+        let cl = self.inner.close_dynamic(&k).map_err(lti_err)?;
+        Ok(vec![
+            to_py2(py, cl.a()),
+            to_py2(py, cl.b()),
+            to_py2(py, cl.c()),
+            to_py2(py, cl.d()),
+        ])
+    }
     fn __repr__(&self) -> String {
         let p = &self.inner;
         format!(

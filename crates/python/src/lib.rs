@@ -1,8 +1,8 @@
 //! # structured-h2-python
 //!
 //! The native part (`structured_h2._native`) of the Python package `structured_h2`: thin PyO3
-//! wrappers over `lti-core`, `structured-h2`, `vehicle-models` and the `suspension-cli`
-//! library. The Python modules `structured_h2.lti`, `.h2`, `.vehicles` and `.study`
+//! wrappers over `lti-core` (with its unstructured H2 synthesis), `structured-h2`,
+//! `vehicle-models` and the `suspension-cli` library. The Python modules `structured_h2.lti`, `.h2`, `.vehicles` and `.study`
 //! (under `python/structured_h2/`) re-export these functions with result classes and
 //! docstrings; the signatures are in `python/structured_h2/_native.pyi`.
 //!
@@ -25,6 +25,7 @@ mod evaluator;
 mod h2;
 mod lti;
 mod networks;
+mod synthesis;
 mod vehicles;
 
 create_exception!(
@@ -79,5 +80,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     evaluator::register(m)?;
     vehicles::register(m)?;
     networks::register(m)?;
+    synthesis::register(m)?;
     Ok(())
 }

@@ -11,3 +11,4 @@ mod lyapunov;
 mod riccati;
 mod robustness;
 mod schur;
+mod synthesis;

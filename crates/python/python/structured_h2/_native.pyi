@@ -78,6 +78,13 @@ class Plant:
     def n_measurements(self) -> int: ...
     def close(self, gain: ArrayLike) -> list[F64Array]:
         """The closed loop ``(A, B, C, D)`` from ``w`` to ``z`` for ``u = F y``."""
+    def close_dynamic(
+        self, a: ArrayLike, b: ArrayLike, c: ArrayLike, d: Optional[ArrayLike] = None
+    ) -> list[F64Array]:
+        """The closed loop ``(A, B, C, D)`` from ``w`` to ``z`` for ``u = K(s) y``,
+        ``K = (a, b, c, d)`` of any order."""
+    def with_measurement_noise(self, intensities: ArrayLike) -> Plant:
+        """``B1 -> [B1 0]``, ``D11 -> [D11 0]``, ``D21 -> [D21 diag(intensities)]``."""
 
 class LinearStructure:
     """``F(theta) = F0 + sum_i g_i(theta_i) E_i``."""
@@ -121,6 +128,13 @@ Structure = Union[LinearStructure, FullStaticOutputFeedback]
 Models = Union[Plant, list[tuple[Plant, float]]]
 
 def evaluate(plant: Plant, structure: Structure, theta: ArrayLike) -> dict[str, Any]: ...
+def state_feedback_h2(plant: Plant) -> dict[str, Any]:
+    """Optimal full-state H2 gain: ``gain``, ``X``, ``cost``, ``h2_norm``,
+    ``closed_loop_abscissa``, ``residual``."""
+def h2syn(plant: Plant) -> dict[str, Any]:
+    """Optimal full-order H2 controller: ``A``, ``B``, ``C``, ``D``, ``state_gain``,
+    ``filter_gain``, ``X``, ``Y``, ``cost``, ``h2_norm``, ``closed_loop_abscissa``,
+    ``residuals``."""
 def cost_and_gradient(
     plant: Models, structure: Structure, theta: ArrayLike
 ) -> tuple[float, F64Array]: ...

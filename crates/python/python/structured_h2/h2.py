@@ -42,6 +42,10 @@ __all__ = [
     "evaluate",
     "cost_and_gradient",
     "optimize",
+    "StateFeedbackH2",
+    "H2Syn",
+    "state_feedback_h2",
+    "h2syn",
     "TERMINATIONS",
 ]
 
@@ -269,3 +273,93 @@ def optimize(
     """
     d = _native.optimize(_problem(plant), structure, theta0, _settings_json(settings), callback)
     return OptimizeResult(**d)
+
+
+@dataclass
+class StateFeedbackH2:
+    """The optimal full-state H2 design (:func:`state_feedback_h2`)."""
+
+    gain: np.ndarray
+    """``F = -R^-1 (B2' X + D12' C1)``; the control is ``u = F x`` (``control.lqr`` returns
+    ``-F``)."""
+    X: np.ndarray
+    """The stabilizing solution of the control Riccati equation."""
+    cost: float
+    """``J = ||T_zw||_2^2 = trace(B1' X B1)``."""
+    h2_norm: float
+    """``sqrt(cost)``."""
+    closed_loop_abscissa: float
+    """Spectral abscissa of ``A + B2 F``."""
+    residual: float
+    """Relative residual of the Riccati equation."""
+
+
+@dataclass
+class H2Syn:
+    """The optimal full-order H2 controller (:func:`h2syn`), ``u = K(s) y`` with
+    ``K = (A, B, C, D)``."""
+
+    A: np.ndarray
+    """``A + B2 F - L C2 - L D22 F``."""
+    B: np.ndarray
+    """``L``."""
+    C: np.ndarray
+    """``F``."""
+    D: np.ndarray
+    """Zero (the controller is strictly proper)."""
+    state_gain: np.ndarray
+    """``F = -R^-1 (B2' X + D12' C1)``."""
+    filter_gain: np.ndarray
+    """``L = (Y C2' + B1 D21') (D21 D21')^-1``."""
+    X: np.ndarray
+    """Control Riccati solution."""
+    Y: np.ndarray
+    """Filter Riccati solution (the estimation-error covariance)."""
+    cost: float
+    """``J = ||T_zw||_2^2 = trace(B1' X B1) + trace(R F Y F')``."""
+    h2_norm: float
+    """``sqrt(cost)``."""
+    closed_loop_abscissa: float
+    """Spectral abscissa of the closed loop (``2 n`` states)."""
+    residuals: tuple
+    """Relative residuals of the (control, filter) Riccati equations."""
+
+    @property
+    def controller(self) -> tuple:
+        """``(A, B, C, D)``, e.g. for ``control.ss(*res.controller)``."""
+        return (self.A, self.B, self.C, self.D)
+
+
+def state_feedback_h2(plant: Plant) -> StateFeedbackH2:
+    """The optimal full-state H2 (LQR) gain of ``plant`` (``Q = C1'C1``, ``R = D12'D12``,
+    ``N = C1'D12``; ``C2``, ``D21``, ``D22`` are not used): the lower bound of every static
+    or dynamic controller's ``J``.
+
+    Raises :class:`structured_h2.H2Error` naming the failed condition (``D11 = 0``,
+    ``D12 full column rank``, ``(A, B2) stabilizable``, no unobservable imaginary-axis mode).
+
+    >>> plant = Plant(A=[[1.0]], B1=[[1.0]], B2=[[1.0]], C1=[[1.0], [0.0]],
+    ...               D12=[[0.0], [1.0]], C2=[[1.0]])
+    >>> res = state_feedback_h2(plant)
+    >>> round(float(res.gain[0, 0]), 12), round(res.cost, 12)   # -(1 + sqrt 2), 1 + sqrt 2
+    (-2.414213562373, 2.414213562373)
+    """
+    return StateFeedbackH2(**_native.state_feedback_h2(plant))
+
+
+def h2syn(plant: Plant) -> H2Syn:
+    """The optimal full-order H2 output-feedback controller of ``plant`` (python-control's
+    and MATLAB's ``h2syn``, with the positive-feedback sign ``u = K(s) y``). Needs
+    measurement noise (``D21`` of full row rank; :meth:`Plant.with_measurement_noise` adds
+    it) and, besides the conditions of :func:`state_feedback_h2`, ``(C2, A)`` detectable.
+
+    >>> plant = Plant(A=[[1.0]], B1=[[1.0]], B2=[[1.0]], C1=[[1.0], [0.0]],
+    ...               D12=[[0.0], [1.0]], C2=[[1.0]]).with_measurement_noise([1.0])
+    >>> res = h2syn(plant)
+    >>> s = 1 + np.sqrt(2)
+    >>> bool(abs(res.cost - (s + s**3)) < 1e-10)
+    True
+    """
+    d = _native.h2syn(plant)
+    d["residuals"] = tuple(d["residuals"])
+    return H2Syn(**d)
