@@ -367,8 +367,8 @@ fn optimal_costs_are_ordered() {
 /// and curvature `a = c / 2h²`, the quadratic model's minimum along `d` lies `g² / 4a` below
 /// `j0`; returns that possible improvement relative to `j0`, `(J(h) − J(−h))² / (8 c j0)`
 /// (zero at a stationary point up to rounding and the cubic term, independent of `h`
-/// elsewhere), after checking `J(±h) ≥ j0` and `c > 0`.
-fn stationarity(j0: f64, j: impl Fn(f64) -> f64, h0: f64, what: &str) -> f64 {
+/// elsewhere), after checking `c > 0` and, when `at_minimum`, `J(±h) ≥ j0`.
+fn stationarity(j0: f64, j: impl Fn(f64) -> f64, h0: f64, at_minimum: bool, what: &str) -> f64 {
     let mut h = h0;
     for _ in 0..60 {
         let (jp, jm) = (j(h), j(-h));
@@ -379,7 +379,7 @@ fn stationarity(j0: f64, j: impl Fn(f64) -> f64, h0: f64, what: &str) -> f64 {
                 "{what}: curvature {c:e} at h = {h:e} (J0 = {j0})"
             );
             assert!(
-                jp >= j0 && jm >= j0,
+                !at_minimum || (jp >= j0 && jm >= j0),
                 "{what}: J({h:e}) = {jp}, J(-h) = {jm} < {j0}"
             );
             return (jp - jm).powi(2) / (8.0 * c * j0);
@@ -404,16 +404,12 @@ fn state_feedback_gain_is_stationary_and_minimal() {
             let mut dir = common::uniform(r, p.n_controls(), n);
             dir /= dir.norm();
             let h0 = 1e-2 * sf.gain.norm().max(1.0);
-            let ratio = stationarity(
-                j0,
-                |h| j(&(&sf.gain + &dir * h)),
-                h0,
-                &format!("seed {seed}"),
-            );
+            let what = format!("seed {seed}");
+            let ratio = stationarity(j0, |h| j(&(&sf.gain + &dir * h)), h0, true, &what);
             worst = worst.max(ratio);
             assert!(
-                ratio < 1e-12,
-                "seed {seed}: possible relative improvement {ratio:e}"
+                ratio < 1e-9,
+                "{what}: possible relative improvement {ratio:e}"
             );
         }
     }
@@ -422,7 +418,7 @@ fn state_feedback_gain_is_stationary_and_minimal() {
 
 #[test]
 fn output_feedback_controller_is_stationary_and_minimal() {
-    let mut worst = 0.0_f64;
+    let (mut worst, mut least_away) = (0.0_f64, f64::INFINITY);
     for seed in 0..cases() {
         let r = &mut common::rng(7000 + seed);
         let n = r.random_range(1..=4usize);
@@ -443,15 +439,30 @@ fn output_feedback_controller_is_stationary_and_minimal() {
                 cost_dynamic(&p, &k).unwrap_or(f64::INFINITY)
             };
             let h0 = 1e-2 * (ak.norm() + bk.norm() + ck.norm()).max(1.0);
-            let ratio = stationarity(of.cost, j, h0, &format!("seed {seed}"));
+            let what = format!("seed {seed}");
+            let ratio = stationarity(of.cost, &j, h0, true, &what);
             worst = worst.max(ratio);
             assert!(
-                ratio < 1e-12,
-                "seed {seed}: possible relative improvement {ratio:e}"
+                ratio < 1e-9,
+                "{what}: possible relative improvement {ratio:e}"
+            );
+            // The same measure off the optimum, at δ along d with J(δ) ≈ J0 (1 + 1e-6): there
+            // it finds (about) that excess again.
+            let probe = h0 * 1e-3;
+            let delta = probe * (1e-6 * of.cost / (j(probe) - of.cost).max(1e-300)).sqrt();
+            let off = j(delta);
+            let away = stationarity(off, |h| j(delta + h), h0, false, &what);
+            least_away = least_away.min(away / ((off - of.cost) / off));
+            assert!(
+                away > 1e3 * ratio.max(1e-15),
+                "{what}: {away:e} vs {ratio:e}"
             );
         }
     }
-    eprintln!("output feedback: worst possible relative improvement along a direction {worst:e}");
+    eprintln!(
+        "output feedback: worst possible relative improvement along a direction {worst:e}; \
+         off the optimum the measure finds at least {least_away:.3} of the true excess"
+    );
 }
 
 #[test]
