@@ -13,8 +13,8 @@ use structured_h2::{
     FullStaticOutputFeedback, GainStructure, LinearStructure, Parameter, Settings, Transform,
 };
 use vehicle_models::{
-    passive_structure, rms_constraint, sag_bounds, OutputLimit, PassiveStructure, PlantSpec,
-    Symmetry, VehicleDescription, VehiclePlant,
+    hook_structure, passive_structure, rms_constraint, sag_bounds, HookDampers, OutputLimit,
+    PassiveStructure, PlantSpec, Symmetry, VehicleDescription, VehiclePlant,
 };
 
 impl Study {
@@ -28,6 +28,7 @@ impl Study {
             road: base.clone(),
             comfort_filter: cfg.cost.comfort_filter,
             weights: cfg.cost.weights.clone(),
+            absolute_velocities: cfg.structure.kind.uses_absolute_velocities(),
         };
         let (pts, variants) = operating_points(loaded, &vehicle, &base)?;
         let points = points_with_plants(loaded, &vehicle, &spec, &pts, variants)?;
@@ -373,7 +374,54 @@ fn build_structure(
         }
         StructureKind::Linear => linear_kind(loaded, nu, ny),
         StructureKind::ActiveSof => active_sof_kind(loaded, plant, nu, ny),
+        StructureKind::Skyhook | StructureKind::Groundhook | StructureKind::Hybrid => {
+            hook_kind(loaded, points)
+        }
     }
+}
+
+/// The units of passive parameters by name: `k…` N/m, `b…` kg, the dampers (`c…`, `csky…`,
+/// `cgnd…`) N s/m.
+fn passive_units(names: &[String]) -> Vec<String> {
+    names
+        .iter()
+        .map(|n| {
+            if n.starts_with('k') {
+                "N/m".to_string()
+            } else if n.starts_with('b') {
+                "kg".to_string()
+            } else {
+                "N s/m".to_string()
+            }
+        })
+        .collect()
+}
+
+/// The skyhook kinds (`skyhook`, `groundhook`, `hybrid`): the passive springs and dampers per
+/// axle (left = right) plus the absolute-velocity dampers `csky<axle>` and/or `cgnd<axle>`
+/// ([`vehicle_models::hook_structure`]), on plants with the absolute velocity measurements.
+/// Bounds, `fixed`, `start.values`, `max_sag`, anti-roll bars, ties and designed seats (which
+/// keep their passive `kp_`, `cp_`) apply as for `passive`; `tie_damping_ratio` does not.
+fn hook_kind(loaded: &Loaded, points: &[Point]) -> Result<Built> {
+    let plant = &points[0].plant;
+    let cfg = &loaded.config;
+    let sec = &cfg.structure;
+    if sec.tie_damping_ratio {
+        bail!("`structure.tie_damping_ratio` applies to the kinds `passive` and `passive-per-wheel` only");
+    }
+    if cfg.start.gain.is_some() {
+        bail!("`start.gain` is only for structure kind `active-sof`");
+    }
+    let dampers = HookDampers {
+        sky: matches!(sec.kind, StructureKind::Skyhook | StructureKind::Hybrid),
+        ground: matches!(sec.kind, StructureKind::Groundhook | StructureKind::Hybrid),
+    };
+    let t = transform(sec.transform.unwrap_or(TransformKind::Square));
+    let ps = hook_structure(plant, Symmetry::LeftRight, dampers, t)?;
+    let ps = crate::hardware::extend_passive(sec, &plant.vehicle, ps, t)?;
+    let units = passive_units(&ps.names());
+    let sag = sag_limits(sec, points, &ps)?;
+    linear_from(loaded, ps.structure, ps.nominal_values, units, sag)
 }
 
 /// A lower bound on a parameter with its source (`structure.max_sag…`), per parameter.
@@ -393,7 +441,7 @@ fn linear_from(
     let passive = matches!(
         sec.kind,
         StructureKind::Passive | StructureKind::PassivePerWheel
-    );
+    ) || sec.kind.uses_absolute_velocities();
     // Re-apply transforms: bounds (eq. 36) and fixed parameters by name.
     let names: Vec<String> = base.parameters().iter().map(|p| p.name.clone()).collect();
     for k in sec
@@ -588,19 +636,7 @@ fn passive_kind(loaded: &Loaded, points: &[Point]) -> Result<Built> {
     let t = transform(sec.transform.unwrap_or(TransformKind::Square));
     let ps = passive_structure(&plant.vehicle, sym, t)?;
     let ps = crate::hardware::extend_passive(sec, &plant.vehicle, ps, t)?;
-    let units = ps
-        .names()
-        .iter()
-        .map(|n| {
-            if n.starts_with('k') {
-                "N/m".to_string()
-            } else if n.starts_with('b') {
-                "kg".to_string()
-            } else {
-                "N s/m".to_string()
-            }
-        })
-        .collect();
+    let units = passive_units(&ps.names());
     if cfg.start.gain.is_some() {
         bail!("`start.gain` is only for structure kind `active-sof`");
     }

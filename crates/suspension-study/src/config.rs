@@ -157,6 +157,27 @@ pub enum StructureKind {
     ActiveSof,
     /// An explicit linear pattern (`[[structure.parameters]]`).
     Linear,
+    /// Skyhook: the passive `k<axle>, c<axle>` (left = right per axle) plus a skyhook damper
+    /// `csky<axle>` ≥ 0 per axle, `u_i = … − csky·vbody_i` on the absolute velocity of the
+    /// corner's body point (the plant gets [`vehicle_models::PlantSpec::absolute_velocities`]):
+    /// `kf, cf, cskyf, kr, cr, cskyr` for a car.
+    Skyhook,
+    /// Groundhook: the passive `k<axle>, c<axle>` plus a groundhook damper `cgnd<axle>` ≥ 0
+    /// per axle, `u_i = … + cgnd·vwheel_i` (a damper from the wheel to the ground).
+    Groundhook,
+    /// Hybrid: skyhook and groundhook together, `k<axle>, c<axle>, csky<axle>, cgnd<axle>`.
+    Hybrid,
+}
+
+impl StructureKind {
+    /// Whether the kind feeds back absolute velocities (`skyhook`, `groundhook`, `hybrid`):
+    /// its plants are built with [`vehicle_models::PlantSpec::absolute_velocities`].
+    pub fn uses_absolute_velocities(self) -> bool {
+        matches!(
+            self,
+            StructureKind::Skyhook | StructureKind::Groundhook | StructureKind::Hybrid
+        )
+    }
 }
 
 /// Parameter transforms.

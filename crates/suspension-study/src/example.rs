@@ -70,9 +70,11 @@ roll_rate = {rr:?}            # rad/s
 pitch_rate = {pr:?}         # rad/s
 deflection = {df:?}         # each suspension deflection, m
 tyre_force = {tf:?}        # each dynamic tyre force, N
+actuator_force = {af:?}       # rho on each channel's force u_i, N (not the paper's; > 0 gives D12 full column rank)
 
 [structure]
-kind = "passive"           # "passive" (left = right per axle), "passive-per-wheel", "active-sof", "linear"
+kind = "passive"           # "passive" (left = right per axle), "passive-per-wheel", "active-sof", "linear",
+                           # "skyhook" (+ csky<axle>), "groundhook" (+ cgnd<axle>), "hybrid" (both)
 # transform = "square"     # "square" (nonnegative, default for passive), "free", "fixed"
 # fixed = ["cr"]           # parameters held at their start values
 # anti_roll_bars = ["f", "r"]  # anti-roll bars karb_f, karb_r (N/m); or {{ f = 5000.0 }} with start values
@@ -136,6 +138,7 @@ seed = {seed}
         pr = w.pitch_rate,
         df = w.deflection,
         tf = w.tyre_force,
+        af = w.actuator_force,
         fs = start
             .find_stabilizing
             .unwrap_or(StartSection::FIND_STABILIZING_DEFAULT),

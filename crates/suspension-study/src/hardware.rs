@@ -15,11 +15,12 @@ pub fn apply_design_seats(sec: &StructureSection, vehicle: &mut VehicleDescripti
     if !sec.design_seats {
         return Ok(());
     }
-    if !matches!(
+    if !(matches!(
         sec.kind,
         StructureKind::Passive | StructureKind::PassivePerWheel
-    ) {
-        bail!("`structure.design_seats` applies to the passive kinds only");
+    ) || sec.kind.uses_absolute_velocities())
+    {
+        bail!("`structure.design_seats` applies to the passive and skyhook kinds only");
     }
     if vehicle.seats.is_empty() {
         bail!(

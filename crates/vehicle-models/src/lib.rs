@@ -129,7 +129,8 @@ pub use report::{
 };
 pub use road_input::{road_input_plant, RoadInputPlant, RoadLoop};
 pub use structure::{
-    axle_label, passive_structure, passive_structure_default, PassiveStructure, Symmetry,
+    axle_label, hook_structure, passive_structure, passive_structure_default, HookDampers,
+    PassiveStructure, Symmetry, HOOK_START_FRACTION,
 };
 
 // The README example, compiled and run as a doc test.

@@ -53,6 +53,13 @@ pub struct PlantSpec {
     /// Cost weights.
     #[serde(default)]
     pub weights: CostWeights,
+    /// Append the absolute vertical velocities to the measurements `y`, after every other
+    /// measurement: per channel with a contact, `vbody <c>` (the body attachment point's,
+    /// m/s) then `vwheel <c>` (the wheel's), what a skyhook or groundhook damper feeds back
+    /// ([`VehiclePlant::absolute_velocity_measurements`]). Default `false` (the paper's
+    /// measurements, eq. 37); not written when `false`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub absolute_velocities: bool,
 }
 
 /// What a physical output measures.
@@ -71,13 +78,16 @@ pub enum OutputKind {
     Deflection(usize),
     /// Dynamic tyre force of contact `i`, N.
     TyreForce(usize),
+    /// The force `u_i` of channel `i` (its actuator force; for a passive channel the
+    /// spring–damper(–inerter) force), N: `Cp` row 0, `Dp` row the unit vector `e_i`.
+    ActuatorForce(usize),
 }
 
 /// One unweighted physical output `z_p = Cp x + Dp u`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhysicalOutput {
     /// Name, e.g. `"seat_acceleration[driver]"`, `"comfort[driver_floor]"`,
-    /// `"heave_velocity"`, `"deflection[fl]"`, `"tyre_force[rr]"`.
+    /// `"heave_velocity"`, `"deflection[fl]"`, `"tyre_force[rr]"`, `"actuator_force[fl]"`.
     pub name: String,
     /// What it measures.
     pub kind: OutputKind,
@@ -105,7 +115,8 @@ pub struct VehiclePlant {
     /// One name per control `u` (the channel names).
     pub control_names: Vec<String>,
     /// One name per measurement: `[d <c>, ddot <c>]` per channel (eq. 37), then `dddot <c>`
-    /// per channel with an inerter.
+    /// per channel with an inerter, then with [`PlantSpec::absolute_velocities`]
+    /// `[vbody <c>, vwheel <c>]` per channel with a contact.
     pub measurement_names: Vec<String>,
     /// One name per cost output `z` (the physical output names with nonzero weight, eq. 38 order).
     pub cost_names: Vec<String>,
@@ -122,6 +133,17 @@ impl VehiclePlant {
     /// the nonnegative [`structured_h2::Transform::Square`]).
     pub fn passive_structure(&self, symmetry: crate::Symmetry) -> Result<crate::PassiveStructure> {
         crate::passive_structure_default(&self.vehicle, symmetry)
+    }
+    /// The indices in `y` of the absolute velocity measurements `(vbody <c>, vwheel <c>)` of
+    /// channel `i` ([`PlantSpec::absolute_velocities`]); `None` for a plant built without them,
+    /// a channel without a contact (a designed seat) or `i` out of range.
+    pub fn absolute_velocity_measurements(&self, i: usize) -> Option<(usize, usize)> {
+        let name = &self.vehicle.channels.get(i)?.name;
+        let find = |what: &str| {
+            let m = format!("{what} {name}");
+            self.measurement_names.iter().position(|n| *n == m)
+        };
+        Some((find("vbody")?, find("vwheel")?))
     }
     /// Index of the physical output named `name`.
     pub fn physical_index(&self, name: &str) -> Option<usize> {
@@ -427,14 +449,64 @@ fn tyre_outputs(
     }
 }
 
+/// The force output `actuator_force[<channel>]` of every channel: `u_i` itself (`Cp` row 0,
+/// `Dp` row `e_i`), weight `ρ` ([`CostWeights::actuator_force`]).
+fn actuator_outputs(v: &LinearVehicle, w: &CostWeights, n: usize, out: &mut OutputRows) {
+    for (i, ch) in v.channels.iter().enumerate() {
+        out.cp.push(DVector::zeros(n));
+        out.dp.push(unit_row(out.nu, i));
+        out.d11.push(DVector::zeros(out.nw));
+        out.physical.push(PhysicalOutput {
+            name: format!("actuator_force[{}]", ch.name),
+            kind: OutputKind::ActuatorForce(i),
+            unit: "N",
+            weight: w.actuator_force,
+        });
+    }
+}
+
+/// The absolute velocity measurements ([`PlantSpec::absolute_velocities`]) over the `n`
+/// states, velocities at `o_v`: per channel with a contact, the body attachment point's
+/// `ż_wheel − ḋ` (with `d = z_wheel − z_body_point`, [`LinearVehicle::deflection`]) and the
+/// wheel's `ż_wheel`; their `C2` rows and names.
+fn absolute_velocity_measurements(
+    v: &LinearVehicle,
+    n: usize,
+    o_v: usize,
+) -> (DMatrix<f64>, Vec<String>) {
+    let nq = v.n_dof();
+    let chans: Vec<(usize, usize)> = v
+        .channels
+        .iter()
+        .enumerate()
+        .filter_map(|(i, ch)| Some((i, v.contacts.get(ch.contact?)?.wheel_dof)))
+        .collect();
+    let mut c2 = DMatrix::zeros(2 * chans.len(), n);
+    let mut names = Vec::with_capacity(2 * chans.len());
+    for (r, &(i, wheel)) in chans.iter().enumerate() {
+        for j in 0..nq {
+            c2[(2 * r, o_v + j)] = -v.deflection[(i, j)];
+        }
+        c2[(2 * r, o_v + wheel)] += 1.0;
+        c2[(2 * r + 1, o_v + wheel)] = 1.0;
+        names.push(format!("vbody {}", v.channels[i].name));
+        names.push(format!("vwheel {}", v.channels[i].name));
+    }
+    (c2, names)
+}
+
 /// Builds the generalized plant of eq. (14) for `model` under `spec`.
 ///
 /// `z` (eq. 38, rows with nonzero weight, in this order): ISO-weighted seat acceleration per
 /// comfort point (`e1`), heave velocity (`e2`), roll rate (`e3`), pitch rate (`e4`),
-/// deflection per channel (`e5…`), dynamic tyre force per contact in N (`e9…`).
+/// deflection per channel (`e5…`), dynamic tyre force per contact in N (`e9…`), force `u_i`
+/// per channel in N (`ρ`, [`CostWeights::actuator_force`]; `D12` rows `ρ e_iᵀ`).
 /// `y` (eq. 37): `[d_i, ḋ_i]` per channel, then `d̈_i` per channel with an inerter (the
-/// inerter is the gain `b_i` on it, `D22 ≠ 0`). The physical outputs are the same rows
-/// unweighted.
+/// inerter is the gain `b_i` on it, `D22 ≠ 0`), then with [`PlantSpec::absolute_velocities`]
+/// the absolute velocities `[vbody_i, vwheel_i]` per channel with a contact. The physical
+/// outputs are the same rows unweighted; the forces `actuator_force[<channel>]` are always
+/// among them. (A force sees the road noise directly when `D21 ≠ 0`, an inerter on a vehicle
+/// with tyre damping: its RMS, and the cost with `ρ > 0`, are then infinite.)
 ///
 /// The comfort points are the seats (`seat_acceleration[<seat>]`) and the body points of the
 /// description's `[[comfort_points]]` (`comfort[<name>]`, [`crate::comfort`]), each through
@@ -545,7 +617,14 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
     let (c2_acc, d21_acc, d22_acc, acc_names) =
         acceleration_measurements(&v, (&acc_x, &acc_u, &acc_w), n);
     measurement_names.extend(acc_names);
-    let ny = c2.nrows() + c2_acc.nrows();
+    let (c2_abs, abs_names) = if spec.absolute_velocities {
+        absolute_velocity_measurements(&v, n, o_v)
+    } else {
+        (DMatrix::zeros(0, n), Vec::new())
+    };
+    measurement_names.extend(abs_names);
+    let ny = c2.nrows() + c2_acc.nrows() + c2_abs.nrows();
+    // `top` over `bottom`, padded with zero rows to `ny`.
     let stack = |top: DMatrix<f64>, bottom: &DMatrix<f64>| {
         let rows = top.nrows();
         let mut m = top.resize_vertically(ny, 0.0);
@@ -553,10 +632,13 @@ pub fn build_plant(model: &dyn VehicleModel, spec: &PlantSpec) -> Result<Vehicle
             .copy_from(bottom);
         m
     };
-    let c2 = stack(c2, &c2_acc);
+    let mut c2 = stack(c2, &c2_acc);
+    c2.view_mut((ny - c2_abs.nrows(), 0), (c2_abs.nrows(), n))
+        .copy_from(&c2_abs);
     let d21 = stack(DMatrix::zeros(2 * nu, nw), &d21_acc);
     let d22 = stack(DMatrix::zeros(2 * nu, nu), &d22_acc);
     tyre_outputs(&v, &road, w, n, o_r, &mut out);
+    actuator_outputs(&v, w, n, &mut out);
     let OutputRows {
         physical,
         cp: cp_rows,

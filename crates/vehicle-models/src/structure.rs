@@ -1,7 +1,8 @@
 //! The passive (decentralized) gain structure of a model (eqs. 6-8, 28-31).
 
-use crate::error::Result;
+use crate::error::{invalid, Result};
 use crate::model::LinearVehicle;
+use crate::plant::VehiclePlant;
 use serde::{Deserialize, Serialize};
 use structured_h2::{LinearStructure, Transform};
 
@@ -70,8 +71,80 @@ pub fn passive_structure(
     symmetry: Symmetry,
     transform: Transform,
 ) -> Result<PassiveStructure> {
+    build(vehicle, symmetry, transform, None)
+}
+
+/// Which absolute-velocity dampers a [`hook_structure`] adds to the passive elements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct HookDampers {
+    /// A skyhook damper `csky<label>` per group: `u_i = … − csky · vbody_i`, a damper from the
+    /// corner's body point to the inertial frame (the force `u` pushes the body up).
+    pub sky: bool,
+    /// A groundhook damper `cgnd<label>` per group: `u_i = … + cgnd · vwheel_i`, a damper from
+    /// the wheel to the ground (the force `u` pushes the wheel down).
+    pub ground: bool,
+}
+
+/// Share of a group's mean nominal damping a [`hook_structure`] damper starts at: a start
+/// off `θ = 0`, where `g(θ) = θ²` has zero gradient.
+pub const HOOK_START_FRACTION: f64 = 0.1;
+
+/// The passive structure of `plant`'s vehicle ([`passive_structure`]) with, per corner group
+/// (axle or wheel), a skyhook damper `csky<label>` after the group's passive parameters
+/// and/or a groundhook damper `cgnd<label>` (after `csky`): e.g. `kf, cf, cskyf, kr, cr,
+/// cskyr` for [`HookDampers::sky`] on a car with [`Symmetry::LeftRight`]. They drive the gain
+/// entries of the absolute velocity measurements (coefficient −1 on `vbody <c>` for `csky`,
+/// +1 on `vwheel <c>` for `cgnd`), so the plant must be built with
+/// [`crate::PlantSpec::absolute_velocities`]. The structure is `nu x ny` of the plant. A
+/// designed seat (a channel without contact) keeps its passive `kp_<seat>, cp_<seat>` only.
+/// Nominal values: the passive ones, and [`HOOK_START_FRACTION`] of the group's nominal
+/// damping for each hook damper (a start, not the vehicle's hardware: its nominal design has
+/// none).
+///
+/// Errors: a plant without the absolute velocity measurements, or no hook damper asked for
+/// ([`VehicleError::InvalidField`] `structure`).
+pub fn hook_structure(
+    plant: &VehiclePlant,
+    symmetry: Symmetry,
+    dampers: HookDampers,
+    transform: Transform,
+) -> Result<PassiveStructure> {
+    if !(dampers.sky || dampers.ground) {
+        return Err(invalid(
+            "structure",
+            "a skyhook or groundhook structure needs a skyhook or a groundhook damper",
+        ));
+    }
+    let v = &plant.vehicle;
+    if let Some(ch) = v
+        .channels
+        .iter()
+        .enumerate()
+        .find(|(i, c)| c.contact.is_some() && plant.absolute_velocity_measurements(*i).is_none())
+        .map(|(_, c)| c)
+    {
+        return Err(invalid(
+            "structure",
+            format!(
+                "skyhook and groundhook dampers feed back absolute velocities, but the plant \
+                 has no measurement `vbody {}`: build it with `absolute_velocities = true`",
+                ch.name
+            ),
+        ));
+    }
+    build(v, symmetry, transform, Some((plant, dampers)))
+}
+
+/// [`passive_structure`], with the hook dampers of `hooks` (then `nu x ny` of the plant).
+fn build(
+    vehicle: &LinearVehicle,
+    symmetry: Symmetry,
+    transform: Transform,
+    hooks: Option<(&VehiclePlant, HookDampers)>,
+) -> Result<PassiveStructure> {
     let nu = vehicle.n_channels();
-    let mut s = LinearStructure::new(nu, vehicle.n_measurements());
+    let ny = hooks.map_or(vehicle.n_measurements(), |(p, _)| p.plant.n_measurements());
+    let mut s = LinearStructure::new(nu, ny);
     let mut nominal = Vec::new();
     let mut groups: Vec<(String, Vec<usize>)> = match symmetry {
         Symmetry::PerWheel => vehicle
@@ -146,6 +219,31 @@ pub fn passive_structure(
                 inerters.iter().map(|&(i, j, _)| (i, j, 1.0)).collect(),
             )?;
             nominal.push(inerters.iter().map(|e| e.2).sum::<f64>() / inerters.len() as f64);
+        }
+        if let Some((plant, d)) = hooks {
+            let c_nominal = idx
+                .iter()
+                .map(|&i| vehicle.channels[i].nominal_damping)
+                .sum::<f64>()
+                / cnt;
+            let meas: Vec<(usize, (usize, usize))> = idx
+                .iter()
+                .filter_map(|&i| Some((i, plant.absolute_velocity_measurements(i)?)))
+                .collect();
+            for (on, prefix, coef) in [(d.sky, "csky", -1.0), (d.ground, "cgnd", 1.0)] {
+                if !on || meas.is_empty() {
+                    continue;
+                }
+                let col = |&(i, (b, w)): &(usize, (usize, usize))| {
+                    (i, if prefix == "csky" { b } else { w }, coef)
+                };
+                s.add(
+                    format!("{prefix}{label}"),
+                    transform,
+                    meas.iter().map(col).collect(),
+                )?;
+                nominal.push(HOOK_START_FRACTION * c_nominal);
+            }
         }
     }
     Ok(PassiveStructure {

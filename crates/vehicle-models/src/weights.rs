@@ -22,10 +22,23 @@ pub struct CostWeights {
     /// `e9…e12`, on each dynamic tyre force `kt (q0 − z_wheel)` in N (not normalized).
     /// Paper: 8.3e-3.
     pub tyre_force: f64,
+    /// `ρ`, on each channel's force `u_i` in N (output `actuator_force[<channel>]`): the
+    /// actuator force of an active suspension, for a passive one the spring–damper(–inerter)
+    /// force. Not one of the paper's weights (default 0, leaving the forces out of `z`); with
+    /// `ρ > 0` the cost rows `ρ u_i` give `D12` full column rank, as the H2 synthesis bounds
+    /// need (`D12ᵀ D12 ⪰ ρ² I`). Left out of the serialized form when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub actuator_force: f64,
+}
+
+/// `v == 0` (serde: a zero [`CostWeights::actuator_force`] is not written).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl CostWeights {
-    /// The paper's weights (section 4): 1, 8.3, 8.3, 120, 120, 8.3e-3.
+    /// The paper's weights (section 4): 1, 8.3, 8.3, 120, 120, 8.3e-3 (and no weight on the
+    /// channel forces, [`CostWeights::actuator_force`] = 0).
     pub fn paper() -> Self {
         Self {
             seat_acceleration: 1.0,
@@ -34,6 +47,7 @@ impl CostWeights {
             pitch_rate: 120.0,
             deflection: 120.0,
             tyre_force: 8.3e-3,
+            actuator_force: 0.0,
         }
     }
     /// Largest weight accepted by [`CostWeights::validate`]: 1e4 times the paper's largest
@@ -51,6 +65,7 @@ impl CostWeights {
             ("weights.pitch_rate", self.pitch_rate),
             ("weights.deflection", self.deflection),
             ("weights.tyre_force", self.tyre_force),
+            ("weights.actuator_force", self.actuator_force),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(invalid(f, format!("must be finite and >= 0, got {v}")));

@@ -8,6 +8,8 @@
 //!   (equal on the paper's problem, strictly lower with stiff springs), and its gradient in
 //!   the inertances against central differences.
 //! - `seams`: notices as data, the observer, cancellation, error kinds, the files a study reads.
+//! - `skyhook`: the skyhook, groundhook and hybrid kinds: zero hook damping is the passive
+//!   design, the skyhook optimum below the passive one, gradients, the dampers' signs.
 //! - `start_search`: zero starts, the stabilizing-start search and stall restarts.
 //! - `front`: `front::trace` on a quarter car against a brute-force `(k, c)` grid, multiplier
 //!   slopes against finite differences, the non-dominated filter, a load-case front.
@@ -27,6 +29,7 @@ mod inerters;
 mod network;
 mod paper;
 mod seams;
+mod skyhook;
 mod start_search;
 mod strategies;
 mod theory_vs_simulation;

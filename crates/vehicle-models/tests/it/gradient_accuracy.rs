@@ -133,6 +133,39 @@ fn active_sof_gradient_at_30() {
     let _: &DMatrix<f64> = &f0;
 }
 
+/// With a weight `ρ` on the channel forces (`D12 ≠ 0`), the passive and the active gradients
+/// still match central differences.
+#[test]
+fn gradient_with_a_force_weight() {
+    let car = preset("full-car-8dof").unwrap();
+    let spec = PlantSpec {
+        weights: vehicle_models::CostWeights {
+            actuator_force: 2e-3,
+            ..vehicle_models::CostWeights::paper()
+        },
+        ..PlantSpec::default()
+    };
+    let p = build_plant(&car, &spec).unwrap();
+    assert!(p.plant.d12.amax() > 0.0);
+    let worst = passive_cases(&p, "ρ = 2e-3");
+    println!("ρ = 2e-3, passive: worst relative gradient error {worst:.2e}");
+    let s = FullStaticOutputFeedback::new(4, 8);
+    let mut ev = Evaluator::new(&p.plant, &s).unwrap();
+    let f0 = p.vehicle.nominal_gain();
+    let col_scale: Vec<f64> = (0..8).map(|j| f0.column(j).amax()).collect();
+    let mut f1 = f0.clone();
+    for i in 0..4 {
+        for j in 0..8 {
+            let sign = if (i + 2 * j) % 3 == 0 { 1.0 } else { -1.0 };
+            f1[(i, j)] += sign * 0.04 * col_scale[j];
+        }
+    }
+    let scale: Vec<f64> = (0..4).flat_map(|_| col_scale.iter().copied()).collect();
+    let theta = s.theta_from_gain(&f1).unwrap();
+    let (e1, e2) = check(&mut ev, &theta, &scale, "ρ = 2e-3, active 4x8");
+    println!("ρ = 2e-3, active 4x8: errors {e1:.2e} (normwise), {e2:.2e} (componentwise)");
+}
+
 /// The evaluator factors `Ac` without balancing; `lti_core::h2_norm_squared` balances. On the
 /// full car (entries spanning ~1e-3..1e5) both must agree to ~1e-10 across the operating range,
 /// i.e. the unbalanced factorization loses nothing measurable on this plant.

@@ -121,7 +121,16 @@ fn the_inerter_gain_is_the_inertance_added_to_the_mass_matrix() {
             (h - h_ref).abs() <= 1e-10 * h_ref,
             "H2 {h} vs {h_ref} (tyre damping {tyre_damping})"
         );
-        let all: Vec<usize> = (0..plant.physical.len()).collect();
+        // The channel forces differ: the reference's leaves out the inerter force `b d̈`,
+        // which its mass matrix carries.
+        let all: Vec<usize> = (0..plant.physical.len())
+            .filter(|&i| {
+                !matches!(
+                    plant.physical[i].kind,
+                    vehicle_models::OutputKind::ActuatorForce(_)
+                )
+            })
+            .collect();
         let p = plant.physical_closed_loop(&f, &all).unwrap();
         let p_ref = reference.physical_closed_loop(&f_ref, &all).unwrap();
         close("physical A", p.a(), p_ref.a());
@@ -132,8 +141,9 @@ fn the_inerter_gain_is_the_inertance_added_to_the_mass_matrix() {
         let ri_ref = road_input_plant(&reference).unwrap().close(&f_ref).unwrap();
         close("road-input A", &ri.a, &ri_ref.a);
         close("road-input B", &ri.b, &ri_ref.b);
-        close("road-input C", &ri.c, &ri_ref.c);
-        close("road-input D", &ri.d, &ri_ref.d);
+        let rows = |m: &DMatrix<f64>| DMatrix::from_fn(all.len(), m.ncols(), |i, j| m[(all[i], j)]);
+        close("road-input C", &rows(&ri.c), &rows(&ri_ref.c));
+        close("road-input D", &rows(&ri.d), &rows(&ri_ref.d));
         // The nominal natural frequencies see the inerters' mass.
         assert_eq!(
             plant.vehicle.natural_frequencies_hz().unwrap(),

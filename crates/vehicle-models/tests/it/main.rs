@@ -3,6 +3,7 @@
 //! The binary links `allocation-counter`'s counting global allocator (for [`allocations`]); it
 //! counts per thread, so the other modules' tests running in parallel do not disturb its counts.
 
+mod actuator_force;
 mod allocations;
 mod bounds_and_limits;
 mod comfort_points;

@@ -46,7 +46,8 @@ fn full_car_dimensions_28_states() {
     for m in [&p.plant.d11, &p.plant.d12, &p.plant.d21, &p.plant.d22] {
         assert!(m.iter().all(|&v| v == 0.0));
     }
-    assert_eq!(p.cp.nrows(), 12);
+    // The 12 cost outputs and the 4 channel forces (`actuator_force[..]`, not in `z`).
+    assert_eq!(p.cp.nrows(), 16);
 }
 
 #[test]
