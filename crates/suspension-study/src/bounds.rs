@@ -81,6 +81,12 @@ pub struct MeasurementNoise {
     pub acceleration: f64,
     /// On each absolute velocity (skyhook measurements; m/s·√s). Default `1e-4`.
     pub velocity: f64,
+    /// White force noise on each channel's actuator (N·√s), driving the states through
+    /// `B2` (and the measurements through `D22`) but not counted in the cost's direct
+    /// feedthrough. Default `1`. The filter Riccati equation needs every mode on the imaginary
+    /// axis excited by some noise, and the road alone does not excite a body that floats on no
+    /// suspension (the open loop of a vehicle plant: its rigid-body modes at `λ = 0`).
+    pub actuator: f64,
 }
 
 impl Default for MeasurementNoise {
@@ -90,6 +96,7 @@ impl Default for MeasurementNoise {
             rate: 1e-4,
             acceleration: 1e-3,
             velocity: 1e-4,
+            actuator: 1.0,
         }
     }
 }
@@ -206,12 +213,14 @@ impl BoundsSpec {
             rate: n.rate.unwrap_or(d.rate),
             acceleration: n.acceleration.unwrap_or(d.acceleration),
             velocity: n.velocity.unwrap_or(d.velocity),
+            actuator: n.actuator.unwrap_or(d.actuator),
         };
         for (k, v) in [
             ("deflection", noise.deflection),
             ("rate", noise.rate),
             ("acceleration", noise.acceleration),
             ("velocity", noise.velocity),
+            ("actuator", noise.actuator),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 bail!(
@@ -408,6 +417,8 @@ fn variant(loaded: &Loaded, rho: f64, kind: Option<StructureKind>) -> Loaded {
     let mut l = loaded.clone();
     l.config.cost.weights.actuator_force = rho;
     l.config.constraints.clear();
+    // The ladder evaluates its own designs; `[[designs]]` name parameters of one structure.
+    l.config.designs.clear();
     if let Some(k) = kind {
         l.config.structure.kind = k;
         if k == StructureKind::ActiveSof {
@@ -474,14 +485,38 @@ pub fn full_state_rung(vp: &VehiclePlant) -> Result<Rung> {
     Ok(r)
 }
 
+/// The plant of the full-order design: `p` with white noise of intensity `theta[i]` on
+/// measurement `i` and `actuator` on every control (the columns
+/// `[0, actuator · B2]` of `B1`, `[theta, actuator · D22]` of `D21`, zeros in `D11`).
+pub fn noisy_plant(p: &GeneralizedPlant, theta: &[f64], actuator: f64) -> Result<GeneralizedPlant> {
+    let m = p
+        .with_measurement_noise(theta)
+        .context("the plant with measurement noise")?;
+    let (n, nw, nu) = (m.n_states(), m.n_disturbances(), m.n_controls());
+    let (nz, ny) = (m.n_costs(), m.n_measurements());
+    let mut b1 = m.b1.clone().resize_horizontally(nw + nu, 0.0);
+    b1.view_mut((0, nw), (n, nu)).copy_from(&(&m.b2 * actuator));
+    let d11 = m.d11.clone().resize_horizontally(nw + nu, 0.0);
+    let mut d21 = m.d21.clone().resize_horizontally(nw + nu, 0.0);
+    d21.view_mut((0, nw), (ny, nu)).copy_from(&(&m.d22 * actuator));
+    debug_assert_eq!(d11.nrows(), nz);
+    Ok(GeneralizedPlant::new(
+        m.a.clone(),
+        b1,
+        m.b2.clone(),
+        m.c1.clone(),
+        d11,
+        m.d12.clone(),
+        m.c2.clone(),
+        d21,
+        m.d22.clone(),
+    )?)
+}
+
 /// The full-order H2 output-feedback rung of `vp` (the plant with the effort weight, without
 /// noise), designed with the measurement noise `noise`.
 pub fn full_order_rung(vp: &VehiclePlant, noise: &MeasurementNoise) -> Result<Rung> {
-    let theta = noise.intensities(vp)?;
-    let noisy = vp
-        .plant
-        .with_measurement_noise(&theta)
-        .context("the plant with measurement noise")?;
+    let noisy = noisy_plant(&vp.plant, &noise.intensities(vp)?, noise.actuator)?;
     let of = h2_output_feedback(&noisy).context("the full-order H2 output feedback")?;
     let k = &of.controller;
     let aug = with_controller_states(vp, k.n_states());
@@ -489,7 +524,7 @@ pub fn full_order_rung(vp: &VehiclePlant, noise: &MeasurementNoise) -> Result<Ru
     let rep = report(&aug, &gain).context("the full-order controller evaluated")?;
     let mut r = rung_of(RungKind::FullOrder, &aug, rep, gain)?;
     r.synthesis_cost = Some(of.cost);
-    r.riccati_residuals = of.residuals.to_vec();
+    r.riccati_residuals = vec![of.residuals.0, of.residuals.1];
     r.controller = Some(of.controller);
     Ok(r)
 }

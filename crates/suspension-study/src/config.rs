@@ -94,6 +94,9 @@ pub struct NoiseSection {
     pub acceleration: Option<f64>,
     /// On each absolute velocity (body or wheel, skyhook measurements; m/s·√s).
     pub velocity: Option<f64>,
+    /// White force noise on each channel's actuator (N·√s), so that every mode is excited
+    /// ([`crate::bounds::MeasurementNoise::actuator`]).
+    pub actuator: Option<f64>,
 }
 
 /// `[front]`: goals and grid of `suspension front` (every field optional; the defaults and

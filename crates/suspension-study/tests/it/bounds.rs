@@ -44,7 +44,11 @@ fn quarter_car_ladder_holds_its_orderings() {
     // Strict gaps where the physics says so: sky dampers and the road preview help.
     assert!(j(RungKind::FullState) < 0.99 * j(RungKind::Structured));
     assert!(j(RungKind::Skyhook) < j(RungKind::Passive));
-    assert!(l.gap_closed > 0.0 && l.gap_closed < 1.0, "{}", l.gap_closed);
+    // On a quarter car a static feedback of d and ḋ is a spring and a damper: the structured
+    // design is the passive optimum, and closes none of the gap.
+    let (jp, js) = (j(RungKind::Passive), j(RungKind::Structured));
+    assert!((jp - js).abs() <= 1e-6 * jp, "{jp} vs {js}");
+    assert!(l.gap_closed.abs() < 1e-5, "{}", l.gap_closed);
     // The effort term is part of J and equals ρ² Σ σ_u².
     for r in &l.rungs {
         let rho = spec.effort_weight;
@@ -77,15 +81,23 @@ fn full_order_rung_matches_the_direct_closed_loop() {
         rung.report.cost
     );
     assert!(rung.synthesis_cost.unwrap() >= rung.report.cost * (1.0 - 1e-9));
-    // Less noise, lower synthesis cost (the noisy problem's optimum is monotone in θ).
-    let quiet = bounds::MeasurementNoise {
-        deflection: 1e-6,
-        rate: 1e-5,
-        acceleration: 1e-4,
-        velocity: 1e-5,
+    // More noise, higher synthesis cost (the noisy problem's optimum is monotone in θ), and
+    // a worse controller on the noise-free plant is not guaranteed but the bound is.
+    let d = bounds::MeasurementNoise::default();
+    let loud = bounds::MeasurementNoise {
+        deflection: 10.0 * d.deflection,
+        rate: 10.0 * d.rate,
+        acceleration: 10.0 * d.acceleration,
+        velocity: 10.0 * d.velocity,
+        actuator: 10.0 * d.actuator,
     };
-    let r2 = bounds::full_order_rung(vp, &quiet).unwrap();
-    assert!(r2.synthesis_cost.unwrap() < rung.synthesis_cost.unwrap());
+    let r2 = bounds::full_order_rung(vp, &loud).unwrap();
+    assert!(r2.synthesis_cost.unwrap() > rung.synthesis_cost.unwrap());
+    assert!(r2.report.cost >= full_state_cost(vp));
+}
+
+fn full_state_cost(vp: &vehicle_models::VehiclePlant) -> f64 {
+    bounds::full_state_rung(vp).unwrap().report.cost
 }
 
 /// The Riccati full-state bound equals the minimum found by BFGS over every state-feedback
