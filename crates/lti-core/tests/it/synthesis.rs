@@ -440,7 +440,7 @@ fn output_feedback_controller_is_stationary_and_minimal() {
             };
             let h0 = 1e-2 * (ak.norm() + bk.norm() + ck.norm()).max(1.0);
             let what = format!("seed {seed}");
-            let ratio = stationarity(of.cost, &j, h0, true, &what);
+            let ratio = stationarity(of.cost, j, h0, true, &what);
             worst = worst.max(ratio);
             assert!(
                 ratio < 1e-9,
