@@ -56,7 +56,7 @@ def test_h2syn_matches_control_h2syn(seed):
     assert ours ** 2 == pytest.approx(res.cost, rel=1e-8)
     assert res.h2_norm == pytest.approx(ours, rel=1e-8)
     # python-control: P with inputs [w; u], outputs [z; y]; K from the last ny outputs to
-    # the last nu inputs; lft(P, K) is the loop u = K y (positive feedback).
+    # the last nu inputs; P.lft(K) is the loop u = K y (positive feedback).
     big = control.ss(
         p.A,
         np.hstack([p.B1, p.B2]),
@@ -64,11 +64,11 @@ def test_h2syn_matches_control_h2syn(seed):
         np.block([[p.D11, p.D12], [p.D21, p.D22]]),
     )
     kc = control.h2syn(big, p.n_measurements, p.n_controls)
-    theirs_lft = control.lft(big, kc)
+    theirs_lft = big.lft(kc)
     theirs = float(control.norm(theirs_lft, 2))
     # Their controller in our loop, and ours in theirs: the same optimum.
     theirs_here = closed_loop_h2(p, kc)
-    ours_there = float(control.norm(control.lft(big, control.ss(*res.controller)), 2))
+    ours_there = float(control.norm(big.lft(control.ss(*res.controller)), 2))
     for v in (theirs, theirs_here, ours_there):
         assert v == pytest.approx(ours, rel=1e-6)
 
