@@ -35,7 +35,7 @@
 //! `A_k − B_k D22 C_k` as the controller state matrix (Safonov, Limebeer & Chiang,
 //! Int. J. Control 50 (1989)). `F`, `L`, `X`, `Y` and the cost do not depend on `D22`.
 //!
-//! The CAREs are solved by [`care_with_cross`](crate::care_with_cross) (matrix sign
+//! The CAREs are solved by [`care_with_cross`] (matrix sign
 //! function and Newton–Kleinman); the filter CARE as the control CARE of the dual data
 //! `(Aᵀ, C2ᵀ, B1ᵀ, D21ᵀ)`.
 //!
