@@ -256,7 +256,8 @@ fn designed_seats_keep_their_passive_parameters_and_other_keys_are_refused() {
             1,
         );
         let e = Study::from_config(&parse_in(&t, "f", Some(&dir)).unwrap()).unwrap_err();
-        assert!(e.to_string().contains(says), "{extra}: {e}");
+        let m = e.chain_message();
+        assert!(m.contains(says), "{extra}: {m}");
     }
     let t = format!("{text}\n[start]\ngain = [[1.0]]\n").replacen(
         "kind = \"passive\"",
@@ -264,5 +265,9 @@ fn designed_seats_keep_their_passive_parameters_and_other_keys_are_refused() {
         1,
     );
     let e = Study::from_config(&parse_in(&t, "f", Some(&dir)).unwrap()).unwrap_err();
-    assert!(e.to_string().contains("start.gain"), "{e}");
+    assert!(
+        e.chain_message().contains("start.gain"),
+        "{}",
+        e.chain_message()
+    );
 }
