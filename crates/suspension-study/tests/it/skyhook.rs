@@ -271,3 +271,32 @@ fn designed_seats_keep_their_passive_parameters_and_other_keys_are_refused() {
         e.chain_message()
     );
 }
+
+/// `examples/quarter_car_skyhook.toml`: its designs evaluate, the hybrid optimum beats both,
+/// and the force weight puts `actuator_force[..]` in the cost.
+#[test]
+fn the_quarter_car_skyhook_example_runs() {
+    let path = crate::root().join("examples/quarter_car_skyhook.toml");
+    let loaded = suspension_study::config::load(&path).unwrap();
+    let s = Study::from_config(&loaded).unwrap();
+    assert_eq!(s.names, ["k", "c", "csky", "cgnd"]);
+    let plant = &s.points[0].plant;
+    assert!(plant
+        .cost_names
+        .iter()
+        .any(|n| n.starts_with("actuator_force[")));
+    let designs = s.evaluate_designs(&loaded).unwrap();
+    assert_eq!(designs.len(), 2);
+    let d = s.optimize("optimum", &s.theta0, &mut Silent).unwrap();
+    assert!(d.converged(), "{}", d.termination());
+    for other in &designs {
+        assert!(d.cost <= other.cost, "{} vs {}", d.cost, other.name);
+    }
+    println!(
+        "quarter-car hybrid: J passive nominal {:.4}, skyhook 3000 {:.4}, optimum {:.4} at {:?}",
+        designs[0].cost,
+        designs[1].cost,
+        d.cost,
+        d.names.iter().zip(&d.values).collect::<Vec<_>>()
+    );
+}
