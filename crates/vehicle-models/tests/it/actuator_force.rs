@@ -156,11 +156,7 @@ fn on_the_quarter_car_the_force_is_the_body_inertia_force() {
     let p = plant_with("quarter-car", 0.0, false);
     let f = p.vehicle.nominal_gain();
     let r = report(&p, &f).unwrap();
-    let rms = r.rms("actuator_force[fl]").or_else(|| {
-        let name = &p.vehicle.channels[0].name;
-        r.rms(&format!("actuator_force[{name}]"))
-    });
-    let rms = rms.unwrap();
+    let rms = r.rms("actuator_force[w]").unwrap();
     let h = p.vehicle.heave_dof.unwrap();
     let nq = p.vehicle.n_dof();
     let mb = p.vehicle.m[(h, h)];
