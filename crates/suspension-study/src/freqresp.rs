@@ -146,7 +146,9 @@ pub fn designs(
     )?;
     note_unconverged("optimal", &opt, obs);
     let passive = !matches!(problem.structure, Structure::Full(_));
-    let label = if passive {
+    // The skyhook kinds are linear structures too, but not passive hardware.
+    let hooks = loaded.config.structure.kind.uses_absolute_velocities();
+    let label = if passive && !hooks {
         "optimal passive"
     } else {
         "optimal"
@@ -163,9 +165,13 @@ pub fn designs(
             kind: StructureKind::ActiveSof,
             ..Default::default()
         };
+        // The active design measures `[d, ḋ]` (and `d̈`) only: a skyhook optimum starts it
+        // from its passive part (the absolute velocity columns come last).
+        let ny = problem.points[0].plant.vehicle.n_measurements();
+        let start = opt_gain.columns(0, ny.min(opt_gain.ncols()));
         l2.config.start = StartSection {
             gain: Some(
-                opt_gain
+                start
                     .row_iter()
                     .map(|r| r.iter().copied().collect())
                     .collect(),
@@ -188,9 +194,13 @@ pub fn designs(
             )
             .context("optimizing the active static output feedback")?;
         note_unconverged("optimal active", &act, obs);
+        // On the problem's plant: zero on the absolute velocities of a skyhook kind.
+        let full = problem.points[0].plant.plant.n_measurements();
+        let mut gain = DMatrix::zeros(act.gain.nrows(), full.max(act.gain.ncols()));
+        gain.columns_mut(0, act.gain.ncols()).copy_from(&act.gain);
         out.push(NamedGain {
             name: "optimal active".into(),
-            gain: act.gain,
+            gain,
             role: DesignRole::OptimalActive,
         });
     }

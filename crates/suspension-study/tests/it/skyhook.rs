@@ -300,3 +300,30 @@ fn the_quarter_car_skyhook_example_runs() {
         d.names.iter().zip(&d.values).collect::<Vec<_>>()
     );
 }
+
+/// `freqresp`'s default designs for a skyhook kind: nominal, the skyhook optimum ("optimal")
+/// and the active optimum (started from the skyhook optimum's passive part), each a gain on
+/// the plant with the absolute velocities.
+#[test]
+fn freqresp_compares_the_skyhook_optimum_with_the_active_one() {
+    use suspension_study::freqresp::{designs, response, Budget};
+    let dir = crate::root().join("examples");
+    let text = std::fs::read_to_string(dir.join("half_car_pitch.toml")).unwrap();
+    let text = text.replacen("kind = \"passive\"", "kind = \"skyhook\"", 1);
+    let loaded = parse_in(&text, "half car", Some(&dir)).unwrap();
+    let s = Study::from_config(&loaded).unwrap();
+    let budget = Budget::new(None).unwrap();
+    let d = designs(&loaded, &s, true, &budget, &mut Silent).unwrap();
+    let names: Vec<&str> = d.iter().map(|g| g.name.as_str()).collect();
+    assert_eq!(names, ["nominal", "optimal", "optimal active"]);
+    let ny = s.points[0].plant.plant.n_measurements();
+    assert!(d.iter().all(|g| g.gain.ncols() == ny));
+    let r = response(&s, &d, &[0], &[1.0, 10.0], &budget, &mut Silent).unwrap();
+    assert!(r
+        .magnitude
+        .iter()
+        .flatten()
+        .flatten()
+        .flatten()
+        .all(|m| m.is_finite()));
+}
