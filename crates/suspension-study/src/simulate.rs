@@ -243,8 +243,13 @@ pub fn run(
     let all: Vec<usize> = (0..plant.physical.len()).collect();
     let cl = plant.physical_closed_loop(f, &all)?;
     let cpc = cl.c();
-    if cl.d().iter().any(|&v| v != 0.0) {
-        bail!("a physical output has a direct feedthrough from the road noise (infinite variance); cannot simulate");
+    if let Some(i) = (0..cl.d().nrows()).find(|&i| cl.d().row(i).iter().any(|&v| v != 0.0)) {
+        bail!(
+            "physical output `{}` has a direct feedthrough from the road noise (infinite \
+             variance: e.g. the force of an inerter on a vehicle with tyre damping); cannot \
+             simulate",
+            plant.physical[i].name
+        );
     }
     let n = cl.n_states();
     let disc = discretize(cl.a(), cl.b(), dt).context("discretizing the closed loop")?;
