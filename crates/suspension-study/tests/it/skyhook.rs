@@ -256,7 +256,8 @@ fn designed_seats_keep_their_passive_parameters_and_other_keys_are_refused() {
             1,
         );
         let e = Study::from_config(&parse_in(&t, "f", Some(&dir)).unwrap()).unwrap_err();
-        assert!(e.to_string().contains(says), "{extra}: {e}");
+        let m = e.chain_message();
+        assert!(m.contains(says), "{extra}: {m}");
     }
     let t = format!("{text}\n[start]\ngain = [[1.0]]\n").replacen(
         "kind = \"passive\"",
@@ -264,5 +265,65 @@ fn designed_seats_keep_their_passive_parameters_and_other_keys_are_refused() {
         1,
     );
     let e = Study::from_config(&parse_in(&t, "f", Some(&dir)).unwrap()).unwrap_err();
-    assert!(e.to_string().contains("start.gain"), "{e}");
+    assert!(
+        e.chain_message().contains("start.gain"),
+        "{}",
+        e.chain_message()
+    );
+}
+
+/// `examples/quarter_car_skyhook.toml`: its designs evaluate, the hybrid optimum beats both,
+/// and the force weight puts `actuator_force[..]` in the cost.
+#[test]
+fn the_quarter_car_skyhook_example_runs() {
+    let path = crate::root().join("examples/quarter_car_skyhook.toml");
+    let loaded = suspension_study::config::load(&path).unwrap();
+    let s = Study::from_config(&loaded).unwrap();
+    assert_eq!(s.names, ["k", "c", "csky", "cgnd"]);
+    let plant = &s.points[0].plant;
+    assert!(plant
+        .cost_names
+        .iter()
+        .any(|n| n.starts_with("actuator_force[")));
+    let designs = s.evaluate_designs(&loaded).unwrap();
+    assert_eq!(designs.len(), 2);
+    let d = s.optimize("optimum", &s.theta0, &mut Silent).unwrap();
+    assert!(d.converged(), "{}", d.termination());
+    for other in &designs {
+        assert!(d.cost <= other.cost, "{} vs {}", d.cost, other.name);
+    }
+    println!(
+        "quarter-car hybrid: J passive nominal {:.4}, skyhook 3000 {:.4}, optimum {:.4} at {:?}",
+        designs[0].cost,
+        designs[1].cost,
+        d.cost,
+        d.names.iter().zip(&d.values).collect::<Vec<_>>()
+    );
+}
+
+/// `freqresp`'s default designs for a skyhook kind: nominal, the skyhook optimum ("optimal")
+/// and the active optimum (started from the skyhook optimum's passive part), each a gain on
+/// the plant with the absolute velocities.
+#[test]
+fn freqresp_compares_the_skyhook_optimum_with_the_active_one() {
+    use suspension_study::freqresp::{designs, response, Budget};
+    let dir = crate::root().join("examples");
+    let text = std::fs::read_to_string(dir.join("half_car_pitch.toml")).unwrap();
+    let text = text.replacen("kind = \"passive\"", "kind = \"skyhook\"", 1);
+    let loaded = parse_in(&text, "half car", Some(&dir)).unwrap();
+    let s = Study::from_config(&loaded).unwrap();
+    let budget = Budget::new(None).unwrap();
+    let d = designs(&loaded, &s, true, &budget, &mut Silent).unwrap();
+    let names: Vec<&str> = d.iter().map(|g| g.name.as_str()).collect();
+    assert_eq!(names, ["nominal", "optimal", "optimal active"]);
+    let ny = s.points[0].plant.plant.n_measurements();
+    assert!(d.iter().all(|g| g.gain.ncols() == ny));
+    let r = response(&s, &d, &[0], &[1.0, 10.0], &budget, &mut Silent).unwrap();
+    assert!(r
+        .magnitude
+        .iter()
+        .flatten()
+        .flatten()
+        .flatten()
+        .all(|m| m.is_finite()));
 }
