@@ -32,7 +32,13 @@ fn bounds_of_the_paper_car_print_the_ladder_and_write_the_front() {
     }
     assert!(!text.contains("FAIL"), "{text}");
     assert!(stderr(&o).contains("no control-effort weight in the config"));
-    for f in ["ladder.csv", "front.csv", "front.svg", "front.png", "bounds.json"] {
+    for f in [
+        "ladder.csv",
+        "front.csv",
+        "front.svg",
+        "front.png",
+        "bounds.json",
+    ] {
         assert!(out.join(f).is_file(), "{f} not written");
     }
     let doc: serde_json::Value =

@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(long, value_name = "RHO")]
     pub effort_weight: Option<f64>,
     /// Effort weights of the front, comma separated, or `none` (default: `bounds.front`, else
-    /// 3e-2,1e-2,3e-3,1e-3,3e-4,1e-4,3e-5).
+    /// 1e-2,5e-3,2e-3,1e-3,5e-4,2e-4,1e-4).
     #[arg(long, value_name = "RHO,RHO,..|none")]
     pub front: Option<String>,
     /// Leave out the skyhook rung.

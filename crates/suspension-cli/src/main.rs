@@ -4,8 +4,8 @@
 //! paper's values. Subcommands work from a TOML configuration; see `suspension --help`.
 
 use suspension_cli::{
-    bounds, freqresp, front, input, interrupt, longrun, networkcmd, output, paper, plantcmd, progress,
-    report, roadcmd, simulate, sweep,
+    bounds, freqresp, front, input, interrupt, longrun, networkcmd, output, paper, plantcmd,
+    progress, report, roadcmd, simulate, sweep,
 };
 use suspension_study::{config, example};
 

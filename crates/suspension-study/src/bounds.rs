@@ -42,9 +42,9 @@
 //! `(J_passive − J_structured) / (J_passive − J_full-state)` ([`Ladder::gap_closed`]).
 //!
 //! # The effort front
-//! For each `ρ` of `[bounds] front` (largest first), the structured design (each run
-//! warm-started at the previous one's gain, a gain stabilizes whatever `ρ`) and the full-state
-//! bound: performance `√(J − ρ² Σσ_u²)` against the RMS force over the channels
+//! For each `ρ` of `[bounds] front` (largest first), the structured design (started at the
+//! ladder's structured optimum or at the previous point's, whichever costs less at this `ρ`;
+//! stability does not depend on `ρ`) and the full-state bound: performance `√(J − ρ² Σσ_u²)` against the RMS force over the channels
 //! `√(Σ σ_ui² / m)`.
 
 use crate::config::{BoundsSection, Loaded, StructureKind};
@@ -64,7 +64,7 @@ use vehicle_models::{report, OutputKind, Report, VehiclePlant};
 pub const DEFAULT_EFFORT_WEIGHT: f64 = 1e-3;
 
 /// The effort weights of the default front (1/N, largest first).
-pub const DEFAULT_FRONT: [f64; 7] = [3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5];
+pub const DEFAULT_FRONT: [f64; 7] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4];
 
 /// Largest number of points of an effort front.
 pub const MAX_FRONT_POINTS: usize = 100;
@@ -498,7 +498,8 @@ pub fn noisy_plant(p: &GeneralizedPlant, theta: &[f64], actuator: f64) -> Result
     b1.view_mut((0, nw), (n, nu)).copy_from(&(&m.b2 * actuator));
     let d11 = m.d11.clone().resize_horizontally(nw + nu, 0.0);
     let mut d21 = m.d21.clone().resize_horizontally(nw + nu, 0.0);
-    d21.view_mut((0, nw), (ny, nu)).copy_from(&(&m.d22 * actuator));
+    d21.view_mut((0, nw), (ny, nu))
+        .copy_from(&(&m.d22 * actuator));
     debug_assert_eq!(d11.nrows(), nz);
     Ok(GeneralizedPlant::new(
         m.a.clone(),
@@ -588,7 +589,10 @@ pub fn ladder(
     }
 
     if spec.skyhook && corners_only(&vp) {
-        let sky = open(&variant(loaded, rho, Some(StructureKind::Skyhook)), interrupt)?;
+        let sky = open(
+            &variant(loaded, rho, Some(StructureKind::Skyhook)),
+            interrupt,
+        )?;
         let named: std::collections::BTreeMap<String, f64> = rungs[0]
             .design
             .as_ref()
@@ -667,7 +671,11 @@ pub fn ladder(
             }
         )));
     }
-    let gap_closed = if jp > jfs { (jp - js) / (jp - jfs) } else { 0.0 };
+    let gap_closed = if jp > jfs {
+        (jp - js) / (jp - jfs)
+    } else {
+        0.0
+    };
     Ok(Ladder {
         spec: spec.clone(),
         speed: vp.spec.road.speed,
@@ -691,6 +699,8 @@ pub struct FrontPoint {
     pub structured_force_rms: f64,
     /// Whether its optimization converged.
     pub structured_converged: bool,
+    /// Its optimizer's termination.
+    pub structured_termination: String,
     /// The full-state bound's `J`.
     pub full_state_cost: f64,
     /// Its `√(J − ρ² Σσ_u²)`.
@@ -707,8 +717,8 @@ fn mean_force(f: &[f64]) -> f64 {
 }
 
 /// The control-effort front of `loaded` over `spec.front` (largest `ρ` first), the
-/// structured design warm-started at `start` and then at each previous point's gain. A
-/// cancellation returns the points finished so far.
+/// structured design started at `start` or at the previous point's optimum, whichever has the
+/// lower cost at the point's `ρ`. A cancellation returns the points finished so far.
 pub fn effort_front(
     loaded: &Loaded,
     spec: &BoundsSpec,
@@ -717,29 +727,46 @@ pub fn effort_front(
     observer: &mut dyn Observer,
 ) -> Result<Vec<FrontPoint>> {
     let mut out = Vec::with_capacity(spec.front.len());
-    let mut gain = start.clone();
+    let mut previous: Option<DMatrix<f64>> = None;
     for &rho in &spec.front {
-        let sof = structured_study(loaded, rho, &gain, interrupt)?;
+        let at = || format!("the effort front at ρ = {rho:e}");
+        // The start: the previous point's optimum or the given gain, whichever is lower at
+        // this ρ (a point that ended on the stability boundary is a poor start for the next).
+        let mut sof = structured_study(loaded, rho, start, interrupt)?;
+        if let Some(prev) = &previous {
+            let from_prev = structured_study(loaded, rho, prev, interrupt)?;
+            let j_prev = from_prev.evaluate("start", &from_prev.theta0)?.cost;
+            let j_start = sof.evaluate("start", &sof.theta0)?.cost;
+            if j_prev < j_start {
+                sof = from_prev;
+            }
+        }
         if sof.is_interrupted() {
             break;
         }
         let d = sof
             .optimize(&format!("structured at ρ = {rho:e}"), &sof.theta0, observer)
-            .with_context(|| format!("the effort front at ρ = {rho:e}"))?;
+            .with_context(at)?;
         let vp = one_point(&sof)?;
-        let s = rung_of(RungKind::Structured, vp, d.reports[0].clone(), d.gain.clone())?;
-        let fs = full_state_rung(vp).with_context(|| format!("the effort front at ρ = {rho:e}"))?;
+        let s = rung_of(
+            RungKind::Structured,
+            vp,
+            d.reports[0].clone(),
+            d.gain.clone(),
+        )?;
+        let fs = full_state_rung(vp).with_context(at)?;
         out.push(FrontPoint {
             effort_weight: rho,
             structured_cost: s.report.cost,
             structured_h2: s.performance_h2,
             structured_force_rms: mean_force(&s.force_rms),
             structured_converged: d.converged(),
+            structured_termination: d.termination(),
             full_state_cost: fs.report.cost,
             full_state_h2: fs.performance_h2,
             full_state_force_rms: mean_force(&fs.force_rms),
         });
-        gain = d.gain;
+        previous = Some(d.gain);
         if sof.is_interrupted() {
             break;
         }

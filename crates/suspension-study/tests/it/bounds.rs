@@ -176,7 +176,9 @@ fn effort_front_trades_performance_for_force() {
 fn bad_bounds_input_says_what_is_wrong() {
     let err = |text: &str, o: BoundsOverrides| {
         let loaded = config::parse(text, "<c>").unwrap();
-        BoundsSpec::from_config(&loaded, &o).unwrap_err().to_string()
+        BoundsSpec::from_config(&loaded, &o)
+            .unwrap_err()
+            .to_string()
     };
     let e = err(
         &format!("{QUARTER}[bounds]\neffort_weight = 0.0\n"),
@@ -203,10 +205,7 @@ fn bad_bounds_input_says_what_is_wrong() {
         &format!("{QUARTER}[bounds.noise]\nrate = 0.0\n"),
         Default::default(),
     );
-    assert!(
-        e.contains("bounds.noise.rate") && e.contains("D21"),
-        "{e}"
-    );
+    assert!(e.contains("bounds.noise.rate") && e.contains("D21"), "{e}");
     // An unknown key is the parser's error, with the key.
     let e = config::parse(&format!("{QUARTER}[bounds]\nrho = 1.0\n"), "<c>")
         .unwrap_err()
@@ -232,5 +231,8 @@ fn full_state_bound_without_effort_weight_names_the_rank_condition() {
     let vp = &study.points[0].plant;
     let e = bounds::full_state_rung(vp).unwrap_err();
     let text = e.chain_message();
-    assert!(text.contains("D12") && text.contains("full column rank"), "{text}");
+    assert!(
+        text.contains("D12") && text.contains("full column rank"),
+        "{text}"
+    );
 }
