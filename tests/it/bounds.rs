@@ -60,7 +60,7 @@ fn bounds_of_the_paper_car_print_the_ladder_and_write_the_front() {
     let csv = std::fs::read_to_string(out.join("front.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     // The Table 3 rows of the passive rung are the paper's optimal passive ones, moved only by
-    // the small effort weight (the default ρ = 1e-3 adds ~2 % to J).
+    // the small effort weight (the default ρ = 1e-3 adds 0.6 % to J).
     let h2p = rungs[0]["rows"]["seat_acceleration"].as_f64().unwrap();
     assert!((h2p - 0.2275).abs() < 0.01, "{h2p}");
 }

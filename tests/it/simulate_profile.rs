@@ -79,7 +79,8 @@ fn profile_run_matches_the_h2_prediction_of_the_profiles_spectrum() {
     let duration = v["duration"].as_f64().unwrap();
     assert!(duration > 300.0, "{duration}");
     let outputs = v["outputs"].as_array().unwrap();
-    assert_eq!(outputs.len(), 12);
+    // 12 outputs of Table 3 and the four channel forces.
+    assert_eq!(outputs.len(), 16);
     for o in outputs {
         let (ratio, se) = (
             o["ratio"].as_f64().unwrap(),

@@ -402,7 +402,8 @@ fn simulate_files_statistics_and_seed() {
     let a = args("11", &out);
     let stdout = ok(&run(&a.iter().map(String::as_str).collect::<Vec<_>>()));
     let table = rms_table(&stdout);
-    assert_eq!(table.len(), 12, "{stdout}");
+    // 12 outputs of Table 3 and the four channel forces.
+    assert_eq!(table.len(), 16, "{stdout}");
     for (name, rms, pred, ratio, se) in &table {
         assert!((rms / pred - ratio).abs() < 1e-3);
         // 300 s: relative standard errors of 1-3 %; a sanity bound of 15 % (> 5 s.e.).

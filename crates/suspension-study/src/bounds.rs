@@ -60,7 +60,7 @@ use vehicle_models::{report, OutputKind, Report, VehiclePlant};
 
 /// The effort weight `ρ` (1/N) when neither `[bounds] effort_weight` nor
 /// `cost.weights.actuator_force` gives one: the RMS force of the paper's passive optimum
-/// (about 400 N per corner) then adds about 2 % to its `J`.
+/// (about 260 N per corner) then adds 0.6 % to its `J`.
 pub const DEFAULT_EFFORT_WEIGHT: f64 = 1e-3;
 
 /// The effort weights of the default front (1/N, largest first).

@@ -122,6 +122,13 @@ seed = {seed}
 # y = "tyre_force[*]"         # outputs; name[*] = every corner or seat, the largest counts
 # points = 15
 
+# The active limits of `suspension bounds` (passive, skyhook, structured, full-order and
+# full-state H2 on one cost with the control-effort weight rho on every channel's force)
+# [bounds]
+# effort_weight = 1e-3        # rho, 1/N, must be > 0 (default: cost.weights.actuator_force, else 1e-3)
+# front = [1e-2, 1e-3, 1e-4]  # the control-effort front's rho ([] for none)
+# noise = {{ deflection = 1e-5, rate = 1e-4 }}  # white measurement noise of the full-order design
+
 # Designs to evaluate/compare (evaluate, freqresp, simulate); values by parameter name:
 # [[designs]]
 # name = "eq39"
@@ -194,7 +201,7 @@ mod tests {
         assert!(example_config("no-such-car").is_err());
     }
 
-    /// The commented `max_sag`, `[[constraints]]`, `[front]` and `rattle_space` lines of the
+    /// The commented `max_sag`, `[[constraints]]`, `[front]`, `[bounds]` and `rattle_space` lines of the
     /// template are valid configuration once uncommented.
     #[test]
     fn the_commented_limit_and_front_lines_parse() {
@@ -203,7 +210,10 @@ mod tests {
         let mut uncomment = false;
         for line in text.lines() {
             let l = line.trim_start();
-            if l.starts_with("# [[constraints]]") || l.starts_with("# [front]") {
+            if l.starts_with("# [[constraints]]")
+                || l.starts_with("# [front]")
+                || l.starts_with("# [bounds]")
+            {
                 uncomment = true;
             } else if !l.starts_with('#') {
                 uncomment = false;
@@ -219,6 +229,9 @@ mod tests {
         assert_eq!(c.constraints[0].output, "deflection[fl]");
         assert_eq!(c.front.y.as_deref(), Some("tyre_force[*]"));
         assert_eq!(c.front.points, Some(15));
+        assert_eq!(c.bounds.effort_weight, Some(1e-3));
+        assert_eq!(c.bounds.front.as_ref().map(Vec::len), Some(3));
+        assert_eq!(c.bounds.noise.rate, Some(1e-4));
         assert_eq!(c.simulate.rattle_space, Some(vec![0.08]));
         assert!(c.structure.max_sag.is_some());
         let problem = Study::from_config(&loaded).unwrap();
