@@ -422,7 +422,8 @@ fn simulate_files_statistics_and_seed() {
     col(&h, "road_right [m]");
     col(&h, "seat_acceleration[driver] [m/s^2]");
     col(&h, "deflection[rr] [m]");
-    assert_eq!(h.len(), 1 + 2 + 12);
+    assert_eq!(h.len(), 1 + 2 + 12 + 4);
+    col(&h, "actuator_force[fl] [N]");
     // 30001 samples, decimated by 2 to at most 20000 rows.
     assert!(
         rows.len() <= 20_001 && rows.len() >= 15_000,
