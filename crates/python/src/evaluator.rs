@@ -321,6 +321,23 @@ impl PyEvaluator {
             Ok(d.evaluators().iter().map(|e| e.evaluations()).sum())
         })
     }
+    /// Pickling (process pools, Dask): rebuilt by the constructor (of the object's own class,
+    /// so a Python subclass stays one) from its plant argument, its structure and
+    /// `release_gil`. The Rust workspaces and the cache are not data: the unpickled evaluator
+    /// is built afresh, gives the same numbers, and counts `evaluations` from 0.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Py<PyAny>, Py<PyAny>))> {
+        let py = slf.py();
+        let e = slf.get();
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("release_gil", e.release_gil)?;
+        let ctor = py
+            .import("functools")?
+            .getattr("partial")?
+            .call((slf.get_type(),), Some(&kwargs))?;
+        Ok((ctor, (e.plant.clone_ref(py), e.structure.clone_ref(py))))
+    }
     fn __len__(&self) -> usize {
         self.n_params
     }

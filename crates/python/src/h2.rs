@@ -7,7 +7,7 @@ use nalgebra::DMatrix;
 use numpy::PyArray2;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyTuple};
 use std::sync::{Arc, Mutex};
 use structured_h2::{
     Evaluator, FullStaticOutputFeedback, GainStructure, Interrupt, IterationInfo, LinearStructure,
@@ -162,6 +162,22 @@ impl PyPlant {
             to_py2(py, cl.c()),
             to_py2(py, cl.d()),
         ])
+    }
+    /// Pickling (process pools, Dask): rebuilt by the constructor from its nine matrices
+    /// (`A, B1, B2, C1, D12, C2, D11, D21, D22`, float64 arrays, bit for bit).
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let p = &slf.get().inner;
+        let args = PyTuple::new(
+            py,
+            [
+                &p.a, &p.b1, &p.b2, &p.c1, &p.d12, &p.c2, &p.d11, &p.d21, &p.d22,
+            ]
+            .map(|m| to_py2(py, m)),
+        )?;
+        Ok((slf.get_type().into_any(), args))
     }
     fn __repr__(&self) -> String {
         let p = &self.inner;
@@ -327,6 +343,65 @@ impl PyLinearStructure {
             &self.inner.theta_from_values(&v).map_err(h2_err)?,
         ))
     }
+    /// Pickling (process pools, Dask): the constructor's arguments `(n_controls,
+    /// n_measurements, offset)` and, as the state, one `(name, entries, transform, lo, hi,
+    /// alpha)` per parameter (the arguments of [`add`](Self::add)), replayed by
+    /// `__setstate__`.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>, Bound<'py, PyList>)> {
+        let py = slf.py();
+        let s = slf.borrow().inner.clone();
+        let (m, p) = s.shape();
+        let args = (m, p, to_py2(py, s.offset())).into_pyobject(py)?;
+        let state = PyList::empty(py);
+        for par in s.parameters() {
+            let (lo, hi, alpha) = match par.transform {
+                Transform::Interval { lo, hi, alpha } => (Some(lo), Some(hi), alpha),
+                Transform::AtLeast { lo } => (Some(lo), None, 1.0),
+                _ => (None, None, 1.0),
+            };
+            state.append((
+                par.name.clone(),
+                par.entries.clone(),
+                transform_name(&par.transform),
+                lo,
+                hi,
+                alpha,
+            ))?;
+        }
+        Ok((slf.get_type().into_any(), args, state))
+    }
+
+    /// The other half of pickling: replaces the parameters by `state`, a list of `(name,
+    /// entries, transform, lo, hi, alpha)` as [`__reduce__`](Self::__reduce__) gives
+    /// (the shape and the offset are kept). Checked as [`add`](Self::add) checks.
+    fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
+        type Param = (
+            String,
+            Vec<(usize, usize, f64)>,
+            String,
+            Option<f64>,
+            Option<f64>,
+            f64,
+        );
+        let params: Vec<Param> = state.extract().map_err(|e| {
+            PyValueError::new_err(format!(
+                "a LinearStructure state must be a list of (name, entries, transform, lo, hi, \
+                 alpha): {e}"
+            ))
+        })?;
+        let (m, p) = self.inner.shape();
+        let mut s = LinearStructure::new(m, p)
+            .with_offset(self.inner.offset().clone())
+            .map_err(h2_err)?;
+        for (name, entries, transform, lo, hi, alpha) in params {
+            let t = transform_from(&transform, lo, hi, alpha)?;
+            s.add(name, t, entries).map_err(h2_err)?;
+        }
+        self.inner = Arc::new(s);
+        Ok(())
+    }
     fn __repr__(&self) -> String {
         format!(
             "LinearStructure({}x{}, parameters={:?})",
@@ -337,7 +412,8 @@ impl PyLinearStructure {
     }
 }
 
-/// Every entry of the `m × p` gain free, `θ` = `F` in column-major order.
+/// Every entry of the `m × p` gain free, `θ` = `F` in row-major order: `θ[i·p + j]` is
+/// `F[i, j]` (`p` = `n_measurements`), named `"F[i,j]"`.
 #[pyclass(
     name = "FullStaticOutputFeedback",
     module = "structured_h2._native",
@@ -389,6 +465,11 @@ impl PyFull {
     ) -> PyResult<Bound<'py, numpy::PyArray1<f64>>> {
         let f = matrix("gain", gain)?;
         Ok(to_py1(py, &self.inner.theta_from_gain(&f).map_err(h2_err)?))
+    }
+    /// Pickling (process pools, Dask): rebuilt by the constructor from `(n_controls,
+    /// n_measurements)`.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, (usize, usize)) {
+        (slf.get_type().into_any(), slf.get().inner.shape())
     }
     fn __repr__(&self) -> String {
         format!(

@@ -34,7 +34,8 @@ def freqresp(
 
 class Plant:
     """A generalized plant (eq. 14) with optional ``D11``, ``D21`` and ``D22`` (``D22 ≠ 0``:
-    the loop ``u = F y`` is solved for ``(I − F D22)⁻¹ F``; an ill-posed loop costs ``inf``)."""
+    the loop ``u = F y`` is solved for ``(I − F D22)⁻¹ F``; an ill-posed loop costs ``inf``).
+    Picklable (its nine matrices)."""
 
     def __init__(
         self,
@@ -87,7 +88,7 @@ class Plant:
         """``B1 -> [B1 0]``, ``D11 -> [D11 0]``, ``D21 -> [D21 diag(intensities)]``."""
 
 class LinearStructure:
-    """``F(theta) = F0 + sum_i g_i(theta_i) E_i``."""
+    """``F(theta) = F0 + sum_i g_i(theta_i) E_i``. Picklable (shape, offset, parameters)."""
 
     def __init__(
         self, n_controls: int, n_measurements: int, offset: Optional[ArrayLike] = None
@@ -113,7 +114,8 @@ class LinearStructure:
     def theta_from_values(self, values: ArrayLike) -> F64Array: ...
 
 class FullStaticOutputFeedback:
-    """Every entry of the gain free (``theta`` = ``F`` column-major)."""
+    """Every entry of the gain free: ``theta`` = ``F`` in row-major order, ``theta[i * p + j]``
+    is ``F[i, j]`` (``p = n_measurements``; ``gain(theta) == theta.reshape(m, p)``). Picklable."""
 
     def __init__(self, n_controls: int, n_measurements: int) -> None: ...
     @property

@@ -69,6 +69,8 @@ class MultiModel:
     """A weighted sum of H2 costs over several plants sharing one gain structure,
     ``J = sum_k w_k J_k`` (the CLI's ``[[road.points]]``).
 
+    It pickles (its plants and weights), for process pools and Dask.
+
     >>> # mm = MultiModel([(plant_10ms, 1.0), (plant_30ms, 2.0)]); optimize(mm, s, theta0)
     """
 
@@ -187,9 +189,13 @@ class Evaluator(_native.Evaluator):
     Calls release the GIL during the Rust computation (``release_gil=False`` keeps it: other
     Python threads then wait). One object may be used from several threads at once: the calls
     are serialized by a lock (each sees a consistent evaluator); for parallel evaluations give
-    each thread its own ``Evaluator``. It does not pickle (its Rust workspaces are not data):
-    send the plant and structure to a process or Dask worker and build it there. Bad input (wrong length, dtype or shape of ``theta`` or
-    ``out``) raises ``ValueError`` naming the argument.
+    each thread its own ``Evaluator``. It pickles as its plant (or plants and weights), its
+    structure and ``release_gil``: unpickling builds a fresh evaluator from them (its Rust
+    workspaces are not data), with the same numbers and ``evaluations`` counted from 0, so an
+    ``Evaluator``, like the :class:`Plant`, :class:`LinearStructure`,
+    :class:`FullStaticOutputFeedback` and :class:`MultiModel` it is built from, can be sent
+    to a process pool or a Dask worker. Bad input (wrong length, dtype or shape of ``theta``
+    or ``out``) raises ``ValueError`` naming the argument.
 
     >>> import numpy as np
     >>> plant = Plant(A=[[1.0]], B1=[[1.0]], B2=[[1.0]], C1=[[1.0], [0.0]],

@@ -3,6 +3,9 @@
 Every function takes float64 arrays (C or Fortran order; lists are converted) and returns new
 C-ordered arrays. Where a function takes a system, it accepts either the matrices or any object
 with ``.A .B .C .D`` attributes (a python-control ``StateSpace``; no dependency on it).
+Every function is for continuous-time systems: a system object with a sampling time (``dt``
+neither ``0`` nor ``None``, as python-control's and scipy's discrete-time systems) raises
+``ValueError`` naming what to use instead, rather than being taken as continuous.
 
 Example::
 
@@ -33,9 +36,38 @@ __all__ = [
 ]
 
 
-def _abcd(sys, B=None, C=None, D=None):
-    """(A, B, C, D) from a system object or from matrices."""
+#: What to use instead, by function, for a discrete-time system.
+_DISCRETE_ALTERNATIVE = {
+    "h2_norm": "control.norm(sys, 2)",
+    "controllability_gramian": "control.gram(sys, 'c') or "
+    "scipy.linalg.solve_discrete_lyapunov(A, B @ B.T)",
+    "observability_gramian": "control.gram(sys, 'o') or "
+    "scipy.linalg.solve_discrete_lyapunov(A.T, C.T @ C)",
+    "freqresp": "control.frequency_response(sys, omega) or sys(np.exp(1j * omega * sys.dt))",
+}
+
+
+def _check_continuous(sys, function: str) -> None:
+    """``ValueError`` for a discrete-time system object: one with a ``dt`` that is neither
+    ``0`` nor ``None`` (python-control's and scipy's convention; ``dt=True`` is discrete with
+    an unspecified sampling period). These functions solve the continuous-time equations
+    only, so a discrete-time system would get a wrong number."""
+    dt = getattr(sys, "dt", None)
+    if dt is None or (dt is not True and dt == 0):
+        return
+    raise ValueError(
+        f"lti.{function}: discrete-time systems (dt = {dt!r}) are not supported: it solves the "
+        f"continuous-time equations, which would give a wrong number. Use "
+        f"{_DISCRETE_ALTERNATIVE[function]} for a discrete-time system, or pass a "
+        f"continuous-time one (dt = 0)."
+    )
+
+
+def _abcd(sys, B=None, C=None, D=None, *, function: str):
+    """(A, B, C, D) from a continuous-time system object or from matrices; ``ValueError``
+    for a discrete-time system object (:func:`_check_continuous`)."""
     if B is None and C is None and hasattr(sys, "A") and hasattr(sys, "B"):
+        _check_continuous(sys, function)
         d = getattr(sys, "D", None)
         return np.asarray(sys.A, dtype=float), np.asarray(sys.B, dtype=float), np.asarray(
             sys.C, dtype=float
@@ -70,30 +102,34 @@ def h2_norm(sys, B=None, C=None, D=None) -> float:
     """H2 norm of a system ``(A, B, C, D)`` or a ``StateSpace`` object.
 
     ``inf`` when ``A`` is not stable or ``D != 0`` (as python-control's ``norm(sys, 2)``).
+    Continuous time only: a discrete-time system object (``sys.dt`` neither 0 nor None)
+    raises ``ValueError`` (use ``control.norm(sys, 2)`` for it).
 
     >>> import numpy as np
     >>> round(h2_norm(np.array([[-1.0]]), np.array([[1.0]]), np.array([[1.0]])), 6)
     0.707107
     """
-    A, B, C, D = _abcd(sys, B, C, D)
+    A, B, C, D = _abcd(sys, B, C, D, function="h2_norm")
     if D is not None and not np.any(D):
         D = None
     return _native.h2_norm(A, B, C, D)
 
 
 def controllability_gramian(sys, B=None):
-    """``P`` with ``A P + P A^T + B B^T = 0`` (``A`` stable)."""
+    """``P`` with ``A P + P A^T + B B^T = 0`` (``A`` stable). Continuous time only: a
+    discrete-time system object raises ``ValueError`` (use ``control.gram(sys, 'c')``)."""
     if B is None:
-        A, B, _, _ = _abcd(sys)
+        A, B, _, _ = _abcd(sys, function="controllability_gramian")
     else:
         A = sys
     return _native.controllability_gramian(A, B)
 
 
 def observability_gramian(sys, C=None):
-    """``K`` with ``A^T K + K A + C^T C = 0`` (``A`` stable)."""
+    """``K`` with ``A^T K + K A + C^T C = 0`` (``A`` stable). Continuous time only: a
+    discrete-time system object raises ``ValueError`` (use ``control.gram(sys, 'o')``)."""
     if C is None:
-        A, _, C, _ = _abcd(sys)
+        A, _, C, _ = _abcd(sys, function="observability_gramian")
     else:
         A = sys
     return _native.observability_gramian(A, C)
@@ -119,6 +155,8 @@ def lqr(A, B, Q, R):
 
 def freqresp(sys, omega, B=None, C=None, D=None):
     """Frequency response ``H(j w)`` at ``omega`` (rad/s) of ``sys`` (object or ``A`` with
-    ``B``, ``C``, ``D``): a complex array of shape ``(len(omega), n_outputs, n_inputs)``."""
-    A, B, C, D = _abcd(sys, B, C, D)
+    ``B``, ``C``, ``D``): a complex array of shape ``(len(omega), n_outputs, n_inputs)``.
+    Continuous time only: a discrete-time system object raises ``ValueError`` (use
+    ``control.frequency_response(sys, omega)``)."""
+    A, B, C, D = _abcd(sys, B, C, D, function="freqresp")
     return _native.freqresp(A, B, C, D, np.asarray(omega, dtype=float))
