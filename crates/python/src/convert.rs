@@ -9,9 +9,11 @@ use numpy::{
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// `obj` as a float64 ndarray: an ndarray must already be float64 (no silent conversion of
-/// integer, complex or object arrays); anything else goes through
-/// `numpy.asarray(obj, dtype=float64)`.
+/// `obj` as an aligned float64 ndarray: an ndarray must already be float64 (no silent
+/// conversion of integer, complex or object arrays); anything else goes through
+/// `numpy.asarray(obj, dtype=float64)`. An unaligned float64 array (a view at an odd byte
+/// offset, e.g. one unpickled from out-of-band buffers by Dask) is copied into an aligned one:
+/// the Rust views need aligned elements.
 fn as_f64_array<'py>(name: &str, obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyUntypedArray>> {
     let py = obj.py();
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
@@ -21,6 +23,10 @@ fn as_f64_array<'py>(name: &str, obj: &Bound<'py, PyAny>) -> PyResult<Bound<'py,
                 "`{name}` must be a float64 array, got dtype {}",
                 dt.str()?
             )));
+        }
+        if !a.is_aligned() {
+            let copy = py.import("numpy")?.getattr("array")?.call1((a,))?;
+            return Ok(copy.cast::<PyUntypedArray>()?.clone());
         }
         return Ok(a.clone());
     }

@@ -237,6 +237,17 @@ impl PyEvaluator {
         let j = self.run(py, |d| d.cost_and_gradient(&th, &mut g))?;
         match out {
             None => Ok((j, g.into_pyarray(py).into_any())),
+            Some(a) if !a.is_aligned() => {
+                // The Rust views need aligned elements: numpy writes into an unaligned `out`.
+                let writeable: bool = a.getattr("flags")?.getattr("writeable")?.extract()?;
+                if !writeable {
+                    return Err(PyValueError::new_err(
+                        "`out` must be a writeable array: it is read-only",
+                    ));
+                }
+                a.set_item(py.Ellipsis(), g.into_pyarray(py))?;
+                Ok((j, a.into_any()))
+            }
             Some(a) => {
                 {
                     let mut rw = a.try_readwrite().map_err(|e| {

@@ -29,6 +29,37 @@ def test_fortran_and_strided_orders_give_identical_results(rng):
     np.testing.assert_array_equal(lti.lyap(a.tolist(), q.tolist()), ref)
 
 
+def unaligned(x):
+    """A copy of `x` in a float64 array at an odd byte offset (numpy's `aligned` flag off),
+    as arrays unpickled from out-of-band buffers (Dask) can be."""
+    x = np.asarray(x, dtype=np.float64)
+    raw = bytearray(x.nbytes + 1)
+    u = np.frombuffer(memoryview(raw)[1:], dtype=np.float64).reshape(x.shape)
+    u[...] = x
+    assert not u.flags.aligned
+    return u
+
+
+def test_unaligned_arrays_give_identical_results(rng):
+    # the Rust views need aligned elements: an unaligned array is copied (it panicked before
+    # the copy), for matrices, vectors and the evaluator's `theta` and `out`
+    a = stable_matrix(rng, 5)
+    q = np.eye(5)
+    np.testing.assert_array_equal(lti.lyap(unaligned(a), unaligned(q)), lti.lyap(a, q))
+    plant = h2.Plant(A=[[1.0]], B1=[[1.0]], B2=[[1.0]], C1=[[1.0], [0.0]], D12=[[0.0], [1.0]], C2=[[1.0]])
+    s = h2.LinearStructure(1, 1)
+    s.add("k", [(0, 0, -1.0)], transform="square")
+    ev = h2.Evaluator(plant, s)
+    j, g = ev.cost_and_gradient([2.0])
+    out = unaligned([0.0])
+    j2, g2 = ev.cost_and_gradient(unaligned([2.0]), out=out)
+    assert j2 == j and g2 is out and out[0] == g[0]
+    ro = unaligned([0.0])
+    ro.flags.writeable = False
+    with pytest.raises(ValueError, match=r"`out` must be a writeable array"):
+        ev.cost_and_gradient([2.0], out=ro)
+
+
 @pytest.mark.parametrize("dtype", [np.int64, np.float32, np.complex128])
 def test_wrong_dtype_is_valueerror_naming_argument(dtype):
     a = np.array([[-1, 0], [0, -2]], dtype=dtype)
