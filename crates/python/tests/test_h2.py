@@ -72,6 +72,37 @@ def test_gradient_matches_finite_differences_full_sof(rng):
     np.testing.assert_allclose(g, fd, rtol=1e-5, atol=1e-8 * abs(j))
 
 
+def test_full_static_output_feedback_theta_is_row_major(rng):
+    # the documented order: theta[i * p + j] is F[i, j] (row-major), named "F[i,j]"
+    m, p = 2, 3
+    s = h2.FullStaticOutputFeedback(m, p)
+    theta = np.arange(1.0, m * p + 1)
+    f = s.gain(theta)
+    assert f.shape == (m, p)
+    for i in range(m):
+        for j in range(p):
+            assert f[i, j] == theta[i * p + j]
+            assert s.names[i * p + j] == f"F[{i},{j}]"
+    np.testing.assert_array_equal(f, theta.reshape(m, p))  # numpy's default (C) order
+    assert not np.array_equal(f, theta.reshape((m, p), order="F"))
+    k = rng.standard_normal((m, p))
+    np.testing.assert_array_equal(s.theta_from_gain(k), k.ravel())
+    # the optimizer's gradient is in the same order: dJ/dtheta[i * p + j] = dJ/dF[i, j]
+    n = 4
+    plant = h2.Plant(stable_matrix(rng, n, shift=1.0), rng.standard_normal((n, 1)),
+                     rng.standard_normal((n, m)),
+                     np.vstack([rng.standard_normal((1, n)), np.zeros((m, n))]),
+                     np.vstack([np.zeros((1, m)), np.eye(m)]), rng.standard_normal((p, n)))
+    th = 0.05 * rng.standard_normal(m * p)
+    _, g = h2.cost_and_gradient(plant, s, th)
+    lin = h2.LinearStructure(m, p)
+    for i in range(m):
+        for j in range(p):
+            lin.add(f"F[{i},{j}]", [(i, j, 1.0)])  # parameter i * p + j drives F[i, j]
+    _, g_lin = h2.cost_and_gradient(plant, lin, th)
+    np.testing.assert_allclose(g, g_lin, rtol=1e-13, atol=0)
+
+
 def test_multimodel_is_weighted_sum():
     c1 = vehicles.problem({"road": {"speed": 10.0}})
     c2 = vehicles.problem({"road": {"speed": 30.0}})

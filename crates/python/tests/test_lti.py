@@ -58,6 +58,55 @@ def test_h2_norm_matches_python_control(rng):
         assert lti.h2_norm(sys) == pytest.approx(ours, rel=1e-15)
 
 
+DISCRETE_FUNCTIONS = {
+    "h2_norm": (lambda sys: lti.h2_norm(sys), "control.norm"),
+    "controllability_gramian": (lambda sys: lti.controllability_gramian(sys), "control.gram"),
+    "observability_gramian": (lambda sys: lti.observability_gramian(sys), "control.gram"),
+    "freqresp": (lambda sys: lti.freqresp(sys, [1.0]), "control.frequency_response"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(DISCRETE_FUNCTIONS))
+@pytest.mark.parametrize("dt", [0.1, True])
+def test_discrete_time_python_control_system_is_rejected(name, dt):
+    # x+ = 0.5 x + u, y = x: ||H||_2 = 1/sqrt(1 - 0.25) = 1.1547 (python-control), where the
+    # continuous-time equations would give 1/sqrt(2 * 0.5) = 1.0: a ValueError, not a number
+    control = pytest.importorskip("control")
+    sys = control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt)
+    if dt is not True:
+        assert control.norm(sys, 2) == pytest.approx(2 / np.sqrt(3), rel=1e-12)
+    call, alternative = DISCRETE_FUNCTIONS[name]
+    with pytest.raises(ValueError, match=rf"lti\.{name}: discrete-time systems .* not supported") as e:
+        call(sys)
+    assert alternative in str(e.value)
+
+
+def test_discrete_time_scipy_system_is_rejected_continuous_ones_are_not():
+    signal = pytest.importorskip("scipy.signal")
+    d = signal.StateSpace([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1)
+    with pytest.raises(ValueError, match="discrete-time systems"):
+        lti.h2_norm(d)
+    c = signal.StateSpace([[-1.0]], [[1.0]], [[1.0]], [[0.0]])  # dt = None: continuous
+    assert c.dt is None
+    assert lti.h2_norm(c) == pytest.approx(np.sqrt(0.5), rel=1e-14)
+
+
+def test_continuous_python_control_system_matches_control(rng):
+    # dt = 0 (python-control's continuous time) is accepted: the numbers against python-control
+    control = pytest.importorskip("control")
+    a = stable_matrix(rng, 4)
+    b, c = rng.standard_normal((4, 2)), rng.standard_normal((3, 4))
+    sys = control.ss(a, b, c, np.zeros((3, 2)))
+    assert sys.dt == 0
+    assert lti.h2_norm(sys) == pytest.approx(control.norm(sys, 2), rel=1e-9)
+    np.testing.assert_allclose(lti.controllability_gramian(sys), control.gram(sys, "c"), rtol=1e-9)
+    np.testing.assert_allclose(lti.observability_gramian(sys), control.gram(sys, "o"), rtol=1e-9)
+    w = np.array([0.3, 2.0])
+    ref = control.frequency_response(sys, w)
+    h = lti.freqresp(sys, w)  # (n_freq, n_out, n_in); python-control: (n_out, n_in, n_freq)
+    np.testing.assert_allclose(h, np.moveaxis(ref.complex, -1, 0), rtol=1e-10)
+
+
 def test_h2_norm_closed_form():
     # 1/(s + a): ||H||_2^2 = 1/(2a)
     for a in [0.1, 1.0, 37.0]:
