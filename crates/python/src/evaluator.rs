@@ -135,6 +135,9 @@ impl PyEvaluator {
     }
 }
 
+/// What `__reduce__` returns: the constructor and its arguments `(plant, structure)`.
+type Reduced<'py> = (Bound<'py, PyAny>, (Py<PyAny>, Py<PyAny>));
+
 /// `out` as a writeable 1-D float64 array of length `n`; `ValueError` naming `out` otherwise.
 fn out_array<'py>(obj: &Bound<'py, PyAny>, n: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let a = obj.cast::<PyUntypedArray>().map_err(|_| {
@@ -336,9 +339,7 @@ impl PyEvaluator {
     /// so a Python subclass stays one) from its plant argument, its structure and
     /// `release_gil`. The Rust workspaces and the cache are not data: the unpickled evaluator
     /// is built afresh, gives the same numbers, and counts `evaluations` from 0.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, (Py<PyAny>, Py<PyAny>))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
         let py = slf.py();
         let e = slf.get();
         let kwargs = PyDict::new(py);
