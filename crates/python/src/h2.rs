@@ -345,8 +345,7 @@ impl PyLinearStructure {
     }
     /// Pickling (process pools, Dask): the constructor's arguments `(n_controls,
     /// n_measurements, offset)` and, as the state, one `(name, entries, transform, lo, hi,
-    /// alpha)` per parameter (the arguments of [`add`](Self::add)), replayed by
-    /// `__setstate__`.
+    /// alpha)` per parameter (the arguments of `add`), replayed by `__setstate__`.
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>, Bound<'py, PyList>)> {
@@ -374,8 +373,8 @@ impl PyLinearStructure {
     }
 
     /// The other half of pickling: replaces the parameters by `state`, a list of `(name,
-    /// entries, transform, lo, hi, alpha)` as [`__reduce__`](Self::__reduce__) gives
-    /// (the shape and the offset are kept). Checked as [`add`](Self::add) checks.
+    /// entries, transform, lo, hi, alpha)` as `__reduce__` gives
+    /// (the shape and the offset are kept). Checked as `add` checks.
     fn __setstate__(&mut self, state: &Bound<'_, PyAny>) -> PyResult<()> {
         type Param = (
             String,

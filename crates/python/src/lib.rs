@@ -8,7 +8,8 @@
 //!
 //! Conventions of every function here:
 //! - matrices are 2-D numpy arrays of dtype float64 in any memory order (C, Fortran or
-//!   strided; one copy into the column-major `nalgebra` matrix, none other); Python lists
+//!   strided; one copy into the column-major `nalgebra` matrix, none other, except that an
+//!   unaligned array is first copied into an aligned one); Python lists
 //!   are converted by `numpy.asarray(x, dtype=float64)`; other dtypes and shapes raise
 //!   `ValueError` naming the argument;
 //! - results are new C-ordered float64 arrays;
