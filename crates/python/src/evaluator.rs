@@ -135,6 +135,9 @@ impl PyEvaluator {
     }
 }
 
+/// What `__reduce__` returns: the constructor and its arguments `(plant, structure)`.
+type Reduced<'py> = (Bound<'py, PyAny>, (Py<PyAny>, Py<PyAny>));
+
 /// `out` as a writeable 1-D float64 array of length `n`; `ValueError` naming `out` otherwise.
 fn out_array<'py>(obj: &Bound<'py, PyAny>, n: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let a = obj.cast::<PyUntypedArray>().map_err(|_| {
@@ -237,6 +240,17 @@ impl PyEvaluator {
         let j = self.run(py, |d| d.cost_and_gradient(&th, &mut g))?;
         match out {
             None => Ok((j, g.into_pyarray(py).into_any())),
+            Some(a) if !a.is_aligned() => {
+                // The Rust views need aligned elements: numpy writes into an unaligned `out`.
+                let writeable: bool = a.getattr("flags")?.getattr("writeable")?.extract()?;
+                if !writeable {
+                    return Err(PyValueError::new_err(
+                        "`out` must be a writeable array: it is read-only",
+                    ));
+                }
+                a.set_item(py.Ellipsis(), g.into_pyarray(py))?;
+                Ok((j, a.into_any()))
+            }
             Some(a) => {
                 {
                     let mut rw = a.try_readwrite().map_err(|e| {
@@ -320,6 +334,21 @@ impl PyEvaluator {
         self.run(py, |d| {
             Ok(d.evaluators().iter().map(|e| e.evaluations()).sum())
         })
+    }
+    /// Pickling (process pools, Dask): rebuilt by the constructor (of the object's own class,
+    /// so a Python subclass stays one) from its plant argument, its structure and
+    /// `release_gil`. The Rust workspaces and the cache are not data: the unpickled evaluator
+    /// is built afresh, gives the same numbers, and counts `evaluations` from 0.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        let py = slf.py();
+        let e = slf.get();
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("release_gil", e.release_gil)?;
+        let ctor = py
+            .import("functools")?
+            .getattr("partial")?
+            .call((slf.get_type(),), Some(&kwargs))?;
+        Ok((ctor, (e.plant.clone_ref(py), e.structure.clone_ref(py))))
     }
     fn __len__(&self) -> usize {
         self.n_params
