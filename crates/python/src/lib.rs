@@ -20,6 +20,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
+mod config_dict;
 mod convert;
 mod evaluator;
 mod h2;

@@ -59,6 +59,14 @@ fn design_dict<'py>(
         None => out.set_item("gradient", py.None())?,
     }
     out.set_item("converged", d.converged())?;
+    // The outer loop's termination for a constrained run, the driver's otherwise; `None` for a
+    // design only evaluated.
+    let termination = match (&d.constrained, &d.outcome) {
+        (Some(c), _) => Some(format!("{c:?}")),
+        (None, Some(o)) => Some(suspension_study::document::termination_name(&o.termination)),
+        (None, None) => None,
+    };
+    out.set_item("termination", termination)?;
     match &d.outcome {
         Some(o) => out.set_item("outcome", outcome_dict(py, o, study.structure())?)?,
         None => out.set_item("outcome", py.None())?,

@@ -33,6 +33,38 @@ pub struct PyConfig {
 }
 
 impl PyConfig {
+    /// Writes a dict's JSON value as TOML and parses it; a parse error names the dotted path
+    /// of the offending key (not a line of the written text).
+    fn from_value(v: serde_json::Value, source: String, dir: Option<PathBuf>) -> PyResult<Self> {
+        let table = match toml::Value::try_from(v) {
+            Ok(toml::Value::Table(t)) => t,
+            Ok(_) => {
+                return Err(PyValueError::new_err(format!(
+                    "{source}: a configuration is a table (a dict)"
+                )))
+            }
+            Err(e) => {
+                return Err(PyValueError::new_err(format!(
+                    "{source}: not representable as TOML (None values are not allowed): {e}"
+                )))
+            }
+        };
+        let toml_text = crate::config_dict::TomlText::new(&table);
+        if let Err(e) = toml::from_str::<config::Config>(&toml_text.text) {
+            let msg = config::clip_message(e.message().trim_end());
+            let at = e.span().and_then(|s| toml_text.path_at(s.start));
+            return Err(PyValueError::new_err(match at {
+                Some(p) => format!("{source}: `{p}`: {msg}"),
+                None => format!("{source}: {msg}"),
+            }));
+        }
+        Self::parse(
+            toml_text.text,
+            source,
+            dir.unwrap_or_else(|| PathBuf::from(".")),
+        )
+    }
+
     fn parse(text: String, source: String, dir: PathBuf) -> PyResult<Self> {
         let loaded = config::parse_in(&text, &source, Some(&dir)).map_err(study_err)?;
         // Vehicle descriptions and problems are validated on use; check them now so that a
@@ -72,38 +104,28 @@ impl PyConfig {
     }
 
     /// Parses the JSON text of a dict with the TOML file's tables and keys (converted to TOML
-    /// and parsed by the same parser, so the same fields are accepted and rejected).
+    /// and parsed by the same parser, so the same fields are accepted and rejected; errors name
+    /// the dotted path of the key).
     #[staticmethod]
     #[pyo3(signature = (json, source="<dict>".to_string(), dir=None))]
     fn from_json(json: &str, source: String, dir: Option<PathBuf>) -> PyResult<Self> {
         let v: serde_json::Value = serde_json::from_str(json)
             .map_err(|e| PyValueError::new_err(format!("{source}: {e}")))?;
-        let t = toml::Value::try_from(v).map_err(|e| {
-            PyValueError::new_err(format!(
-                "{source}: not representable as TOML (None values are not allowed): {e}"
-            ))
-        })?;
-        let text =
-            toml::to_string(&t).map_err(|e| PyValueError::new_err(format!("{source}: {e}")))?;
-        Self::parse(text, source, dir.unwrap_or_else(|| PathBuf::from(".")))
+        Self::from_value(v, source, dir)
     }
 
-    /// A configuration from a dict with the TOML file's tables and keys (through JSON to
-    /// TOML, then the same parser: the same fields are accepted and rejected).
+    /// A configuration from a dict with the TOML file's tables and keys (written as TOML and
+    /// parsed by the same parser: the same fields are accepted and rejected). Numbers may be
+    /// numpy scalars and lists numpy arrays; a NaN, an infinity or `None` raises `ValueError`
+    /// naming its dotted path (`road.points[1].speed`), and so does a key of the wrong type.
     #[staticmethod]
     #[pyo3(signature = (d, source="<dict>".to_string(), dir=None))]
     fn from_dict(d: &Bound<'_, PyAny>, source: String, dir: Option<PathBuf>) -> PyResult<Self> {
-        if !d.is_instance_of::<PyDict>() {
+        if !(d.is_instance_of::<PyDict>() || d.cast::<pyo3::types::PyMapping>().is_ok()) {
             return Err(PyValueError::new_err("`Config.from_dict` needs a dict"));
         }
-        let json: String = d
-            .py()
-            .import("json")?
-            .getattr("dumps")?
-            .call1((d,))
-            .map_err(|e| PyValueError::new_err(format!("{source}: not JSON-serializable: {e}")))?
-            .extract()?;
-        Self::from_json(&json, source, dir)
+        let v = crate::config_dict::json_value(d, "", &source)?;
+        Self::from_value(v, source, dir)
     }
 
     /// The paper's problem (Table 2 full car, 30 m/s, class B road, passive left = right):
@@ -227,6 +249,11 @@ fn design_dict<'py>(
             d.cost.sqrt()
         },
     )?;
+    // The design's verdict (the outer loop's for a constrained run); `None` and `True` for a
+    // design only evaluated.
+    let optimized = d.outcome.is_some() || d.constrained.is_some();
+    out.set_item("termination", optimized.then(|| d.termination()))?;
+    out.set_item("converged", d.converged())?;
     match &d.outcome {
         Some(o) => out.set_item("outcome", outcome_dict(py, o, problem.structure.as_dyn())?)?,
         None => out.set_item("outcome", py.None())?,

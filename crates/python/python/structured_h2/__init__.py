@@ -17,7 +17,9 @@ The package wraps the Rust crates of this project; the numbers are the ones of t
 
 Conventions: SI units; matrices are float64 numpy arrays (C or Fortran order); bad input
 raises ``ValueError`` naming the argument or field; numerical failures raise
-:class:`H2Error` (a ``RuntimeError``) with the Rust message; long calls release the GIL;
+:class:`H2Error` (a ``RuntimeError``) with the Rust message; an optimization that ends
+without converging returns its best point and emits :class:`NotConvergedWarning` (a
+``UserWarning``; every result carries ``termination`` and ``converged``); long calls release the GIL;
 Ctrl-C stops a running optimization and raises ``KeyboardInterrupt``.
 
 Example (the paper's eq. 39)::
@@ -30,6 +32,16 @@ Example (the paper's eq. 39)::
 
 from . import _native
 from ._native import H2Error, __version__
+from ._util import NotConvergedWarning
 from . import lti, h2, vehicles, networks, study
 
-__all__ = ["H2Error", "lti", "h2", "vehicles", "networks", "study", "__version__"]
+__all__ = [
+    "H2Error",
+    "NotConvergedWarning",
+    "lti",
+    "h2",
+    "vehicles",
+    "networks",
+    "study",
+    "__version__",
+]

@@ -29,6 +29,7 @@ import numpy as np
 
 from . import _native
 from ._native import FullStaticOutputFeedback, LinearStructure, Plant
+from ._util import NotConvergedWarning, plain, warn_not_converged
 
 __all__ = [
     "Plant",
@@ -47,10 +48,15 @@ __all__ = [
     "state_feedback_h2",
     "h2syn",
     "TERMINATIONS",
+    "DRIVER_TERMINATIONS",
+    "CONSTRAINED_TERMINATIONS",
+    "CONVERGED_TERMINATIONS",
+    "NotConvergedWarning",
 ]
 
-#: The termination reasons of the Rust driver (``structured_h2::Termination``), as strings.
-TERMINATIONS = (
+#: The termination reasons of the Rust driver (``structured_h2::Termination``), as strings:
+#: the ``termination`` of an :class:`OptimizeResult`.
+DRIVER_TERMINATIONS = (
     "GradientTolerance",
     "PaperGradientTolerance",
     "RelativeDecrease",
@@ -63,6 +69,30 @@ TERMINATIONS = (
     "StabilityBoundary",
     "NotStationary",
 )
+
+#: The outer loop's termination reasons of a constrained run (``[[constraints]]``;
+#: ``structured_h2::ConstrainedTermination``): the ``termination`` of such a design.
+CONSTRAINED_TERMINATIONS = (
+    "Converged",
+    "Infeasible",
+    "MaxOuterIterations",
+    "InnerNotConverged",
+    "Interrupted",
+    "MaxIterations",
+    "MaxEvaluations",
+    "TimeLimit",
+    "NotStationary",
+)
+
+#: Every termination a design or an :class:`OptimizeResult` can report: the driver's and the
+#: constrained outer loop's, each name once.
+TERMINATIONS = DRIVER_TERMINATIONS + tuple(
+    t for t in CONSTRAINED_TERMINATIONS if t not in DRIVER_TERMINATIONS
+)
+
+#: The terminations that are convergence (``converged`` is ``True``); every other one of
+#: :data:`TERMINATIONS` returns the best point found and emits :class:`NotConvergedWarning`.
+CONVERGED_TERMINATIONS = ("GradientTolerance", "PaperGradientTolerance", "Converged")
 
 
 class MultiModel:
@@ -247,7 +277,7 @@ def _settings_json(settings):
         return None
     if not isinstance(settings, dict):
         raise ValueError("`settings` must be a dict of the CLI's [optimizer] keys")
-    return json.dumps(settings)
+    return json.dumps(plain(settings, what="`settings`"))
 
 
 def optimize(
@@ -269,10 +299,18 @@ def optimize(
     once per iteration) stops it and raises ``KeyboardInterrupt``.
 
     Raises :class:`structured_h2.H2Error` when ``theta0`` does not stabilize the loop (set
-    ``settings={"find_stabilizing_start": True}`` to search a stabilizing start).
+    ``settings={"find_stabilizing_start": True}`` to search a stabilizing start). A run that
+    stops without converging (``result.converged`` is ``False``) returns its best point and
+    emits one :class:`~structured_h2.NotConvergedWarning` naming the termination.
     """
     d = _native.optimize(_problem(plant), structure, theta0, _settings_json(settings), callback)
-    return OptimizeResult(**d)
+    res = OptimizeResult(**d)
+    if not res.converged:
+        warn_not_converged(
+            f"h2.optimize did not converge: it stopped on {res.termination} after "
+            f"{res.iterations} iterations; the result is the best point found"
+        )
+    return res
 
 
 @dataclass

@@ -21,6 +21,7 @@ from typing import Callable, Mapping, Optional, Union
 import numpy as np
 
 from . import _native
+from ._util import warn_not_converged
 
 __all__ = ["NetworkDesign", "optimize", "evaluate", "plant", "closed_loop"]
 
@@ -57,9 +58,14 @@ class NetworkDesign:
     spectral_abscissa: float
     gradient: Optional[dict]
     converged: bool
+    """Whether the optimization met its convergence test (``True`` for a design only
+    evaluated)."""
     outcome: Optional[dict] = field(default=None, repr=False)
     json: str = field(default="", repr=False)
     """The document of ``suspension optimize|evaluate --json``, as JSON text."""
+    termination: Optional[str] = None
+    """Why the optimization stopped (:data:`structured_h2.h2.TERMINATIONS`; the outer loop's
+    for a constrained run); ``None`` for a design only evaluated."""
 
     @classmethod
     def _from_native(cls, d: dict) -> "NetworkDesign":
@@ -78,6 +84,7 @@ class NetworkDesign:
             converged=d["converged"],
             outcome=d["outcome"],
             json=d["json"],
+            termination=d.get("termination"),
         )
 
     def document(self) -> dict:
@@ -91,9 +98,16 @@ def optimize(
     """Optimize a network's design variables from their start values (with its
     ``[[constraints]]`` when it has any; the optimizer settings are its ``[optimizer]``).
     ``callback`` as in :func:`structured_h2.h2.optimize`. The GIL is released; Ctrl-C raises
-    ``KeyboardInterrupt``."""
+    ``KeyboardInterrupt``. A run that stops without converging emits one
+    :class:`~structured_h2.NotConvergedWarning`."""
     text, source = _text(network)
-    return NetworkDesign._from_native(_native.network_optimize(text, source, callback))
+    d = NetworkDesign._from_native(_native.network_optimize(text, source, callback))
+    if not d.converged:
+        warn_not_converged(
+            f"networks.optimize: design {d.name!r} did not converge: it stopped on "
+            f"{d.termination}; its values are the best point found"
+        )
+    return d
 
 
 def evaluate(

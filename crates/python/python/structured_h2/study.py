@@ -26,6 +26,8 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
 
+from ._util import warn_not_converged
+
 __all__ = ["Variant", "grid", "set_path", "map", "optimize_variant", "to_dataframe"]
 
 
@@ -39,10 +41,16 @@ class Variant:
     """The study's coordinates of this variant, e.g. ``{"road.speed": 20.0}``."""
 
 
+def _keys(path: str) -> list:
+    """``"a.b[1].c"`` or ``"a.b.1.c"`` -> ``["a", "b", "1", "c"]``."""
+    return [k for k in path.replace("[", ".").replace("]", "").split(".") if k != ""]
+
+
 def set_path(d: dict, path: str, value: Any) -> None:
     """Sets ``d["a"]["b"]... = value`` for ``path = "a.b..."``, creating tables on the way.
-    A list index may appear as a number: ``"vehicle.corners.0.x"``."""
-    keys = path.split(".")
+    A list index may appear as a number or in brackets: ``"vehicle.corners.0.x"``,
+    ``"road.points[1].speed"`` (the spelling of error messages)."""
+    keys = _keys(path)
     cur: Any = d
     for k in keys[:-1]:
         if isinstance(cur, list):
@@ -106,23 +114,57 @@ def map(fn: Callable, items: Iterable, executor=None) -> list:
 
 def optimize_variant(v: Variant) -> dict:
     """Optimizes one variant and returns a flat record: the study parameters, the optimal
-    parameters by name, ``h2_norm``, ``iterations``, ``termination``, and every Table 3 row
-    (``row:<key>``). Module-level, so executors and Dask can pickle it."""
+    parameters by name, ``h2_norm``, ``iterations``, ``termination``, ``converged``, and every
+    Table 3 row (``row:<key>``). Module-level, so executors and Dask can pickle it. A variant
+    whose optimization does not converge emits one
+    :class:`~structured_h2.NotConvergedWarning` naming its parameters and the termination (in
+    the process that runs it: a Dask worker logs it; the record's ``converged`` says it
+    everywhere)."""
     from . import vehicles
 
-    d = vehicles.optimize(vehicles.Config.from_dict(v.config))
-    rec = dict(v.params)
+    d = vehicles._optimize(vehicles.Config.from_dict(v.config))
+    if not d.converged:
+        warn_not_converged(
+            f"optimize_variant: variant {v.params!r} did not converge: it stopped on "
+            f"{d.termination}; its values are the best point found",
+            stacklevel=3,
+        )
+    return _record(d, v.params)
+
+
+def _record(d, params: Mapping) -> dict:
+    rec = dict(params)
     rec.update(d.parameters)
     rec["h2_norm"] = d.h2_norm
     rec["iterations"] = d.outcome.iterations if d.outcome else 0
-    rec["termination"] = d.outcome.termination if d.outcome else ""
+    rec["termination"] = d.termination
+    rec["converged"] = d.converged
     for k, val in d.rows.items():
         rec["row:" + k] = val
     return rec
 
 
-def to_dataframe(records: Sequence[Mapping]):
-    """Records (e.g. of :func:`optimize_variant`) as a pandas DataFrame (pandas optional)."""
+def to_dataframe(records: Sequence):
+    """Records as a pandas DataFrame (pandas optional): dicts (e.g. of
+    :func:`optimize_variant`) as they are, :class:`~structured_h2.vehicles.Design` objects as
+    :func:`optimize_variant`'s record. The frame always has ``termination`` and ``converged``
+    columns (``None`` and ``True`` where a record has none: a design only evaluated)."""
     from ._util import require_pandas
 
-    return require_pandas().DataFrame(list(records))
+    recs = []
+    for r in records:
+        if isinstance(r, Mapping):
+            r = dict(r)
+        elif hasattr(r, "parameters") and hasattr(r, "rows"):
+            r = _record(r, {})
+        else:
+            raise ValueError(
+                f"`records`: a {type(r).__name__} is not a record (a dict or a Design)"
+            )
+        r.setdefault("termination", None)
+        r.setdefault("converged", True)
+        recs.append(r)
+    pd = require_pandas()
+    if not recs:
+        return pd.DataFrame(columns=["termination", "converged"])
+    return pd.DataFrame(recs)

@@ -31,6 +31,7 @@ import numpy as np
 
 from . import _native
 from ._native import Config as _NativeConfig
+from ._util import plain, warn_not_converged
 from .h2 import Evaluator, MultiModel, OptimizeResult, Plant, LinearStructure
 
 __all__ = [
@@ -99,9 +100,16 @@ class Design:
     (Table 3 rows by key), ``row_units``, ``row_labels``, ``outputs`` (RMS of every physical
     output, SI)."""
     outcome: Optional[OptimizeResult] = field(default=None, repr=False)
-    """The optimizer's outcome when optimized."""
+    """The optimizer's outcome when optimized (for a constrained run: the last inner run)."""
     json: dict = field(default_factory=dict, repr=False)
     """The document ``suspension optimize/evaluate --json`` writes, key for key."""
+    termination: Optional[str] = None
+    """Why the optimization stopped, one of :data:`structured_h2.h2.TERMINATIONS` (for a
+    constrained run the outer loop's, e.g. ``Infeasible``); ``None`` for a design only
+    evaluated."""
+    converged: bool = True
+    """Whether the optimization met its convergence test (``True`` for a design only
+    evaluated)."""
 
     @classmethod
     def _from_native(cls, d: dict) -> "Design":
@@ -109,6 +117,14 @@ class Design:
         o = d.pop("outcome")
         doc = json.loads(d.pop("json"))
         return cls(outcome=None if o is None else OptimizeResult(**o), json=doc, **d)
+
+    def _warn_if_not_converged(self, what: str, stacklevel: int = 4) -> None:
+        if not self.converged:
+            warn_not_converged(
+                f"{what}: design {self.name!r} did not converge: it stopped on "
+                f"{self.termination}; its values are the best point found",
+                stacklevel=stacklevel,
+            )
 
     @property
     def parameters(self) -> dict:
@@ -220,7 +236,10 @@ def build_plant(vehicle: Union[str, os.PathLike, Mapping], spec: Optional[Mappin
         desc = preset(vehicle)
     else:
         desc = vehicle
-    d = _native.build_plant(json.dumps(desc), None if spec is None else json.dumps(spec))
+    d = _native.build_plant(
+        json.dumps(plain(desc, what="`vehicle`")),
+        None if spec is None else json.dumps(plain(spec, what="`spec`")),
+    )
     return VehiclePlant(**d)
 
 
@@ -281,7 +300,16 @@ def evaluator(config, point: Optional[int] = None, *, release_gil: bool = True) 
 def optimize(config, callback: Optional[Callable[[dict], Optional[bool]]] = None) -> Design:
     """Optimize a configuration (``suspension optimize CONFIG``): the optimizer settings are
     the config's ``[optimizer]``. ``callback`` as in :func:`structured_h2.h2.optimize`.
-    The GIL is released; Ctrl-C raises ``KeyboardInterrupt``."""
+    The GIL is released; Ctrl-C raises ``KeyboardInterrupt``. A run that stops without
+    converging (``design.converged`` is ``False``) returns its best point and emits one
+    :class:`~structured_h2.NotConvergedWarning` naming the design and the termination."""
+    d = _optimize(config, callback)
+    d._warn_if_not_converged("optimize")
+    return d
+
+
+def _optimize(config, callback=None) -> Design:
+    """:func:`optimize` without the warning (for callers that emit their own)."""
     return Design._from_native(_native.optimize_config(_load(config), callback))
 
 
@@ -315,14 +343,39 @@ class SweepResult:
     complete: bool = True
     """Every speed finished (False when interrupted)."""
 
+    @property
+    def terminations(self) -> list:
+        """The termination of the design at each speed (``None`` where only evaluated)."""
+        return [d.termination for d in self.designs]
+
+    @property
+    def converged(self) -> np.ndarray:
+        """Whether the optimization converged at each speed (bool array)."""
+        return np.array([d.converged for d in self.designs], dtype=bool)
+
+    @property
+    def not_converged(self) -> list:
+        """``(speed, termination)`` of every speed whose optimization did not converge."""
+        return [
+            (float(v), d.termination)
+            for v, d in zip(self.speeds, self.designs)
+            if not d.converged
+        ]
+
     def to_dataframe(self):
-        """One row per speed: the parameters, the H2 norm and every Table 3 row."""
+        """One row per speed: the parameters, the H2 norm, ``termination``, ``converged`` and
+        every Table 3 row."""
         from ._util import require_pandas
 
         pd = require_pandas()
         recs = []
         for v, d in zip(self.speeds, self.designs):
-            r = {"speed": float(v), "h2_norm": d.h2_norm}
+            r = {
+                "speed": float(v),
+                "h2_norm": d.h2_norm,
+                "termination": d.termination,
+                "converged": d.converged,
+            }
             r.update(d.parameters)
             r.update(d.rows)
             recs.append(r)
@@ -337,12 +390,15 @@ def sweep(
     numbers and evaluation counts as the command. ``fixed_at`` (default ``sweep.fixed_at``)
     is the speed of the fixed design. With ``optimize=False`` the start design is evaluated at
     each speed instead. ``callback(info)`` sees every accepted iterate (return True to stop).
+    When some speeds do not converge, one :class:`~structured_h2.NotConvergedWarning` names
+    how many and which (``result.not_converged``; ``termination`` and ``converged`` columns in
+    ``to_dataframe()``).
     """
     speeds = np.asarray(speeds, dtype=float)
     r = _native.sweep_config(_load(config), speeds, optimize, fixed_at, threads, callback)
     ds = [Design._from_native(d) for d in r["designs"]]
     done = np.asarray(r["speeds"], dtype=float) if "speeds" in r else speeds
-    return SweepResult(
+    res = SweepResult(
         speeds=done,
         names=ds[0].names if ds else [],
         values=np.array([d.values for d in ds]),
@@ -353,6 +409,17 @@ def sweep(
         fixed_at=r.get("fixed_at"),
         complete=r.get("complete", True),
     )
+    bad = res.not_converged
+    if bad:
+        by = {}
+        for v, t in bad:
+            by.setdefault(t, []).append(f"{v:g}")
+        which = "; ".join(f"{t} at {', '.join(vs)} m/s" for t, vs in by.items())
+        warn_not_converged(
+            f"sweep: {len(bad)} of {len(res.speeds)} speeds did not converge ({which}); "
+            "their designs are the best points found"
+        )
+    return res
 
 
 @dataclass
@@ -523,7 +590,8 @@ def bounds(
     skyhook, structured static output feedback, full-order H2 output feedback and full-state
     H2 on one plant, each with ``J``, H2 norm, Table 3 rows and RMS actuator forces, the
     orderings checked, and the control-effort front over ``front`` (effort weights in 1/N;
-    ``[]`` for none). ``effort_weight`` ``ρ`` must be positive (default: the config's
+    ``[]`` for none); a rung whose optimization did not converge emits one
+    :class:`~structured_h2.NotConvergedWarning` (with the others of the call). ``effort_weight`` ``ρ`` must be positive (default: the config's
     ``[bounds] effort_weight``, else ``cost.weights.actuator_force``, else 1e-3). The GIL is
     released; Ctrl-C raises ``KeyboardInterrupt``."""
     fr = None if front is None else [float(x) for x in front]
@@ -548,6 +616,12 @@ def bounds(
             if ctrl is None
             else tuple(np.array(ctrl[k], dtype=float, ndmin=2) for k in ("a", "b", "c", "d")),
             synthesis_cost=r.get("synthesis_cost"),
+        )
+    bad = [f"{r.key} ({r.termination})" for r in rungs.values() if not r.converged]
+    if bad:
+        warn_not_converged(
+            f"bounds: {len(bad)} of {len(rungs)} rungs did not converge: {', '.join(bad)}; "
+            "their designs are the best points found"
         )
     return Bounds(
         speed=float(doc["speed"]),
