@@ -134,6 +134,20 @@ def test_sweep_warns_once_naming_the_speeds_and_has_columns():
     assert df["converged"].tolist() == [False, False]
 
 
+def test_sweep_of_the_half_car_names_the_boundary_speeds():
+    # 5-16 m/s end on the stability boundary, 17-40 m/s converge (docs/reliability.md).
+    cfg = {"vehicle": {"preset": "half-car-pitch"}, "road": {"class": "B", "pade_order": 4}}
+    with pytest.warns(NotConvergedWarning) as rec:
+        r = vehicles.sweep(cfg, [8.0, 10.0, 30.0], threads=1)
+    ws = _not_converged(rec)
+    assert len(ws) == 1
+    assert "2 of 3 speeds did not converge (StabilityBoundary at 8, 10 m/s)" in str(ws[0].message)
+    df = r.to_dataframe()
+    assert df["converged"].tolist() == [False, False, True]
+    assert df["termination"].tolist()[:2] == ["StabilityBoundary"] * 2
+    assert df["termination"].tolist()[2] in h2.CONVERGED_TERMINATIONS
+
+
 def test_sweep_converged_and_evaluated_columns():
     with warnings.catch_warnings():
         warnings.simplefilter("error", NotConvergedWarning)
