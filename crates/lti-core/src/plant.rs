@@ -394,6 +394,38 @@ impl GeneralizedPlant {
         })
     }
 
+    /// Appends one white force-noise disturbance per control, of intensity `intensity`, that
+    /// drives the plant as the control does but is not part of the cost's direct feedthrough:
+    /// `B1 → [B1  σ B2]`, `D21 → [D21  σ D22]`, `D11 → [D11  0]` (`σ = intensity`). It excites
+    /// every mode the controls reach, which the filter Riccati equation of the output-feedback
+    /// synthesis needs on the imaginary axis (e.g. a body that floats in the open loop).
+    ///
+    /// Errors: the plant's own checks; [`crate::LtiError::InvalidArgument`] when `intensity`
+    /// is negative or not finite.
+    pub fn with_actuator_noise(&self, intensity: f64) -> Result<GeneralizedPlant> {
+        self.validate()?;
+        if !intensity.is_finite() || intensity < 0.0 {
+            return Err(crate::LtiError::InvalidArgument {
+                what: "intensity",
+                reason: format!(
+                    "is {intensity}; an actuator-noise intensity must be finite and >= 0"
+                ),
+            });
+        }
+        let (nw, nu) = (self.n_disturbances(), self.n_controls());
+        let mut b1 = self.b1.clone().resize_horizontally(nw + nu, 0.0);
+        b1.columns_mut(nw, nu).copy_from(&(&self.b2 * intensity));
+        let d11 = self.d11.clone().resize_horizontally(nw + nu, 0.0);
+        let mut d21 = self.d21.clone().resize_horizontally(nw + nu, 0.0);
+        d21.columns_mut(nw, nu).copy_from(&(&self.d22 * intensity));
+        Ok(GeneralizedPlant {
+            b1,
+            d11,
+            d21,
+            ..self.clone()
+        })
+    }
+
     /// The plant on which a dynamic controller of order `nk` is a static gain (the standard
     /// augmentation, e.g. Zhou, Doyle & Glover 1996, ch. 10; Zuo & Nayfeh 2003 use it for
     /// dynamic structured controllers): states `[x; xk]`, controls `[u; v]` with `ẋk = v`,

@@ -30,24 +30,10 @@ fn noisy(vp: &VehiclePlant) -> GeneralizedPlant {
         .iter()
         .map(|n| if n.starts_with("d ") { 1e-5 } else { 1e-4 })
         .collect();
-    let m = vp.plant.with_measurement_noise(&theta).unwrap();
-    let (n, nw, nu) = (m.n_states(), m.n_disturbances(), m.n_controls());
-    let mut b1 = m.b1.clone().resize_horizontally(nw + nu, 0.0);
-    b1.view_mut((0, nw), (n, nu)).copy_from(&m.b2);
-    let d11 = m.d11.clone().resize_horizontally(nw + nu, 0.0);
-    let d21 = m.d21.clone().resize_horizontally(nw + nu, 0.0);
-    GeneralizedPlant::new(
-        m.a.clone(),
-        b1,
-        m.b2.clone(),
-        m.c1.clone(),
-        d11,
-        m.d12.clone(),
-        m.c2.clone(),
-        d21,
-        m.d22.clone(),
-    )
-    .unwrap()
+    vp.plant
+        .with_measurement_noise(&theta)
+        .and_then(|m| m.with_actuator_noise(1.0))
+        .unwrap()
 }
 
 fn benches(c: &mut Criterion) {

@@ -776,3 +776,23 @@ fn full_state_measurement_and_augmentation_shapes() {
     assert_eq!(aug.n_measurements(), p.n_measurements() + 2);
     assert_eq!(p.with_controller_states(0), p);
 }
+
+#[test]
+fn actuator_noise_drives_the_states_as_the_controls_do() {
+    let p = scalar_plant(-1.0, 2.0, 1.0, 0.5, 0.3);
+    let q = p.with_actuator_noise(0.7).unwrap();
+    assert_eq!(q.n_disturbances(), p.n_disturbances() + p.n_controls());
+    let nw = p.n_disturbances();
+    assert_eq!(q.b1[(0, nw)], 0.7 * p.b2[(0, 0)]);
+    assert_eq!(q.d11.column(nw).amax(), 0.0);
+    assert_eq!(q.d21[(0, nw)], 0.7 * p.d22[(0, 0)]);
+    for bad in [-1.0, f64::NAN, f64::INFINITY] {
+        assert!(matches!(
+            p.with_actuator_noise(bad),
+            Err(LtiError::InvalidArgument {
+                what: "intensity",
+                ..
+            })
+        ));
+    }
+}

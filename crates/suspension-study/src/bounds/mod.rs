@@ -316,29 +316,11 @@ pub fn full_state_rung(vp: &VehiclePlant) -> Result<Rung> {
 /// measurement `i` and `actuator` on every control (the columns
 /// `[0, actuator · B2]` of `B1`, `[theta, actuator · D22]` of `D21`, zeros in `D11`).
 pub fn noisy_plant(p: &GeneralizedPlant, theta: &[f64], actuator: f64) -> Result<GeneralizedPlant> {
-    let m = p
+    let noisy = p
         .with_measurement_noise(theta)
-        .context("the plant with measurement noise")?;
-    let (n, nw, nu) = (m.n_states(), m.n_disturbances(), m.n_controls());
-    let (nz, ny) = (m.n_costs(), m.n_measurements());
-    let mut b1 = m.b1.clone().resize_horizontally(nw + nu, 0.0);
-    b1.view_mut((0, nw), (n, nu)).copy_from(&(&m.b2 * actuator));
-    let d11 = m.d11.clone().resize_horizontally(nw + nu, 0.0);
-    let mut d21 = m.d21.clone().resize_horizontally(nw + nu, 0.0);
-    d21.view_mut((0, nw), (ny, nu))
-        .copy_from(&(&m.d22 * actuator));
-    debug_assert_eq!(d11.nrows(), nz);
-    Ok(GeneralizedPlant::new(
-        m.a.clone(),
-        b1,
-        m.b2.clone(),
-        m.c1.clone(),
-        d11,
-        m.d12.clone(),
-        m.c2.clone(),
-        d21,
-        m.d22.clone(),
-    )?)
+        .and_then(|m| m.with_actuator_noise(actuator))
+        .context("the plant with measurement and actuator noise")?;
+    Ok(noisy)
 }
 
 /// The full-order H2 output-feedback rung of `vp` (the plant with the effort weight, without
